@@ -83,9 +83,9 @@ from flexdyn.errors import NonPhysicalError, ShapeError, check_positive
 
 Array = NDArray[np.float64]
 
-__all__ = ["CompositeMeasurement", "CompositeS0", "ModalMeasurement", "ModalVelocityFeedback",
-           "ObjectComputedTorque", "ObjectMeasurement", "S0Reference", "chord_pose",
-           "end_force_torques"]
+__all__ = ["BoundaryRateFeedback", "CompositeMeasurement", "CompositeS0", "ModalMeasurement",
+           "ModalVelocityFeedback", "ObjectComputedTorque", "ObjectMeasurement", "S0Reference",
+           "chord_jacobian", "chord_pose", "end_force_torques"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _ROWS = np.array([0, 1, 5])
@@ -371,31 +371,152 @@ def chord_pose(model: osm.ObjectSpaceModel, data: Any, q: Array, qd: Array
     return X, Xd
 
 
+def chord_jacobian(model: osm.ObjectSpaceModel, data: Any, q: Array
+                   ) -> tuple[Array, Array, Array]:
+    """Chord pose X (3,), its Jacobian J_X = dX/dq (3, 6) and the end-effector angular-rate rows
+    Jw (2, 6) at the joint angles q (6,), from the joint encoders only (:func:`chord_pose`).
+
+    With p_i the end-effector points and J_i their planar Jacobians (rows x, y; world axes):
+    d(x0, y0) = (J_1 qd_1 + J_2 qd_2)/2, d theta = n . (J_2 qd_2 - J_1 qd_1) / |p_2 - p_1| with
+    n = (-dl_y, dl_x)/|dl| the chord normal. Jw[i] is arm i's orientation row (all ones for a
+    planar arm: d phi_i = sum_k qd_ik)."""
+    JX = np.zeros((3, 6))
+    Jw = np.zeros((2, 6))
+    p = []
+    for i in (0, 1):
+        s = slice(3 * i, 3 * i + 3)
+        arm = model.arms[i]
+        d = data.pdata[i]
+        J = pin.computeFrameJacobian(arm.model, d, q[s], model._fids[i], _LWA)
+        p.append(d.oMf[model._fids[i]].translation)
+        JX[0:2, s] = 0.5 * J[0:2]
+        Jw[i, s] = J[5]
+        if i == 0:
+            J1 = J[0:2].copy()
+        else:
+            J2 = J[0:2]
+    dx, dy = p[1][0] - p[0][0], p[1][1] - p[0][1]
+    L2 = dx * dx + dy * dy
+    nx, ny = -dy / L2, dx / L2
+    JX[2, 0:3] = -(nx * J1[0] + ny * J1[1])
+    JX[2, 3:6] = nx * J2[0] + ny * J2[1]
+    X = np.array((0.5 * (p[0][0] + p[1][0]), 0.5 * (p[0][1] + p[1][1]), math.atan2(dy, dx)))
+    return X, JX, Jw
+
+
+class BoundaryRateFeedback:
+    """Collocated fast law for the COUPLED model: velocity feedback of the beam's boundary slope
+    rates through the end moments (flexdyn's realisation of S0 eq. 32 on the arms + beam chain).
+
+    The gripper of arm i is welded to the beam end, so its orientation is phi_i = theta +
+    v_f'(end_i) (+ the grasp offset): the end-slope rate is w_i - theta', both from the joint
+    encoders (:func:`chord_jacobian`). The law applies the end moments
+
+        M_i = -c (w_i - theta'),   i = 1, 2,   f_f = (0, 0, M_1, 0, 0, M_2),   tau_f = J^T f_f,
+
+    c [N m s/rad] > 0. The end moment is power-conjugate to the end-slope rate, so the law only
+    removes energy: P = -c sum_i (w_i - theta')^2 <= 0 (collocated velocity feedback, Balas,
+    "Direct velocity feedback control of large space structures", J. Guid. Control 2(3), 1979).
+    S0's own channel F_ff (equal transverse end forces, a uniform load on the beam) is NOT
+    collocated with the fixed-interface modal rates once the arms' inertia sits between the
+    actuators and the beam: tests/test_s0_study.py shows that it destabilises the coupled model
+    for either sign of the gain. ``fast(t, q, qd) -> tau_f`` (6,) [N m]."""
+
+    def __init__(self, model: osm.ObjectSpaceModel, c: float) -> None:
+        self.model = model
+        self.data = model.create_data()
+        self.c = check_positive("c", c)
+
+    def _eval(self, q: Array, qd: Array) -> tuple[Array, Array]:
+        """(M_1, M_2) [N m] and the orientation rows Jw (2, 3) of the two arms."""
+        model, d = self.model, self.data
+        w = np.empty(2)
+        Jw = np.empty((2, 3))
+        gd = []
+        g = []
+        for i in (0, 1):
+            s = slice(3 * i, 3 * i + 3)
+            J = pin.computeFrameJacobian(model.arms[i].model, d.pdata[i], q[s], model._fids[i],
+                                         _LWA)
+            v = J.dot(qd[s])
+            w[i] = v[5]
+            Jw[i] = J[5]
+            gd.append(v)
+            g.append(d.pdata[i].oMf[model._fids[i]].translation)
+        dx, dy = g[1][0] - g[0][0], g[1][1] - g[0][1]
+        thd = (dx * (gd[1][1] - gd[0][1]) - dy * (gd[1][0] - gd[0][0])) / (dx * dx + dy * dy)
+        return -self.c * (w - thd), Jw
+
+    def moments(self, q: Array, qd: Array) -> Array:
+        """(M_1, M_2) [N m] at the joint state (q, qd) (6,) each."""
+        return self._eval(q, qd)[0]
+
+    def torques(self, q: Array, qd: Array) -> Array:
+        """tau_f = J^T (0, 0, M_1, 0, 0, M_2) = (Jw_1 M_1, Jw_2 M_2) (6,) [N m], Jw_i the
+        orientation row of arm i's planar Jacobian (all ones for the S0 arms)."""
+        M, Jw = self._eval(q, qd)
+        return np.concatenate((Jw[0] * M[0], Jw[1] * M[1]))
+
+
 @dataclass
 class CompositeS0:
     """U = U_s + U_f (S0 eq. 15) as joint torques: ``composite(t, CompositeMeasurement) ->
-    tau`` (6,) [N m] = ``slow(t, m) + fast(t, m)`` with slow = ``ctc.joint_torques`` (load
-    distribution) and fast = J^T ``vfc`` (end forces on the beam ends)."""
+    tau`` (6,) [N m] = ``slow(t, m) + fast(t, m)``.
+
+    Slow part, ``distribution``:
+
+    * ``"chord"`` (default; the coupled model): U_s (S0 eq. 26) evaluated on the slow model at
+      the measured chord pose, realised as tau_s = J_X^T U_s with J_X = dX/dq the chord
+      Jacobian (:func:`chord_jacobian`). Since R^T J^-T J^T J_X^T = (J_X J^-1 R)^T = I on the
+      rigid chain, this is the same exact linearisation of the slow model (U_cr = U_s) with the
+      grasp wrenches f = C^T U_s: the end forces carry the object wrench (the moment as a force
+      couple), no end moments. On the flexible chain it is collocated: the feedback part
+      -J_X^T M_cr (Kv X' + Kp e) does negative work on any motion with M_cr Kv > 0, so it cannot
+      pump energy into the elastic modes. The alternative is unstable there:
+    * ``"weighted"``: tau_s = :meth:`ObjectComputedTorque.joint_torques` (arm inertia
+      compensated joint by joint, grasp wrenches by the weighted pseudo-inverse with end
+      moments). Exact on the rigid chain; on the flexible chain its velocity feedback
+      injects energy into the elastic modes (closed-loop growth rates proportional to Kv,
+      tests/test_s0_study.py).
+
+    ``use_chord``: error on :func:`chord_pose` (default) or on arm 1's end-effector pose (only
+    with ``"weighted"``).
+
+    Fast part, ``vfc``: :class:`ModalVelocityFeedback` (S0's F_ff channel, tau_f = J^T f_f) or
+    :class:`BoundaryRateFeedback` (collocated end moments on the end-slope rates) or None.
+    """
 
     ctc: ObjectComputedTorque
-    vfc: ModalVelocityFeedback | None = None
+    vfc: ModalVelocityFeedback | BoundaryRateFeedback | None = None
     use_chord: bool = True
+    distribution: str = "chord"
     _data: Any = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if self.distribution not in ("chord", "weighted"):
+            raise NonPhysicalError(f"distribution: expected 'chord' or 'weighted', got "
+                                   f"{self.distribution!r}", name="distribution",
+                                   expected=("chord", "weighted"), got=self.distribution)
         self._data = self.ctc.model.create_data()
 
     def slow(self, t: float, m: CompositeMeasurement) -> Array:
-        """Slow part: CTC torques, error on :func:`chord_pose` when ``use_chord`` (default),
-        else on arm 1's end-effector pose."""
+        """Slow part tau_s (6,) [N m] (class docstring)."""
+        if self.distribution == "chord":
+            model, d = self.ctc.model, self._data
+            osm._evaluate(model, d, m.q, None, None, m.qd, chord=True)
+            a = self.ctc.acceleration(t, d.X, d.Xd)
+            return d.JX.T.dot(d.Mcr.dot(a) + d.cg + model.G_o)
         if self.use_chord:
             X, Xd = chord_pose(self.ctc.model, self._data, m.q, m.qd)
             return self.ctc.joint_torques(t, m.q, m.qd, X, Xd)
         return self.ctc.joint_torques(t, m.q, m.qd)
 
     def fast(self, t: float, m: CompositeMeasurement) -> Array:
+        """Fast part tau_f (6,) [N m]."""
         if self.vfc is None:
             return np.zeros(6)
+        if isinstance(self.vfc, BoundaryRateFeedback):
+            return self.vfc.torques(m.q, m.qd)
         f = self.vfc.end_forces(m.theta, self.vfc.channel(m.eta_dot))
         return end_force_torques(self.ctc.model, self._data, m.q, f)
 

@@ -15,14 +15,25 @@ import pytest
 import flexdyn.scenario.s0_runner as s0r  # registers kind "s0-study"
 from flexdyn.assembly import object_space as osm
 from flexdyn.control.s0 import (
+    CompositeS0,
     ModalVelocityFeedback,
     ObjectComputedTorque,
     ObjectMeasurement,
     S0Reference,
+    chord_jacobian,
 )
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.sim.integrators import IntegratorSettings, heun_step
-from tolerances import DAMPING_RATIO, OBJECT_SPACE_KKT, S0_CTC_CLOSED_FORM, S0_CTC_HEUN_LINEAR
+from tolerances import (
+    DAMPING_RATIO,
+    OBJECT_SPACE_KKT,
+    POINT_JACOBIAN_FD,
+    S0_CHORD_EXACT,
+    S0_CTC_CLOSED_FORM,
+    S0_CTC_HEUN_LINEAR,
+    S0_KV_GROWTH_RATIO,
+    S0_SAMPLED_MU,
+)
 
 KP, KV = 900.0, 60.0
 X0 = np.array([0.0, 0.0, 0.1])
@@ -132,16 +143,129 @@ def test_cli_writes_four_cases(cli_run: Path) -> None:
     assert fast["mode1_reachable"] and not fast["mode2_reachable"]
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the CTC on the coupled model destabilises the "
-                   "arm/beam end-slope mode (diverges at ~0.36 s), the VFC through J^T f_f "
-                   "diverges at ~5 ms (issue 5 open point)")
 def test_coupled_cases_settle_and_suppress(cli_run: Path) -> None:
+    """Issue 5 acceptance: every CTC case settles within 0.5 s, coupled_composite suppresses the
+    vibration within 0.8 s, and the fast law buys a faster suppression than coupled_ctc."""
     doc = json.loads((cli_run / "metrics.json").read_text())["cases"]
     for c in ("coupled_ctc", "coupled_composite"):
         assert doc[c].get("diverged_at_s") is None
         assert doc[c]["settle_time_s"] < 0.5
     sup = doc["coupled_composite"]["vibration_suppressed_time_s"]
     assert sup is not None and sup < 0.8
+    assert sup < doc["coupled_ctc"]["vibration_suppressed_time_s"]
+
+
+# --------------------------------------------------------------------------------------------
+# the coupled model's closed loop (why the coupled laws are what they are)
+# --------------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def parts_free() -> dict:
+    """The study's assembly without gravity (the static hold is then an equilibrium of the CTC
+    with a constant reference), undamped beam unless a test asks otherwise."""
+    sc = load_scenario("s0")
+    sc.data["world"]["gravity"] = [0.0, 0.0, 0.0]
+    sc.data["beams"][0]["retardation_time"] = 0.0
+    return s0r.build_s0(sc)
+
+
+def _regulation_ctc(parts: dict, kv: float) -> ObjectComputedTorque:
+    return ObjectComputedTorque(parts["model"], S0Reference(amplitude=0.0, offset_y=0.0,
+                                                            theta=0.1), Kp=KP, Kv=kv)
+
+
+def test_chord_distribution_is_exact_on_rigid_chain(model: osm.ObjectSpaceModel,
+                                                    rng: np.random.Generator) -> None:
+    """tau = J_X^T U gives U_cr = R^T J^-T tau = U (the slow model's input) at any pose."""
+    data = model.create_data()
+    for _ in range(5):
+        X = X0 + rng.uniform(-0.05, 0.05, 3)
+        q = osm.joint_configuration(model, data, X)
+        osm._evaluate(model, data, q, None, None, np.zeros(6), chord=True)
+        assert np.allclose(data.X, X, atol=1e-12)
+        U = rng.standard_normal(3) * (100.0, 100.0, 10.0)
+        U_cr = osm.generalized_force(model, data, q, data.JX.T @ U)
+        assert np.max(np.abs(U_cr - U)) < S0_CHORD_EXACT * np.max(np.abs(U))
+
+
+def test_chord_jacobian_matches_finite_differences(model: osm.ObjectSpaceModel,
+                                                   rng: np.random.Generator) -> None:
+    data = model.create_data()
+    q = osm.joint_configuration(model, data, X0) + 0.02 * rng.standard_normal(6)
+    osm._evaluate(model, data, q, None, None, np.zeros(6), chord=True)
+    JX = data.JX.copy()
+    X, _, _ = chord_jacobian(model, data, q)
+    assert np.allclose(X, data.X, atol=1e-14)
+    h = 1e-6
+    fd = np.empty((3, 6))
+    for i in range(6):
+        e = np.zeros(6)
+        e[i] = h
+        fd[:, i] = (chord_jacobian(model, data, q + e)[0] - chord_jacobian(model, data, q - e)[0])
+    assert np.max(np.abs(fd / (2 * h) - JX)) < POINT_JACOBIAN_FD
+
+
+def test_weighted_ctc_pumps_elastic_modes_chord_ctc_damps_them(parts_free: dict) -> None:
+    """Continuous CTC on the undamped coupled chain: with S0's weighted distribution the
+    elastic modes grow at rates proportional to Kv; with tau = J_X^T U_s every one decays."""
+    growth = {}
+    for kv in (20.0, 60.0):
+        for dist in ("weighted", "chord"):
+            law = CompositeS0(_regulation_ctc(parts_free, kv), None, distribution=dist)
+            eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],
+                                          parts_free["hold"].q, law)
+            f, _, g = s0r.elastic_modes(eig)
+            assert f.size >= 4
+            growth[dist, kv] = g
+    assert np.all(growth["chord", 20.0] < 0) and np.all(growth["chord", 60.0] < 0)
+    unstable = growth["weighted", 20.0] > 0
+    assert unstable.sum() >= 2
+    ratio = growth["weighted", 60.0][unstable] / growth["weighted", 20.0][unstable]
+    assert np.all(np.abs(ratio - 3.0) < S0_KV_GROWTH_RATIO * 3.0)
+
+
+class _NegatedUniform(ModalVelocityFeedback):
+    """S0's F_ff channel with the opposite sign of the modal-rate gain."""
+
+    def channel(self, eta_dot: np.ndarray) -> float:
+        return -super().channel(eta_dot)
+
+
+def test_s0_uniform_channel_destabilises_coupled_model(parts_free: dict) -> None:
+    """S0's fast law through F_ff (equal transverse end forces) on the coupled chain, on top of
+    the stable chord CTC: unstable for either sign of the gain (not collocated through the arms);
+    the boundary law at the scenario's gain damps every elastic mode more than the CTC alone."""
+    ctc = _regulation_ctc(parts_free, KV)
+    vfc = parts_free["vfc"]
+    neg = _NegatedUniform(parts_free["fast"].M_mm, parts_free["fast"].K_mm,
+                          vfc.b_modal @ np.linalg.inv(vfc.Phi), vfc.mass, lam=vfc.lam, k=vfc.k)
+    for fast in (vfc, neg):
+        eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],
+                                      parts_free["hold"].q, CompositeS0(ctc, fast))
+        assert np.max(eig.real) > 1.0
+    z = {}
+    for fast in (None, parts_free["coupled_fast"]):
+        eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],
+                                      parts_free["hold"].q, CompositeS0(ctc, fast))
+        f, z[fast is None], _ = s0r.elastic_modes(eig)
+    assert np.all(z[False] > z[True])
+
+
+def test_sampled_ctc_needs_the_beams_material_damping(parts_free: dict) -> None:
+    """CTC held over 1 ms: the undamped beam's 594 Hz mode (beyond the 500 Hz Nyquist frequency)
+    is destabilised; the scenario's Kelvin-Voigt damping (1 % at 260 Hz) restores stability."""
+    law = CompositeS0(_regulation_ctc(parts_free, KV), None)
+    mu = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"], parts_free["hold"].q,
+                                 law, rate_hz=1000.0)
+    assert np.max(np.abs(mu)) > 1.01
+    sc = load_scenario("s0")
+    tau = sc.data["beams"][0]["retardation_time"]
+    assert tau > 0
+    sc.data["world"]["gravity"] = [0.0, 0.0, 0.0]
+    damped = s0r.build_s0(sc)
+    law = CompositeS0(_regulation_ctc(damped, KV), None)
+    mu = s0r.coupled_closed_loop(damped["asm"], damped["beam"], damped["hold"].q, law,
+                                 rate_hz=1000.0)
+    assert np.max(np.abs(mu)) < 1.0 + S0_SAMPLED_MU
 
 
 def test_shipped_scenario_resolves() -> None:

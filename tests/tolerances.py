@@ -102,3 +102,6 @@ FLEXARM_FD_FREQ_REL = 1e-6  # frequencies from central-difference stiffness (h =
 # --- S1 study (issue 6 item 8, flexdyn/scenario/s1_runner.py) ---------------------------------
 S1_IDEAL_SETTLE_ABS = 2e-3  # s: ideal slow-loop settle time (RK4 5 ms on the manifold model, linear interpolation of 5 ms samples) vs the closed-form root of e0 (k1 e^-k2 t - k2 e^-k1 t)/(k1 - k2) = 2 % e0; interpolation error ~ h^2 |e''| / 8 / |e'| ~ 1e-4 s
 S1_ADAPTER_IDENTITY = 1e-9  # flexible-joint S1-form accelerations (P^T B P, P^T H) vs the arm's own nu accelerations: a change of variables, round-off of two solves
+S0_CHORD_EXACT = 1e-10  # R^T J^-T J_X^T U = U on the rigid chain: 6x6 solves at cond(J) <= ~1e2, round-off ~1e-13 (measured)
+S0_KV_GROWTH_RATIO = 0.05  # weighted CTC: elastic growth rates at Kv 60 vs 20 scale 3:1 (measured 2.94-3.0): first-order in Kv, the Kp-dependent part is ~1 %
+S0_SAMPLED_MU = 1e-6  # |mu| of the 1 kHz sampled coupled loop above 1 counts as unstable beyond FD round-off (drift multipliers measured 1 + 2e-9)

@@ -368,11 +368,12 @@ class ObjectSpaceData:
     the last state's intermediate results: ``X``, ``Xd`` (3,), ``q``, ``qd`` (6,), ``J``
     (6, 6) block-diagonal planar Jacobian, ``A`` = J^-1 R (6, 3), ``a0`` = J^-1 (Rd Xd - b) (6,),
     ``Mx`` (6, 8) = [M_m | n_m | G_m], ``Mcr`` (3, 3), ``cg`` = c_cr + G_cr - G_o (3,),
-    ``Garm`` = A^T G_m (3,), ``dets`` (2,) det J_i. Treat them as read-only.
+    ``Garm`` = A^T G_m (3,), ``dets`` (2,) det J_i, ``JX`` (3, 6) the chord Jacobian (chord
+    evaluations only). Treat them as read-only.
     """
 
     __slots__ = ("arm_data", "pdata", "J", "Mx", "H", "R", "rhs", "A", "a0", "lu", "piv", "X",
-                 "Xd", "q", "qd", "Mcr", "cg", "Garm", "dets", "a_zero")
+                 "Xd", "q", "qd", "Mcr", "cg", "Garm", "dets", "a_zero", "JX")
 
     def __init__(self, model: ObjectSpaceModel) -> None:
         self.arm_data: tuple[ArmData, ArmData] = (model.arms[0].create_data(),
@@ -400,6 +401,7 @@ class ObjectSpaceData:
         self.Garm = np.zeros(3)
         self.dets = np.zeros(2)
         self.a_zero = np.zeros(3)
+        self.JX = np.zeros((3, 6))
 
 
 # --------------------------------------------------------------------------------------------
@@ -623,10 +625,44 @@ def closure_residual(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarr
 # --------------------------------------------------------------------------------------------
 # dynamics (hot path)
 # --------------------------------------------------------------------------------------------
+def _chord(model: ObjectSpaceModel, data: ObjectSpaceData) -> np.ndarray:
+    """Chord pose X (3,) through the two grasp points and its Jacobian ``data.JX`` (3, 6), from
+    the end-effector placements and planar Jacobians already in ``data`` (the first loop of
+    :func:`_evaluate`). With g_i the world grasp points, d = g_2 - g_1, the object-frame
+    offsets p_i, dp = p_2 - p_1 and p_m = (p_1 + p_2)/2: theta = atan2(d) - atan2(dp),
+    (x0, y0) = (g_1 + g_2)/2 - Rot(theta) p_m (for S0, p_m = 0: the chord midpoint; the chord
+    length may differ from |dp| by the beam's foreshortening, which this splits evenly);
+    dtheta = n . (dg_2 - dg_1) / |d| with n = (-d_y, d_x) / |d|."""
+    fids = model._fids
+    g1 = data.pdata[0].oMf[fids[0]].translation
+    g2 = data.pdata[1].oMf[fids[1]].translation
+    p = model._p
+    dx, dy = g2[0] - g1[0], g2[1] - g1[1]
+    th = math.atan2(dy, dx) - math.atan2(p[1, 1] - p[0, 1], p[1, 0] - p[0, 0])
+    c, sn = math.cos(th), math.sin(th)
+    pmx, pmy = 0.5 * (p[0, 0] + p[1, 0]), 0.5 * (p[0, 1] + p[1, 1])
+    rx, ry = c * pmx - sn * pmy, sn * pmx + c * pmy
+    L2 = dx * dx + dy * dy
+    nx, ny = -dy / L2, dx / L2
+    J = data.J
+    JX = data.JX
+    JX[2, 0:3] = -(nx * J[0, 0:3] + ny * J[1, 0:3])
+    JX[2, 3:6] = nx * J[3, 3:6] + ny * J[4, 3:6]
+    JX[0, 0:3] = 0.5 * J[0, 0:3] + ry * JX[2, 0:3]
+    JX[0, 3:6] = 0.5 * J[3, 3:6] + ry * JX[2, 3:6]
+    JX[1, 0:3] = 0.5 * J[1, 0:3] - rx * JX[2, 0:3]
+    JX[1, 3:6] = 0.5 * J[4, 3:6] - rx * JX[2, 3:6]
+    return np.array((0.5 * (g1[0] + g2[0]) - rx, 0.5 * (g1[1] + g2[1]) - ry, th))
+
+
 def _evaluate(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
-              X: np.ndarray | None, Xd: np.ndarray | None, qd: np.ndarray | None) -> None:
-    """Fill ``data`` at the state (q, X, Xd) [Xd given, qd = A Xd] or (q, qd) [X, Xd from arm 1].
-    Inputs are validated float64 vectors."""
+              X: np.ndarray | None, Xd: np.ndarray | None, qd: np.ndarray | None,
+              chord: bool = False) -> None:
+    """Fill ``data`` at the state (q, X, Xd) [Xd given, qd = A Xd] or (q, qd) [X, Xd from arm 1,
+    or with ``chord`` from the CHORD through the two grasp points: the object pose that puts
+    both grasp points (object-frame offsets p_1, p_2) where the end-effectors are, whatever the
+    end-effector angles; Xd = J_X qd, ``data.JX`` = dX/dq (3, 6)]. Inputs are validated float64
+    vectors."""
     J, Mx, R = data.J, data.Mx, data.R
     arms = model.arms
     pd = data.pdata
@@ -639,10 +675,12 @@ def _evaluate(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
         j6 = _jac(m, d, qi, fids[i], _LWA)  # rows (x, y, theta_z) = (0, 1, 5)
         J[3 * i:3 * i + 2, s] = j6[0:2]
         J[3 * i + 2, s] = j6[5]
-        if i == 0 and X is None:
+        if i == 0 and X is None and not chord:
             X = _pose_from_arm1(model, d, q)
         Mx[s, s] = _crba(m, d, qi)
         Mx[s, 7] = _grav(m, d, qi)
+    if X is None:  # chord
+        X = _chord(model, data)
     th = X[2]
     c, sn = math.cos(th), math.sin(th)
     p = model._p
@@ -660,6 +698,8 @@ def _evaluate(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
             expected=model.det_tol, got=(abs(d1), abs(d2)), q=q.copy())
     if qd is None:
         qd = A.dot(Xd)
+    elif chord:
+        Xd = data.JX.dot(qd)
     else:  # Xd from arm 1: R_1 Xd = J_1 qd_1 with R_1 unit upper triangular
         e = J[0:3, 0:3].dot(qd[0:3])
         Xd = np.array((e[0] + r1y * e[2], e[1] - r1x * e[2], e[2]))

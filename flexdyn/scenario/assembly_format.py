@@ -22,7 +22,7 @@ attachments, the initial pose and the analysis (dynamic or static).
 
 from __future__ import annotations
 
-from flexdyn.scenario.schema import Field, positive, register_table
+from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
 
 BEAM = {
     "name": Field("str", required=True),
@@ -36,6 +36,8 @@ BEAM = {
     "basis": Field("str", default="held", choices=("held",)),
     "modes": Field("int", default=2, check=positive, doc="fixed-interface modes"),
     "elements": Field("int", default=16, check=positive, doc="FEM elements"),
+    "retardation_time": Field("float", default=0.0, check=nonnegative,
+                              doc="Kelvin-Voigt material damping C = tau K [s] (0: undamped)"),
     "stiffness_scale": Field("float", default=1.0, check=positive,
                              doc="multiplies EI (rigid-limit studies)"),
 }

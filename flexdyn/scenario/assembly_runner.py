@@ -25,6 +25,7 @@ from flexdyn.assembly.planar import (
 )
 from flexdyn.assembly.spatial import ArmBody3D, Assembly3D, AssemblySystem3D, FlexBody3D, Weld3D
 from flexdyn.assembly.spatial import evaluate as evaluate3d
+from flexdyn.beam.damping import kelvin_voigt
 from flexdyn.beam.fem_basis import CraigBamptonBasis
 from flexdyn.beam.floating import FloatingBeam, FloatingBeam3D
 from flexdyn.beam.section import BeamProperties, Material, Section
@@ -84,11 +85,15 @@ def held_beam(props: BeamProperties, spec: dict[str, Any], gravity: tuple[float,
               ) -> FloatingBeam:
     """A beam held at both ends: Craig-Bampton basis with v(0) = v(L) = 0 (chord frame) and the
     end slopes as interface coordinates, plus ``modes`` fixed-interface (clamped-clamped)
-    modes on ``elements`` FEM elements; frame at mid-span along the chord (S0's X)."""
+    modes on ``elements`` FEM elements; frame at mid-span along the chord (S0's X).
+    ``retardation_time`` tau > 0 adds Kelvin-Voigt material damping C = tau K (modal ratios
+    zeta_i = tau omega_i / 2, :func:`flexdyn.beam.damping.kelvin_voigt`)."""
     L = props.length
     cb = CraigBamptonBasis(props, spec["elements"], fixed=[(0.0, "v"), (L, "v")],
                            interface=[(0.0, "theta"), (L, "theta")], n_modes=spec["modes"])
-    return FloatingBeam(cb, s_ref=L / 2, s_origin=L / 2, gravity=gravity,
+    tau = spec.get("retardation_time", 0.0)
+    D = kelvin_voigt(cb.stiffness, tau) if tau > 0.0 else None
+    return FloatingBeam(cb, s_ref=L / 2, s_origin=L / 2, gravity=gravity, damping=D,
                         points={"left": 0.0, "mid": L / 2, "right": L})
 
 

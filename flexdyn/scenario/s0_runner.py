@@ -55,6 +55,7 @@ from flexdyn.assembly import object_space as osm
 from flexdyn.assembly.planar import AssemblySystem, constrained_dynamics
 from flexdyn.assembly.statics import static_hold
 from flexdyn.control.s0 import (
+    BoundaryRateFeedback,
     CompositeMeasurement,
     CompositeS0,
     ModalVelocityFeedback,
@@ -68,10 +69,11 @@ from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.object_space_runner import ObjectSpaceSystem
 from flexdyn.scenario.runner import _rewrap, register_runner, simulate_system
 from flexdyn.scenario.schema import Field, positive, register_table
-from flexdyn.sim.integrators import IntegratorSettings
+from flexdyn.sim.integrators import METHODS, IntegratorSettings
 from flexdyn.sim.result import SimulationResult
 
-__all__ = ["CASES", "CoupledTorque", "SlowCTCSystem", "run_s0", "plot_s0", "settle_time",
+__all__ = ["CASES", "CoupledTorque", "coupled_closed_loop", "elastic_modes", "SlowCTCSystem",
+           "run_s0", "plot_s0", "settle_time",
            "suppressed_time", "tracking_metrics", "simulate_slow", "simulate_fast",
            "simulate_coupled", "build_s0"]
 
@@ -101,6 +103,14 @@ S0_STUDY = {
     "vfc_lambda": Field("float", default=2.0, check=positive, doc="S0: 80 (see control/s0.py)"),
     "vfc_beta": Field("float", default=-0.5),
     "control_rate_hz": Field("float", default=1000.0, check=positive, doc="CTC sampling"),
+    "distribution": Field("str", default="chord", choices=("chord", "weighted"),
+                          doc="coupled cases: tau_s = J_X^T U_s or the weighted distribution"),
+    "coupled_fast_law": Field("str", default="boundary", choices=("boundary", "uniform"),
+                              doc="coupled_composite: end-slope rate feedback or S0's F_ff"),
+    "boundary_gain": Field("float", default=2.0, check=positive,
+                           doc="c of the boundary fast law [N m s/rad]"),
+    "coupled_integrator": Field("str", default="rk4", choices=METHODS,
+                                doc="integrator of the coupled cases"),
     "coupled_dt": Field("float", default=2e-4, check=positive, doc="RK4 sub-step, s"),
     "output_dt": Field("float", default=1e-3, check=positive, doc="recording interval, s"),
 }
@@ -306,6 +316,75 @@ class CoupledTorque:
         return tau
 
 
+def coupled_closed_loop(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
+                        rate_hz: float | None = None, h: float = 1e-7) -> np.ndarray:
+    """Eigenvalues of the coupled closed loop linearised at the configuration q0 at rest.
+
+    Finite differences (central, step ``h``) of the :class:`AssemblySystem` vector field in the
+    redundant coordinates x = (q, v) (2 nv). ``rate_hz`` None: the whole law continuous
+    (eigenvalues s, 1/s). Else the sampled-data loop of the study: the slow part held over
+    T = 1/rate_hz (zero-order hold), the fast part continuous inside the plant; returns the
+    multipliers mu of x_{k+1} = (Phi + Gamma K) x_k, Phi = e^{A T}, Gamma = int_0^T e^{A s} ds B
+    (Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, 3rd ed., sec. 4.3).
+    Constraint-drift directions of the redundant coordinates give s = 0 / mu = 1 (marginal, not
+    physical); elastic modes are the pairs with |Im s| > 0 (or |arg mu| > 0).
+    Linearised at q0 whether or not it is an equilibrium of the law (the Jacobian of the vector
+    field); use a gravity-free assembly for a true equilibrium."""
+    nb = len(getattr(asm.by_name[beam].body.basis, "interface_dofs", ()))
+    n = asm.nv
+    N = 2 * n
+    torque = CoupledTorque(asm, beam, law, 1.0, nb, True)
+    slow = rate_hz is None
+    held = np.zeros(n)
+
+    def tau_fn(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        m = torque._meas(q, v)
+        tau = held.copy()
+        tau[:6] += law.fast(t, m)
+        if slow:
+            tau[:6] += law.slow(t, m)
+        return tau
+
+    system = AssemblySystem(asm, torque=tau_fn)
+    x0 = np.concatenate([q0, np.zeros(n), [0.0, 0.0]])
+    A = np.empty((N, N))
+    K = np.empty((6, N))
+    for i in range(N):
+        xp, xm = x0.copy(), x0.copy()
+        xp[i] += h
+        xm[i] -= h
+        A[:, i] = (system.rhs(0.0, xp)[:N] - system.rhs(0.0, xm)[:N]) / (2 * h)
+        if not slow:
+            K[:, i] = (law.slow(0.0, torque._meas(xp[:n], xp[n:N]))
+                       - law.slow(0.0, torque._meas(xm[:n], xm[n:N]))) / (2 * h)
+    if slow:
+        return np.linalg.eigvals(A)
+    B = np.empty((N, 6))
+    for j in range(6):
+        held[:] = 0.0
+        held[j] = h
+        fp = system.rhs(0.0, x0)[:N]
+        held[j] = -h
+        fm = system.rhs(0.0, x0)[:N]
+        B[:, j] = (fp - fm) / (2 * h)
+    held[:] = 0.0
+    T = 1.0 / rate_hz
+    E = scipy.linalg.expm(np.block([[A, B], [np.zeros((6, N + 6))]]) * T)
+    return np.linalg.eigvals(E[:N, :N] + E[:N, N:] @ K)
+
+
+def elastic_modes(eig: np.ndarray, rate_hz: float | None = None, min_hz: float = 10.0
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frequency [Hz], damping ratio, growth rate [1/s]) of the oscillatory closed-loop
+    eigenvalues above ``min_hz`` (one per conjugate pair, ascending frequency) from
+    :func:`coupled_closed_loop`; for multipliers (``rate_hz`` given) s = ln(mu) rate_hz, the
+    frequency then aliased into [0, rate_hz/2]."""
+    s = eig if rate_hz is None else np.log(eig.astype(complex)) * rate_hz
+    s = s[s.imag > 2 * math.pi * min_hz]
+    s = s[np.argsort(s.imag)]
+    return s.imag / (2 * math.pi), -s.real / np.abs(s), s.real
+
+
 def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> np.ndarray:
     """max_s |v_f(s, t)| (N,) with v_f = -Phi_m K_mm^-1 M_mm eta_m'' (module docstring)."""
     nb = len(getattr(fb.basis, "interface_dofs", ()))
@@ -395,8 +474,10 @@ def build_s0(scenario: Scenario) -> dict[str, Any]:
     vfc = ModalVelocityFeedback.from_fast_model(fast, fb.mass_total, theta=st["pose0"][2],
                                                 lam=st["vfc_lambda"], k=st["vfc_k"],
                                                 beta=st["vfc_beta"])
+    coupled_fast = (BoundaryRateFeedback(model, st["boundary_gain"])
+                    if st["coupled_fast_law"] == "boundary" else vfc)
     return {"model": model, "ctc": ctc, "asm": asm, "beam": beam, "fb": fb, "hold": hold,
-            "fast": fast, "vfc": vfc}
+            "fast": fast, "vfc": vfc, "coupled_fast": coupled_fast}
 
 
 def run_s0(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
@@ -416,11 +497,13 @@ def run_s0(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
                                       st["pose0"][2], st["fast_peak_m"], T, st["fast_dt"],
                                       st["output_dt"])
         else:
-            law = CompositeS0(parts["ctc"], parts["vfc"] if case == "coupled_composite"
-                              else None)
+            law = CompositeS0(parts["ctc"], parts["coupled_fast"]
+                              if case == "coupled_composite" else None,
+                              distribution=st["distribution"])
             out[case] = simulate_coupled(
                 parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
-                IntegratorSettings("rk4", st["coupled_dt"], T, st["output_dt"]),
+                IntegratorSettings(st["coupled_integrator"], st["coupled_dt"], T,
+                                   st["output_dt"]),
                 st["control_rate_hz"], case == "coupled_composite", parts["hold"].tau,
                 parts["model"], progress)
     return out
