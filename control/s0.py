@@ -447,6 +447,16 @@ class BoundaryRateFeedback:
         thd = (dx * (gd[1][1] - gd[0][1]) - dy * (gd[1][0] - gd[0][0])) / (dx * dx + dy * dy)
         return -self.c * (w - thd), Jw
 
+    def torques_from(self, J: Array, JX: Array, qd: Array) -> Array:
+        """:meth:`torques` from an object-space evaluation already at q (``J`` the (6, 6)
+        block-diagonal planar Jacobian with orientation rows 2 and 5, ``JX`` the chord
+        Jacobian: :class:`~flexdyn.assembly.object_space.ObjectSpaceData` after a chord
+        evaluation)."""
+        thd = JX[2].dot(qd)
+        M1 = -self.c * (J[2, 0:3].dot(qd[0:3]) - thd)
+        M2 = -self.c * (J[5, 3:6].dot(qd[3:6]) - thd)
+        return np.concatenate((J[2, 0:3] * M1, J[5, 3:6] * M2))
+
     def moments(self, q: Array, qd: Array) -> Array:
         """(M_1, M_2) [N m] at the joint state (q, qd) (6,) each."""
         return self._eval(q, qd)[0]
@@ -521,4 +531,8 @@ class CompositeS0:
         return end_force_torques(self.ctc.model, self._data, m.q, f)
 
     def __call__(self, t: float, m: CompositeMeasurement) -> Array:
-        return self.slow(t, m) + self.fast(t, m)
+        tau = self.slow(t, m)
+        if self.distribution == "chord" and isinstance(self.vfc, BoundaryRateFeedback):
+            d = self._data  # the slow part's chord evaluation at m.q: reuse its Jacobians
+            return tau + self.vfc.torques_from(d.J, d.JX, m.qd)
+        return tau + self.fast(t, m)

@@ -272,3 +272,16 @@ def test_shipped_scenario_resolves() -> None:
     sc = load_scenario("s0")
     assert sc.data["scenario"]["kind"] == "s0-study"
     assert sc.data["s0_study"]["Kp"] == [900.0, 900.0, 900.0]
+
+
+def test_composite_call_reuses_slow_evaluation(rng: np.random.Generator) -> None:
+    """CompositeS0.__call__ (fast part from the slow part's Jacobians) == slow + fast."""
+    parts = s0r.build_s0(load_scenario("s0"))
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"])
+    from flexdyn.control.s0 import CompositeMeasurement
+
+    for _ in range(3):
+        q = parts["hold"].q[:6] + 0.01 * rng.standard_normal(6)
+        m = CompositeMeasurement(q, rng.standard_normal(6), 0.1, np.zeros(2))
+        both = law.slow(0.3, m) + law.fast(0.3, m)
+        assert np.max(np.abs(law(0.3, m) - both)) < S0_CHORD_EXACT * np.max(np.abs(both))

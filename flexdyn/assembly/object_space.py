@@ -637,22 +637,26 @@ def _chord(model: ObjectSpaceModel, data: ObjectSpaceData) -> np.ndarray:
     g1 = data.pdata[0].oMf[fids[0]].translation
     g2 = data.pdata[1].oMf[fids[1]].translation
     p = model._p
-    dx, dy = g2[0] - g1[0], g2[1] - g1[1]
-    th = math.atan2(dy, dx) - math.atan2(p[1, 1] - p[0, 1], p[1, 0] - p[0, 0])
-    c, sn = math.cos(th), math.sin(th)
-    pmx, pmy = 0.5 * (p[0, 0] + p[1, 0]), 0.5 * (p[0, 1] + p[1, 1])
-    rx, ry = c * pmx - sn * pmy, sn * pmx + c * pmy
-    L2 = dx * dx + dy * dy
-    nx, ny = -dy / L2, dx / L2
+    d = g2[0:2] - g1[0:2]
+    th = math.atan2(d[1], d[0]) - math.atan2(p[1, 1] - p[0, 1], p[1, 0] - p[0, 0])
+    n = np.array((-d[1], d[0])) / d.dot(d)
     J = data.J
     JX = data.JX
-    JX[2, 0:3] = -(nx * J[0, 0:3] + ny * J[1, 0:3])
-    JX[2, 3:6] = nx * J[3, 3:6] + ny * J[4, 3:6]
-    JX[0, 0:3] = 0.5 * J[0, 0:3] + ry * JX[2, 0:3]
-    JX[0, 3:6] = 0.5 * J[3, 3:6] + ry * JX[2, 3:6]
-    JX[1, 0:3] = 0.5 * J[1, 0:3] - rx * JX[2, 0:3]
-    JX[1, 3:6] = 0.5 * J[4, 3:6] - rx * JX[2, 3:6]
-    return np.array((0.5 * (g1[0] + g2[0]) - rx, 0.5 * (g1[1] + g2[1]) - ry, th))
+    J1, J2 = J[0:2, 0:3], J[3:5, 3:6]
+    JX[2, 0:3] = -n.dot(J1)
+    JX[2, 3:6] = n.dot(J2)
+    JX[0:2, 0:3] = 0.5 * J1
+    JX[0:2, 3:6] = 0.5 * J2
+    X = np.array((0.5 * (g1[0] + g2[0]), 0.5 * (g1[1] + g2[1]), th))
+    pm = 0.5 * (p[0] + p[1])
+    if pm[0] != 0.0 or pm[1] != 0.0:
+        c, sn = math.cos(th), math.sin(th)
+        rx, ry = c * pm[0] - sn * pm[1], sn * pm[0] + c * pm[1]
+        JX[0] += ry * JX[2]
+        JX[1] -= rx * JX[2]
+        X[0] -= rx
+        X[1] -= ry
+    return X
 
 
 def _evaluate(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
