@@ -58,12 +58,25 @@ g = (k lambda / m) M_mm Phi (b o omega) (Phi: M_mm-orthonormal eigenvectors of (
 
 Composite (S0 eq. 15)
 ---------------------
-U = U_s + U_f with the joint torques tau = distribute(U_s) + J^T f_f: the end forces f_f are
-applied by the arms ON the beam ends, tau_f = J^T f_f with J = blkdiag(J_1, J_2) the planar ee
-Jacobians (rows x, y, theta_z) -- the generalised force of a wrench f_f acting at the
-end-effectors (Siciliano et al. 2009 eq. 3.111). :class:`CompositeS0` returns the six joint
-torques; its parts :meth:`CompositeS0.slow` and :meth:`CompositeS0.fast` can be sampled at
-different rates by the caller (the study holds the slow part at 1 kHz, the fast part continuous).
+U = U_s + U_f as joint torques. :class:`CompositeS0` returns the six joint torques; its parts
+:meth:`CompositeS0.slow` and :meth:`CompositeS0.fast` can be sampled at different rates by the
+caller (the study holds the slow part at 1 kHz, the fast part continuous).
+
+On the rigid chain any realisation tau of U_s with R^T J^-T tau = U_s is exact. On the COUPLED
+model (arms welded to the flexible beam) the realisation decides stability (measured in
+tests/test_s0_study.py and notebooks/s0_cooperative_beam.ipynb):
+
+* slow part ``distribution="chord"`` (default): tau_s = J_X^T U_s, J_X the Jacobian of the chord
+  pose through the two end-effector points (:func:`chord_jacobian`). Collocated: the velocity
+  feedback -J_X^T M_cr Kv X' only removes energy, every elastic mode decays.
+  ``distribution="weighted"``: arm inertia compensated joint by joint plus grasp wrenches with end
+  moments (:meth:`ObjectComputedTorque.joint_torques`); its velocity feedback gives the elastic
+  modes negative damping proportional to Kv.
+* fast part: :class:`ModalVelocityFeedback` (S0's F_ff channel, tau_f = J^T f_f with J =
+  blkdiag(J_1, J_2) the planar ee Jacobians, the generalised force of a wrench f_f at the
+  end-effectors, Siciliano et al. 2009 eq. 3.111) is exact on S0's fast model but destabilises the
+  coupled chain; :class:`BoundaryRateFeedback` (end moments against the end-slope rates,
+  collocated) damps every elastic mode of the coupled chain.
 """
 
 from __future__ import annotations
@@ -447,6 +460,10 @@ class BoundaryRateFeedback:
         thd = (dx * (gd[1][1] - gd[0][1]) - dy * (gd[1][0] - gd[0][0])) / (dx * dx + dy * dy)
         return -self.c * (w - thd), Jw
 
+    def __call__(self, t: float, m: CompositeMeasurement) -> Array:
+        """tau_f (6,) [N m] from the joint encoders of the measurement."""
+        return self.torques(m.q, m.qd)
+
     def torques_from(self, J: Array, JX: Array, qd: Array) -> Array:
         """:meth:`torques` from an object-space evaluation already at q (``J`` the (6, 6)
         block-diagonal planar Jacobian with orientation rows 2 and 5, ``JX`` the chord
@@ -526,7 +543,7 @@ class CompositeS0:
         if self.vfc is None:
             return np.zeros(6)
         if isinstance(self.vfc, BoundaryRateFeedback):
-            return self.vfc.torques(m.q, m.qd)
+            return self.vfc(t, m)
         f = self.vfc.end_forces(m.theta, self.vfc.channel(m.eta_dot))
         return end_force_torques(self.ctc.model, self._data, m.q, f)
 
