@@ -92,7 +92,8 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from flexdyn.assembly import object_space as osm
-from flexdyn.errors import NonPhysicalError, ShapeError, check_positive
+from flexdyn.assembly._object_space_kernels import chord_ctc as _chord_ctc
+from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationError, check_positive
 
 Array = NDArray[np.float64]
 
@@ -517,7 +518,9 @@ class CompositeS0:
     vfc: ModalVelocityFeedback | BoundaryRateFeedback | None = None
     use_chord: bool = True
     distribution: str = "chord"
+    compiled: bool = True
     _data: Any = field(default=None, init=False, repr=False)
+    _work: Any = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.distribution not in ("chord", "weighted"):
@@ -525,9 +528,44 @@ class CompositeS0:
                                    f"{self.distribution!r}", name="distribution",
                                    expected=("chord", "weighted"), got=self.distribution)
         self._data = self.ctc.model.create_data()
+        self._work = (np.zeros(6), np.zeros(3), np.zeros(3), np.zeros(3))
+
+    def _compiled_chord(self, t: float, q: Array, qd: Array, c_b: float) -> Array:
+        """tau_s (+ boundary tau_f when c_b > 0) (6,) through the compiled kernel
+        :func:`flexdyn.assembly._object_space_kernels.chord_ctc` (same equations as the numpy
+        path; Pinocchio supplies every rigid-body term)."""
+        model, d = self.ctc.model, self._data
+        pd, fids, arms = d.pdata, model._fids, model.arms
+        tau, X, Xd, zero = self._work
+        m1, m2 = arms[0].model, arms[1].model
+        q1, q2, v1, v2 = q[0:3], q[3:6], qd[0:3], qd[3:6]
+        J61 = pin.computeFrameJacobian(m1, pd[0], q1, fids[0], _LWA)
+        g1 = pd[0].oMf[fids[0]].translation
+        M1 = pin.crba(m1, pd[0], q1)
+        n1 = pin.nonLinearEffects(m1, pd[0], q1, v1)
+        pin.forwardKinematics(m1, pd[0], q1, v1, zero)
+        b1 = pin.getFrameClassicalAcceleration(m1, pd[0], fids[0], _LWA).vector
+        J62 = pin.computeFrameJacobian(m2, pd[1], q2, fids[1], _LWA)
+        g2 = pd[1].oMf[fids[1]].translation
+        M2 = pin.crba(m2, pd[1], q2)
+        n2 = pin.nonLinearEffects(m2, pd[1], q2, v2)
+        pin.forwardKinematics(m2, pd[1], q2, v2, zero)
+        b2 = pin.getFrameClassicalAcceleration(m2, pd[1], fids[1], _LWA).vector
+        Xr, Xdr, Xddr = self.ctc.reference(t)
+        ctc = self.ctc
+        det1, det2 = _chord_ctc(J61, J62, M1, M2, n1, n2, b1, b2, g1, g2, model._p, qd, Xr, Xdr,
+                                Xddr, ctc.Kp, ctc.Kv, model.M_o, model.G_o, c_b, tau, X, Xd)
+        if abs(det1) < model.det_tol or abs(det2) < model.det_tol:
+            raise SingularConfigurationError(
+                f"chord CTC: expected |det J_i| >= {model.det_tol:g} for both arms, got "
+                f"|det J_1| = {abs(det1):.3e}, |det J_2| = {abs(det2):.3e} at q = {q.tolist()}",
+                expected=model.det_tol, got=(abs(det1), abs(det2)), q=np.array(q))
+        return tau.copy()
 
     def slow(self, t: float, m: CompositeMeasurement) -> Array:
         """Slow part tau_s (6,) [N m] (class docstring)."""
+        if self.distribution == "chord" and self.compiled:
+            return self._compiled_chord(t, m.q, m.qd, 0.0)
         if self.distribution == "chord":
             model, d = self.ctc.model, self._data
             osm._evaluate(model, d, m.q, None, None, m.qd, chord=True)
@@ -548,6 +586,9 @@ class CompositeS0:
         return end_force_torques(self.ctc.model, self._data, m.q, f)
 
     def __call__(self, t: float, m: CompositeMeasurement) -> Array:
+        if (self.distribution == "chord" and self.compiled
+                and isinstance(self.vfc, BoundaryRateFeedback)):
+            return self._compiled_chord(t, m.q, m.qd, self.vfc.c)
         tau = self.slow(t, m)
         if self.distribution == "chord" and isinstance(self.vfc, BoundaryRateFeedback):
             d = self._data  # the slow part's chord evaluation at m.q: reuse its Jacobians

@@ -285,3 +285,20 @@ def test_composite_call_reuses_slow_evaluation(rng: np.random.Generator) -> None
         m = CompositeMeasurement(q, rng.standard_normal(6), 0.1, np.zeros(2))
         both = law.slow(0.3, m) + law.fast(0.3, m)
         assert np.max(np.abs(law(0.3, m) - both)) < S0_CHORD_EXACT * np.max(np.abs(both))
+
+
+def test_compiled_chord_law_equals_numpy_path(rng: np.random.Generator) -> None:
+    """The compiled tick (flexdyn/assembly/_object_space_kernels.py) vs the numpy reference path,
+    slow part alone and slow + boundary fast law, at random joint states."""
+    parts = s0r.build_s0(load_scenario("s0"))
+    from flexdyn.control.s0 import CompositeMeasurement
+
+    for fast in (None, parts["coupled_fast"]):
+        fused = CompositeS0(parts["ctc"], fast)
+        ref = CompositeS0(parts["ctc"], fast, compiled=False)
+        for k in range(4):
+            q = parts["hold"].q[:6] + 0.02 * rng.standard_normal(6)
+            m = CompositeMeasurement(q, rng.standard_normal(6), 0.1, np.zeros(2))
+            for a, b in ((fused(0.2 * k, m), ref(0.2 * k, m)),
+                         (fused.slow(0.2 * k, m), ref.slow(0.2 * k, m))):
+                assert np.max(np.abs(a - b)) < S0_CHORD_EXACT * np.max(np.abs(b))
