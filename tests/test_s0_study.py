@@ -31,6 +31,7 @@ from tolerances import (
     S0_CHORD_EXACT,
     S0_CTC_CLOSED_FORM,
     S0_CTC_HEUN_LINEAR,
+    S0_GROWTH_FLOOR,
     S0_KV_GROWTH_RATIO,
     S0_SAMPLED_MU,
 )
@@ -232,16 +233,20 @@ class _NegatedUniform(ModalVelocityFeedback):
 
 def test_s0_uniform_channel_destabilises_coupled_model(parts_free: dict) -> None:
     """S0's fast law through F_ff (equal transverse end forces) on the coupled chain, on top of
-    the stable chord CTC: unstable for either sign of the gain (not collocated through the arms);
+    the stable chord CTC (undamped beam): unstable for either sign of the gain (not collocated
+    through the arms);
     the boundary law at the scenario's gain damps every elastic mode more than the CTC alone."""
     ctc = _regulation_ctc(parts_free, KV)
     vfc = parts_free["vfc"]
     neg = _NegatedUniform(parts_free["fast"].M_mm, parts_free["fast"].K_mm,
                           vfc.b_modal @ np.linalg.inv(vfc.Phi), vfc.mass, lam=vfc.lam, k=vfc.k)
+    growth = []
     for fast in (vfc, neg):
         eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],
                                       parts_free["hold"].q, CompositeS0(ctc, fast))
-        assert np.max(eig.real) > 1.0
+        growth.append(np.max(eig.real))
+    assert growth[0] > 1e3  # S0's sign: measured 1.8e3 1/s (a 340 Hz pair)
+    assert growth[1] > S0_GROWTH_FLOOR  # opposite sign: measured 0.43 1/s (54 Hz)
     z = {}
     for fast in (None, parts_free["coupled_fast"]):
         eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],

@@ -105,3 +105,5 @@ S1_ADAPTER_IDENTITY = 1e-9  # flexible-joint S1-form accelerations (P^T B P, P^T
 S0_CHORD_EXACT = 1e-10  # R^T J^-T J_X^T U = U on the rigid chain: 6x6 solves at cond(J) <= ~1e2, round-off ~1e-13 (measured)
 S0_KV_GROWTH_RATIO = 0.05  # weighted CTC: elastic growth rates at Kv 60 vs 20 scale 3:1 (measured 2.94-3.0): first-order in Kv, the Kp-dependent part is ~1 %
 S0_SAMPLED_MU = 1e-6  # |mu| of the 1 kHz sampled coupled loop above 1 counts as unstable beyond FD round-off (drift multipliers measured 1 + 2e-9)
+KERNEL_EQUIV_REL = 1e-12  # compiled (numba) vs numpy reference paths, max |diff| / max |ref| per array: same equations, other summation order; round-off ~1e-15 x KKT conditioning (measured in tests/test_kernels.py)
+S0_GROWTH_FLOOR = 1e-2  # 1/s: a continuous closed-loop growth rate above this is an instability, not FD noise (drift directions measured <= 3e-5)
