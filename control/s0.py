@@ -434,7 +434,8 @@ class BoundaryRateFeedback:
     S0's own channel F_ff (equal transverse end forces, a uniform load on the beam) is NOT
     collocated with the fixed-interface modal rates once the arms' inertia sits between the
     actuators and the beam: with S0's sign it destabilises the coupled model (growth 1.8e3 1/s),
-    with the opposite sign the undamped chain still grows (0.43 1/s) (tests/test_s0_study.py). ``fast(t, q, qd) -> tau_f`` (6,) [N m]."""
+    with the opposite sign the undamped chain still grows (0.43 1/s) (tests/test_s0_study.py).
+    ``law(t, measurement)`` / ``torques(q, qd)`` -> tau_f (6,) [N m]."""
 
     def __init__(self, model: osm.ObjectSpaceModel, c: float) -> None:
         self.model = model
