@@ -107,3 +107,14 @@ S0_KV_GROWTH_RATIO = 0.05  # weighted CTC: elastic growth rates at Kv 60 vs 20 s
 S0_SAMPLED_MU = 1e-6  # |mu| of the 1 kHz sampled coupled loop above 1 counts as unstable beyond FD round-off (drift multipliers measured 1 + 2e-9)
 KERNEL_EQUIV_REL = 1e-12  # compiled (numba) vs numpy reference paths, max |diff| / max |ref| per array: same equations, other summation order; round-off ~1e-15 x KKT conditioning (measured in tests/test_kernels.py)
 S0_GROWTH_FLOOR = 1e-2  # 1/s: a continuous closed-loop growth rate above this is an instability, not FD noise (drift directions measured <= 3e-5)
+CLOSED_FORM_ARM_TERMS = 1e-10  # issue 6: closed-form (De Luca-Siciliano) B, H, T, V vs the assembly null-space route, relative: the same Lagrangian and quadrature, round-off of O(100) flops (measured 4.6e-14)
+CLOSED_FORM_ARM_TRAJ = 1e-8  # rad: closed-form vs assembly RK4 1 ms over 2 s under the same torques: the same ODE in two coordinate sets, RK4 truncation differs (measured 1.6e-11)
+ENERGY_RK4_CLOSED_FORM = 1e-9  # closed-form held-torque RK4 (0.25 ms, 2 s, zeta 2 %): |T + V - E0 - W_in + W_diss| / energy scale, RK4 truncation (measured 7e-14)
+
+# --- implicit trapezoidal integrator (flexdyn/sim/integrators.py, method "trapezoidal") ----------
+TRAPEZOID_ENERGY_ROUNDOFF = 1e-11  # undamped oscillator w h = 6.3, 1e4 steps: the Cayley map conserves E exactly; the kept W^-1 perturbs it by ~eps per step, N eps ~ 2e-12 (measured 9.4e-13 exact J, 2.5e-13 FD J with newton_tol 1e-14)
+TRAPEZOID_WARP_REL = 1e-9  # numerical frequency vs (2/h) atan(w h / 2) (brief); a phase fit over 1e4 steps, round-off only (measured 7.4e-14)
+TRAPEZOID_ORDER_RATIO = (3.95, 4.05)  # symmetric method: e = h^2 E(T) + O(h^4), so halving h gives 4 (1 + O(h^2)); pendulum h = 0.04..0.01 measured 3.9992, 3.9998
+TRAPEZOID_PRINCIPAL_ERROR_REL = 2e-3  # e(T)/h^2 vs the principal error function E(T) (E' = J E + x'''/12), / max|E|: next term O(h^2) (measured 2.3e-4 at h = 0.04, 1.3e-5 at 0.01; stiff pendulum + 1 kHz spring at 1 ms 9.6e-5)
+TRAPEZOID_FAST_AMPLITUDE_REL = 1e-3  # free amplitude of the undamped 1 kHz mode of the stiff test after 1000 steps at w h = 6.3: |R(iy)| = 1, only the slow modulation of the spring by sin(theta) (measured 1.6e-5)
+TRAPEZOID_S0_ORDER_RATIO = (2.5, 4.5)  # S0 assembly / passive beam: trapezoid - RK4 differences, h = 1 ms vs 0.5 ms; modes at w h = 0.4..18 are pre-asymptotic for the modal part (measured 2.94 modal, 3.33 joints, 4.07 passive energy balance)

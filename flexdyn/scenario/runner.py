@@ -137,6 +137,9 @@ def simulate_system(system: Any, x0: np.ndarray, settings: IntegratorSettings,
     result.metrics["realtime_factor"] = (simulated / traj.wall_time_s
                                          if traj.wall_time_s > 0 else None)
     result.metrics["simulated_time_s"] = simulated
+    for k in ("rhs_calls", "rhs_calls_per_step", "jacobian_evals", "newton_iterations_mean"):
+        if k in traj.stats:
+            result.metrics[k] = traj.stats[k]
     if err is not None:
         err.result = result
         raise err

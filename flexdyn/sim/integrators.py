@@ -1,9 +1,12 @@
 """Time integration of first-order systems x' = f(t, x).
 
 Fixed-step explicit Euler, Heun (explicit trapezoid, MATLAB/Simulink ``ode2``, used by S0), the
-classical fourth-order Runge-Kutta (RK4), and adaptive integration through
+classical fourth-order Runge-Kutta (RK4), the implicit trapezoidal rule (for stiff structural
+dynamics, see :class:`TrapezoidalStepper`), and adaptive integration through
 ``scipy.integrate.solve_ivp`` (DOP853 by default). References: Hairer, Norsett & Wanner, *Solving
-Ordinary Differential Equations I*, sec. II.1 (Euler, Heun, RK4) and II.5 (DOP853).
+Ordinary Differential Equations I*, sec. II.1 (Euler, Heun, RK4) and II.5 (DOP853); Hairer &
+Wanner, *Solving Ordinary Differential Equations II*, sec. IV.3 and IV.6 (A-stability of the
+trapezoidal rule) and IV.8 (simplified Newton iterations).
 
 A system handed to :func:`simulate` provides
 
@@ -14,6 +17,8 @@ A system handed to :func:`simulate` provides
   (adaptive), where sampled controllers latch their zero-order-hold command;
 - optionally ``project(t, x) -> x``, applied after every step or segment (constraint
   stabilisation by projection onto the constraint manifold);
+- optionally ``jacobian(t, x) -> (n, n)`` the Jacobian df/dx, used by ``"trapezoidal"`` instead
+  of forward differences of ``rhs``;
 - ``outputs(t, x) -> dict[str, ndarray]`` the channels recorded at output times, and ``units``, a
   dict channel -> unit string.
 
@@ -30,15 +35,18 @@ from typing import Any, Protocol
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.linalg import LinAlgError, inv, lu_factor, lu_solve
 
 from flexdyn.errors import (
     FlexdynError,
     NonPhysicalError,
     SimulationDivergedError,
+    UsageError,
     check_positive,
+    check_shape,
 )
 
-METHODS = ("euler", "heun", "rk4", "adaptive")
+METHODS = ("euler", "heun", "rk4", "trapezoidal", "adaptive")
 
 
 class System(Protocol):
@@ -57,6 +65,12 @@ class IntegratorSettings:
     ``output_dt`` is not given); duration: final time [s] from t = 0; output_dt: recording interval
     [s] (a multiple of dt for fixed steps; default dt); rtol, atol, solver: for ``adaptive``;
     max_state: divergence threshold on |x|_inf.
+
+    ``trapezoidal`` only: the simplified Newton iteration stops when the increment satisfies
+    max_i |dx_i| / (atol + newton_tol max(|x0_i|, |x_i|)) <= 1 (``newton_tol`` None: ``rtol``);
+    at most ``newton_max_iter`` iterations per attempt; the Jacobian is refreshed every
+    ``jacobian_every`` steps and after a step whose contraction factor exceeded
+    ``jacobian_theta``.
     """
 
     method: str = "rk4"
@@ -67,6 +81,10 @@ class IntegratorSettings:
     atol: float = 1e-12
     solver: str = "DOP853"
     max_state: float = 1e8
+    newton_tol: float | None = None
+    newton_max_iter: int = 8
+    jacobian_every: int = 20
+    jacobian_theta: float = 0.1
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -79,6 +97,17 @@ class IntegratorSettings:
             check_positive("output_dt", self.output_dt)
         check_positive("rtol", self.rtol)
         check_positive("atol", self.atol)
+        if self.newton_tol is not None:
+            check_positive("newton_tol", self.newton_tol)
+        for name in ("newton_max_iter", "jacobian_every"):
+            value = getattr(self, name)
+            if not isinstance(value, int | np.integer) or value < 1:
+                raise NonPhysicalError(f"{name}: expected an integer >= 1, got {value!r}",
+                                       name=name, expected="integer >= 1", got=value)
+        if not 0.0 < self.jacobian_theta < 1.0:
+            raise NonPhysicalError(f"jacobian_theta: expected a value in (0, 1), got "
+                                   f"{self.jacobian_theta!r}", name="jacobian_theta",
+                                   expected="(0, 1)", got=self.jacobian_theta)
 
     @property
     def record_every(self) -> int:
@@ -120,15 +149,234 @@ def _plus(x: np.ndarray, dx: np.ndarray) -> np.ndarray:
     return x + dx
 
 
+class _NewtonFailure(Exception):
+    """Internal: the trapezoidal step could not be solved (message says why)."""
+
+
+# the explicit inverse of W beats lu_solve per solve up to this size (measured, n = 32: a
+# matrix-vector product 1.1-1.8 us against 15 us for scipy's lu_solve; scipy.linalg.inv costs
+# 25 us against 8.5 us for lu_factor, once per refresh; lu_solve(lu, I) would cost 190 us):
+# larger systems keep the LU factors
+_INVERSE_MAX_N = 128
+# floor of the contraction-based error factor used for the first Newton increment (the
+# previous step's eta = theta / (1 - theta)); Hairer & Wanner II sec. IV.8 use eta_old^0.8
+_ETA_FLOOR = 1e-2
+_EPS = float(np.finfo(float).eps)
+
+
+class TrapezoidalStepper:
+    """Implicit trapezoidal rule with a simplified Newton iteration (fixed step).
+
+    Step (Hairer & Wanner II, sec. IV.3, IV.6, IV.8):
+
+        x1 = x0 + (h/2) (f(t0, x0) + f(t1, x1)),   t1 = t0 + h,
+
+    stability function R(z) = (1 + z/2) / (1 - z/2): |R(i y)| = 1, |R(z)| < 1 for Re z < 0
+    (A-stable, no numerical damping of undamped oscillators; the frequency of x'' = -w^2 x is
+    warped to (2/h) atan(w h / 2)); second order, symmetric; for linear systems it equals the
+    implicit midpoint rule and conserves their quadratic invariants exactly. R(-inf) = -1: very
+    stiff *damped* components are not damped out (they alternate in sign).
+
+    Nonlinear equations: g(x) = x - x0 - (h/2)(f0 + f(t1, x)) = 0 solved by simplified Newton,
+    W dx = -g(x), W = I - (h/2) J, J ~ df/dx evaluated at the start of a step (the system's
+    ``jacobian(t, x)`` or forward differences of ``rhs``, increment sqrt(eps max(1e-5, |x_j|)),
+    Hairer's RADAU5 choice). W^-1 (n <= 128) or its LU factors are kept across steps; J is
+    refreshed every ``jacobian_every`` steps, after a step whose contraction
+    theta = |dx_k| / |dx_{k-1}| exceeded ``jacobian_theta``, and when the iteration fails (no
+    convergence within ``newton_max_iter`` iterations, theta >= 1, non-finite values): the step
+    is then retried once with the fresh J; a second failure raises.
+
+    Predictor: x^(0) = x0 + h W^-1 f0 (the linearised trapezoidal step; exact for linear
+    autonomous systems when J is exact), no rhs call.
+
+    Derivative reuse: for systems without ``begin_step`` and ``project``, the accepted x1 is
+    the last iterate at which f was evaluated (accepted when its Newton correction passes the
+    stop test), so f(t1, x1) is the next step's f0: one rhs call per Newton iteration and none
+    else. When the system latches a command in ``begin_step`` (zero-order hold: the derivative
+    at t1 changes with the new command) or ``project`` moves x1, f0 is evaluated afresh (one
+    call per step) and the accepted value is x^(k) + dx_k with Hairer's stop test
+    eta_k |dx_k| <= 1, eta_k = theta_k / (1 - theta_k) (for k = 0 the previous step's eta,
+    at least 1e-2).
+
+    Counters (``stats()``): steps, rhs_calls (all, Jacobian columns included),
+    jacobian_evals, factorizations, newton_iterations (total and mean per step),
+    newton_retries.
+    """
+
+    def __init__(self, settings: IntegratorSettings, system: Any, reuse: bool) -> None:
+        self.settings = settings
+        self.reuse = reuse
+        self.jac = getattr(system, "jacobian", None)
+        self.rtol = settings.rtol if settings.newton_tol is None else settings.newton_tol
+        self.atol = settings.atol
+        self.J: np.ndarray | None = None
+        self.J_age = 0
+        self.stale = True
+        self.h_W: float | None = None
+        self.W_inv: np.ndarray | None = None
+        self.W_lu: tuple | None = None
+        self.eta = _ETA_FLOOR
+        self.cache: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.n_steps = 0
+        self.n_jac = 0
+        self.n_factor = 0
+        self.n_iter = 0
+        self.n_retry = 0
+
+    def stats(self, rhs_calls: int) -> dict[str, float]:
+        steps = max(self.n_steps, 1)
+        return {"steps": self.n_steps, "rhs_calls": rhs_calls,
+                "rhs_calls_per_step": rhs_calls / steps, "jacobian_evals": self.n_jac,
+                "factorizations": self.n_factor, "newton_iterations": self.n_iter,
+                "newton_iterations_mean": self.n_iter / steps, "newton_retries": self.n_retry}
+
+    # -- linear algebra ------------------------------------------------------------------------
+    def _jacobian(self, f: Callable, t: float, x: np.ndarray, f0: np.ndarray) -> None:
+        n = x.size
+        if self.jac is not None:
+            J = np.array(self.jac(t, x), dtype=float)
+            check_shape("jacobian(t, x)", J, (n, n))
+        else:
+            J = np.empty((n, n))
+            delta = np.sqrt(_EPS * np.maximum(1e-5, np.abs(x)))
+            xp = x.copy()
+            for j in range(n):
+                xp[j] = x[j] + delta[j]
+                dj = xp[j] - x[j]  # the increment actually represented
+                J[:, j] = (f(t, xp) - f0) / dj
+                xp[j] = x[j]
+        if not np.isfinite(J).all():
+            raise _NewtonFailure("non-finite Jacobian")
+        self.J = J
+        self.J_age = 0
+        self.stale = False
+        self.h_W = None
+        self.n_jac += 1
+
+    def _factor(self, h: float) -> None:
+        assert self.J is not None
+        n = self.J.shape[0]
+        W = np.eye(n) - (0.5 * h) * self.J
+        if n <= _INVERSE_MAX_N:
+            try:
+                W_inv = inv(W, check_finite=False)
+            except LinAlgError as exc:
+                raise _NewtonFailure("singular iteration matrix I - (h/2) J") from exc
+            if not np.isfinite(W_inv).all():
+                raise _NewtonFailure("singular iteration matrix I - (h/2) J")
+            self.W_inv, self.W_lu = W_inv, None
+        else:
+            lu = lu_factor(W, check_finite=False)
+            if not np.isfinite(lu[0]).all() or np.any(np.diag(lu[0]) == 0.0):
+                raise _NewtonFailure("singular iteration matrix I - (h/2) J")
+            self.W_lu, self.W_inv = lu, None
+        self.h_W = h
+        self.n_factor += 1
+
+    def _solve(self, r: np.ndarray) -> np.ndarray:
+        if self.W_inv is not None:
+            return self.W_inv @ r
+        return lu_solve(self.W_lu, r, check_finite=False)
+
+    # -- one step ------------------------------------------------------------------------------
+    def __call__(self, f: Callable, t: float, x: np.ndarray, h: float,
+                 retract: Callable | None = None) -> np.ndarray:
+        c = self.cache
+        # the loop's t0 + (k + 1) h and this step's t0 + h may differ in the last bits
+        if (c is not None and abs(c[0] - t) <= 8.0 * _EPS * max(abs(t), h)
+                and np.array_equal(c[1], x)):
+            f0 = c[2]
+        else:
+            f0 = f(t, x)
+            if not np.isfinite(f0).all():
+                raise _NewtonFailure("non-finite derivative f(t0, x0)")
+        self.cache = None
+        fresh = False
+        if self.J is None or self.stale or self.J_age >= self.settings.jacobian_every:
+            self._jacobian(f, t, x, f0)
+            fresh = True
+        if self.h_W != h:
+            self._factor(h)
+        why = self._newton(f, t, x, f0, h)
+        if isinstance(why, str):
+            if fresh:
+                raise _NewtonFailure(why)
+            self.n_retry += 1
+            self._jacobian(f, t, x, f0)
+            self._factor(h)
+            why2 = self._newton(f, t, x, f0, h)
+            if isinstance(why2, str):
+                raise _NewtonFailure(f"{why}; again with a fresh Jacobian: {why2}")
+            why = why2
+        self.J_age += 1
+        self.n_steps += 1
+        return why
+
+    def _newton(self, f: Callable, t0: float, x0: np.ndarray, f0: np.ndarray,
+                h: float) -> np.ndarray | str:
+        """The accepted x1, or a string saying why the iteration failed."""
+        half = 0.5 * h
+        t1 = t0 + h
+        base = x0 + half * f0
+        x = x0 + h * self._solve(f0)
+        abs_x0 = np.abs(x0)
+        eta = max(self.eta, _ETA_FLOOR)
+        prev = 0.0
+        theta_max = 0.0
+        max_iter = self.settings.newton_max_iter
+        for k in range(max_iter):
+            F = f(t1, x)
+            self.n_iter += 1
+            dx = self._solve(base + half * F - x)
+            scale = self.atol + self.rtol * np.maximum(abs_x0, np.abs(x))
+            nrm = float(np.max(np.abs(dx) / scale))
+            if not math.isfinite(nrm):
+                return f"non-finite Newton increment at iteration {k + 1}"
+            theta = 0.0
+            if k > 0:
+                theta = nrm / prev if prev > 0.0 else 0.0
+                theta_max = max(theta_max, theta)
+            if self.reuse:
+                if nrm <= 1.0:
+                    self.cache = (t1, x, F)
+                    break
+            else:
+                if k > 0:
+                    eta = theta / (1.0 - theta) if theta < 1.0 else math.inf
+                if eta * nrm <= 1.0 or nrm <= 1e-3:
+                    x = x + dx
+                    if k > 0:
+                        self.eta = eta
+                    break
+            if k > 0 and theta >= 1.0:
+                return (f"Newton iteration diverges at iteration {k + 1} (contraction "
+                        f"{theta:.3g})")
+            x = x + dx
+            prev = nrm
+        else:
+            return (f"no Newton convergence in {max_iter} iterations (last scaled increment "
+                    f"{nrm:.3g}, contraction {theta:.3g})")
+        if theta_max > self.settings.jacobian_theta:
+            self.stale = True
+        return x
+
+
 @dataclass
 class Trajectory:
-    """Recorded samples: times (N,), states (N, nx) and output channels (N, ...)."""
+    """Recorded samples: times (N,), states (N, nx) and output channels (N, ...).
+
+    ``n_rhs``: rhs calls; ``stats``: integrator counters (every method: ``steps``,
+    ``rhs_calls``, ``rhs_calls_per_step``; ``trapezoidal`` adds ``jacobian_evals``,
+    ``factorizations``, ``newton_iterations``, ``newton_iterations_mean``, ``newton_retries``),
+    set also when the run stops early.
+    """
 
     t: list[float] = field(default_factory=list)
     x: list[np.ndarray] = field(default_factory=list)
     channels: dict[str, list[np.ndarray]] = field(default_factory=dict)
     n_rhs: int = 0
     wall_time_s: float = 0.0
+    stats: dict[str, float] = field(default_factory=dict)
 
     def record(self, t: float, x: np.ndarray, out: dict[str, Any]) -> None:
         self.t.append(t)
@@ -147,8 +395,15 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
 
     Returns the recorded :class:`Trajectory`. On divergence (non-finite state, or |x|_inf above
     ``settings.max_state``) raises :class:`SimulationDivergedError` whose ``trajectory`` field holds
-    everything recorded up to the last good sample, and ``t`` the time of failure.
+    everything recorded up to the last good sample, and ``t`` the time of failure (for
+    ``trapezoidal`` also when the Newton iteration fails twice in a step). ``trapezoidal``
+    does not support systems with ``retract`` (manifold states): :class:`UsageError`.
     """
+    if settings.method == "trapezoidal" and hasattr(system, "retract"):
+        raise UsageError(f"integrator 'trapezoidal': systems with retract (states on a "
+                         f"manifold, here {type(system).__name__}) are not supported; expected "
+                         f"a vector-space state, use rk4 or adaptive", name="method",
+                         expected="system without retract", got=type(system).__name__)
     retract = getattr(system, "retract", _plus)
     begin = getattr(system, "begin_step", None)
     project = getattr(system, "project", None)
@@ -162,6 +417,10 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
         calls[0] += 1
         return system.rhs(tt, xx)
 
+    trap = None
+    if settings.method == "trapezoidal":
+        trap = TrapezoidalStepper(settings, system, reuse=begin is None and project is None)
+    steps = [0]
     bar = _progress_bar(settings.duration, progress)
     start = time.perf_counter()
     try:
@@ -188,14 +447,18 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
                 if bar is not None:
                     bar.update(t_next - bar.n)
         else:
-            step = STEPPERS[settings.method]
+            step = trap if trap is not None else STEPPERS[settings.method]
             h = settings.dt
             every = settings.record_every
             for k in range(settings.n_steps):
                 hk = min(h, t_end - t)
                 if begin is not None and k > 0:
                     begin(t, x)
-                x = step(f, t, x, hk, retract)
+                try:
+                    x = step(f, t, x, hk, retract)
+                except _NewtonFailure as exc:
+                    _diverged(traj, t + hk, x, f"trapezoidal step from t = {t:.6g} s: {exc}")
+                steps[0] += 1
                 t = t0 + (k + 1) * h if k + 1 < settings.n_steps else t_end
                 if project is not None:
                     x = project(t, x)
@@ -218,6 +481,12 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
     finally:
         traj.wall_time_s = time.perf_counter() - start
         traj.n_rhs = calls[0]
+        if trap is not None:
+            traj.stats = trap.stats(calls[0])
+        else:
+            n_steps = steps[0] if settings.method != "adaptive" else len(traj.t) - 1
+            traj.stats = {"steps": n_steps, "rhs_calls": calls[0],
+                          "rhs_calls_per_step": calls[0] / max(n_steps, 1)}
         if bar is not None:
             bar.close()
     return traj
