@@ -2,7 +2,9 @@
 
 Median wall time per call [us] of mass_matrix, bias, forward_dynamics and point_jacobian (a
 registered point at the tip) for n = 1, 2, 4, 8, 12, 16, 20 modes, planar (clamped-free v
-modes) and spatial (v and w bending modes, plus n // 4 torsion modes). Writes
+modes) and spatial (v and w bending modes, plus n // 4 torsion modes); the planar body for both
+backends ("numpy" reference, "numba" compiled kernels; ``backend`` in each row) plus
+planar_terms (M, bias and the tip point's terms, the assembly's call). Writes
 bench/results/floating.json with the machine information.
 
 Usage: python bench/bench_floating.py [--quick]
@@ -41,12 +43,13 @@ def _median_us(fn, number: int, repeat: int) -> float:
     return statistics.median(times) * 1e6
 
 
-def _planar(n: int) -> fl.FloatingBeam:
+def _planar(n: int, backend: str) -> fl.FloatingBeam:
     basis = AnalyticBasis(PROPS, "clamped-free", n, tip_mass=0.1, tip_inertia=1e-4)
-    return fl.FloatingBeam(basis, tip_mass=0.1, tip_inertia=1e-4, points={"tip": PROPS.length})
+    return fl.FloatingBeam(basis, tip_mass=0.1, tip_inertia=1e-4, points={"tip": PROPS.length},
+                           backend=backend)
 
 
-def _spatial(n: int) -> fl.FloatingBeam3D:
+def _spatial(n: int, backend: str) -> fl.FloatingBeam3D:
     nt = n // 4
     nv = (n - nt + 1) // 2
     nw = n - nt - nv
@@ -63,24 +66,28 @@ def bench(quick: bool) -> dict:
     number, repeat = (200, 5) if quick else (2000, 7)
     rng = np.random.default_rng(1)
     rows = []
-    for kind, make in (("planar", _planar), ("spatial", _spatial)):
+    cases = (("planar", _planar, "numpy"), ("planar", _planar, "numba"),
+             ("spatial", _spatial, "numpy"))
+    for kind, make, backend in cases:
         for n in MODES:
-            body = make(n)
+            body = make(n, backend)
             data = body.create_data()
             dq = np.r_[rng.normal(size=body.nv - n) * 0.3, rng.normal(size=n) * 1e-3]
             q = body.integrate(body.neutral(), dq)
             v = rng.normal(size=body.nv) * 0.1
             Q = rng.normal(size=body.nv)
-            row = {"kind": kind, "n": n, "nv": body.nv, "mass_points": int(body.m.size)}
-            for name, fn in (
-                ("mass_matrix", partial(fl.mass_matrix, body, data, q)),
-                ("bias", partial(fl.bias, body, data, q, v)),
-                ("forward_dynamics", partial(fl.forward_dynamics, body, data, q, v, Q)),
-                ("point_jacobian", partial(fl.point_jacobian, body, data, q, "tip")),
-            ):
+            row = {"kind": kind, "backend": backend, "n": n, "nv": body.nv,
+                   "mass_points": int(body.m.size)}
+            fns = [("mass_matrix", partial(fl.mass_matrix, body, data, q)),
+                   ("bias", partial(fl.bias, body, data, q, v)),
+                   ("forward_dynamics", partial(fl.forward_dynamics, body, data, q, v, Q)),
+                   ("point_jacobian", partial(fl.point_jacobian, body, data, q, "tip"))]
+            if kind == "planar":
+                fns.append(("planar_terms", partial(body.planar_terms, data, q, v, ("tip",))))
+            for name, fn in fns:
                 row[f"{name}_us"] = round(_median_us(fn, number, repeat), 2)
             rows.append(row)
-            print(f"{kind:8s} n={n:2d} nv={body.nv:2d} "
+            print(f"{kind:8s} {backend:5s} n={n:2d} nv={body.nv:2d} "
                   + " ".join(f"{k[:-3]}={row[k]:7.1f}us" for k in row if k.endswith("_us")))
     return {
         "benchmark": "floating-frame bodies, median us per call",

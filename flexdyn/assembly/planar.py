@@ -15,6 +15,15 @@ force [N] then moment [N m]) and of body 2 on body 1 is +lam. Attachments list t
 holder) first, so ``boundary_wrench`` = -lam is "the wrench of the arm on the beam" (issue 4's
 sign convention).
 
+Backends: ``Assembly(..., backend="numba")`` (the default, :data:`DEFAULT_BACKEND`) evaluates
+with preallocated stacked arrays, the compiled floating-beam kernel
+(:meth:`flexdyn.beam.floating.FloatingBeam.fill_terms`), in-place Pinocchio terms for arms
+(``flexdyn.rigid.arm._planar_fill``) and one compiled constraint + KKT kernel
+(:mod:`flexdyn.beam._floating_kernels`); bodies with their own ``terms`` (subclasses that
+override it, rigid bodies, motors, ground) go through ``terms`` as before. ``backend="numpy"``
+is the REFERENCE implementation (per-body ``terms`` and numpy glue); the two agree to round-off
+(tests/test_kernels.py).
+
 Drift: the acceleration-level constraint is exact, so the residual stays at integrator error;
 ``project`` then removes it after every step (Gauss-Newton on phi(q) = 0, least-norm in the mass
 metric, and the velocity projected onto A v = 0), keeping residuals at round-off. Baumgarte gains
@@ -29,11 +38,26 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flexdyn.beam import _floating_kernels as _kk
+from flexdyn.beam.floating import FloatingBeam
 from flexdyn.errors import NonPhysicalError, ShapeError, UnknownFrameError, check_positive
 from flexdyn.rigid import arm as A
 from flexdyn.rigid.arm import ArmModel
 
 _E = np.array([[0.0, -1.0], [1.0, 0.0]])
+
+BACKENDS = ("numpy", "numba")
+DEFAULT_BACKEND = "numba"  # Assembly(..., backend=...): "numpy" is the reference path
+_F64 = np.dtype(np.float64)
+_ARM, _GENERIC = 1, 2
+
+
+def _kvec(x: object) -> np.ndarray:
+    """x as a C-contiguous writable float64 array (no copy when it already is one)."""
+    if not (x.__class__ is np.ndarray and x.dtype is _F64 and x.flags.c_contiguous
+            and x.flags.writeable):
+        x = np.array(x, dtype=np.float64, order="C")
+    return x
 
 
 def wrap(a: float) -> float:
@@ -226,6 +250,13 @@ class FlexBody(Body):
     def terms(self, q, v, points):
         return self.body.planar_terms(self.data, q, v, points)
 
+    def constant_terms(self) -> tuple[np.ndarray | None, np.ndarray | None] | None:
+        """Constant (M (nv, nv), bias (nv,)) a subclass adds to the beam's terms (e.g. a rigid
+        hub); None here. A subclass whose ``terms`` only adds constants can return them here to
+        stay on the compiled assembly path (``Assembly(..., backend="numba")``): the assembly
+        then computes its terms as the beam's plus these, without calling ``terms``."""
+        return None
+
     def dissipation_power(self, q, v):
         if self.body.D is None:
             return 0.0
@@ -256,7 +287,13 @@ class Assembly:
     """Immutable description: bodies (ordered) and attachments. Coordinates are the bodies'
     coordinates stacked in order; ``slices[name]`` gives each body's range."""
 
-    def __init__(self, bodies: Sequence[Body], attachments: Sequence[Attachment]) -> None:
+    def __init__(self, bodies: Sequence[Body], attachments: Sequence[Attachment],
+                 backend: str | None = None) -> None:
+        backend = DEFAULT_BACKEND if backend is None else backend
+        if backend not in BACKENDS:
+            raise NonPhysicalError(f"backend: expected one of {BACKENDS}, got {backend!r}",
+                                   name="backend", expected=BACKENDS, got=backend)
+        self.backend = backend
         self.bodies = list(bodies)
         self.by_name = {b.name: b for b in self.bodies}
         if len(self.by_name) != len(self.bodies):
@@ -303,9 +340,100 @@ class Assembly:
         self._phi = np.zeros(c)
         self._A = np.zeros((c, n))
         self._ad = np.zeros(c)
+        self._init_plan()
+
+    def _init_plan(self) -> None:
+        """Compiled-path plan: stacked point buffers (pose (Np, 3), J (Np, 3, nv) in the
+        stacked columns, Jdot v (Np, 3)), the attachments as (point 1, point 2, rows) rows,
+        and per body how it fills its terms (compiled beam, in-place arm, or its ``terms``)."""
+        starts = np.cumsum([0] + [len(p) for p in self._points])
+        npts = int(starts[-1])
+        self._pose = np.zeros((npts, 3))
+        self._PJ = np.zeros((npts, 3, self.nv))
+        self._pbias = np.zeros((npts, 3))
+        self._att = np.array([[starts[i1] + k1, starts[i2] + k2, att.rows]
+                              for att, (i1, k1, i2, k2) in zip(self.attachments, self._sides,
+                                                              strict=True)],
+                             dtype=np.int64).reshape(-1, 3)
+        self._att_off = np.array([float(att.angle_offset) for att in self.attachments])
+        self._plan: list[tuple] = []
+        self._dissipators: list[tuple[Body, slice]] = []
+        kcs, pts_, ftab = [], [], []
+        nkc = npt = 0
+        Dq = np.zeros((self.nv, self.nv))
+        for b, sl, pts, kp in zip(self.bodies, self._slices, self._points, starts[:-1],
+                                  strict=True):
+            kp = int(kp)
+            cls = type(b)
+            flex = (isinstance(b, FlexBody) and isinstance(b.body, FloatingBeam)
+                    and b.body.backend == "numba"
+                    and (cls.terms is FlexBody.terms
+                         or cls.constant_terms is not FlexBody.constant_terms))
+            if flex:
+                extra = b.constant_terms() if cls.constant_terms is not FlexBody.constant_terms \
+                    else None
+                kc = (b.body.kernel_constants(*extra) if extra is not None
+                      else b.body.kernel_constants())
+                pt = b.body.point_tables(tuple(pts))
+                ftab.append((nkc, npt, sl.start, kp))
+                kcs.append(kc)
+                pts_.append(pt)
+                nkc += kc.size
+                npt += pt.size
+            elif isinstance(b, ArmBody) and cls.terms is ArmBody.terms:
+                damp = b.damping if b._damped else None
+                self._plan.append((_ARM, A._planar_spec(b.arm, pts), b.data, sl, kp, damp))
+            else:
+                self._plan.append((_GENERIC, b, sl, kp, pts))
+            # dissipation: the arms' and beams' quadratic forms stacked into one matrix
+            if cls.dissipation_power is Body.dissipation_power:
+                pass
+            elif cls.dissipation_power is ArmBody.dissipation_power:
+                if b._damped:
+                    Dq[sl, sl] = np.diag(b.damping)
+            elif cls.dissipation_power is FlexBody.dissipation_power:
+                if b.body.D is not None:
+                    Dq[sl.start + 3:sl.stop, sl.start + 3:sl.stop] = b.body.D
+            else:
+                self._dissipators.append((b, sl))
+        self._kc = np.concatenate(kcs) if kcs else np.zeros(1)
+        self._kpt = np.concatenate(pts_) if pts_ else np.zeros(1)
+        self._ftab = np.array(ftab, dtype=np.int64).reshape(-1, 4)
+        self._tau0 = np.zeros(self.nv)
+        self._Dq = Dq if Dq.any() else None
 
     def split(self, x: np.ndarray, name: str) -> np.ndarray:
         return x[self.slices[name]]
+
+
+def _fill(asm: Assembly, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Compiled path, first part: the M blocks, biases and point terms of the bodies that are
+    not compiled floating beams, written into the assembly's stacked arrays; returns (q, v)
+    as float64 C arrays (the beams follow in :func:`_kk.assembly_step`)."""
+    q = _kvec(q)
+    v = _kvec(v)
+    n = asm.nv
+    if q.shape != (n,) or v.shape != (n,):
+        raise ShapeError(f"q, v: expected shapes ({n},), got {q.shape}, {v.shape}",
+                         name="q, v", expected=(n,), got=(q.shape, v.shape))
+    M, h, pose, PJ, pbias = asm._M, asm._h, asm._pose, asm._PJ, asm._pbias
+    for item in asm._plan:
+        if item[0] == _ARM:
+            _, spec, data, sl, kp, damp = item
+            vb = v[sl]
+            A._planar_fill(spec, data, q[sl], vb, sl.start, M, h, kp, pose, PJ, pbias)
+            if damp is not None:
+                h[sl] += damp * vb
+        else:
+            _, b, sl, kp, pts = item
+            Mb, hb, pk = b.terms(q[sl], v[sl], pts)
+            M[sl, sl] = Mb
+            h[sl] = hb
+            for k, (p, J, a) in enumerate(pk):
+                pose[kp + k] = p
+                PJ[kp + k, :, sl] = J
+                pbias[kp + k] = a
+    return q, v
 
 
 def evaluate(asm: Assembly, q: np.ndarray, v: np.ndarray
@@ -313,6 +441,18 @@ def evaluate(asm: Assembly, q: np.ndarray, v: np.ndarray
     """All terms at (q, v) with one fused call per body: M (nv, nv) block-diagonal, bias (nv,),
     phi (nc,), A (nc, nv), Adot v (nc,). The arrays are the assembly's work arrays,
     overwritten by the next call (copy to keep)."""
+    if asm.backend == "numpy":
+        return _evaluate_reference(asm, q, v)
+    q, v = _fill(asm, q, v)
+    _kk.assembly_step(q, v, asm._kc, asm._kpt, asm._ftab, asm._M, asm._h, asm._pose, asm._PJ,
+                      asm._pbias, asm._att, asm._att_off, asm._phi, asm._A, asm._ad, asm._tau0,
+                      0.0, 0.0, asm._K, asm._rhs, False)
+    return asm._M, asm._h, asm._phi, asm._A, asm._ad
+
+
+def _evaluate_reference(asm: Assembly, q: np.ndarray, v: np.ndarray
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`evaluate` of the numpy reference path."""
     M, h, phi, Amat, ad = asm._M, asm._h, asm._phi, asm._A, asm._ad
     Amat[:] = 0.0
     results = []
@@ -361,9 +501,18 @@ def constrained_dynamics(asm: Assembly, q: np.ndarray, v: np.ndarray, tau: np.nd
         [M  -A^T] [a  ]   [tau - h                          ]
         [A   0  ] [lam] = [-Adot v - 2 zeta w A v - w^2 phi ]   (w, zeta) = baumgarte.
     """
-    M, h, phi, Amat, ad = evaluate(asm, q, v)
     w, z = baumgarte
     n = asm.nv
+    if asm.backend != "numpy":
+        q, v = _fill(asm, q, v)
+        tau = _kvec(tau)
+        if tau.shape != (n,):
+            tau = np.array(np.broadcast_to(tau, (n,)))
+        sol = _kk.assembly_step(q, v, asm._kc, asm._kpt, asm._ftab, asm._M, asm._h, asm._pose,
+                                asm._PJ, asm._pbias, asm._att, asm._att_off, asm._phi, asm._A,
+                                asm._ad, tau, float(w), float(z), asm._K, asm._rhs, True)
+        return sol[:n], sol[n:]
+    M, h, phi, Amat, ad = evaluate(asm, q, v)
     K, rhs = asm._K, asm._rhs
     K[:n, :n] = M
     K[:n, n:] = -Amat.T
@@ -387,11 +536,14 @@ def project(asm: Assembly, q: np.ndarray, v: np.ndarray, tol: float = 1e-13,
             and np.max(np.abs(Amat @ v), initial=0.0) < tol * scale):
         return q, v
     q = q.copy()
+    compiled = asm.backend != "numpy"
     for _ in range(max_iter):
         if np.max(np.abs(phi), initial=0.0) < tol:
             break
-        q -= np.linalg.lstsq(Amat, phi, rcond=None)[0]
+        q -= _kk.least_norm(Amat, phi) if compiled else np.linalg.lstsq(Amat, phi, rcond=None)[0]
         M, _, phi, Amat, _ = evaluate(asm, q, v)
+    if compiled:
+        return q, _kk.velocity_projection(M, Amat, _kvec(v))
     MiAt = np.linalg.solve(M, Amat.T)
     v = v - MiAt @ np.linalg.lstsq(Amat @ MiAt, Amat @ v, rcond=None)[0]
     return q, v
@@ -399,6 +551,11 @@ def project(asm: Assembly, q: np.ndarray, v: np.ndarray, tol: float = 1e-13,
 
 def dissipation_power(asm: Assembly, q: np.ndarray, v: np.ndarray) -> float:
     """Sum of the bodies' dissipation powers [W] (the integrand of W_diss)."""
+    if asm.backend != "numpy":  # arms and beams: v^T D v with their D stacked
+        p = 0.0 if asm._Dq is None else float(v @ (asm._Dq @ v))
+        for b, sl in asm._dissipators:
+            p += b.dissipation_power(q[sl], v[sl])
+        return p
     return sum(b.dissipation_power(q[asm.slices[b.name]], v[asm.slices[b.name]])
                for b in asm.bodies)
 
@@ -464,7 +621,10 @@ class AssemblySystem:
         q, v = self.split(x)
         tau = self._tau(t, q, v)
         a, _ = constrained_dynamics(self.asm, q, v, tau, self.baumgarte)
-        return np.concatenate([v, a, [tau @ v, dissipation_power(self.asm, q, v)]])
+        out = np.concatenate((v, a, (0.0, 0.0)))
+        out[-2] = tau @ v
+        out[-1] = dissipation_power(self.asm, q, v)
+        return out
 
     def project(self, t: float, x: np.ndarray) -> np.ndarray:
         if not self.projection:

@@ -71,6 +71,14 @@ Spatial :class:`FloatingBeam3D`: q = (p (3, world), quaternion (x, y, z, w: Pino
 order), eta), v = (pdot (3, world), omega (3, in F's local axes), etadot); nq = 7 + n, nv = 6 + n;
 ``integrate``, ``difference``, ``neutral``; gravity default (0, 0, -9.81) m/s^2.
 
+Backends (planar body): ``FloatingBeam(..., backend="numba")`` (the default,
+:data:`DEFAULT_BACKEND`) computes ``mass_matrix``, ``bias``, ``forward_dynamics`` and
+``planar_terms`` with the compiled kernel :func:`flexdyn.beam._floating_kernels.beam_terms` (the
+equations above, accumulated block by block over the mass points; constants packed once at
+construction); ``backend="numpy"`` is the REFERENCE implementation (vectorised numpy, the
+methods ``_kin``, ``_M``, ``_b``). They agree to round-off (tests/test_kernels.py). The point
+functions, energies and momentum always use the numpy code; the spatial body has no kernel.
+
 Point functions take the station ``s`` as a float [m] or as the name of a point registered with
 ``points=`` / ``add_point`` (precomputed shapes: no shape evaluation on the hot path). Arrays
 returned by :func:`mass_matrix` and :func:`bias` are owned by ``data`` and overwritten by the next
@@ -88,6 +96,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from flexdyn.beam import _floating_kernels as _fk
 from flexdyn.beam.basis import ModalBasis, gauss_points
 from flexdyn.errors import (
     NonPhysicalError,
@@ -104,8 +113,11 @@ __all__ = [
     "FloatingBeam", "FloatingBeam3D", "FloatingBeamData", "FloatingBeam3DData",
     "mass_matrix", "bias", "forward_dynamics", "kinetic_energy", "potential_energy",
     "dissipation_power", "momentum", "point_pose", "point_jacobian", "point_bias", "point_force",
-    "foreshortening_matrices",
+    "foreshortening_matrices", "BACKENDS", "DEFAULT_BACKEND",
 ]
+
+BACKENDS = ("numpy", "numba")
+DEFAULT_BACKEND = "numba"  # FloatingBeam(..., backend=...): "numpy" is the reference path
 
 _S_TOL = 1e-12  # relative slack on s outside [0, L] accepted as round-off
 _CACHE_MAX = 64  # stations evaluated on the fly and kept (float s)
@@ -203,6 +215,15 @@ def _as_vector(name: str, value: ArrayLike, size: int) -> Array:
         raise NonPhysicalError(f"{name}: expected finite values, got {arr}", name=name,
                                expected="finite", got=arr)
     return arr
+
+
+def _kvec(x: Array) -> Array:
+    """x as a C-contiguous, writable float64 array (no copy when it already is one): the one
+    array type the compiled kernels are specialised for."""
+    if not (x.__class__ is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous
+            and x.flags.writeable):
+        x = np.array(x, dtype=np.float64, order="C")
+    return x
 
 
 def _solve(M: Array, rhs: Array) -> Array:
@@ -367,6 +388,11 @@ class FloatingBeamData:
         self.Jf = self.J.reshape(2 * P, nv)
         self.mJ = np.zeros((2 * P, nv))
         self.c = np.zeros((2, P))
+        # compiled-kernel work: point terms with no points (mass_matrix / bias)
+        self.pose0 = np.zeros((0, 3))
+        self.PJ0 = np.zeros((0, 3, nv))
+        self.pbias0 = np.zeros((0, 3))
+        self.v0 = np.zeros(nv)
 
 
 class FloatingBeam(_FloatingBase):
@@ -398,9 +424,19 @@ class FloatingBeam(_FloatingBase):
     _components = ("v",)
     _dim = 2
 
-    def __init__(self, basis: ModalBasis, *, foreshortening: bool = True, **kwargs: Any) -> None:
+    def __init__(self, basis: ModalBasis, *, foreshortening: bool = True,
+                 backend: str | None = None, **kwargs: Any) -> None:
+        backend = DEFAULT_BACKEND if backend is None else backend
+        if backend not in BACKENDS:
+            raise NonPhysicalError(f"backend: expected one of {BACKENDS}, got {backend!r}",
+                                   name="backend", expected=BACKENDS, got=backend)
+        self.backend = backend
         self.foreshortening = bool(foreshortening)
         super().__init__(basis, **kwargs)
+        # constants of the compiled kernels, packed once (one flat float64 array)
+        self._kc = self.kernel_constants()
+        self._kpt0 = _fk.pack_points(np.zeros((0, self.n, self.n)), np.zeros(0),
+                                     np.zeros((0, self.n)), np.zeros((0, self.n)))
 
     def _init_inertia(self, tip_inertia: Any) -> None:
         self.tip_inertia = check_nonnegative("tip_inertia", tip_inertia)
@@ -477,9 +513,70 @@ class FloatingBeam(_FloatingBase):
                 b[3:] += self.D @ etad
         return b
 
+    # -- compiled path (backend "numba"; the numpy methods above are the reference) ----------
+    def kernel_constants(self, Madd: Array | None = None, badd: Array | None = None) -> Array:
+        """The body's constants packed for the compiled kernels
+        (:func:`flexdyn.beam._floating_kernels.pack_body`); ``Madd`` (nv, nv) and ``badd``
+        (nv,) are constant terms added to M and bias (e.g. a rigid hub on the frame)."""
+        mp = self._mass_points
+        return _fk.pack_body(mp.S, mp.a, self.m, mp.phi_v, self._C_const, self.K, self.D,
+                             self.gravity, Madd, badd)
+
+    def point_tables(self, points: tuple[str | float, ...]) -> Array:
+        """Kernel table of the points (stations or registered names), cached per tuple
+        (:func:`flexdyn.beam._floating_kernels.pack_points`)."""
+        key = tuple(points)
+        tab = self._point_tables.get(key)
+        if tab is None:
+            sts = [self.station(p) for p in key]
+            P, n = len(sts), self.n
+            a = np.array([st.a[0] for st in sts])
+            S = np.array([st.S[0] for st in sts]).reshape(P, n, n)
+            phi = np.array([st.phi_v[0] for st in sts]).reshape(P, n)
+            dphi = np.array([st.dphi_v[0] for st in sts]).reshape(P, n)
+            tab = (a, S, phi, dphi, _fk.pack_points(S, a, phi, dphi))
+            self._point_tables[key] = tab
+        return tab[4]
+
+    def fill_terms(self, q: Array, v: Array, off: int, M: Array, b: Array, kp: int,
+                   pose: Array, PJ: Array, pbias: Array, table: Array) -> None:
+        """Compiled planar terms written in place (:func:`_floating_kernels.beam_terms`, the
+        equations of :meth:`planar_terms`): the body's coordinates are q[off:off + nv],
+        v[off:off + nv] (float64, C-contiguous, writable, not validated: hot path);
+        M[off:, off:] block, b[off:] and for point k of ``table`` (:meth:`point_tables`)
+        pose[kp + k] (3,), PJ[kp + k, :, off:off + nv], pbias[kp + k] (3,)."""
+        _fk.beam_terms(q, v, self._kc, table, off, kp, M, b, pose, PJ, pbias)
+
+    def _kernel(self, data: FloatingBeamData, q: Array, v: Array) -> None:
+        _fk.beam_terms(_kvec(q), _kvec(v), self._kc, self._kpt0, 0, 0, data.M, data.b,
+                       data.pose0, data.PJ0, data.pbias0)
+
+    def bias(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike) -> Array:
+        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q."""
+        if self.backend == "numpy":
+            return super().bias(data, q, v)
+        q = _as_vector("q", q, self.nq)
+        v = _as_vector("v", v, self.nv)
+        self._kernel(data, q, v)
+        return data.b
+
+    def forward_dynamics(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike,
+                         Q: ArrayLike) -> Array:
+        """a = M^-1 (Q - bias), (nv,)."""
+        if self.backend == "numpy":
+            return super().forward_dynamics(data, q, v, Q)
+        q = _as_vector("q", q, self.nq)
+        v = _as_vector("v", v, self.nv)
+        Q = _as_vector("Q", Q, self.nv)
+        self._kernel(data, q, v)
+        return _solve(data.M, Q - data.b)
+
     def mass_matrix(self, data: FloatingBeamData, q: ArrayLike) -> Array:
         q = _as_vector("q", q, self.nq)
-        return self._M(data, self._kin(data, q))
+        if self.backend == "numpy":
+            return self._M(data, self._kin(data, q))
+        self._kernel(data, q, data.v0)
+        return data.M
 
     def _mass_at(self, data: FloatingBeamData, q: Array, kin: Any) -> Array:
         return self._M(data, kin)
@@ -568,18 +665,23 @@ class FloatingBeam(_FloatingBase):
         """M (a copy), bias (a copy) and, per point, (point_pose, point_jacobian, point_bias),
         sharing one evaluation of the kinematics and vectorised over the points: the
         assembly's hot path. Same values as the separate methods (tested); q, v of shapes
-        (nq,), (nv,) are not re-validated here."""
+        (nq,), (nv,) are not re-validated here. Backend "numba": one compiled pass
+        (:meth:`fill_terms`); "numpy": the reference below."""
+        if self.backend != "numpy":
+            tables = self.point_tables(points)
+            P = len(self._point_tables[tuple(points)][0])
+            pose = np.empty((P, 3))
+            J = np.empty((P, 3, self.nv))
+            bias = np.empty((P, 3))
+            self.fill_terms(_kvec(q), _kvec(v), 0, data.M, data.b, 0, pose, J, bias, tables)
+            return (data.M.copy(), data.b.copy(),
+                    [(pose[k], J[k], bias[k]) for k in range(P)])
         kin = self._kin(data, q)
         M = self._M(data, kin).copy()
         b = self._b(data, q, v, kin).copy()
         key = tuple(points)
-        tab = self._point_tables.get(key)
-        if tab is None:
-            sts = [self.station(p) for p in key]
-            tab = (np.array([st.a[0] for st in sts]), np.array([st.S[0] for st in sts]),
-                   np.array([st.phi_v[0] for st in sts]), np.array([st.dphi_v[0] for st in sts]))
-            self._point_tables[key] = tab
-        a, S, phi, dphi = tab
+        self.point_tables(key)
+        a, S, phi, dphi = self._point_tables[key][:4]
         eta, etad, thd = q[3:], v[3:], v[2]
         c, s_ = kin[3], kin[4]
         P = a.size

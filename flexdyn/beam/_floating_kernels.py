@@ -1,0 +1,373 @@
+"""Compiled (numba) kernels of the planar floating-frame beam (:class:`flexdyn.beam.floating.
+FloatingBeam`): mass matrix, bias and attached-point terms in one pass over the mass points;
+and of the planar assembly that contains such beams (:mod:`flexdyn.assembly.planar`: attachment
+residuals and Jacobians, the KKT solve, the projection's least-squares steps; second half).
+
+The equations are those of :mod:`flexdyn.beam.floating` (module docstring, "Kinematics" and
+"Dynamics"; Kane, Ryan & Banerjee 1987): with r_g = (a_g - eta^T S_g eta / 2, phi_g eta) in F,
+the F-axes point Jacobian rows J_x = (1, 0, -r_y, -(S_g eta)^T), J_y = (0, 1, r_x, phi_g), and
+
+    M = T (sum_g m_g J_g^T J_g + C_tip) T^T,   T = diag(R(theta), I),
+    b = T sum_g m_g J_g^T (Jdot_g v - R^T g) + K eta + D etadot,
+
+where Jdot_g v = (-2 thd rdot_y - thd^2 r_x - etad^T S_g etad, 2 thd rdot_x - thd^2 r_y) is the
+classical acceleration bias of the point in F axes. The kernels accumulate the block sums of
+J^T m J directly (translational, angle and modal blocks) instead of forming J. Points use the
+same formulas (``FloatingBeam.point_pose`` / ``point_jacobian`` / ``point_bias``).
+
+The numpy implementation in :mod:`flexdyn.beam.floating` is the REFERENCE; these kernels are
+tested against it to 1e-12 relative (tests/test_kernels.py). Everything here is plain float64
+arrays and ints; outputs are written into preallocated arrays at row/column offsets so that an
+assembly can have them write straight into its stacked arrays (one compiled signature serves
+the standalone body and the assembly).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+__all__ = ["pack_body", "pack_points", "beam_terms", "beams_terms", "constraint_terms",
+           "assembly_step", "least_norm", "velocity_projection"]
+
+
+def pack_body(S: np.ndarray, a: np.ndarray, m: np.ndarray, phi: np.ndarray, Mc: np.ndarray,
+              K: np.ndarray, D: np.ndarray | None, g: np.ndarray,
+              Madd: np.ndarray | None = None, badd: np.ndarray | None = None) -> np.ndarray:
+    """The constants of one body as one flat float64 array (one kernel argument):
+    [n, P, S (P, n, n), rows (a, m, phi_v) (P, 2 + n), Mc (nv, nv) constant part of the F-axes
+    mass matrix (the tip rotary term plus the configuration-independent sums sum m,
+    sum m phi_v, sum m phi_v phi_v^T; rotated to world axes with the rest), K, D (n, n),
+    gravity (2,), Madd (nv, nv), badd (nv,) (constant terms added after the rotation, e.g. a
+    hub), flag (1 if Madd/badd are used)]."""
+    P, n = phi.shape
+    nv = 3 + n
+    Mc = np.array(Mc, dtype=np.float64)
+    mphi = m @ phi
+    Mc[0, 0] += m.sum()
+    Mc[1, 1] += m.sum()
+    Mc[1, 3:] += mphi
+    Mc[3:, 1] += mphi
+    Mc[3:, 3:] += phi.T @ (m[:, None] * phi)
+    Mc = 0.5 * (Mc + Mc.T)  # exactly symmetric (M is written symmetric)
+    Dm = np.zeros((n, n)) if D is None else D
+    used = Madd is not None or badd is not None
+    Madd = np.zeros((nv, nv)) if Madd is None else Madd
+    badd = np.zeros(nv) if badd is None else badd
+    parts = [np.array([n, P], float), S.ravel(), np.column_stack((a, m, phi)).ravel(),
+             Mc.ravel(), K.ravel(), Dm.ravel(), np.asarray(g, float).ravel(), Madd.ravel(),
+             badd.ravel(), np.array([1.0 if used else 0.0])]
+    return np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
+
+
+def pack_points(S: np.ndarray, a: np.ndarray, phi: np.ndarray, dphi: np.ndarray) -> np.ndarray:
+    """Tables of Pp points as one flat array: [Pp, S (Pp, n, n), rows (a, phi_v, phi_v')]."""
+    Pp = a.size
+    return np.ascontiguousarray(np.concatenate(
+        (np.array([Pp], float), S.ravel(), np.column_stack((a, phi, dphi)).ravel())),
+        dtype=np.float64)
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
+    """Fill the planar beam's M and bias and the terms of its attached points.
+
+    q, v: the body's coordinates are q[off:off + nv], v[off:off + nv] (assembly stacking);
+    kc: the body's constants (:func:`pack_body`), pt: its points' tables (:func:`pack_points`).
+    Outputs (written, not accumulated): M[off:off + nv, off:off + nv], b[off:off + nv];
+    for point k: pose[kp + k] (x, y, angle), PJ[kp + k, :, off:off + nv] (3 rows x, y,
+    angle), pbias[kp + k] (Jdot v). Other entries of PJ are not touched.
+    """
+    n = int(kc[0])
+    P = int(kc[1])
+    nv = 3 + n
+    o = 2
+    S = kc[o:o + P * n * n].reshape((P, n, n))
+    o += P * n * n
+    tab = kc[o:o + P * (2 + n)].reshape((P, 2 + n))
+    o += P * (2 + n)
+    Mc = kc[o:o + nv * nv].reshape((nv, nv))
+    o += nv * nv
+    KD = kc[o:o + 2 * n * n].reshape((2, n, n))
+    o += 2 * n * n
+    g = kc[o:o + 2]
+    o += 2
+    Madd = kc[o:o + nv * nv].reshape((nv, nv))
+    o += nv * nv
+    badd = kc[o:o + nv]
+    has_add = kc[o + nv] != 0.0
+    Pp = int(pt[0])
+    Sp = pt[1:1 + Pp * n * n].reshape((Pp, n, n))
+    tabp = pt[1 + Pp * n * n:1 + Pp * n * n + Pp * (1 + 2 * n)].reshape((Pp, 1 + 2 * n))
+    th = q[off + 2]
+    thd = v[off + 2]
+    c = math.cos(th)
+    s = math.sin(th)
+    eta = q[off + 3:off + nv]
+    etad = v[off + 3:off + nv]
+    gx = c * g[0] + s * g[1]  # R^T g
+    gy = -s * g[0] + c * g[1]
+    Se = np.empty(n)
+    # F-axes accumulators
+    m02 = 0.0
+    m12 = 0.0
+    m22 = 0.0
+    b0 = 0.0
+    b1 = 0.0
+    b2 = 0.0
+    m0e = np.zeros(n)
+    m2e = np.zeros(n)
+    mee = np.zeros((n, n))
+    be = np.zeros(n)
+    thd2 = thd * thd
+    for p in range(P):
+        a = tab[p, 0]
+        m = tab[p, 1]
+        see = 0.0
+        sed = 0.0
+        sdd = 0.0
+        ry = 0.0
+        rdy = 0.0
+        for i in range(n):
+            acc = 0.0
+            accd = 0.0
+            for j in range(n):
+                acc += S[p, i, j] * eta[j]
+                accd += S[p, i, j] * etad[j]
+            Se[i] = acc
+            see += acc * eta[i]
+            sed += acc * etad[i]
+            sdd += accd * etad[i]
+            ry += tab[p, 2 + i] * eta[i]
+            rdy += tab[p, 2 + i] * etad[i]
+        rx = a - 0.5 * see
+        rdx = -sed
+        cax = -2.0 * thd * rdy - thd2 * rx - sdd - gx
+        cay = 2.0 * thd * rdx - thd2 * ry - gy
+        m02 -= m * ry
+        m12 += m * rx
+        m22 += m * (rx * rx + ry * ry)
+        b0 += m * cax
+        b1 += m * cay
+        b2 += m * (rx * cay - ry * cax)
+        for i in range(n):
+            ph = tab[p, 2 + i]
+            m0e[i] -= m * Se[i]
+            m2e[i] += m * (ry * Se[i] + rx * ph)
+            be[i] += m * (ph * cay - Se[i] * cax)
+            for j in range(i + 1):
+                mee[i, j] += m * Se[i] * Se[j]
+    # rotate the translational rows to world axes and write M (symmetric), b
+    o = off
+    M[o, o] = Mc[0, 0]
+    M[o + 1, o + 1] = Mc[1, 1]
+    M[o, o + 1] = Mc[0, 1]
+    M[o + 1, o] = Mc[1, 0]
+    x0 = m02 + Mc[0, 2]
+    y0 = m12 + Mc[1, 2]
+    M[o, o + 2] = c * x0 - s * y0
+    M[o + 1, o + 2] = s * x0 + c * y0
+    M[o + 2, o] = M[o, o + 2]
+    M[o + 2, o + 1] = M[o + 1, o + 2]
+    M[o + 2, o + 2] = m22 + Mc[2, 2]
+    for i in range(n):
+        x0 = m0e[i] + Mc[0, 3 + i]
+        y0 = Mc[1, 3 + i]
+        M[o, o + 3 + i] = c * x0 - s * y0
+        M[o + 1, o + 3 + i] = s * x0 + c * y0
+        M[o + 3 + i, o] = M[o, o + 3 + i]
+        M[o + 3 + i, o + 1] = M[o + 1, o + 3 + i]
+        M[o + 2, o + 3 + i] = m2e[i] + Mc[2, 3 + i]
+        M[o + 3 + i, o + 2] = m2e[i] + Mc[3 + i, 2]
+        for j in range(i + 1):
+            M[o + 3 + i, o + 3 + j] = mee[i, j] + Mc[3 + i, 3 + j]
+            M[o + 3 + j, o + 3 + i] = mee[i, j] + Mc[3 + j, 3 + i]
+    b[o] = c * b0 - s * b1
+    b[o + 1] = s * b0 + c * b1
+    b[o + 2] = b2
+    for i in range(n):
+        acc = be[i]
+        for j in range(n):
+            acc += KD[0, i, j] * eta[j] + KD[1, i, j] * etad[j]
+        b[o + 3 + i] = acc
+    if has_add:
+        for i in range(nv):
+            b[o + i] += badd[i]
+            for j in range(nv):
+                M[o + i, o + j] += Madd[i, j]
+    # attached points
+    for k in range(Sp.shape[0]):
+        a = tabp[k, 0]
+        see = 0.0
+        sed = 0.0
+        sdd = 0.0
+        ry = 0.0
+        rdy = 0.0
+        ang = 0.0
+        for i in range(n):
+            acc = 0.0
+            accd = 0.0
+            for j in range(n):
+                acc += Sp[k, i, j] * eta[j]
+                accd += Sp[k, i, j] * etad[j]
+            Se[i] = acc
+            see += acc * eta[i]
+            sed += acc * etad[i]
+            sdd += accd * etad[i]
+            ry += tabp[k, 1 + i] * eta[i]
+            rdy += tabp[k, 1 + i] * etad[i]
+            ang += tabp[k, 1 + n + i] * eta[i]
+        rx = a - 0.5 * see
+        rdx = -sed
+        r = kp + k
+        pose[r, 0] = q[o] + c * rx - s * ry
+        pose[r, 1] = q[o + 1] + s * rx + c * ry
+        pose[r, 2] = q[o + 2] + ang
+        PJ[r, 0, o] = 1.0
+        PJ[r, 0, o + 1] = 0.0
+        PJ[r, 0, o + 2] = -c * ry - s * rx
+        PJ[r, 1, o] = 0.0
+        PJ[r, 1, o + 1] = 1.0
+        PJ[r, 1, o + 2] = -s * ry + c * rx
+        PJ[r, 2, o] = 0.0
+        PJ[r, 2, o + 1] = 0.0
+        PJ[r, 2, o + 2] = 1.0
+        for i in range(n):
+            ph = tabp[k, 1 + i]
+            PJ[r, 0, o + 3 + i] = -c * Se[i] - s * ph
+            PJ[r, 1, o + 3 + i] = -s * Se[i] + c * ph
+            PJ[r, 2, o + 3 + i] = tabp[k, 1 + n + i]
+        bx = -2.0 * thd * rdy - thd2 * rx - sdd
+        by = 2.0 * thd * rdx - thd2 * ry
+        pbias[r, 0] = c * bx - s * by
+        pbias[r, 1] = s * bx + c * by
+        pbias[r, 2] = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def beam_terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
+    """One body: :func:`_terms` (the standalone ``FloatingBeam`` calls)."""
+    _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias)
+
+
+@numba.njit(cache=True, nogil=True)
+def beams_terms(q, v, kc, pt, tab, M, b, pose, PJ, pbias):
+    """Several bodies of an assembly in one call: body j's constants start at kc[tab[j, 0]],
+    its points' tables at pt[tab[j, 1]], its coordinates at tab[j, 2], its first point row at
+    tab[j, 3] (everything else as :func:`_terms`)."""
+    for j in range(tab.shape[0]):
+        _terms(q, v, kc[tab[j, 0]:], pt[tab[j, 1]:], tab[j, 2], tab[j, 3], M, b, pose, PJ,
+               pbias)
+
+# --------------------------------------------------------------------------------------------
+# planar assembly (flexdyn.assembly.planar, backend "numba"). In this module with the beam
+# kernel on purpose: numba's on-disk cache is keyed on the defining file only, so a kernel that
+# calls another file's kernel would keep stale machine code when only that other file changes.
+#
+# Equations (``planar`` module docstring; Featherstone 2008 ch. 8): for attachment j between
+# the stacked points i1 and i2 with ``rows`` r (3 weld, 2 pin)
+#
+#     phi_j = (pose_i1 - pose_i2)[:r] (angle row wrapped to (-pi, pi] after the offset),
+#     A_j = (J_i1 - J_i2)[:r],   (Adot v)_j = (Jdot v_i1 - Jdot v_i2)[:r],
+#
+# with the point Jacobians J already in the stacked columns, and the KKT system
+#
+#     [M  -A^T] [a  ]   [tau - h                          ]
+#     [A   0  ] [lam] = [-Adot v - 2 zeta w A v - w^2 phi ]
+#
+# solved by LAPACK dgesv (numba's np.linalg.solve, as numpy's). The numpy code of
+# flexdyn.assembly.planar (backend "numpy") is the reference.
+# --------------------------------------------------------------------------------------------
+
+_TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(cache=True, nogil=True)
+def _wrap(a):
+    """IEEE remainder of a by 2 pi (``math.remainder``; fmod is exact, the shift by 2 pi of a
+    value in (pi, 2 pi) is exact by Sterbenz's lemma). Ties (|a| = pi exactly) keep fmod's."""
+    r = np.fmod(a, _TWO_PI)
+    if r > 0.5 * _TWO_PI:
+        r -= _TWO_PI
+    elif r < -0.5 * _TWO_PI:
+        r += _TWO_PI
+    return r
+
+
+@numba.njit(cache=True, nogil=True)
+def constraint_terms(pose, PJ, pbias, att, offset, phi, A, ad):
+    """phi (nc,), A (nc, nv), Adot v (nc,) written from the stacked point terms pose (Np, 3),
+    PJ (Np, 3, nv), pbias (Np, 3); att (na, 3) int rows (point 1, point 2, rows), offset (na,)
+    the weld angle offsets [rad]."""
+    nv = A.shape[1]
+    r = 0
+    for j in range(att.shape[0]):
+        i1 = att[j, 0]
+        i2 = att[j, 1]
+        nr = att[j, 2]
+        for k in range(nr):
+            d = pose[i1, k] - pose[i2, k]
+            if k == 2:
+                d = _wrap(d - offset[j])
+            phi[r + k] = d
+            ad[r + k] = pbias[i1, k] - pbias[i2, k]
+            for c in range(nv):
+                A[r + k, c] = PJ[i1, k, c] - PJ[i2, k, c]
+        r += nr
+
+
+@numba.njit(cache=True, nogil=True)
+def _kkt(phi, A, ad, M, h, tau, v, w, z, K, rhs):
+    """The KKT matrix K (n + nc, n + nc) and right-hand side filled in place (K's lower-right
+    block must be zero) and solved; returns (a; lam)."""
+    n = M.shape[0]
+    nc = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            K[i, j] = M[i, j]
+        rhs[i] = tau[i] - h[i]
+    for r in range(nc):
+        acc = 0.0
+        for j in range(n):
+            K[r + n, j] = A[r, j]
+            K[j, r + n] = -A[r, j]
+            acc += A[r, j] * v[j]
+        rhs[n + r] = -ad[r]
+        if w != 0.0:
+            rhs[n + r] -= 2.0 * z * w * acc + w * w * phi[r]
+    return np.linalg.solve(K, rhs)
+
+
+@numba.njit(cache=True, nogil=True)
+def assembly_step(q, v, kc, pt, ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad, tau, w,
+                  z, K, rhs, solve):
+    """One compiled pass of the planar assembly after the other bodies filled their parts:
+    the floating beams (:func:`_terms`, as :func:`beams_terms`: body j's constants
+    at kc[ftab[j, 0]], point tables at pt[ftab[j, 1]], coordinates at ftab[j, 2], first point
+    row ftab[j, 3]), :func:`constraint_terms`, and when ``solve`` the KKT solve (returns
+    (a; lam); an empty array otherwise)."""
+    for j in range(ftab.shape[0]):
+        _terms(q, v, kc[ftab[j, 0]:], pt[ftab[j, 1]:], ftab[j, 2], ftab[j, 3], M, h, pose, PJ,
+               pbias)
+    constraint_terms(pose, PJ, pbias, att, offset, phi, A, ad)
+    if solve:
+        return _kkt(phi, A, ad, M, h, tau, v, w, z, K, rhs)
+    return np.empty(0)
+
+
+@numba.njit(cache=True, nogil=True)
+def least_norm(A, b):
+    """Least-squares / least-norm solution of A x = b (LAPACK ``dgelsd`` as numpy's
+    ``lstsq(A, b, rcond=None)``: singular values below eps max(A.shape) sigma_max dropped)."""
+    rcond = np.finfo(np.float64).eps * max(A.shape[0], A.shape[1])
+    return np.linalg.lstsq(A, b, rcond)[0]
+
+
+@numba.njit(cache=True, nogil=True)
+def velocity_projection(M, A, v):
+    """v - M^-1 A^T x with x the least-squares solution of (A M^-1 A^T) x = A v: the velocity
+    projected onto A v = 0, least-norm in the mass metric (``planar.project``)."""
+    MiAt = np.linalg.solve(M, np.ascontiguousarray(A.T))
+    return v - MiAt @ least_norm(A @ MiAt, A @ v)
