@@ -1,14 +1,15 @@
-"""Speed of the S0 study's coupled_composite case (4 beam modes) and of one composite control
-tick (CTC through the load distribution + VFC through J^T f_f).
+"""Speed of the S0 study's coupled_composite case and of one composite control tick.
 
     python bench/bench_s0.py [--quick] [--out PATH]
 
-Writes ``bench/results/s0.json``: the real-time factor of a short coupled_composite run (the law
-as shipped diverges on the coupled model after a few ms, see control/s0.py and the issue's open
-point, so the run is short and the factor is simulated / wall time of that run) at RK4 0.2 ms
-and at 0.125 ms (0.2 ms is beyond RK4's stability for the 2.88 kHz mode of the 4-mode model),
-and the median wall time of ``CompositeS0.__call__``. Issue 5 targets: >= 10x real time (not
-met by the Python assembly, ~0.2x), tick <= 20 us (must <= 50 us).
+Runs exactly the study's code path (:func:`flexdyn.scenario.s0_runner.simulate_coupled` with the
+shipped ``s0`` scenario's coupled integrator, step and 1 kHz zero-order-hold CTC, fast law at
+every stage), with 4 fixed-interface beam modes, for 10 s (``--quick``: 1 s), and writes
+``bench/results/s0.json``: simulated / wall time (the study's own ``realtime_factor`` metric of
+that run), the run's tracking and vibration metrics (so a fast but wrong run shows), and the
+median wall time of one composite tick (``CompositeS0.__call__``: chord CTC + boundary fast
+law, compiled kernel) over 3000 calls at varying states. Issue 5 targets: coupled_composite
+>= 50x real time (must >= 10x); tick <= 20 us (must <= 50 us).
 """
 
 from __future__ import annotations
@@ -37,38 +38,45 @@ def main(argv: list[str] | None = None) -> dict:
     from flexdyn.sim.integrators import IntegratorSettings
 
     sc = load_scenario("s0")
+    st = sc.data["s0_study"]
     sc.data["beams"][0]["modes"] = 4
     parts = s0r.build_s0(sc)
-    law = CompositeS0(parts["ctc"], parts["vfc"])
-    T = 0.004
-    runs = {}
-    for dt in (2e-4, 1.25e-4):
-        res = s0r.simulate_coupled(parts["asm"], parts["beam"], parts["fb"], parts["hold"].q,
-                                   law, IntegratorSettings("rk4", dt, T, 1e-3), 1000.0, True,
-                                   parts["hold"].tau, parts["model"], False)
-        runs[f"{dt:g}"] = {"simulated_s": res.metrics["simulated_time_s"],
-                           "wall_s": res.metrics["wall_time_s"],
-                           "realtime_factor": res.metrics["realtime_factor"],
-                           "status": res.status}
-    q = parts["hold"].q
-    nb = 2
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
+    T = 1.0 if args.quick else 10.0
+    settings = IntegratorSettings(st["coupled_integrator"], st["coupled_dt"], T,
+                                  st["output_dt"])
+    res = s0r.simulate_coupled(parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
+                               settings, st["control_rate_hz"], True, parts["hold"].tau,
+                               parts["model"], False)
+    keep = ("realtime_factor", "wall_time_s", "simulated_time_s", "settle_time_s",
+            "rmse_x_m", "rmse_y_m", "rmse_theta_rad", "vibration_suppressed_time_s",
+            "energy_balance_rel", "max_constraint_residual_m", "control_ticks", "beam_modes",
+            "rhs_calls", "jacobian_evals", "newton_iterations_mean")
+    run = {k: res.metrics[k] for k in keep if k in res.metrics}
+    run.update(status=res.status, integrator=settings.method, dt_s=settings.dt)
+    # tick: states around the hold, new reference time each call
+    q0 = parts["hold"].q
     bs = parts["asm"].slices["beam"]
-    m = CompositeMeasurement(q[:6].copy(), np.zeros(6), float(q[bs][2]),
-                             np.zeros(bs.stop - bs.start - 3 - nb))
-    reps = 200 if args.quick else 3000
-    law(0.0, m)
+    rng = np.random.default_rng(7)
+    m = CompositeMeasurement(q0[:6].copy(), np.zeros(6), float(q0[bs][2]), np.zeros(4))
+    law(0.0, m)  # compile / warm up
+    reps = 300 if args.quick else 3000
+    states = q0[:6] + 1e-3 * rng.standard_normal((reps, 6))
+    rates = 0.1 * rng.standard_normal((reps, 6))
     samples = []
     for k in range(reps):
+        m.q, m.qd = states[k], rates[k]
         t0 = time.perf_counter()
         law(1e-3 * k, m)
         samples.append(time.perf_counter() - t0)
     doc = {"machine": {"platform": platform.platform(), "python": platform.python_version(),
-                       "cpu_count": os.cpu_count()},
-           "date": time.strftime("%Y-%m-%d %H:%M:%S"), "quick": args.quick, "beam_modes": 4,
-           "coupled_composite_runs": runs,
+                       "cpu_count": os.cpu_count(), "load_avg": os.getloadavg()},
+           "date": time.strftime("%Y-%m-%d %H:%M:%S"), "quick": args.quick,
+           "coupled_composite": run,
            "composite_tick_median_s": statistics.median(samples),
-           "targets": {"realtime_factor_min": 10.0, "tick_target_s": 20e-6,
-                       "tick_max_s": 50e-6}}
+           "composite_tick_p90_s": float(np.percentile(samples, 90)),
+           "targets": {"realtime_factor_target": 50.0, "realtime_factor_min": 10.0,
+                       "tick_target_s": 20e-6, "tick_max_s": 50e-6}}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(doc, indent=2) + "\n")
     print(json.dumps(doc, indent=2))
