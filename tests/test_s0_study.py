@@ -134,7 +134,8 @@ def test_cli_writes_four_cases(cli_run: Path) -> None:
     doc = json.loads((cli_run / "metrics.json").read_text())
     assert set(doc["cases"]) == set(s0r.CASES)
     for name in ("fig9_x0_tracking.png", "fig12_tracking_errors.png", "fig14_vibration.png",
-                 "joint_torques.png", "boundary_forces.png", "reduced_vs_coupled.png"):
+                 "joint_torques.png", "boundary_forces.png", "reduced_vs_coupled.png",
+                 "coupled_vibration.png"):
         assert (cli_run / name).is_file(), name
     slow = doc["cases"]["slow_ctc"]
     assert slow["settle_time_s"] < 0.5

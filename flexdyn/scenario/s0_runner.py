@@ -574,6 +574,20 @@ def plot_s0(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
         save(fig, "fig14_vibration.png")
+    cv = [c for c in ("coupled_ctc", "coupled_composite") if c in results]
+    if cv:  # what the fast law buys: the vibration envelope of the coupled cases, log scale
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        for j, c in enumerate(cv):
+            r = results[c]
+            amp = np.max(np.abs(r["v_f"]), axis=1)
+            ax.semilogy(r.t, np.maximum(amp, 1e-12), color=f"C{j + 1}", label=c)
+        ax.set_xlim(0, 0.3)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("max_s |v_f| [m]")
+        ax.set_title("coupled model: vibratory deflection envelope (fast law on / off)")
+        ax.grid(True, alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+        save(fig, "coupled_vibration.png")
     tq = [c for c in ("slow_ctc", "coupled_ctc", "coupled_composite") if c in results]
     if tq:
         fig, axes = plt.subplots(len(tq), 1, sharex=True, figsize=(7, 2.6 * len(tq)),
