@@ -73,6 +73,7 @@ BAD = [
     ("attachments", "body1", "beam", "attachments[0].body1"),
     ("initial", "body", "plank", "initial.body"),
     ("attachments", "point2", "middle", "attachments"),
+    ("beams", "retardation_time", -1e-5, "beams[0].retardation_time"),
 ]
 
 
@@ -94,3 +95,20 @@ def test_bad_assembly_scenarios(tmp_path: Path, capsys: pytest.CaptureFixture, t
     assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and named in err and str(path) in err, err
+
+
+def test_retardation_time_gives_kelvin_voigt_damping() -> None:
+    """[[beams]] retardation_time tau: the held beam's modal damping is D = tau K exactly
+    (flexdyn.beam.damping.kelvin_voigt); tau = 0 leaves the beam undamped."""
+    import numpy as np
+
+    from flexdyn.scenario.assembly_runner import build_assembly
+
+    sc = load_scenario("s0-passive")
+    sc.data["beams"][0]["retardation_time"] = 2e-5
+    _, _, info = build_assembly(sc)
+    fb = next(iter(info["beams"].values()))
+    assert np.allclose(fb.D, 2e-5 * np.asarray(fb.basis.stiffness), rtol=0, atol=0)
+    sc.data["beams"][0]["retardation_time"] = 0.0
+    _, _, info = build_assembly(sc)
+    assert next(iter(info["beams"].values())).D is None
