@@ -93,7 +93,13 @@ from numpy.typing import NDArray
 
 from flexdyn.assembly import object_space as osm
 from flexdyn.assembly._object_space_kernels import chord_ctc as _chord_ctc
-from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationError, check_positive
+from flexdyn.errors import (
+    NonPhysicalError,
+    ShapeError,
+    SingularConfigurationError,
+    UsageError,
+    check_positive,
+)
 
 Array = NDArray[np.float64]
 
@@ -130,12 +136,14 @@ class ModalMeasurement:
 @dataclass(slots=True)
 class CompositeMeasurement:
     """Composite-law sensors: joint encoders q, qd (6,) [rad, rad/s] (arm 1 then arm 2), the
-    chord angle theta [rad] and the modal rates eta_dot (n,) of the beam."""
+    chord angle theta [rad], the modal rates eta_dot (n,) of the beam and, optionally, the
+    beam's end-slope rates slope_rate (2,) [rad/s] (left, right end)."""
 
     q: Array
     qd: Array
     theta: float
     eta_dot: Array
+    slope_rate: Array | None = None
 
 
 # --------------------------------------------------------------------------------------------
@@ -441,6 +449,21 @@ class BoundaryRateFeedback:
         self.model = model
         self.data = model.create_data()
         self.c = check_positive("c", c)
+        # orientation rows of the end-effector Jacobians: constant for planar arms
+        self._Jw = (np.array([arm._planar_w[f] for arm, f in zip(model.arms, model._fids,
+                                                                  strict=True)])
+                    if all(arm.is_planar for arm in model.arms) else None)
+
+    def torques_from_slopes(self, slope_rate: Array) -> Array:
+        """tau_f (6,) [N m] from the measured end-slope rates (2,) [rad/s] (strain or
+        inclination sensors at the beam ends): on the weld constraints w_i - theta' equals the
+        end-slope rate exactly, so this is the same law as :meth:`torques` without the
+        kinematics (tests/test_s0_study.py). Planar arms only (constant orientation rows)."""
+        if self._Jw is None:
+            raise UsageError("BoundaryRateFeedback.torques_from_slopes: expected planar arms "
+                             "(constant orientation rows), got a non-planar arm")
+        M = -self.c * np.asarray(slope_rate, dtype=float)
+        return np.concatenate((self._Jw[0] * M[0], self._Jw[1] * M[1]))
 
     def _eval(self, q: Array, qd: Array) -> tuple[Array, Array]:
         """(M_1, M_2) [N m] and the orientation rows Jw (2, 3) of the two arms."""
@@ -582,6 +605,8 @@ class CompositeS0:
         if self.vfc is None:
             return np.zeros(6)
         if isinstance(self.vfc, BoundaryRateFeedback):
+            if m.slope_rate is not None and self.vfc._Jw is not None:
+                return self.vfc.torques_from_slopes(m.slope_rate)
             return self.vfc(t, m)
         f = self.vfc.end_forces(m.theta, self.vfc.channel(m.eta_dot))
         return end_force_torques(self.ctc.model, self._data, m.q, f)

@@ -34,6 +34,7 @@ from tolerances import (
     S0_GROWTH_FLOOR,
     S0_KV_GROWTH_RATIO,
     S0_SAMPLED_MU,
+    S0_SLOPE_ENCODER,
 )
 
 KP, KV = 900.0, 60.0
@@ -308,3 +309,18 @@ def test_compiled_chord_law_equals_numpy_path(rng: np.random.Generator) -> None:
             for a, b in ((fused(0.2 * k, m), ref(0.2 * k, m)),
                          (fused.slow(0.2 * k, m), ref.slow(0.2 * k, m))):
                 assert np.max(np.abs(a - b)) < S0_CHORD_EXACT * np.max(np.abs(b))
+
+
+def test_boundary_law_from_slopes_equals_encoders(rng: np.random.Generator) -> None:
+    """On the weld constraints the end-slope rates of the held beam equal w_i - theta' from the
+    encoders: the two realisations of the boundary law agree at consistent states."""
+    from flexdyn.assembly.planar import project
+
+    parts = s0r.build_s0(load_scenario("s0"))
+    asm, fast = parts["asm"], parts["coupled_fast"]
+    bs = asm.slices[parts["beam"]]
+    for _ in range(3):
+        q, v = project(asm, parts["hold"].q.copy(), rng.standard_normal(asm.nv))
+        a = fast.torques(q[:6], v[:6])
+        b = fast.torques_from_slopes(v[bs.start + 3:bs.start + 5])
+        assert np.max(np.abs(a - b)) < S0_SLOPE_ENCODER * np.max(np.abs(a))

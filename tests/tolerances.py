@@ -118,3 +118,4 @@ TRAPEZOID_ORDER_RATIO = (3.95, 4.05)  # symmetric method: e = h^2 E(T) + O(h^4),
 TRAPEZOID_PRINCIPAL_ERROR_REL = 2e-3  # e(T)/h^2 vs the principal error function E(T) (E' = J E + x'''/12), / max|E|: next term O(h^2) (measured 2.3e-4 at h = 0.04, 1.3e-5 at 0.01; stiff pendulum + 1 kHz spring at 1 ms 9.6e-5)
 TRAPEZOID_FAST_AMPLITUDE_REL = 1e-3  # free amplitude of the undamped 1 kHz mode of the stiff test after 1000 steps at w h = 6.3: |R(iy)| = 1, only the slow modulation of the spring by sin(theta) (measured 1.6e-5)
 TRAPEZOID_S0_ORDER_RATIO = (2.5, 4.5)  # S0 assembly / passive beam: trapezoid - RK4 differences, h = 1 ms vs 0.5 ms; modes at w h = 0.4..18 are pre-asymptotic for the modal part (measured 2.94 modal, 3.33 joints, 4.07 passive energy balance)
+S0_SLOPE_ENCODER = 1e-10  # boundary law from end-slope rates vs from encoders at projected states: equal on A v = 0; the projection leaves A v ~ 1e-15 |v| (measured 7e-12 relative)

@@ -15,11 +15,14 @@ Cases (``[s0_study] cases``, default all four):
 * ``coupled_ctc`` -- the full coupled model (:mod:`flexdyn.assembly.planar`, the arms welded to
   the Craig-Bampton beam of ``[[beams]]``), from rest in static equilibrium at X(0)
   (:func:`flexdyn.assembly.statics.static_hold`, whose holding torques are the t < 0 input),
-  CTC sampled at ``control_rate_hz`` (1 kHz) with zero-order hold; the CTC error uses the chord
-  through the two end-effectors (:func:`flexdyn.control.s0.chord_pose`: joint encoders only);
-  RK4 at ``coupled_dt``.
-* ``coupled_composite`` -- the same plus the VFC, evaluated CONTINUOUSLY (every RK4 stage) on the
-  beam's measured modal rates.
+  CTC sampled at ``control_rate_hz`` (1 kHz) with zero-order hold, on the chord through the two
+  end-effectors (joint encoders only) and applied as tau_s = J_X^T U_s (``distribution =
+  "chord"``, :class:`flexdyn.control.s0.CompositeS0`); RK4 at ``coupled_dt``.
+* ``coupled_composite`` -- the same plus the fast law evaluated CONTINUOUSLY (every RK4 stage):
+  ``coupled_fast_law = "boundary"`` (default) the end-moment feedback of the beam's end-slope
+  rates (:class:`flexdyn.control.s0.BoundaryRateFeedback`, fed the held beam's interface rates,
+  equal to the encoder form w_i - theta' on the welds), or ``"uniform"`` S0's F_ff channel on
+  the fixed-interface modal rates (unstable on the coupled model: tests/test_s0_study.py).
 
 Metrics (issue 5): ``rmse_x_m``, ``rmse_y_m``, ``rmse_theta_rad`` (RMS of X_d - X over every
 recorded sample), ``settle_time_s`` (the later of the times after which |(e_x, e_y)| and |e_theta|
@@ -278,7 +281,8 @@ class CoupledTorque:
     """Actuator input of the coupled assembly: the composite law's slow part sampled every
     ``period`` s with zero-order hold (latched in :meth:`latch`, called by the integrator
     before each step), the fast part (if any) evaluated at every stage. Measurement: joint
-    encoders (q, qd of both arms), the beam's chord angle and its fixed-interface modal rates."""
+    encoders (q, qd of both arms), the beam's chord angle, its fixed-interface modal rates and
+    its end-slope rates (the Craig-Bampton interface coordinates)."""
 
     def __init__(self, asm: Any, beam: str, law: CompositeS0, period: float,
                  n_interface: int, fast: bool) -> None:
@@ -289,6 +293,8 @@ class CoupledTorque:
         bs = asm.slices[beam]
         self._th = bs.start + 2
         self._eta = slice(bs.start + 3 + n_interface, bs.stop)
+        # the held beam's interface coordinates are its end slopes (left, right)
+        self._slopes = slice(bs.start + 3, bs.start + 5) if n_interface == 2 else None
         self.next_t = 0.0
         self.held: np.ndarray | None = None
         self.ticks = 0
@@ -298,6 +304,7 @@ class CoupledTorque:
     def _meas(self, q: np.ndarray, v: np.ndarray) -> CompositeMeasurement:
         m = self.m
         m.q, m.qd, m.theta, m.eta_dot = q[:6], v[:6], float(q[self._th]), v[self._eta]
+        m.slope_rate = v[self._slopes] if self._slopes is not None else None
         return m
 
     def latch(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
