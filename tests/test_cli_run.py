@@ -184,7 +184,8 @@ plots = false
     assert "NaN" not in raw
     m = json.loads(raw)["cases"]["main"]
     assert m["energy_balance_rel"] is None
-    dimensionless = {"max_torque_ratio", "realtime_factor"}
+    dimensionless = {"max_torque_ratio", "realtime_factor", "rhs_calls", "rhs_calls_per_step",
+                     "jacobian_evals", "newton_iterations_mean"}  # counts
     suffixes = ("_m", "_rad", "_s", "_nm", "_n", "_hz", "_rel")
     assert all(k.endswith(suffixes) or k in dimensionless for k in m), sorted(m)
 
