@@ -559,22 +559,19 @@ class CompositeS0:
         :func:`flexdyn.assembly._object_space_kernels.chord_ctc` (same equations as the numpy
         path; Pinocchio supplies every rigid-body term)."""
         model, d = self.ctc.model, self._data
-        pd, fids, arms = d.pdata, model._fids, model.arms
         tau, X, Xd, zero = self._work
-        m1, m2 = arms[0].model, arms[1].model
-        q1, q2, v1, v2 = q[0:3], q[3:6], qd[0:3], qd[3:6]
-        J61 = pin.computeFrameJacobian(m1, pd[0], q1, fids[0], _LWA)
-        g1 = pd[0].oMf[fids[0]].translation
-        M1 = pin.crba(m1, pd[0], q1)
-        n1 = pin.nonLinearEffects(m1, pd[0], q1, v1)
-        pin.forwardKinematics(m1, pd[0], q1, v1, zero)
-        b1 = pin.getFrameClassicalAcceleration(m1, pd[0], fids[0], _LWA).vector
-        J62 = pin.computeFrameJacobian(m2, pd[1], q2, fids[1], _LWA)
-        g2 = pd[1].oMf[fids[1]].translation
-        M2 = pin.crba(m2, pd[1], q2)
-        n2 = pin.nonLinearEffects(m2, pd[1], q2, v2)
-        pin.forwardKinematics(m2, pd[1], q2, v2, zero)
-        b2 = pin.getFrameClassicalAcceleration(m2, pd[1], fids[1], _LWA).vector
+        terms = []  # per arm: frame Jacobian, grasp point, M, nle, classical Jdot qd
+        for i, s in ((0, slice(0, 3)), (1, slice(3, 6))):
+            m, pd, fid = model.arms[i].model, d.pdata[i], model._fids[i]
+            qi, vi = q[s], qd[s]
+            J6 = pin.computeFrameJacobian(m, pd, qi, fid, _LWA)
+            g = pd.oMf[fid].translation
+            M = pin.crba(m, pd, qi)
+            nle = pin.nonLinearEffects(m, pd, qi, vi)
+            pin.forwardKinematics(m, pd, qi, vi, zero)
+            terms.append((J6, g, M, nle, pin.getFrameClassicalAcceleration(m, pd, fid,
+                                                                          _LWA).vector))
+        (J61, g1, M1, n1, b1), (J62, g2, M2, n2, b2) = terms
         Xr, Xdr, Xddr = self.ctc.reference(t)
         ctc = self.ctc
         det1, det2 = _chord_ctc(J61, J62, M1, M2, n1, n2, b1, b2, g1, g2, model._p, qd, Xr, Xdr,

@@ -15,3 +15,33 @@ def run_cli(args: list[str], cwd: Path, timeout: float = 600) -> subprocess.Comp
     would shadow the installed packages)."""
     return subprocess.run([sys.executable, "-P", "-m", "flexdyn.cli", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout)
+
+
+def s0_flexible(model=None, n_modes: int = 2):  # noqa: ANN001, ANN201 - test fixture builder
+    """Two S0 arms (``model``: an S0 object-space model, default ``s0_model()``) welded to the
+    ends of a Craig-Bampton S0 beam (56 x 10 mm aluminium, 16 elements, ``n_modes``
+    fixed-interface modes, undamped), horizontal and undeformed at X = (0, 0.1, 0).
+    Returns (assembly, q (nv,), beam properties)."""
+    import numpy as np
+
+    from flexdyn.assembly import object_space as osm
+    from flexdyn.assembly.planar import ArmBody, Assembly, Attachment, FlexBody
+    from flexdyn.beam.fem_basis import CraigBamptonBasis
+    from flexdyn.beam.floating import FloatingBeam
+    from flexdyn.beam.section import BeamProperties, Material, Section
+
+    L = 0.45
+    model = osm.s0_model() if model is None else model
+    props = BeamProperties.from_material(L, Material(E=71e9, rho=2700.0),
+                                         Section.rect(0.056, 0.01))
+    cb = CraigBamptonBasis(props, 16, fixed=[(0.0, "v"), (L, "v")],
+                           interface=[(0.0, "theta"), (L, "theta")], n_modes=n_modes)
+    fb = FloatingBeam(cb, s_ref=L / 2, s_origin=L / 2, gravity=(0.0, -9.81),
+                      points={"left": 0.0, "right": L})
+    a1, a2 = model.arms
+    asm = Assembly([ArmBody(a1), ArmBody(a2), FlexBody("beam", fb)],
+                   [Attachment("left", "weld", a1.name, "ee", "beam", "left"),
+                    Attachment("right", "weld", a2.name, "ee", "beam", "right", np.pi)])
+    X = np.array([0.0, 0.1, 0.0])
+    q = osm.joint_configuration(model, model.create_data(), X)
+    return asm, np.concatenate([q, X, np.zeros(cb.n)]), props

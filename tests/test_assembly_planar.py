@@ -13,17 +13,14 @@ from flexdyn.assembly.planar import (
     Assembly,
     AssemblySystem,
     Attachment,
-    FlexBody,
     RigidBody2D,
     constrained_dynamics,
     constraints,
 )
-from flexdyn.beam.fem_basis import CraigBamptonBasis
-from flexdyn.beam.floating import FloatingBeam
-from flexdyn.beam.section import BeamProperties, Material, Section
 from flexdyn.errors import UnknownFrameError
 from flexdyn.scenario.runner import simulate_system
 from flexdyn.sim.integrators import IntegratorSettings
+from helpers import s0_flexible
 from tolerances import OBJECT_SPACE_KKT
 
 L, MASS = 0.45, 0.68
@@ -61,22 +58,6 @@ def test_rigid_beam_assembly_matches_object_space_model(model, rng) -> None:
         # the multipliers are the wrenches of the arms on the beam with sign -lam (world axes)
         f_o = osm.grasp_wrenches(model, data, q, qd, tau)
         assert np.allclose(-lam, f_o, rtol=1e-9, atol=1e-9)
-
-
-def s0_flexible(model, n_modes: int = 2):
-    props = BeamProperties.from_material(L, Material(E=71e9, rho=2700.0), Section.rect(0.056, 0.01))
-    cb = CraigBamptonBasis(props, 16, fixed=[(0.0, "v"), (L, "v")],
-                           interface=[(0.0, "theta"), (L, "theta")], n_modes=n_modes)
-    fb = FloatingBeam(cb, s_ref=L / 2, s_origin=L / 2, gravity=(0.0, -9.81),
-                      points={"left": 0.0, "right": L})
-    a1, a2 = model.arms
-    asm = Assembly([ArmBody(a1), ArmBody(a2), FlexBody("beam", fb)],
-                   [Attachment("left", "weld", a1.name, "ee", "beam", "left"),
-                    Attachment("right", "weld", a2.name, "ee", "beam", "right", np.pi)])
-    X = np.array([0.0, 0.1, 0.0])
-    q = osm.joint_configuration(model, model.create_data(), X)
-    qa = np.concatenate([q, X, np.zeros(cb.n)])
-    return asm, qa, props
 
 
 def test_flexible_beam_held_by_two_arms_passive(model) -> None:

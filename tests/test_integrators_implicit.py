@@ -12,6 +12,7 @@ from scipy.integrate import solve_ivp
 
 from flexdyn.errors import NonPhysicalError, SimulationDivergedError, UsageError
 from flexdyn.sim.integrators import METHODS, IntegratorSettings, integrate
+from helpers import s0_flexible
 from tolerances import (
     TRAPEZOID_ENERGY_ROUNDOFF,
     TRAPEZOID_FAST_AMPLITUDE_REL,
@@ -244,27 +245,10 @@ def test_s0_coupled_assembly_against_rk4(s0_parts) -> None:
 
 def passive_flexible():
     """Two S0 arms holding a Craig-Bampton beam (2 modes, undamped), released from a
-    horizontal undeformed beam under gravity (the fixture of tests/test_assembly_planar.py)."""
-    from flexdyn.assembly import object_space as osm
-    from flexdyn.assembly.planar import ArmBody, Assembly, AssemblySystem, Attachment, FlexBody
-    from flexdyn.beam.fem_basis import CraigBamptonBasis
-    from flexdyn.beam.floating import FloatingBeam
-    from flexdyn.beam.section import BeamProperties, Material, Section
+    horizontal undeformed beam under gravity (``helpers.s0_flexible``)."""
+    from flexdyn.assembly.planar import AssemblySystem
 
-    L = 0.45
-    model = osm.s0_model()
-    props = BeamProperties.from_material(L, Material(E=71e9, rho=2700.0),
-                                         Section.rect(0.056, 0.01))
-    cb = CraigBamptonBasis(props, 16, fixed=[(0.0, "v"), (L, "v")],
-                           interface=[(0.0, "theta"), (L, "theta")], n_modes=2)
-    fb = FloatingBeam(cb, s_ref=L / 2, s_origin=L / 2, gravity=(0.0, -9.81),
-                      points={"left": 0.0, "right": L})
-    a1, a2 = model.arms
-    asm = Assembly([ArmBody(a1), ArmBody(a2), FlexBody("beam", fb)],
-                   [Attachment("left", "weld", a1.name, "ee", "beam", "left"),
-                    Attachment("right", "weld", a2.name, "ee", "beam", "right", np.pi)])
-    q = osm.joint_configuration(model, model.create_data(), np.array([0.0, 0.1, 0.0]))
-    qa = np.concatenate([q, [0.0, 0.1, 0.0], np.zeros(cb.n)])
+    asm, qa, _ = s0_flexible()
     return AssemblySystem(asm), np.concatenate([qa, np.zeros(asm.nv), [0.0, 0.0]])
 
 
