@@ -71,6 +71,32 @@ def pack_points(S: np.ndarray, a: np.ndarray, phi: np.ndarray, dphi: np.ndarray)
 
 
 @numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _point_kinematics(S, phi, eta, etad, Se):
+    """Foreshortening and transverse kinematics of one point: Se = S eta (written), and
+    (eta^T S eta, eta^T S etad, etad^T S etad, phi . eta, phi . etad) with S (n, n) the point's
+    foreshortening matrix and phi (n,) its transverse shape row."""
+    n = eta.shape[0]
+    see = 0.0
+    sed = 0.0
+    sdd = 0.0
+    ry = 0.0
+    rdy = 0.0
+    for i in range(n):
+        acc = 0.0
+        accd = 0.0
+        for j in range(n):
+            acc += S[i, j] * eta[j]
+            accd += S[i, j] * etad[j]
+        Se[i] = acc
+        see += acc * eta[i]
+        sed += acc * etad[i]
+        sdd += accd * etad[i]
+        ry += phi[i] * eta[i]
+        rdy += phi[i] * etad[i]
+    return see, sed, sdd, ry, rdy
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     """Fill the planar beam's M and bias and the terms of its attached points.
 
@@ -125,23 +151,7 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     for p in range(P):
         a = tab[p, 0]
         m = tab[p, 1]
-        see = 0.0
-        sed = 0.0
-        sdd = 0.0
-        ry = 0.0
-        rdy = 0.0
-        for i in range(n):
-            acc = 0.0
-            accd = 0.0
-            for j in range(n):
-                acc += S[p, i, j] * eta[j]
-                accd += S[p, i, j] * etad[j]
-            Se[i] = acc
-            see += acc * eta[i]
-            sed += acc * etad[i]
-            sdd += accd * etad[i]
-            ry += tab[p, 2 + i] * eta[i]
-            rdy += tab[p, 2 + i] * etad[i]
+        see, sed, sdd, ry, rdy = _point_kinematics(S[p], tab[p, 2:2 + n], eta, etad, Se)
         rx = a - 0.5 * see
         rdx = -sed
         cax = -2.0 * thd * rdy - thd2 * rx - sdd - gx
@@ -200,24 +210,9 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     # attached points
     for k in range(Sp.shape[0]):
         a = tabp[k, 0]
-        see = 0.0
-        sed = 0.0
-        sdd = 0.0
-        ry = 0.0
-        rdy = 0.0
+        see, sed, sdd, ry, rdy = _point_kinematics(Sp[k], tabp[k, 1:1 + n], eta, etad, Se)
         ang = 0.0
         for i in range(n):
-            acc = 0.0
-            accd = 0.0
-            for j in range(n):
-                acc += Sp[k, i, j] * eta[j]
-                accd += Sp[k, i, j] * etad[j]
-            Se[i] = acc
-            see += acc * eta[i]
-            sed += acc * etad[i]
-            sdd += accd * etad[i]
-            ry += tabp[k, 1 + i] * eta[i]
-            rdy += tabp[k, 1 + i] * etad[i]
             ang += tabp[k, 1 + n + i] * eta[i]
         rx = a - 0.5 * see
         rdx = -sed
