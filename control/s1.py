@@ -114,6 +114,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dpotrf as _dpotrf
 
 from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationError, check_positive
 
@@ -178,12 +179,12 @@ class FastModel:
 
 
 def _inv_spd(M: Array) -> Array:
-    try:
-        np.linalg.cholesky(M)  # positive-definiteness check (cheap at n + m <= ~10)
-    except np.linalg.LinAlgError as exc:
+    """M^-1 of an SPD M; LAPACK dpotrf (Cholesky, ~1 us at n + m <= ~10, against ~4 us for
+    np.linalg.cholesky on the 1 kHz hot path) is the positive-definiteness check."""
+    if _dpotrf(M, lower=0, clean=0, overwrite_a=0)[1] != 0:
         raise SingularConfigurationError(
             f"S1 model: expected a positive definite inertia B, got eigenvalues "
-            f"{np.linalg.eigvalsh(0.5 * (M + M.T))}") from exc
+            f"{np.linalg.eigvalsh(0.5 * (M + M.T))}")
     return np.linalg.inv(M)
 
 
@@ -363,6 +364,19 @@ class DynamicSurfaceControl:
         """Forget the filter state (the next call initialises x2d = x2_bar)."""
         self._committed: tuple[float, Array, Array] | None = None
         self._tentative: tuple[float, Array, Array] | None = None
+
+    def set_filter_state(self, t: float, x2d: Array, x2_bar: Array) -> None:
+        """Commit the filter state x2d (n,) and the virtual control x2_bar (n,) at time t [s]
+        (the next call at a later time advances from it): linearisations of the sampled loop
+        (:func:`flexdyn.scenario.s1_runner.closed_loop_eigenvalues`)."""
+        n = self.model.n
+        self._committed = (float(t), _vec("x2d", x2d, n).copy(), _vec("x2_bar", x2_bar, n).copy())
+        self._tentative = None
+
+    def filter_state(self) -> tuple[float, Array, Array] | None:
+        """(t, x2d, x2_bar) at the latest call time (None before the first call)."""
+        s = self._tentative if self._tentative is not None else self._committed
+        return None if s is None else (s[0], s[1].copy(), s[2].copy())
 
     def virtual(self, t: float, theta: Array) -> Array:
         """x2_bar = x1d' - k1 (theta - x1d) (n,)."""

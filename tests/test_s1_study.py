@@ -1,7 +1,8 @@
 """S1 study (issue 6 item 8): the runner's adapters, metrics and a shortened CLI run.
 
-The full 20 s study (``flexdyn run s1``) is too slow for the suite (~1x real time); the CLI test
-runs a 0.3 s copy of the shipped scenario."""
+The full 20 s study (``flexdyn run s1``, ~80 s: it re-runs every case on the assembly model,
+~1x real time) is too long for the suite; the CLI test runs a 0.3 s copy of the shipped
+scenario."""
 
 from __future__ import annotations
 
@@ -123,3 +124,161 @@ def test_shipped_scenario_resolves():
     sc = load_scenario("s1")
     assert sc.data["scenario"]["kind"] == "s1-study"
     assert sc.data["s1"]["cases"] == list(s1r.CASES)
+
+
+@pytest.mark.parametrize("case,fast_modes", [("link_nominal", "lowest"),
+                                             ("joint_heavy", "all")])
+def test_compiled_tick_equals_the_controller_classes(case, fast_modes):
+    """CompiledS1Tick vs S1Actuation.update (control/s1.py) in the same 0.3 s closed loop on the
+    closed-form plant: the same torques to round-off."""
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+    from flexdyn.sim.integrators import IntegratorSettings
+
+    cfg = _cfg(fast_modes=fast_modes)
+    st = IntegratorSettings(method="rk4", dt=1e-3, duration=0.3, output_dt=1e-3)
+    runs = []
+    for compiled in (False, True):
+        arm = s1r.build_arm(cfg, case)
+        cf = ClosedFormArm(arm)
+        _, ref, _, act = s1r._closed_loop(cfg, arm, cf, 0.3)
+        runs.append(s1r.simulate_closed_form(arm, cf, act, ref, s1r._initial_nu(cfg, arm), st,
+                                             compiled=compiled))
+    a, b = runs
+    assert a.status == b.status == "ok"
+    scale = np.max(np.abs(a["tau"]))
+    assert scale > 1.0
+    assert np.max(np.abs(a["tau"] - b["tau"])) <= 1e-9 * scale
+
+
+def test_sampled_loop_eigenvalues_back_the_documented_diagnosis():
+    """s1_runner docstring: with the URDF hub on link 2's frame the DSC alone is unstable under
+    the 1 kHz hold (joint 2 reacts on link 1's tip slope), with the joint-rate rotor it is
+    stable; the joint-reading composite (eps = 0.4) has an unstable slow pair."""
+    th = [0.1, 0.1]
+    z, s, _ = s1r.closed_loop_eigenvalues(_cfg(hub_rotors="link", fast_modes="none"),
+                                          "link_nominal", th)
+    assert np.max(np.abs(z)) > 2.0
+    assert abs(s[np.argmax(np.abs(z))].imag) == pytest.approx(math.pi / 1e-3, rel=1e-6)
+    z, s, _ = s1r.closed_loop_eigenvalues(_cfg(hub_rotors="joint", fast_modes="none"),
+                                          "link_nominal", th)
+    assert np.max(np.abs(z)) < 1.0
+    z, s, _ = s1r.closed_loop_eigenvalues(_cfg(fast_modes="all"), "joint_nominal", th)
+    k = np.argmax(s.real)
+    assert s[k].real > 0.1 and 5.0 < abs(s[k].imag) < 12.0  # slow-band instability
+
+
+def _shipped():
+    sc = load_scenario("s1")
+    from flexdyn.scenario.runner import settings_from
+
+    return dict(sc.data["s1"]), settings_from(sc.data["simulation"])
+
+
+@pytest.mark.parametrize("case", ["link_nominal", "link_heavy"])
+def test_link_reading_slow_law_meets_the_settling_acceptance(case):
+    """Shipped link reading (ei_scale = 5, s1_runner docstring): the same sampled closed loop
+    with tau_f = 0 (the run behind the metric slow_only_settle_time_s), 20 s on the
+    closed-form plant, settles within 1.0 s and within 15 % of settle_time_ideal_s (measured
+    0.723 / 0.726 s vs 0.719 s). S1's composite (fast law on) does NOT: see the next test."""
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
+    cfg, st = _shipped()
+    assert cfg["ei_scale"] == 5.0 and st.duration == 20.0
+    cfg["fast_modes"] = "none"
+    arm = s1r.build_arm(cfg, case)
+    cf = ClosedFormArm(arm)
+    ad, ref, _, act = s1r._closed_loop(cfg, arm, cf, st.duration)
+    r = s1r.simulate_closed_form(arm, cf, act, ref, s1r._initial_nu(cfg, arm), st)
+    assert r.status == "ok"
+    ts = s1r.settle_time(r.t, np.linalg.norm(r["theta"] - r["theta_ref"], axis=1),
+                         cfg["settle_fraction"])
+    ideal, _ = s1r.ideal_settle_time(ad, ref, cfg, 3.0)  # the ideal loop settles by 0.72 s
+    assert ts is not None and ideal is not None
+    assert ts <= 1.0 and ts <= 1.15 * ideal, (ts, ideal)
+
+
+def test_fast_torque_is_ei_invariant():
+    """s1_runner docstring: in stretched time the fast subsystem (B22 eps K, B21) and S1's
+    fast law do not depend on EI (eps ~ 1/EI, delta_bar ~ 1/EI), so the first fast torque
+    (55.2 N m on link_nominal) is the same at EI x1, x5 and x25: no EI reading removes it."""
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
+    taus = []
+    for scale in (1.0, 5.0, 25.0):
+        cfg = _cfg(ei_scale=scale, fast_modes="lowest", tau1=2e-3)
+        arm = s1r.build_arm(cfg, "link_nominal")
+        cf = ClosedFormArm(arm)
+        _, _, fast, act = s1r._closed_loop(cfg, arm, cf, 1.0)
+        nu = s1r._initial_nu(cfg, arm)
+        act.update(0.0, act.measure_nu(nu, np.zeros_like(nu)))
+        taus.append((act.tau_f.copy(), fast.eps))
+    (t1, e1), (t5, e5), (t25, e25) = taus
+    assert e5 == pytest.approx(e1 / 5.0, rel=1e-9) and e25 == pytest.approx(e1 / 25.0, rel=1e-9)
+    assert np.max(np.abs(t1)) > 50.0
+    for t in (t5, t25):
+        assert np.max(np.abs(t - t1)) <= 1e-6 * np.max(np.abs(t1))
+
+
+def test_link_composite_is_stable_but_s1_all_mode_law_is_not_even_continuously():
+    """Shipped link reading: S1's composite with the lowest-mode fast law runs 20 s without
+    divergence with sub-2 mm tip deflections; S1's B21^+ law on all four modes is unstable with
+    the controller sampled at 100 kHz (continuous-time limit: growth rate > 1 1/s)."""
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
+    cfg, st = _shipped()
+    assert cfg["fast_modes"] == "lowest"
+    arm = s1r.build_arm(cfg, "link_nominal")
+    cf = ClosedFormArm(arm)
+    _, ref, _, act = s1r._closed_loop(cfg, arm, cf, st.duration)
+    r = s1r.simulate_closed_form(arm, cf, act, ref, s1r._initial_nu(cfg, arm), st)
+    assert r.status == "ok"
+    assert np.max(np.abs(r["tip_deflection"])) < 2e-3
+    assert np.linalg.norm(r["theta"][-1] - r["theta_ref"][-1]) < 2e-3
+    z, s, _ = s1r.closed_loop_eigenvalues(dict(cfg, fast_modes="all", control_dt=1e-5),
+                                          "link_nominal", [0.1, 0.1], sim_dt=1e-5)
+    assert np.max(s.real) > 1.0
+
+
+@pytest.mark.parametrize("case", ["joint_nominal", "joint_heavy"])
+def test_joint_reading_dsc_meets_the_settling_acceptance(case):
+    """Shipped joint reading (joint_law = "dsc4", FlexJointDSC): the LINK angle of the 20 s
+    closed loop on the closed-form plant settles within 1.0 s and within 15 % of
+    settle_time_ideal_s (measured 0.7637 / 0.7642 s vs 0.7188 s), the joint deflection stays
+    below 0.1 rad (measured 27.5 / 53.2 mrad) and the torque below 15 N m (9.6)."""
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
+    cfg, st = _shipped()
+    assert cfg["joint_law"] == "dsc4" and st.duration == 20.0
+    arm = s1r.build_arm(cfg, case)
+    cf = ClosedFormArm(arm)
+    ad, ref, _, act = s1r._closed_loop(cfg, arm, cf, st.duration)
+    assert isinstance(act, s1r.FlexJointDSC)
+    r = s1r.simulate_closed_form(arm, cf, act, ref, s1r._initial_nu(cfg, arm), st)
+    assert r.status == "ok"
+    m = s1r.case_metrics(r, arm, cfg["settle_fraction"])
+    ideal, _ = s1r.ideal_settle_time(ad, ref, cfg, 3.0)
+    ts = m["settle_time_s"]
+    assert ts is not None and ideal is not None
+    assert ts <= 1.0 and ts <= 1.15 * ideal, (ts, ideal)
+    assert m["max_joint_deflection_rad"] < 0.1
+    assert max(m["max_torque_slow_nm"], np.max(np.abs(r["tau"]))) < 15.0
+
+
+def test_zoh_damping_inverse_is_exact_for_the_motor():
+    """FlexJointDSC's factor g = alpha dt / (1 - exp(-alpha dt)): for J q'' + B q' = u held over
+    dt, u = B q'(0) + g J a gives q'(dt) = q'(0) + a dt exactly (alpha = B / J: Table 4's motor
+    2, 233 1/s); without g the velocity step falls short by ~11 %."""
+    from scipy.integrate import solve_ivp
+
+    J, B, dt, v0, a = 0.0064387, 1.5, 1e-3, 0.7, -3.0
+    ad = B / J * dt
+    g = ad / -np.expm1(-ad)
+    for gain, exact in ((g, True), (1.0, False)):
+        u = B * v0 + gain * J * a
+        sol = solve_ivp(lambda _t, v, u=u: (u - B * v) / J, (0.0, dt), [v0], rtol=1e-12,
+                        atol=1e-14)
+        dv = sol.y[0, -1] - v0
+        if exact:
+            assert dv == pytest.approx(a * dt, rel=1e-9)
+        else:
+            assert abs(dv - a * dt) > 0.1 * abs(a * dt)

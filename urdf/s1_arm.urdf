@@ -24,7 +24,10 @@
       sheet's "equivalent high-gear inertia", already N_i^2 J_motor): it is the izz of a rigid
       HUB at joint i (fixed link hub<i>, at the joint origin), with zero hub mass (Table 4 gives
       no motor masses; hub 2's motor mass riding on link 1's tip is therefore neglected).
-      Flexible-LINK reading: the hub rotates with link i's root (rigid joint).
+      Flexible-LINK reading: as written, the hub rotates with link i's root (rigid joint);
+      the s1 study uses FlexArm(hub_rotors="joint"): Jeq_i, a gear-reflected rotor inertia
+      N_i^2 J_motor, sits on the joint RATE (kinetic energy Jeq_i thetadot_i^2 / 2, Spong's
+      simplification; flexdyn/flexarm/model.py), not on link i's absolute angle.
       Flexible-JOINT reading: FlexibleJoint(stiffness=Ks_i, motor_inertia=None,
       gear_ratio=N_i, motor_damping=Beq_i): the hub's Jeq_i becomes the motor's link-side
       inertia, Ks_i the transmission stiffness, Beq_i the motor-side viscous damping; links rigid.
@@ -37,6 +40,10 @@
       assumed modes this gives joints-locked frequencies of a few Hz (flexdyn.flexarm.frequencies:
       1.71, 7.68, 17.9, 72.7 Hz at theta = (0, 0) with the nominal payload and two modes
       per link; flexible-joint reading, motors locked: 2.54 and 17.4 Hz).
+    * The s1 study scales this EI by [s1] ei_scale = 5 (EI 3.0 / 1.5 N m^2, strips 1.9 / 1.5 mm
+      thick): every elastic frequency x sqrt(5) (locked first mode 26.8 rad/s with the nominal
+      payload), eps / 5 = 1.04e-3, a real time-scale separation against the 7-10 1/s slow loop
+      (flexdyn/scenario/s1_runner.py docstring, settling study).
     * Kinematics: joints about z, link i along +x of joint i's frame, joint 2 at (0.201, 0, 0),
       frame "tip" at (0.201, 0, 0) of link 2. iyy = izz, ixx = izz / 100 (out-of-plane moments:
       unused by the planar dynamics, physical tensors only). Zero-mass hubs carry a token

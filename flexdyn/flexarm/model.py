@@ -248,7 +248,7 @@ class FlexArm:
                  modal_damping_ratio: float | Sequence[float] = 0.0,
                  joint_damping: float | Sequence[float] = 0.0,
                  joints: Sequence[FlexibleJoint | None] | None = None,
-                 coupling: str = "full") -> None:
+                 coupling: str = "full", hub_rotors: str = "link") -> None:
         sk = skeleton if isinstance(skeleton, Skeleton) else read_skeleton(skeleton)
         self.skeleton = sk
         nj = sk.n
@@ -263,6 +263,10 @@ class FlexArm:
         if coupling not in ("full", "alternate"):
             raise NonPhysicalError(f"coupling: expected 'full' or 'alternate', got {coupling!r}",
                                    name="coupling", expected=("full", "alternate"), got=coupling)
+        if hub_rotors not in ("link", "joint"):
+            raise NonPhysicalError(f"hub_rotors: expected 'link' or 'joint', got {hub_rotors!r}",
+                                   name="hub_rotors", expected=("link", "joint"), got=hub_rotors)
+        self.hub_rotors = hub_rotors
         self.method, self.carried, self.coupling = method, carried, coupling
         check_positive("stiffness_scale", stiffness_scale)
         if flexible is None:
@@ -301,10 +305,13 @@ class FlexArm:
         self.link_names = tuple(f"link{i + 1}" for i in range(nj))
         self.bases: list = [None] * nj
         motor_J, motor_b = [], []
+        self.rotor_J = np.zeros(nj)
         for i, lk in enumerate(sk.links):
             hub_m = lk.hub.m if lk.hub else 0.0
             hub_J = lk.hub.izz if lk.hub else 0.0
             jt = joints[i]
+            if jt is None and hub_rotors == "joint":  # the hub izz rides on the joint rate
+                self.rotor_J[i], hub_J = hub_J, 0.0
             if jt is not None:  # the hub's rotary inertia becomes the motor's (if not given)
                 Bm = hub_J if jt.motor_inertia is None else jt.gear_ratio ** 2 * jt.motor_inertia
                 if Bm <= 0:
@@ -425,7 +432,12 @@ class FlexArm:
         if self.nm:
             r = nj + self.nd + np.arange(self.nm)
             self.D_body[r, r] = np.asarray(motor_b)
-        for a in (self.G, self.S, self.E, self.K_joint, self.D_joint, self.K_body, self.D_body):
+        # hub rotors on the joint rates (hub_rotors = "joint"): constant nu-space inertia
+        self.B_rotor = np.zeros((self.n_nu, self.n_nu))
+        self.B_rotor[np.arange(nj), np.arange(nj)] = self.rotor_J
+        self.has_rotors = bool(np.any(self.rotor_J))
+        for a in (self.G, self.S, self.E, self.K_joint, self.D_joint, self.K_body, self.D_body,
+                  self.B_rotor, self.rotor_J):
             a.setflags(write=False)
 
     # ------------------------------------------------------------------------------------------
@@ -541,6 +553,9 @@ class FlexArm:
     def energies(self, q: Array, v: Array) -> tuple[float, float, float]:
         """(kinetic, potential incl. joint springs, dissipation power) [J, J, W]."""
         T, V, P = planar.energies(self.asm, q, v)
+        if self.has_rotors:
+            thd = self.G @ np.asarray(v, float)
+            T += 0.5 * float(thd @ (self.rotor_J * thd))
         return T, V + self.spring_energy(q), P + self.joint_dissipation(q, v)
 
     def accelerations(self, q: Array, v: Array, tau: ArrayLike) -> tuple[Array, Array]:
@@ -639,8 +654,13 @@ class FlexArmSystem:
         arm = self.arm
         q, v = self.split(x)
         tau = self._tau(t, q, v)
-        if arm.coupling == "full":
+        if arm.coupling == "full" and not arm.has_rotors:
             a, _ = planar.constrained_dynamics(arm.asm, q, v, arm.joint_force(q, v, tau))
+        elif arm.coupling == "full":  # joint-rate rotors: the null-space form (s1form)
+            from flexdyn.flexarm.s1form import s1_terms
+
+            st = s1_terms(arm, q, v)
+            a = st.T @ np.linalg.solve(st.B, st.E @ tau + st.rhs) + st.a0
         else:
             from flexdyn.flexarm.s1form import alternate_accelerations
 

@@ -15,7 +15,8 @@ sec. 12.5; Garcia de Jalon & Bayo, *Kinematic and Dynamic Simulation of Multibod
 1994, ch. 5):
 
     B(nu) nuddot + H(nu, nudot) + K nu + D nudot = E tau,
-    B = T^T M T   (symmetric positive definite),
+    B = T^T M T + B_rotor   (symmetric positive definite; B_rotor the constant inertia of
+                             hub rotors on the joint rates, model.py ``hub_rotors="joint"``),
     H = T^T (M a0 + h) - K_body nu - D_body nudot   (velocity and gravity terms only),
 
 where h is the stacked body bias (it contains the modal K delta + D deltadot and the motor
@@ -147,7 +148,7 @@ def s1_terms(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> S1Terms:
     rhs[:nc, arm.n_nu] = -ad
     sol = _solve(W, rhs)
     T, a0 = sol[:, :arm.n_nu], sol[:, arm.n_nu]
-    B = T.T @ M @ T
+    B = T.T @ M @ T + arm.B_rotor  # joint-rate hub rotors (model.py, hub_rotors = "joint")
     B = 0.5 * (B + B.T)
     nu, nud = arm.nu_of(q), arm.S @ v
     H = T.T @ (M @ a0 + h) - arm.K_body @ nu - arm.D_body @ nud

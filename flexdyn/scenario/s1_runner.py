@@ -4,34 +4,52 @@ tracking the jerk chaotic reference under the composite dynamic-surface + backst
 
 Plant
 -----
-The full nonlinear :class:`~flexdyn.flexarm.FlexArm` through the planar assembly
-(:class:`~flexdyn.flexarm.FlexArmSystem`, RK4 with projection), horizontal plane (no gravity),
-under the two readings of Table 4 documented in urdf/s1_arm.urdf:
+``plant = "closed_form"`` (default): the closed-form minimal-coordinate model of the SAME
+:class:`~flexdyn.flexarm.FlexArm` (:mod:`flexdyn.flexarm.closed_form`, De Luca & Siciliano 1991;
+B, H equal to the assembly's null-space terms to round-off, closed-loop trajectories to 1e-8 rad:
+tests/test_flexarm_closed_form.py), RK4 with step ``simulation.dt`` under the held torque,
+the controller compiled (:class:`CompiledS1Tick`, the same equations as
+:meth:`S1Actuation.update`, equal torques to round-off: tests). ``full_model_duration`` > 0
+re-runs the same closed loop on the full assembly model (:class:`~flexdyn.flexarm.FlexArmSystem`,
+RK4 with projection; controller model terms from the closed-form model) and reports
+``full_model_*`` metrics beside the closed-form ones (shipped scenario: the whole 20 s; measured
+max |theta_full - theta_cf| = 5.2e-7 rad (link_nominal), 2.0e-6 rad (link_heavy) over 20 s
+at ei_scale = 5; 4.4e-8, 1.9e-7 rad at ei_scale = 1).
+``plant = "assembly"``: the assembly model only. Horizontal plane (no gravity), two readings of
+Table 4 documented in urdf/s1_arm.urdf:
 
 * ``link_*`` (flexible LINKS, rigid joints): both links Euler-Bernoulli beams, assumed modes
   with the clamped-mass boundary conditions of what each link carries, ``n_modes`` per link
   (S1: 2, so delta in R^4), optional modal damping ``modal_damping_ratio`` (S1's D; Table 4
-  gives none). Beq as rigid-joint viscous damping (S1's Dr) only with ``link_joint_damping =
-  true``: the joint-2 damper then acts between link 1's elastic tip slope (small modal inertia)
-  and link 2, a real mode at -6.4e4 1/s (measured, eigenvalues of the linearised arm) that RK4
-  resolves only below dt = 43 us; off by default (the slow law cancels Dr thetad anyway).
+  gives none). ``hub_rotors = "joint"`` (shipped): Jeq_i is a gear-reflected rotor on the
+  joint rate (FlexArm docstring; 1/2 Jeq_i thetadot_i^2, Spong's simplification, the same as the
+  motors of the joint reading); ``"link"``: the URDF hub turning with link i's frame, which
+  makes the joint-2 torque react on link 1's tip slope: joint 2's high-frequency inertia
+  1 / (B^-1)_22 is then 2.3e-5 kg m^2 instead of ~Jeq2 = 6.4e-3, and even the DSC alone is
+  unstable under the 1 kHz zero-order hold (largest |z| = 3.6 of the sampled loop at
+  theta = (0.1, 0.1), a Nyquist-frequency mode; 0.99998 with ``"joint"``:
+  :func:`closed_loop_eigenvalues`). Beq as rigid-joint viscous damping (S1's Dr) only with
+  ``link_joint_damping = true``: the joint-2 damper then acts between link 1's elastic tip
+  slope and link 2, a real mode at -6.4e4 1/s that RK4 resolves only below dt = 43 us; off by
+  default (the slow law cancels Dr thetad anyway).
 * ``joint_*`` (flexible JOINTS, rigid links): FlexibleJoint(stiffness = Ks_i, gear_ratio = N_i,
   motor_damping = Beq_i), the hub inertia Jeq_i moved to the motor side (Spong's model).
 
 ``*_nominal`` carry the 0.145 kg payload, ``*_heavy`` 0.3 kg (``payload_heavy``).
 
-Controller (:mod:`flexdyn.control.s1`), sampled every ``control_dt`` with a zero-order hold
-(:meth:`S1Actuation.latch`, called by the integrator before every step):
+Controller (:mod:`flexdyn.control.s1`; joint reading with ``joint_law = "dsc4"``:
+:class:`FlexJointDSC`, below), sampled every ``control_dt`` with a zero-order hold:
 tau = tau_s + tau_f, tau_s the dynamic surface control of the slow model (gains k1, k2, filter
-tau1), tau_f S1's backstepping on the fast model (k1b, k2b in stretched time;
-``fast_modes = "all"``: S1's B21^+ least-squares law on all m modes, the default; ``"lowest"``:
-the same law on the n lowest fast modes (modal truncation, square input matrix; it diverged in
-our runs); ``"none"``: DSC alone (diverges on the flexible-link plant within 10 ms)). The controller
+tau1), tau_f S1's backstepping on the fast model (k1b, k2b in stretched time s = t / sqrt(eps):
+physical rates k / sqrt(eps); ``fast_modes = "lowest"`` (shipped): the law on the n lowest
+fast modes (modal truncation, square input matrix W B21, W the left modal vectors of B22 Ks);
+``"all"``: S1's B21^+ least-squares law on all m modes; ``"none"``: DSC alone). The controller
 sees the model through a small adapter to the :class:`~flexdyn.control.s1.S1Model` protocol:
 
 * :class:`FlexLinkS1` (link reading): S1's coordinates are the arm's own nu = (theta, delta)
-  (joint angles, modal amplitudes); B, H from :func:`~flexdyn.flexarm.s1_terms` (evaluated once
-  per sample on the manifold delta = 0 and cached), K, D the modal blocks, Dr = diag(Beq).
+  (joint angles, modal amplitudes); B, H from the closed-form model (or
+  :func:`~flexdyn.flexarm.s1_terms` without one), evaluated once per sample on the manifold
+  delta = 0 and cached, K, D the modal blocks, Dr = diag(Beq) (0 unless link_joint_damping).
 * :class:`FlexJointS1` (joint reading; Spong, "Modeling and control of elastic joint robots",
   J. Dyn. Sys. Meas. Control 109, 1987, and the singular-perturbation composite of Spong,
   Khorasani & Kokotovic, IEEE J. Robot. Autom. 3(4), 1987): S1's "theta" is the actuated MOTOR
@@ -39,18 +57,102 @@ sees the model through a small adapter to the :class:`~flexdyn.control.s1.S1Mode
   nu_arm = (theta_link, q_m) = P (q_m, delta), P = [[I, I], [I, 0]], the S1-form terms are
   B = P^T B_arm P, H = P^T H_arm, K = diag(Ks), D = diag(c) (transmission damping, 0 here),
   Dr = diag(Beq) (motor damping), and the input P^T E tau = (tau, 0) acts on the theta rows as
-  S1's form requires. On the slow manifold delta = 0 the model is the rigid arm with the motor
-  inertias added; the fast law acts on the joint deflection (delta - delta_bar) / eps with
-  B21 square (2 x 2), so the backstepping assigns both fast error coordinates exactly.
+  S1's form requires. The fast law acts on (delta - delta_bar) / eps with B21 square (2 x 2).
   The slow law tracks the reference with the motor angles; the reported joint error is that of
   the LINK angles theta_link = q_m + delta (what the arm does).
 
 Gains (S1's print is garbled; SEEDS.md): slow k1 = 10 I2, k2 = 7 I2 (the reading whose ideal
-error dynamics e'' + 17 e' + 70 e = 0 settle fastest, 0.73 s to 2 % from rest), fast
-k1b = 10 I, k2b = 5 I. Filter: ``tau1`` (S1 gives none; default 5 ms, chosen so that the DSC's
-residual tracking error tau1 sup|x2_bar'| / k1 ~ 1 mrad stays under the 2 % settling band of
-the 0.141 rad initial error; the 20 ms default of the controller module leaves ~5 mrad, which
-never settles to 2 %).
+error dynamics e'' + 17 e' + 70 e = 0 settle fastest, 0.72 s to 2 % from rest), fast
+k1b = 10 I, k2b = 5 I, kept as S1 gives them. Filter: ``tau1`` (S1 gives none) = 2 ms: pole
+500 1/s (6x below the 1 kHz Nyquist rate 3142 rad/s), DSC residual tau1 sup|x2_bar'| / k1 ~
+0.4 mrad, under the 2 % band (2.8 mrad) of the 0.141 rad initial error; with 5 ms the DSC-alone
+run keeps 3.1 mrad peaks after 5 s and settles only at 13.5 s (2 ms: 0.93 s).
+
+Diagnosis of the settling acceptance, first pass (URDF EI, ``ei_scale = 1``, otherwise the
+shipped settings;
+:func:`closed_loop_eigenvalues` at theta = (0.1, 0.1), s = log(z) / control_dt):
+
+* Link reading, eps = 5.2e-3 but NO time-scale separation: the fast model's (joints free)
+  frequencies are 17.7, 98.9, 330, 891 rad/s and the joints-locked first mode 12.0 rad/s (heavy:
+  15.7 and 8.7 rad/s), against slow-loop poles at 7 and 10 1/s. The closed loop keeps a
+  lightly damped pole pair (the first link mode under the joint loops) at -2.6 +- 9.3j 1/s
+  with either fast law (all, lowest) and at -2.7 +- 11.6j 1/s without one: no fast law
+  moves it.
+* The fast subsystem is nearly uncontrollable from joint 1 (hub Jeq1 = 0.17 kg m^2): singular
+  values of W B21 for the two lowest modes 8.5 and 0.30 (condition 28). Backstepping inverts
+  it, with z1 = (delta - delta_bar) / eps: manifold errors of 1e-5 become torques of ~0.5 N m.
+  Measured over 20 s: S1's B21^+ law ("all") DIVERGES at 0.33 s (the 891 rad/s mode, 0.89 rad
+  per sample, is cancelled through B21^+: sampled-loop |z| = 1.019); the lowest-mode law
+  ("lowest", shipped) is stable (|z| = 0.99999) but its fast torque (55 N m at the start, ~0.6
+  N m later) disturbs joint 2 (Br22 = 0.013 kg m^2): settle_time_s 19.7 s; the DSC alone
+  (metric ``slow_only_settle_time_s``) settles at 0.93 s (nominal) / 13.6 s (heavy). A
+  damped-least-squares inverse of W B21 (rho = 0.1) still leaves 4.6 mrad late peaks.
+  S1's fast law with S1's gains does not work on this plant; the fast law is the culprit.
+* Joint reading, eps = 1 / Ks2 = 0.4: the "fast" law's physical rates k1b / sqrt(eps) = 15.8,
+  k2b / sqrt(eps) = 7.9 1/s are SLOWER than the slow loop (7, 10 1/s); the sampled composite
+  has an unstable pair at +0.52 +- 8.2j 1/s and diverges at 3.2 s (nominal) / 3.5 s (heavy).
+  The DSC alone is stable (|z| = 0.99983) but the motor angle tracks the reference, and the
+  link lags it by the quasi-static deflection K^-1 tau (~20 mrad on joint 2): never within
+  2.8 mrad. S1's composite with S1's gains cannot work with Table 4's Ks2 = 2.5 N m/rad
+  (the shipped joint law is FlexJointDSC: second pass below).
+
+Settling study of the link EI and of the fast law (second pass; closed-form plant, 20 s runs,
+link_nominal unless said; eigenvalues of :func:`closed_loop_eigenvalues` at theta = (0.1, 0.1),
+"continuous" = control_dt = sim_dt = 1e-5 s, the fast law then effectively evaluated at every
+instant as S1's continuous-time law is):
+
+* EI scaling (``ei_scale``; the masses stay Table 4's, so every elastic frequency scales EXACTLY
+  as sqrt(ei_scale) and eps as 1 / ei_scale). Shipped ``ei_scale = 5`` (EI 3.0 / 1.5 N m^2):
+  locked first mode 26.8 rad/s (heavy 19.5), fast model (joints free) 39.6, 221, 738, 1993
+  rad/s, eps = 1.04e-3 (heavy 1.57e-3); slow closed-loop poles -6.3 .. -6.8 1/s: a real
+  separation (x1: the slow pair stays at -2.6 +- 9.3j). x10 puts the highest mode (2818 rad/s)
+  at RK4's 1 ms stability limit (2.83 / dt): the DSC alone then settles at 1.31 s at dt = 1 ms
+  but 0.722 s at dt = 0.5 ms; x30 / x100 need dt <= 0.2 / 0.1 ms (realtime factor 5 / 3).
+* DSC alone (``slow_only_settle_time_s``, the same code path, tau_f = 0): 0.723 s (heavy 0.726 s)
+  against settle_time_ideal_s = 0.719 s at x5, 1 ms; 0.722 (x10, 0.5 ms), 0.721 (x30, 0.2 ms),
+  0.721 s (x100, 0.1 ms): within 1.0 s and 1 % of ideal for every EI with a separation.
+* S1's fast law with S1's gains does NOT settle at any EI: ``fast_modes = "lowest"``
+  settle_time_s 15.8 s (x5), 15.6 (x10), 13.4 (x30, 5 kHz), 13.4 s (x100, 10 kHz); heavy 15.9 s
+  (x5). Reason, exact: in stretched time s = t / sqrt(eps) the fast subsystem (A_f = B22 eps K,
+  B_f = B21) and the law are EI-INVARIANT (eps K and B do not depend on EI), so the fast torque
+  is the same function of s at every EI: peak 55.2 N m (heavy 68.4) at x1, x5, x10, x30, x100
+  alike, 37x the slow torque (1.5 N m), through (W B21)^-1 whose weak direction (singular value
+  0.30 vs 8.5: joint 1 barely moves the link modes behind the 0.17 kg m^2 hub) is joint 2's
+  (Br22 = 0.013 kg m^2): joint 2 is thrown 0.16 rad off between 0.5 and 1.0 s (x10), and
+  manifold errors keep 2-3 mrad joint peaks up to 13-15 s. Modal damping 1 % changes nothing
+  (15.7 s, x10). Continuous-time eigenvalues: "lowest" +0.011 (x5, 739 rad/s) .. +0.017 1/s
+  (x30) on the uncontrolled third mode (spillover), "all" (S1's B21^+ on 4 modes with 2 inputs)
+  +16.7 (x1), +16.1 (x5), +15 (x10), +7.5 1/s (x100) on the fourth mode: unstable in continuous
+  time, not a sampling effect (tests/test_s1_study.py).
+* Joint reading, shipped ``joint_law = "dsc4"`` (:class:`FlexJointDSC`; S1's composite stays
+  available as ``"s1"`` and is re-run for the record: metrics ``s1_composite_*``). Why S1's
+  structure cannot work here: the joint modes w_i = sqrt(Ks_i (1/Jm_i + 1/Ml_i)) = 29.2, 27.7
+  rad/s at theta = (0.1, 0.1) are only ~3x the 7-10 1/s slow loop, and eps = 0.4 is not small.
+  Corrective laws of the flexible-joint literature tried first (scratch study, 1 kHz, 20 s,
+  joint_nominal): (a) DSC on the LINK angle with the rigid slow model and deflection-rate
+  damping Kd_i = 2 zeta w_i Jm_i (6.96, 0.250 N m s/rad at zeta = 0.7): 12.7 mrad late link
+  error (band 2.8 mrad), never settles; with a deflection servo kp K (delta - delta_bar), kp = 1
+  .. 24: 15.4 .. 19.9 s. (b) DSC on the MOTOR angle with the quasi-static deflection
+  compensated (theta_m,d = theta_d + K^-1 tau_l, tau_l the link torque along the reference):
+  deflection error 1e-5 rad, but 12.5 mrad link error = the motor's own DSC error. Its cause,
+  found by (c) the same with the spring torque fed forward (motor torque Jm a - K delta_d +
+  B q_m'): 5.8 mrad slow errors that damping of (delta' - delta_d') does not change (zeta 0 ..
+  0.7: 5.84 mrad) and that vanish at 10 kHz (settles 1.70 s): the zero-order hold of the
+  motor-damping cancellation B q_m' (motor 2: B/Jm = 233 1/s, 0.23 per sample). With the exact
+  ZOH inverse (FlexJointDSC docstring, g_2 = 1.12) (c) settles at 1.08 s (heavy 1.81 s): the
+  residual is the link transient, which a feedforward along the REFERENCE cannot shape.
+  Shipped: the DSC continued through the deflection chain (the link torque of the slow law's
+  own acceleration delivered through the deflection x3_bar = -K^-1 tau_l, its derivatives by
+  DSC filters as S1 does for the slow level), k1 = 10, k2 = 7, tau1 = 2 ms (S1's slow level),
+  k3 = k4 = 50 1/s (5x the slow rates, ~1.8x the joint modes, 0.05 per sample), tau3 = 0.25 ms.
+  Measured (20 s, closed-form plant): settle_time_s 0.7637 s (nominal), 0.7642 s (heavy) vs
+  settle_time_ideal_s 0.7188 s (ratio 1.062, 1.063), late peaks 1.1 / 1.8 mrad, max torque
+  9.6 N m (slow part), joint deflection <= 27.5 / 53.2 mrad. Sensitivity (nominal): k3 = k4 = 30
+  / 100: 0.796 / 0.741 s (100: 24 N m peak torque); k3 = 50, k4 = 25: 0.789 s; tau3 = 2 / 1 /
+  0.5 ms: 13.3 / 13.2 / 0.764 s (heavy at 0.5 ms: 13.2 s; the filter lag leaves ~3.8 mrad per ms
+  of tau3: 7.5, 4.0, 2.1 mrad late peaks), tau3 = 0.25 ms is below control_dt, so the deflection
+  filters act as one-sample differentiators of smooth virtual controls; without the ZOH damping
+  inverse: 10.4 s (3.0 mrad late peaks).
 
 Metrics per case (exact names): ``settle_time_s`` (the time after which the joint-error norm
 |theta_link - theta_d| stays within ``settle_fraction`` (2 %) of its largest value, linearly
@@ -63,19 +165,25 @@ simulated by RK4 at ``ideal_dt``), ``settle_time_ratio`` (settle_time_s / settle
 ``max_tip_deflection_link2_m`` (|v_i(L_i)| in link i's root frame; None in the joint reading:
 rigid links), ``max_joint_deflection_rad`` (joint reading only), ``max_torque_slow_nm``,
 ``max_torque_fast_nm`` (max over both joints of the held tau_s, tau_f), ``eps``,
-``wall_time_s``, ``realtime_factor`` (simulated / wall time of the composite closed loop).
+``law`` ("s1_composite" or "flexible_joint_dsc"), ``s1_composite_settle_time_s``,
+``s1_composite_diverged_at_s`` (joint reading with ``joint_law = "dsc4"``: S1's composite
+re-run), ``wall_time_s``, ``realtime_factor`` (simulated / wall time of the closed loop on
+``plant``), ``slow_only_settle_time_s``, ``slow_only_diverged_at_s`` (``slow_only_check``: the
+same run with tau_f = 0), ``full_model_*`` (see Plant).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import scipy.linalg
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.control.chaotic import JerkReference
 from flexdyn.control.s1 import (
@@ -90,6 +198,8 @@ from flexdyn.control.s1 import (
 )
 from flexdyn.errors import FlexdynError, NonPhysicalError, ScenarioError, SimulationDivergedError
 from flexdyn.flexarm import FlexArm, FlexArmSystem, FlexibleJoint, read_skeleton, s1_terms
+from flexdyn.flexarm.closed_form import ClosedFormArm
+from flexdyn.flexarm.closed_form import _terms as _cf_terms
 from flexdyn.flexarm.skeleton import Skeleton
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import _rewrap, register_runner, settings_from, simulate_system
@@ -99,8 +209,9 @@ from flexdyn.sim.result import SimulationResult
 
 Array = NDArray[np.float64]
 
-__all__ = ["CASES", "FlexJointS1", "FlexLinkS1", "S1Actuation", "S1StudySystem", "build_arm",
-           "ideal_settle_time", "run_case", "run_s1", "settle_time", "with_payload"]
+__all__ = ["CASES", "FlexJointDSC", "FlexJointS1", "FlexLinkS1", "S1Actuation", "S1StudySystem",
+           "build_arm", "closed_loop_eigenvalues", "ideal_settle_time", "run_case", "run_s1",
+           "simulate_closed_form", "settle_time", "with_payload"]
 
 CASES = ("link_nominal", "link_heavy", "joint_nominal", "joint_heavy")
 
@@ -120,10 +231,15 @@ S1 = {
     "payload_heavy": Field("float", default=0.3, check=positive, doc="kg"),
     "theta0": Field("vector", length=2, default=[0.1, 0.1], doc="initial joint angles, rad"),
     "n_modes": Field("int", default=2, doc="assumed modes per flexible link"),
+    "ei_scale": Field("float", default=1.0, check=positive,
+                      doc="link reading: factor on the URDF's link EI (module docstring)"),
     "modal_damping_ratio": Field("float", default=0.0, check=nonnegative,
                                  doc="zeta of the link modes (S1's D; Table 4 gives none)"),
     "beq": Field("vector", length=2, default=[4.0, 1.5], check=nonnegative,
                  doc="Beq_i, N m s/rad: joint (link reading) or motor (joint reading) damping"),
+    "hub_rotors": Field("str", default="joint", choices=("link", "joint"),
+                        doc="link reading: Jeq_i on the joint rate (gear-reflected rotor) or on "
+                            "link i's frame (module docstring)"),
     "link_joint_damping": Field("bool", default=False,
                                 doc="Beq as joint damping in the link reading (stiff: see "
                                     "module docstring)"),
@@ -143,6 +259,25 @@ S1 = {
     "ideal_dt": Field("float", default=5e-3, check=positive,
                       doc="RK4 step of the ideal slow-model run, s"),
     "cases": Field("list_str", default=list(CASES), check=_cases),
+    "plant": Field("str", default="closed_form", choices=("closed_form", "assembly"),
+                   doc="the simulated arm: the verified closed-form model or the assembly"),
+    "full_model_duration": Field("float", default=0.0, check=nonnegative,
+                                 doc="s of the same closed loop on the assembly model "
+                                     "(closed-form plant only; 0: none)"),
+    "joint_law": Field("str", default="s1", choices=("s1", "dsc4"),
+                       doc="joint reading: S1's composite or the deflection-compensated DSC "
+                           "(FlexJointDSC, module docstring)"),
+    "k3": Field("float", default=50.0, check=positive,
+                doc="FlexJointDSC deflection-surface gain, 1/s (physical time)"),
+    "k4": Field("float", default=50.0, check=positive,
+                doc="FlexJointDSC deflection-rate-surface gain, 1/s (physical time)"),
+    "tau3": Field("float", default=2.5e-4, check=positive,
+                  doc="FlexJointDSC filter constant of the deflection levels, s"),
+    "zoh_damping_compensation": Field("bool", default=True,
+                                      doc="FlexJointDSC: motor damping cancelled exactly over "
+                                          "the zero-order hold (module docstring)"),
+    "slow_only_check": Field("bool", default=False,
+                             doc="also run tau_f = 0 (diagnostic metric slow_only_*)"),
 }
 register_table("s1", Field("table", default={}, table=S1))
 
@@ -199,8 +334,9 @@ class FlexLinkS1(_Adapter):
     """S1Model of a flexible-LINK :class:`FlexArm` with rigid joints (module docstring):
     theta (nj,) joint angles, delta (nd,) modal amplitudes (S1 coordinates = the arm's nu)."""
 
-    def __init__(self, arm: FlexArm) -> None:
+    def __init__(self, arm: FlexArm, cf: ClosedFormArm | None = None) -> None:
         super().__init__()
+        self.cf = cf
         if arm.nm or not arm.nd:
             raise NonPhysicalError("FlexLinkS1: expected flexible links and rigid joints, got "
                                    f"{arm.nd} modes and {arm.nm} flexible joints",
@@ -213,8 +349,11 @@ class FlexLinkS1(_Adapter):
         self.Dr = np.diag(arm.joint_damping)
 
     def _eval(self, theta, thetad, delta, deltad):  # noqa: ANN001, ANN202
-        q, v = self.arm.configure(np.concatenate((theta, delta)),
-                                  np.concatenate((thetad, deltad)))
+        nu, nud = np.concatenate((theta, delta)), np.concatenate((thetad, deltad))
+        if self.cf is not None:
+            B, H = self.cf.terms(nu, nud)
+            return B.copy(), H.copy()
+        q, v = self.arm.configure(nu, nud)
         t = s1_terms(self.arm, q, v)
         return t.B, t.H
 
@@ -224,8 +363,9 @@ class FlexJointS1(_Adapter):
     theta = motor angles q_m (nj,), delta = theta_link - q_m (nj,); B = P^T B_arm P,
     H = P^T H_arm, K = diag(k), D = diag(c), Dr = diag(b_m)."""
 
-    def __init__(self, arm: FlexArm) -> None:
+    def __init__(self, arm: FlexArm, cf: ClosedFormArm | None = None) -> None:
         super().__init__()
+        self.cf = cf
         nj = arm.nj
         if arm.nd or arm.nm != nj:
             raise NonPhysicalError("FlexJointS1: expected rigid links and every joint flexible, "
@@ -244,6 +384,9 @@ class FlexJointS1(_Adapter):
         P = self.P
         nu = P @ np.concatenate((theta, delta))
         nud = P @ np.concatenate((thetad, deltad))
+        if self.cf is not None:
+            B, H = self.cf.terms(nu, nud)
+            return P.T @ B @ P, P.T @ H
         q, v = self.arm.configure(nu, nud)
         t = s1_terms(self.arm, q, v)
         return P.T @ t.B @ P, P.T @ t.H
@@ -276,10 +419,16 @@ def build_arm(cfg: dict[str, Any], case: str) -> FlexArm:
     payload = cfg["payload_heavy"] if case.endswith("_heavy") else cfg["payload_nominal"]
     sk = with_payload(sk, payload)
     if case.startswith("link"):
+        if cfg.get("ei_scale", 1.0) != 1.0:
+            f = float(cfg["ei_scale"])
+            sk = dataclasses.replace(sk, links=tuple(
+                lk if lk.beam is None else dataclasses.replace(
+                    lk, beam=dataclasses.replace(lk.beam, EIz=f * lk.beam.EIz))
+                for lk in sk.links))
         return FlexArm(sk, method="amm", n_modes=cfg["n_modes"], gravity=None,
                        modal_damping_ratio=cfg["modal_damping_ratio"],
                        joint_damping=tuple(cfg["beq"]) if cfg["link_joint_damping"]
-                       else 0.0)
+                       else 0.0, hub_rotors=cfg["hub_rotors"])
     joints = [FlexibleJoint(stiffness=k, damping=0.0, motor_inertia=None, gear_ratio=N,
                             motor_damping=b)
               for k, N, b in zip(cfg["ks"], cfg["gear_ratio"], cfg["beq"], strict=True)]
@@ -302,6 +451,8 @@ class S1Actuation:
     :class:`FlexArmSystem`. ``latch(t, q, v)`` measures the arm (S1 coordinates through the
     adapter), evaluates tau = tau_s + tau_f and holds it; ``__call__`` returns the held torque.
     :attr:`tau_s`, :attr:`tau_f` (nj,) the held parts."""
+
+    _compilable = True  # simulate_closed_form may sample it through CompiledS1Tick
 
     def __init__(self, arm: FlexArm, adapter: FlexLinkS1 | FlexJointS1,
                  composite: CompositeS1, dt: float, fast_modes: str = "all") -> None:
@@ -327,7 +478,11 @@ class S1Actuation:
 
     def measure(self, q: Array, v: Array) -> FlexibleMeasurement:
         arm = self.arm
-        nu, nud = arm.nu_of(q), arm.S @ v
+        return self.measure_nu(arm.nu_of(q), arm.S @ v)
+
+    def measure_nu(self, nu: Array, nud: Array) -> FlexibleMeasurement:
+        """S1 coordinates of the arm's minimal coordinates nu and rates nud (n_nu,)."""
+        arm = self.arm
         if isinstance(self.adapter, FlexJointS1):
             return FlexibleMeasurement(*self.adapter.s1_state(nu, nud))
         n = arm.nj
@@ -336,9 +491,12 @@ class S1Actuation:
     def latch(self, t: float, q: Array, v: Array) -> None:
         if t < self.t_next - 1e-9 * self.dt:
             return
+        self.update(t, self.measure(q, v))
+
+    def update(self, t: float, m: FlexibleMeasurement) -> None:
+        """One controller sample at t [s] from the measurement m; holds tau."""
         self.n_samples += 1
         self.t_next = self.n_samples * self.dt
-        m = self.measure(q, v)
         ad = self.adapter
         ad.prime(m.theta, m.thetad)
         mt = manifold_terms(ad, m.theta, m.thetad)
@@ -365,6 +523,129 @@ class S1Actuation:
         return self.tau
 
 
+class FlexJointDSC(S1Actuation):
+    """Joint reading: dynamic surface control of the whole flexible-joint chain (link angle ->
+    link rate -> joint deflection -> deflection rate -> motor torque), sampled every ``dt``
+    with a zero-order hold; the ``joint_law = "dsc4"`` alternative to S1's composite (module
+    docstring, "Joint reading"). Arm coordinates nu = (theta_l, q_m) (nj each), deflection
+    delta = theta_l - q_m, link rows M_ll theta_l'' + M_lm q_m'' + h_l + K delta = 0, motor rows
+    M_ml theta_l'' + M_mm q_m'' + h_m - K delta + B q_m' = tau (Spong 1987).
+
+    Surfaces (first-order filters tau x_d' + x_d = x_bar, x_d(0) = x_bar(0),
+    advanced exactly over a sample with x_bar linear in between, as DSC in control/s1.py):
+    S1 = theta_l - theta_d, x2_bar = theta_d' - k1 S1 (filter tau1);
+    S2 = theta_l' - x2d, link torque tau_l = M_ll (x2d' - k2 S2) + h_l, x3_bar = -K^-1 tau_l
+    (the quasi-static deflection that delivers it: theta_m,d = theta_l + K^-1 tau_l) (filter
+    tau3); S3 = delta - x3d, x4_bar = x3d' - k3 S3 (filter tau3); S4 = delta' - x4d, desired
+    deflection acceleration a_d = x4d' - k4 S4. The link row with theta_l'' - q_m'' = a_d gives
+    (M_ll + M_lm) theta_l'' = -h_l - K delta + M_lm a_d, q_m'' = theta_l'' - a_d, and
+    tau = M_ml theta_l'' + g M_mm q_m'' + h_m - K delta + B q_m'. ``zoh_damping`` (default):
+    g_i = alpha_i dt / (1 - exp(-alpha_i dt)), alpha_i = B_i / (M_mm)_ii, the exact ZOH
+    inverse of J q'' + B q' = u + d (d constant over the hold; 1.12 on Table 4's motor 2,
+    alpha_2 = 233 1/s; M_mm is constant in this model, g computed once); g = 1 otherwise.
+    Reported split: tau_s = Br(theta_l) (x2d' - k2 S2) +
+    h_r + B q_m' (the rigid slow law, Br = M_ll + M_lm + M_ml + M_mm and h_r = h_l + h_m at the
+    measured state), tau_f = tau - tau_s.
+    The model terms come from the closed-form model ``cf``."""
+
+    _compilable = False
+
+    def __init__(self, arm: FlexArm, adapter: FlexJointS1, composite: CompositeS1,
+                 cf: ClosedFormArm, dt: float, k3: float, k4: float, tau3: float,
+                 zoh_damping: bool = True) -> None:
+        super().__init__(arm, adapter, composite, dt, "none")
+        self.cf = cf
+        n = arm.nj
+        self.n = n
+        slow = composite.slow
+        self.reference = slow.reference
+        self.k1, self.k2 = np.asarray(slow.k1, float), np.asarray(slow.k2, float)
+        self.k3, self.k4 = float(k3), float(k4)
+        self.K = np.asarray(adapter.K, float)
+        self.K_inv = np.linalg.inv(self.K)
+        self.B = np.diag(np.asarray(adapter.Dr, float)).copy()
+        self.zoh_damping = bool(zoh_damping)
+        self._coef = np.array([[math.exp(-self.dt / tc), 1.0 + math.expm1(-self.dt / tc)
+                                / (self.dt / tc), tc]
+                               for tc in (float(slow.tau1), float(tau3), float(tau3))])
+        self._fstate = np.zeros((6, n))
+        self._started = False
+        jm = np.diag(cf.mass(np.zeros(cf.n_nu))[n:, n:])
+        ad = self.B / jm * self.dt
+        self._g = ad / -np.expm1(-ad) if self.zoh_damping else np.ones(n)
+        self._nu = np.zeros(2 * n)
+        self._nud = np.zeros(2 * n)
+        self._out = np.zeros((2, n))
+        # compile (or load from numba's cache) outside any timed loop: a throw-away sample
+        z = np.zeros(n)
+        M0 = cf.mass(np.zeros(cf.n_nu))
+        _dsc4_tick(z, z, z, z, z, z, M0, np.zeros(2 * n), self._fstate.copy(), False,
+                   self._coef, self.k1, self.k2, self.k3, self.k4, self.K, self.K_inv, self.B,
+                   self._g, self._out.copy())
+
+    def update(self, t: float, m: FlexibleMeasurement) -> None:
+        """One sample at t [s] from the S1-coordinate measurement m (q_m, q_m', delta,
+        delta'); holds tau (class docstring; compiled: :func:`_dsc4_tick`)."""
+        self.n_samples += 1
+        self.t_next = self.n_samples * self.dt
+        n = self.n
+        qm, qmd = np.asarray(m.theta, float), np.asarray(m.thetad, float)
+        de, ded = np.asarray(m.delta, float), np.asarray(m.deltad, float)
+        self._nu[:n] = qm + de
+        self._nu[n:] = qm
+        self._nud[:n] = qmd + ded
+        self._nud[n:] = qmd
+        M, h = self.cf.terms(self._nu, self._nud)
+        x1d, x1dd, _ = self.reference.joints(t)
+        _dsc4_tick(qm, qmd, de, ded, np.asarray(x1d, float), np.asarray(x1dd, float), M, h,
+                   self._fstate, self._started, self._coef, self.k1, self.k2, self.k3,
+                   self.k4, self.K, self.K_inv, self.B, self._g, self._out)
+        self._started = True
+        self.tau = self._out[0].copy()
+        self.tau_s = self._out[1].copy()
+        self.tau_f = self.tau - self.tau_s
+
+
+@numba.njit(cache=True)
+def _dsc4_tick(qm, qmd, de, ded, x1d, x1dd, M, h, fst, started, coef, k1, k2, k3, k4, K,
+               K_inv, B, g, out):  # pragma: no cover - compiled
+    """FlexJointDSC.update (class docstring), compiled. fst (6, n): filter states (x, x_bar of
+    the previous sample) of the three levels; coef (3, 3): (exp(-dt/tau), FOH weight, tau) per
+    level. out (2, n) = (tau, tau_s)."""
+    n = qm.shape[0]
+    thl = qm + de
+    thld = qmd + ded
+    Mll = np.ascontiguousarray(M[:n, :n])
+    Mlm = np.ascontiguousarray(M[:n, n:])
+    Mml = np.ascontiguousarray(M[n:, :n])
+    Mmm = np.ascontiguousarray(M[n:, n:])
+    hl = h[:n].copy()
+    hm = h[n:].copy()
+    xbar = x1dd - k1 * (thl - x1d)
+    dx = np.zeros((3, n))
+    for lev in range(3):
+        if lev == 1:
+            acc = dx[0] - k2 * (thld - fst[0])
+            xbar = -(K_inv @ (Mll @ acc + hl))
+        elif lev == 2:
+            xbar = dx[1] - k3 * (de - fst[2])
+        e, lin, tau = coef[lev, 0], coef[lev, 1], coef[lev, 2]
+        if started:
+            fst[2 * lev] = (e * fst[2 * lev] + (1.0 - e) * fst[2 * lev + 1]
+                            + lin * (xbar - fst[2 * lev + 1]))
+        else:
+            fst[2 * lev] = xbar
+        fst[2 * lev + 1] = xbar
+        dx[lev] = (xbar - fst[2 * lev]) / tau
+    acc = dx[0] - k2 * (thld - fst[0])
+    a_d = dx[2] - k4 * (ded - fst[4])
+    Kd = K @ de
+    thl_acc = np.linalg.solve(Mll + Mlm, -hl - Kd + Mlm @ a_d)
+    qm_acc = thl_acc - a_d
+    out[0] = Mml @ thl_acc + Mmm @ (g * qm_acc) + hm - Kd + B * qmd
+    out[1] = (Mll + Mlm + Mml + Mmm) @ acc + hl + hm + B * qmd
+
+
 class S1StudySystem(FlexArmSystem):
     """:class:`FlexArmSystem` under :class:`S1Actuation`; adds the channels theta_ref (nj,)
     [rad], tau_slow, tau_fast (nj,) [N m] (held values), joint_deflection (nj,) [rad]
@@ -389,6 +670,212 @@ class S1StudySystem(FlexArmSystem):
             jd = nu[:arm.nj] - nu[arm.nj + arm.nd:]
         out["joint_deflection"] = jd
         return out
+
+
+@numba.njit(cache=True)
+def _law(z1, z2, A3, B2, k1b, k2b, cross):  # pragma: no cover - compiled
+    """BacksteppingFast.law with z_d = 0 (control/s1.py), compiled."""
+    e1 = -z1
+    vd = k1b * e1
+    vdd = -k1b * z2
+    e2 = vd - z2
+    rhs = vdd + A3 @ z1 + k2b * e2
+    if cross:
+        rhs = rhs + e1
+    if B2.shape[0] == B2.shape[1]:
+        return np.linalg.solve(B2, rhs)
+    return np.linalg.solve(B2.T @ B2, B2.T @ rhs)
+
+
+@numba.njit(cache=True)
+def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, pars, Dr, k1, k2, tau1, Ks, K_inv, eps,
+          k1b, k2b, cross, mode, M, h, out):  # pragma: no cover - compiled
+    """One sample of S1Actuation.update (fast_modes all / lowest / none: mode 0 / 1 / 2) for
+    the closed-form model: S1 coordinates s = P^-1 nu (P = I for flexible links), manifold
+    terms B = P^T B_arm P, H = P^T H_arm at (theta, 0), DSC with the first-order-hold filter
+    (fstate = (t_c, started, x2d_c (n), x2_bar_c (n)), updated), quasi-static deflection,
+    backstepping. out = (tau_s, tau_f) (2, n)."""
+    nn = P.shape[0]
+    Pi = np.linalg.inv(P)
+    s = Pi @ nu
+    sd = Pi @ nud
+    th = s[:n].copy()
+    thd = sd[:n].copy()
+    de = s[n:]
+    ded = sd[n:]
+    z = np.zeros(nn)
+    zd = np.zeros(nn)
+    z[:n] = th
+    zd[:n] = thd
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst) = pars
+    _cf_terms(P @ z, P @ zd, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+              Lr, Jframe, Jtip, Mconst, M, h, True)
+    B = P.T @ M @ P
+    H = P.T @ h
+    # dynamic surface control (DynamicSurfaceControl.__call__)
+    xbar = x1dd - k1 * (th - x1d)
+    x2d = xbar.copy()
+    if fstate[1] != 0.0:
+        r = (t - fstate[0]) / tau1
+        if r > 0.0:
+            e = np.exp(-r)
+            lin = r / 2.0 - r * r / 6.0 if r < 1e-4 else 1.0 + np.expm1(-r) / r
+            x2d = (e * fstate[2:2 + n] + (1.0 - e) * fstate[2 + n:2 + 2 * n]
+                   + lin * (xbar - fstate[2 + n:2 + 2 * n]))
+        else:
+            x2d = fstate[2:2 + n].copy()
+    fstate[0] = t
+    fstate[1] = 1.0
+    fstate[2:2 + n] = x2d
+    fstate[2 + n:2 + 2 * n] = xbar
+    x2dd = (xbar - x2d) / tau1
+    Br = np.ascontiguousarray(B[:n, :n])
+    hr = H[:n] + Dr @ thd
+    tau_s = Br @ (x2dd - k2 * (thd - x2d)) + hr
+    out[0, :] = tau_s
+    out[1, :] = 0.0
+    if mode == 2:
+        return
+    Bi = np.linalg.inv(B)
+    B21 = np.ascontiguousarray(Bi[n:, :n])
+    B22 = np.ascontiguousarray(Bi[n:, n:])
+    acc = np.linalg.solve(Br, tau_s - H[:n] - Dr @ thd)
+    dbar = K_inv @ (-H[n:] - np.ascontiguousarray(B[n:, :n]) @ acc)
+    z1 = (de - dbar) / eps
+    z2 = ded / np.sqrt(eps)
+    if mode == 0 or B21.shape[0] == n:
+        out[1, :] = _law(z1, z2, B22 @ Ks, B21, k1b, k2b, cross)
+        return
+    # the n lowest modes of B22 Ks: Ks V = B22^-1 V Lambda, through C = L^-1 Ks L^-T
+    B22i = np.linalg.inv(B22)
+    L = np.linalg.cholesky(0.5 * (B22i + B22i.T))
+    Li = np.linalg.inv(L)
+    C = Li @ Ks @ Li.T
+    w, U = np.linalg.eigh(0.5 * (C + C.T))
+    V = Li.T @ np.ascontiguousarray(U[:, :n])
+    W = V.T @ B22i
+    out[1, :] = _law(W @ z1, W @ z2, np.diag(w[:n]), W @ B21, k1b[:n], k2b[:n], cross)
+
+
+class CompiledS1Tick:
+    """The sampled composite law of an :class:`S1Actuation` on the closed-form model, compiled
+    (:func:`_tick`): the same equations as ``S1Actuation.update`` (tests: the same torques to
+    round-off), ~5 us per sample instead of ~90 us. ``update(t, nu, nud)`` sets
+    ``act.tau``, ``act.tau_s``, ``act.tau_f``. Needs a DynamicSurfaceControl slow law with the
+    reference of the case (called here once per sample)."""
+
+    def __init__(self, act: S1Actuation, cf: ClosedFormArm) -> None:
+        ad, comp = act.adapter, act.composite
+        slow, fast = comp.slow, comp.fast
+        n = ad.n
+        self.act, self.cf, self.n = act, cf, n
+        self.P = (np.asarray(ad.P, float) if isinstance(ad, FlexJointS1)
+                  else np.eye(ad.n + ad.m))
+        self.ref = slow.reference
+        self.fstate = np.zeros(2 + 2 * n)
+        self.args = (self.P, n, cf._pars, np.asarray(ad.Dr, float), slow.k1, slow.k2,
+                     float(slow.tau1), np.asarray(fast._Ks, float), fast._K_inv,
+                     float(fast.eps), fast.k1b, fast.k2b, bool(fast.cross_term),
+                     {"all": 0, "lowest": 1, "none": 2}[act.fast_modes])
+        self.out = np.zeros((2, n))
+        self._M = np.zeros((cf.n_nu, cf.n_nu))
+        self._h = np.zeros(cf.n_nu)
+        self._one = np.ones(n)
+        # compile (or load from numba's cache) outside any timed loop: a throw-away sample
+        z = np.zeros(cf.n_nu)
+        _tick(z, z, self._one * 0.0, self._one * 0.0, 0.0, self.fstate.copy(), *self.args,
+              self._M, self._h, self.out.copy())
+
+    def update(self, t: float, nu: Array, nud: Array) -> None:
+        x, xd, _ = self.ref(t)
+        _tick(nu, nud, x * self._one, xd * self._one, float(t), self.fstate, *self.args,
+              self._M, self._h, self.out)
+        act = self.act
+        act.n_samples += 1
+        act.t_next = act.n_samples * act.dt
+        act.tau_s, act.tau_f = self.out[0].copy(), self.out[1].copy()
+        act.tau = act.tau_s + act.tau_f
+
+
+def simulate_closed_form(arm: FlexArm, cf: ClosedFormArm, act: S1Actuation,
+                         reference: JerkReference, nu0: Array, settings: IntegratorSettings,
+                         div_limit: float = 1e3, compiled: bool = True) -> SimulationResult:
+    """The sampled closed loop on the closed-form plant (:mod:`flexdyn.flexarm.closed_form`):
+    RK4 with step ``settings.dt`` under the held torque, the controller sampled every
+    ``act.dt`` (a multiple of dt), channels every ``settings.output_dt`` (rounded to a multiple
+    of dt), the same channels as :class:`S1StudySystem` minus the assembly ones (q, v,
+    residual_m). ``compiled``: the controller samples through :class:`CompiledS1Tick` (the
+    same law, compiled), else ``act.update``. A state beyond ``div_limit`` (or non-finite) stops
+    the run: status
+    "diverged", the partial result kept. Metrics: wall_time_s, realtime_factor,
+    simulated_time_s, energy_balance_rel."""
+    dt, T = float(settings.dt), float(settings.duration)
+    n_steps = max(1, round(T / dt))
+    dt = T / n_steps
+    sub = max(1, round(act.dt / dt))
+    out_dt = settings.output_dt if settings.output_dt else dt
+    every = max(1, round(out_dt / dt))
+    nv, nj = arm.n_nu, arm.nj
+    x = np.zeros(2 * nv + 2)
+    x[:nv] = nu0
+    rows: dict[str, list] = {k: [] for k in (
+        "theta", "thetadot", "delta", "tau", "theta_ref", "tau_slow", "tau_fast",
+        "joint_deflection", "tip_deflection", "kinetic_energy", "potential_energy", "work_in",
+        "work_diss")}
+    ts: list[float] = []
+    fj = arm.nm > 0
+
+    def record(t: float) -> None:
+        nu, nud = x[:nv], x[nv:2 * nv]
+        T_, V_ = cf.energies(nu, nud)
+        ts.append(t)
+        rows["theta"].append(nu[:nj].copy())
+        rows["thetadot"].append(nud[:nj].copy())
+        rows["delta"].append(nu[nj:nj + arm.nd].copy())
+        rows["tau"].append(act.tau.copy())
+        rows["theta_ref"].append(reference.joints(t)[0])
+        rows["tau_slow"].append(act.tau_s.copy())
+        rows["tau_fast"].append(act.tau_f.copy())
+        rows["joint_deflection"].append(nu[:nj] - nu[nj + arm.nd:] if fj else np.zeros(nj))
+        rows["tip_deflection"].append(cf.tip_deflections(nu))
+        rows["kinetic_energy"].append(T_)
+        rows["potential_energy"].append(V_)
+        rows["work_in"].append(x[2 * nv])
+        rows["work_diss"].append(x[2 * nv + 1])
+
+    status, message = "ok", ""
+    tick = CompiledS1Tick(act, cf) if compiled and act._compilable else None
+    t0 = time.perf_counter()
+    for k in range(n_steps):
+        t = k * dt
+        if k % sub == 0:
+            if tick is not None:
+                tick.update(t, x[:nv], x[nv:2 * nv])
+            else:
+                act.update(t, act.measure_nu(x[:nv], x[nv:2 * nv]))
+        if k % every == 0:
+            record(t)
+        if not cf.rk4_step(x, dt, act.tau) < div_limit:  # NaN compares False
+            status = "diverged"
+            message = f"state beyond {div_limit:g} at t = {(k + 1) * dt:.4g} s"
+            break
+    else:
+        record(n_steps * dt)
+    wall = time.perf_counter() - t0
+    chans = {k: np.asarray(v, float) for k, v in rows.items()}
+    units = {"theta": "rad", "thetadot": "rad/s", "delta": "modal", "tau": "N m",
+             "theta_ref": "rad", "tau_slow": "N m", "tau_fast": "N m", "joint_deflection": "rad",
+             "tip_deflection": "m", "kinetic_energy": "J", "potential_energy": "J",
+             "work_in": "J", "work_diss": "J"}
+    res = SimulationResult(t=np.asarray(ts), channels=chans, units=units, status=status,
+                           message=message)
+    simulated = float(ts[-1] - ts[0]) if len(ts) > 1 else 0.0
+    res.metrics["energy_balance_rel"] = res.energy_balance_rel()
+    res.metrics["wall_time_s"] = wall
+    res.metrics["realtime_factor"] = simulated / wall if wall > 0 else None
+    res.metrics["simulated_time_s"] = simulated
+    return res
 
 
 # --------------------------------------------------------------------------------------------
@@ -469,27 +956,62 @@ def case_metrics(res: SimulationResult, arm: FlexArm, fraction: float) -> dict[s
     }
 
 
-def run_case(cfg: dict[str, Any], case: str, settings: IntegratorSettings,
-             progress: bool | None = None) -> SimulationResult:
-    """Simulate one case (names in :data:`CASES`) with the resolved [s1] table ``cfg``."""
-    arm = build_arm(cfg, case)
-    link = case.startswith("link")
-    adapter: FlexLinkS1 | FlexJointS1 = FlexLinkS1(arm) if link else FlexJointS1(arm)
-    ref = JerkReference(t_end=settings.duration + 1e-9, n_joints=arm.nj)
+def _closed_loop(cfg: dict[str, Any], arm: FlexArm, cf: ClosedFormArm, duration: float
+                 ) -> tuple[FlexLinkS1 | FlexJointS1, JerkReference, BacksteppingFast,
+                            S1Actuation]:
+    """Adapter (controller model terms from the closed-form model ``cf``), reference, fast law
+    and sampled actuation of one case."""
+    link = not arm.nm
+    adapter: FlexLinkS1 | FlexJointS1 = (FlexLinkS1(arm, cf) if link else FlexJointS1(arm, cf))
+    ref = JerkReference(t_end=duration + 1e-9, n_joints=arm.nj)
     dsc = DynamicSurfaceControl(adapter, ref, k1=cfg["k1"], k2=cfg["k2"], tau1=cfg["tau1"])
     fast = BacksteppingFast(adapter, k1b=cfg["k1b"], k2b=cfg["k2b"])
-    act = S1Actuation(arm, adapter, CompositeS1(dsc, fast), cfg["control_dt"],
-                      cfg["fast_modes"])
-    system = S1StudySystem(arm, act, ref)
+    if not link and cfg.get("joint_law", "s1") == "dsc4":
+        act: S1Actuation = FlexJointDSC(arm, adapter, CompositeS1(dsc, fast), cf,  # type: ignore[arg-type]
+                                        cfg["control_dt"], cfg["k3"], cfg["k4"], cfg["tau3"],
+                                        cfg["zoh_damping_compensation"])
+    else:
+        act = S1Actuation(arm, adapter, CompositeS1(dsc, fast), cfg["control_dt"],
+                          cfg["fast_modes"])
+    return adapter, ref, fast, act
+
+
+def _initial_nu(cfg: dict[str, Any], arm: FlexArm) -> Array:
     th0 = np.asarray(cfg["theta0"], float)
-    nu0 = np.concatenate((th0, np.zeros(arm.nd), th0 if arm.nm else np.zeros(0)))
-    x0 = system.initial_state(nu0)
+    return np.concatenate((th0, np.zeros(arm.nd), th0 if arm.nm else np.zeros(0)))
+
+
+def _run_plant(cfg: dict[str, Any], arm: FlexArm, cf: ClosedFormArm, plant: str,
+               settings: IntegratorSettings, progress: bool | None = None
+               ) -> tuple[SimulationResult, Any, Any, Any]:
+    """One closed-loop run on the ``plant`` ("closed_form" or "assembly"); returns (result,
+    adapter, reference, fast law). result.metrics["diverged_at_s"] set."""
+    adapter, ref, fast, act = _closed_loop(cfg, arm, cf, settings.duration)
+    nu0 = _initial_nu(cfg, arm)
+    if plant == "closed_form":
+        res = simulate_closed_form(arm, cf, act, ref, nu0, settings)
+        res.metrics["diverged_at_s"] = float(res.t[-1]) if res.status == "diverged" else None
+        return res, adapter, ref, fast
+    system = S1StudySystem(arm, act, ref)
     try:
-        res = simulate_system(system, x0, settings, progress)
+        res = simulate_system(system, system.initial_state(nu0), settings, progress)
         res.metrics["diverged_at_s"] = None
     except SimulationDivergedError as exc:
         res = exc.result
         res.metrics["diverged_at_s"] = float(res.t[-1])
+    return res, adapter, ref, fast
+
+
+def run_case(cfg: dict[str, Any], case: str, settings: IntegratorSettings,
+             progress: bool | None = None) -> SimulationResult:
+    """Simulate one case (names in :data:`CASES`) with the resolved [s1] table ``cfg`` on the
+    plant ``cfg["plant"]``; with the closed-form plant and ``full_model_duration`` > 0 the same
+    closed loop is also run on the full assembly model over that duration (metrics
+    ``full_model_*``, module docstring)."""
+    arm = build_arm(cfg, case)
+    cf = ClosedFormArm(arm)
+    res, adapter, ref, fast = _run_plant(cfg, arm, cf, cfg["plant"], settings, progress)
+    res.metrics["plant"] = cfg["plant"]
     res.metrics.update(case_metrics(res, arm, cfg["settle_fraction"]))
     if res.metrics["diverged_at_s"] is not None:
         res.metrics["settle_time_s"] = None  # the band of a diverging error means nothing
@@ -501,7 +1023,108 @@ def run_case(cfg: dict[str, Any], case: str, settings: IntegratorSettings,
     res.metrics["settle_time_ratio"] = (st / ideal if st is not None and ideal else None)
     res.metrics["eps"] = fast.eps
     res.metrics["payload_kg"] = float(arm.skeleton.links[-1].tip.m)  # type: ignore[union-attr]
+    if arm.nm and cfg.get("joint_law", "s1") == "dsc4":  # S1's own composite, for the record
+        r3, *_ = _run_plant(dict(cfg, joint_law="s1"), arm, cf, "closed_form", settings)
+        res.metrics["s1_composite_diverged_at_s"] = r3.metrics["diverged_at_s"]
+        res.metrics["s1_composite_settle_time_s"] = (
+            None if r3.metrics["diverged_at_s"] is not None else
+            settle_time(r3.t, np.linalg.norm(r3["theta"] - r3["theta_ref"], axis=1),
+                        cfg["settle_fraction"]))
+    res.metrics["law"] = ("s1_composite" if not arm.nm or cfg.get("joint_law", "s1") == "s1"
+                          else "flexible_joint_dsc")
+    if cfg["slow_only_check"]:  # the same run with tau_f = 0 (diagnostic, module docstring)
+        c2 = dict(cfg, fast_modes="none", joint_law="s1")
+        r2, *_ = _run_plant(c2, arm, cf, "closed_form", settings)
+        st2 = (None if r2.metrics["diverged_at_s"] is not None else
+               settle_time(r2.t, np.linalg.norm(r2["theta"] - r2["theta_ref"], axis=1),
+                           cfg["settle_fraction"]))
+        res.metrics["slow_only_settle_time_s"] = st2
+        res.metrics["slow_only_diverged_at_s"] = r2.metrics["diverged_at_s"]
+    T_full = min(float(cfg["full_model_duration"]), settings.duration)
+    if cfg["plant"] == "closed_form" and T_full > 0:
+        s_full = dataclasses.replace(settings, duration=T_full)
+        rf, *_ = _run_plant(cfg, arm, cf, "assembly", s_full, progress)
+        n = min(len(rf.t), len(res.t))
+        if not np.allclose(rf.t[:n], res.t[:n], rtol=0.0, atol=1e-9):
+            raise FlexdynError("s1: the full-model and closed-form runs sample different times")
+        d = np.abs(rf["theta"][:n] - res["theta"][:n])
+        m = res.metrics
+        m["full_model_duration_s"] = T_full
+        m["full_model_max_dtheta_rad"] = float(np.max(d)) if n else None
+        m["full_model_diverged_at_s"] = rf.metrics["diverged_at_s"]
+        m["full_model_wall_time_s"] = rf.metrics["wall_time_s"]
+        m["full_model_realtime_factor"] = rf.metrics["realtime_factor"]
+        fm = case_metrics(rf, arm, cfg["settle_fraction"])
+        for k in ("settle_time_s", "rmse_theta1_rad", "rmse_theta2_rad",
+                  "max_tip_deflection_link1_m", "max_tip_deflection_link2_m",
+                  "max_torque_slow_nm", "max_torque_fast_nm"):
+            m[f"full_model_{k}"] = fm[k] if rf.metrics["diverged_at_s"] is None else None
+        m["full_model_energy_balance_rel"] = rf.metrics.get("energy_balance_rel")
     return res
+
+
+class _ConstantReference:
+    """theta_d(t) = theta_star, zero rate and acceleration (linearisation about a pose)."""
+
+    def __init__(self, theta: Array) -> None:
+        self.theta = np.asarray(theta, float).copy()
+        self._z = np.zeros_like(self.theta)
+
+    def __call__(self, t: float) -> tuple[Array, Array, Array]:
+        return self.theta, self._z, self._z
+
+    def joints(self, t: float) -> tuple[Array, Array, Array]:
+        return self(t)
+
+
+def closed_loop_eigenvalues(cfg: dict[str, Any], case: str, theta: ArrayLike,
+                            sim_dt: float | None = None, h: float = 1e-7
+                            ) -> tuple[Array, Array, Array]:
+    """Eigenvalues of the SAMPLED closed loop of one case linearised about the rest pose
+    theta (nj,) [rad] held by a constant reference (the slow law's equilibrium: delta = 0,
+    x2d = x2_bar = 0).
+
+    The map of one control period, state X = (nu, nud, x2d, x2_bar) (2 n_nu + 2 nj,) at a
+    sample: controller sample (tau held), then ``control_dt / sim_dt`` RK4 steps of the
+    closed-form plant; its Jacobian Phi by central differences (step h). Returns (z, s, V):
+    z the eigenvalues of Phi (stable iff |z| < 1), s = log(z) / control_dt [1/s] their
+    continuous-time equivalents, V (len X, len X) the eigenvectors. ``sim_dt`` defaults to
+    min(1 ms, control_dt)."""
+    arm = build_arm(cfg, case)
+    cf = ClosedFormArm(arm)
+    th = np.asarray(theta, float)
+    if th.shape != (arm.nj,):
+        raise NonPhysicalError(f"theta: expected shape ({arm.nj},), got {th.shape}",
+                               name="theta", expected=(arm.nj,), got=th.shape)
+    adapter, _, _, act = _closed_loop(cfg, arm, cf, 1.0)
+    dsc = act.composite.slow
+    ref = _ConstantReference(th)
+    dsc.reference = ref
+    cdt = float(cfg["control_dt"])
+    sdt = min(1e-3, cdt) if sim_dt is None else float(sim_dt)
+    sub = max(1, round(cdt / sdt))
+    nv, nj = arm.n_nu, arm.nj
+    nu0 = np.concatenate((th, np.zeros(arm.nd), th if arm.nm else np.zeros(0)))
+    X0 = np.concatenate((nu0, np.zeros(nv), np.zeros(nj), np.zeros(nj)))
+    x = np.zeros(2 * nv + 2)
+
+    def step(X: Array) -> Array:
+        dsc.set_filter_state(0.0, X[2 * nv:2 * nv + nj], X[2 * nv + nj:])
+        act.n_samples = 0
+        act.update(cdt, act.measure_nu(X[:nv], X[nv:2 * nv]))
+        _, x2d, xbar = dsc.filter_state()  # type: ignore[misc]
+        x[:2 * nv] = X[:2 * nv]
+        cf.rk4_step(x, cdt / sub, act.tau, sub)
+        return np.concatenate((x[:2 * nv], x2d, xbar))
+
+    n = X0.size
+    Phi = np.zeros((n, n))
+    for k in range(n):
+        d = np.zeros(n)
+        d[k] = h
+        Phi[:, k] = (step(X0 + d) - step(X0 - d)) / (2.0 * h)
+    z, V = np.linalg.eig(Phi)
+    return z, np.log(z.astype(complex)) / cdt, V
 
 
 def run_s1(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
