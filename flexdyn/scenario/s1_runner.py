@@ -688,14 +688,15 @@ def _law(z1, z2, A3, B2, k1b, k2b, cross):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, pars, Dr, k1, k2, tau1, Ks, K_inv, eps,
+def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, Dr, k1, k2, tau1, Ks, K_inv, eps,
           k1b, k2b, cross, mode, M, h, out):  # pragma: no cover - compiled
     """One sample of S1Actuation.update (fast_modes all / lowest / none: mode 0 / 1 / 2) for
     the closed-form model: S1 coordinates s = P^-1 nu (P = I for flexible links), manifold
-    terms B = P^T B_arm P, H = P^T H_arm at (theta, 0), DSC with the first-order-hold filter
-    (fstate = (t_c, started, x2d_c (n), x2_bar_c (n)), updated), quasi-static deflection,
-    backstepping. out = (tau_s, tau_f) (2, n)."""
-    nn = P.shape[0]
+    terms B = P^T B_arm P, H = P^T H_arm from the arm's M, h at (theta, 0) (inputs, filled by
+    :meth:`CompiledS1Tick.update` through the closed-form model's own kernel: a kernel never
+    calls another file's kernel, numba's cache does not track them), DSC with the
+    first-order-hold filter (fstate = (t_c, started, x2d_c (n), x2_bar_c (n)), updated),
+    quasi-static deflection, backstepping. out = (tau_s, tau_f) (2, n)."""
     Pi = np.linalg.inv(P)
     s = Pi @ nu
     sd = Pi @ nud
@@ -703,14 +704,6 @@ def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, pars, Dr, k1, k2, tau1, Ks, K_inv
     thd = sd[:n].copy()
     de = s[n:]
     ded = sd[n:]
-    z = np.zeros(nn)
-    zd = np.zeros(nn)
-    z[:n] = th
-    zd[:n] = thd
-    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
-     Mconst) = pars
-    _cf_terms(P @ z, P @ zd, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
-              Lr, Jframe, Jtip, Mconst, M, h, True)
     B = P.T @ M @ P
     H = P.T @ h
     # dynamic surface control (DynamicSurfaceControl.__call__)
@@ -774,7 +767,11 @@ class CompiledS1Tick:
                   else np.eye(ad.n + ad.m))
         self.ref = slow.reference
         self.fstate = np.zeros(2 + 2 * n)
-        self.args = (self.P, n, cf._pars, np.asarray(ad.Dr, float), slow.k1, slow.k2,
+        self._Pi = np.linalg.inv(self.P)
+        self._pars = cf._pars
+        self._z = np.zeros(cf.n_nu)
+        self._zd = np.zeros(cf.n_nu)
+        self.args = (self.P, n, np.asarray(ad.Dr, float), slow.k1, slow.k2,
                      float(slow.tau1), np.asarray(fast._Ks, float), fast._K_inv,
                      float(fast.eps), fast.k1b, fast.k2b, bool(fast.cross_term),
                      {"all": 0, "lowest": 1, "none": 2}[act.fast_modes])
@@ -784,11 +781,21 @@ class CompiledS1Tick:
         self._one = np.ones(n)
         # compile (or load from numba's cache) outside any timed loop: a throw-away sample
         z = np.zeros(cf.n_nu)
+        self._manifold_terms(z, z)
         _tick(z, z, self._one * 0.0, self._one * 0.0, 0.0, self.fstate.copy(), *self.args,
               self._M, self._h, self.out.copy())
 
+    def _manifold_terms(self, nu: Array, nud: Array) -> None:
+        """The arm's M, h at the slow manifold (theta, 0) of the S1 coordinates of (nu, nud),
+        into self._M, self._h (closed-form kernel)."""
+        n, z, zd = self.n, self._z, self._zd
+        z[:n] = (self._Pi @ nu)[:n]
+        zd[:n] = (self._Pi @ nud)[:n]
+        _cf_terms(self.P @ z, self.P @ zd, *self._pars, self._M, self._h, True)
+
     def update(self, t: float, nu: Array, nud: Array) -> None:
         x, xd, _ = self.ref(t)
+        self._manifold_terms(nu, nud)
         _tick(nu, nud, x * self._one, xd * self._one, float(t), self.fstate, *self.args,
               self._M, self._h, self.out)
         act = self.act
