@@ -1,0 +1,406 @@
+"""The S1 study's sampled actuation: the composite laws of :mod:`flexdyn.control.s1` held over
+one control period (:class:`S1Actuation`), the flexible-joint fourth-order dynamic surface law
+(:class:`FlexJointDSC`), the assembly-model system that carries them (:class:`S1StudySystem`)
+and the compiled sample of the composite law on the closed-form model
+(:class:`CompiledS1Tick`, tested against the Python law to round-off). Equations and choices:
+:mod:`flexdyn.scenario.s1_runner` (module docstring).
+
+Compiled kernels here never call kernels of another file (numba's on-disk cache is keyed on the
+defining file only)."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from flexdyn.control.chaotic import JerkReference
+from flexdyn.control.s1 import (
+    BacksteppingFast,
+    CompositeS1,
+    FlexibleMeasurement,
+    inverse_blocks,
+    manifold_terms,
+)
+from flexdyn.errors import NonPhysicalError
+from flexdyn.flexarm import FlexArm, FlexArmSystem
+from flexdyn.flexarm.closed_form import ClosedFormArm
+from flexdyn.flexarm.closed_form import _terms as _cf_terms
+from flexdyn.scenario.s1_plant import FlexJointS1, FlexLinkS1
+
+Array = NDArray[np.float64]
+
+
+class _ModalShape:
+    """Dimensions of the controlled modal subsystem (n coordinates) for BacksteppingFast.law
+    (its model is only used for shapes; K = I)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = self.m = n
+        self.K = np.eye(n)
+        self.D = np.zeros((n, n))
+        self.Dr = np.zeros((n, n))
+
+
+class S1Actuation:
+    """The composite law sampled every ``dt`` [s] with a zero-order hold, as the ``torque`` of a
+    :class:`FlexArmSystem`. ``latch(t, q, v)`` measures the arm (S1 coordinates through the
+    adapter), evaluates tau = tau_s + tau_f and holds it; ``__call__`` returns the held torque.
+    :attr:`tau_s`, :attr:`tau_f` (nj,) the held parts."""
+
+    _compilable = True  # simulate_closed_form may sample it through CompiledS1Tick
+
+    def __init__(self, arm: FlexArm, adapter: FlexLinkS1 | FlexJointS1,
+                 composite: CompositeS1, dt: float, fast_modes: str = "all") -> None:
+        self.arm, self.adapter, self.composite = arm, adapter, composite
+        self.dt = float(dt)
+        if fast_modes not in ("lowest", "all", "none"):
+            raise NonPhysicalError(f"fast_modes: expected 'lowest', 'all' or 'none', got "
+                                   f"{fast_modes!r}", name="fast_modes",
+                                   expected=("lowest", "all", "none"), got=fast_modes)
+        self.fast_modes = fast_modes
+        fast = composite.fast
+        self._Ks = fast.eps * np.asarray(adapter.K, float)
+        n = adapter.n
+        # the same backstepping law (gains k1b, k2b) on the n controlled modal coordinates
+        self._modal = BacksteppingFast(_ModalShape(n), fast.k1b[:n], fast.k2b[:n],
+                                       cross_term=fast.cross_term)
+        n = arm.nj
+        self.tau = np.zeros(n)
+        self.tau_s = np.zeros(n)
+        self.tau_f = np.zeros(n)
+        self.t_next = 0.0
+        self.n_samples = 0
+
+    def measure(self, q: Array, v: Array) -> FlexibleMeasurement:
+        arm = self.arm
+        return self.measure_nu(arm.nu_of(q), arm.S @ v)
+
+    def measure_nu(self, nu: Array, nud: Array) -> FlexibleMeasurement:
+        """S1 coordinates of the arm's minimal coordinates nu and rates nud (n_nu,)."""
+        arm = self.arm
+        if isinstance(self.adapter, FlexJointS1):
+            return FlexibleMeasurement(*self.adapter.s1_state(nu, nud))
+        n = arm.nj
+        return FlexibleMeasurement(nu[:n], nud[:n], nu[n:], nud[n:])
+
+    def latch(self, t: float, q: Array, v: Array) -> None:
+        if t < self.t_next - 1e-9 * self.dt:
+            return
+        self.update(t, self.measure(q, v))
+
+    def update(self, t: float, m: FlexibleMeasurement) -> None:
+        """One controller sample at t [s] from the measurement m; holds tau."""
+        self.n_samples += 1
+        self.t_next = self.n_samples * self.dt
+        ad = self.adapter
+        ad.prime(m.theta, m.thetad)
+        mt = manifold_terms(ad, m.theta, m.thetad)
+        tau_s = self.composite.slow(t, m, mt)
+        fast = self.composite.fast
+        bl = inverse_blocks(ad, m.theta, B=mt.B0)
+        z1, z2 = fast.fast_state(m, tau_s, mt)
+        if self.fast_modes == "none":
+            tau_f = np.zeros(ad.n)
+        elif self.fast_modes == "all" or ad.m == ad.n:
+            tau_f = fast.law(z1, z2, bl.B22 @ self._Ks, bl.B21)
+        else:
+            # the n lowest fast modes: B22 Ks V = V Lambda <=> Ks V = B22^-1 V Lambda
+            # (symmetric-definite pencil), left eigenvectors W = V^T B22^-1 (W V = I)
+            B22i = np.linalg.inv(bl.B22)
+            lam, V = scipy.linalg.eigh(self._Ks, 0.5 * (B22i + B22i.T),
+                                       subset_by_index=[0, ad.n - 1])
+            W = V.T @ B22i
+            tau_f = self._modal.law(W @ z1, W @ z2, np.diag(lam), W @ bl.B21)
+        self.tau_s, self.tau_f = tau_s, tau_f
+        self.tau = tau_s + tau_f
+
+    def __call__(self, t: float, q: Array, v: Array) -> Array:
+        return self.tau
+
+
+class FlexJointDSC(S1Actuation):
+    """Joint reading: dynamic surface control of the whole flexible-joint chain (link angle ->
+    link rate -> joint deflection -> deflection rate -> motor torque), sampled every ``dt``
+    with a zero-order hold; the ``joint_law = "dsc4"`` alternative to S1's composite (module
+    docstring, "Joint reading"). Arm coordinates nu = (theta_l, q_m) (nj each), deflection
+    delta = theta_l - q_m, link rows M_ll theta_l'' + M_lm q_m'' + h_l + K delta = 0, motor rows
+    M_ml theta_l'' + M_mm q_m'' + h_m - K delta + B q_m' = tau (Spong 1987).
+
+    Surfaces (first-order filters tau x_d' + x_d = x_bar, x_d(0) = x_bar(0),
+    advanced exactly over a sample with x_bar linear in between, as DSC in control/s1.py):
+    S1 = theta_l - theta_d, x2_bar = theta_d' - k1 S1 (filter tau1);
+    S2 = theta_l' - x2d, link torque tau_l = M_ll (x2d' - k2 S2) + h_l, x3_bar = -K^-1 tau_l
+    (the quasi-static deflection that delivers it: theta_m,d = theta_l + K^-1 tau_l) (filter
+    tau3); S3 = delta - x3d, x4_bar = x3d' - k3 S3 (filter tau3); S4 = delta' - x4d, desired
+    deflection acceleration a_d = x4d' - k4 S4. The link row with theta_l'' - q_m'' = a_d gives
+    (M_ll + M_lm) theta_l'' = -h_l - K delta + M_lm a_d, q_m'' = theta_l'' - a_d, and
+    tau = M_ml theta_l'' + g M_mm q_m'' + h_m - K delta + B q_m'. ``zoh_damping`` (default):
+    g_i = alpha_i dt / (1 - exp(-alpha_i dt)), alpha_i = B_i / (M_mm)_ii, the exact ZOH
+    inverse of J q'' + B q' = u + d (d constant over the hold; 1.12 on Table 4's motor 2,
+    alpha_2 = 233 1/s; M_mm is constant in this model, g computed once); g = 1 otherwise.
+    Reported split: tau_s = Br(theta_l) (x2d' - k2 S2) +
+    h_r + B q_m' (the rigid slow law, Br = M_ll + M_lm + M_ml + M_mm and h_r = h_l + h_m at the
+    measured state), tau_f = tau - tau_s.
+    The model terms come from the closed-form model ``cf``."""
+
+    _compilable = False
+
+    def __init__(self, arm: FlexArm, adapter: FlexJointS1, composite: CompositeS1,
+                 cf: ClosedFormArm, dt: float, k3: float, k4: float, tau3: float,
+                 zoh_damping: bool = True) -> None:
+        super().__init__(arm, adapter, composite, dt, "none")
+        self.cf = cf
+        n = arm.nj
+        self.n = n
+        slow = composite.slow
+        self.reference = slow.reference
+        self.k1, self.k2 = np.asarray(slow.k1, float), np.asarray(slow.k2, float)
+        self.k3, self.k4 = float(k3), float(k4)
+        self.K = np.asarray(adapter.K, float)
+        self.K_inv = np.linalg.inv(self.K)
+        self.B = np.diag(np.asarray(adapter.Dr, float)).copy()
+        self.zoh_damping = bool(zoh_damping)
+        self._coef = np.array([[math.exp(-self.dt / tc), 1.0 + math.expm1(-self.dt / tc)
+                                / (self.dt / tc), tc]
+                               for tc in (float(slow.tau1), float(tau3), float(tau3))])
+        self._fstate = np.zeros((6, n))
+        self._started = False
+        jm = np.diag(cf.mass(np.zeros(cf.n_nu))[n:, n:])
+        ad = self.B / jm * self.dt
+        self._g = ad / -np.expm1(-ad) if self.zoh_damping else np.ones(n)
+        self._nu = np.zeros(2 * n)
+        self._nud = np.zeros(2 * n)
+        self._out = np.zeros((2, n))
+        # compile (or load from numba's cache) outside any timed loop: a throw-away sample
+        z = np.zeros(n)
+        M0 = cf.mass(np.zeros(cf.n_nu))
+        _dsc4_tick(z, z, z, z, z, z, M0, np.zeros(2 * n), self._fstate.copy(), False,
+                   self._coef, self.k1, self.k2, self.k3, self.k4, self.K, self.K_inv, self.B,
+                   self._g, self._out.copy())
+
+    def update(self, t: float, m: FlexibleMeasurement) -> None:
+        """One sample at t [s] from the S1-coordinate measurement m (q_m, q_m', delta,
+        delta'); holds tau (class docstring; compiled: :func:`_dsc4_tick`)."""
+        self.n_samples += 1
+        self.t_next = self.n_samples * self.dt
+        n = self.n
+        qm, qmd = np.asarray(m.theta, float), np.asarray(m.thetad, float)
+        de, ded = np.asarray(m.delta, float), np.asarray(m.deltad, float)
+        self._nu[:n] = qm + de
+        self._nu[n:] = qm
+        self._nud[:n] = qmd + ded
+        self._nud[n:] = qmd
+        M, h = self.cf.terms(self._nu, self._nud)
+        x1d, x1dd, _ = self.reference.joints(t)
+        _dsc4_tick(qm, qmd, de, ded, np.asarray(x1d, float), np.asarray(x1dd, float), M, h,
+                   self._fstate, self._started, self._coef, self.k1, self.k2, self.k3,
+                   self.k4, self.K, self.K_inv, self.B, self._g, self._out)
+        self._started = True
+        self.tau = self._out[0].copy()
+        self.tau_s = self._out[1].copy()
+        self.tau_f = self.tau - self.tau_s
+
+
+@numba.njit(cache=True)
+def _dsc4_tick(qm, qmd, de, ded, x1d, x1dd, M, h, fst, started, coef, k1, k2, k3, k4, K,
+               K_inv, B, g, out):  # pragma: no cover - compiled
+    """FlexJointDSC.update (class docstring), compiled. fst (6, n): filter states (x, x_bar of
+    the previous sample) of the three levels; coef (3, 3): (exp(-dt/tau), FOH weight, tau) per
+    level. out (2, n) = (tau, tau_s)."""
+    n = qm.shape[0]
+    thl = qm + de
+    thld = qmd + ded
+    Mll = np.ascontiguousarray(M[:n, :n])
+    Mlm = np.ascontiguousarray(M[:n, n:])
+    Mml = np.ascontiguousarray(M[n:, :n])
+    Mmm = np.ascontiguousarray(M[n:, n:])
+    hl = h[:n].copy()
+    hm = h[n:].copy()
+    xbar = x1dd - k1 * (thl - x1d)
+    dx = np.zeros((3, n))
+    for lev in range(3):
+        if lev == 1:
+            acc = dx[0] - k2 * (thld - fst[0])
+            xbar = -(K_inv @ (Mll @ acc + hl))
+        elif lev == 2:
+            xbar = dx[1] - k3 * (de - fst[2])
+        e, lin, tau = coef[lev, 0], coef[lev, 1], coef[lev, 2]
+        if started:
+            fst[2 * lev] = (e * fst[2 * lev] + (1.0 - e) * fst[2 * lev + 1]
+                            + lin * (xbar - fst[2 * lev + 1]))
+        else:
+            fst[2 * lev] = xbar
+        fst[2 * lev + 1] = xbar
+        dx[lev] = (xbar - fst[2 * lev]) / tau
+    acc = dx[0] - k2 * (thld - fst[0])
+    a_d = dx[2] - k4 * (ded - fst[4])
+    Kd = K @ de
+    thl_acc = np.linalg.solve(Mll + Mlm, -hl - Kd + Mlm @ a_d)
+    qm_acc = thl_acc - a_d
+    out[0] = Mml @ thl_acc + Mmm @ (g * qm_acc) + hm - Kd + B * qmd
+    out[1] = (Mll + Mlm + Mml + Mmm) @ acc + hl + hm + B * qmd
+
+
+class S1StudySystem(FlexArmSystem):
+    """:class:`FlexArmSystem` under :class:`S1Actuation`; adds the channels theta_ref (nj,)
+    [rad], tau_slow, tau_fast (nj,) [N m] (held values), joint_deflection (nj,) [rad]
+    (theta_link - q_m; zeros for rigid joints)."""
+
+    def __init__(self, arm: FlexArm, actuation: S1Actuation, reference: JerkReference) -> None:
+        super().__init__(arm, torque=actuation)
+        self.actuation = actuation
+        self.reference = reference
+        self.units.update({"theta_ref": "rad", "tau_slow": "N m", "tau_fast": "N m",
+                           "joint_deflection": "rad"})
+
+    def outputs(self, t: float, x: Array) -> dict[str, Array]:
+        out = super().outputs(t, x)
+        arm = self.arm
+        out["theta_ref"] = self.reference.joints(t)[0]
+        out["tau_slow"] = self.actuation.tau_s.copy()
+        out["tau_fast"] = self.actuation.tau_f.copy()
+        jd = np.zeros(arm.nj)
+        if arm.nm:  # every joint flexible (build_arm): nu = (theta_link, q_m)
+            nu = arm.nu_of(x[:arm.nv])
+            jd = nu[:arm.nj] - nu[arm.nj + arm.nd:]
+        out["joint_deflection"] = jd
+        return out
+
+
+@numba.njit(cache=True)
+def _law(z1, z2, A3, B2, k1b, k2b, cross):  # pragma: no cover - compiled
+    """BacksteppingFast.law with z_d = 0 (control/s1.py), compiled."""
+    e1 = -z1
+    vd = k1b * e1
+    vdd = -k1b * z2
+    e2 = vd - z2
+    rhs = vdd + A3 @ z1 + k2b * e2
+    if cross:
+        rhs = rhs + e1
+    if B2.shape[0] == B2.shape[1]:
+        return np.linalg.solve(B2, rhs)
+    return np.linalg.solve(B2.T @ B2, B2.T @ rhs)
+
+
+@numba.njit(cache=True)
+def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, Dr, k1, k2, tau1, Ks, K_inv, eps,
+          k1b, k2b, cross, mode, M, h, out):  # pragma: no cover - compiled
+    """One sample of S1Actuation.update (fast_modes all / lowest / none: mode 0 / 1 / 2) for
+    the closed-form model: S1 coordinates s = P^-1 nu (P = I for flexible links), manifold
+    terms B = P^T B_arm P, H = P^T H_arm from the arm's M, h at (theta, 0) (inputs, filled by
+    :meth:`CompiledS1Tick.update` through the closed-form model's own kernel: a kernel never
+    calls another file's kernel, numba's cache does not track them), DSC with the
+    first-order-hold filter (fstate = (t_c, started, x2d_c (n), x2_bar_c (n)), updated),
+    quasi-static deflection, backstepping. out = (tau_s, tau_f) (2, n)."""
+    Pi = np.linalg.inv(P)
+    s = Pi @ nu
+    sd = Pi @ nud
+    th = s[:n].copy()
+    thd = sd[:n].copy()
+    de = s[n:]
+    ded = sd[n:]
+    B = P.T @ M @ P
+    H = P.T @ h
+    # dynamic surface control (DynamicSurfaceControl.__call__)
+    xbar = x1dd - k1 * (th - x1d)
+    x2d = xbar.copy()
+    if fstate[1] != 0.0:
+        r = (t - fstate[0]) / tau1
+        if r > 0.0:
+            e = np.exp(-r)
+            lin = r / 2.0 - r * r / 6.0 if r < 1e-4 else 1.0 + np.expm1(-r) / r
+            x2d = (e * fstate[2:2 + n] + (1.0 - e) * fstate[2 + n:2 + 2 * n]
+                   + lin * (xbar - fstate[2 + n:2 + 2 * n]))
+        else:
+            x2d = fstate[2:2 + n].copy()
+    fstate[0] = t
+    fstate[1] = 1.0
+    fstate[2:2 + n] = x2d
+    fstate[2 + n:2 + 2 * n] = xbar
+    x2dd = (xbar - x2d) / tau1
+    Br = np.ascontiguousarray(B[:n, :n])
+    hr = H[:n] + Dr @ thd
+    tau_s = Br @ (x2dd - k2 * (thd - x2d)) + hr
+    out[0, :] = tau_s
+    out[1, :] = 0.0
+    if mode == 2:
+        return
+    Bi = np.linalg.inv(B)
+    B21 = np.ascontiguousarray(Bi[n:, :n])
+    B22 = np.ascontiguousarray(Bi[n:, n:])
+    acc = np.linalg.solve(Br, tau_s - H[:n] - Dr @ thd)
+    dbar = K_inv @ (-H[n:] - np.ascontiguousarray(B[n:, :n]) @ acc)
+    z1 = (de - dbar) / eps
+    z2 = ded / np.sqrt(eps)
+    if mode == 0 or B21.shape[0] == n:
+        out[1, :] = _law(z1, z2, B22 @ Ks, B21, k1b, k2b, cross)
+        return
+    # the n lowest modes of B22 Ks: Ks V = B22^-1 V Lambda, through C = L^-1 Ks L^-T
+    B22i = np.linalg.inv(B22)
+    L = np.linalg.cholesky(0.5 * (B22i + B22i.T))
+    Li = np.linalg.inv(L)
+    C = Li @ Ks @ Li.T
+    w, U = np.linalg.eigh(0.5 * (C + C.T))
+    V = Li.T @ np.ascontiguousarray(U[:, :n])
+    W = V.T @ B22i
+    out[1, :] = _law(W @ z1, W @ z2, np.diag(w[:n]), W @ B21, k1b[:n], k2b[:n], cross)
+
+
+class CompiledS1Tick:
+    """The sampled composite law of an :class:`S1Actuation` on the closed-form model, compiled
+    (:func:`_tick`): the same equations as ``S1Actuation.update`` (tests: the same torques to
+    round-off), ~5 us per sample instead of ~90 us. ``update(t, nu, nud)`` sets
+    ``act.tau``, ``act.tau_s``, ``act.tau_f``. Needs a DynamicSurfaceControl slow law with the
+    reference of the case (called here once per sample)."""
+
+    def __init__(self, act: S1Actuation, cf: ClosedFormArm) -> None:
+        ad, comp = act.adapter, act.composite
+        slow, fast = comp.slow, comp.fast
+        n = ad.n
+        self.act, self.cf, self.n = act, cf, n
+        self.P = (np.asarray(ad.P, float) if isinstance(ad, FlexJointS1)
+                  else np.eye(ad.n + ad.m))
+        self.ref = slow.reference
+        self.fstate = np.zeros(2 + 2 * n)
+        self._Pi = np.linalg.inv(self.P)
+        self._pars = cf._pars
+        self._z = np.zeros(cf.n_nu)
+        self._zd = np.zeros(cf.n_nu)
+        self.args = (self.P, n, np.asarray(ad.Dr, float), slow.k1, slow.k2,
+                     float(slow.tau1), np.asarray(fast._Ks, float), fast._K_inv,
+                     float(fast.eps), fast.k1b, fast.k2b, bool(fast.cross_term),
+                     {"all": 0, "lowest": 1, "none": 2}[act.fast_modes])
+        self.out = np.zeros((2, n))
+        self._M = np.zeros((cf.n_nu, cf.n_nu))
+        self._h = np.zeros(cf.n_nu)
+        self._one = np.ones(n)
+        # compile (or load from numba's cache) outside any timed loop: a throw-away sample
+        z = np.zeros(cf.n_nu)
+        self._manifold_terms(z, z)
+        _tick(z, z, self._one * 0.0, self._one * 0.0, 0.0, self.fstate.copy(), *self.args,
+              self._M, self._h, self.out.copy())
+
+    def _manifold_terms(self, nu: Array, nud: Array) -> None:
+        """The arm's M, h at the slow manifold (theta, 0) of the S1 coordinates of (nu, nud),
+        into self._M, self._h (closed-form kernel)."""
+        n, z, zd = self.n, self._z, self._zd
+        z[:n] = (self._Pi @ nu)[:n]
+        zd[:n] = (self._Pi @ nud)[:n]
+        _cf_terms(self.P @ z, self.P @ zd, *self._pars, self._M, self._h, True)
+
+    def update(self, t: float, nu: Array, nud: Array) -> None:
+        x, xd, _ = self.ref(t)
+        self._manifold_terms(nu, nud)
+        _tick(nu, nud, x * self._one, xd * self._one, float(t), self.fstate, *self.args,
+              self._M, self._h, self.out)
+        act = self.act
+        act.n_samples += 1
+        act.t_next = act.n_samples * act.dt
+        act.tau_s, act.tau_f = self.out[0].copy(), self.out[1].copy()
+        act.tau = act.tau_s + act.tau_f
+
+
