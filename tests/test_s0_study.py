@@ -324,3 +324,15 @@ def test_boundary_law_from_slopes_equals_encoders(rng: np.random.Generator) -> N
         a = fast.torques(q[:6], v[:6])
         b = fast.torques_from_slopes(v[bs.start + 3:bs.start + 5])
         assert np.max(np.abs(a - b)) < S0_SLOPE_ENCODER * np.max(np.abs(a))
+
+
+def test_bad_law_parameters_are_named(model: osm.ObjectSpaceModel) -> None:
+    from flexdyn.control.s0 import BoundaryRateFeedback
+    from flexdyn.errors import NonPhysicalError
+
+    ctc = ObjectComputedTorque(model)
+    with pytest.raises(NonPhysicalError, match="distribution"):
+        CompositeS0(ctc, None, distribution="moments")
+    for c in (0.0, -1.0, float("nan")):
+        with pytest.raises(NonPhysicalError, match="c"):
+            BoundaryRateFeedback(model, c)
