@@ -169,3 +169,16 @@ def test_own_urdf_relative_to_scenario_and_rerun(tmp_path: Path) -> None:
     finally:
         os.chdir(cwd)
     assert str(folder / "myarm.urdf") in (elsewhere / "o1/scenario.toml").read_text()
+
+
+@pytest.mark.parametrize("name", ["s1", "s3"])
+def test_control_period_not_a_multiple_of_the_step(name: str) -> None:
+    """Sampled studies: [name] control_dt must be k * simulation.dt (shared check)."""
+    from flexdyn.errors import ScenarioError
+    from flexdyn.scenario.loader import load_scenario
+    from flexdyn.scenario.runner import RUNNERS
+
+    sc = load_scenario(name)
+    sc.data[name]["control_dt"] = 1.5 * sc.data["simulation"]["dt"]
+    with pytest.raises(ScenarioError, match=rf"{name}\.control_dt: expected a multiple"):
+        RUNNERS[sc.data["scenario"]["kind"]](sc, progress=False)

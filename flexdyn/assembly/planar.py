@@ -39,14 +39,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexdyn.beam import _floating_kernels as _kk
-from flexdyn.beam.floating import FloatingBeam
+from flexdyn.beam.floating import FloatingBeam, resolve_backend
 from flexdyn.errors import NonPhysicalError, ShapeError, UnknownFrameError, check_positive
 from flexdyn.rigid import arm as A
 from flexdyn.rigid.arm import ArmModel
 
 _E = np.array([[0.0, -1.0], [1.0, 0.0]])
 
-BACKENDS = ("numpy", "numba")
 DEFAULT_BACKEND = "numba"  # Assembly(..., backend=...): "numpy" is the reference path
 _F64 = np.dtype(np.float64)
 _ARM, _GENERIC = 1, 2
@@ -289,11 +288,7 @@ class Assembly:
 
     def __init__(self, bodies: Sequence[Body], attachments: Sequence[Attachment],
                  backend: str | None = None) -> None:
-        backend = DEFAULT_BACKEND if backend is None else backend
-        if backend not in BACKENDS:
-            raise NonPhysicalError(f"backend: expected one of {BACKENDS}, got {backend!r}",
-                                   name="backend", expected=BACKENDS, got=backend)
-        self.backend = backend
+        self.backend = resolve_backend(backend, DEFAULT_BACKEND)
         self.bodies = list(bodies)
         self.by_name = {b.name: b for b in self.bodies}
         if len(self.by_name) != len(self.bodies):

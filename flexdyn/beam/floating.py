@@ -119,6 +119,18 @@ __all__ = [
 BACKENDS = ("numpy", "numba")
 DEFAULT_BACKEND = "numba"  # FloatingBeam(..., backend=...): "numpy" is the reference path
 
+
+def resolve_backend(backend: str | None, default: str | None = None) -> str:
+    """``backend`` (None: ``default``, itself None: this module's :data:`DEFAULT_BACKEND` at call
+    time) checked against :data:`BACKENDS` (NonPhysicalError naming the choices otherwise);
+    shared by the beams and the planar assembly."""
+    if backend is None:
+        backend = DEFAULT_BACKEND if default is None else default
+    if backend not in BACKENDS:
+        raise NonPhysicalError(f"backend: expected one of {BACKENDS}, got {backend!r}",
+                               name="backend", expected=BACKENDS, got=backend)
+    return backend
+
 _S_TOL = 1e-12  # relative slack on s outside [0, L] accepted as round-off
 _CACHE_MAX = 64  # stations evaluated on the fly and kept (float s)
 
@@ -426,11 +438,7 @@ class FloatingBeam(_FloatingBase):
 
     def __init__(self, basis: ModalBasis, *, foreshortening: bool = True,
                  backend: str | None = None, **kwargs: Any) -> None:
-        backend = DEFAULT_BACKEND if backend is None else backend
-        if backend not in BACKENDS:
-            raise NonPhysicalError(f"backend: expected one of {BACKENDS}, got {backend!r}",
-                                   name="backend", expected=BACKENDS, got=backend)
-        self.backend = backend
+        self.backend = resolve_backend(backend)
         self.foreshortening = bool(foreshortening)
         super().__init__(basis, **kwargs)
         # constants of the compiled kernels, packed once (one flat float64 array)

@@ -97,20 +97,27 @@ def held_beam(props: BeamProperties, spec: dict[str, Any], gravity: tuple[float,
                         points={"left": 0.0, "mid": L / 2, "right": L})
 
 
+def _arm_bodies(scenario: Scenario, body_cls: type) -> tuple[list, dict[str, Any]]:
+    """The ``[[robots]]`` as assembly bodies of ``body_cls`` (ArmBody or ArmBody3D) and the map
+    name -> (ArmModel, robot table); body errors are re-raised naming ``robots[i].urdf``."""
+    bodies: list = []
+    arms: dict[str, Any] = {}
+    for i, r in enumerate(scenario.data["robots"]):
+        arm = load_robot(scenario, i)
+        try:
+            bodies.append(body_cls(arm, damping=r["damping"]))
+        except FlexdynError as exc:
+            raise _rewrap(exc, scenario, f"robots[{i}].urdf") from exc
+        arms[r["name"]] = (arm, r)
+    return bodies, arms
+
+
 def build_assembly(scenario: Scenario) -> tuple[Assembly, np.ndarray, dict[str, Any]]:
     """(assembly, initial coordinates q0 (nv,), info) of an assembly scenario."""
     d = scenario.data
     g = tuple(d["world"]["gravity"])
     g2 = (g[0], g[1])
-    bodies: list = []
-    arms: dict[str, Any] = {}
-    for i, r in enumerate(d["robots"]):
-        arm = load_robot(scenario, i)
-        try:
-            bodies.append(ArmBody(arm, damping=r["damping"]))
-        except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"robots[{i}].urdf") from exc
-        arms[r["name"]] = (arm, r)
+    bodies, arms = _arm_bodies(scenario, ArmBody)
     beams: dict[str, FloatingBeam] = {}
     for i, b in enumerate(d["beams"]):
         props = beam_properties(b, scenario, f"beams[{i}]")
@@ -154,15 +161,7 @@ def build_assembly3d(scenario: Scenario) -> tuple[Assembly3D, np.ndarray, dict[s
     """(spatial assembly, initial configuration q0 (nq,), info) of a spatial scenario."""
     d = scenario.data
     g = tuple(d["world"]["gravity"])
-    bodies: list = []
-    arms: dict[str, Any] = {}
-    for i, r in enumerate(d["robots"]):
-        arm = load_robot(scenario, i)
-        try:
-            bodies.append(ArmBody3D(arm, damping=r["damping"]))
-        except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"robots[{i}].urdf") from exc
-        arms[r["name"]] = (arm, r)
+    bodies, arms = _arm_bodies(scenario, ArmBody3D)
     beams = {}
     for i, b in enumerate(d["beams"]):
         props = beam_properties(b, scenario, f"beams[{i}]")

@@ -339,6 +339,8 @@ def plot_hub_spinup(out_dir: Path, scenario: Scenario,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from flexdyn.scenario.plots import save_figure
+
     files = []
     for case, r in results.items():
         fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.5, 6.5))
@@ -356,11 +358,7 @@ def plot_hub_spinup(out_dir: Path, scenario: Scenario,
         for ax in axes:
             ax.grid(True, alpha=0.3)
         fig.suptitle(f"{scenario.name} / {case} ({r.status})", fontsize=10)
-        fig.tight_layout()
-        path = Path(out_dir) / f"{case}_hub_spinup.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        files.append(path)
+        save_figure(fig, Path(out_dir) / f"{case}_hub_spinup.png", files)
     return files
 
 

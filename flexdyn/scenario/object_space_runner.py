@@ -354,6 +354,8 @@ def plot_object_pose(out_dir: Path, scenario: Scenario, results: dict[str, Simul
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from flexdyn.scenario.plots import save_figure
+
     ref = scenario.data.get("object_reference", {})
     window = scenario.data.get("object_space", {}).get("range_window", 1.5)
     files = []
@@ -378,12 +380,8 @@ def plot_object_pose(out_dir: Path, scenario: Scenario, results: dict[str, Simul
         fig.suptitle(f"{scenario.name} / {case}: object pose (U = "
                      f"{', '.join(f'{u:g}' for u in scenario.data['object_input']['force'])})",
                      fontsize=10)
-        fig.tight_layout()
-        path = Path(file) if (file is not None and len(results) == 1) else (
-            Path(out_dir) / f"{case}_object_pose.png")
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        files.append(path)
+        save_figure(fig, Path(file) if (file is not None and len(results) == 1) else (
+            Path(out_dir) / f"{case}_object_pose.png"), files)
     return files
 
 

@@ -14,6 +14,17 @@ from flexdyn.scenario.loader import Scenario  # noqa: E402
 from flexdyn.sim.result import SimulationResult  # noqa: E402
 
 
+def save_figure(fig, path: Path | str, files: list[Path]) -> Path:  # noqa: ANN001 - Figure
+    """Lay out, write ``path`` (PNG, 90 dpi), close ``fig`` and append the path to ``files``
+    (the one way every runner writes its plots)."""
+    path = Path(path)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    files.append(path)
+    return path
+
+
 def _series(ax, t, y, label, unit):  # noqa: ANN001, ANN202
     y = np.asarray(y)
     y = y.reshape(len(t), -1)
@@ -39,10 +50,7 @@ def plot_results(out_dir: Path, scenario: Scenario,
                 _series(ax, r.t, r[c], c, r.units.get(c, ""))
             axes[-1].set_xlabel("t [s]")
             fig.suptitle(f"{scenario.name} / {case}")
-            fig.tight_layout()
-            files.append(out_dir / f"{case}_joints.png")
-            fig.savefig(files[-1], dpi=90)
-            plt.close(fig)
+            save_figure(fig, out_dir / f"{case}_joints.png", files)
         if all(c in r.channels for c in ("kinetic_energy", "potential_energy", "work_in")):
             E = r["kinetic_energy"] + r["potential_energy"]
             bal = E - E[0] - r["work_in"] + r.channels.get("work_diss", 0.0 * E)
@@ -61,8 +69,5 @@ def plot_results(out_dir: Path, scenario: Scenario,
             for ax in axes:
                 ax.grid(True, alpha=0.3)
             fig.suptitle(f"{scenario.name} / {case}: energy balance")
-            fig.tight_layout()
-            files.append(out_dir / f"{case}_energy.png")
-            fig.savefig(files[-1], dpi=90)
-            plt.close(fig)
+            save_figure(fig, out_dir / f"{case}_energy.png", files)
     return files

@@ -116,6 +116,19 @@ def build_arm_system(scenario: Scenario) -> tuple[ArmSystem, np.ndarray]:
     return system, system.initial_state(q0, v0)
 
 
+def check_control_period(scenario: Scenario, table: str, control_dt: float,
+                         settings: IntegratorSettings) -> None:
+    """A sampled controller's period ``[table] control_dt`` must be a whole number (>= 1) of fixed
+    integrator steps (zero-order hold latched at step starts): ScenarioError naming the key
+    otherwise (also for the adaptive method, which has no fixed step)."""
+    ratio = control_dt / settings.dt
+    if settings.method == "adaptive" or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ScenarioError(f"{scenario.path}: {table}.control_dt: expected a multiple of a fixed "
+                            f"simulation.dt = {settings.dt:g} s, got {control_dt:g} s",
+                            file=str(scenario.path), key=f"{table}.control_dt",
+                            expected=f"k * {settings.dt:g}", got=control_dt)
+
+
 def simulate_system(system: Any, x0: np.ndarray, settings: IntegratorSettings,
                     progress: bool | None = None) -> SimulationResult:
     """Integrate and package a :class:`SimulationResult` with the common metrics

@@ -528,14 +528,13 @@ def plot_s0(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from flexdyn.scenario.plots import save_figure
+
     out_dir = Path(out_dir)
     files: list[Path] = []
 
     def save(fig: Any, name: str) -> None:
-        fig.tight_layout()
-        files.append(out_dir / name)
-        fig.savefig(files[-1], dpi=90)
-        plt.close(fig)
+        save_figure(fig, out_dir / name, files)
 
     track = [c for c in ("slow_ctc", "coupled_ctc", "coupled_composite") if c in results]
     labels = ("x0 [m]", "y0 [m]", "theta [rad]")

@@ -194,7 +194,13 @@ from flexdyn.errors import FlexdynError, NonPhysicalError, ScenarioError, Simula
 from flexdyn.flexarm import FlexArm
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.scenario.loader import Scenario
-from flexdyn.scenario.runner import _rewrap, register_runner, settings_from, simulate_system
+from flexdyn.scenario.runner import (
+    _rewrap,
+    check_control_period,
+    register_runner,
+    settings_from,
+    simulate_system,
+)
 from flexdyn.scenario.s1_actuation import (
     CompiledS1Tick,
     FlexJointDSC,
@@ -615,12 +621,7 @@ def closed_loop_eigenvalues(cfg: dict[str, Any], case: str, theta: ArrayLike,
 def run_s1(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     cfg = scenario.data["s1"]
     settings = settings_from(scenario.data["simulation"])
-    ratio = cfg["control_dt"] / settings.dt
-    if settings.method == "adaptive" or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-        raise ScenarioError(f"{scenario.path}: s1.control_dt: expected a multiple of a fixed "
-                            f"simulation.dt = {settings.dt:g} s, got {cfg['control_dt']:g} s",
-                            file=str(scenario.path), key="s1.control_dt",
-                            expected=f"k * {settings.dt:g}", got=cfg["control_dt"])
+    check_control_period(scenario, "s1", cfg["control_dt"], settings)
     if cfg["n_modes"] < 1:
         raise ScenarioError(f"{scenario.path}: s1.n_modes: expected >= 1, got {cfg['n_modes']}",
                             file=str(scenario.path), key="s1.n_modes", expected=">= 1",
@@ -648,6 +649,8 @@ def plot_s1(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from flexdyn.scenario.plots import save_figure
 
     files = []
     for case, r in results.items():
@@ -687,11 +690,7 @@ def plot_s1(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
         ax[2, 0].set_xlabel("t [s]")
         ax[2, 1].set_xlabel("t [s]")
         fig.suptitle(f"{scenario.name} / {case}", fontsize=10)
-        fig.tight_layout()
-        path = Path(out_dir) / f"s1_{case}.png"
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
-        files.append(path)
+        save_figure(fig, Path(out_dir) / f"s1_{case}.png", files)
     # error norms of all cases on one log plot (settling)
     fig, a = plt.subplots(figsize=(8, 3.5))
     for k, (case, r) in enumerate(results.items()):
@@ -701,11 +700,7 @@ def plot_s1(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
     a.set_ylabel("|theta - theta_d| [rad]")
     a.grid(True, which="both", alpha=0.3)
     a.legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(out_dir) / "s1_errors.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    files.append(path)
+    save_figure(fig, Path(out_dir) / "s1_errors.png", files)
     return files
 
 

@@ -56,6 +56,7 @@ from flexdyn.errors import FlexdynError, ScenarioError, SimulationDivergedError
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
     _rewrap,
+    check_control_period,
     load_robot,
     register_runner,
     settings_from,
@@ -332,12 +333,7 @@ def run_case(model: osm.ObjectSpaceModel, reg: rg.ObjectRegressor, cfg: dict[str
 def run_s3(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     model, reg, cfg = build_s3(scenario)
     settings = settings_from(scenario.data["simulation"])
-    ratio = cfg["control_dt"] / settings.dt
-    if settings.method == "adaptive" or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
-        raise ScenarioError(f"{scenario.path}: s3.control_dt: expected a multiple of a fixed "
-                            f"simulation.dt = {settings.dt:g} s, got {cfg['control_dt']:g} s",
-                            file=str(scenario.path), key="s3.control_dt",
-                            expected=f"k * {settings.dt:g}", got=cfg["control_dt"])
+    check_control_period(scenario, "s3", cfg["control_dt"], settings)
     out: dict[str, SimulationResult] = {}
     for case in cfg["cases"]:
         out[case] = run_case(model, reg, cfg, case, settings, progress)
@@ -358,6 +354,8 @@ def plot_s3(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from flexdyn.scenario.plots import save_figure
+
     reg = None
     files = []
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
@@ -371,11 +369,7 @@ def plot_s3(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
     axes[0].legend(fontsize=7)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{scenario.name}: object tracking errors", fontsize=10)
-    fig.tight_layout()
-    path = Path(out_dir) / "s3_tracking.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    files.append(path)
+    save_figure(fig, Path(out_dir) / "s3_tracking.png", files)
     model, reg, _ = build_s3(scenario)
     fig, ax = plt.subplots(figsize=(8, 3.5))
     for k, (case, r) in enumerate(results.items()):
@@ -385,11 +379,7 @@ def plot_s3(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
     ax.set_ylabel("|theta_hat - theta| / |theta|")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(out_dir) / "s3_params.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    files.append(path)
+    save_figure(fig, Path(out_dir) / "s3_params.png", files)
     return files
 
 
