@@ -35,7 +35,6 @@ def main(argv: list[str] | None = None) -> dict:
     import flexdyn.scenario.s0_runner as s0r
     from flexdyn.control.s0 import CompositeMeasurement, CompositeS0
     from flexdyn.scenario.loader import load_scenario
-    from flexdyn.sim.integrators import IntegratorSettings
 
     sc = load_scenario("s0")
     st = sc.data["s0_study"]
@@ -43,15 +42,15 @@ def main(argv: list[str] | None = None) -> dict:
     parts = s0r.build_s0(sc)
     law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
     T = 1.0 if args.quick else 10.0
-    settings = IntegratorSettings(st["coupled_integrator"], st["coupled_dt"], T,
-                                  st["output_dt"])
+    settings = s0r.coupled_settings(st, T)
     res = s0r.simulate_coupled(parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
                                settings, st["control_rate_hz"], True, parts["hold"].tau,
                                parts["model"], False)
     keep = ("realtime_factor", "wall_time_s", "simulated_time_s", "settle_time_s",
             "rmse_x_m", "rmse_y_m", "rmse_theta_rad", "vibration_suppressed_time_s",
             "energy_balance_rel", "max_constraint_residual_m", "control_ticks", "beam_modes",
-            "rhs_calls", "jacobian_evals", "newton_iterations_mean")
+            "rhs_calls", "jacobian_evals", "newton_iterations_mean", "linearizations",
+            "fused_steps")
     run = {k: res.metrics[k] for k in keep if k in res.metrics}
     run.update(status=res.status, integrator=settings.method, dt_s=settings.dt)
     # tick: states around the hold, new reference time each call

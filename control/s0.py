@@ -93,6 +93,7 @@ from numpy.typing import NDArray
 
 from flexdyn.assembly import object_space as osm
 from flexdyn.assembly._object_space_kernels import chord_ctc as _chord_ctc
+from flexdyn.beam._floating_kernels import chain_terms
 from flexdyn.errors import (
     NonPhysicalError,
     ShapeError,
@@ -100,6 +101,7 @@ from flexdyn.errors import (
     UsageError,
     check_positive,
 )
+from flexdyn.rigid.arm import planar_chain_spec
 
 Array = NDArray[np.float64]
 
@@ -553,15 +555,38 @@ class CompositeS0:
                                    expected=("chord", "weighted"), got=self.distribution)
         self._data = self.ctc.model.create_data()
         self._work = (np.zeros(6), np.zeros(3), np.zeros(3), np.zeros(3))
+        # the arms' terms for the compiled tick from the planar-chain kernel (constants from
+        # Pinocchio at q = 0, tested against it); None: Pinocchio calls
+        model = self.ctc.model
+        specs = [planar_chain_spec(arm, (fid,)) for arm, fid in zip(model.arms, model._fids,
+                                                                     strict=True)]
+        self._chains = None if any(c is None for c in specs) else [
+            (c, np.zeros(3), np.zeros((3, 3)), np.zeros(3), np.zeros((1, 3)),
+             np.zeros((1, 3, 3)), np.zeros((1, 3)), np.zeros((6, 3)), np.zeros(6),
+             np.zeros(3)) for c in specs]
 
     def _compiled_chord(self, t: float, q: Array, qd: Array, c_b: float) -> Array:
         """tau_s (+ boundary tau_f when c_b > 0) (6,) through the compiled kernel
         :func:`flexdyn.assembly._object_space_kernels.chord_ctc` (same equations as the numpy
-        path; Pinocchio supplies every rigid-body term)."""
+        path); the arms' M, nle, end-effector Jacobian and Jdot qd come from the planar-chain
+        kernel ``flexdyn.beam._floating_kernels.chain_terms`` (Pinocchio for non-planar
+        arms)."""
         model, d = self.ctc.model, self._data
         tau, X, Xd, zero = self._work
         terms = []  # per arm: frame Jacobian, grasp point, M, nle, classical Jdot qd
         for i, s in ((0, slice(0, 3)), (1, slice(3, 6))):
+            if self._chains is not None:
+                (par, sgn, o0, c0, ms, izz, fb, f0, g), damp, M, h, pose, PJ, pb, J6, b6, g3 = \
+                    self._chains[i]
+                qi = np.ascontiguousarray(q[s], dtype=float)
+                vi = np.ascontiguousarray(qd[s], dtype=float)
+                chain_terms(qi, vi, par, sgn, o0, c0, ms, izz, damp, fb, f0, g, 0, M, h, 0, pose,
+                            PJ, pb)
+                J6[0], J6[1], J6[5] = PJ[0]
+                b6[0], b6[1], b6[5] = pb[0]
+                g3[0], g3[1] = pose[0, 0], pose[0, 1]
+                terms.append((J6, g3, M, h, b6))
+                continue
             m, pd, fid = model.arms[i].model, d.pdata[i], model._fids[i]
             qi, vi = q[s], qd[s]
             J6 = pin.computeFrameJacobian(m, pd, qi, fid, _LWA)

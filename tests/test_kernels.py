@@ -1,7 +1,7 @@
 """Compiled (numba) kernels against the numpy reference paths: the planar floating beam
 (flexdyn.beam._floating_kernels, FloatingBeam(backend=...)), the planar assembly (same module,
-Assembly(backend=...)) and the in-place arm terms
-(flexdyn.rigid.arm._planar_fill). Same model, same equations, different summation order: the
+Assembly(backend=...)) and the planar-chain arm kernel (chain_terms, against Pinocchio
+through flexdyn.rigid.arm.planar_terms). Same model, same equations, different summation order: the
 results agree to round-off (KERNEL_EQUIV_REL, relative to the largest entry of each array)."""
 
 from __future__ import annotations
@@ -132,23 +132,31 @@ def test_wrap_kernel_is_ieee_remainder(rng):
     assert np.array_equal(got, want)
 
 
-def test_arm_fill_matches_planar_terms(rng):
-    from flexdyn.scenario.assembly_runner import build_assembly
-    from flexdyn.scenario.loader import load_scenario
+@pytest.mark.parametrize("yaw", [0.0, math.pi, 0.7])
+def test_chain_kernel_matches_pinocchio(rng, yaw):
+    from flexdyn.rigid.robots import load_arm
 
-    asm, _, _ = build_assembly(load_scenario("s0-passive"))
-    body = asm.bodies[0]
-    arm, frames = body.arm, tuple(asm._points[0]) + (body.arm.ee_frame_id,)
+    arm = load_arm("s0_arm", base=((0.5, -0.26, 0.0), (0.0, 0.0, yaw)),
+                   gravity=(0.3, -9.81, 0.0))
+    # the end effector, a mid-chain body frame and the base frame (fixed: zero Jacobian)
+    frames = (arm.ee_frame_id, arm.frame_id(arm.frame_names[-3]), arm.frame_id(
+        arm.frame_names[0]))
     nv = arm.nv
+    damp = np.array([0.3, 0.2, 0.1])
+    par, sgn, o0, c0, m, izz, fb, f0, g = A.planar_chain_spec(arm, frames)
+    assert fb[-1] == -1 and fb[0] == nv - 1
+    data = arm.create_data()
     for _ in range(N_STATES):
         q, v = rng.uniform(-np.pi, np.pi, nv), rng.normal(size=nv)
-        M, h, pts = A.planar_terms(arm, arm.create_data(), q, v, frames)
+        M, h, pts = A.planar_terms(arm, data, q, v, frames)
+        h = h + damp * v
         off, kp = 2, 1
         Mo, ho = np.zeros((nv + 4, nv + 4)), np.zeros(nv + 4)
         pose, PJ, pb = (np.zeros((len(frames) + 2, 3)), np.zeros((len(frames) + 2, 3, nv + 4)),
                         np.zeros((len(frames) + 2, 3)))
-        A._planar_fill(A._planar_spec(arm, frames), arm.create_data(), q, v, off, Mo, ho, kp,
-                       pose, PJ, pb)
+        V = kk.chain_terms(q, v, par, sgn, o0, c0, m, izz, damp, fb, f0, g, off, Mo, ho, kp,
+                           pose, PJ, pb)
+        assert abs(V - A.potential_energy(arm, data, q)) <= KERNEL_EQUIV_REL * np.abs(m).sum()
         assert _rel(Mo[off:off + nv, off:off + nv], M) <= KERNEL_EQUIV_REL
         assert _rel(ho[off:off + nv], h) <= KERNEL_EQUIV_REL
         for k, (p, J, a) in enumerate(pts):
@@ -215,7 +223,7 @@ def test_s0_assembly_matches_numpy(reference_backends, rng):
     ref, q0, _ = build("numpy")
     ker, _, _ = build("numba")
     assert ker.backend == "numba" and ker._ftab.shape[0] == 1  # the beam is compiled
-    assert [p[0] for p in ker._plan] == [planar._ARM, planar._ARM]
+    assert [p[0] for p in ker._plan] == [planar._CHAIN, planar._CHAIN]
     states = [(q0 + 0.05 * rng.normal(size=ref.nv), rng.normal(size=ref.nv))
               for _ in range(N_STATES)]
     _check(_compare_assemblies(ref, ker, states, rng))

@@ -26,6 +26,7 @@ from flexdyn.scenario.loader import load_scenario
 from flexdyn.sim.integrators import IntegratorSettings, heun_step
 from tolerances import (
     DAMPING_RATIO,
+    ETD_S0_POSE,
     OBJECT_SPACE_KKT,
     POINT_JACOBIAN_FD,
     S0_CHORD_EXACT,
@@ -156,6 +157,41 @@ def test_coupled_cases_settle_and_suppress(cli_run: Path) -> None:
     sup = doc["coupled_composite"]["vibration_suppressed_time_s"]
     assert sup is not None and sup < 0.8
     assert sup < doc["coupled_ctc"]["vibration_suppressed_time_s"]
+
+
+def test_coupled_integrator_against_fine_rk4() -> None:
+    """The study's coupled integrator (etd2 at the 1 ms control period, s0.toml) against RK4
+    at 62.5 us on coupled_composite, 0.3 s from the static hold (the transient where the beam
+    is excited most): the chord pose to ETD_S0_POSE, and the beam's elastic coordinates and
+    rates closer to the reference than RK4 at 0.125 ms (the previous study integrator, at the
+    stability limit of the 2.9 kHz mode) gets."""
+    from flexdyn.assembly.planar import AssemblySystem
+    from flexdyn.sim.integrators import integrate
+
+    sc = load_scenario("s0")
+    st = sc.data["s0_study"]
+    assert st["coupled_integrator"] == "etd2" and st["coupled_dt"] == 1e-3
+    parts = s0r.build_s0(sc)
+    asm = parts["asm"]
+    n = asm.nv
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
+    x0 = np.concatenate([parts["hold"].q, np.zeros(n), [0.0, 0.0]])
+
+    def run(settings: IntegratorSettings) -> np.ndarray:
+        torque = s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True)
+        return integrate(AssemblySystem(asm, torque=torque), x0, settings).arrays()[1]
+
+    x = run(s0r.coupled_settings(st, 0.3))
+    ref = run(IntegratorSettings("rk4", 6.25e-5, 0.3, 1e-3))
+    rk4 = run(IntegratorSettings("rk4", 1.25e-4, 0.3, 1e-3))
+    bs = asm.slices["beam"]
+    pose = slice(bs.start, bs.start + 3)
+    elastic = np.r_[bs.start + 3:bs.stop, n + bs.start + 3:n + bs.stop]
+    assert np.abs(x[:, pose] - ref[:, pose]).max() <= ETD_S0_POSE
+    err = np.abs(x[:, elastic] - ref[:, elastic]).max(axis=0)
+    err_rk4 = np.abs(rk4[:, elastic] - ref[:, elastic]).max(axis=0)
+    assert err.max() < err_rk4.max()
+    assert np.abs(ref[:, elastic]).max() > 1e2 * err.max()  # the beam did move
 
 
 # --------------------------------------------------------------------------------------------

@@ -119,3 +119,8 @@ TRAPEZOID_PRINCIPAL_ERROR_REL = 2e-3  # e(T)/h^2 vs the principal error function
 TRAPEZOID_FAST_AMPLITUDE_REL = 1e-3  # free amplitude of the undamped 1 kHz mode of the stiff test after 1000 steps at w h = 6.3: |R(iy)| = 1, only the slow modulation of the spring by sin(theta) (measured 1.6e-5)
 TRAPEZOID_S0_ORDER_RATIO = (2.5, 4.5)  # S0 assembly / passive beam: trapezoid - RK4 differences, h = 1 ms vs 0.5 ms; modes at w h = 0.4..18 are pre-asymptotic for the modal part (measured 2.94 modal, 3.33 joints, 4.07 passive energy balance)
 S0_SLOPE_ENCODER = 1e-10  # boundary law from end-slope rates vs from encoders at projected states: equal on A v = 0; the projection leaves A v ~ 1e-15 |v| (measured 7e-12 relative)
+# -- etd2 (flexdyn.sim.exponential), S0 coupled integration (session 3) --
+ETD_LINEAR_EXACT = 1e-11  # etd2 on x' = A x + b + c t (exact in exact arithmetic), 200 steps at omega h = 18: expm round-off of a balanced 12 x 12, measured 2.9e-14
+ETD_ORDER_RATIO = (3.9, 4.1)  # error ratio when h halves, stiff mode at omega h = 18 / 9 / 4.6, weak slow coupling: second order, measured 3.97-4.03 (h = 1 ms .. 62.5 us)
+ETD_FUSED_REL = 1e-8  # fused S0 kernel vs the stepper's Python path, 0.3 s: the kernel's velocity projection uses the second stage's mass metric (O(h |v|) away) and full-rank solves instead of lstsq; measured 8.9e-10 (state), 1.2e-9 (multipliers)
+ETD_S0_POSE = 1e-5  # m, rad: S0 coupled_composite chord pose, etd2 1 ms (L refreshed every 0.1 s) vs RK4 62.5 us, 0.3 s: second-order slow error, measured 6.1e-6 (2.4e-6 refreshing every step)

@@ -17,8 +17,9 @@ sign convention).
 
 Backends: ``Assembly(..., backend="numba")`` (the default, :data:`DEFAULT_BACKEND`) evaluates
 with preallocated stacked arrays, the compiled floating-beam kernel
-(:meth:`flexdyn.beam.floating.FloatingBeam.fill_terms`), in-place Pinocchio terms for arms
-(``flexdyn.rigid.arm._planar_fill``) and one compiled constraint + KKT kernel
+(:meth:`flexdyn.beam.floating.FloatingBeam.fill_terms`), the compiled planar-chain kernel for
+the arms (``_floating_kernels.chain_terms``, constants from Pinocchio at q = 0 by
+``flexdyn.rigid.arm.planar_chain_spec``) and one compiled constraint + KKT kernel
 (:mod:`flexdyn.beam._floating_kernels`); bodies with their own ``terms`` (subclasses that
 override it, rigid bodies, motors, ground) go through ``terms`` as before. ``backend="numpy"``
 is the REFERENCE implementation (per-body ``terms`` and numpy glue); the two agree to round-off
@@ -48,7 +49,9 @@ _E = np.array([[0.0, -1.0], [1.0, 0.0]])
 
 DEFAULT_BACKEND = "numba"  # Assembly(..., backend=...): "numpy" is the reference path
 _F64 = np.dtype(np.float64)
-_ARM, _GENERIC = 1, 2
+_GENERIC, _CHAIN = 2, 3
+_PROJECT_TOL = 1e-13  # m, rad: project() leaves states with smaller residuals alone
+_PROJECT_ITER = 8
 
 
 def _kvec(x: object) -> np.ndarray:
@@ -86,6 +89,12 @@ class Body:
 
     def dissipation_power(self, q: np.ndarray, v: np.ndarray) -> float:
         return 0.0
+
+    def linear_forces(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Constant (K, D) (nv, nv) with which the bias contains K q + D v (elastic stiffness,
+        viscous damping); None when it contains no such terms. :meth:`AssemblySystem.
+        linear_part` builds the stiff linear operator of the ``etd2`` integrator from them."""
+        return None
 
     def terms(self, q: np.ndarray, v: np.ndarray, points: Sequence[object]
               ) -> tuple[np.ndarray, np.ndarray, list[tuple]]:
@@ -141,6 +150,11 @@ class ArmBody(Body):
 
     def dissipation_power(self, q, v):
         return float(v @ (self.damping * v))
+
+    def linear_forces(self):
+        if not self._damped:
+            return None
+        return np.zeros((self.nv, self.nv)), np.diag(self.damping)
 
     def resolve_point(self, point: object) -> object:
         return self.arm.frame_id(point)
@@ -262,6 +276,14 @@ class FlexBody(Body):
         etad = v[3:]
         return float(etad @ self.body.D @ etad)
 
+    def linear_forces(self):
+        K = np.zeros((self.nv, self.nv))
+        D = np.zeros((self.nv, self.nv))
+        K[3:, 3:] = self.body.K
+        if self.body.D is not None:
+            D[3:, 3:] = self.body.D
+        return K, D
+
 
 @dataclass(frozen=True)
 class Attachment:
@@ -375,9 +397,11 @@ class Assembly:
                 pts_.append(pt)
                 nkc += kc.size
                 npt += pt.size
-            elif isinstance(b, ArmBody) and cls.terms is ArmBody.terms:
-                damp = b.damping if b._damped else None
-                self._plan.append((_ARM, A._planar_spec(b.arm, pts), b.data, sl, kp, damp))
+            elif (isinstance(b, ArmBody) and cls.terms is ArmBody.terms
+                  and (chain := A.planar_chain_spec(b.arm, pts)) is not None):
+                par, sgn, o0, c0, m, izz, fb, f0, g = chain  # compiled planar chain
+                self._plan.append((_CHAIN, (par, sgn, o0, c0, m, izz, b.damping, fb, f0, g),
+                                   sl, kp))
             else:
                 self._plan.append((_GENERIC, b, sl, kp, pts))
             # dissipation: the arms' and beams' quadratic forms stacked into one matrix
@@ -396,6 +420,41 @@ class Assembly:
         self._ftab = np.array(ftab, dtype=np.int64).reshape(-1, 4)
         self._tau0 = np.zeros(self.nv)
         self._Dq = Dq if Dq.any() else None
+        self._Dq_full = Dq
+        self._stamp = 0  # bumped by every Python-level evaluation (fused-step bookkeeping)
+        self._chains = self._chain_tables()
+
+    def _chain_tables(self) -> tuple | None:
+        """The arms' kernel constants stacked for the fused kernels
+        (``_floating_kernels.etd2_assembly_step``): (ctab (na, 6) [coordinate offset, nv, first
+        point row, frames, first joint row, first frame row], par, sgn, o0, c0, m, izz, damp,
+        fb, f0, gravity (2,)); None when some body is neither a planar arm nor a compiled beam
+        (or the arms disagree on gravity): the fused step is then unavailable."""
+        if self.backend != "numba" or self._dissipators:
+            return None
+        chains = [it for it in self._plan if it[0] == _CHAIN]
+        if len(chains) != len(self._plan):
+            return None
+        rows, cols = [], [[] for _ in range(9)]
+        ja = fa = 0
+        grav = chains[0][1][9] if chains else np.zeros(2)
+        for _, c, sl, kp in chains:
+            if not np.array_equal(c[9], grav):
+                return None
+            nv, nf = c[0].size, c[7].size
+            rows.append((sl.start, nv, kp, nf, ja, fa))
+            for k in range(9):
+                cols[k].append(c[k])
+            ja += nv
+            fa += nf
+        if not chains:
+            e = np.zeros(0)
+            return (np.zeros((0, 6), np.int64), np.zeros(0, np.int64), e, np.zeros((0, 2)),
+                    np.zeros((0, 2)), e, e, e, np.zeros(0, np.int64), np.zeros((0, 3)),
+                    np.zeros(2))
+        ctab = np.array(rows, dtype=np.int64)
+        packed = [np.ascontiguousarray(np.concatenate(col)) for col in cols]
+        return (ctab, *packed, np.array(grav, dtype=np.float64))
 
     def split(self, x: np.ndarray, name: str) -> np.ndarray:
         return x[self.slices[name]]
@@ -408,17 +467,16 @@ def _fill(asm: Assembly, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.n
     q = _kvec(q)
     v = _kvec(v)
     n = asm.nv
+    asm._stamp += 1
     if q.shape != (n,) or v.shape != (n,):
         raise ShapeError(f"q, v: expected shapes ({n},), got {q.shape}, {v.shape}",
                          name="q, v", expected=(n,), got=(q.shape, v.shape))
     M, h, pose, PJ, pbias = asm._M, asm._h, asm._pose, asm._PJ, asm._pbias
     for item in asm._plan:
-        if item[0] == _ARM:
-            _, spec, data, sl, kp, damp = item
-            vb = v[sl]
-            A._planar_fill(spec, data, q[sl], vb, sl.start, M, h, kp, pose, PJ, pbias)
-            if damp is not None:
-                h[sl] += damp * vb
+        if item[0] == _CHAIN:
+            _, c, sl, kp = item
+            _kk.chain_terms(q[sl], v[sl], c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8],
+                            c[9], sl.start, M, h, kp, pose, PJ, pbias)
         else:
             _, b, sl, kp, pts = item
             Mb, hb, pk = b.terms(q[sl], v[sl], pts)
@@ -520,8 +578,8 @@ def constrained_dynamics(asm: Assembly, q: np.ndarray, v: np.ndarray, tau: np.nd
     return sol[:n], sol[n:]
 
 
-def project(asm: Assembly, q: np.ndarray, v: np.ndarray, tol: float = 1e-13,
-            max_iter: int = 8) -> tuple[np.ndarray, np.ndarray]:
+def project(asm: Assembly, q: np.ndarray, v: np.ndarray, tol: float = _PROJECT_TOL,
+            max_iter: int = _PROJECT_ITER) -> tuple[np.ndarray, np.ndarray]:
     """Project (q, v) onto phi(q) = 0 (Gauss-Newton, least-norm steps) and then v onto
     A v = 0 (least-norm in the mass metric). Returns (q, v) unchanged (the same arrays) when
     both residuals are already below ``tol`` (the common case after an accurate step)."""
@@ -593,10 +651,51 @@ class AssemblySystem:
         for att in asm.attachments:
             rows += ["m", "m", "rad"][: att.rows]
         self._lin = np.array([r == "m" for r in rows])
+        self._fused_x: np.ndarray | None = None
+        self._fused_stamp = -1
+        self._fused_out: tuple = ()
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = self.asm.nv
         return x[:n], x[n:2 * n]
+
+    def linear_part(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Stiff linear operator L (len(x), len(x)) of the split f = L x + N used by the
+        ``etd2`` integrator (:mod:`flexdyn.sim.exponential`):
+
+            L = [[0, I], [P (G_q - K), P (G_v - D)]]   on (q, v), zero on (W_in, W_diss),
+
+        K, D the bodies' constant stiffness and damping (:meth:`Body.linear_forces`), G_q, G_v
+        (nv, nv) the torque callback's linear feedback ``torque.feedback_gains(t, q, v)`` if
+        it has one (tau ~ G_q q + G_v v), and P = M^-1 - M^-1 A^T (A M^-1 A^T)^-1 A M^-1 the
+        constrained inverse mass at q (the map from generalised forces to accelerations under
+        the attachments). Everything else (inertia, gravity, the rest of the input) stays in
+        N = f - L x, so L only decides accuracy, never the model."""
+        n = self.asm.nv
+        q, v = self.split(x)
+        M, _, _, Amat, _ = evaluate(self.asm, q, v)
+        Mi = np.linalg.inv(M)
+        if self.asm.nc:
+            MiAt = Mi @ Amat.T
+            Mi = Mi - MiAt @ np.linalg.solve(Amat @ MiAt, MiAt.T)
+        K = np.zeros((n, n))
+        D = np.zeros((n, n))
+        for b in self.asm.bodies:
+            kd = b.linear_forces()
+            if kd is not None:
+                sl = self.asm.slices[b.name]
+                K[sl, sl] = kd[0]
+                D[sl, sl] = kd[1]
+        gains = getattr(self.torque, "feedback_gains", None)
+        if gains is not None:
+            Gq, Gv = gains(t, q, v)
+            K = K - Gq
+            D = D - Gv
+        L = np.zeros((x.size, x.size))
+        L[:n, n:2 * n] = np.eye(n)
+        L[n:2 * n, :n] = -Mi @ K
+        L[n:2 * n, n:2 * n] = -Mi @ D
+        return L
 
     def _tau(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Generalised input: actuator torques plus J^T w of the external wrenches."""
@@ -604,6 +703,41 @@ class AssemblySystem:
         for body, sl, point, wrench in self.loads:
             tau[sl] += body.point_jacobian(q[sl], point).T @ np.asarray(wrench(t), float)
         return tau
+
+    def etd2_step(self, t: float, x: np.ndarray, h: float, L: np.ndarray, E: np.ndarray,
+                  P1: np.ndarray, P2: np.ndarray, idx: np.ndarray) -> np.ndarray | None:
+        """One ``etd2`` step, its projection and the outputs at the new state in ONE compiled
+        call (``_floating_kernels.etd2_assembly_step``: the same equations as
+        :class:`flexdyn.sim.exponential.ExponentialStepper` + :meth:`project` +
+        :meth:`outputs`), or None when the fused path does not apply: then the stepper goes
+        through :meth:`rhs`. It applies when every body is a planar arm or a compiled beam,
+        there are no external loads or Baumgarte terms, projection is on, and the torque
+        callback is affine over the step: ``torque.affine_gains(t) -> (tau_0 (nv,), G_v
+        (nv, nv))`` with tau = tau_0 + G_v v (a held command plus linear velocity feedback;
+        None when it is not). The returned state is already projected; :meth:`project` and
+        :meth:`outputs` recognise it (same object) and return the kernel's results."""
+        asm = self.asm
+        tables = asm._chains
+        if (tables is None or self.loads or any(self.baumgarte) or not self.projection
+                or L.shape != (x.size, x.size)):
+            return None
+        gains = getattr(self.torque, "affine_gains", None)
+        aff = gains(t) if gains is not None else (np.zeros(asm.nv), np.zeros((asm.nv, asm.nv)))
+        if aff is None:
+            return None
+        tau0, Gv = aff
+        fresh = x is self._fused_x and asm._stamp == self._fused_stamp
+        tau = np.empty(asm.nv)
+        lam = np.empty(asm.nc)
+        x1, T, V, rm, ra = _kk.etd2_assembly_step(
+            _kvec(x), float(h), _kvec(tau0), _kvec(Gv), asm._Dq_full, L, E, P1, P2, idx,
+            fresh, _PROJECT_TOL, _PROJECT_ITER, *tables, asm._kc, asm._kpt, asm._ftab, asm._M,
+            asm._h, asm._pose, asm._PJ, asm._pbias, asm._att, asm._att_off, asm._phi, asm._A,
+            asm._ad, asm._K, asm._rhs, tau, lam)
+        self._fused_x = x1
+        self._fused_stamp = asm._stamp
+        self._fused_out = (tau, lam, T, V, rm, ra)
+        return x1
 
     def begin_step(self, t: float, x: np.ndarray) -> None:
         """Zero-order hold: sampled controllers inside ``torque`` latch their command here."""
@@ -622,7 +756,7 @@ class AssemblySystem:
         return out
 
     def project(self, t: float, x: np.ndarray) -> np.ndarray:
-        if not self.projection:
+        if not self.projection or x is self._fused_x:
             return x
         q, v = self.split(x)
         q, v = project(self.asm, q, v)
@@ -630,6 +764,13 @@ class AssemblySystem:
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
         q, v = self.split(x)
+        n = 2 * self.asm.nv
+        if x is self._fused_x:
+            tau, lam, T, V, rm, ra = self._fused_out
+            return {"q": q.copy(), "v": v.copy(), "tau": tau, "lam": lam,
+                    "kinetic_energy": np.array(T), "potential_energy": np.array(V),
+                    "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
+                    "residual_m": np.array(rm), "residual_rad": np.array(ra)}
         tau = self._tau(t, q, v)
         _, lam = constrained_dynamics(self.asm, q, v, tau, self.baumgarte)
         T, V, _ = energies(self.asm, q, v)

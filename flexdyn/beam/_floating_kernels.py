@@ -30,7 +30,7 @@ import numba
 import numpy as np
 
 __all__ = ["pack_body", "pack_points", "beam_terms", "beams_terms", "constraint_terms",
-           "assembly_step", "least_norm", "velocity_projection"]
+           "assembly_step", "least_norm", "velocity_projection", "chain_terms"]
 
 
 def pack_body(S: np.ndarray, a: np.ndarray, m: np.ndarray, phi: np.ndarray, Mc: np.ndarray,
@@ -104,7 +104,9 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     kc: the body's constants (:func:`pack_body`), pt: its points' tables (:func:`pack_points`).
     Outputs (written, not accumulated): M[off:off + nv, off:off + nv], b[off:off + nv];
     for point k: pose[kp + k] (x, y, angle), PJ[kp + k, :, off:off + nv] (3 rows x, y,
-    angle), pbias[kp + k] (Jdot v). Other entries of PJ are not touched.
+    angle), pbias[kp + k] (Jdot v). Other entries of PJ are not touched. Returns the body's
+    potential energy -g . (sum_g m_g p_g) + eta^T K eta / 2 [J] (``FloatingBeam.
+    potential_energy``).
     """
     n = int(kc[0])
     P = int(kc[1])
@@ -140,6 +142,7 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     m02 = 0.0
     m12 = 0.0
     m22 = 0.0
+    mt = 0.0
     b0 = 0.0
     b1 = 0.0
     b2 = 0.0
@@ -156,6 +159,7 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
         rdx = -sed
         cax = -2.0 * thd * rdy - thd2 * rx - sdd - gx
         cay = 2.0 * thd * rdx - thd2 * ry - gy
+        mt += m
         m02 -= m * ry
         m12 += m * rx
         m22 += m * (rx * rx + ry * ry)
@@ -202,12 +206,28 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
         for j in range(n):
             acc += KD[0, i, j] * eta[j] + KD[1, i, j] * etad[j]
         b[o + 3 + i] = acc
+    V = -(g[0] * (mt * q[o] + c * m12 + s * m02) + g[1] * (mt * q[o + 1] + s * m12 - c * m02))
+    for i in range(n):
+        for j in range(n):
+            V += 0.5 * eta[i] * KD[0, i, j] * eta[j]
     if has_add:
         for i in range(nv):
             b[o + i] += badd[i]
             for j in range(nv):
                 M[o + i, o + j] += Madd[i, j]
-    # attached points
+    _points(q, v, o, n, c, s, Sp, tabp, kp, pose, PJ, pbias, Se)
+    return V
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _points(q, v, o, n, c, s, Sp, tabp, kp, pose, PJ, pbias, Se):
+    """The attached points of one beam whose coordinates start at q[o] (n modes): pose,
+    Jacobian rows and Jdot v of point k into row kp + k (see :func:`_terms`); c, s = cos, sin
+    of the beam angle; Se (n,) scratch."""
+    eta = q[o + 3:o + 3 + n]
+    etad = v[o + 3:o + 3 + n]
+    thd = v[o + 2]
+    thd2 = thd * thd
     for k in range(Sp.shape[0]):
         a = tabp[k, 0]
         see, sed, sdd, ry, rdy = _point_kinematics(Sp[k], tabp[k, 1:1 + n], eta, etad, Se)
@@ -240,6 +260,18 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
         pbias[r, 1] = s * bx + c * by
         pbias[r, 2] = 0.0
 
+
+@numba.njit(cache=True, nogil=True)
+def _beam_points(q, v, kc, pt, off, kp, pose, PJ, pbias):
+    """Only the attached-point terms of one beam (:func:`_terms`' last part, same layout of
+    kc / pt): the constraint rows without the mass-point sums."""
+    n = int(kc[0])
+    Pp = int(pt[0])
+    Sp = pt[1:1 + Pp * n * n].reshape((Pp, n, n))
+    tabp = pt[1 + Pp * n * n:1 + Pp * n * n + Pp * (1 + 2 * n)].reshape((Pp, 1 + 2 * n))
+    th = q[off + 2]
+    _points(q, v, off, n, math.cos(th), math.sin(th), Sp, tabp, kp, pose, PJ, pbias,
+            np.empty(n))
 
 @numba.njit(cache=True, nogil=True)
 def beam_terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
@@ -366,3 +398,305 @@ def velocity_projection(M, A, v):
     projected onto A v = 0, least-norm in the mass metric (``planar.project``)."""
     MiAt = np.linalg.solve(M, np.ascontiguousarray(A.T))
     return v - MiAt @ least_norm(A @ MiAt, A @ v)
+
+
+# --------------------------------------------------------------------------------------------
+# planar serial/tree arms whose joints all turn about world z (flexdyn.rigid.arm.
+# planar_chain_spec builds the constants from the Pinocchio model; the Pinocchio path
+# flexdyn.rigid.arm.planar_terms is the reference, tests/test_kernels.py). With the world data at
+# q = 0 (joint origins o_j^0, centres of mass c_i^0, frames f^0 and their angles, all in the
+# x-y plane) and s_j = +-1 the sign of joint j's axis along world z, the rotation of body i is
+# alpha_i = sum_{j in anc(i)} s_j q_j and
+#
+#     o_i = o_p + R(alpha_p) (o_i^0 - o_p^0),   p = parent(i),
+#     point on body i:  x = o_i + R(alpha_i) (x^0 - o_i^0),   angle theta^0 + alpha_i,
+#     J column j in anc(i):  s_j (-(x_y - o_jy), x_x - o_jx, 1),
+#     Jdot v = sum_{j in anc(i)} s_j v_j E (xdot - odot_j),   E = [[0, -1], [1, 0]],
+#
+# and Kane's equations over the bodies (m_i, c_i, Izz_i about the COM):
+#
+#     M = sum_i m_i Jc_i^T Jc_i + Izz_i Jw_i^T Jw_i,   h = sum_i m_i Jc_i^T (Jdot_c v - g) + D v.
+# --------------------------------------------------------------------------------------------
+@numba.njit(cache=True, nogil=True)
+def _chain_point(i, x0x, x0y, par, sgn, o0, al, ald, o, od, v, J):
+    """World point (x, y), its velocity and classical acceleration bias for the point that sits
+    at (x0x, x0y) at q = 0 on body i; its Jacobian rows (2, nv) written into J (zeroed
+    here). Returns (x, y, xd, yd, ax, ay)."""
+    nv = J.shape[1]
+    for c in range(nv):
+        J[0, c] = 0.0
+        J[1, c] = 0.0
+    c = math.cos(al[i])
+    s = math.sin(al[i])
+    dx = x0x - o0[i, 0]
+    dy = x0y - o0[i, 1]
+    rx = c * dx - s * dy
+    ry = s * dx + c * dy
+    x = o[i, 0] + rx
+    y = o[i, 1] + ry
+    xd = od[i, 0] - ald[i] * ry
+    yd = od[i, 1] + ald[i] * rx
+    ax = 0.0
+    ay = 0.0
+    j = i
+    while j >= 0:
+        J[0, j] = -sgn[j] * (y - o[j, 1])
+        J[1, j] = sgn[j] * (x - o[j, 0])
+        w = sgn[j] * v[j]
+        ax -= w * (yd - od[j, 1])
+        ay += w * (xd - od[j, 0])
+        j = par[j]
+    return x, y, xd, yd, ax, ay
+
+
+@numba.njit(cache=True, nogil=True)
+def chain_terms(q, v, par, sgn, o0, c0, m, izz, damp, fb, f0, grav, off, M, h, kp, pose, PJ,
+                pbias):
+    """One planar arm (section comment above) written into the stacked arrays: M and h at
+    [off:off + nv], and for frame k (body fb[k], -1 = fixed to the base; f0[k] = (x, y, angle)
+    at q = 0) pose[kp + k], PJ[kp + k, :, off:off + nv], pbias[kp + k]. par (nv,) parent body
+    (-1: the base), parents before children; sgn (nv,) axis signs; o0 (nv, 2) joint origins,
+    c0 (nv, 2) centres of mass at q = 0 [m]; m (nv,) [kg]; izz (nv,) [kg m^2] about the COM;
+    damp (nv,) joint viscous damping [N m s/rad]; grav (2,) [m/s^2]. Returns the gravity
+    potential sum_i -m_i g . c_i [J]."""
+    nv = q.shape[0]
+    al = np.empty(nv)
+    ald = np.empty(nv)
+    o = np.empty((nv, 2))
+    od = np.empty((nv, 2))
+    for i in range(nv):
+        p = par[i]
+        if p < 0:
+            o[i, 0] = o0[i, 0]
+            o[i, 1] = o0[i, 1]
+            od[i, 0] = 0.0
+            od[i, 1] = 0.0
+            al[i] = sgn[i] * q[i]
+            ald[i] = sgn[i] * v[i]
+        else:
+            c = math.cos(al[p])
+            s = math.sin(al[p])
+            dx = o0[i, 0] - o0[p, 0]
+            dy = o0[i, 1] - o0[p, 1]
+            rx = c * dx - s * dy
+            ry = s * dx + c * dy
+            o[i, 0] = o[p, 0] + rx
+            o[i, 1] = o[p, 1] + ry
+            od[i, 0] = od[p, 0] - ald[p] * ry
+            od[i, 1] = od[p, 1] + ald[p] * rx
+            al[i] = al[p] + sgn[i] * q[i]
+            ald[i] = ald[p] + sgn[i] * v[i]
+    for a in range(nv):
+        h[off + a] = damp[a] * v[a]
+        for b in range(nv):
+            M[off + a, off + b] = 0.0
+    J = np.zeros((2, nv))
+    V = 0.0
+    for i in range(nv):
+        x, y, _, _, ax, ay = _chain_point(i, c0[i, 0], c0[i, 1], par, sgn, o0, al, ald, o, od,
+                                          v, J)
+        V -= m[i] * (grav[0] * x + grav[1] * y)
+        fx = m[i] * (ax - grav[0])
+        fy = m[i] * (ay - grav[1])
+        j = i
+        while j >= 0:
+            h[off + j] += J[0, j] * fx + J[1, j] * fy
+            k = i
+            while k >= 0:
+                M[off + j, off + k] += (m[i] * (J[0, j] * J[0, k] + J[1, j] * J[1, k])
+                                        + izz[i] * sgn[j] * sgn[k])
+                k = par[k]
+            j = par[j]
+    for k in range(fb.shape[0]):
+        r = kp + k
+        for c in range(nv):
+            PJ[r, 0, off + c] = 0.0
+            PJ[r, 1, off + c] = 0.0
+            PJ[r, 2, off + c] = 0.0
+        b = fb[k]
+        if b < 0:
+            pose[r, 0] = f0[k, 0]
+            pose[r, 1] = f0[k, 1]
+            pose[r, 2] = f0[k, 2]
+            pbias[r, 0] = 0.0
+            pbias[r, 1] = 0.0
+            pbias[r, 2] = 0.0
+            continue
+        x, y, _, _, ax, ay = _chain_point(b, f0[k, 0], f0[k, 1], par, sgn, o0, al, ald, o, od,
+                                          v, J)
+        pose[r, 0] = x
+        pose[r, 1] = y
+        pose[r, 2] = f0[k, 2] + al[b]
+        pbias[r, 0] = ax
+        pbias[r, 1] = ay
+        pbias[r, 2] = 0.0
+        j = b
+        while j >= 0:
+            PJ[r, 0, off + j] = J[0, j]
+            PJ[r, 1, off + j] = J[1, j]
+            PJ[r, 2, off + j] = sgn[j]
+            j = par[j]
+    return V
+
+
+# --------------------------------------------------------------------------------------------
+# fused assembly evaluation and ETD2RK step (flexdyn.assembly.planar.AssemblySystem.etd2_step;
+# the method is flexdyn.sim.exponential's, the projection flexdyn.assembly.planar.project's).
+# For assemblies made only of planar arms (chain tables) and compiled beams, under an AFFINE
+# input tau = tau_0 + G_v v (a held sampled command plus linear velocity feedback): one call
+# per step instead of one Python round trip per stage. The Python paths are the references
+# (tests/test_integrators_exponential.py).
+# --------------------------------------------------------------------------------------------
+@numba.njit(cache=True, nogil=True)
+def _eval(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M,
+          h, pose, PJ, pbias, att, offset, phi, A, ad):
+    """Every body's terms and the attachment terms at (q, v) into the stacked arrays; returns
+    the potential energy [J]. Arm a: coordinates at ctab[a, 0] (ctab[a, 1] of them), points from
+    row ctab[a, 2] (ctab[a, 3] frames), its joint / frame rows of the chain tables start at
+    ctab[a, 4] / ctab[a, 5]. Beams as :func:`assembly_step`."""
+    V = 0.0
+    for a in range(ctab.shape[0]):
+        o, nv, kp, nf, ja, fa = (ctab[a, 0], ctab[a, 1], ctab[a, 2], ctab[a, 3], ctab[a, 4],
+                                 ctab[a, 5])
+        V += chain_terms(q[o:o + nv], v[o:o + nv], cpar[ja:ja + nv], csgn[ja:ja + nv],
+                         co0[ja:ja + nv], cc0[ja:ja + nv], cm[ja:ja + nv], cizz[ja:ja + nv],
+                         cdamp[ja:ja + nv], cfb[fa:fa + nf], cf0[fa:fa + nf], grav, o, M, h, kp,
+                         pose, PJ, pbias)
+    for j in range(ftab.shape[0]):
+        V += _terms(q, v, kc[ftab[j, 0]:], pt[ftab[j, 1]:], ftab[j, 2], ftab[j, 3], M, h, pose,
+                    PJ, pbias)
+    constraint_terms(pose, PJ, pbias, att, offset, phi, A, ad)
+    return V
+
+
+@numba.njit(cache=True, nogil=True)
+def _eval_points(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt,
+                 ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad):
+    """The attachment terms phi, A, Adot v at (q, v) without the beams' mass-point sums (the
+    arms' blocks of M and h are refreshed too: they come with the chain pass)."""
+    for a in range(ctab.shape[0]):
+        o, nv, kp, nf, ja, fa = (ctab[a, 0], ctab[a, 1], ctab[a, 2], ctab[a, 3], ctab[a, 4],
+                                 ctab[a, 5])
+        chain_terms(q[o:o + nv], v[o:o + nv], cpar[ja:ja + nv], csgn[ja:ja + nv],
+                    co0[ja:ja + nv], cc0[ja:ja + nv], cm[ja:ja + nv], cizz[ja:ja + nv],
+                    cdamp[ja:ja + nv], cfb[fa:fa + nf], cf0[fa:fa + nf], grav, o, M, h, kp, pose,
+                    PJ, pbias)
+    for j in range(ftab.shape[0]):
+        _beam_points(q, v, kc[ftab[j, 0]:], pt[ftab[j, 1]:], ftab[j, 2], ftab[j, 3], pose, PJ,
+                     pbias)
+    constraint_terms(pose, PJ, pbias, att, offset, phi, A, ad)
+
+
+@numba.njit(cache=True, nogil=True)
+def _min_norm_full_rank(A, b):
+    """A^T (A A^T)^-1 b: the least-norm solution of A x = b for A (r, n) of full row rank (the
+    attachments' Jacobian away from singular grasps), by a Cholesky solve of the r x r normal
+    matrix; equal to :func:`least_norm` there."""
+    G = A @ A.T
+    y = np.linalg.solve(G, b)
+    return A.T @ y
+
+
+@numba.njit(cache=True, nogil=True)
+def _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, tau):
+    """f = (v, a, tau . v, v^T Dq v) with tau = tau0 + Gv v written into ``tau``, from the
+    terms already in M, h, A, ad (KKT solve :func:`_kkt`); returns the multipliers."""
+    n = M.shape[0]
+    v = x[n:2 * n]
+    for i in range(n):
+        acc = tau0[i]
+        for j in range(n):
+            acc += Gv[i, j] * v[j]
+        tau[i] = acc
+    sol = _kkt(phi, A, ad, M, h, tau, v, 0.0, 0.0, K, rhs)
+    pin_ = 0.0
+    pd = 0.0
+    for i in range(n):
+        f[i] = v[i]
+        f[n + i] = sol[i]
+        pin_ += tau[i] * v[i]
+        acc = 0.0
+        for j in range(n):
+            acc += Dq[i, j] * v[j]
+        pd += v[i] * acc
+    f[2 * n] = pin_
+    f[2 * n + 1] = pd
+    return sol[n:]
+
+
+@numba.njit(cache=True, nogil=True)
+def etd2_assembly_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_iter, ctab,
+                       cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M,
+                       h, pose, PJ, pbias, att, offset, phi, A, ad, K, rhs, out_tau, out_lam):
+    """One ETD2RK step of length hs from x = (q, v, W_in, W_diss) (flexdyn.sim.exponential),
+    then the projection of (q, v) onto phi = 0, A v = 0 (flexdyn.assembly.planar.project:
+    Gauss-Newton least-norm steps, at most max_iter, then the mass-metric velocity projection,
+    both skipped when the residuals are below tol), then the outputs at the new state: tau and
+    the multipliers into out_tau / out_lam. ``fresh``: the work arrays already hold the terms
+    at x (the previous call's last evaluation). Returns (x1, kinetic energy, potential energy,
+    max |phi| over the position rows, max |phi| over the angle rows)."""
+    n = M.shape[0]
+    m = x.shape[0]
+    f = np.empty(m)
+    if not fresh:
+        _eval(x[:n], x[n:2 * n], ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav,
+              kc, pt, ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad)
+    _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, out_tau)
+    N1 = f - L @ x
+    xa = x + hs * N1
+    ex = E @ x[idx] + hs * (P1 @ N1[idx])
+    for k in range(idx.shape[0]):
+        xa[idx[k]] = ex[k]
+    _eval(xa[:n], xa[n:2 * n], ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc,
+          pt, ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad)
+    _affine_rhs(xa, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, out_tau)
+    dN = f - L @ xa - N1
+    x1 = xa + (0.5 * hs) * dN
+    ex = xa[idx] + hs * (P2 @ dN[idx])
+    for k in range(idx.shape[0]):
+        x1[idx[k]] = ex[k]
+    # projection (planar.project with full-rank solves in place of its least-squares steps;
+    # the velocity step's mass metric is the second stage's M,
+    # O(h |v|) away from the projected configuration: it only picks which of the admissible
+    # corrections is taken, A v = 0 holds exactly with A at the projected q)
+    Ms = M.copy()
+    q = x1[:n].copy()
+    v = x1[n:2 * n].copy()
+    _eval_points(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt,
+                 ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad)
+    scale = max(1.0, np.max(np.abs(v)))
+    if np.max(np.abs(phi)) >= tol or np.max(np.abs(A @ v)) >= tol * scale:
+        for _ in range(max_iter):
+            if np.max(np.abs(phi)) < tol:
+                break
+            q -= _min_norm_full_rank(A, phi)
+            _eval_points(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc,
+                         pt, ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad)
+        MiAt = np.linalg.solve(Ms, np.ascontiguousarray(A.T))
+        v = v - MiAt @ np.linalg.solve(A @ MiAt, A @ v)
+        for i in range(n):
+            x1[i] = q[i]
+            x1[n + i] = v[i]
+    V = _eval(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M,
+              h, pose, PJ, pbias, att, offset, phi, A, ad)
+    # outputs at the new state (these terms also start the next step: ``fresh``)
+    lam = _affine_rhs(x1, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, out_tau)
+    for i in range(lam.shape[0]):
+        out_lam[i] = lam[i]
+    T = 0.0
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += M[i, j] * v[j]
+        T += 0.5 * v[i] * acc
+    rm = 0.0
+    ra = 0.0
+    r = 0
+    for j in range(att.shape[0]):
+        for k in range(att[j, 2]):
+            if k == 2:
+                ra = max(ra, abs(phi[r + k]))
+            else:
+                rm = max(rm, abs(phi[r + k]))
+        r += att[j, 2]
+    return x1, T, V, rm, ra

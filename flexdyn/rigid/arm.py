@@ -29,7 +29,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TypeAlias
 
-import numba
 import numpy as np
 import pinocchio as pin
 
@@ -566,71 +565,44 @@ def planar_terms(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
     return M, h, out
 
 
-@numba.njit(cache=True, nogil=True)
-def _scatter_frame(Mb, hb, block, J6, acc6, p, theta0, w, q, off, r, M, h, PJ, pbias, pose):
-    """Write M (nv, nv) and h (nv,) at [off:off + nv] (when ``block``) and the planar rows
-    (0, 1, 5) of the frame Jacobian J6 (6, nv) and classical acceleration acc6 (6,) and the
-    pose (p[0], p[1], theta0 + w . q) at point row r. Plain copies (no arithmetic but the
-    angle's dot product)."""
-    nv = q.shape[0]
-    if block:
-        for i in range(nv):
-            h[off + i] = hb[i]
-            for j in range(nv):
-                M[off + i, off + j] = Mb[i, j]
-    wq = 0.0
-    for i in range(nv):
-        PJ[r, 0, off + i] = J6[0, i]
-        PJ[r, 1, off + i] = J6[1, i]
-        PJ[r, 2, off + i] = J6[5, i]
-        wq += w[i] * q[i]
-    pbias[r, 0] = acc6[0]
-    pbias[r, 1] = acc6[1]
-    pbias[r, 2] = acc6[5]
-    pose[r, 0] = p[0]
-    pose[r, 1] = p[1]
-    pose[r, 2] = theta0 + wq
-
-
-def _planar_spec(arm: ArmModel, frames: Sequence[int]) -> tuple:
-    """Constants of :func:`_planar_fill` for ``frames`` (indices): (model, nv, ((fid, theta0,
-    w), ...)) with the unwrapped angle theta0 + w . q of a planar arm (theta0 None for a
-    non-planar arm: atan2 of the frame's x axis)."""
-    rows = tuple((int(f), float(arm._theta0[f]) if arm.is_planar else None, arm._planar_w[f])
-                 for f in frames)
-    return arm.model, arm.nv, rows
-
-
-def _planar_fill(spec: tuple, data: ArmData, q: np.ndarray, v: np.ndarray, off: int,
-                 M: np.ndarray, h: np.ndarray, kp: int, pose: np.ndarray, PJ: np.ndarray,
-                 pbias: np.ndarray) -> None:
-    """:func:`planar_terms` written in place into stacked arrays (the planar assembly's hot
-    path, no checks; q, v float64 C-contiguous; ``spec`` from :func:`_planar_spec`):
-    M[off:off + nv, off:off + nv], h[off:off + nv] (nle), and for frame k pose[kp + k] (3,),
-    PJ[kp + k, :, off:off + nv] (3, nv), pbias[kp + k] (3,). Same Pinocchio calls and values
-    as :func:`planar_terms`."""
-    model, nv, rows = spec
-    d = data.data
-    Mb = _crba(model, d, q)
-    hb = _nle(model, d, q, v)
-    if not rows:
-        M[off:off + nv, off:off + nv] = Mb
-        h[off:off + nv] = hb
-        return
-    _joint_jacobians(model, d, q)
-    _fk(model, d, q, v, data.a_zero)
-    block = True
-    r = kp
-    for fid, th0, w in rows:
-        X = _update_frame(model, d, fid)
-        if th0 is None:
-            R = X.rotation
-            th0 = math.atan2(R[1, 0], R[0, 0])
-        _scatter_frame(Mb, hb, block, _get_frame_jacobian(model, d, fid, _LWA),
-                       _frame_classical_acc(model, d, fid, _LWA).vector, X.translation, th0, w,
-                       q, off, r, M, h, PJ, pbias, pose)
-        block = False
-        r += 1
+def planar_chain_spec(arm: ArmModel, frames: Sequence[int]) -> tuple | None:
+    """Constants of the compiled planar-arm kernel :func:`flexdyn.beam._floating_kernels.
+    chain_terms` for ``frames`` (indices), from the Pinocchio model at q = 0: (par, sgn, o0,
+    c0, m, izz, fb, f0, grav) (the kernel's argument order without q, v, damp and the output
+    arrays). None when the arm is not planar (:attr:`ArmModel.is_planar`). The kernel is tested
+    against :func:`planar_terms` (tests/test_kernels.py)."""
+    if not arm.is_planar:
+        return None
+    model = arm.model
+    d = model.createData()
+    q0 = np.zeros(model.nq)
+    pin.computeJointJacobians(model, d, q0)
+    pin.updateFramePlacements(model, d)
+    nv = model.nv
+    par = np.full(nv, -1, dtype=np.int64)
+    sgn = np.zeros(nv)
+    o0 = np.zeros((nv, 2))
+    c0 = np.zeros((nv, 2))
+    m = np.zeros(nv)
+    izz = np.zeros(nv)
+    for j in range(1, model.njoints):
+        i = model.idx_vs[j]
+        p = model.parents[j]
+        par[i] = model.idx_vs[p] if p > 0 else -1
+        sgn[i] = math.copysign(1.0, pin.getJointJacobian(model, d, j, _LWA)[5, i])
+        X = d.oMi[j]
+        Y = model.inertias[j]
+        o0[i] = X.translation[:2]
+        c0[i] = X.act(Y.lever)[:2]
+        m[i] = Y.mass
+        izz[i] = (X.rotation @ Y.inertia @ X.rotation.T)[2, 2]
+    if np.any(par >= np.arange(nv)):
+        return None  # the kernel needs parents before children
+    fb = np.array([model.idx_vs[model.frames[f].parentJoint] if model.frames[f].parentJoint > 0
+                   else -1 for f in frames], dtype=np.int64)
+    f0 = np.array([[*d.oMf[f].translation[:2], arm._theta0[f]] for f in frames],
+                  dtype=np.float64).reshape(-1, 3)
+    return par, sgn, o0, c0, m, izz, fb, f0, np.array(arm.gravity[:2], dtype=np.float64)
 
 
 def spatial_terms(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,

@@ -150,7 +150,8 @@ def simulate_system(system: Any, x0: np.ndarray, settings: IntegratorSettings,
     result.metrics["realtime_factor"] = (simulated / traj.wall_time_s
                                          if traj.wall_time_s > 0 else None)
     result.metrics["simulated_time_s"] = simulated
-    for k in ("rhs_calls", "rhs_calls_per_step", "jacobian_evals", "newton_iterations_mean"):
+    for k in ("rhs_calls", "rhs_calls_per_step", "jacobian_evals", "newton_iterations_mean",
+              "linearizations", "fused_steps"):
         if k in traj.stats:
             result.metrics[k] = traj.stats[k]
     if err is not None:

@@ -17,8 +17,12 @@ Cases (``[s0_study] cases``, default all four):
   (:func:`flexdyn.assembly.statics.static_hold`, whose holding torques are the t < 0 input),
   CTC sampled at ``control_rate_hz`` (1 kHz) with zero-order hold, on the chord through the two
   end-effectors (joint encoders only) and applied as tau_s = J_X^T U_s (``distribution =
-  "chord"``, :class:`flexdyn.control.s0.CompositeS0`); RK4 at ``coupled_dt``.
-* ``coupled_composite`` -- the same plus the fast law evaluated CONTINUOUSLY (every RK4 stage):
+  "chord"``, :class:`flexdyn.control.s0.CompositeS0`); integrated by ``coupled_integrator``
+  at ``coupled_dt`` (shipped: ``etd2`` at 1 ms, :mod:`flexdyn.sim.exponential`: the beam's
+  elastic and damping forces through the constrained inverse mass, plus the fast law, form the
+  exactly integrated linear part, re-linearised every ``coupled_linearize_every`` steps; RK4
+  at 0.125 ms is the reference it is checked against, tests/test_s0_study.py).
+* ``coupled_composite`` -- the same plus the fast law evaluated CONTINUOUSLY (every stage):
   ``coupled_fast_law = "boundary"`` (default) the end-moment feedback of the beam's end-slope
   rates (:class:`flexdyn.control.s0.BoundaryRateFeedback`, fed the held beam's interface rates,
   equal to the encoder form w_i - theta' on the welds), or ``"uniform"`` S0's F_ff channel on
@@ -114,7 +118,9 @@ S0_STUDY = {
                            doc="c of the boundary fast law [N m s/rad]"),
     "coupled_integrator": Field("str", default="rk4", choices=METHODS,
                                 doc="integrator of the coupled cases"),
-    "coupled_dt": Field("float", default=2e-4, check=positive, doc="RK4 sub-step, s"),
+    "coupled_dt": Field("float", default=2e-4, check=positive, doc="integrator step, s"),
+    "coupled_linearize_every": Field("int", default=100, check=positive,
+                                     doc="etd2: steps between re-linearisations"),
     "output_dt": Field("float", default=1e-3, check=positive, doc="recording interval, s"),
 }
 register_table("s0_study", Field("table", default={}, table=S0_STUDY))
@@ -298,6 +304,7 @@ class CoupledTorque:
         self.next_t = 0.0
         self.held: np.ndarray | None = None
         self.ticks = 0
+        self._G: np.ndarray | None = None
         n = bs.stop - self._eta.start
         self.m = CompositeMeasurement(np.zeros(6), np.zeros(6), 0.0, np.zeros(n))
 
@@ -312,6 +319,56 @@ class CoupledTorque:
             self.held = self.law.slow(t, self._meas(q, v))
             self.ticks += 1
             self.next_t += self.period * max(1, int((t - self.next_t) / self.period + 1e-9) + 1)
+
+    def _linear_fast_gain(self) -> np.ndarray | None:
+        """G_v (nv, nv) with tau_f = G_v v when the fast law is linear in v (the boundary law
+        read from the end-slope rates: tau_f = Jw^T (-c w_slope)); None otherwise."""
+        if not self.fast:
+            return np.zeros((self.nv, self.nv))
+        fast = self.law.vfc
+        if (self._slopes is None or not isinstance(fast, BoundaryRateFeedback)
+                or fast._Jw is None):
+            return None
+        if self._G is None:
+            G = np.zeros((self.nv, self.nv))
+            for k, j in enumerate(range(self._slopes.start, self._slopes.stop)):
+                e = np.zeros(2)
+                e[k] = 1.0
+                G[:6, j] = fast.torques_from_slopes(e)
+            self._G = G
+        return self._G
+
+    def affine_gains(self, t: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """(tau_0, G_v): over the current hold the input is tau = tau_0 + G_v v exactly
+        (held slow command + linear fast law), or None (fast law not linear in v): the
+        fused ``etd2`` step of :meth:`AssemblySystem.etd2_step` needs it."""
+        G = self._linear_fast_gain()
+        if G is None or self.held is None:
+            return None
+        tau0 = np.zeros(self.nv)
+        tau0[:6] = self.held
+        return tau0, G
+
+    def feedback_gains(self, t: float, q: np.ndarray, v: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """(G_q, G_v) (nv, nv): the fast law's derivative in v (central differences, step
+        1e-6 m/s or rad/s; exact for the linear boundary law) and G_q = 0 (its position
+        dependence, if any, stays in the remainder): the linear feedback the ``etd2``
+        integrator folds into its exact linear part (:meth:`AssemblySystem.linear_part`)."""
+        n = self.nv
+        G = self._linear_fast_gain()
+        if G is not None:
+            return np.zeros((n, n)), G
+        Gv = np.zeros((n, n))
+        if self.fast:
+            h = 1e-6
+            for j in range(n):
+                vp = np.array(v, dtype=float)
+                vp[j] += h
+                fp = np.array(self.law.fast(t, self._meas(q, vp)))
+                vp[j] -= 2.0 * h
+                Gv[:6, j] = (fp - self.law.fast(t, self._meas(q, vp))) / (2.0 * h)
+        return np.zeros((n, n)), Gv
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         if self.held is None:
@@ -452,6 +509,12 @@ def simulate_coupled(asm: Any, beam: str, fb: Any, q0: np.ndarray, law: Composit
 # --------------------------------------------------------------------------------------------
 # study
 # --------------------------------------------------------------------------------------------
+def coupled_settings(st: dict, duration: float) -> IntegratorSettings:
+    """The coupled cases' integrator settings from ``[s0_study]`` (also used by the bench)."""
+    return IntegratorSettings(st["coupled_integrator"], st["coupled_dt"], duration,
+                              st["output_dt"], linearize_every=st["coupled_linearize_every"])
+
+
 def build_s0(scenario: Scenario) -> dict[str, Any]:
     """Everything the study needs: slow model, CTC, coupled assembly and its static hold at
     X(0), the fast model there and the VFC (keys: model, ctc, asm, beam, fb, hold, fast, vfc)."""
@@ -509,8 +572,7 @@ def run_s0(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
                               distribution=st["distribution"])
             out[case] = simulate_coupled(
                 parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
-                IntegratorSettings(st["coupled_integrator"], st["coupled_dt"], T,
-                                   st["output_dt"]),
+                coupled_settings(st, T),
                 st["control_rate_hz"], case == "coupled_composite", parts["hold"].tau,
                 parts["model"], progress)
     return out

@@ -2,11 +2,12 @@
 
 Fixed-step explicit Euler, Heun (explicit trapezoid, MATLAB/Simulink ``ode2``, used by S0), the
 classical fourth-order Runge-Kutta (RK4), the implicit trapezoidal rule (for stiff structural
-dynamics, see :class:`TrapezoidalStepper`), and adaptive integration through
-``scipy.integrate.solve_ivp`` (DOP853 by default). References: Hairer, Norsett & Wanner, *Solving
-Ordinary Differential Equations I*, sec. II.1 (Euler, Heun, RK4) and II.5 (DOP853); Hairer &
-Wanner, *Solving Ordinary Differential Equations II*, sec. IV.3 and IV.6 (A-stability of the
-trapezoidal rule) and IV.8 (simplified Newton iterations).
+dynamics, see :class:`TrapezoidalStepper`), exponential time differencing ``etd2`` (stiff
+oscillatory structures with a known linear part, :mod:`flexdyn.sim.exponential`), and adaptive
+integration through ``scipy.integrate.solve_ivp`` (DOP853 by default). References: Hairer,
+Norsett & Wanner, *Solving Ordinary Differential Equations I*, sec. II.1 (Euler, Heun, RK4) and
+II.5 (DOP853); Hairer & Wanner, *Solving Ordinary Differential Equations II*, sec. IV.3 and
+IV.6 (A-stability of the trapezoidal rule) and IV.8 (simplified Newton iterations).
 
 A system handed to :func:`simulate` provides
 
@@ -19,6 +20,8 @@ A system handed to :func:`simulate` provides
   stabilisation by projection onto the constraint manifold);
 - optionally ``jacobian(t, x) -> (n, n)`` the Jacobian df/dx, used by ``"trapezoidal"`` instead
   of forward differences of ``rhs``;
+- ``linear_part(t, x) -> (n, n)`` (required by ``"etd2"``): the linear operator L of the split
+  f = L x + N integrated exactly (:mod:`flexdyn.sim.exponential`);
 - ``outputs(t, x) -> dict[str, ndarray]`` the channels recorded at output times, and ``units``, a
   dict channel -> unit string.
 
@@ -45,8 +48,9 @@ from flexdyn.errors import (
     check_positive,
     check_shape,
 )
+from flexdyn.sim.exponential import ExponentialStepper
 
-METHODS = ("euler", "heun", "rk4", "trapezoidal", "adaptive")
+METHODS = ("euler", "heun", "rk4", "trapezoidal", "etd2", "adaptive")
 
 
 class System(Protocol):
@@ -71,6 +75,9 @@ class IntegratorSettings:
     at most ``newton_max_iter`` iterations per attempt; the Jacobian is refreshed every
     ``jacobian_every`` steps and after a step whose contraction factor exceeded
     ``jacobian_theta``.
+
+    ``etd2`` only: the system's ``linear_part`` is re-evaluated every ``linearize_every``
+    steps.
     """
 
     method: str = "rk4"
@@ -85,6 +92,7 @@ class IntegratorSettings:
     newton_max_iter: int = 8
     jacobian_every: int = 20
     jacobian_theta: float = 0.1
+    linearize_every: int = 10
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
@@ -99,7 +107,7 @@ class IntegratorSettings:
         check_positive("atol", self.atol)
         if self.newton_tol is not None:
             check_positive("newton_tol", self.newton_tol)
-        for name in ("newton_max_iter", "jacobian_every"):
+        for name in ("newton_max_iter", "jacobian_every", "linearize_every"):
             value = getattr(self, name)
             if not isinstance(value, int | np.integer) or value < 1:
                 raise NonPhysicalError(f"{name}: expected an integer >= 1, got {value!r}",
@@ -404,6 +412,14 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
                          f"manifold, here {type(system).__name__}) are not supported; expected "
                          f"a vector-space state, use rk4 or adaptive", name="method",
                          expected="system without retract", got=type(system).__name__)
+    if settings.method == "etd2" and (hasattr(system, "retract")
+                                      or not hasattr(system, "linear_part")):
+        raise UsageError(f"integrator 'etd2': expected a vector-space system with "
+                         f"linear_part(t, x), got {type(system).__name__} (retract: "
+                         f"{hasattr(system, 'retract')}, linear_part: "
+                         f"{hasattr(system, 'linear_part')}); use rk4 or trapezoidal",
+                         name="method", expected="system with linear_part, no retract",
+                         got=type(system).__name__)
     retract = getattr(system, "retract", _plus)
     begin = getattr(system, "begin_step", None)
     project = getattr(system, "project", None)
@@ -417,9 +433,11 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
         calls[0] += 1
         return system.rhs(tt, xx)
 
-    trap = None
+    trap: Any = None
     if settings.method == "trapezoidal":
         trap = TrapezoidalStepper(settings, system, reuse=begin is None and project is None)
+    elif settings.method == "etd2":
+        trap = ExponentialStepper(system, settings.linearize_every)
     steps = [0]
     bar = _progress_bar(settings.duration, progress)
     start = time.perf_counter()
