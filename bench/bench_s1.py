@@ -1,6 +1,7 @@
 """Speed of the S1 composite closed loop (issue 6 acceptance "Speed": target >= 100x real time,
 must be >= 10x): every case of the ``s1`` study, 20 s simulated (``--quick``: 2 s), RK4 1 ms,
-composite DSC + backstepping sampled at 1 kHz, on
+the study's composite sampled at 1 kHz (link reading: S1's DSC + the fast LQR, ``fast_law``;
+joint reading: FlexJointDSC), on
 
 * ``closed_form``: the closed-form model of the arm (flexdyn/flexarm/closed_form.py, verified
   against the assembly) with the compiled controller tick (CompiledS1Tick) -- the study's plant;
@@ -72,7 +73,8 @@ def main() -> dict:
                              "python": platform.python_version(), "cores": os.cpu_count(),
                              "load_avg_1min": os.getloadavg()[0]},
                  "duration_s": settings.duration, "dt_s": settings.dt,
-                 "control_dt_s": cfg["control_dt"], "fast_modes": cfg["fast_modes"],
+                 "control_dt_s": cfg["control_dt"], "fast_law": cfg["fast_law"],
+                 "lqr_r": cfg["lqr_r"], "fast_modes": cfg["fast_modes"],
                  "joint_law": cfg["joint_law"], "ei_scale": cfg["ei_scale"],
                  "target_realtime_factor": 100.0, "required_realtime_factor": 10.0,
                  "cases": {}}

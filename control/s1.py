@@ -98,6 +98,12 @@ Perturbation Methods in Control*, 1986, ch. 7): tau = tau_s + tau_f with tau_s f
 measured (theta, thetad) and tau_f from the backstepping on z1 = (delta - delta_bar(theta,
 thetad, tau_s)) / eps, z2 = deltad / sqrt(eps), B evaluated ONCE per call at (theta, 0).
 
+Fast LQR (:class:`FastLQR`; Siciliano & Book, Int. J. Robot. Res. 7(4), 1988, composite
+control): tau_f = -G(theta) (zeta1, zeta2), a state feedback of the fast variables measured from
+the slow manifold in position AND rate (zeta2 = deltad - delta_bar_s'), G the discrete LQR gain of
+the fast model sampled with the controller's zero-order hold (:func:`fast_lqr_gain`), scheduled on
+theta_2. The alternative to S1's backstepping where B21 is badly conditioned (class docstring).
+
 Comparison laws: :class:`JointComputedTorque` tau = Br (x1d'' + Kv e' + Kp e) + Hr + Dr x2
 (e = x1d - x1; Spong, Hutchinson & Vidyasagar, *Robot Modeling and Control*, 2006, sec. 8.3) on
 the slow model, and :class:`JointPD` tau = Kp e + Kd e' (model-free tracking PD; the regulation
@@ -107,12 +113,14 @@ reference, so it is not reused here).
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dpotrf as _dpotrf
 
@@ -121,11 +129,11 @@ from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationEr
 Array = NDArray[np.float64]
 Reference = Callable[[float], Any]
 
-__all__ = ["BacksteppingFast", "CompositeS1", "DynamicSurfaceControl", "FastModel",
+__all__ = ["BacksteppingFast", "CompositeS1", "DynamicSurfaceControl", "FastLQR", "FastModel",
            "FlexibleMeasurement", "InverseBlocks", "JointComputedTorque", "JointMeasurement",
-           "JointPD", "ManifoldTerms", "S1Model", "fast_model", "inverse_blocks",
-           "manifold_terms", "perturbation_parameter", "quasi_static_deflection", "slow_inertia",
-           "slow_terms"]
+           "JointPD", "ManifoldTerms", "S1Model", "fast_lqr_gain", "fast_model",
+           "inverse_blocks", "manifold_terms", "perturbation_parameter",
+           "quasi_static_deflection", "slow_inertia", "slow_terms"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -515,16 +523,205 @@ class BacksteppingFast:
 
 
 # --------------------------------------------------------------------------------------------
+# fast law: discrete LQR on the sampled fast model (composite control of Siciliano & Book)
+# --------------------------------------------------------------------------------------------
+def fast_lqr_gain(model: S1Model, B0: Array, dt: float, r: float, q: float = 1.0) -> Array:
+    """G (n, 2m): the discrete LQR gain of the fast model at a frozen slow state, sampled with a
+    zero-order hold of period ``dt`` [s] (:class:`FastLQR` docstring), from B0 = B(theta, 0)
+    (n+m, n+m). State zeta = (delta - delta_bar, deltad - delta_bar') (2m,), tau_f = -G zeta."""
+    n, m = model.n, model.m
+    Bi = _inv_spd(np.asarray(B0, float))
+    B21, B22 = Bi[n:, :n], Bi[n:, n:]
+    K, D = np.asarray(model.K, float), np.asarray(model.D, float)
+    A = np.zeros((2 * m + n, 2 * m + n))
+    A[:m, m:2 * m] = np.eye(m)
+    A[m:2 * m, :m] = -B22 @ K
+    A[m:2 * m, m:2 * m] = -B22 @ D
+    A[m:2 * m, 2 * m:] = B21
+    E = scipy.linalg.expm(A * dt)  # ZOH: [[Ad, Bd], [0, I]] (Van Loan)
+    Ad, Bd = E[:2 * m, :2 * m], E[:2 * m, 2 * m:]
+    Mf = np.linalg.inv(B22)  # elastic inertia with the joints free (Schur complement)
+    Q = q * dt * scipy.linalg.block_diag(K, 0.5 * (Mf + Mf.T))
+    R = r * dt * np.eye(n)
+    P = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R)
+    return np.linalg.solve(R + Bd.T @ P @ Bd, Bd.T @ P @ Ad)
+
+
+# FastLQR gain tables by (B(theta_2) on the grid, K, D, dt, r, q): a study builds the same
+# closed loop several times (metrics, re-runs, linearisations); the tables are read-only.
+_GAIN_TABLES: dict[bytes, Array] = {}
+
+
+class FastLQR:
+    """Fast law of the composite control of Siciliano & Book ("A singular perturbation approach
+    to control of lightweight flexible manipulators", Int. J. Robot. Res. 7(4), 1988; Kokotovic,
+    Khalil & O'Reilly 1986, ch. 7): a stabilising state feedback of the FAST variables only, here
+    the discrete-time LQR of the fast model sampled at the controller's rate.
+
+    Fast variables (physical time; S1's stretched ones are z1 = zeta1 / eps,
+    z2 = zeta2 / sqrt(eps))::
+
+        zeta1 = delta - delta_bar,       delta_bar = quasi_static_deflection(theta, thetad, tau_s)
+        zeta2 = deltad - delta_bar_s',   K delta_bar_s = -Hf(theta, thetad) - B_fr(theta) x2d'
+
+    zeta1 is S1's z1 (up to eps); zeta2 removes the rate of the quasi-static deflection that the
+    slow law's OWN acceleration x2d' (the DSC filter output, :class:`DynamicSurfaceControl`)
+    produces, so the law vanishes on the slow manifold also in rate: Kokotovic et al.'s
+    z2 = sqrt(eps) (q' - q_bar'), which S1 approximates by sqrt(eps) q'. delta_bar_s' is the
+    backward difference of delta_bar_s between successive calls (0 at the first call; a call at
+    the latest time recomputes from the state committed before it, as the DSC filter does). Why
+    x2d' and not the slow acceleration x2d' - k2 S2 of delta_bar itself: the difference of
+    -k2 S2 = -k2 (thetad - x2d) is a one-sample-delayed joint ACCELERATION feedback that
+    destabilises the sampled loop at useful gains.
+
+    Fast model at the frozen slow state (B^-1 blocks B21, B22 at (theta, 0))::
+
+        zeta1' = zeta2,   zeta2' = -B22 (K zeta1 + D zeta2) + B21 tau_f,
+
+    S1's (A_f, B_f) in physical time. Sampled exactly under the zero-order hold of period dt
+    (Ad, Bd by the matrix exponential), cost sum_k dt (zeta_k^T Q zeta_k + tau_k^T R tau_k) with
+    Q = q blockdiag(K, B22^-1) (twice the fast elastic energy: strain plus kinetic energy of the
+    deflection rates with the joints free, B22^-1 = B_ff - B_fr B_rr^-1 B_rf), R = r I_n;
+    G = (R + Bd^T P Bd)^-1 Bd^T P Ad with P the discrete Riccati solution
+    (scipy.linalg.solve_discrete_are); tau_f = -G (zeta1, zeta2).
+
+    Why it works where S1's backstepping does not: the LQR gain is G ~ R^-1 Bd^T P, i.e. it acts
+    through B21^T (each input direction weighted by how well it reaches the modes: joint 1, behind
+    its 0.17 kg m^2 hub, gets a small share), while S1's law goes through B21^+ (weak directions
+    amplified by 1/sigma_min) and cancels the elastic stiffness (A3 z1) to impose stretched-time
+    rates k1b, k2b far above the modes' own (the first fast mode is at 1.3 in stretched time
+    against k1b = 10): 55 N m peaks. The LQR spends torque only where it buys damping, and the
+    sampled design accounts for the 1 kHz hold (the 1993 rad/s mode is 0.63 x Nyquist).
+
+    Parameters: ``model`` (:class:`S1Model`, m >= 1), ``dt`` [s] the control period, ``r``
+    [J / (N m)^2] the torque weight (a torque |tau| held costs as much as an elastic energy
+    r |tau|^2 / 2 kept as long),
+    ``q`` the weight on twice the elastic energy, ``n_grid``: the gain is scheduled on a uniform
+    grid of n_grid intervals of theta_2 over [-pi, pi] (linear interpolation) when the inertia
+    on the manifold depends on theta_2 only (a planar 2-joint arm in a horizontal plane; checked
+    at construction: B(theta, 0) invariant under theta_1), else (or ``n_grid = 0``) designed at
+    every call (tables are cached by their inputs and read-only).
+    ``tau_f = lqr(t, FlexibleMeasurement, tau_s, x2dd, terms=None)`` (n,) [N m];
+    :attr:`last` = (zeta1, zeta2, G) of the last call.
+    """
+
+    def __init__(self, model: S1Model, dt: float, r: float = 0.03, q: float = 1.0,
+                 n_grid: int = 180) -> None:
+        self.model = model
+        if model.m < 1:
+            raise NonPhysicalError("fast LQR: expected a model with m >= 1 elastic "
+                                   "coordinates, got 0", name="m", expected=">= 1", got=model.m)
+        self.dt = check_positive("dt", dt)
+        self.r = check_positive("r", r)
+        self.q = check_positive("q", q)
+        self.eps = perturbation_parameter(model)
+        self._K_inv = np.linalg.inv(np.asarray(model.K, float))
+        n, m = model.n, model.m
+        self.table: Array | None = None
+        if int(n_grid) < 0:
+            raise NonPhysicalError(f"fast LQR: expected n_grid >= 0, got {n_grid}",
+                                   name="n_grid", expected=">= 0", got=n_grid)
+        self.n_grid = int(n_grid)
+        if self.n_grid and n == 2:
+            z = np.zeros(m)
+            Ba = np.array(model.B(np.array([0.0, 0.3]), z), float)
+            Bb = np.array(model.B(np.array([1.1, 0.3]), z), float)
+            if np.max(np.abs(Ba - Bb)) <= 1e-12 * np.max(np.abs(Ba)):
+                grid = np.linspace(-math.pi, math.pi, self.n_grid + 1)
+                Bs = np.array([model.B(np.array([0.0, g]), z) for g in grid], float)
+                key = hashlib.sha1(b"".join(np.ascontiguousarray(a, float).tobytes() for a in (
+                    Bs, model.K, model.D, np.array([self.dt, self.r, self.q])))).digest()
+                tab = _GAIN_TABLES.get(key)
+                if tab is None:
+                    tab = np.array([fast_lqr_gain(model, B0, self.dt, self.r, self.q)
+                                    for B0 in Bs])
+                    tab.flags.writeable = False
+                    if len(_GAIN_TABLES) >= 64:
+                        _GAIN_TABLES.pop(next(iter(_GAIN_TABLES)))
+                    _GAIN_TABLES[key] = tab
+                self.table = tab
+        self.last: tuple[Array, Array, Array] | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the manifold-rate state (the next call takes delta_bar_s' = 0)."""
+        self._committed: tuple[float, Array] | None = None
+        self._tentative: tuple[float, Array] | None = None
+
+    def set_state(self, t: float, dbar_s: Array) -> None:
+        """Commit delta_bar_s (m,) at time t [s] (linearisations of the sampled loop)."""
+        self._committed = (float(t), _vec("dbar_s", dbar_s, self.model.m).copy())
+        self._tentative = None
+
+    def state(self) -> tuple[float, Array] | None:
+        """(t, delta_bar_s) at the latest call time (None before the first call)."""
+        s = self._tentative if self._tentative is not None else self._committed
+        return None if s is None else (s[0], s[1].copy())
+
+    def gain(self, theta: Array, B0: Array | None = None) -> Array:
+        """G(theta) (n, 2m): interpolated in the theta_2 table, or designed at B0 = B(theta, 0)."""
+        tab = self.table
+        if tab is None:
+            if B0 is None:
+                B0 = self.model.B(np.asarray(theta, float), np.zeros(self.model.m))
+            return fast_lqr_gain(self.model, B0, self.dt, self.r, self.q)
+        u = (float(theta[1]) + math.pi) % (2.0 * math.pi) / (2.0 * math.pi) * self.n_grid
+        j = min(int(u), self.n_grid - 1)
+        w = u - j
+        return (1.0 - w) * tab[j] + w * tab[j + 1]
+
+    def manifold_rate(self, t: float, dbar_s: Array) -> Array:
+        """delta_bar_s' (m,) by the backward difference to the committed state (class
+        docstring); advances the state."""
+        t = float(t)
+        if self._committed is None:
+            self._committed = (t, dbar_s.copy())
+            self._tentative = None
+            return np.zeros_like(dbar_s)
+        tent = self._tentative
+        if tent is not None and t > tent[0]:
+            self._committed, self._tentative = tent, None
+        tc, dc = self._committed
+        if t < tc:
+            raise NonPhysicalError(f"fast LQR: expected call times >= {tc} s (last committed), "
+                                   f"got {t} s; call reset() to restart", name="t",
+                                   expected=f">= {tc}", got=t)
+        if t == tc:
+            return np.zeros_like(dbar_s)
+        self._tentative = (t, dbar_s.copy())
+        return (dbar_s - dc) / (t - tc)
+
+    def __call__(self, t: float, m: FlexibleMeasurement, tau_s: Array, x2dd: Array,
+                 terms: ManifoldTerms | None = None) -> Array:
+        model = self.model
+        n = model.n
+        theta = _vec("theta", m.theta, n)
+        thetad = _vec("thetad", m.thetad, n)
+        delta = _vec("delta", m.delta, model.m)
+        deltad = _vec("deltad", m.deltad, model.m)
+        mt = manifold_terms(model, theta, thetad) if terms is None else terms
+        dbar = quasi_static_deflection(model, theta, thetad, _vec("tau_s", tau_s, n), mt,
+                                       self._K_inv)
+        dbs = self._K_inv @ (-mt.H0[n:] - mt.B0[n:, :n] @ _vec("x2dd", x2dd, n))
+        zeta1 = delta - dbar
+        zeta2 = deltad - self.manifold_rate(t, dbs)
+        G = self.gain(theta, mt.B0)
+        self.last = (zeta1, zeta2, G)
+        return -(G[:, :model.m] @ zeta1 + G[:, model.m:] @ zeta2)
+
+
+# --------------------------------------------------------------------------------------------
 # composite
 # --------------------------------------------------------------------------------------------
 class CompositeS1:
     """tau = tau_s + tau_f (module docstring): ``slow`` a :class:`DynamicSurfaceControl` (or any
-    slow law with the same call), ``fast`` a :class:`BacksteppingFast` on the same model.
+    slow law with the same call), ``fast`` a :class:`BacksteppingFast` (S1) or a
+    :class:`FastLQR` (needs the DSC's x2d', read from ``slow.last``) on the same model.
 
     ``comp(t, FlexibleMeasurement) -> tau`` (n,) [N m]; :attr:`last` = (tau_s, tau_f)."""
 
     def __init__(self, slow: DynamicSurfaceControl | JointComputedTorque,
-                 fast: BacksteppingFast) -> None:
+                 fast: BacksteppingFast | FastLQR) -> None:
         if slow.model is not fast.model:
             raise NonPhysicalError("composite: expected the slow and fast laws on the same "
                                    "model", name="model", expected="same object",
@@ -542,6 +739,10 @@ class CompositeS1:
                                    f"got {type(self.slow).__name__}", name="slow",
                                    expected="DynamicSurfaceControl",
                                    got=type(self.slow).__name__)
+        if isinstance(self.fast, FastLQR):
+            raise NonPhysicalError("composite law(): the FastLQR fast law is a sampled law with "
+                                   "its own state; use the call form", name="fast",
+                                   expected="BacksteppingFast", got="FastLQR")
         theta, thetad = np.asarray(m.theta, float), np.asarray(m.thetad, float)
         mt = manifold_terms(self.model, theta, thetad)
         tau_s, x2dd = self.slow.law(t, theta, thetad, x2d, mt)
@@ -552,9 +753,22 @@ class CompositeS1:
         mt = manifold_terms(self.model, np.asarray(m.theta, float),
                             np.asarray(m.thetad, float))
         tau_s = self.slow(t, m, mt)
-        tau_f = self.fast(t, m, tau_s, mt)
+        if isinstance(self.fast, FastLQR):
+            tau_f = self.fast(t, m, tau_s, self._slow_acc(), mt)
+        else:
+            tau_f = self.fast(t, m, tau_s, mt)
         self.last = (tau_s, tau_f)
         return tau_s + tau_f
+
+    def _slow_acc(self) -> Array:
+        """x2d' of the last DSC call (the slow acceleration FastLQR's manifold rate uses)."""
+        last = getattr(self.slow, "last", None)
+        if not isinstance(self.slow, DynamicSurfaceControl) or last is None:
+            raise NonPhysicalError("composite: the FastLQR fast law needs a "
+                                   "DynamicSurfaceControl slow part (its x2d')", name="slow",
+                                   expected="DynamicSurfaceControl",
+                                   got=type(self.slow).__name__)
+        return last[3]
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,7 +1,8 @@
 """S1 controllers (control/s1.py): dynamic surface control on a rigid two-link arm tracking the
 chaotic reference, its tau1 -> 0 limit (computed torque), backstepping on linear fast plants
 (closed-form error dynamics), the composite on a two-link arm with linearly coupled elastic
-coordinates (singular-perturbation limit of the closed-loop eigenvalues, time response)."""
+coordinates (singular-perturbation limit of the closed-loop eigenvalues, time response), the
+sampled fast LQR (gain against python-control's dlqr, zero on the slow manifold)."""
 
 from __future__ import annotations
 
@@ -15,11 +16,13 @@ from flexdyn.control.s1 import (
     BacksteppingFast,
     CompositeS1,
     DynamicSurfaceControl,
+    FastLQR,
     FlexibleMeasurement,
     JointComputedTorque,
     JointMeasurement,
     JointPD,
     S1Model,
+    fast_lqr_gain,
     fast_model,
     inverse_blocks,
     perturbation_parameter,
@@ -31,6 +34,7 @@ from tolerances import (
     BACKSTEP_CLOSED_FORM,
     DSC_FILTER_RK4,
     DSC_SURFACE_ODE,
+    FAST_LQR_DLQR_REL,
     NLE_IDENTITY,
     S0_CTC_CLOSED_FORM,
     SP_EIG_SQRT_EPS_RATIO,
@@ -409,6 +413,72 @@ def test_composite_tracks_and_suppresses_vibration(ref):
 
 
 # ---------------------------------------------------------------------------------------------
+# fast LQR (Siciliano-Book composite fast law)
+# ---------------------------------------------------------------------------------------------
+def test_fast_lqr_gain_matches_python_control_dlqr():
+    """fast_lqr_gain (Van Loan ZOH, scipy DARE) vs python-control's c2d(zoh) + dlqr on the
+    fast model (A_f, B_f) in physical time at a frozen theta, Q = dt blockdiag(K, B22^-1),
+    R = dt r I; and the sampled closed loop Ad - Bd G is stable."""
+    import control
+
+    mod = flex(100.0)
+    dt, r = 1e-3, 0.03
+    B0 = mod.B(np.array([0.1, 0.4]), np.zeros(2))
+    G = fast_lqr_gain(mod, B0, dt, r)
+    bl = inverse_blocks(mod, None, B=B0)
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-bl.B22 @ mod.K, -bl.B22 @ mod.D]])
+    Bc = np.vstack((np.zeros((2, 2)), bl.B21))
+    sysd = control.c2d(control.ss(A, Bc, np.eye(4), np.zeros((4, 2))), dt, "zoh")
+    Q = dt * scipy.linalg.block_diag(mod.K, np.linalg.inv(bl.B22))
+    Gc, _, _ = control.dlqr(sysd.A, sysd.B, Q, dt * r * np.eye(2))
+    assert np.max(np.abs(G - Gc)) <= FAST_LQR_DLQR_REL * np.max(np.abs(Gc))
+    assert np.max(np.abs(np.linalg.eigvals(sysd.A - sysd.B @ G))) < 1.0
+
+
+def test_fast_lqr_vanishes_on_the_slow_manifold(ref):
+    """FastLQR acts on the fast variables only: with delta on the quasi-static manifold of the
+    slow torque and deltad equal to the rate of the DSC's quasi-static deflection (backward
+    difference between two samples), tau_f = 0; off the manifold tau_f = -G zeta exactly. A
+    repeated call at the latest time recomputes the same torque; a time before the committed
+    one raises."""
+    mod = flex(100.0)
+    dt = 1e-3
+    dsc = DynamicSurfaceControl(mod, ref, K1, K2, TAU1)
+    lqr = FastLQR(mod, dt, r=0.03)  # TwoLink inertia depends on theta_2 only: scheduled
+    assert lqr.table is not None
+    comp = CompositeS1(dsc, lqr)
+    th, thd = np.array([0.1, 0.1]), np.array([0.3, -0.2])
+    dbs = []
+    for k, t in enumerate((0.0, dt)):
+        th_k, thd_k = th + k * dt * thd, thd
+        m0 = FlexibleMeasurement(th_k, thd_k, np.zeros(2), np.zeros(2))
+        tau_s = dsc(t, m0)
+        x2dd = dsc.last[3]
+        H = mod.H(th_k, thd_k, np.zeros(2), np.zeros(2))
+        B = mod.B(th_k, np.zeros(2))
+        dbs.append(np.linalg.solve(mod.K, -H[2:] - B[2:, :2] @ x2dd))
+        dbar = quasi_static_deflection(mod, th_k, thd_k, tau_s)
+        rate = np.zeros(2) if k == 0 else (dbs[1] - dbs[0]) / dt
+        m = FlexibleMeasurement(th_k, thd_k, dbar, rate)
+        tau_f = lqr(t, m, tau_s, x2dd)
+        assert np.max(np.abs(tau_f)) <= 1e-12 * np.max(np.abs(lqr.last[2])), tau_f
+    z = np.array([1e-4, -2e-4, 3e-3, 1e-3])
+    m = FlexibleMeasurement(th_k, thd_k, dbar + z[:2], rate + z[2:])
+    tau_f = lqr(dt, m, tau_s, x2dd)
+    G = lqr.gain(th_k)
+    assert np.allclose(tau_f, -G @ z, rtol=1e-12, atol=0.0)
+    assert np.array_equal(lqr(dt, m, tau_s, x2dd), tau_f)  # same time: recomputed
+    lqr(2 * dt, m, tau_s, x2dd)  # commits the state at dt
+    with pytest.raises(NonPhysicalError, match="call times"):
+        lqr(0.5 * dt, m, tau_s, x2dd)
+    comp.slow.reset()
+    lqr.reset()
+    assert comp(2 * dt, m).shape == (2,)
+    with pytest.raises(NonPhysicalError, match="sampled law"):
+        comp.law(0.0, m, np.zeros(2))
+
+
+# ---------------------------------------------------------------------------------------------
 # comparison laws and errors
 # ---------------------------------------------------------------------------------------------
 def test_joint_pd_regulates_rigid_arm():
@@ -449,6 +519,12 @@ def test_input_errors(ref):
         bad_ref(0.0, JointMeasurement(np.zeros(2), np.zeros(2)))
     with pytest.raises(NonPhysicalError, match="same model"):
         CompositeS1(DynamicSurfaceControl(mod, ref), BacksteppingFast(other))
+    with pytest.raises(NonPhysicalError, match="m >= 1"):
+        FastLQR(rig, 1e-3)
+    with pytest.raises(NonPhysicalError, match="r"):
+        FastLQR(mod, 1e-3, r=0.0)
+    with pytest.raises(NonPhysicalError, match="n_grid"):
+        FastLQR(mod, 1e-3, n_grid=-1)
     bad = TwoLink(K=np.diag([1.0, -1.0]), Mrf=MRF, Mff=MFF)
     with pytest.raises(NonPhysicalError, match="smallest stiffness"):
         perturbation_parameter(bad)

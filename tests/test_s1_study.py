@@ -24,7 +24,13 @@ from flexdyn.flexarm import nu_accelerations
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.scenario.schema import Validator
 from helpers import REPO
-from tolerances import S1_ADAPTER_IDENTITY, S1_IDEAL_SETTLE_ABS
+from tolerances import (
+    FAST_LQR_SCHEDULE_RATIO,
+    FAST_LQR_SCHEDULE_REL,
+    KERNEL_EQUIV_REL,
+    S1_ADAPTER_IDENTITY,
+    S1_IDEAL_SETTLE_ABS,
+)
 
 METRICS = ("settle_time_s", "settle_time_ideal_s", "energy_balance_rel", "rmse_theta1_rad",
            "rmse_theta2_rad", "max_tip_deflection_link1_m", "max_tip_deflection_link2_m",
@@ -126,15 +132,18 @@ def test_shipped_scenario_resolves():
     assert sc.data["s1"]["cases"] == list(s1r.CASES)
 
 
-@pytest.mark.parametrize("case,fast_modes", [("link_nominal", "lowest"),
-                                             ("joint_heavy", "all")])
-def test_compiled_tick_equals_the_controller_classes(case, fast_modes):
+@pytest.mark.parametrize("case,fast_modes,fast_law", [("link_nominal", "lowest", "backstepping"),
+                                                      ("joint_heavy", "all", "backstepping"),
+                                                      ("link_heavy", "lowest", "lqr")])
+def test_compiled_tick_equals_the_controller_classes(case, fast_modes, fast_law):
     """CompiledS1Tick vs S1Actuation.update (control/s1.py) in the same 0.3 s closed loop on the
-    closed-form plant: the same torques to round-off."""
+    closed-form plant: the same torques to round-off (1e-9 relative for the backstepping laws,
+    KERNEL_EQUIV_REL for the fast LQR: the same equations, measured bit-identical)."""
     from flexdyn.flexarm.closed_form import ClosedFormArm
     from flexdyn.sim.integrators import IntegratorSettings
 
-    cfg = _cfg(fast_modes=fast_modes)
+    # the fast LQR on the shipped link reading (EI x5, tau1 = 2 ms, r = 0.03)
+    cfg = _shipped()[0] if fast_law == "lqr" else _cfg(fast_modes=fast_modes)
     st = IntegratorSettings(method="rk4", dt=1e-3, duration=0.3, output_dt=1e-3)
     runs = []
     for compiled in (False, True):
@@ -147,7 +156,11 @@ def test_compiled_tick_equals_the_controller_classes(case, fast_modes):
     assert a.status == b.status == "ok"
     scale = np.max(np.abs(a["tau"]))
     assert scale > 1.0
-    assert np.max(np.abs(a["tau"] - b["tau"])) <= 1e-9 * scale
+    tol = KERNEL_EQUIV_REL if fast_law == "lqr" else 1e-9
+    assert np.max(np.abs(a["tau"] - b["tau"])) <= tol * scale
+    if fast_law == "lqr":
+        assert np.max(np.abs(a["tau_fast"])) > 1e-3  # the fast law is exercised
+        assert np.max(np.abs(a["tau_fast"] - b["tau_fast"])) <= tol * scale
 
 
 def test_sampled_loop_eigenvalues_back_the_documented_diagnosis():
@@ -174,27 +187,93 @@ def _shipped():
     return dict(sc.data["s1"]), settings_from(sc.data["simulation"])
 
 
-@pytest.mark.parametrize("case", ["link_nominal", "link_heavy"])
-def test_link_reading_slow_law_meets_the_settling_acceptance(case):
-    """Shipped link reading (ei_scale = 5, s1_runner docstring): the same sampled closed loop
-    with tau_f = 0 (the run behind the metric slow_only_settle_time_s), 20 s on the
-    closed-form plant, settles within 1.0 s and within 15 % of settle_time_ideal_s (measured
-    0.723 / 0.726 s vs 0.719 s). S1's composite (fast law on) does NOT: see the next test."""
-    from flexdyn.flexarm.closed_form import ClosedFormArm
-
+@pytest.fixture(scope="module")
+def link_study():
+    """The two link cases of the shipped study on its real run path (run_case: compiled tick,
+    closed-form plant, 20 s; the full-model re-run skipped): the composite with the fast LQR,
+    plus the runs run_case adds for the record (DSC alone, S1's composite, the free-vibration
+    decays). ~7 s per case."""
     cfg, st = _shipped()
-    assert cfg["ei_scale"] == 5.0 and st.duration == 20.0
-    cfg["fast_modes"] = "none"
-    arm = s1r.build_arm(cfg, case)
-    cf = ClosedFormArm(arm)
-    ad, ref, _, act = s1r._closed_loop(cfg, arm, cf, st.duration)
-    r = s1r.simulate_closed_form(arm, cf, act, ref, s1r._initial_nu(cfg, arm), st)
-    assert r.status == "ok"
-    ts = s1r.settle_time(r.t, np.linalg.norm(r["theta"] - r["theta_ref"], axis=1),
-                         cfg["settle_fraction"])
-    ideal, _ = s1r.ideal_settle_time(ad, ref, cfg, 3.0)  # the ideal loop settles by 0.72 s
+    assert cfg["ei_scale"] == 5.0 and st.duration == 20.0 and cfg["fast_law"] == "lqr"
+    assert cfg["slow_only_check"]
+    cfg["full_model_duration"] = 0.0
+    return {case: s1r.run_case(cfg, case, st).metrics for case in ("link_nominal", "link_heavy")}
+
+
+@pytest.mark.parametrize("case", ["link_nominal", "link_heavy"])
+def test_link_composite_meets_the_settling_acceptance(link_study, case):
+    """Issue 6 acceptance, link reading (ei_scale = 5, s1_runner docstring "Link fast law"):
+    S1's DSC + the sampled fast LQR settles within 1.0 s and within 15 % of
+    settle_time_ideal_s (measured 0.692 / 0.705 s vs 0.719 s), with a fast torque below 0.5 N m
+    (0.16 / 0.40). The DSC alone (slow_only_*) also meets it (0.723 / 0.726 s); S1's composite
+    (DSC + backstepping) does not (15.8 / 15.9 s) and its fast torque peaks above 50 N m
+    (55.2 / 68.4)."""
+    m = link_study[case]
+    assert m["law"] == "dsc_lqr_composite" and m["diverged_at_s"] is None
+    ts, ideal = m["settle_time_s"], m["settle_time_ideal_s"]
     assert ts is not None and ideal is not None
     assert ts <= 1.0 and ts <= 1.15 * ideal, (ts, ideal)
+    assert m["max_torque_fast_nm"] < 0.5
+    so = m["slow_only_settle_time_s"]
+    assert so is not None and so <= 1.0 and so <= 1.15 * ideal, (so, ideal)
+    assert m["s1_composite_diverged_at_s"] is None
+    assert m["s1_composite_settle_time_s"] is None or m["s1_composite_settle_time_s"] > 10.0
+    assert m["s1_composite_max_torque_fast_nm"] > 50.0
+
+
+@pytest.mark.parametrize("case", ["link_nominal", "link_heavy"])
+def test_link_fast_lqr_damps_the_link_vibration(link_study, case):
+    """The fast law actively damps: the free tip vibration (arm held at theta = (0.1, 0.1),
+    released from the quasi-static deflection of a 10 rad/s^2 joint-2 acceleration) decays to
+    2 % faster than under the DSC alone (measured 0.43 vs 1.76 s nominal, 0.55 vs 0.70 s
+    heavy); sampled closed loop at theta = (0.1, 0.1): the second and third elastic modes decay
+    >= 5x and >= 1.5x faster than under the DSC alone (measured 4.20 vs 0.32 1/s and 2.34 vs
+    1.06 1/s nominal, 2.82 vs 0.46 and 1.84 vs 1.03 heavy), and the loop is stable (|z| < 1)
+    across the reference's theta_2 range (-1.93 .. 1.32 rad over 20 s)."""
+    m = link_study[case]
+    assert m["tip_decay_time_s"] < 0.9 * m["tip_decay_time_slow_only_s"], m
+    cfg, _ = _shipped()
+
+    def mode_decay(c, band):
+        _, s, _ = s1r.closed_loop_eigenvalues(c, case, [0.1, 0.1])
+        sel = s[(s.imag > band[0]) & (s.imag < band[1])]
+        assert sel.size == 1, sel
+        return -sel[0].real
+
+    rates = {name: [mode_decay(c, b) for b in ((150.0, 300.0), (600.0, 900.0))]
+             for name, c in (("lqr", cfg), ("dsc", dict(cfg, fast_modes="none")))}
+    assert rates["lqr"][0] >= 5.0 * rates["dsc"][0] > 0.0, rates
+    assert rates["lqr"][1] >= 1.5 * rates["dsc"][1] > 0.0, rates
+    for th2 in (-1.9, -0.9, 0.6, 1.3):
+        z, _, _ = s1r.closed_loop_eigenvalues(cfg, case, [0.0, th2])
+        assert np.max(np.abs(z)) < 1.0, (th2, np.max(np.abs(z)))
+
+
+def test_fast_lqr_gain_schedule_converges():
+    """The theta_2 gain table of the study's link arm (2-degree grid, linear interpolation) vs
+    the exact design at mid-interval points: relative error <= FAST_LQR_SCHEDULE_REL, and
+    O(h^2) (the error is ~4x larger on a grid twice as coarse)."""
+    from flexdyn.control.s1 import FastLQR, fast_lqr_gain
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
+    cfg, _ = _shipped()
+    arm = s1r.build_arm(cfg, "link_nominal")
+    cf = ClosedFormArm(arm)
+    ad = s1r.FlexLinkS1(arm, cf)
+    errs = []
+    for n_grid in (cfg["lqr_grid"] // 2, cfg["lqr_grid"]):  # the shipped table is cached
+        f = FastLQR(ad, cfg["control_dt"], cfg["lqr_r"], cfg["lqr_q"], n_grid=n_grid)
+        h = 2.0 * math.pi / n_grid
+        e = 0.0
+        for th2 in np.linspace(-2.0, 1.5, 8):
+            mid = (math.floor((th2 + math.pi) / h) + 0.5) * h - math.pi
+            B0 = cf.terms(np.r_[0.0, mid, np.zeros(arm.nd)], np.zeros(arm.n_nu))[0]
+            Ge = fast_lqr_gain(ad, B0, cfg["control_dt"], cfg["lqr_r"], cfg["lqr_q"])
+            e = max(e, np.max(np.abs(Ge - f.gain(np.array([0.7, mid])))) / np.max(np.abs(Ge)))
+        errs.append(e)
+    assert errs[1] <= FAST_LQR_SCHEDULE_REL, errs
+    lo, hi = FAST_LQR_SCHEDULE_RATIO
+    assert lo < errs[0] / errs[1] < hi, errs
 
 
 def test_fast_torque_is_ei_invariant():
@@ -219,21 +298,16 @@ def test_fast_torque_is_ei_invariant():
         assert np.max(np.abs(t - t1)) <= 1e-6 * np.max(np.abs(t1))
 
 
-def test_link_composite_is_stable_but_s1_all_mode_law_is_not_even_continuously():
-    """Shipped link reading: S1's composite with the lowest-mode fast law runs 20 s without
-    divergence with sub-2 mm tip deflections; S1's B21^+ law on all four modes is unstable with
-    the controller sampled at 100 kHz (continuous-time limit: growth rate > 1 1/s)."""
-    from flexdyn.flexarm.closed_form import ClosedFormArm
-
-    cfg, st = _shipped()
+def test_s1_all_mode_law_is_not_stable_even_continuously():
+    """Shipped link reading with S1's backstepping (fast_law = "backstepping"): the law on the
+    two lowest modes is stable in the sampled loop (its 20 s run, s1_composite_* of the study
+    fixture, does not diverge); S1's B21^+ law on all four modes is unstable with the controller
+    sampled at 100 kHz (continuous-time limit: growth rate > 1 1/s)."""
+    cfg, _ = _shipped()
+    cfg["fast_law"] = "backstepping"
     assert cfg["fast_modes"] == "lowest"
-    arm = s1r.build_arm(cfg, "link_nominal")
-    cf = ClosedFormArm(arm)
-    _, ref, _, act = s1r._closed_loop(cfg, arm, cf, st.duration)
-    r = s1r.simulate_closed_form(arm, cf, act, ref, s1r._initial_nu(cfg, arm), st)
-    assert r.status == "ok"
-    assert np.max(np.abs(r["tip_deflection"])) < 2e-3
-    assert np.linalg.norm(r["theta"][-1] - r["theta_ref"][-1]) < 2e-3
+    z, _, _ = s1r.closed_loop_eigenvalues(cfg, "link_nominal", [0.1, 0.1])
+    assert np.max(np.abs(z)) < 1.0
     z, s, _ = s1r.closed_loop_eigenvalues(dict(cfg, fast_modes="all", control_dt=1e-5),
                                           "link_nominal", [0.1, 0.1], sim_dt=1e-5)
     assert np.max(s.real) > 1.0

@@ -119,6 +119,9 @@ TRAPEZOID_PRINCIPAL_ERROR_REL = 2e-3  # e(T)/h^2 vs the principal error function
 TRAPEZOID_FAST_AMPLITUDE_REL = 1e-3  # free amplitude of the undamped 1 kHz mode of the stiff test after 1000 steps at w h = 6.3: |R(iy)| = 1, only the slow modulation of the spring by sin(theta) (measured 1.6e-5)
 TRAPEZOID_S0_ORDER_RATIO = (2.5, 4.5)  # S0 assembly / passive beam: trapezoid - RK4 differences, h = 1 ms vs 0.5 ms; modes at w h = 0.4..18 are pre-asymptotic for the modal part (measured 2.94 modal, 3.33 joints, 4.07 passive energy balance)
 S0_SLOPE_ENCODER = 1e-10  # boundary law from end-slope rates vs from encoders at projected states: equal on A v = 0; the projection leaves A v ~ 1e-15 |v| (measured 7e-12 relative)
+FAST_LQR_DLQR_REL = 1e-10  # FastLQR gain (Van Loan ZOH + scipy DARE) vs python-control c2d + dlqr on the same fast model: two Riccati solvers, round-off x cond (measured 5.2e-14)
+FAST_LQR_SCHEDULE_REL = 1e-3  # FastLQR theta_2 table (2-degree grid, linear interpolation) vs the exact design at mid-interval, max |dG| / max |G|: h^2 / 8 max|G''| / max|G| (measured 2.5e-4; 9.7e-4 at 4 deg, 6.2e-5 at 1 deg)
+FAST_LQR_SCHEDULE_RATIO = (3.5, 4.5)  # the same error when the grid interval halves: O(h^2) -> 4 (measured 3.93, 3.98)
 # -- etd2 (flexdyn.sim.exponential), S0 coupled integration (session 3) --
 ETD_LINEAR_EXACT = 1e-11  # etd2 on x' = A x + b + c t (exact in exact arithmetic), 200 steps at omega h = 18: expm round-off of a balanced 12 x 12, measured 2.9e-14
 ETD_ORDER_RATIO = (3.9, 4.1)  # error ratio when h halves, stiff mode at omega h = 18 / 9 / 4.6, weak slow coupling: second order, measured 3.97-4.03 (h = 1 ms .. 62.5 us)

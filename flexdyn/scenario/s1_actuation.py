@@ -21,6 +21,7 @@ from flexdyn.control.chaotic import JerkReference
 from flexdyn.control.s1 import (
     BacksteppingFast,
     CompositeS1,
+    FastLQR,
     FlexibleMeasurement,
     inverse_blocks,
     manifold_terms,
@@ -49,7 +50,9 @@ class S1Actuation:
     """The composite law sampled every ``dt`` [s] with a zero-order hold, as the ``torque`` of a
     :class:`FlexArmSystem`. ``latch(t, q, v)`` measures the arm (S1 coordinates through the
     adapter), evaluates tau = tau_s + tau_f and holds it; ``__call__`` returns the held torque.
-    :attr:`tau_s`, :attr:`tau_f` (nj,) the held parts."""
+    :attr:`tau_s`, :attr:`tau_f` (nj,) the held parts. The fast part: the composite's
+    :class:`~flexdyn.control.s1.FastLQR` (link reading, ``fast_law = "lqr"``) or S1's
+    backstepping selected by ``fast_modes``; ``fast_modes = "none"`` switches either off."""
 
     _compilable = True  # simulate_closed_form may sample it through CompiledS1Tick
 
@@ -65,9 +68,10 @@ class S1Actuation:
         fast = composite.fast
         self._Ks = fast.eps * np.asarray(adapter.K, float)
         n = adapter.n
-        # the same backstepping law (gains k1b, k2b) on the n controlled modal coordinates
-        self._modal = BacksteppingFast(_ModalShape(n), fast.k1b[:n], fast.k2b[:n],
-                                       cross_term=fast.cross_term)
+        if isinstance(fast, BacksteppingFast):
+            # the same backstepping law (gains k1b, k2b) on the n controlled modal coordinates
+            self._modal = BacksteppingFast(_ModalShape(n), fast.k1b[:n], fast.k2b[:n],
+                                           cross_term=fast.cross_term)
         n = arm.nj
         self.tau = np.zeros(n)
         self.tau_s = np.zeros(n)
@@ -101,6 +105,12 @@ class S1Actuation:
         mt = manifold_terms(ad, m.theta, m.thetad)
         tau_s = self.composite.slow(t, m, mt)
         fast = self.composite.fast
+        if isinstance(fast, FastLQR):  # Siciliano-Book composite, sampled LQR fast law
+            tau_f = (np.zeros(ad.n) if self.fast_modes == "none" else
+                     fast(t, m, tau_s, self.composite._slow_acc(), mt))
+            self.tau_s, self.tau_f = tau_s, tau_f
+            self.tau = tau_s + tau_f
+            return
         bl = inverse_blocks(ad, m.theta, B=mt.B0)
         z1, z2 = fast.fast_state(m, tau_s, mt)
         if self.fast_modes == "none":
@@ -350,10 +360,44 @@ def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, Dr, k1, k2, tau1, Ks, K_inv, eps,
     out[1, :] = _law(W @ z1, W @ z2, np.diag(w[:n]), W @ B21, k1b[:n], k2b[:n], cross)
 
 
+@numba.njit(cache=True)
+def _lqr_tail(nu, nud, t, fstate, n, Dr, tau1, K_inv, table, n_grid, lstate, M, h,
+              out):  # pragma: no cover - compiled
+    """FastLQR.__call__ (control/s1.py) after a mode-2 :func:`_tick` of the link reading
+    (S1 coordinates = nu): tau_s = out[0], x2d' = (x2_bar - x2d) / tau1 from the DSC state
+    fstate, manifold terms M, h at (theta, 0). lstate = (t_prev, started, delta_bar_s (m))
+    (updated); out[1] = tau_f."""
+    m = nu.shape[0] - n
+    th1 = nu[1]
+    thd = nud[:n].copy()
+    x2dd = (fstate[2 + n:2 + 2 * n] - fstate[2:2 + n]) / tau1
+    Br = np.ascontiguousarray(M[:n, :n])
+    Bfr = np.ascontiguousarray(M[n:, :n])
+    acc = np.linalg.solve(Br, out[0] - h[:n] - Dr @ thd)
+    dbar = K_inv @ (-h[n:] - Bfr @ acc)
+    dbs = K_inv @ (-h[n:] - Bfr @ x2dd)
+    rate = np.zeros(m)
+    if lstate[1] != 0.0 and t > lstate[0]:
+        rate = (dbs - lstate[2:]) / (t - lstate[0])
+    if lstate[1] == 0.0 or t > lstate[0]:
+        lstate[0] = t
+        lstate[1] = 1.0
+        lstate[2:] = dbs
+    u = (th1 + np.pi) % (2.0 * np.pi) / (2.0 * np.pi) * n_grid
+    j = min(int(u), n_grid - 1)
+    w = u - j
+    G = (1.0 - w) * table[j] + w * table[j + 1]
+    z1 = nu[n:] - dbar
+    z2 = nud[n:] - rate
+    out[1, :] = -(np.ascontiguousarray(G[:, :m]) @ z1 + np.ascontiguousarray(G[:, m:]) @ z2)
+
+
 class CompiledS1Tick:
     """The sampled composite law of an :class:`S1Actuation` on the closed-form model, compiled
-    (:func:`_tick`): the same equations as ``S1Actuation.update`` (tests: the same torques to
-    round-off), ~5 us per sample instead of ~90 us. ``update(t, nu, nud)`` sets
+    (:func:`_tick`; with a :class:`~flexdyn.control.s1.FastLQR` fast law the DSC in
+    :func:`_tick` and the fast law in :func:`_lqr_tail`): the same equations as
+    ``S1Actuation.update`` (tests: the same torques to round-off), ~5 us per sample instead of
+    ~90 us. ``update(t, nu, nud)`` sets
     ``act.tau``, ``act.tau_s``, ``act.tau_f``. Needs a DynamicSurfaceControl slow law with the
     reference of the case (called here once per sample)."""
 
@@ -370,10 +414,25 @@ class CompiledS1Tick:
         self._pars = cf._pars
         self._z = np.zeros(cf.n_nu)
         self._zd = np.zeros(cf.n_nu)
+        mode = {"all": 0, "lowest": 1, "none": 2}[act.fast_modes]
+        self.lqr = isinstance(fast, FastLQR) and mode != 2
+        if isinstance(fast, FastLQR):
+            if fast.table is None or isinstance(ad, FlexJointS1):
+                raise NonPhysicalError("CompiledS1Tick: expected a FastLQR with a theta_2 gain "
+                                       "table on a flexible-link arm", name="fast",
+                                       expected="scheduled FastLQR, link reading",
+                                       got=(fast.table is None, type(ad).__name__))
+            k1b = k2b = np.zeros(n)
+            cross = False
+            mode = 2  # DSC only in _tick; the fast law in _lqr_tail
+            self.lstate = np.zeros(2 + ad.m)
+            self._lqr_args = (n, np.asarray(ad.Dr, float), float(slow.tau1), fast._K_inv,
+                              fast.table, fast.n_grid, self.lstate)
+        else:
+            k1b, k2b, cross = fast.k1b, fast.k2b, bool(fast.cross_term)
         self.args = (self.P, n, np.asarray(ad.Dr, float), slow.k1, slow.k2,
-                     float(slow.tau1), np.asarray(fast._Ks, float), fast._K_inv,
-                     float(fast.eps), fast.k1b, fast.k2b, bool(fast.cross_term),
-                     {"all": 0, "lowest": 1, "none": 2}[act.fast_modes])
+                     float(slow.tau1), np.asarray(act._Ks, float), fast._K_inv,
+                     float(fast.eps), k1b, k2b, cross, mode)
         self.out = np.zeros((2, n))
         self._M = np.zeros((cf.n_nu, cf.n_nu))
         self._h = np.zeros(cf.n_nu)
@@ -383,6 +442,10 @@ class CompiledS1Tick:
         self._manifold_terms(z, z)
         _tick(z, z, self._one * 0.0, self._one * 0.0, 0.0, self.fstate.copy(), *self.args,
               self._M, self._h, self.out.copy())
+        if self.lqr:
+            a = self._lqr_args
+            _lqr_tail(z, z, 0.0, self.fstate.copy(), *a[:-1], self.lstate.copy(), self._M,
+                      self._h, self.out.copy())
 
     def _manifold_terms(self, nu: Array, nud: Array) -> None:
         """The arm's M, h at the slow manifold (theta, 0) of the S1 coordinates of (nu, nud),
@@ -397,6 +460,9 @@ class CompiledS1Tick:
         self._manifold_terms(nu, nud)
         _tick(nu, nud, x * self._one, xd * self._one, float(t), self.fstate, *self.args,
               self._M, self._h, self.out)
+        if self.lqr:
+            _lqr_tail(nu, nud, float(t), self.fstate, *self._lqr_args, self._M, self._h,
+                      self.out)
         act = self.act
         act.n_samples += 1
         act.t_next = act.n_samples * act.dt

@@ -40,7 +40,11 @@ Table 4 documented in urdf/s1_arm.urdf:
 Controller (:mod:`flexdyn.control.s1`; joint reading with ``joint_law = "dsc4"``:
 :class:`FlexJointDSC`, below), sampled every ``control_dt`` with a zero-order hold:
 tau = tau_s + tau_f, tau_s the dynamic surface control of the slow model (gains k1, k2, filter
-tau1), tau_f S1's backstepping on the fast model (k1b, k2b in stretched time s = t / sqrt(eps):
+tau1). Link reading with ``fast_law = "lqr"`` (shipped): tau_f the sampled fast LQR
+(:class:`~flexdyn.control.s1.FastLQR`, weights ``lqr_q``, ``lqr_r``, gain schedule
+``lqr_grid``; "Link fast law" below). ``fast_law = "backstepping"`` (the schema default, and
+always in the joint reading with ``joint_law = "s1"``): tau_f S1's backstepping on the fast
+model (k1b, k2b in stretched time s = t / sqrt(eps):
 physical rates k / sqrt(eps); ``fast_modes = "lowest"`` (shipped): the law on the n lowest
 fast modes (modal truncation, square input matrix W B21, W the left modal vectors of B22 Ks);
 ``"all"``: S1's B21^+ least-squares law on all m modes; ``"none"``: DSC alone). The controller
@@ -154,6 +158,57 @@ instant as S1's continuous-time law is):
   filters act as one-sample differentiators of smooth virtual controls; without the ZOH damping
   inverse: 10.4 s (3.0 mrad late peaks).
 
+Link fast law (third pass; shipped ``fast_law = "lqr"``, ``lqr_r = 0.03``, ``lqr_q = 1``; the
+DSC slow law unchanged; 20 s on the closed-form plant unless said):
+
+* The mechanism that defeats S1's fast law is not its torque level alone. Scratch study (1 kHz):
+  a purely dissipative fast law tau_f = -C y, y = B21^T B22^-1 deltad = -B_rr^-1 B_rf deltad
+  (the joint rate the elastic motion induces, the collocated output of the fast model; V =
+  elastic energy, V' = -y^T C y) with C = 0.3 I N m s/rad and fast torques of only 0.07 N m
+  already leaves 4.7 mrad joint-2 peaks at ~13 s (settles 13.4 s). The reason: deltad
+  is not a fast variable; it contains the RATE of the quasi-static deflection that the chaotic
+  reference keeps changing, so any law on deltad feeds a slow torque into joint 2
+  (Br22 = 0.013 kg m^2) that the slow law does not expect. Kokotovic et al.'s fast variable is
+  z2 = sqrt(eps) (q' - q_bar'); S1 drops q_bar'. With the manifold rate removed (backward
+  difference of the DSC's quasi-static deflection, FastLQR docstring) the damper on joint 2
+  alone settles at 0.681 / 0.690 s (nominal / heavy, C = diag(0, 0.3)), 0.776 / 0.806 s
+  (diag(0, 1)); joint 1 contributes nothing (diag(3, 0): 0.723 s, the DSC alone). A backward
+  difference of S1's delta_bar itself (with the slow acceleration x2d' - k2 S2) settles at
+  0.749 s but diverges at diag(0, 0.6) (heavy): one-sample-delayed joint acceleration
+  feedback. The damper adds little damping (second mode -0.32 -> -0.80 1/s at diag(0, 0.3)).
+* Why backstepping through B21^+ fails and a transpose-type law does not: B21 (4 x 2) has
+  singular values 10.0 and 0.57 (nominal; heavy 13.8, 0.73), the weak direction almost exactly
+  joint 1 (right singular vector (0.999, 0.041)): the 0.17 kg m^2 hub barely moves the link
+  modes. B21^+ amplifies that direction by 1/0.57 and the law cancels the elastic stiffness to
+  impose stretched-time rates k1b = 10, k2b = 5 on modes whose own stretched frequency is 1.3
+  (first fast mode): 55 N m. The dissipative and LQR laws act through B21^T (a direction is
+  used in proportion to how well it reaches the modes); LQR spends torque only where it buys
+  damping. The collocated damper cannot do more than the free-to-locked frequency gap allows
+  (39.6 vs 26.9 rad/s for the first mode, 221.05 vs 218.23 for the second, 738.99 vs 738.57 for
+  the third: modes 2-4 are nearly invisible at the joint rates), the LQR uses the full fast
+  state and damps the second and third modes too.
+* Shipped law (FastLQR): discrete LQR of the fast model sampled with the 1 kHz hold, scheduled
+  on theta_2 (2-degree grid; B(theta, 0) depends on theta_2 only: measured invariant under
+  theta_1 to round-off). settle_time_s 0.6918 s (nominal), 0.7047 s (heavy) vs
+  settle_time_ideal_s 0.7188 s (ratio 0.962, 0.980), the full assembly model 0.6918 / 0.7047 s
+  (max |theta_full - theta_cf| 3e-10 / 2e-9 rad); max fast torque 0.156 / 0.397 N m (S1's law
+  55.2 / 68.4), max slow torque 1.50 / 1.76 N m, tip deflections 1.00 / 0.74 mm (nominal,
+  links 1 / 2), 1.57 / 1.24 mm (heavy) against 1.51 / 1.11 and 2.11 / 1.66 mm under the DSC
+  alone. Damping (:func:`closed_loop_eigenvalues` at theta = (0.1, 0.1), DSC alone -> DSC +
+  LQR): second elastic mode -0.32 -> -4.20 1/s (heavy -0.46 -> -2.82), third -1.06 -> -2.34
+  (-1.03 -> -1.84); the first mode (DSC alone: -9.3 +- 35.2j, heavy -12.2 +- 19.0j) becomes
+  -17.2 +- 15.9j and a real pole at -20.7 1/s (heavy -7.9 +- 12.0j and -34.5 1/s). Free vibration
+  (:func:`tip_decay_time`, metrics ``tip_decay_time_s``, ``tip_decay_time_slow_only_s``): the
+  tip deflection decays to 2 % in 0.43 s against 1.76 s (heavy 0.55 vs 0.70 s). Sensitivity
+  (settle_time_s nominal / heavy): r = 0.1: 0.677 / 0.691 s, 0.01: 0.704 / 0.711 s; r <= 0.003
+  (heavy) and 0.001 (both) destabilise the sampled loop (a pair near 1900 rad/s, the fourth
+  mode at 0.63 x Nyquist; |z| = 1.02 at r = 0.003; r = 0.001 diverges in both runs). Not
+  robust to the EI reading: at
+  ei_scale = 1 (r = 0.03) and 2 (heavy) the run diverges at 12.6 s / 8.1 s with joint rates
+  ~2 rad/s while the loop linearised at rest stays stable (|z| <= 0.9997): the velocity terms
+  left out of the frozen fast model (S1's too) matter without a time-scale separation; r = 0.3
+  is stable there but settles late (13.4 s, as the DSC alone at ei_scale = 1).
+
 Metrics per case (exact names): ``settle_time_s`` (the time after which the joint-error norm
 |theta_link - theta_d| stays within ``settle_fraction`` (2 %) of its largest value, linearly
 interpolated between samples; None if it never does), ``settle_time_ideal_s`` (the same for the
@@ -165,11 +220,14 @@ simulated by RK4 at ``ideal_dt``), ``settle_time_ratio`` (settle_time_s / settle
 ``max_tip_deflection_link2_m`` (|v_i(L_i)| in link i's root frame; None in the joint reading:
 rigid links), ``max_joint_deflection_rad`` (joint reading only), ``max_torque_slow_nm``,
 ``max_torque_fast_nm`` (max over both joints of the held tau_s, tau_f), ``eps``,
-``law`` ("s1_composite" or "flexible_joint_dsc"), ``s1_composite_settle_time_s``,
-``s1_composite_diverged_at_s`` (joint reading with ``joint_law = "dsc4"``: S1's composite
-re-run), ``wall_time_s``, ``realtime_factor`` (simulated / wall time of the closed loop on
-``plant``), ``slow_only_settle_time_s``, ``slow_only_diverged_at_s`` (``slow_only_check``: the
-same run with tau_f = 0), ``full_model_*`` (see Plant).
+``law`` ("s1_composite", "dsc_lqr_composite" or "flexible_joint_dsc"),
+``s1_composite_settle_time_s``, ``s1_composite_diverged_at_s``,
+``s1_composite_max_torque_fast_nm`` (joint reading with ``joint_law = "dsc4"`` and link reading
+with ``fast_law = "lqr"``: S1's composite re-run), ``tip_decay_time_s``,
+``tip_decay_time_slow_only_s`` (link reading: :func:`tip_decay_time` under the case's law and
+under the DSC alone), ``wall_time_s``, ``realtime_factor`` (simulated / wall time of the closed
+loop on ``plant``), ``slow_only_settle_time_s``, ``slow_only_diverged_at_s``
+(``slow_only_check``: the same run with tau_f = 0), ``full_model_*`` (see Plant).
 """
 
 from __future__ import annotations
@@ -187,6 +245,7 @@ from flexdyn.control.s1 import (
     BacksteppingFast,
     CompositeS1,
     DynamicSurfaceControl,
+    FastLQR,
     JointComputedTorque,
     JointMeasurement,
 )
@@ -216,7 +275,7 @@ Array = NDArray[np.float64]
 
 __all__ = ["CASES", "FlexJointDSC", "FlexJointS1", "FlexLinkS1", "S1Actuation", "S1StudySystem",
            "build_arm", "closed_loop_eigenvalues", "ideal_settle_time", "run_case", "run_s1",
-           "simulate_closed_form", "settle_time", "with_payload"]
+           "simulate_closed_form", "settle_time", "tip_decay_time", "with_payload"]
 
 CASES = ("link_nominal", "link_heavy", "joint_nominal", "joint_heavy")
 
@@ -259,6 +318,16 @@ S1 = {
     "fast_modes": Field("str", default="all", choices=("lowest", "all", "none"),
                         doc="backstepping on the n lowest fast modes, S1's B21^+ on all, or "
                             "no fast law (DSC alone)"),
+    "fast_law": Field("str", default="backstepping", choices=("backstepping", "lqr"),
+                      doc="link reading: S1's backstepping (fast_modes) or the sampled LQR of "
+                          "the fast model (FastLQR, module docstring)"),
+    "lqr_r": Field("float", default=0.03, check=positive,
+                   doc="FastLQR torque weight, J/(N m)^2"),
+    "lqr_q": Field("float", default=1.0, check=positive,
+                   doc="FastLQR weight on twice the elastic energy"),
+    "lqr_grid": Field("int", default=180,
+                      doc="FastLQR gain schedule: intervals of theta_2 over [-pi, pi] "
+                          "(0: designed at every sample)"),
     "control_dt": Field("float", default=1e-3, check=positive, doc="sample period, s"),
     "settle_fraction": Field("float", default=0.02, check=positive),
     "ideal_dt": Field("float", default=5e-3, check=positive,
@@ -448,15 +517,18 @@ def case_metrics(res: SimulationResult, arm: FlexArm, fraction: float) -> dict[s
 
 
 def _closed_loop(cfg: dict[str, Any], arm: FlexArm, cf: ClosedFormArm, duration: float
-                 ) -> tuple[FlexLinkS1 | FlexJointS1, JerkReference, BacksteppingFast,
-                            S1Actuation]:
+                 ) -> tuple[FlexLinkS1 | FlexJointS1, JerkReference,
+                            BacksteppingFast | FastLQR, S1Actuation]:
     """Adapter (controller model terms from the closed-form model ``cf``), reference, fast law
     and sampled actuation of one case."""
     link = not arm.nm
     adapter: FlexLinkS1 | FlexJointS1 = (FlexLinkS1(arm, cf) if link else FlexJointS1(arm, cf))
     ref = JerkReference(t_end=duration + 1e-9, n_joints=arm.nj)
     dsc = DynamicSurfaceControl(adapter, ref, k1=cfg["k1"], k2=cfg["k2"], tau1=cfg["tau1"])
-    fast = BacksteppingFast(adapter, k1b=cfg["k1b"], k2b=cfg["k2b"])
+    fast: BacksteppingFast | FastLQR = BacksteppingFast(adapter, k1b=cfg["k1b"], k2b=cfg["k2b"])
+    if link and cfg.get("fast_law", "backstepping") == "lqr":
+        fast = FastLQR(adapter, cfg["control_dt"], r=cfg["lqr_r"], q=cfg["lqr_q"],
+                       n_grid=cfg["lqr_grid"])
     if not link and cfg.get("joint_law", "s1") == "dsc4":
         act: S1Actuation = FlexJointDSC(arm, adapter, CompositeS1(dsc, fast), cf,  # type: ignore[arg-type]
                                         cfg["control_dt"], cfg["k3"], cfg["k4"], cfg["tau3"],
@@ -514,15 +586,23 @@ def run_case(cfg: dict[str, Any], case: str, settings: IntegratorSettings,
     res.metrics["settle_time_ratio"] = (st / ideal if st is not None and ideal else None)
     res.metrics["eps"] = fast.eps
     res.metrics["payload_kg"] = float(arm.skeleton.links[-1].tip.m)  # type: ignore[union-attr]
-    if arm.nm and cfg.get("joint_law", "s1") == "dsc4":  # S1's own composite, for the record
-        r3, *_ = _run_plant(dict(cfg, joint_law="s1"), arm, cf, "closed_form", settings)
+    lqr = not arm.nm and cfg.get("fast_law", "backstepping") == "lqr"
+    if (arm.nm and cfg.get("joint_law", "s1") == "dsc4") or lqr:
+        # S1's own composite (DSC + backstepping), for the record
+        r3, *_ = _run_plant(dict(cfg, joint_law="s1", fast_law="backstepping"), arm, cf,
+                            "closed_form", settings)
         res.metrics["s1_composite_diverged_at_s"] = r3.metrics["diverged_at_s"]
         res.metrics["s1_composite_settle_time_s"] = (
             None if r3.metrics["diverged_at_s"] is not None else
             settle_time(r3.t, np.linalg.norm(r3["theta"] - r3["theta_ref"], axis=1),
                         cfg["settle_fraction"]))
-    res.metrics["law"] = ("s1_composite" if not arm.nm or cfg.get("joint_law", "s1") == "s1"
-                          else "flexible_joint_dsc")
+        res.metrics["s1_composite_max_torque_fast_nm"] = float(np.max(np.abs(r3["tau_fast"])))
+    res.metrics["law"] = ("dsc_lqr_composite" if lqr else "flexible_joint_dsc"
+                          if arm.nm and cfg.get("joint_law", "s1") == "dsc4" else "s1_composite")
+    if not arm.nm:  # free vibration under the closed loop (module docstring)
+        res.metrics["tip_decay_time_s"] = tip_decay_time(cfg, case)
+        res.metrics["tip_decay_time_slow_only_s"] = tip_decay_time(dict(cfg, fast_modes="none"),
+                                                                   case)
     if cfg["slow_only_check"]:  # the same run with tau_f = 0 (diagnostic, module docstring)
         c2 = dict(cfg, fast_modes="none", joint_law="s1")
         r2, *_ = _run_plant(c2, arm, cf, "closed_form", settings)
@@ -554,6 +634,34 @@ def run_case(cfg: dict[str, Any], case: str, settings: IntegratorSettings,
     return res
 
 
+def tip_decay_time(cfg: dict[str, Any], case: str, duration: float = 3.0,
+                   theta: ArrayLike = (0.1, 0.1), accel: ArrayLike = (0.0, 10.0),
+                   fraction: float = 0.02) -> float | None:
+    """Free-vibration decay of a link case under its sampled closed loop: the time [s] after
+    which the tip-deflection norm |(v_1(L_1), v_2(L_2))| stays within ``fraction`` of its
+    largest value (:func:`settle_time`), the arm held at rest at ``theta`` (nj,) [rad] by a
+    constant reference and released at t = 0 from the quasi-static deflection of the joint
+    acceleration ``accel`` [rad/s^2] (K delta0 = -B_fr(theta) accel: the deflection the arm
+    carries while accelerating; 0.95 mm tip deflection of link 2 on link_nominal). RK4 at
+    ``simulation``'s 1 ms (the study's), ``duration`` s, closed-form plant, compiled tick."""
+    arm = build_arm(cfg, case)
+    if arm.nm or not arm.nd:
+        raise NonPhysicalError(f"tip_decay_time: expected a flexible-link case, got {case!r}",
+                               name="case", expected="link_*", got=case)
+    cf = ClosedFormArm(arm)
+    adapter, _, _, act = _closed_loop(cfg, arm, cf, duration)
+    th = np.asarray(theta, float)
+    ref = _ConstantReference(th)
+    act.composite.slow.reference = ref
+    B, _ = cf.terms(np.concatenate((th, np.zeros(arm.nd))), np.zeros(arm.n_nu))
+    d0 = -np.linalg.solve(adapter.K, B[arm.nj:, :arm.nj] @ np.asarray(accel, float))
+    st = IntegratorSettings(method="rk4", dt=1e-3, duration=duration, output_dt=1e-3)
+    r = simulate_closed_form(arm, cf, act, ref, np.concatenate((th, d0)), st)
+    if r.status != "ok":
+        return None
+    return settle_time(r.t, np.linalg.norm(r["tip_deflection"], axis=1), fraction)
+
+
 class _ConstantReference:
     """theta_d(t) = theta_star, zero rate and acceleration (linearisation about a pose)."""
 
@@ -575,8 +683,10 @@ def closed_loop_eigenvalues(cfg: dict[str, Any], case: str, theta: ArrayLike,
     theta (nj,) [rad] held by a constant reference (the slow law's equilibrium: delta = 0,
     x2d = x2_bar = 0).
 
-    The map of one control period, state X = (nu, nud, x2d, x2_bar) (2 n_nu + 2 nj,) at a
-    sample: controller sample (tau held), then ``control_dt / sim_dt`` RK4 steps of the
+    The map of one control period, state X = (nu, nud, x2d, x2_bar[, delta_bar_s])
+    (2 n_nu + 2 nj [+ nd],) at a sample (delta_bar_s: the :class:`FastLQR` manifold-rate state,
+    link reading with ``fast_law = "lqr"``): controller sample (tau held), then
+    ``control_dt / sim_dt`` RK4 steps of the
     closed-form plant; its Jacobian Phi by central differences (step h). Returns (z, s, V):
     z the eigenvalues of Phi (stable iff |z| < 1), s = log(z) / control_dt [1/s] their
     continuous-time equivalents, V (len X, len X) the eigenvectors. ``sim_dt`` defaults to
@@ -587,7 +697,7 @@ def closed_loop_eigenvalues(cfg: dict[str, Any], case: str, theta: ArrayLike,
     if th.shape != (arm.nj,):
         raise NonPhysicalError(f"theta: expected shape ({arm.nj},), got {th.shape}",
                                name="theta", expected=(arm.nj,), got=th.shape)
-    adapter, _, _, act = _closed_loop(cfg, arm, cf, 1.0)
+    adapter, _, fast, act = _closed_loop(cfg, arm, cf, 1.0)
     dsc = act.composite.slow
     ref = _ConstantReference(th)
     dsc.reference = ref
@@ -595,18 +705,23 @@ def closed_loop_eigenvalues(cfg: dict[str, Any], case: str, theta: ArrayLike,
     sdt = min(1e-3, cdt) if sim_dt is None else float(sim_dt)
     sub = max(1, round(cdt / sdt))
     nv, nj = arm.n_nu, arm.nj
+    lqr = isinstance(fast, FastLQR) and act.fast_modes != "none"
     nu0 = np.concatenate((th, np.zeros(arm.nd), th if arm.nm else np.zeros(0)))
-    X0 = np.concatenate((nu0, np.zeros(nv), np.zeros(nj), np.zeros(nj)))
+    X0 = np.concatenate((nu0, np.zeros(nv), np.zeros(nj), np.zeros(nj),
+                         np.zeros(arm.nd if lqr else 0)))
     x = np.zeros(2 * nv + 2)
 
     def step(X: Array) -> Array:
-        dsc.set_filter_state(0.0, X[2 * nv:2 * nv + nj], X[2 * nv + nj:])
+        dsc.set_filter_state(0.0, X[2 * nv:2 * nv + nj], X[2 * nv + nj:2 * nv + 2 * nj])
+        if lqr:
+            fast.set_state(0.0, X[2 * nv + 2 * nj:])  # type: ignore[union-attr]
         act.n_samples = 0
         act.update(cdt, act.measure_nu(X[:nv], X[nv:2 * nv]))
         _, x2d, xbar = dsc.filter_state()  # type: ignore[misc]
         x[:2 * nv] = X[:2 * nv]
         cf.rk4_step(x, cdt / sub, act.tau, sub)
-        return np.concatenate((x[:2 * nv], x2d, xbar))
+        extra = fast.state()[1] if lqr else np.zeros(0)  # type: ignore[union-attr,index]
+        return np.concatenate((x[:2 * nv], x2d, xbar, extra))
 
     n = X0.size
     Phi = np.zeros((n, n))
