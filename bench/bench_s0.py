@@ -2,14 +2,16 @@
 
     python bench/bench_s0.py [--quick] [--out PATH]
 
-Runs exactly the study's code path (:func:`flexdyn.scenario.s0_runner.simulate_coupled` with the
-shipped ``s0`` scenario's coupled integrator, step and 1 kHz zero-order-hold CTC, fast law at
-every stage), with 4 fixed-interface beam modes, for 10 s (``--quick``: 1 s), and writes
-``bench/results/s0.json``: simulated / wall time (the study's own ``realtime_factor`` metric of
-that run), the run's tracking and vibration metrics (so a fast but wrong run shows), and the
-median wall time of one composite tick (``CompositeS0.__call__``: chord CTC + boundary fast
-law, compiled kernel) over 3000 calls at varying states. Issue 5 targets: coupled_composite
->= 50x real time (must >= 10x); tick <= 20 us (must <= 50 us).
+Runs exactly the study's code path (:func:`flexdyn.scenario.s0_runner.simulate_coupled` with
+the shipped ``s0`` scenario's coupled integrator (etd2 at 1 ms, the compiled closed loop
+``integrate_compiled``), 1 kHz zero-order-hold CTC, fast law at every stage), with 4
+fixed-interface beam modes, for 10 s (``--quick``: 1 s), after a 10 ms warm-up run (kernels
+loaded from numba's cache, as in the study where coupled_composite follows coupled_ctc), and
+writes ``bench/results/s0.json``: simulated / wall time (the study's own ``realtime_factor``
+metric of that run), the run's tracking and vibration metrics (so a fast but wrong run
+shows), and the median wall time of one composite tick (``CompositeS0.__call__``: chord CTC +
+boundary fast law, compiled kernel) over 3000 calls at varying states. Issue 5 targets:
+coupled_composite >= 50x real time (must >= 10x); tick <= 20 us (must <= 50 us).
 """
 
 from __future__ import annotations
@@ -42,6 +44,11 @@ def main(argv: list[str] | None = None) -> dict:
     parts = s0r.build_s0(sc)
     law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
     T = 1.0 if args.quick else 10.0
+    # warm-up: load the compiled kernels from numba's cache (a one-time cost per process, as in
+    # the study, where coupled_composite runs after coupled_ctc)
+    s0r.simulate_coupled(parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
+                         s0r.coupled_settings(st, 0.01), st["control_rate_hz"], True,
+                         parts["hold"].tau, parts["model"], False)
     settings = s0r.coupled_settings(st, T)
     res = s0r.simulate_coupled(parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
                                settings, st["control_rate_hz"], True, parts["hold"].tau,

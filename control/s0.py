@@ -92,8 +92,8 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from flexdyn.assembly import object_space as osm
-from flexdyn.assembly._object_space_kernels import chord_ctc as _chord_ctc
 from flexdyn.beam._floating_kernels import chain_terms
+from flexdyn.beam._floating_kernels import chord_ctc as _chord_ctc
 from flexdyn.errors import (
     NonPhysicalError,
     ShapeError,
@@ -567,7 +567,7 @@ class CompositeS0:
 
     def _compiled_chord(self, t: float, q: Array, qd: Array, c_b: float) -> Array:
         """tau_s (+ boundary tau_f when c_b > 0) (6,) through the compiled kernel
-        :func:`flexdyn.assembly._object_space_kernels.chord_ctc` (same equations as the numpy
+        :func:`flexdyn.beam._floating_kernels.chord_ctc` (same equations as the numpy
         path); the arms' M, nle, end-effector Jacobian and Jdot qd come from the planar-chain
         kernel ``flexdyn.beam._floating_kernels.chain_terms`` (Pinocchio for non-planar
         arms)."""

@@ -27,6 +27,7 @@ from flexdyn.sim.integrators import IntegratorSettings, heun_step
 from tolerances import (
     DAMPING_RATIO,
     ETD_S0_POSE,
+    KERNEL_EQUIV_REL,
     OBJECT_SPACE_KKT,
     POINT_JACOBIAN_FD,
     S0_CHORD_EXACT,
@@ -194,6 +195,54 @@ def test_coupled_integrator_against_fine_rk4() -> None:
     assert np.abs(ref[:, elastic]).max() > 1e2 * err.max()  # the beam did move
 
 
+def test_compiled_closed_loop_equals_python_loop() -> None:
+    """s0_runner.integrate_compiled (the tick and the etd2 steps in one kernel call per
+    re-linearisation interval) against integrate() with the Python tick (CoupledTorque.latch)
+    and the fused per-step kernel: the same operations, so the same trajectory to round-off,
+    the same ticks and counters; both paths are what the study and the bench run."""
+    from flexdyn.assembly.planar import AssemblySystem
+    from flexdyn.sim.integrators import integrate
+
+    parts = s0r.build_s0(load_scenario("s0"))
+    asm = parts["asm"]
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
+    settings = IntegratorSettings("etd2", 1e-3, 0.25, 1e-3, linearize_every=100)
+    out = []
+    for run in (s0r.integrate_compiled, integrate):
+        torque = s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True)
+        tr = run(AssemblySystem(asm, torque=torque), x0, settings)
+        out.append((tr.arrays(), torque.ticks, tr.stats))
+    ((tc, xc, cc), kc, sc), ((tp, xp, cp), kp, sp) = out
+    assert np.array_equal(tc, tp) and kc == kp == 250 and sc == sp
+    assert np.abs(xc - xp).max() <= KERNEL_EQUIV_REL * np.abs(xp).max()
+    for key, val in cp.items():
+        if key.startswith("residual"):  # round-off values: both below the projection's 1e-13
+            assert cc[key].max() < 1e-13 and val.max() < 1e-13
+        else:
+            assert np.abs(cc[key] - val).max() <= KERNEL_EQUIV_REL * np.abs(val).max()
+
+
+def test_compiled_closed_loop_divergence_keeps_the_partial_run() -> None:
+    """A state beyond max_state stops the compiled loop with SimulationDivergedError carrying
+    every step done before (max_state = 3 is passed by the joint rates of the start transient,
+    up to 10 rad/s, within a few steps)."""
+    from flexdyn.assembly.planar import AssemblySystem
+    from flexdyn.errors import SimulationDivergedError
+
+    parts = s0r.build_s0(load_scenario("s0"))
+    asm = parts["asm"]
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
+    torque = s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True)
+    settings = IntegratorSettings("etd2", 1e-3, 1.0, 1e-3, max_state=3.0)
+    with pytest.raises(SimulationDivergedError, match="max_state") as info:
+        s0r.integrate_compiled(AssemblySystem(asm, torque=torque), x0, settings)
+    t, x, chans = info.value.trajectory.arrays()
+    assert 1 < len(t) < 1000 and np.abs(x).max() <= 3.0
+    assert np.allclose(np.diff(t), 1e-3) and chans["q"].shape == (len(t), asm.nv)
+
+
 # --------------------------------------------------------------------------------------------
 # the coupled model's closed loop (why the coupled laws are what they are)
 # --------------------------------------------------------------------------------------------
@@ -331,8 +380,8 @@ def test_composite_call_reuses_slow_evaluation(rng: np.random.Generator) -> None
 
 
 def test_compiled_chord_law_equals_numpy_path(rng: np.random.Generator) -> None:
-    """The compiled tick (flexdyn/assembly/_object_space_kernels.py) vs the numpy reference path,
-    slow part alone and slow + boundary fast law, at random joint states."""
+    """The compiled tick (chord_ctc in flexdyn/beam/_floating_kernels.py) vs the numpy
+    reference path, slow part alone and slow + boundary fast law, at random joint states."""
     parts = s0r.build_s0(load_scenario("s0"))
     from flexdyn.control.s0 import CompositeMeasurement
 

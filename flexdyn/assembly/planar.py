@@ -41,7 +41,13 @@ import numpy as np
 
 from flexdyn.beam import _floating_kernels as _kk
 from flexdyn.beam.floating import FloatingBeam, resolve_backend
-from flexdyn.errors import NonPhysicalError, ShapeError, UnknownFrameError, check_positive
+from flexdyn.errors import (
+    NonPhysicalError,
+    ShapeError,
+    SingularConfigurationError,
+    UnknownFrameError,
+    check_positive,
+)
 from flexdyn.rigid import arm as A
 from flexdyn.rigid.arm import ArmModel
 
@@ -729,11 +735,16 @@ class AssemblySystem:
         fresh = x is self._fused_x and asm._stamp == self._fused_stamp
         tau = np.empty(asm.nv)
         lam = np.empty(asm.nc)
-        x1, T, V, rm, ra = _kk.etd2_assembly_step(
-            _kvec(x), float(h), _kvec(tau0), _kvec(Gv), asm._Dq_full, L, E, P1, P2, idx,
-            fresh, _PROJECT_TOL, _PROJECT_ITER, *tables, asm._kc, asm._kpt, asm._ftab, asm._M,
-            asm._h, asm._pose, asm._PJ, asm._pbias, asm._att, asm._att_off, asm._phi, asm._A,
-            asm._ad, asm._K, asm._rhs, tau, lam)
+        try:
+            x1, T, V, rm, ra = _kk.etd2_assembly_step(
+                _kvec(x), float(h), _kvec(tau0), _kvec(Gv), asm._Dq_full, L, E, P1, P2, idx,
+                fresh, _PROJECT_TOL, _PROJECT_ITER, *tables, asm._kc, asm._kpt, asm._ftab,
+                asm._M, asm._h, asm._pose, asm._PJ, asm._pbias, asm._att, asm._att_off,
+                asm._phi, asm._A, asm._ad, asm._K, asm._rhs, tau, lam)
+        except np.linalg.LinAlgError as exc:  # the integrator keeps what was computed
+            raise SingularConfigurationError(
+                f"etd2 step from t = {t:.6g} s: expected a regular KKT / attachment system, got "
+                f"a singular one ({exc})", expected="regular", got="singular") from exc
         self._fused_x = x1
         self._fused_stamp = asm._stamp
         self._fused_out = (tau, lam, T, V, rm, ra)

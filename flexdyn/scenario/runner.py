@@ -130,12 +130,15 @@ def check_control_period(scenario: Scenario, table: str, control_dt: float,
 
 
 def simulate_system(system: Any, x0: np.ndarray, settings: IntegratorSettings,
-                    progress: bool | None = None) -> SimulationResult:
+                    progress: bool | None = None, integrator: Any = None) -> SimulationResult:
     """Integrate and package a :class:`SimulationResult` with the common metrics
     (``energy_balance_rel``, ``wall_time_s``, ``realtime_factor``, and the system's own).
-    On divergence the partial result is attached to the raised error as ``result``."""
+    On divergence the partial result is attached to the raised error as ``result``.
+    ``integrator``: a replacement for :func:`flexdyn.sim.integrators.integrate` with its
+    signature and contract (e.g. a compiled closed loop producing the same trajectory)."""
     try:
-        traj = integrate(system, x0, settings, progress=progress)
+        traj = (integrate if integrator is None else integrator)(system, x0, settings,
+                                                                 progress=progress)
         status, message, err = "ok", "", None
     except SimulationDivergedError as exc:
         traj, status, message, err = exc.trajectory, "diverged", str(exc), exc

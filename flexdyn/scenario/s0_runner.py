@@ -59,8 +59,14 @@ import scipy.linalg
 
 from flexdyn.assembly import linear
 from flexdyn.assembly import object_space as osm
-from flexdyn.assembly.planar import AssemblySystem, constrained_dynamics
+from flexdyn.assembly.planar import (
+    _PROJECT_ITER,
+    _PROJECT_TOL,
+    AssemblySystem,
+    constrained_dynamics,
+)
 from flexdyn.assembly.statics import static_hold
+from flexdyn.beam import _floating_kernels as _kk
 from flexdyn.control.s0 import (
     BoundaryRateFeedback,
     CompositeMeasurement,
@@ -70,13 +76,19 @@ from flexdyn.control.s0 import (
     ObjectMeasurement,
     S0Reference,
 )
-from flexdyn.errors import FlexdynError, ScenarioError, SimulationDivergedError
+from flexdyn.errors import (
+    FlexdynError,
+    ScenarioError,
+    SimulationDivergedError,
+    SingularConfigurationError,
+)
 from flexdyn.scenario.assembly_runner import _max_internal_force, build_assembly
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.object_space_runner import ObjectSpaceSystem
 from flexdyn.scenario.runner import _rewrap, register_runner, simulate_system
 from flexdyn.scenario.schema import Field, positive, register_table
-from flexdyn.sim.integrators import METHODS, IntegratorSettings
+from flexdyn.sim.exponential import ExponentialStepper
+from flexdyn.sim.integrators import METHODS, IntegratorSettings, Trajectory, integrate
 from flexdyn.sim.result import SimulationResult
 
 __all__ = ["CASES", "CoupledTorque", "coupled_closed_loop", "elastic_modes", "SlowCTCSystem",
@@ -471,6 +483,118 @@ def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> n
     return amp
 
 
+def _compiled_loop_tables(law: CompositeS0, torque: CoupledTorque, system: AssemblySystem,
+                          settings: IntegratorSettings) -> tuple | None:
+    """The controller's constants for :func:`flexdyn.beam._floating_kernels.s0_closed_loop`
+    when the coupled run can go through it: etd2, one step per control period, the chord CTC
+    with the compiled tick (planar-chain arm terms) on S0's reference, a linear fast law (or
+    none), an assembly of planar arms and compiled beams. None otherwise (Python loop)."""
+    G = torque._linear_fast_gain()
+    ctc, model = law.ctc, law.ctc.model
+    if (settings.method != "etd2" or abs(torque.period - settings.dt) > 1e-12 * settings.dt
+            or G is None or law.distribution != "chord" or not law.compiled
+            or law._chains is None or type(ctc.reference) is not S0Reference
+            or system.asm._chains is None or system.loads or any(system.baumgarte)
+            or not system.projection
+            or abs(settings.n_steps * settings.dt - settings.duration) > 1e-9 * settings.dt):
+        return None
+    specs = [c[0] for c in law._chains]
+    rows, ja, fa = [], 0, 0
+    for i, c in enumerate(specs):
+        rows.append((3 * i, c[0].size, 0, c[6].size, ja, fa))
+        ja += c[0].size
+        fa += c[6].size
+    cat = [np.ascontiguousarray(np.concatenate([c[k] for c in specs])) for k in range(8)]
+    tdamp = np.zeros(ja)
+    r = ctc.reference
+    return (np.array(rows, dtype=np.int64), cat[0], cat[1], cat[2], cat[3], cat[4], cat[5],
+            tdamp, cat[6], cat[7], np.ascontiguousarray(specs[0][8], dtype=float),
+            np.ascontiguousarray(model._p, dtype=float), model.M_o, model.G_o, ctc.Kp, ctc.Kv,
+            np.array([r.amplitude, r.omega, r.offset_y, r.theta]), float(model.det_tol)), G
+
+
+def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: IntegratorSettings,
+                       progress: bool | None = None) -> Trajectory:
+    """:func:`flexdyn.sim.integrators.integrate` for the coupled S0 closed loop, with the
+    control tick and the etd2 steps in ONE compiled call per re-linearisation interval
+    (:func:`flexdyn.beam._floating_kernels.s0_closed_loop`): the same trajectory (to
+    round-off: tests/test_s0_study.py), recorded at every step, the same divergence contract
+    (SimulationDivergedError carrying the partial trajectory; a singular arm Jacobian at the
+    tick stops it as the Python tick's SingularConfigurationError would). Falls back to
+    ``integrate`` when the loop is not eligible (:func:`_compiled_loop_tables`)."""
+    torque = system.torque
+    law = torque.law
+    got = _compiled_loop_tables(law, torque, system, settings)
+    if got is None or settings.record_every != 1:
+        return integrate(system, x0, settings, progress=progress)
+    ctl, G = got
+    asm = system.asm
+    n, nc = asm.nv, asm.nc
+    h, N = settings.dt, settings.n_steps
+    traj = Trajectory()
+    stepper = ExponentialStepper(system, settings.linearize_every)
+    x = np.array(x0, dtype=float)
+    start = time.perf_counter()
+    try:
+        system.begin_step(0.0, x)
+        traj.record(0.0, x, system.outputs(0.0, x))
+        k = 0
+        while k < N:
+            t = k * h
+            stepper._linearize(t, x)
+            stepper._functions(h)
+            nk = min(stepper.every, N - k)
+            ox, ot, ol, oe = (np.empty((nk, x.size)), np.empty((nk, n)), np.empty((nk, nc)),
+                              np.empty((nk, 4)))
+            try:
+                done, status = _kk.s0_closed_loop(
+                    x, t, h, nk, G, asm._Dq_full, stepper.L, stepper.E, stepper.P1,
+                    stepper.P2, stepper.idx, _PROJECT_TOL, _PROJECT_ITER, settings.max_state,
+                    *ctl, *asm._chains, asm._kc, asm._kpt, asm._ftab, asm._M, asm._h,
+                    asm._pose, asm._PJ, asm._pbias, asm._att, asm._att_off, asm._phi, asm._A,
+                    asm._ad, asm._K, asm._rhs, ox, ot, ol, oe)
+            except np.linalg.LinAlgError as exc:  # rows of this chunk are lost, earlier kept
+                raise SingularConfigurationError(
+                    f"compiled S0 loop from t = {t:.6g} s: expected a regular KKT / attachment "
+                    f"system, got a singular one ({exc})", expected="regular",
+                    got="singular") from exc
+            # the rows as Trajectory.record would append them (same channels as outputs())
+            traj.t.extend((k + j + 1) * h if k + j + 1 < N else settings.duration
+                          for j in range(done))
+            rows = {"q": ox[:done, :n], "v": ox[:done, n:2 * n], "tau": ot[:done],
+                    "lam": ol[:done], "kinetic_energy": oe[:done, 0],
+                    "potential_energy": oe[:done, 1], "work_in": ox[:done, 2 * n],
+                    "work_diss": ox[:done, 2 * n + 1], "residual_m": oe[:done, 2],
+                    "residual_rad": oe[:done, 3]}
+            traj.x.extend(ox[:done])
+            for key, val in rows.items():
+                traj.channels[key].extend(val)
+            stepper.n_steps += done
+            stepper.n_fused += done
+            torque.ticks += done - (1 if k == 0 else 0)  # t = 0 was latched above
+            if done:
+                x = ox[done - 1].copy()
+            if status == 1:
+                raise SingularConfigurationError(
+                    f"chord CTC: expected |det J_i| >= {law.ctc.model.det_tol:g} for both arms, "
+                    f"got a singular arm at t = {(k + done) * h:.6g} s",
+                    expected=law.ctc.model.det_tol, got="singular")
+            if status == 2:
+                raise SimulationDivergedError(
+                    f"state non-finite or above max_state = {settings.max_state:g} at t = "
+                    f"{(k + done + 1) * h:.6g} s", t=(k + done + 1) * h, trajectory=traj)
+            k += done
+    except SingularConfigurationError as exc:
+        raise SimulationDivergedError(f"simulation stopped at t = {traj.t[-1]:.6g} s: "
+                                      f"{type(exc).__name__}: {exc}", t=traj.t[-1],
+                                      trajectory=traj) from exc
+    finally:
+        traj.wall_time_s = time.perf_counter() - start
+        traj.n_rhs = 2 * stepper.n_fused
+        traj.stats = stepper.stats(0)
+    return traj
+
+
 def simulate_coupled(asm: Any, beam: str, fb: Any, q0: np.ndarray, law: CompositeS0,
                      settings: IntegratorSettings, rate_hz: float, fast: bool,
                      hold: np.ndarray, model: osm.ObjectSpaceModel,
@@ -481,7 +605,7 @@ def simulate_coupled(asm: Any, beam: str, fb: Any, q0: np.ndarray, law: Composit
     system = AssemblySystem(asm, torque=torque)
     x0 = np.concatenate([q0, np.zeros(asm.nv), [0.0, 0.0]])
     try:
-        res = simulate_system(system, x0, settings, progress)
+        res = simulate_system(system, x0, settings, progress, integrator=integrate_compiled)
     except SimulationDivergedError as exc:
         res = exc.result
     bs = asm.slices[beam]
