@@ -134,14 +134,24 @@ def test_fused_s0_step_equals_python_path() -> None:
     law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
     x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
     runs = []
-    for fused in (True, False):
-        system = P.AssemblySystem(asm, torque=s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True))
-        if not fused:
+    for mode in ("fused", "python", "opaque"):
+        torque = s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True)
+        if mode == "opaque":  # a callback without affine_gains: the kernel must not be used
+
+            class Opaque:
+                __call__, latch = torque.__call__, torque.latch
+                feedback_gains = torque.feedback_gains
+
+            system = P.AssemblySystem(asm, torque=Opaque())
+        else:
+            system = P.AssemblySystem(asm, torque=torque)
+        if mode == "python":
             system.etd2_step = lambda *args: None  # the stepper falls back to rhs
         tr = integrate(system, x0, IntegratorSettings("etd2", 1e-3, 0.3, linearize_every=100))
-        assert tr.stats["fused_steps"] == (300 if fused else 0)
+        assert tr.stats["fused_steps"] == (300 if mode == "fused" else 0)
         runs.append(tr.arrays())
-    (_, xf, cf), (_, xp, cp) = runs
+    (_, xf, cf), (_, xp, cp), (_, xo, _) = runs
+    assert np.abs(xo - xp).max() <= ETD_FUSED_REL * 1e-4 * np.abs(xp).max()  # same path
     assert np.abs(xf - xp).max() <= ETD_FUSED_REL * np.abs(xp).max()
     for key in ("tau", "lam", "kinetic_energy", "potential_energy"):
         assert np.abs(cf[key] - cp[key]).max() <= ETD_FUSED_REL * np.abs(cp[key]).max()

@@ -727,9 +727,12 @@ class AssemblySystem:
         if (tables is None or self.loads or any(self.baumgarte) or not self.projection
                 or L.shape != (x.size, x.size)):
             return None
-        gains = getattr(self.torque, "affine_gains", None)
-        aff = gains(t) if gains is not None else (np.zeros(asm.nv), np.zeros((asm.nv, asm.nv)))
-        if aff is None:
+        if self.torque is None:
+            aff = (np.zeros(asm.nv), np.zeros((asm.nv, asm.nv)))
+        else:
+            gains = getattr(self.torque, "affine_gains", None)
+            aff = None if gains is None else gains(t)
+        if aff is None:  # an input the kernel cannot reproduce: the Python path
             return None
         tau0, Gv = aff
         fresh = x is self._fused_x and asm._stamp == self._fused_stamp
