@@ -157,6 +157,17 @@ instant as S1's continuous-time law is):
   of tau3: 7.5, 4.0, 2.1 mrad late peaks), tau3 = 0.25 ms is below control_dt, so the deflection
   filters act as one-sample differentiators of smooth virtual controls; without the ZOH damping
   inverse: 10.4 s (3.0 mrad late peaks).
+* Joint reading with S1's composite structure and the link reading's fast LQR in place of the
+  backstepping (third pass, scratch study; the shipped runner builds FastLQR for the link
+  reading only): stable for r/q >= 0.01 (nominal) / 0.03 (heavy) but never settles, late link
+  errors 20-22 mrad (nominal) / 38-39 mrad (heavy) for r = 0.01 .. 3: the motor angle settles
+  (0.728 s), the link lags it by the quasi-static deflection delta_bar = K^-1 tau_l (O(eps),
+  eps = 0.4), which a fast law driving delta - delta_bar to zero leaves in place. With the
+  slow law fed the deflection-corrected motor reference and the ZOH damping inverse:
+  nominal 0.68-0.84 s depending on r, heavy 1.50-1.72 s, limited by a slow pair (-2.5 +- 8.5j
+  1/s heavy, mostly joint 2, the held-motor arm mode at 11.5 rad/s) whose real part stays in
+  -2.2 .. -2.9 1/s for every stable LQR weighting and without a fast law: no time-scale
+  separation, so no slow/fast composite reaches 0.83 s here; the full-order DSC does.
 
 Link fast law (third pass; shipped ``fast_law = "lqr"``, ``lqr_r = 0.03``, ``lqr_q = 1``; the
 DSC slow law unchanged; 20 s on the closed-form plant unless said):
