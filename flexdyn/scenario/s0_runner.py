@@ -541,8 +541,8 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
         k = 0
         while k < N:
             t = k * h
-            stepper._linearize(t, x)
-            stepper._functions(h)
+            stepper.linearize(t, x)
+            stepper.functions(h)
             nk = min(stepper.every, N - k)
             ox, ot, ol, oe = (np.empty((nk, x.size)), np.empty((nk, n)), np.empty((nk, nc)),
                               np.empty((nk, 4)))

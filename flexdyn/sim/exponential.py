@@ -79,7 +79,8 @@ class ExponentialStepper:
                 "linearizations": self.n_lin, "exponentials": self.n_exp,
                 "fused_steps": self.n_fused}
 
-    def _linearize(self, t: float, x: np.ndarray) -> None:
+    def linearize(self, t: float, x: np.ndarray) -> None:
+        """L = system.linear_part(t, x) and the coordinates it acts on (idx)."""
         n = x.size
         L = np.array(self.linear_part(t, x), dtype=float)
         check_shape("linear_part(t, x)", L, (n, n))
@@ -89,7 +90,8 @@ class ExponentialStepper:
         self.h = None
         self.n_lin += 1
 
-    def _functions(self, h: float) -> None:
+    def functions(self, h: float) -> None:
+        """E = e^{hL}, P1 = phi_1(hL), P2 = phi_2(hL) over idx (module docstring)."""
         assert self.L is not None and self.idx is not None
         idx = self.idx
         m = idx.size
@@ -111,9 +113,9 @@ class ExponentialStepper:
     def __call__(self, f: Callable, t: float, x: np.ndarray, h: float,
                  retract: Callable | None = None) -> np.ndarray:
         if self.age >= self.every:
-            self._linearize(t, x)
+            self.linearize(t, x)
         if self.h != h:
-            self._functions(h)
+            self.functions(h)
         L, idx = self.L, self.idx
         assert L is not None and idx is not None
         self.age += 1
