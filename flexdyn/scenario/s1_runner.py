@@ -695,7 +695,8 @@ def closed_loop_eigenvalues(cfg: dict[str, Any], case: str, theta: ArrayLike,
     x2d = x2_bar = 0).
 
     The map of one control period, state X = (nu, nud, x2d, x2_bar[, delta_bar_s])
-    (2 n_nu + 2 nj [+ nd],) at a sample (delta_bar_s: the :class:`FastLQR` manifold-rate state,
+    (2 n_nu + 2 nj [+ m],) at a sample (delta_bar_s: the :class:`FastLQR` manifold-rate state of
+    its model's m elastic coordinates,
     link reading with ``fast_law = "lqr"``): controller sample (tau held), then
     ``control_dt / sim_dt`` RK4 steps of the
     closed-form plant; its Jacobian Phi by central differences (step h). Returns (z, s, V):
@@ -719,7 +720,7 @@ def closed_loop_eigenvalues(cfg: dict[str, Any], case: str, theta: ArrayLike,
     lqr = isinstance(fast, FastLQR) and act.fast_modes != "none"
     nu0 = np.concatenate((th, np.zeros(arm.nd), th if arm.nm else np.zeros(0)))
     X0 = np.concatenate((nu0, np.zeros(nv), np.zeros(nj), np.zeros(nj),
-                         np.zeros(arm.nd if lqr else 0)))
+                         np.zeros(fast.model.m if lqr else 0)))  # type: ignore[union-attr]
     x = np.zeros(2 * nv + 2)
 
     def step(X: Array) -> Array:
