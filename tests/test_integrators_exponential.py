@@ -151,7 +151,10 @@ def test_fused_s0_step_equals_python_path() -> None:
         assert tr.stats["fused_steps"] == (300 if mode == "fused" else 0)
         runs.append(tr.arrays())
     (_, xf, cf), (_, xp, cp), (_, xo, _) = runs
-    assert np.abs(xo - xp).max() <= ETD_FUSED_REL * 1e-4 * np.abs(xp).max()  # same path
+    # the same path for (q, v); W_in differs: without affine_gains the held command's work is
+    # the trapezoid of tau . v, with it tau_0 . dq exactly (AssemblySystem.begin_step)
+    qv = slice(0, 2 * asm.nv)
+    assert np.abs(xo[:, qv] - xp[:, qv]).max() <= ETD_FUSED_REL * 1e-4 * np.abs(xp).max()
     assert np.abs(xf - xp).max() <= ETD_FUSED_REL * np.abs(xp).max()
     for key in ("tau", "lam", "kinetic_energy", "potential_energy"):
         assert np.abs(cf[key] - cp[key]).max() <= ETD_FUSED_REL * np.abs(cp[key]).max()

@@ -33,6 +33,7 @@ from tolerances import (
     S0_CHORD_EXACT,
     S0_CTC_CLOSED_FORM,
     S0_CTC_HEUN_LINEAR,
+    S0_ETD_ENERGY_REL,
     S0_GROWTH_FLOOR,
     S0_KV_GROWTH_RATIO,
     S0_SAMPLED_MU,
@@ -155,6 +156,7 @@ def test_coupled_cases_settle_and_suppress(cli_run: Path) -> None:
     for c in ("coupled_ctc", "coupled_composite"):
         assert doc[c].get("diverged_at_s") is None
         assert doc[c]["settle_time_s"] < 0.5
+        assert doc[c]["energy_balance_rel"] < S0_ETD_ENERGY_REL
     sup = doc["coupled_composite"]["vibration_suppressed_time_s"]
     assert sup is not None and sup < 0.8
     assert sup < doc["coupled_ctc"]["vibration_suppressed_time_s"]

@@ -660,6 +660,8 @@ class AssemblySystem:
         self._fused_x: np.ndarray | None = None
         self._fused_stamp = -1
         self._fused_out: tuple = ()
+        self._held: np.ndarray | None = None  # held input part of the current step
+        self._q_mark: np.ndarray | None = None
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         n = self.asm.nv
@@ -754,27 +756,44 @@ class AssemblySystem:
         return x1
 
     def begin_step(self, t: float, x: np.ndarray) -> None:
-        """Zero-order hold: sampled controllers inside ``torque`` latch their command here."""
+        """Zero-order hold: sampled controllers inside ``torque`` latch their command here.
+        When the torque callback states its held part (``affine_gains(t) -> (tau_0, G_v)``),
+        the input work of that part over the step is booked exactly as tau_0 . (q_end - q)
+        in :meth:`project` (a constant generalised force does work tau_0 . dq whatever the
+        motion within the step), and W_in' integrates only the rest, (tau - tau_0) . v."""
         latch = getattr(self.torque, "latch", None)
         if latch is not None:
             q, v = self.split(x)
             latch(t, q, v)
+        gains = getattr(self.torque, "affine_gains", None)
+        aff = gains(t) if gains is not None else None
+        self._held = None if aff is None else np.array(aff[0], dtype=float)
+        self._q_mark = None if aff is None else x[:self.asm.nv].copy()
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         q, v = self.split(x)
         tau = self._tau(t, q, v)
         a, _ = constrained_dynamics(self.asm, q, v, tau, self.baumgarte)
         out = np.concatenate((v, a, (0.0, 0.0)))
-        out[-2] = tau @ v
+        out[-2] = (tau - self._held) @ v if self._held is not None else tau @ v
         out[-1] = dissipation_power(self.asm, q, v)
         return out
 
     def project(self, t: float, x: np.ndarray) -> np.ndarray:
-        if not self.projection or x is self._fused_x:
+        """Projection onto the attachments (when on) and the held input's work of the step
+        (:meth:`begin_step`); a fused step's state has both already."""
+        if x is self._fused_x:
             return x
-        q, v = self.split(x)
-        q, v = project(self.asm, q, v)
-        return np.concatenate([q, v, x[2 * self.asm.nv:]])
+        n = self.asm.nv
+        if self.projection:
+            q, v = project(self.asm, x[:n], x[n:2 * n])
+            x = np.concatenate([q, v, x[2 * n:]])
+        if self._held is not None and self._q_mark is not None:
+            if not self.projection:
+                x = x.copy()
+            x[2 * n] += self._held @ (x[:n] - self._q_mark)
+            self._q_mark = x[:n].copy()
+        return x
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
         q, v = self.split(x)

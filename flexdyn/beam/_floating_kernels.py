@@ -600,8 +600,10 @@ def _min_norm_full_rank(A, b):
 
 @numba.njit(cache=True, nogil=True)
 def _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, tau):
-    """f = (v, a, tau . v, v^T Dq v) with tau = tau0 + Gv v written into ``tau``, from the
-    terms already in M, h, A, ad (KKT solve :func:`_kkt`); returns the multipliers."""
+    """f = (v, a, (Gv v) . v, v^T Dq v) with tau = tau0 + Gv v written into ``tau``, from
+    the terms already in M, h, A, ad (KKT solve :func:`_kkt`); returns the multipliers. The
+    held part's work tau0 . dq is booked exactly by :func:`_etd2_step` (as
+    ``AssemblySystem.begin_step`` / ``project`` do)."""
     n = M.shape[0]
     v = x[n:2 * n]
     for i in range(n):
@@ -615,7 +617,7 @@ def _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, tau):
     for i in range(n):
         f[i] = v[i]
         f[n + i] = sol[i]
-        pin_ += tau[i] * v[i]
+        pin_ += (tau[i] - tau0[i]) * v[i]
         acc = 0.0
         for j in range(n):
             acc += Dq[i, j] * v[j]
@@ -690,6 +692,11 @@ def _etd2_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_iter, cta
             x1[n + i] = v[i]
     V = _eval(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M,
               h, pose, PJ, pbias, att, offset, phi, A, ad)
+    # the held input's work over the step, exactly (AssemblySystem.begin_step)
+    wh = 0.0
+    for i in range(n):
+        wh += tau0[i] * (x1[i] - x[i])
+    x1[2 * n] += wh
     # outputs at the new state (these terms also start the next step: ``fresh``)
     lam = _affine_rhs(x1, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, out_tau)
     for i in range(lam.shape[0]):
