@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 from flexdyn.errors import NonPhysicalError, UsageError
 from flexdyn.sim.integrators import IntegratorSettings, integrate
-from tolerances import ETD_FUSED_REL, ETD_LINEAR_EXACT, ETD_ORDER_RATIO
+from tolerances import ETD_FUSED_REL, ETD_LINEAR_EXACT, ETD_ORDER_RATIO, KERNEL_EQUIV_REL
 
 
 class ForcedOscillators:
@@ -154,8 +154,35 @@ def test_fused_s0_step_equals_python_path() -> None:
     # the same path for (q, v); W_in differs: without affine_gains the held command's work is
     # the trapezoid of tau . v, with it tau_0 . dq exactly (AssemblySystem.begin_step)
     qv = slice(0, 2 * asm.nv)
-    assert np.abs(xo[:, qv] - xp[:, qv]).max() <= ETD_FUSED_REL * 1e-4 * np.abs(xp).max()
+    assert np.abs(xo[:, qv] - xp[:, qv]).max() <= KERNEL_EQUIV_REL * np.abs(xp).max()
     assert np.abs(xf - xp).max() <= ETD_FUSED_REL * np.abs(xp).max()
     for key in ("tau", "lam", "kinetic_energy", "potential_energy"):
         assert np.abs(cf[key] - cp[key]).max() <= ETD_FUSED_REL * np.abs(cp[key]).max()
-    assert cf["residual_m"].max() < 1e-13 and cp["residual_m"].max() < 1e-13
+    assert cf["residual_m"].max() < P._PROJECT_TOL and cp["residual_m"].max() < P._PROJECT_TOL
+
+
+def test_fused_outputs_with_out_of_plane_gravity() -> None:
+    """With a gravity component along z the arms' Pinocchio potential has a constant
+    -sum m g_z z that the planar-chain kernel leaves out; the fused step's recorded
+    potential_energy adds it back (the same channel as the Python outputs at that state)."""
+    import flexdyn.scenario.s0_runner as s0r
+    from flexdyn.assembly import planar as P
+    from flexdyn.control.s0 import CompositeS0
+    from flexdyn.scenario.loader import load_scenario
+
+    sc = load_scenario("s0")
+    sc.data["world"]["gravity"] = [0.0, -9.81, -2.0]
+    for r in sc.data["robots"]:  # bases 0.3 m off the motion plane: COM heights z = 0.3 m
+        r["base"]["xyz"][2] = 0.3
+    parts = s0r.build_s0(sc)
+    asm = parts["asm"]
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    system = P.AssemblySystem(asm, torque=s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True))
+    x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
+    tr = integrate(system, x0, IntegratorSettings("etd2", 1e-3, 0.005))
+    assert tr.stats["fused_steps"] == 5
+    _, x, ch = tr.arrays()
+    plain = P.AssemblySystem(asm)  # no torque: the same potential
+    want = np.array([plain.outputs(0.0, xk)["potential_energy"] for xk in x])
+    assert abs(asm._chain_V0) > 0.1  # the constant is there (2 m/s^2 x arm masses x 0.3 m)
+    assert np.abs(ch["potential_energy"] - want).max() <= KERNEL_EQUIV_REL * np.abs(want).max()

@@ -156,7 +156,10 @@ def test_chain_kernel_matches_pinocchio(rng, yaw):
                         np.zeros((len(frames) + 2, 3)))
         V = kk.chain_terms(q, v, par, sgn, o0, c0, m, izz, damp, fb, f0, g, off, Mo, ho, kp,
                            pose, PJ, pb)
-        assert abs(V - A.potential_energy(arm, data, q)) <= KERNEL_EQUIV_REL * np.abs(m).sum()
+        # J: the gravity potential's scale m g x 1 m (in-plane gravity here; the kernel's V
+        # leaves out the constant -sum m g_z z that the assembly adds, AssemblySystem)
+        V_scale = np.abs(m).sum() * np.linalg.norm(g) * 1.0
+        assert abs(V - A.potential_energy(arm, data, q)) <= KERNEL_EQUIV_REL * V_scale
         assert _rel(Mo[off:off + nv, off:off + nv], M) <= KERNEL_EQUIV_REL
         assert _rel(ho[off:off + nv], h) <= KERNEL_EQUIV_REL
         for k, (p, J, a) in enumerate(pts):

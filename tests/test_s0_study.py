@@ -14,6 +14,7 @@ import pytest
 
 import flexdyn.scenario.s0_runner as s0r  # registers kind "s0-study"
 from flexdyn.assembly import object_space as osm
+from flexdyn.assembly.planar import _PROJECT_TOL
 from flexdyn.control.s0 import (
     CompositeS0,
     ModalVelocityFeedback,
@@ -216,13 +217,77 @@ def test_compiled_closed_loop_equals_python_loop() -> None:
         tr = run(AssemblySystem(asm, torque=torque), x0, settings)
         out.append((tr.arrays(), torque.ticks, tr.stats))
     ((tc, xc, cc), kc, sc), ((tp, xp, cp), kp, sp) = out
+    assert sc.pop("compiled_loop") == 1 and "compiled_loop" not in sp  # the kernel ran
     assert np.array_equal(tc, tp) and kc == kp == 250 and sc == sp
     assert np.abs(xc - xp).max() <= KERNEL_EQUIV_REL * np.abs(xp).max()
     for key, val in cp.items():
-        if key.startswith("residual"):  # round-off values: both below the projection's 1e-13
-            assert cc[key].max() < 1e-13 and val.max() < 1e-13
+        if key.startswith("residual"):  # round-off values: both below the projection's tol
+            assert cc[key].max() < _PROJECT_TOL and val.max() < _PROJECT_TOL
         else:
             assert np.abs(cc[key] - val).max() <= KERNEL_EQUIV_REL * np.abs(val).max()
+
+
+def test_control_samples_do_not_drift() -> None:
+    """CoupledTorque samples at k * period from an integer counter: over 100 s at 1 kHz with the
+    integrator's step times t_k = k h, every step start gets its sample (a running sum of
+    periods drifted past a 1e-9 tolerance after ~8000 samples)."""
+    parts = s0r.build_s0(load_scenario("s0"))
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    torque = s0r.CoupledTorque(parts["asm"], "beam", law, 1e-3, 2, True)
+    law_slow = law.slow
+    law.slow = lambda t, m: np.zeros(6)  # the arithmetic only
+    q = np.zeros(parts["asm"].nv)
+    try:
+        for k in range(100_000):
+            torque.latch(0.0 + k * 1e-3, q, q)
+    finally:
+        law.slow = law_slow
+    assert torque.ticks == 100_000 and torque.k_next == 100_000
+
+
+def test_compiled_closed_loop_singular_start_and_shared_assembly() -> None:
+    """A singular arm at t = 0 raises SingularConfigurationError (nothing computed yet, as
+    integrate does); two systems stepping one assembly alternately each reproduce their solo
+    run (the fused kernels overwrite the shared work arrays: the next step must
+    re-evaluate)."""
+    from flexdyn.assembly.planar import AssemblySystem
+    from flexdyn.errors import SingularConfigurationError
+    from flexdyn.sim.exponential import ExponentialStepper
+
+    parts = s0r.build_s0(load_scenario("s0"))
+    asm = parts["asm"]
+    n = asm.nv
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    x0 = np.concatenate([parts["hold"].q, np.zeros(n), [0.0, 0.0]])
+    xs = x0.copy()
+    xs[1] = xs[4] = 0.0  # straight elbows: det J = 0
+    settings = IntegratorSettings("etd2", 1e-3, 0.05, 1e-3)
+    torque = s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True)
+    with pytest.raises(SingularConfigurationError, match="det"):
+        s0r.integrate_compiled(AssemblySystem(asm, torque=torque), xs, settings)
+
+    def make(x: np.ndarray) -> tuple:
+        system = AssemblySystem(asm, torque=s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True))
+        return system, ExponentialStepper(system, 100), x.copy()
+
+    x0b = x0.copy()
+    x0b[n + 9] = 1e-2  # a different start: the first fixed-interface mode's rate
+    solo = []
+    for start in (x0, x0b):
+        system, stepper, x = make(start)
+        for k in range(5):
+            system.begin_step(k * 1e-3, x)
+            x = system.project((k + 1) * 1e-3, stepper(system.rhs, k * 1e-3, x, 1e-3))
+        solo.append(x)
+    pair = [make(x0), make(x0b)]
+    for k in range(5):
+        for i, (system, stepper, x) in enumerate(pair):
+            system.begin_step(k * 1e-3, x)
+            x = system.project((k + 1) * 1e-3, stepper(system.rhs, k * 1e-3, x, 1e-3))
+            pair[i] = (system, stepper, x)
+    for (_, stepper, x), ref in zip(pair, solo, strict=True):
+        assert stepper.n_fused == 5
+        assert np.abs(x - ref).max() <= KERNEL_EQUIV_REL * np.abs(ref).max()
 
 
 def test_compiled_closed_loop_divergence_keeps_the_partial_run() -> None:
@@ -238,7 +303,7 @@ def test_compiled_closed_loop_divergence_keeps_the_partial_run() -> None:
     x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
     torque = s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True)
     settings = IntegratorSettings("etd2", 1e-3, 1.0, 1e-3, max_state=3.0)
-    with pytest.raises(SimulationDivergedError, match="max_state") as info:
+    with pytest.raises(SimulationDivergedError, match="divergence limit") as info:
         s0r.integrate_compiled(AssemblySystem(asm, torque=torque), x0, settings)
     t, x, chans = info.value.trajectory.arrays()
     assert 1 < len(t) < 1000 and np.abs(x).max() <= 3.0

@@ -368,7 +368,8 @@ class Assembly:
     def _init_plan(self) -> None:
         """Compiled-path plan: stacked point buffers (pose (Np, 3), J (Np, 3, nv) in the
         stacked columns, Jdot v (Np, 3)), the attachments as (point 1, point 2, rows) rows,
-        and per body how it fills its terms (compiled beam, in-place arm, or its ``terms``)."""
+        and per body how it fills its terms (compiled beam, compiled planar chain, or its
+        ``terms``)."""
         starts = np.cumsum([0] + [len(p) for p in self._points])
         npts = int(starts[-1])
         self._pose = np.zeros((npts, 3))
@@ -436,7 +437,8 @@ class Assembly:
         point row, frames, first joint row, first frame row], par, sgn, o0, c0, m, izz, damp,
         fb, f0, gravity (2,)); None when some body is neither a planar arm nor a compiled beam
         (or the arms disagree on gravity): the fused step is then unavailable."""
-        if self.backend != "numba" or self._dissipators:
+        self._chain_V0 = 0.0
+        if self.backend != "numba" or self._dissipators or self.nc == 0:
             return None
         chains = [it for it in self._plan if it[0] == _CHAIN]
         if len(chains) != len(self._plan):
@@ -460,6 +462,19 @@ class Assembly:
                     np.zeros(2))
         ctab = np.array(rows, dtype=np.int64)
         packed = [np.ascontiguousarray(np.concatenate(col)) for col in cols]
+        # the kernel's potential is the in-plane part; Pinocchio's adds -sum m g_z z (constant
+        # in planar motion): the fused outputs add the difference, taken at q = 0
+        self._chain_V0 = 0.0
+        for it in chains:
+            b = next(b for b, sl in zip(self.bodies, self._slices, strict=True)
+                     if sl == it[2])
+            c, nv = it[1], it[1][0].size
+            scratch = (np.zeros((nv, nv)), np.zeros(nv), np.zeros((c[7].size, 3)),
+                       np.zeros((c[7].size, 3, nv)), np.zeros((c[7].size, 3)))
+            Vk = _kk.chain_terms(np.zeros(nv), np.zeros(nv), c[0], c[1], c[2], c[3], c[4],
+                                 c[5], c[6], c[7], c[8], c[9], 0, scratch[0], scratch[1], 0,
+                                 scratch[2], scratch[3], scratch[4])
+            self._chain_V0 += b.potential_energy(np.zeros(nv)) - Vk
         return (ctab, *packed, np.array(grav, dtype=np.float64))
 
     def split(self, x: np.ndarray, name: str) -> np.ndarray:
@@ -656,7 +671,7 @@ class AssemblySystem:
         rows = []
         for att in asm.attachments:
             rows += ["m", "m", "rad"][: att.rows]
-        self._lin = np.array([r == "m" for r in rows])
+        self._lin = np.array([r == "m" for r in rows], dtype=bool)
         self._fused_x: np.ndarray | None = None
         self._fused_stamp = -1
         self._fused_out: tuple = ()
@@ -718,8 +733,10 @@ class AssemblySystem:
         call (``_floating_kernels.etd2_assembly_step``: the same equations as
         :class:`flexdyn.sim.exponential.ExponentialStepper` + :meth:`project` +
         :meth:`outputs`), or None when the fused path does not apply: then the stepper goes
-        through :meth:`rhs`. It applies when every body is a planar arm or a compiled beam,
-        there are no external loads or Baumgarte terms, projection is on, and the torque
+        through :meth:`rhs`. It applies when the assembly is on the numba backend, every body
+        is a planar arm or a compiled beam without a dissipation of its own, the arms agree on
+        gravity, there is at least one attachment, there are no external loads or Baumgarte
+        terms, projection is on, and the torque
         callback is affine over the step: ``torque.affine_gains(t) -> (tau_0 (nv,), G_v
         (nv, nv))`` with tau = tau_0 + G_v v (a held command plus linear velocity feedback;
         None when it is not). The returned state is already projected; :meth:`project` and
@@ -750,9 +767,10 @@ class AssemblySystem:
             raise SingularConfigurationError(
                 f"etd2 step from t = {t:.6g} s: expected a regular KKT / attachment system, got "
                 f"a singular one ({exc})", expected="regular", got="singular") from exc
+        asm._stamp += 1  # the kernel overwrote the work arrays: other systems must re-evaluate
         self._fused_x = x1
         self._fused_stamp = asm._stamp
-        self._fused_out = (tau, lam, T, V, rm, ra)
+        self._fused_out = (tau, lam, T, V + asm._chain_V0, rm, ra)
         return x1
 
     def begin_step(self, t: float, x: np.ndarray) -> None:

@@ -848,10 +848,11 @@ def s0_closed_loop(x, t0, hs, n_steps, Gv, Dq, L, E, P1, P2, idx, tol, max_iter,
                    ttab, tpar, tsgn, to0, tc0, tm, tizz, tdamp, tfb, tf0, tgrav, p, Mo, Go, Kp,
                    Kv, ref, det_tol, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav,
                    kc, pt, ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad, K, rhs, out_x,
-                   out_tau, out_lam, out_e):
+                   out_tau, out_lam, out_e, out_held):
     """n_steps closed-loop steps from x at t0 (section comment above); row j of out_x (state
     after step j), out_tau, out_lam, out_e (kinetic and potential energy, largest position and
-    angle residual) as :meth:`AssemblySystem.outputs` records them. Returns (steps done,
+    angle residual) as :meth:`AssemblySystem.outputs` records them; out_held (6,) the last
+    sampled command (the tick's tau_s). Returns (steps done,
     status: 0 ok, 1 singular arm Jacobian at the tick (|det J_i| < det_tol), 2 state non-finite
     or above max_state); the rows of the steps done are valid."""
     n = M.shape[0]
@@ -909,6 +910,7 @@ def s0_closed_loop(x, t0, hs, n_steps, Gv, Dq, L, E, P1, P2, idx, tol, max_iter,
             return k, 1
         for c in range(6):
             tau0[c] = tau_s[c]
+            out_held[c] = tau_s[c]
         x1, T, V, rm, ra = _etd2_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol,
                                       max_iter, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb,
                                       cf0, grav, kc, pt, ftab, M, h, pose, PJ, pbias, att, offset,

@@ -20,8 +20,9 @@ Cases (``[s0_study] cases``, default all four):
   "chord"``, :class:`flexdyn.control.s0.CompositeS0`); integrated by ``coupled_integrator``
   at ``coupled_dt`` (shipped: ``etd2`` at 1 ms, :mod:`flexdyn.sim.exponential`: the beam's
   elastic and damping forces through the constrained inverse mass, plus the fast law, form the
-  exactly integrated linear part, re-linearised every ``coupled_linearize_every`` steps; RK4
-  at 0.125 ms is the reference it is checked against, tests/test_s0_study.py).
+  exactly integrated linear part, re-linearised every ``coupled_linearize_every`` steps; checked
+  against RK4 at 62.5 us, and more accurate in the elastic coordinates than RK4 at 0.125 ms,
+  tests/test_s0_study.py).
 * ``coupled_composite`` -- the same plus the fast law evaluated CONTINUOUSLY (every stage):
   ``coupled_fast_law = "boundary"`` (default) the end-moment feedback of the beam's end-slope
   rates (:class:`flexdyn.control.s0.BoundaryRateFeedback`, fed the held beam's interface rates,
@@ -300,7 +301,9 @@ class CoupledTorque:
     ``period`` s with zero-order hold (latched in :meth:`latch`, called by the integrator
     before each step), the fast part (if any) evaluated at every stage. Measurement: joint
     encoders (q, qd of both arms), the beam's chord angle, its fixed-interface modal rates and
-    its end-slope rates (the Craig-Bampton interface coordinates)."""
+    its end-slope rates (the Craig-Bampton interface coordinates). Sample k is due at
+    t = k period (from an integer counter: no drift over long runs); one object per run,
+    :meth:`reset` to reuse it."""
 
     def __init__(self, asm: Any, beam: str, law: CompositeS0, period: float,
                  n_interface: int, fast: bool) -> None:
@@ -313,10 +316,8 @@ class CoupledTorque:
         self._eta = slice(bs.start + 3 + n_interface, bs.stop)
         # the held beam's interface coordinates are its end slopes (left, right)
         self._slopes = slice(bs.start + 3, bs.start + 5) if n_interface == 2 else None
-        self.next_t = 0.0
-        self.held: np.ndarray | None = None
-        self.ticks = 0
         self._G: np.ndarray | None = None
+        self.reset()
         n = bs.stop - self._eta.start
         self.m = CompositeMeasurement(np.zeros(6), np.zeros(6), 0.0, np.zeros(n))
 
@@ -326,11 +327,17 @@ class CoupledTorque:
         m.slope_rate = v[self._slopes] if self._slopes is not None else None
         return m
 
+    def reset(self) -> None:
+        """Forget the held command and the sample count (a new run from t = 0)."""
+        self.k_next = 0  # index of the next sample, due at k_next * period
+        self.held: np.ndarray | None = None
+        self.ticks = 0
+
     def latch(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
-        if t >= self.next_t - 1e-9 * self.period:
+        if t >= (self.k_next - 1e-9) * self.period:
             self.held = self.law.slow(t, self._meas(q, v))
             self.ticks += 1
-            self.next_t += self.period * max(1, int((t - self.next_t) / self.period + 1e-9) + 1)
+            self.k_next = math.floor(t / self.period + 1e-9) + 1
 
     def _linear_fast_gain(self) -> np.ndarray | None:
         """G_v (nv, nv) with tau_f = G_v v when the fast law is linear in v (the boundary law
@@ -521,7 +528,10 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
     round-off: tests/test_s0_study.py), recorded at every step, the same divergence contract
     (SimulationDivergedError carrying the partial trajectory; a singular arm Jacobian at the
     tick stops it as the Python tick's SingularConfigurationError would). Falls back to
-    ``integrate`` when the loop is not eligible (:func:`_compiled_loop_tables`)."""
+    ``integrate`` when the loop is not eligible (:func:`_compiled_loop_tables`) or when the
+    recording interval is not the step. ``progress`` is not shown on the compiled path. The
+    torque callback is reset (:meth:`CoupledTorque.reset`) and left as the Python loop would
+    leave it (last command, sample count). ``stats["compiled_loop"] = 1`` marks the path."""
     torque = system.torque
     law = torque.law
     got = _compiled_loop_tables(law, torque, system, settings)
@@ -534,6 +544,8 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
     traj = Trajectory()
     stepper = ExponentialStepper(system, settings.linearize_every)
     x = np.array(x0, dtype=float)
+    held = np.zeros(6)
+    torque.reset()  # the kernel samples every step from t = 0
     start = time.perf_counter()
     try:
         system.begin_step(0.0, x)
@@ -552,12 +564,17 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
                     stepper.P2, stepper.idx, _PROJECT_TOL, _PROJECT_ITER, settings.max_state,
                     *ctl, *asm._chains, asm._kc, asm._kpt, asm._ftab, asm._M, asm._h,
                     asm._pose, asm._PJ, asm._pbias, asm._att, asm._att_off, asm._phi, asm._A,
-                    asm._ad, asm._K, asm._rhs, ox, ot, ol, oe)
-            except np.linalg.LinAlgError as exc:  # rows of this chunk are lost, earlier kept
-                raise SingularConfigurationError(
-                    f"compiled S0 loop from t = {t:.6g} s: expected a regular KKT / attachment "
-                    f"system, got a singular one ({exc})", expected="regular",
-                    got="singular") from exc
+                    asm._ad, asm._K, asm._rhs, ox, ot, ol, oe, held)
+            except np.linalg.LinAlgError:
+                # singular KKT inside the chunk: redo it step by step in Python (same steps)
+                # so that every row up to the failing step is kept, then raise from there
+                asm._stamp += 1
+                torque.k_next = k  # the sample at t is due again
+                x = _python_steps(system, stepper, traj, x, k, nk, h, N, settings)
+                k += nk
+                continue
+            asm._stamp += 1  # the kernel overwrote the assembly's work arrays
+            oe[:done, 1] += asm._chain_V0
             # the rows as Trajectory.record would append them (same channels as outputs())
             traj.t.extend((k + j + 1) * h if k + j + 1 < N else settings.duration
                           for j in range(done))
@@ -571,28 +588,54 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
                 traj.channels[key].extend(val)
             stepper.n_steps += done
             stepper.n_fused += done
-            torque.ticks += done - (1 if k == 0 else 0)  # t = 0 was latched above
+            # the controller's state as the Python loop leaves it: the sample at t = 0 was
+            # latched above, the kernel sampled at every step start
+            torque.ticks += done - (1 if k == 0 else 0)
+            torque.k_next = k + done
             if done:
                 x = ox[done - 1].copy()
+                torque.held = held.copy()
             if status == 1:
                 raise SingularConfigurationError(
                     f"chord CTC: expected |det J_i| >= {law.ctc.model.det_tol:g} for both arms, "
                     f"got a singular arm at t = {(k + done) * h:.6g} s",
                     expected=law.ctc.model.det_tol, got="singular")
-            if status == 2:
+            if status == 2:  # the step was taken (as integrate counts it), its state rejected
+                stepper.n_steps += 1
+                torque.ticks += 1
+                tf = (k + done + 1) * h
                 raise SimulationDivergedError(
-                    f"state non-finite or above max_state = {settings.max_state:g} at t = "
-                    f"{(k + done + 1) * h:.6g} s", t=(k + done + 1) * h, trajectory=traj)
+                    f"simulation diverged at t = {tf:.6g} s: state non-finite or |x|_inf above "
+                    f"the divergence limit {settings.max_state:.3g}", t=tf, trajectory=traj)
             k += done
     except SingularConfigurationError as exc:
+        if not traj.t:
+            raise  # nothing computed yet: the error as it is (as integrate does)
         raise SimulationDivergedError(f"simulation stopped at t = {traj.t[-1]:.6g} s: "
                                       f"{type(exc).__name__}: {exc}", t=traj.t[-1],
                                       trajectory=traj) from exc
     finally:
         traj.wall_time_s = time.perf_counter() - start
         traj.n_rhs = 2 * stepper.n_fused
-        traj.stats = stepper.stats(0)
+        traj.stats = dict(stepper.stats(0), compiled_loop=1)
     return traj
+
+
+def _python_steps(system: AssemblySystem, stepper: ExponentialStepper, traj: Trajectory,
+                  x: np.ndarray, k: int, nk: int, h: float, N: int,
+                  settings: IntegratorSettings) -> np.ndarray:
+    """Steps k .. k + nk - 1 through the Python tick and the per-step fused kernel (the
+    compiled loop's operations), recording each; used to recover the rows of a chunk in
+    which the compiled loop met a singular system. Raises where that step fails (a
+    SingularConfigurationError, as the per-step path does); returns the last state."""
+    for j in range(k, k + nk):
+        t = j * h
+        system.begin_step(t, x)
+        x = stepper(system.rhs, t, x, h)
+        t1 = (j + 1) * h if j + 1 < N else settings.duration
+        x = system.project(t1, x)
+        traj.record(t1, x, system.outputs(t1, x))
+    return x
 
 
 def simulate_coupled(asm: Any, beam: str, fb: Any, q0: np.ndarray, law: CompositeS0,
