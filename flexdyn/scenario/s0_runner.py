@@ -506,6 +506,8 @@ def _compiled_loop_tables(law: CompositeS0, torque: CoupledTorque, system: Assem
             or abs(settings.n_steps * settings.dt - settings.duration) > 1e-9 * settings.dt):
         return None
     specs = [c[0] for c in law._chains]
+    if not all(np.array_equal(c[8], specs[0][8]) for c in specs):
+        return None  # the kernel takes one gravity for the controller's arms
     rows, ja, fa = [], 0, 0
     for i, c in enumerate(specs):
         rows.append((3 * i, c[0].size, 0, c[6].size, ja, fa))
