@@ -535,6 +535,8 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
     torque callback is reset (:meth:`CoupledTorque.reset`) and left as the Python loop would
     leave it (last command, sample count). ``stats["compiled_loop"] = 1`` marks the path."""
     torque = system.torque
+    if not isinstance(torque, CoupledTorque) or not isinstance(torque.law, CompositeS0):
+        return integrate(system, x0, settings, progress=progress)
     law = torque.law
     got = _compiled_loop_tables(law, torque, system, settings)
     if got is None or settings.record_every != 1:
