@@ -92,8 +92,8 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from flexdyn.assembly import object_space as osm
-from flexdyn.beam._floating_kernels import chain_terms
 from flexdyn.beam._floating_kernels import chord_ctc as _chord_ctc
+from flexdyn.beam._floating_kernels import chord_tick as _chord_tick
 from flexdyn.errors import (
     NonPhysicalError,
     ShapeError,
@@ -555,52 +555,54 @@ class CompositeS0:
                                    expected=("chord", "weighted"), got=self.distribution)
         self._data = self.ctc.model.create_data()
         self._work = (np.zeros(6), np.zeros(3), np.zeros(3), np.zeros(3))
-        # the arms' terms for the compiled tick from the planar-chain kernel (constants from
-        # Pinocchio at q = 0, tested against it); None: Pinocchio calls
+        # the compiled tick's arm constants (planar-chain kernel, from Pinocchio at q = 0) in
+        # the stacked layout of flexdyn.beam._floating_kernels.chord_tick; None (non-planar
+        # arms, or arms under different gravity): Pinocchio calls
         model = self.ctc.model
         specs = [planar_chain_spec(arm, (fid,)) for arm, fid in zip(model.arms, model._fids,
                                                                      strict=True)]
-        self._chains = None if any(c is None for c in specs) else [
-            (c, np.zeros(3), np.zeros((3, 3)), np.zeros(3), np.zeros((1, 3)),
-             np.zeros((1, 3, 3)), np.zeros((1, 3)), np.zeros((6, 3)), np.zeros(6),
-             np.zeros(3)) for c in specs]
+        self._tick_tables: tuple | None = None
+        if all(c is not None for c in specs) and np.array_equal(specs[0][8], specs[1][8]):
+            rows, ja, fa = [], 0, 0
+            for i, c in enumerate(specs):
+                rows.append((3 * i, c[0].size, 0, c[6].size, ja, fa))
+                ja += c[0].size
+                fa += c[6].size
+            cat = [np.ascontiguousarray(np.concatenate([c[k] for c in specs]))
+                   for k in range(8)]
+            self._tick_tables = (np.array(rows, dtype=np.int64), *cat[:6], np.zeros(ja),
+                                 *cat[6:], np.ascontiguousarray(specs[0][8], dtype=float))
 
     def _compiled_chord(self, t: float, q: Array, qd: Array, c_b: float) -> Array:
         """tau_s (+ boundary tau_f when c_b > 0) (6,) through the compiled kernel
         :func:`flexdyn.beam._floating_kernels.chord_ctc` (same equations as the numpy
-        path); the arms' M, nle, end-effector Jacobian and Jdot qd come from the planar-chain
-        kernel ``flexdyn.beam._floating_kernels.chain_terms`` (Pinocchio for non-planar
-        arms)."""
+        path); for planar arms in one call of ``flexdyn.beam._floating_kernels.chord_tick``
+        (the arms' terms from the planar-chain kernel), else with Pinocchio's terms."""
         model, d = self.ctc.model, self._data
         tau, X, Xd, zero = self._work
-        terms = []  # per arm: frame Jacobian, grasp point, M, nle, classical Jdot qd
-        for i, s in ((0, slice(0, 3)), (1, slice(3, 6))):
-            if self._chains is not None:
-                (par, sgn, o0, c0, ms, izz, fb, f0, g), damp, M, h, pose, PJ, pb, J6, b6, g3 = \
-                    self._chains[i]
-                qi = np.ascontiguousarray(q[s], dtype=float)
-                vi = np.ascontiguousarray(qd[s], dtype=float)
-                chain_terms(qi, vi, par, sgn, o0, c0, ms, izz, damp, fb, f0, g, 0, M, h, 0, pose,
-                            PJ, pb)
-                J6[0], J6[1], J6[5] = PJ[0]
-                b6[0], b6[1], b6[5] = pb[0]
-                g3[0], g3[1] = pose[0, 0], pose[0, 1]
-                terms.append((J6, g3, M, h, b6))
-                continue
-            m, pd, fid = model.arms[i].model, d.pdata[i], model._fids[i]
-            qi, vi = q[s], qd[s]
-            J6 = pin.computeFrameJacobian(m, pd, qi, fid, _LWA)
-            g = pd.oMf[fid].translation
-            M = pin.crba(m, pd, qi)
-            nle = pin.nonLinearEffects(m, pd, qi, vi)
-            pin.forwardKinematics(m, pd, qi, vi, zero)
-            terms.append((J6, g, M, nle, pin.getFrameClassicalAcceleration(m, pd, fid,
-                                                                          _LWA).vector))
-        (J61, g1, M1, n1, b1), (J62, g2, M2, n2, b2) = terms
-        Xr, Xdr, Xddr = self.ctc.reference(t)
         ctc = self.ctc
-        det1, det2 = _chord_ctc(J61, J62, M1, M2, n1, n2, b1, b2, g1, g2, model._p, qd, Xr, Xdr,
-                                Xddr, ctc.Kp, ctc.Kv, model.M_o, model.G_o, c_b, tau, X, Xd)
+        Xr, Xdr, Xddr = ctc.reference(t)
+        if self._tick_tables is not None:
+            det1, det2 = _chord_tick(np.ascontiguousarray(q, dtype=float),
+                                     np.ascontiguousarray(qd, dtype=float), Xr, Xdr, Xddr,
+                                     *self._tick_tables, model._p, model.M_o, model.G_o, ctc.Kp,
+                                     ctc.Kv, c_b, tau, X, Xd)
+        else:
+            terms = []  # per arm: frame Jacobian, grasp point, M, nle, classical Jdot qd
+            for i, s in ((0, slice(0, 3)), (1, slice(3, 6))):
+                m, pd, fid = model.arms[i].model, d.pdata[i], model._fids[i]
+                qi, vi = q[s], qd[s]
+                J6 = pin.computeFrameJacobian(m, pd, qi, fid, _LWA)
+                g = pd.oMf[fid].translation
+                M = pin.crba(m, pd, qi)
+                nle = pin.nonLinearEffects(m, pd, qi, vi)
+                pin.forwardKinematics(m, pd, qi, vi, zero)
+                terms.append((J6, g, M, nle, pin.getFrameClassicalAcceleration(m, pd, fid,
+                                                                              _LWA).vector))
+            (J61, g1, M1, n1, b1), (J62, g2, M2, n2, b2) = terms
+            det1, det2 = _chord_ctc(J61, J62, M1, M2, n1, n2, b1, b2, g1, g2, model._p, qd, Xr,
+                                    Xdr, Xddr, ctc.Kp, ctc.Kv, model.M_o, model.G_o, c_b, tau, X,
+                                    Xd)
         if abs(det1) < model.det_tol or abs(det2) < model.det_tol:
             raise SingularConfigurationError(
                 f"chord CTC: expected |det J_i| >= {model.det_tol:g} for both arms, got "

@@ -408,7 +408,7 @@ class Assembly:
                   and (chain := A.planar_chain_spec(b.arm, pts)) is not None):
                 par, sgn, o0, c0, m, izz, fb, f0, g = chain  # compiled planar chain
                 self._plan.append((_CHAIN, (par, sgn, o0, c0, m, izz, b.damping, fb, f0, g),
-                                   sl, kp))
+                                   sl, kp, b))
             else:
                 self._plan.append((_GENERIC, b, sl, kp, pts))
             # dissipation: the arms' and beams' quadratic forms stacked into one matrix
@@ -446,7 +446,7 @@ class Assembly:
         rows, cols = [], [[] for _ in range(9)]
         ja = fa = 0
         grav = chains[0][1][9] if chains else np.zeros(2)
-        for _, c, sl, kp in chains:
+        for _, c, sl, kp, _ in chains:
             if not np.array_equal(c[9], grav):
                 return None
             nv, nf = c[0].size, c[7].size
@@ -464,17 +464,9 @@ class Assembly:
         packed = [np.ascontiguousarray(np.concatenate(col)) for col in cols]
         # the kernel's potential is the in-plane part; Pinocchio's adds -sum m g_z z (constant
         # in planar motion): the fused outputs add the difference, taken at q = 0
-        self._chain_V0 = 0.0
-        for it in chains:
-            b = next(b for b, sl in zip(self.bodies, self._slices, strict=True)
-                     if sl == it[2])
-            c, nv = it[1], it[1][0].size
-            scratch = (np.zeros((nv, nv)), np.zeros(nv), np.zeros((c[7].size, 3)),
-                       np.zeros((c[7].size, 3, nv)), np.zeros((c[7].size, 3)))
-            Vk = _kk.chain_terms(np.zeros(nv), np.zeros(nv), c[0], c[1], c[2], c[3], c[4],
-                                 c[5], c[6], c[7], c[8], c[9], 0, scratch[0], scratch[1], 0,
-                                 scratch[2], scratch[3], scratch[4])
-            self._chain_V0 += b.potential_energy(np.zeros(nv)) - Vk
+        # (at q = 0 the kernel's potential is -sum m g . c0 with the centres of mass c0)
+        self._chain_V0 = sum(b.potential_energy(np.zeros(b.nv)) + float(c[4] @ (c[3] @ c[9]))
+                             for _, c, _, _, b in chains)
         return (ctab, *packed, np.array(grav, dtype=np.float64))
 
     def split(self, x: np.ndarray, name: str) -> np.ndarray:
@@ -495,7 +487,7 @@ def _fill(asm: Assembly, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.n
     M, h, pose, PJ, pbias = asm._M, asm._h, asm._pose, asm._PJ, asm._pbias
     for item in asm._plan:
         if item[0] == _CHAIN:
-            _, c, sl, kp = item
+            _, c, sl, kp, _ = item
             _kk.chain_terms(q[sl], v[sl], c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8],
                             c[9], sl.start, M, h, kp, pose, PJ, pbias)
         else:

@@ -31,7 +31,7 @@ import numpy as np
 
 __all__ = ["pack_body", "pack_points", "beam_terms", "beams_terms", "constraint_terms",
            "assembly_step", "least_norm", "velocity_projection", "chain_terms",
-           "etd2_assembly_step", "chord_ctc"]
+           "etd2_assembly_step", "chord_ctc", "chord_tick", "s0_closed_loop"]
 
 
 def pack_body(S: np.ndarray, a: np.ndarray, m: np.ndarray, phi: np.ndarray, Mc: np.ndarray,
@@ -602,7 +602,7 @@ def _min_norm_full_rank(A, b):
 def _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, tau):
     """f = (v, a, (Gv v) . v, v^T Dq v) with tau = tau0 + Gv v written into ``tau``, from
     the terms already in M, h, A, ad (KKT solve :func:`_kkt`); returns the multipliers. The
-    held part's work tau0 . dq is booked exactly by :func:`_etd2_step` (as
+    held part's work tau0 . dq is booked exactly by :func:`etd2_assembly_step` (as
     ``AssemblySystem.begin_step`` / ``project`` do)."""
     n = M.shape[0]
     v = x[n:2 * n]
@@ -631,16 +631,6 @@ def _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, tau):
 def etd2_assembly_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_iter, ctab,
                        cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M,
                        h, pose, PJ, pbias, att, offset, phi, A, ad, K, rhs, out_tau, out_lam):
-    """:func:`_etd2_step` (one step, the standalone call of ``AssemblySystem.etd2_step``)."""
-    return _etd2_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_iter, ctab, cpar,
-                      csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M, h, pose,
-                      PJ, pbias, att, offset, phi, A, ad, K, rhs, out_tau, out_lam)
-
-
-@numba.njit(cache=True, nogil=True)
-def _etd2_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_iter, ctab, cpar, csgn,
-               co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M, h, pose, PJ, pbias,
-               att, offset, phi, A, ad, K, rhs, out_tau, out_lam):
     """One ETD2RK step of length hs from x = (q, v, W_in, W_diss) (flexdyn.sim.exponential),
     then the projection of (q, v) onto phi = 0, A v = 0 (flexdyn.assembly.planar.project:
     Gauss-Newton least-norm steps, at most max_iter, then the mass-metric velocity projection,
@@ -834,14 +824,56 @@ def chord_ctc(J61: np.ndarray, J62: np.ndarray, M1: np.ndarray, M2: np.ndarray,
     return det1, det2
 
 
+@numba.njit(cache=True, nogil=True)
+def chord_tick(q, qd, Xr, Xdr, Xddr, ttab, tpar, tsgn, to0, tc0, tm, tizz, tdamp, tfb, tf0,
+               tgrav, p, Mo, Go, Kp, Kv, c_b, tau, X, Xd):
+    """S0's chord CTC tick from the joint encoders q[:6], qd[:6] (arm i's coordinates at
+    ttab[i, 0], its chain constants as in :func:`etd2_assembly_step`'s tables, one end-effector
+    frame each): the arms' M, nle, frame Jacobian, Jdot qd and grasp point by
+    :func:`chain_terms`, then :func:`chord_ctc` (tau (6,), X, Xd written; returns
+    (det J_1, det J_2)). The compiled tick of ``flexdyn.control.s0.CompositeS0`` and of
+    :func:`s0_closed_loop`."""
+    Mi = np.zeros((3, 3))
+    hi = np.zeros(3)
+    posei = np.zeros((1, 3))
+    PJi = np.zeros((1, 3, 3))
+    pbi = np.zeros((1, 3))
+    J6 = np.zeros((2, 6, 3))
+    b6 = np.zeros((2, 6))
+    g3 = np.zeros((2, 3))
+    Ms = np.zeros((2, 3, 3))
+    ns = np.zeros((2, 3))
+    for i in range(2):
+        o, nv, _, nf, ja, fa = (ttab[i, 0], ttab[i, 1], ttab[i, 2], ttab[i, 3], ttab[i, 4],
+                                ttab[i, 5])
+        chain_terms(q[o:o + nv].copy(), qd[o:o + nv].copy(), tpar[ja:ja + nv], tsgn[ja:ja + nv],
+                    to0[ja:ja + nv], tc0[ja:ja + nv], tm[ja:ja + nv], tizz[ja:ja + nv],
+                    tdamp[ja:ja + nv], tfb[fa:fa + nf], tf0[fa:fa + nf], tgrav, 0, Mi, hi, 0,
+                    posei, PJi, pbi)
+        for c in range(3):
+            J6[i, 0, c] = PJi[0, 0, c]
+            J6[i, 1, c] = PJi[0, 1, c]
+            J6[i, 5, c] = PJi[0, 2, c]
+            ns[i, c] = hi[c]
+            for r in range(3):
+                Ms[i, r, c] = Mi[r, c]
+        b6[i, 0] = pbi[0, 0]
+        b6[i, 1] = pbi[0, 1]
+        b6[i, 5] = pbi[0, 2]
+        g3[i, 0] = posei[0, 0]
+        g3[i, 1] = posei[0, 1]
+    return chord_ctc(J6[0], J6[1], Ms[0], Ms[1], ns[0], ns[1], b6[0], b6[1], g3[0], g3[1], p,
+                     qd[:6].copy(), Xr, Xdr, Xddr, Kp, Kv, Mo, Go, c_b, tau, X, Xd)
+
+
 # --------------------------------------------------------------------------------------------
 # the S0 coupled closed loop, compiled (flexdyn.scenario.s0_runner: the coupled cases under
 # etd2 with the chord CTC sampled at every step and the linear boundary fast law). Per step k:
 # the tick at t_k = t0 + k h from the joint encoders q[:6], qd[:6] (the controller's own arm
 # constants: chain tables ttab.. from flexdyn.control.s0.CompositeS0, reference S0 eq. 33
-# X_d = (a sin wt, a cos wt + c, theta)), held over the step, plus G_v v; then :func:`_etd2_step`.
-# The same operations as CoupledTorque.latch + AssemblySystem.etd2_step in Python
-# (tests/test_s0_study.py checks the two runs agree to round-off).
+# X_d = (a sin wt, a cos wt + c, theta)) by :func:`chord_tick`, held over the step, plus G_v v;
+# then :func:`etd2_assembly_step`. The same operations as CoupledTorque.latch +
+# AssemblySystem.etd2_step in Python (tests/test_s0_study.py: the two runs agree to round-off).
 # --------------------------------------------------------------------------------------------
 @numba.njit(cache=True, nogil=True)
 def s0_closed_loop(x, t0, hs, n_steps, Gv, Dq, L, E, P1, P2, idx, tol, max_iter, max_state,
@@ -856,65 +888,34 @@ def s0_closed_loop(x, t0, hs, n_steps, Gv, Dq, L, E, P1, P2, idx, tol, max_iter,
     status: 0 ok, 1 singular arm Jacobian at the tick (|det J_i| < det_tol), 2 state non-finite
     or above max_state); the rows of the steps done are valid."""
     n = M.shape[0]
-    Mi = np.zeros((3, 3))
-    hi = np.zeros(3)
-    posei = np.zeros((1, 3))
-    PJi = np.zeros((1, 3, 3))
-    pbi = np.zeros((1, 3))
-    J6 = np.zeros((2, 6, 3))
-    b6 = np.zeros((2, 6))
-    g3 = np.zeros((2, 3))
-    Ms = np.zeros((2, 3, 3))
-    ns = np.zeros((2, 3))
     tau_s = np.zeros(6)
     Xc = np.zeros(3)
     Xdc = np.zeros(3)
     tau0 = np.zeros(n)
     tau = np.zeros(n)
     lam = np.zeros(A.shape[0])
-    qd6 = np.zeros(6)
     fresh = False
     for k in range(n_steps):
         t = t0 + k * hs
-        for i in range(2):
-            o, nv, _, nf, ja, fa = (ttab[i, 0], ttab[i, 1], ttab[i, 2], ttab[i, 3], ttab[i, 4],
-                                    ttab[i, 5])
-            qi = x[o:o + nv].copy()
-            vi = x[n + o:n + o + nv].copy()
-            chain_terms(qi, vi, tpar[ja:ja + nv], tsgn[ja:ja + nv], to0[ja:ja + nv],
-                        tc0[ja:ja + nv], tm[ja:ja + nv], tizz[ja:ja + nv], tdamp[ja:ja + nv],
-                        tfb[fa:fa + nf], tf0[fa:fa + nf], tgrav, 0, Mi, hi, 0, posei, PJi, pbi)
-            for c in range(3):
-                J6[i, 0, c] = PJi[0, 0, c]
-                J6[i, 1, c] = PJi[0, 1, c]
-                J6[i, 5, c] = PJi[0, 2, c]
-                ns[i, c] = hi[c]
-                for r in range(3):
-                    Ms[i, r, c] = Mi[r, c]
-            b6[i, 0] = pbi[0, 0]
-            b6[i, 1] = pbi[0, 1]
-            b6[i, 5] = pbi[0, 2]
-            g3[i, 0] = posei[0, 0]
-            g3[i, 1] = posei[0, 1]
-        for c in range(6):
-            qd6[c] = x[n + c]
         a, w, off, th = ref[0], ref[1], ref[2], ref[3]
         sw = math.sin(w * t)
         cw = math.cos(w * t)
         Xr = np.array((a * sw, a * cw + off, th))
         Xdr = np.array((a * w * cw, -a * w * sw, 0.0))
         Xddr = np.array((-a * w * w * sw, -a * w * w * cw, 0.0))
-        det1, det2 = chord_ctc(J6[0], J6[1], Ms[0], Ms[1], ns[0], ns[1], b6[0], b6[1], g3[0],
-                               g3[1], p, qd6, Xr, Xdr, Xddr, Kp, Kv, Mo, Go, 0.0, tau_s, Xc, Xdc)
+        det1, det2 = chord_tick(x[:n], x[n:2 * n], Xr, Xdr, Xddr, ttab, tpar, tsgn, to0, tc0,
+                                tm, tizz, tdamp, tfb, tf0, tgrav, p, Mo, Go, Kp, Kv, 0.0, tau_s,
+                                Xc, Xdc)
         if abs(det1) < det_tol or abs(det2) < det_tol:
             return k, 1
         for c in range(6):
             tau0[c] = tau_s[c]
             out_held[c] = tau_s[c]
-        x1, T, V, rm, ra = _etd2_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol,
-                                      max_iter, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb,
-                                      cf0, grav, kc, pt, ftab, M, h, pose, PJ, pbias, att, offset,
-                                      phi, A, ad, K, rhs, tau, lam)
+        x1, T, V, rm, ra = etd2_assembly_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh,
+                                              tol, max_iter, ctab, cpar, csgn, co0, cc0, cm,
+                                              cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M, h,
+                                              pose, PJ, pbias, att, offset, phi, A, ad, K, rhs,
+                                              tau, lam)
         big = 0.0
         for c in range(x1.shape[0]):
             big = max(big, abs(x1[c]))

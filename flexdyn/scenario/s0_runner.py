@@ -500,26 +500,15 @@ def _compiled_loop_tables(law: CompositeS0, torque: CoupledTorque, system: Assem
     ctc, model = law.ctc, law.ctc.model
     if (settings.method != "etd2" or abs(torque.period - settings.dt) > 1e-12 * settings.dt
             or G is None or law.distribution != "chord" or not law.compiled
-            or law._chains is None or type(ctc.reference) is not S0Reference
+            or law._tick_tables is None or type(ctc.reference) is not S0Reference
             or system.asm._chains is None or system.loads or any(system.baumgarte)
             or not system.projection
             or abs(settings.n_steps * settings.dt - settings.duration) > 1e-9 * settings.dt):
         return None
-    specs = [c[0] for c in law._chains]
-    if not all(np.array_equal(c[8], specs[0][8]) for c in specs):
-        return None  # the kernel takes one gravity for the controller's arms
-    rows, ja, fa = [], 0, 0
-    for i, c in enumerate(specs):
-        rows.append((3 * i, c[0].size, 0, c[6].size, ja, fa))
-        ja += c[0].size
-        fa += c[6].size
-    cat = [np.ascontiguousarray(np.concatenate([c[k] for c in specs])) for k in range(8)]
-    tdamp = np.zeros(ja)
     r = ctc.reference
-    return (np.array(rows, dtype=np.int64), cat[0], cat[1], cat[2], cat[3], cat[4], cat[5],
-            tdamp, cat[6], cat[7], np.ascontiguousarray(specs[0][8], dtype=float),
-            np.ascontiguousarray(model._p, dtype=float), model.M_o, model.G_o, ctc.Kp, ctc.Kv,
-            np.array([r.amplitude, r.omega, r.offset_y, r.theta]), float(model.det_tol)), G
+    return (*law._tick_tables, np.ascontiguousarray(model._p, dtype=float), model.M_o,
+            model.G_o, ctc.Kp, ctc.Kv, np.array([r.amplitude, r.omega, r.offset_y, r.theta]),
+            float(model.det_tol)), G
 
 
 def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: IntegratorSettings,
@@ -579,17 +568,14 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
                 continue
             asm._stamp += 1  # the kernel overwrote the assembly's work arrays
             oe[:done, 1] += asm._chain_V0
-            # the rows as Trajectory.record would append them (same channels as outputs())
-            traj.t.extend((k + j + 1) * h if k + j + 1 < N else settings.duration
-                          for j in range(done))
-            rows = {"q": ox[:done, :n], "v": ox[:done, n:2 * n], "tau": ot[:done],
-                    "lam": ol[:done], "kinetic_energy": oe[:done, 0],
-                    "potential_energy": oe[:done, 1], "work_in": ox[:done, 2 * n],
-                    "work_diss": ox[:done, 2 * n + 1], "residual_m": oe[:done, 2],
-                    "residual_rad": oe[:done, 3]}
-            traj.x.extend(ox[:done])
-            for key, val in rows.items():
-                traj.channels[key].extend(val)
+            traj.record_rows(
+                [(k + j + 1) * h if k + j + 1 < N else settings.duration for j in range(done)],
+                ox[:done],
+                {"q": ox[:done, :n], "v": ox[:done, n:2 * n], "tau": ot[:done],
+                 "lam": ol[:done], "kinetic_energy": oe[:done, 0],
+                 "potential_energy": oe[:done, 1], "work_in": ox[:done, 2 * n],
+                 "work_diss": ox[:done, 2 * n + 1], "residual_m": oe[:done, 2],
+                 "residual_rad": oe[:done, 3]})
             stepper.n_steps += done
             stepper.n_fused += done
             # the controller's state as the Python loop leaves it: the sample at t = 0 was

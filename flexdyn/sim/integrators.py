@@ -392,6 +392,14 @@ class Trajectory:
         for key, value in out.items():
             self.channels.setdefault(key, []).append(np.array(value, dtype=float, copy=True))
 
+    def record_rows(self, t: Any, x: np.ndarray, rows: dict[str, np.ndarray]) -> None:
+        """Several samples at once: times t (k,), states x (k, nx), row j of every rows[key]
+        is sample j (as :meth:`record` would append them; the keys must be recorded ones)."""
+        self.t.extend(t)
+        self.x.extend(np.array(x, dtype=float, copy=True))
+        for key, value in rows.items():
+            self.channels[key].extend(np.array(value, dtype=float, copy=True))
+
     def arrays(self) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
         return (np.asarray(self.t), np.asarray(self.x),
                 {k: np.asarray(v) for k, v in self.channels.items()})
