@@ -109,7 +109,8 @@ _MAX_NEWTON = 30
 _FLOOR = 10.0  # accepted residual when Newton stalls at round-off: 10 tol m |g|
 _RANK_TOL = 1e-12  # smallest / largest singular value of the equilibrated Jacobian
 _ARM_RANK_TOL = 1e-8  # same for an arm's planar Jacobian at the holding posture
-_END_V_TOL = 1e-9  # |v(s_end)| per unit shape, relative to the largest |Phi_v|: chord frame
+_END_V_TOL = 1e-9  # |v(s_k)| per unit shape, relative to the largest |Phi_v|: fixed by the basis
+_SCALE_STATIONS = 33  # stations sampled for the largest |Phi_v|, |Phi_v'| of the basis
 
 
 @dataclass(frozen=True)
@@ -142,6 +143,7 @@ class StaticSolution:
     beam_residual: float
     iterations: int
     metrics: dict[str, float] = field(default_factory=dict)
+    holders: tuple[str, ...] = ()
 
     @property
     def residual(self) -> float:
@@ -202,37 +204,49 @@ def _beam_attachments(asm: Assembly, beam: str) -> list[tuple[Attachment, int]]:
 
 
 def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
-                slopes: ArrayLike = (0.0, 0.0), tension: float = 0.0,
+                slopes: ArrayLike | None = None, tension: float | ArrayLike = 0.0,
+                offsets: ArrayLike | None = None,
                 q_seed: ArrayLike | None = None,
                 elbows: Sequence[str] | None = None, tol: float = 1e-12) -> StaticSolution:
-    """Static equilibrium of ``asm`` with the flexible body ``beam`` held at chord pose ``X``.
+    """Static equilibrium of ``asm`` with the flexible body ``beam`` held at frame pose ``X``.
 
     Parameters
     ----------
-    asm: planar assembly of exactly two :class:`ArmBody` arms welded to the ends of ``beam``
-        (a :class:`FlexBody` in its chord frame: v(s) = 0 at both held stations).
+    asm: planar assembly of the flexible body ``beam`` and N >= 1 :class:`ArmBody` arms, each
+        welded once to ``beam`` (no other bodies or attachments).
     beam: name of the flexible body.
-    X: (3,) chord-frame pose (x0, y0, theta) [m, m, rad].
-    slopes: (2,) end slopes v'(s) [rad] relative to the chord at the left (smaller station) and
-        right end; (0, 0) = clamped along the chord.
-    tension: mid-span axial force [N] (> 0 stretches), undetermined by the inextensible beam.
+    X: (3,) pose (x0, y0, theta) [m, m, rad] of the beam's floating frame (the chord frame
+        for a basis with v = 0 at both outer held stations, the root frame for a clamped one).
+    slopes: (N,) slopes v'(s_k) [rad] relative to the frame at the held stations in station
+        order (default zeros: clamped along the frame axis); used where the slope is a beam
+        coordinate, and must be 0 where the basis fixes it.
+    tension: axial force [N] (> 0 stretches) of each of the N - 1 segments between consecutive
+        holders, T_k = (sum_{j>k} W_j - sum_{j<=k} W_j) . e / 2 (the mid-span normal force for
+        N = 2); a scalar is used for every segment. Undetermined by the inextensible beam.
+    offsets: (N,) transverse displacements v(s_k) [m] of the held stations relative to the
+        frame axis (default zeros), used where v(s_k) is a beam coordinate (interior holders
+        of a chord-framed beam) and must be 0 where the basis fixes it.
     q_seed: (asm.nv,) optional seed for the arms' IK (beam entries ignored).
-    elbows: elbow branches ("up"/"down") of the (left, right) arm for the closed-form 3R seed
-        when ``q_seed`` is None; default S0's ``S0_LAYOUT.elbows``.
+    elbows: (N,) elbow branches ("up"/"down") for the closed-form 3R seed when ``q_seed`` is
+        None; default S0's ``S0_LAYOUT.elbows`` for N = 2, "up" for every arm otherwise.
     tol: Newton / IK tolerance (beam equations scaled by the beam weight m |g|; IK residual
         norm [m, rad]).
 
-    Returns :class:`StaticSolution` (equations in the module docstring).
+    Unknowns: eta (n) and the N wrenches W_k (3N). Equations: the 3 + n beam rows, one slope
+    row per station whose slope is a coordinate, one transverse row per station whose v is a
+    coordinate, and the N - 1 tensions; the counts must match (else NonPhysicalError naming
+    them). Returns :class:`StaticSolution` (equations in the module docstring).
 
     Raises
     ------
     UnknownFrameError: ``beam`` is not a body of ``asm``.
     NonPhysicalError: ``beam`` is not a FlexBody (rigid: statically indeterminate), attachments
-        are not two welds to arms, the basis is not chord-framed; non-finite input.
-    ShapeError: X, slopes, q_seed of the wrong shape.
+        are not welds to distinct arms, the equation count does not match the unknowns, a
+        slope or offset is prescribed where the basis fixes it; non-finite input.
+    ShapeError: X, slopes, offsets, tension, q_seed, elbows of the wrong shape.
     SingularConfigurationError: the beam equations are singular (e.g. a basis without end-slope
         coordinates), Newton does not converge, or an arm is singular at the holding posture.
-    UnreachablePoseError: an arm cannot reach its end of the beam.
+    UnreachablePoseError: an arm cannot reach its station of the beam.
     """
     if beam not in asm.by_name:
         raise UnknownFrameError(f"static_hold: expected a body of the assembly, got {beam!r}; "
@@ -245,29 +259,37 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
             f"statically indeterminate), got {type(body).__name__}", name="beam",
             expected="FlexBody", got=type(body).__name__)
     X = _vec("X", X, 3)
-    slopes = _vec("slopes", slopes, 2)
-    tension = float(_vec("tension", [tension], 1)[0])
     tol = check_positive("tol", tol)
     seed = None if q_seed is None else _vec("q_seed", q_seed, asm.nv)
 
     atts = _beam_attachments(asm, beam)
-    if len(atts) != 2 or any(a.kind != "weld" for a, _ in atts):
+    if not atts or any(a.kind != "weld" for a, _ in atts):
         raise NonPhysicalError(
-            f"static_hold: expected the beam {beam!r} welded at two ends, got "
+            f"static_hold: expected the beam {beam!r} welded to its holders, got "
             f"{[(a.name, a.kind) for a, _ in atts]}", name="attachments",
-            expected="two welds", got=[(a.name, a.kind) for a, _ in atts])
+            expected="welds", got=[(a.name, a.kind) for a, _ in atts])
     others = [asm.by_name[a.body1 if side == 2 else a.body2] for a, side in atts]
-    if any(not isinstance(o, ArmBody) for o in others) or others[0] is others[1]:
+    if (any(not isinstance(o, ArmBody) for o in others)
+            or len({o.name for o in others}) != len(others)):
         raise NonPhysicalError(
-            "static_hold: expected each beam end welded to its own ArmBody, got "
-            f"{[type(o).__name__ for o in others]}", name="attachments",
-            expected="two ArmBody", got=[o.name for o in others])
+            "static_hold: expected each weld of the beam to its own ArmBody, got "
+            f"{[type(o).__name__ + ' ' + o.name for o in others]}", name="attachments",
+            expected="one ArmBody per weld", got=[o.name for o in others])
     involved = {beam} | {o.name for o in others}
-    if set(asm.by_name) != involved or len(asm.attachments) != 2:
+    if set(asm.by_name) != involved or len(asm.attachments) != len(atts):
         raise NonPhysicalError(
-            "static_hold: expected an assembly of the beam and its two arms only, got bodies "
-            f"{list(asm.by_name)} and {len(asm.attachments)} attachments", name="assembly",
-            expected=sorted(involved), got=list(asm.by_name))
+            "static_hold: expected an assembly of the beam and its holding arms only, got "
+            f"bodies {list(asm.by_name)} and {len(asm.attachments)} attachments",
+            name="assembly", expected=sorted(involved), got=list(asm.by_name))
+    N = len(atts)
+    slopes = np.zeros(N) if slopes is None else _vec("slopes", slopes, N)
+    offsets = np.zeros(N) if offsets is None else _vec("offsets", offsets, N)
+    tension_arr = np.asarray(tension, dtype=float)
+    tensions = (np.full(N - 1, float(tension_arr)) if tension_arr.ndim == 0
+                else _vec("tension", tension_arr, N - 1))
+    if not np.all(np.isfinite(tensions)):
+        raise NonPhysicalError(f"tension: expected finite values, got {tensions.tolist()}",
+                               name="tension", expected="finite", got=tensions.tolist())
 
     fb = body.body  # FloatingBeam
     bpoint = [a.point2 if side == 2 else a.point1 for a, side in atts]
@@ -277,19 +299,48 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
     others = [others[k] for k in order]
     bpoint = [bpoint[k] for k in order]
     st = [st[k] for k in order]
-    scale_v = max(float(np.max(np.abs(fb._mass_points.phi_v), initial=0.0)), 1.0e-300)
-    for s in st:
-        if np.max(np.abs(s.phi_v[0])) > _END_V_TOL * scale_v:
-            raise NonPhysicalError(
-                f"static_hold: expected a chord-frame basis with v = 0 at the held station "
-                f"s = {float(s.s[0])} m, got max |Phi_v| = {np.max(np.abs(s.phi_v[0])):.3e}",
-                name="basis", expected="v(s_end) = 0", got=float(np.max(np.abs(s.phi_v[0]))))
 
+    # which station conditions are equations: a row of the basis that is identically zero is
+    # fixed by the basis itself (v = 0 at a chord end, v = v' = 0 at a clamped root)
+    grid = [fb.station(x) for x in np.linspace(0.0, fb.length, _SCALE_STATIONS)]
+    scale_v = max(max(float(np.max(np.abs(g.phi_v))) for g in grid), 1.0e-300)
+    scale_s = max(max(float(np.max(np.abs(g.dphi_v))) for g in grid), 1.0e-300)
+    v_rows, v_vals, s_rows, s_vals = [], [], [], []
+    for k, s in enumerate(st):
+        for row, val, rows, vals, scale, what in (
+                (s.phi_v[0], offsets[k], v_rows, v_vals, scale_v, "offsets"),
+                (s.dphi_v[0], slopes[k], s_rows, s_vals, scale_s, "slopes")):
+            if np.max(np.abs(row)) > _END_V_TOL * scale:
+                rows.append(row)
+                vals.append(val)
+            elif val != 0.0:
+                raise NonPhysicalError(
+                    f"static_hold: {what}[{k}]: the basis fixes it at the held station "
+                    f"s = {float(s.s[0])} m (expected 0), got {val}", name=what,
+                    expected=0.0, got=float(val))
     n = fb.n
+    n_eq = 3 + n + len(v_rows) + len(s_rows) + (N - 1)
+    if n_eq < n + 3 * N:  # a held station whose slope or position no beam coordinate moves
+        raise SingularConfigurationError(
+            f"static_hold: equations of beam {beam!r}: expected {n + 3 * N} equations (eta and "
+            f"{N} wrenches), got {n_eq}: the wrenches are statically indeterminate (the held "
+            "stations' slopes must be beam coordinates, e.g. Craig-Bampton interface modes)",
+            expected=n + 3 * N, got=n_eq)
+    if n_eq > n + 3 * N:
+        raise NonPhysicalError(
+            f"static_hold: expected {n + 3 * N} equations (eta and {N} wrenches), got {n_eq} "
+            f"({len(v_rows)} transverse and {len(s_rows)} slope conditions at the held "
+            "stations): a beam held at both ends needs a chord-framed basis (v = 0 at the "
+            "outer held stations)", name="basis", expected=n + 3 * N, got=n_eq)
+    cond_rows = np.array(v_rows + s_rows).reshape(-1, n)
+    cond_vals = np.array(v_vals + s_vals, dtype=float)
+    slope_rows = np.vstack([s.dphi_v[0] for s in st])  # (N, n)
+
     data = fb.create_data()
     c, s_ = math.cos(X[2]), math.sin(X[2])
     e = np.array([c, s_])
-    slope_rows = np.vstack([s.dphi_v[0] for s in st])  # (2, n)
+    # tension row k: (sum_{j>k} W_j[:2] - sum_{j<=k} W_j[:2]) . e / 2
+    sign = np.where(np.arange(N)[None, :] > np.arange(N - 1)[:, None], 0.5, -0.5)
     weight = fb.mass_total * float(np.linalg.norm(fb.gravity))
     fscale = max(weight, 1.0)
     zeros_v = np.zeros(fb.nv)
@@ -300,31 +351,37 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
     def force_rows(eta: Array, W: Array) -> Array:
         qb = beam_q(eta)
         r = fb.bias(data, qb, zeros_v).copy()
-        for k in range(2):
+        for k in range(N):
             r -= fb.point_jacobian(data, qb, bpoint[k]).T @ W[3 * k:3 * k + 3]
         return r
 
+    def tension_rows(W: Array) -> Array:
+        return sign @ (W.reshape(N, 3)[:, :2] @ e) - tensions
+
     def residual(z: Array) -> Array:
         eta, W = z[:n], z[n:]
-        return np.concatenate([force_rows(eta, W), slope_rows @ eta - slopes,
-                               [0.5 * (W[3:5] - W[0:2]) @ e - tension]])
+        return np.concatenate([force_rows(eta, W), cond_rows @ eta - cond_vals,
+                               tension_rows(W)])
+
+    nc_rows = len(cond_vals)
 
     def jacobian(z: Array) -> Array:
         eta, W = z[:n], z[n:]
-        Jm = np.zeros((n + 6, n + 6))
+        Jm = np.zeros((n + 3 * N, n + 3 * N))
         qb = beam_q(eta)
         for j in range(n):
             d = np.zeros(n)
             d[j] = _FD_STEP
             Jm[:n + 3, j] = (force_rows(eta + d, W) - force_rows(eta - d, W)) / (2 * _FD_STEP)
-        for k in range(2):
+        for k in range(N):
             Jm[:n + 3, n + 3 * k:n + 3 * k + 3] = -fb.point_jacobian(data, qb, bpoint[k]).T
-        Jm[n + 3:n + 5, :n] = slope_rows
-        Jm[n + 5, n:n + 2] = -0.5 * e
-        Jm[n + 5, n + 3:n + 5] = 0.5 * e
+        Jm[n + 3:n + 3 + nc_rows, :n] = cond_rows
+        r0 = n + 3 + nc_rows
+        for k in range(N):
+            Jm[r0:, n + 3 * k:n + 3 * k + 2] = sign[:, k:k + 1] * e[None, :]
         return Jm
 
-    z = np.zeros(n + 6)
+    z = np.zeros(n + 3 * N)
     F = residual(z)
     it = 0
     Jm = jacobian(z)
@@ -354,9 +411,12 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
     tau = np.zeros(asm.nv)
     lam = np.zeros(asm.nc)
     q[asm.slices[beam]] = qb
-    elb = tuple(S0_LAYOUT.elbows if elbows is None else elbows)
-    if len(elb) != 2 or any(b not in ("up", "down") for b in elb):
-        raise NonPhysicalError(f"elbows: expected two of 'up'/'down', got {elb!r}",
+    if elbows is None:
+        elb = tuple(S0_LAYOUT.elbows) if N == 2 else ("up",) * N
+    else:
+        elb = tuple(elbows)
+    if len(elb) != N or any(b not in ("up", "down") for b in elb):
+        raise NonPhysicalError(f"elbows: expected {N} of 'up'/'down', got {elb!r}",
                                name="elbows", expected=("up", "down"), got=elb)
     rows = {}
     r0 = 0
@@ -405,25 +465,27 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
     # self-check on the assembly's own equations
     phi, _, _ = constraints(asm, q)
     a, lam_kkt = constrained_dynamics(asm, q, np.zeros(asm.nv), tau)
-    WL, WR = W[0:3], W[3:6]
+    WL, WR = W[0:3], W[3 * N - 3:3 * N]
+    Wsum = W.reshape(N, 3).sum(axis=0)
     nrm = np.array([-s_, c])
     mid = float(fb.station(0.5 * fb.length).phi_v[0] @ eta)
     metrics = {
-        "vertical_force_sum_n": float(WL[1] + WR[1]),
-        "horizontal_force_sum_n": float(WL[0] + WR[0]),
+        "vertical_force_sum_n": float(Wsum[1]),
+        "horizontal_force_sum_n": float(Wsum[0]),
         "end_moment_left_nm": float(WL[2]),
         "end_moment_right_nm": float(WR[2]),
         "beam_weight_n": weight,
-        "tension_n": float(0.5 * (WR[:2] - WL[:2]) @ e),
+        "tension_n": float(tension_rows(W)[0] + tensions[0]) if N > 1 else 0.0,
         "shear_left_n": float(WL[:2] @ nrm),
         "shear_right_n": float(WR[:2] @ nrm),
         "midspan_deflection_m": mid,
         "end_slope_left_rad": float(slope_rows[0] @ eta),
-        "end_slope_right_rad": float(slope_rows[1] @ eta),
+        "end_slope_right_rad": float(slope_rows[-1] @ eta),
     }
     return StaticSolution(
-        q=q, tau=tau, lam=lam, wrenches=wrenches, left=atts[0][0].name, right=atts[1][0].name,
+        q=q, tau=tau, lam=lam, wrenches=wrenches, left=atts[0][0].name, right=atts[-1][0].name,
         constraint_residual=float(np.max(np.abs(phi), initial=0.0)),
         acceleration_residual=float(np.max(np.abs(a), initial=0.0)),
         lam_mismatch=float(np.max(np.abs(lam_kkt - lam), initial=0.0)),
-        beam_residual=rnorm, iterations=it, metrics=metrics)
+        beam_residual=rnorm, iterations=it, metrics=metrics,
+        holders=tuple(a.name for a, _ in atts))
