@@ -26,6 +26,7 @@ from flexdyn.control.s1 import (
     inverse_blocks,
     manifold_terms,
 )
+from flexdyn.control.sampled import SampleClock
 from flexdyn.errors import NonPhysicalError
 from flexdyn.flexarm import FlexArm, FlexArmSystem
 from flexdyn.flexarm.closed_form import ClosedFormArm
@@ -76,7 +77,7 @@ class S1Actuation:
         self.tau = np.zeros(n)
         self.tau_s = np.zeros(n)
         self.tau_f = np.zeros(n)
-        self.t_next = 0.0
+        self.clock = SampleClock(self.dt)
         self.n_samples = 0
 
     def measure(self, q: Array, v: Array) -> FlexibleMeasurement:
@@ -92,14 +93,14 @@ class S1Actuation:
         return FlexibleMeasurement(nu[:n], nud[:n], nu[n:], nud[n:])
 
     def latch(self, t: float, q: Array, v: Array) -> None:
-        if t < self.t_next - 1e-9 * self.dt:
-            return
-        self.update(t, self.measure(q, v))
+        """Sample at t_k = k dt (integer counter, :class:`~flexdyn.control.sampled.SampleClock`)
+        when one is due at the step start t [s]."""
+        if self.clock.due(t):
+            self.update(self.clock.take(t), self.measure(q, v))
 
     def update(self, t: float, m: FlexibleMeasurement) -> None:
         """One controller sample at t [s] from the measurement m; holds tau."""
         self.n_samples += 1
-        self.t_next = self.n_samples * self.dt
         ad = self.adapter
         ad.prime(m.theta, m.thetad)
         mt = manifold_terms(ad, m.theta, m.thetad)
@@ -196,7 +197,6 @@ class FlexJointDSC(S1Actuation):
         """One sample at t [s] from the S1-coordinate measurement m (q_m, q_m', delta,
         delta'); holds tau (class docstring; compiled: :func:`_dsc4_tick`)."""
         self.n_samples += 1
-        self.t_next = self.n_samples * self.dt
         n = self.n
         qm, qmd = np.asarray(m.theta, float), np.asarray(m.thetad, float)
         de, ded = np.asarray(m.delta, float), np.asarray(m.deltad, float)
@@ -465,7 +465,6 @@ class CompiledS1Tick:
                       self.out)
         act = self.act
         act.n_samples += 1
-        act.t_next = act.n_samples * act.dt
         act.tau_s, act.tau_f = self.out[0].copy(), self.out[1].copy()
         act.tau = act.tau_s + act.tau_f
 
