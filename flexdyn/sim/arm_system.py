@@ -18,13 +18,16 @@ dissipated energy W_diss' = v^T D v are integrated as states of their own (energ
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from flexdyn.control.trajectories import Signal
 from flexdyn.errors import NonPhysicalError, ShapeError
 from flexdyn.rigid import arm as A
 from flexdyn.rigid.arm import ArmModel
+
+if TYPE_CHECKING:  # the simulation layer sits below control/: annotations only
+    from flexdyn.control.trajectories import Signal
 
 
 class ArmSystem:
