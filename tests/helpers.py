@@ -45,3 +45,16 @@ def s0_flexible(model=None, n_modes: int = 2):  # noqa: ANN001, ANN201 - test fi
     X = np.array([0.0, 0.1, 0.0])
     q = osm.joint_configuration(model, model.create_data(), X)
     return asm, np.concatenate([q, X, np.zeros(cb.n)]), props
+
+
+def renamed_model(model, prefix: str):  # noqa: ANN001, ANN201 - test helper on pin.Model
+    """A copy of a Pinocchio model with ``prefix`` on every joint and frame name (so that two
+    copies of one arm can be joined by ``pin.appendModel``)."""
+    m = model.copy()
+    for j in range(1, m.njoints):
+        m.names[j] = prefix + m.names[j]
+    for k in range(1, m.nframes):
+        f = m.frames[k]
+        f.name = prefix + f.name
+        m.frames[k] = f
+    return m

@@ -24,6 +24,7 @@ from flexdyn.errors import (
 )
 from flexdyn.rigid import arm as ra
 from flexdyn.rigid.robots import load_arm
+from helpers import renamed_model
 from tolerances import (
     IK_ROUNDTRIP,
     MDOT_FD,
@@ -189,22 +190,11 @@ def test_accelerations_match_kkt(model, data, rng):
     assert worst < OBJECT_SPACE_KKT
 
 
-def _renamed(model: pin.Model, prefix: str) -> pin.Model:
-    m = model.copy()
-    for j in range(1, m.njoints):
-        m.names[j] = prefix + m.names[j]
-    for k in range(1, m.nframes):
-        f = m.frames[k]
-        f.name = prefix + f.name
-        m.frames[k] = f
-    return m
-
-
 def test_accelerations_match_pinocchio_constraint_dynamics(model, data, rng):
     """Both arms and a planar-joint object in one Pinocchio model, ends welded by CONTACT_6D
     (the z / roll / pitch rows are redundant: proximal solver with mu > 0)."""
-    full = pin.appendModel(_renamed(model.arms[0].model, "a1_"),
-                           _renamed(model.arms[1].model, "a2_"), 0, pin.SE3.Identity())
+    full = pin.appendModel(renamed_model(model.arms[0].model, "a1_"),
+                           renamed_model(model.arms[1].model, "a2_"), 0, pin.SE3.Identity())
     jo = full.addJoint(0, pin.JointModelPlanar(), pin.SE3.Identity(), "object")
     inertia = model.inertia
     full.appendBodyToJoint(jo, pin.Inertia(model.mass, np.zeros(3),
