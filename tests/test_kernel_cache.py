@@ -1,0 +1,86 @@
+"""The kernel cache (flexdyn.jit): a fresh process loads cached kernels without compiling, and
+an edit of a callee in ANOTHER file recompiles its caller (numba's own cache=True keys a
+function on its defining file only and would load the stale caller: checked here as well, so
+the test shows what the package-wide stamp fixes). Runs on a copy of the installed package with
+two probe kernel files added."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import flexdyn
+
+CALLEE = '''import numba  # noqa: F401  (a kernel file)
+from flexdyn.jit import njit
+
+
+@njit
+def callee(x):
+    return x + {inc}
+'''
+
+CALLERS = '''import numba
+from flexdyn._probe_callee import callee
+from flexdyn.jit import njit
+
+
+@njit
+def caller(x):
+    return 2.0 * callee(x)
+
+
+@numba.njit(cache=True)
+def plain_caller(x):
+    return 2.0 * callee(x)
+'''
+
+PROBE = '''import flexdyn._probe_callers as p
+s = p.caller.stats
+print(p.caller(1.0), p.plain_caller(1.0), sum(s.cache_misses.values()),
+      sum(s.cache_hits.values()))
+'''
+
+
+@pytest.fixture()
+def package_copy(tmp_path: Path) -> Path:
+    """tmp/pkg/flexdyn: the installed package (and flexdyn.control, wherever it lives) copied,
+    caches excluded."""
+    root = tmp_path / "pkg"
+    dst = root / "flexdyn"
+    ignore = shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc")
+    shutil.copytree(Path(flexdyn.__file__).parent, dst, ignore=ignore)
+    spec = importlib.util.find_spec("flexdyn.control")
+    ctrl = Path(spec.submodule_search_locations[0])
+    if not (dst / "control").exists():
+        shutil.copytree(ctrl, dst / "control", ignore=ignore)
+    return root
+
+
+def _probe(root: Path) -> tuple[float, float, int, int]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_CACHE_DIR")}
+    env["PYTHONPATH"] = str(root)
+    out = subprocess.run([sys.executable, "-c", PROBE], env=env, cwd=root, text=True,
+                         capture_output=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    a, b, misses, hits = out.stdout.split()
+    return float(a), float(b), int(misses), int(hits)
+
+
+def test_cached_kernels_reload_and_cross_file_edits_recompile(package_copy: Path) -> None:
+    pkg = package_copy / "flexdyn"
+    (pkg / "_probe_callee.py").write_text(CALLEE.format(inc="1.0"))
+    (pkg / "_probe_callers.py").write_text(CALLERS)
+    assert _probe(package_copy)[:3] == (4.0, 4.0, 1)  # first process: compiled
+    again = _probe(package_copy)
+    assert again == (4.0, 4.0, 0, 1)  # a fresh process: loaded from the cache, no compilation
+    (pkg / "_probe_callee.py").write_text(CALLEE.format(inc="2.0"))
+    caller, plain, misses, _ = _probe(package_copy)
+    assert caller == 6.0 and misses == 1  # the caller recompiled against the edited callee
+    assert plain == 4.0  # numba's file-keyed cache loaded the stale caller
