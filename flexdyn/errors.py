@@ -109,3 +109,8 @@ def check_nonnegative(name: str, value: float) -> float:
         raise NonPhysicalError(f"{name}: expected a finite non-negative value, got {value!r}",
                                name=name, expected=">= 0", got=value)
     return v
+
+
+class UnsupportedJointError(FlexdynError, ValueError):
+    """A model holds a joint a compiled chain kernel does not handle (fields: ``joint``,
+    ``expected``, ``got``)."""
