@@ -1,8 +1,9 @@
 """Compiled rigid-body algorithms for any serial (tree) chain of 1-DOF joints.
 
-Every kernel takes the packed constants ``spec`` (:class:`flexdyn.rigid.chain.ChainSpec`), the
-work arrays ``work`` (:class:`flexdyn.rigid.chain.ChainWork`) and the state, and writes its
-results into ``work`` (nothing is allocated). Both are namedtuples of arrays, so one compiled
+The public kernel :func:`evaluate` takes the packed constants ``spec``
+(:class:`flexdyn.rigid.chain.ChainSpec`), the work arrays ``work``
+(:class:`flexdyn.rigid.chain.ChainWork`), the state (q, qd) and a bit mask of the outputs
+wanted, and writes its results into ``work``. Both are namedtuples of arrays, so one compiled
 version serves every chain (the array shapes are data, not types) and numba's on-disk cache
 keeps working.
 
@@ -170,15 +171,6 @@ def _fk(spec, work, q):
 
 
 @numba.njit(cache=True, nogil=True)
-def _rir(X, In, r, c):
-    """Entry (r, c) of R In R^T, R the rotation block of the homogeneous matrix X."""
-    out = 0.0
-    for a in range(3):
-        out += X[r, a] * (In[a, 0] * X[c, 0] + In[a, 1] * X[c, 1] + In[a, 2] * X[c, 2])
-    return out
-
-
-@numba.njit(cache=True, nogil=True)
 def _inertias(spec, work):
     """Each body's world spatial inertia (m, h, I_O) into work.composite[i] (10 numbers:
     m, h (3), I_O upper triangle xx, xy, xz, yy, yz, zz); returns U = -sum m g . c."""
@@ -193,14 +185,23 @@ def _inertias(spec, work):
         cx = X[0, 3] + X[0, 0] * lx + X[0, 1] * ly + X[0, 2] * lz
         cy = X[1, 3] + X[1, 0] * lx + X[1, 1] * ly + X[1, 2] * lz
         cz = X[2, 3] + X[2, 0] * lx + X[2, 1] * ly + X[2, 2] * lz
-        # I_c in world axes: W = R I R^T (upper triangle)
+        # I_c in world axes: W = R I R^T (symmetric; upper triangle), B = R I
         In = spec.inertia[i]
-        W00 = _rir(X, In, 0, 0)
-        W01 = _rir(X, In, 0, 1)
-        W02 = _rir(X, In, 0, 2)
-        W11 = _rir(X, In, 1, 1)
-        W12 = _rir(X, In, 1, 2)
-        W22 = _rir(X, In, 2, 2)
+        b00 = X[0, 0] * In[0, 0] + X[0, 1] * In[1, 0] + X[0, 2] * In[2, 0]
+        b01 = X[0, 0] * In[0, 1] + X[0, 1] * In[1, 1] + X[0, 2] * In[2, 1]
+        b02 = X[0, 0] * In[0, 2] + X[0, 1] * In[1, 2] + X[0, 2] * In[2, 2]
+        b10 = X[1, 0] * In[0, 0] + X[1, 1] * In[1, 0] + X[1, 2] * In[2, 0]
+        b11 = X[1, 0] * In[0, 1] + X[1, 1] * In[1, 1] + X[1, 2] * In[2, 1]
+        b12 = X[1, 0] * In[0, 2] + X[1, 1] * In[1, 2] + X[1, 2] * In[2, 2]
+        b20 = X[2, 0] * In[0, 0] + X[2, 1] * In[1, 0] + X[2, 2] * In[2, 0]
+        b21 = X[2, 0] * In[0, 1] + X[2, 1] * In[1, 1] + X[2, 2] * In[2, 1]
+        b22 = X[2, 0] * In[0, 2] + X[2, 1] * In[1, 2] + X[2, 2] * In[2, 2]
+        W00 = b00 * X[0, 0] + b01 * X[0, 1] + b02 * X[0, 2]
+        W01 = b00 * X[1, 0] + b01 * X[1, 1] + b02 * X[1, 2]
+        W02 = b00 * X[2, 0] + b01 * X[2, 1] + b02 * X[2, 2]
+        W11 = b10 * X[1, 0] + b11 * X[1, 1] + b12 * X[1, 2]
+        W12 = b10 * X[2, 0] + b11 * X[2, 1] + b12 * X[2, 2]
+        W22 = b20 * X[2, 0] + b21 * X[2, 1] + b22 * X[2, 2]
         cc = cx * cx + cy * cy + cz * cz
         C = Ic[i]
         C[0] = m
@@ -428,79 +429,43 @@ def _frame_bias(spec, work):
 
 
 # --------------------------------------------------------------------------------------------
-# public kernels: (spec, work, q[, v]) -> results in work
+# the public kernel: one compiled function, the outputs chosen by a bit mask (one compilation
+# and one cache entry serve every call; the unused branches cost nothing)
 # --------------------------------------------------------------------------------------------
-@numba.njit(cache=True, nogil=True)
-def forward_kinematics(spec, work, q):
-    """work.oMi (nj, 4, 4) and work.oMf (nf, 4, 4): world placements of the joints and of the
-    spec's frames (homogeneous matrices, m)."""
-    _fk(spec, work, q)
+MASS = 1  # work.M (and work.g)
+GRAVITY = 2  # work.g
+BIAS = 4  # work.nle
+JACOBIAN = 8  # work.J
+FRAME_BIAS = 16  # work.Jdv
+ENERGY = 32  # work.energy
+ALL = MASS | GRAVITY | BIAS | JACOBIAN | FRAME_BIAS | ENERGY
 
 
 @numba.njit(cache=True, nogil=True)
-def mass_matrix(spec, work, q):
-    """work.M (nv, nv): joint-space inertia matrix by CRBA, full symmetric, armature on the
-    diagonal (kg m^2, kg); also fills work.oMi, work.oMf, work.g."""
+def evaluate(spec, work, q, v, what):
+    """Forward kinematics (work.oMi, work.oMf: world placements of the joint frames and of the
+    spec's frames, homogeneous, m) and the outputs selected by the bit mask ``what``:
+    :data:`MASS` work.M (nv, nv) by CRBA, full symmetric, armature on the diagonal, and
+    work.g; :data:`GRAVITY` work.g (nv,) = dU/dq; :data:`BIAS` work.nle (nv,) =
+    C(q, qd) qd + g(q) + D qd by RNEA at zero joint acceleration; :data:`JACOBIAN` work.J
+    (nf, 6, nv) LOCAL_WORLD_ALIGNED; :data:`FRAME_BIAS` work.Jdv (nf, 6) classical Jdot qd;
+    :data:`ENERGY` work.energy = (T, U), J. ``v`` (nv,) is read only for BIAS, FRAME_BIAS and
+    ENERGY."""
     _fk(spec, work, q)
-    _inertias(spec, work)
-    _crba(spec, work, True)
-
-
-@numba.njit(cache=True, nogil=True)
-def gravity_torque(spec, work, q):
-    """work.g (nv,): generalised gravity g(q) = dU/dq (N m, N); also fills oMi, oMf."""
-    _fk(spec, work, q)
-    _inertias(spec, work)
-    _crba(spec, work, False)
-
-
-@numba.njit(cache=True, nogil=True)
-def bias_forces(spec, work, q, v):
-    """work.nle (nv,): C(q, qd) qd + g(q) + D qd by RNEA with zero joint acceleration (N m,
-    N); also fills oMi, oMf."""
-    _fk(spec, work, q)
-    _inertias(spec, work)
-    _velocities(spec, work, v)
-    _rnea(spec, work, v)
-
-
-@numba.njit(cache=True, nogil=True)
-def frame_jacobians(spec, work, q):
-    """work.J (nf, 6, nv): LOCAL_WORLD_ALIGNED frame Jacobians, linear rows first; also fills
-    oMi, oMf."""
-    _fk(spec, work, q)
-    _jacobians(spec, work)
-
-
-@numba.njit(cache=True, nogil=True)
-def frame_bias_accelerations(spec, work, q, v):
-    """work.Jdv (nf, 6): classical frame accelerations at zero joint acceleration, Jdot qd
-    (m/s^2, rad/s^2); also fills oMi, oMf."""
-    _fk(spec, work, q)
-    _velocities(spec, work, v)
-    _frame_bias(spec, work)
-
-
-@numba.njit(cache=True, nogil=True)
-def energies(spec, work, q, v):
-    """work.energy = (T, U): kinetic and gravity potential energy (J); also fills oMi, oMf."""
-    _fk(spec, work, q)
-    U = _inertias(spec, work)
-    _velocities(spec, work, v)
-    work.energy[0] = _kinetic(spec, work, v)
-    work.energy[1] = U
-
-
-@numba.njit(cache=True, nogil=True)
-def arm_terms(spec, work, q, v):
-    """Everything one arm contributes to a constrained-dynamics stage, in one pass: work.oMi,
-    work.oMf, work.M, work.nle, work.g, work.J, work.Jdv and work.energy = (T, U)."""
-    _fk(spec, work, q)
-    U = _inertias(spec, work)
-    _velocities(spec, work, v)
-    work.energy[0] = _kinetic(spec, work, v)
-    work.energy[1] = U
-    _rnea(spec, work, v)
-    _crba(spec, work, True)
-    _jacobians(spec, work)
-    _frame_bias(spec, work)
+    if what & (MASS | GRAVITY | BIAS | ENERGY):
+        U = _inertias(spec, work)
+        if what & (BIAS | FRAME_BIAS | ENERGY):
+            _velocities(spec, work, v)
+        if what & ENERGY:
+            work.energy[0] = _kinetic(spec, work, v)
+            work.energy[1] = U
+        if what & BIAS:
+            _rnea(spec, work, v)  # before _crba, which sums the body inertias in place
+        if what & (MASS | GRAVITY):
+            _crba(spec, work, (what & MASS) != 0)
+    elif what & FRAME_BIAS:
+        _velocities(spec, work, v)
+    if what & JACOBIAN:
+        _jacobians(spec, work)
+    if what & FRAME_BIAS:
+        _frame_bias(spec, work)

@@ -57,6 +57,7 @@ __all__ = [
     "KERNELS",
     "PRISMATIC",
     "REVOLUTE",
+    "WHAT",
     "ChainSpec",
     "ChainWork",
     "arm_terms",
@@ -179,17 +180,15 @@ class ChainWork(NamedTuple):
     composite: np.ndarray
 
 
-KERNELS: dict[str, Any] = {
-    "forward_kinematics": _K.forward_kinematics,
-    "mass_matrix": _K.mass_matrix,
-    "gravity_torque": _K.gravity_torque,
-    "bias_forces": _K.bias_forces,
-    "frame_jacobians": _K.frame_jacobians,
-    "frame_bias_accelerations": _K.frame_bias_accelerations,
-    "energies": _K.energies,
-    "arm_terms": _K.arm_terms,
-}
-"""The public compiled kernels (numba dispatchers), by name; each takes (spec, work, q[, v])."""
+KERNELS: dict[str, Any] = {"evaluate": _K.evaluate}
+"""The compiled kernels (numba dispatchers) by name: ``evaluate(spec, work, q, v, what)``, the
+outputs selected by a bit mask (:data:`WHAT`)."""
+
+WHAT: dict[str, int] = {"mass_matrix": _K.MASS, "gravity": _K.GRAVITY, "nle": _K.BIAS,
+                        "jacobian": _K.JACOBIAN, "frame_bias": _K.FRAME_BIAS,
+                        "energy": _K.ENERGY, "all": _K.ALL}
+"""Bits of the ``what`` argument of the ``evaluate`` kernel (forward kinematics is always
+computed)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -330,14 +329,18 @@ def chain_work(spec: ChainSpec) -> ChainWork:
 # --------------------------------------------------------------------------------------------
 # checks
 # --------------------------------------------------------------------------------------------
-def _field(obj: Any, name: str, dtype: np.dtype, shape: tuple[int, ...]) -> np.ndarray:
+def _field(obj: Any, name: str, dtype: np.dtype, shape: tuple[int, ...], writeable: bool
+           ) -> np.ndarray:
     a = getattr(obj, name)
     ok = (a.__class__ is np.ndarray and a.dtype == dtype and a.shape == shape
-          and a.flags.c_contiguous)
+          and a.flags.c_contiguous and a.flags.writeable == writeable)
     if not ok:
-        got = (a.shape, str(a.dtype)) if isinstance(a, np.ndarray) else type(a).__name__
-        raise ShapeError(f"{name}: expected a C-contiguous {dtype} array of shape {shape}, got "
-                         f"{got}", name=name, expected=shape, got=got)
+        mode = "writeable" if writeable else "read-only"
+        got = ((a.shape, str(a.dtype), "writeable" if a.flags.writeable else "read-only",
+                "C" if a.flags.c_contiguous else "non-C") if isinstance(a, np.ndarray)
+               else type(a).__name__)
+        raise ShapeError(f"{name}: expected a {mode} C-contiguous {dtype} array of shape "
+                         f"{shape}, got {got}", name=name, expected=shape, got=got)
     return a
 
 
@@ -360,7 +363,7 @@ def _dims(spec: ChainSpec) -> tuple[int, int]:
             ("frame_parent", _I64, (nf,)), ("frame_placement", _F64, (nf, 4, 4)),
             ("frame_ids", _I64, (nf,)), ("gravity", _F64, (3,)), ("damping", _F64, (nv,)),
             ("armature", _F64, (nv,))):
-        _field(spec, name, dtype, shape)
+        _field(spec, name, dtype, shape, False)
     idx = np.arange(nj)
     par, typ, iq, iv = jt.T
     width = np.where(typ == CONTINUOUS, 2, 1)
@@ -391,10 +394,7 @@ def _check_work(work: ChainWork, spec: ChainSpec, nv: int) -> None:
     for name, shape in (("oMi", (nj, 4, 4)), ("oMf", (nf, 4, 4)), ("M", (nv, nv)),
                         ("nle", (nv,)), ("g", (nv,)), ("J", (nf, 6, nv)), ("Jdv", (nf, 6)),
                         ("energy", (2,)), ("body", (nj, 4, 6)), ("composite", (nj, 10))):
-        a = _field(work, name, _F64, shape)
-        if not a.flags.writeable:
-            raise ShapeError(f"work.{name}: expected a writeable array", name=name,
-                             expected="writeable", got="read-only")
+        _field(work, name, _F64, shape, True)
 
 
 # (id(spec), id(work)) -> (spec, work, nq, nv); holding the objects keeps the ids unique
@@ -449,14 +449,8 @@ class _Compiled:
         entry(*args)
 
 
-_FK = _Compiled(_K.forward_kinematics)
-_MASS = _Compiled(_K.mass_matrix)
-_GRAV = _Compiled(_K.gravity_torque)
-_NLE = _Compiled(_K.bias_forces)
-_JAC = _Compiled(_K.frame_jacobians)
-_JDV = _Compiled(_K.frame_bias_accelerations)
-_ENERGY = _Compiled(_K.energies)
-_TERMS = _Compiled(_K.arm_terms)
+_EVALUATE = _Compiled(_K.evaluate)
+_NO_V = np.zeros(0)  # v for the calls that do not read it (never indexed)
 
 
 # --------------------------------------------------------------------------------------------
@@ -466,35 +460,35 @@ def forward_kinematics(spec: ChainSpec, work: ChainWork, q: np.ndarray) -> None:
     """Fill work.oMi (nj, 4, 4) and work.oMf (nf, 4, 4): world placements of the joint frames
     and of the spec's frames at configuration q (nq,)."""
     nq, _ = _pair(spec, work)
-    _FK(spec, work, _vector(q, nq, "q"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _NO_V, 0)
 
 
 def mass_matrix(spec: ChainSpec, work: ChainWork, q: np.ndarray) -> None:
     """Fill work.M (nv, nv): M(q) by CRBA, full symmetric, kg m^2 (Featherstone 2008 sec. 6.2);
     also work.g, work.oMi, work.oMf."""
     nq, _ = _pair(spec, work)
-    _MASS(spec, work, _vector(q, nq, "q"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _NO_V, _K.MASS)
 
 
 def gravity_torque(spec: ChainSpec, work: ChainWork, q: np.ndarray) -> None:
     """Fill work.g (nv,): g(q) = dU/dq (N m, N) from the composite inertias; also work.oMi,
     work.oMf."""
     nq, _ = _pair(spec, work)
-    _GRAV(spec, work, _vector(q, nq, "q"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _NO_V, _K.GRAVITY)
 
 
 def bias_forces(spec: ChainSpec, work: ChainWork, q: np.ndarray, v: np.ndarray) -> None:
     """Fill work.nle (nv,): C(q, v) v + g(q) + D v by RNEA at zero joint acceleration (N m, N;
     Featherstone 2008 sec. 5.3); also work.oMi, work.oMf."""
     nq, nv = _pair(spec, work)
-    _NLE(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"), _K.BIAS)
 
 
 def frame_jacobians(spec: ChainSpec, work: ChainWork, q: np.ndarray) -> None:
     """Fill work.J (nf, 6, nv): LOCAL_WORLD_ALIGNED Jacobians of the spec's frames, linear rows
     first; also work.oMi, work.oMf."""
     nq, _ = _pair(spec, work)
-    _JAC(spec, work, _vector(q, nq, "q"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _NO_V, _K.JACOBIAN)
 
 
 def frame_bias_accelerations(spec: ChainSpec, work: ChainWork, q: np.ndarray,
@@ -502,7 +496,7 @@ def frame_bias_accelerations(spec: ChainSpec, work: ChainWork, q: np.ndarray,
     """Fill work.Jdv (nf, 6): classical accelerations of the spec's frames at zero joint
     acceleration (Jdot v; m/s^2, rad/s^2, world axes, linear first); also work.oMi, oMf."""
     nq, nv = _pair(spec, work)
-    _JDV(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"), _K.FRAME_BIAS)
 
 
 def energies(spec: ChainSpec, work: ChainWork, q: np.ndarray, v: np.ndarray
@@ -510,7 +504,7 @@ def energies(spec: ChainSpec, work: ChainWork, q: np.ndarray, v: np.ndarray
     """(T, U) in J: T = 1/2 v^T M(q) v, U = -sum_k m_k g . c_k (bodies of the joints; zero at
     the world origin, as ``pin.computePotentialEnergy``); also fills work.energy."""
     nq, nv = _pair(spec, work)
-    _ENERGY(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"), _K.ENERGY)
     return float(work.energy[0]), float(work.energy[1])
 
 
@@ -518,4 +512,4 @@ def arm_terms(spec: ChainSpec, work: ChainWork, q: np.ndarray, v: np.ndarray) ->
     """One pass for everything an arm contributes to a constrained-dynamics stage: work.M,
     work.nle (with damping), work.g, work.oMi, work.oMf, work.J, work.Jdv and work.energy."""
     nq, nv = _pair(spec, work)
-    _TERMS(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"))
+    _EVALUATE(spec, work, _vector(q, nq, "q"), _vector(v, nv, "v"), _K.ALL)
