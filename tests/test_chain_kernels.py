@@ -8,6 +8,10 @@ counts, and the named errors."""
 from __future__ import annotations
 
 import inspect
+import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -205,3 +209,51 @@ def test_named_errors() -> None:
     assert not spec.mass.flags.writeable  # constants are read-only, and must be
     with pytest.raises(ShapeError):
         C.chain_work(spec._replace(mass=spec.mass.copy()))
+
+
+def test_reduced_model_with_locked_fingers() -> None:
+    """Panda with its fingers locked by Pinocchio's reduced model (nq 7) is a chain like any
+    other: the fingers' bodies are folded into the hand."""
+    arm = load_arm("panda", base=BASE)
+    model = arm.model
+    locked = [model.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
+    q_lock = pin.neutral(model)
+    q_lock[7:] = 0.02
+    reduced = pin.buildReducedModel(model, locked, q_lock)
+    assert reduced.nq == 7
+    spec = C.chain_spec(reduced, ["panda_hand_tcp"], damping=0.0)
+    work = C.chain_work(spec)
+    rng = np.random.default_rng(3)
+    q = pin.randomConfiguration(reduced)
+    v = rng.uniform(-2.0, 2.0, 7)
+    ref = _pinocchio(reduced, q, v, spec.frame_ids.tolist())
+    C.arm_terms(spec, work, q, v)
+    for key in ("M", "nle", "g", "oMf", "J", "Jdv"):
+        assert _rel(getattr(work, key), ref[key]) < CHAIN_PINOCCHIO_REL, key
+
+
+_FRESH_PROCESS = """
+import json
+import numpy as np
+from flexdyn.rigid import chain as C
+from flexdyn.rigid.robots import load_arm
+arm = load_arm("panda", base=((1.0, 2.0, 0.5), (0.0, 0.0, 1.0)), gravity=(0.0, -9.81, 0.0))
+spec = C.chain_spec(arm, ["panda_hand_tcp", "panda_link4"], damping=0.3)
+work = C.chain_work(spec)
+C.arm_terms(spec, work, np.full(9, 0.1), np.ones(9))
+st = C.KERNELS["evaluate"].stats
+print(json.dumps({"hits": sum(st.cache_hits.values()), "misses": sum(st.cache_misses.values()),
+                  "signatures": len(C.KERNELS["evaluate"].signatures)}))
+"""
+
+
+def test_a_new_process_with_another_robot_loads_the_kernel_from_the_cache(tmp_path: Path
+                                                                           ) -> None:
+    arm = load_arm("ur5")
+    spec = C.chain_spec(arm, ["tool0"])
+    C.arm_terms(spec, C.chain_work(spec), np.zeros(6), np.zeros(6))  # compiled and cached
+    proc = subprocess.run([sys.executable, "-c", _FRESH_PROCESS], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    stats = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert stats == {"hits": 1, "misses": 0, "signatures": 1}, stats

@@ -444,7 +444,10 @@ class _Compiled:
         if entry is None:
             self.dispatcher(*args)  # compiles or loads from the cache
             sig = tuple(numba.typeof(a) for a in args)
-            self.entry = self.dispatcher.overloads[sig].entry_point
+            try:
+                self.entry = self.dispatcher.overloads[sig].entry_point
+            except (AttributeError, KeyError):  # another numba layout: keep the dispatcher
+                self.entry = self.dispatcher
             return
         entry(*args)
 
