@@ -56,20 +56,17 @@ _F = 3
 
 
 @numba.njit(cache=True, nogil=True)
-def _fk(spec, work, q):
-    """Joint placements oMi, frame placements oMf and the world motion subspaces S."""
-    jt = spec.joints
-    oMi = work.oMi
-    body = work.body
+def _fk(jt, axis, P, fp, FP, q, oMi, oMf, body):
+    """Joint placements oMi, frame placements oMf and the world motion subspaces S (P, FP:
+    the joint and frame placements of the spec)."""
     nj = jt.shape[0]
     for i in range(nj):
         par = jt[i, 0]
         typ = jt[i, 1]
         iq = jt[i, 2]
-        ux = spec.axis[i, 0]
-        uy = spec.axis[i, 1]
-        uz = spec.axis[i, 2]
-        P = spec.placement[i]
+        ux = axis[i, 0]
+        uy = axis[i, 1]
+        uz = axis[i, 2]
         # joint motion (rotation RJ about u, translation tJ along u)
         if typ == 1:
             d = q[iq]
@@ -77,12 +74,12 @@ def _fk(spec, work, q):
             t1 = uy * d
             t2 = uz * d
             # liMi = P * (1, t): rotation of P, translation P.p + P.R t
-            l00, l01, l02 = P[0, 0], P[0, 1], P[0, 2]
-            l10, l11, l12 = P[1, 0], P[1, 1], P[1, 2]
-            l20, l21, l22 = P[2, 0], P[2, 1], P[2, 2]
-            lp0 = P[0, 3] + P[0, 0] * t0 + P[0, 1] * t1 + P[0, 2] * t2
-            lp1 = P[1, 3] + P[1, 0] * t0 + P[1, 1] * t1 + P[1, 2] * t2
-            lp2 = P[2, 3] + P[2, 0] * t0 + P[2, 1] * t1 + P[2, 2] * t2
+            l00, l01, l02 = P[i, 0, 0], P[i, 0, 1], P[i, 0, 2]
+            l10, l11, l12 = P[i, 1, 0], P[i, 1, 1], P[i, 1, 2]
+            l20, l21, l22 = P[i, 2, 0], P[i, 2, 1], P[i, 2, 2]
+            lp0 = P[i, 0, 3] + P[i, 0, 0] * t0 + P[i, 0, 1] * t1 + P[i, 0, 2] * t2
+            lp1 = P[i, 1, 3] + P[i, 1, 0] * t0 + P[i, 1, 1] * t1 + P[i, 1, 2] * t2
+            lp2 = P[i, 2, 3] + P[i, 2, 0] * t0 + P[i, 2, 1] * t1 + P[i, 2, 2] * t2
         else:
             if typ == 0:
                 c = math.cos(q[iq])
@@ -100,93 +97,83 @@ def _fk(spec, work, q):
             r20 = k * uz * ux - s * uy
             r21 = k * uz * uy + s * ux
             r22 = c + k * uz * uz
-            l00 = P[0, 0] * r00 + P[0, 1] * r10 + P[0, 2] * r20
-            l01 = P[0, 0] * r01 + P[0, 1] * r11 + P[0, 2] * r21
-            l02 = P[0, 0] * r02 + P[0, 1] * r12 + P[0, 2] * r22
-            l10 = P[1, 0] * r00 + P[1, 1] * r10 + P[1, 2] * r20
-            l11 = P[1, 0] * r01 + P[1, 1] * r11 + P[1, 2] * r21
-            l12 = P[1, 0] * r02 + P[1, 1] * r12 + P[1, 2] * r22
-            l20 = P[2, 0] * r00 + P[2, 1] * r10 + P[2, 2] * r20
-            l21 = P[2, 0] * r01 + P[2, 1] * r11 + P[2, 2] * r21
-            l22 = P[2, 0] * r02 + P[2, 1] * r12 + P[2, 2] * r22
-            lp0 = P[0, 3]
-            lp1 = P[1, 3]
-            lp2 = P[2, 3]
-        X = oMi[i]
+            l00 = P[i, 0, 0] * r00 + P[i, 0, 1] * r10 + P[i, 0, 2] * r20
+            l01 = P[i, 0, 0] * r01 + P[i, 0, 1] * r11 + P[i, 0, 2] * r21
+            l02 = P[i, 0, 0] * r02 + P[i, 0, 1] * r12 + P[i, 0, 2] * r22
+            l10 = P[i, 1, 0] * r00 + P[i, 1, 1] * r10 + P[i, 1, 2] * r20
+            l11 = P[i, 1, 0] * r01 + P[i, 1, 1] * r11 + P[i, 1, 2] * r21
+            l12 = P[i, 1, 0] * r02 + P[i, 1, 1] * r12 + P[i, 1, 2] * r22
+            l20 = P[i, 2, 0] * r00 + P[i, 2, 1] * r10 + P[i, 2, 2] * r20
+            l21 = P[i, 2, 0] * r01 + P[i, 2, 1] * r11 + P[i, 2, 2] * r21
+            l22 = P[i, 2, 0] * r02 + P[i, 2, 1] * r12 + P[i, 2, 2] * r22
+            lp0 = P[i, 0, 3]
+            lp1 = P[i, 1, 3]
+            lp2 = P[i, 2, 3]
         if par < 0:
-            X[0, 0], X[0, 1], X[0, 2], X[0, 3] = l00, l01, l02, lp0
-            X[1, 0], X[1, 1], X[1, 2], X[1, 3] = l10, l11, l12, lp1
-            X[2, 0], X[2, 1], X[2, 2], X[2, 3] = l20, l21, l22, lp2
+            oMi[i, 0, 0], oMi[i, 0, 1], oMi[i, 0, 2], oMi[i, 0, 3] = l00, l01, l02, lp0
+            oMi[i, 1, 0], oMi[i, 1, 1], oMi[i, 1, 2], oMi[i, 1, 3] = l10, l11, l12, lp1
+            oMi[i, 2, 0], oMi[i, 2, 1], oMi[i, 2, 2], oMi[i, 2, 3] = l20, l21, l22, lp2
         else:
-            Y = oMi[par]
             for r in range(3):
-                a0 = Y[r, 0]
-                a1 = Y[r, 1]
-                a2 = Y[r, 2]
-                X[r, 0] = a0 * l00 + a1 * l10 + a2 * l20
-                X[r, 1] = a0 * l01 + a1 * l11 + a2 * l21
-                X[r, 2] = a0 * l02 + a1 * l12 + a2 * l22
-                X[r, 3] = Y[r, 3] + a0 * lp0 + a1 * lp1 + a2 * lp2
-        X[3, 0] = 0.0
-        X[3, 1] = 0.0
-        X[3, 2] = 0.0
-        X[3, 3] = 1.0
+                a0 = oMi[par, r, 0]
+                a1 = oMi[par, r, 1]
+                a2 = oMi[par, r, 2]
+                oMi[i, r, 0] = a0 * l00 + a1 * l10 + a2 * l20
+                oMi[i, r, 1] = a0 * l01 + a1 * l11 + a2 * l21
+                oMi[i, r, 2] = a0 * l02 + a1 * l12 + a2 * l22
+                oMi[i, r, 3] = oMi[par, r, 3] + a0 * lp0 + a1 * lp1 + a2 * lp2
+        oMi[i, 3, 0] = 0.0
+        oMi[i, 3, 1] = 0.0
+        oMi[i, 3, 2] = 0.0
+        oMi[i, 3, 3] = 1.0
         # world axis (invariant under the joint's own motion) and motion subspace
-        wx = X[0, 0] * ux + X[0, 1] * uy + X[0, 2] * uz
-        wy = X[1, 0] * ux + X[1, 1] * uy + X[1, 2] * uz
-        wz = X[2, 0] * ux + X[2, 1] * uy + X[2, 2] * uz
-        S = body[i, _S]
+        wx = oMi[i, 0, 0] * ux + oMi[i, 0, 1] * uy + oMi[i, 0, 2] * uz
+        wy = oMi[i, 1, 0] * ux + oMi[i, 1, 1] * uy + oMi[i, 1, 2] * uz
+        wz = oMi[i, 2, 0] * ux + oMi[i, 2, 1] * uy + oMi[i, 2, 2] * uz
         if typ == 1:
-            S[0], S[1], S[2] = wx, wy, wz
-            S[3], S[4], S[5] = 0.0, 0.0, 0.0
+            body[i, _S, 0], body[i, _S, 1], body[i, _S, 2] = wx, wy, wz
+            body[i, _S, 3], body[i, _S, 4], body[i, _S, 5] = 0.0, 0.0, 0.0
         else:
-            px, py, pz = X[0, 3], X[1, 3], X[2, 3]
-            S[0] = py * wz - pz * wy
-            S[1] = pz * wx - px * wz
-            S[2] = px * wy - py * wx
-            S[3], S[4], S[5] = wx, wy, wz
-    fp = spec.frame_parent
+            px, py, pz = oMi[i, 0, 3], oMi[i, 1, 3], oMi[i, 2, 3]
+            body[i, _S, 0] = py * wz - pz * wy
+            body[i, _S, 1] = pz * wx - px * wz
+            body[i, _S, 2] = px * wy - py * wx
+            body[i, _S, 3], body[i, _S, 4], body[i, _S, 5] = wx, wy, wz
     for k in range(fp.shape[0]):
-        F = spec.frame_placement[k]
-        Z = work.oMf[k]
         b = fp[k]
         if b < 0:
             for r in range(4):
                 for c in range(4):
-                    Z[r, c] = F[r, c]
+                    oMf[k, r, c] = FP[k, r, c]
             continue
-        Y = oMi[b]
         for r in range(3):
-            a0 = Y[r, 0]
-            a1 = Y[r, 1]
-            a2 = Y[r, 2]
-            Z[r, 0] = a0 * F[0, 0] + a1 * F[1, 0] + a2 * F[2, 0]
-            Z[r, 1] = a0 * F[0, 1] + a1 * F[1, 1] + a2 * F[2, 1]
-            Z[r, 2] = a0 * F[0, 2] + a1 * F[1, 2] + a2 * F[2, 2]
-            Z[r, 3] = Y[r, 3] + a0 * F[0, 3] + a1 * F[1, 3] + a2 * F[2, 3]
-        Z[3, 0] = 0.0
-        Z[3, 1] = 0.0
-        Z[3, 2] = 0.0
-        Z[3, 3] = 1.0
+            a0 = oMi[b, r, 0]
+            a1 = oMi[b, r, 1]
+            a2 = oMi[b, r, 2]
+            oMf[k, r, 0] = a0 * FP[k, 0, 0] + a1 * FP[k, 1, 0] + a2 * FP[k, 2, 0]
+            oMf[k, r, 1] = a0 * FP[k, 0, 1] + a1 * FP[k, 1, 1] + a2 * FP[k, 2, 1]
+            oMf[k, r, 2] = a0 * FP[k, 0, 2] + a1 * FP[k, 1, 2] + a2 * FP[k, 2, 2]
+            oMf[k, r, 3] = oMi[b, r, 3] + a0 * FP[k, 0, 3] + a1 * FP[k, 1, 3] + a2 * FP[k, 2, 3]
+        oMf[k, 3, 0] = 0.0
+        oMf[k, 3, 1] = 0.0
+        oMf[k, 3, 2] = 0.0
+        oMf[k, 3, 3] = 1.0
 
 
 @numba.njit(cache=True, nogil=True)
-def _inertias(spec, work):
-    """Each body's world spatial inertia (m, h, I_O) into work.composite[i] (10 numbers:
-    m, h (3), I_O upper triangle xx, xy, xz, yy, yz, zz); returns U = -sum m g . c."""
-    oMi = work.oMi
-    Ic = work.composite
-    g = spec.gravity
+def _inertias(mass, lever, inertia, g, oMi, Ic):
+    """Each body's world spatial inertia (m, h, I_O) into Ic[i] (10 numbers: m, h (3), I_O
+    upper triangle xx, xy, xz, yy, yz, zz); returns U = -sum m g . c."""
     U = 0.0
     for i in range(oMi.shape[0]):
         X = oMi[i]
-        m = spec.mass[i]
-        lx, ly, lz = spec.lever[i, 0], spec.lever[i, 1], spec.lever[i, 2]
+        m = mass[i]
+        lx, ly, lz = lever[i, 0], lever[i, 1], lever[i, 2]
         cx = X[0, 3] + X[0, 0] * lx + X[0, 1] * ly + X[0, 2] * lz
         cy = X[1, 3] + X[1, 0] * lx + X[1, 1] * ly + X[1, 2] * lz
         cz = X[2, 3] + X[2, 0] * lx + X[2, 1] * ly + X[2, 2] * lz
         # I_c in world axes: W = R I R^T (symmetric; upper triangle), B = R I
-        In = spec.inertia[i]
+        In = inertia[i]
         b00 = X[0, 0] * In[0, 0] + X[0, 1] * In[1, 0] + X[0, 2] * In[2, 0]
         b01 = X[0, 0] * In[0, 1] + X[0, 1] * In[1, 1] + X[0, 2] * In[2, 1]
         b02 = X[0, 0] * In[0, 2] + X[0, 1] * In[1, 2] + X[0, 2] * In[2, 2]
@@ -239,10 +226,8 @@ def _dot6(a, b):
 
 
 @numba.njit(cache=True, nogil=True)
-def _velocities(spec, work, v):
+def _velocities(jt, body, v):
     """Spatial velocities V_i and velocity-product accelerations A_i (needs _fk)."""
-    jt = spec.joints
-    body = work.body
     for i in range(jt.shape[0]):
         par = jt[i, 0]
         qd = v[jt[i, 3]]
@@ -271,33 +256,29 @@ def _velocities(spec, work, v):
 
 
 @numba.njit(cache=True, nogil=True)
-def _kinetic(spec, work, v):
+def _kinetic(jt, armature, body, Ic, v):
     """T = 1/2 sum V_i . I_i V_i + 1/2 sum armature qd^2 (needs _velocities, _inertias)."""
-    body = work.body
     tmp = np.empty(6)
     T = 0.0
-    for i in range(spec.joints.shape[0]):
-        _apply(work.composite[i], body[i, _V], tmp)
+    for i in range(jt.shape[0]):
+        _apply(Ic[i], body[i, _V], tmp)
         T += _dot6(body[i, _V], tmp)
     for k in range(v.shape[0]):
-        T += spec.armature[k] * v[k] * v[k]
+        T += armature[k] * v[k] * v[k]
     return 0.5 * T
 
 
 @numba.njit(cache=True, nogil=True)
-def _rnea(spec, work, v):
-    """work.nle = C(q, qd) qd + g(q) + D qd (needs _fk, _inertias, _velocities)."""
-    jt = spec.joints
-    body = work.body
+def _rnea(jt, g, damping, body, Ic, v, nle):
+    """nle = C(q, qd) qd + g(q) + D qd (needs _fk, _inertias, _velocities)."""
     nj = jt.shape[0]
-    g = spec.gravity
     a = np.empty(6)
     tmp = np.empty(6)
     for i in range(nj):
         A = body[i, _A]
         V = body[i, _V]
         F = body[i, _F]
-        C = work.composite[i]
+        C = Ic[i]
         a[0] = A[0] - g[0]
         a[1] = A[1] - g[1]
         a[2] = A[2] - g[2]
@@ -317,7 +298,7 @@ def _rnea(spec, work, v):
     for i in range(nj - 1, -1, -1):
         F = body[i, _F]
         iv = jt[i, 3]
-        work.nle[iv] = _dot6(body[i, _S], F) + spec.damping[iv] * v[iv]
+        nle[iv] = _dot6(body[i, _S], F) + damping[iv] * v[iv]
         par = jt[i, 0]
         if par >= 0:
             Fp = body[par, _F]
@@ -326,24 +307,19 @@ def _rnea(spec, work, v):
 
 
 @numba.njit(cache=True, nogil=True)
-def _crba(spec, work, with_mass):
+def _crba(jt, g, armature, body, Ic, M, gt, with_mass):
     """Composite inertias (in place over the body inertias of _inertias), the gravity torque
-    work.g and, when ``with_mass``, the mass matrix work.M (needs _fk, _inertias)."""
-    jt = spec.joints
-    body = work.body
+    gt and, when ``with_mass``, the mass matrix M (needs _fk, _inertias)."""
     nj = jt.shape[0]
-    Ic = work.composite
     for i in range(nj - 1, -1, -1):
         par = jt[i, 0]
         if par >= 0:
             for r in range(10):
                 Ic[par, r] += Ic[i, r]
-    M = work.M
     if with_mass:
         for r in range(M.shape[0]):
             for c in range(M.shape[1]):
                 M[r, c] = 0.0
-    g = spec.gravity
     a = np.empty(6)
     a[0] = -g[0]
     a[1] = -g[1]
@@ -356,11 +332,11 @@ def _crba(spec, work, with_mass):
         S = body[i, _S]
         iv = jt[i, 3]
         _apply(Ic[i], a, F)
-        work.g[iv] = _dot6(S, F)
+        gt[iv] = _dot6(S, F)
         if not with_mass:
             continue
         _apply(Ic[i], S, F)
-        M[iv, iv] = _dot6(S, F) + spec.armature[iv]
+        M[iv, iv] = _dot6(S, F) + armature[iv]
         j = jt[i, 0]
         while j >= 0:
             jv = jt[j, 3]
@@ -371,19 +347,15 @@ def _crba(spec, work, with_mass):
 
 
 @numba.njit(cache=True, nogil=True)
-def _jacobians(spec, work):
-    """work.J[k]: LOCAL_WORLD_ALIGNED Jacobian of frame k, (6, nv) linear rows first (needs
+def _jacobians(jt, fp, body, oMf, J):
+    """J[k]: LOCAL_WORLD_ALIGNED Jacobian of frame k, (6, nv) linear rows first (needs
     _fk)."""
-    jt = spec.joints
-    body = work.body
-    J = work.J
-    fp = spec.frame_parent
     for k in range(fp.shape[0]):
         Jk = J[k]
         for r in range(6):
             for c in range(Jk.shape[1]):
                 Jk[r, c] = 0.0
-        Z = work.oMf[k]
+        Z = oMf[k]
         px, py, pz = Z[0, 3], Z[1, 3], Z[2, 3]
         j = fp[k]
         while j >= 0:
@@ -399,19 +371,17 @@ def _jacobians(spec, work):
 
 
 @numba.njit(cache=True, nogil=True)
-def _frame_bias(spec, work):
-    """work.Jdv[k]: classical acceleration of frame k's origin and angular acceleration (world
+def _frame_bias(fp, body, oMf, Jdv):
+    """Jdv[k]: classical acceleration of frame k's origin and angular acceleration (world
     axes) at zero joint acceleration (needs _fk, _velocities)."""
-    body = work.body
-    fp = spec.frame_parent
     for k in range(fp.shape[0]):
-        out = work.Jdv[k]
+        out = Jdv[k]
         b = fp[k]
         if b < 0:
             for r in range(6):
                 out[r] = 0.0
             continue
-        Z = work.oMf[k]
+        Z = oMf[k]
         px, py, pz = Z[0, 3], Z[1, 3], Z[2, 3]
         V = body[b, _V]
         A = body[b, _A]
@@ -451,21 +421,26 @@ def evaluate(spec, work, q, v, what):
     (nf, 6, nv) LOCAL_WORLD_ALIGNED; :data:`FRAME_BIAS` work.Jdv (nf, 6) classical Jdot qd;
     :data:`ENERGY` work.energy = (T, U), J. ``v`` (nv,) is read only for BIAS, FRAME_BIAS and
     ENERGY."""
-    _fk(spec, work, q)
+    jt = spec.joints
+    body = work.body
+    Ic = work.composite
+    _fk(jt, spec.axis, spec.placement, spec.frame_parent, spec.frame_placement, q, work.oMi,
+        work.oMf, body)
     if what & (MASS | GRAVITY | BIAS | ENERGY):
-        U = _inertias(spec, work)
+        U = _inertias(spec.mass, spec.lever, spec.inertia, spec.gravity, work.oMi, Ic)
         if what & (BIAS | FRAME_BIAS | ENERGY):
-            _velocities(spec, work, v)
+            _velocities(jt, body, v)
         if what & ENERGY:
-            work.energy[0] = _kinetic(spec, work, v)
+            work.energy[0] = _kinetic(jt, spec.armature, body, Ic, v)
             work.energy[1] = U
         if what & BIAS:
-            _rnea(spec, work, v)  # before _crba, which sums the body inertias in place
+            # before _crba, which sums the body inertias into composites in place
+            _rnea(jt, spec.gravity, spec.damping, body, Ic, v, work.nle)
         if what & (MASS | GRAVITY):
-            _crba(spec, work, (what & MASS) != 0)
+            _crba(jt, spec.gravity, spec.armature, body, Ic, work.M, work.g, (what & MASS) != 0)
     elif what & FRAME_BIAS:
-        _velocities(spec, work, v)
+        _velocities(jt, body, v)
     if what & JACOBIAN:
-        _jacobians(spec, work)
+        _jacobians(jt, spec.frame_parent, body, work.oMf, work.J)
     if what & FRAME_BIAS:
-        _frame_bias(spec, work)
+        _frame_bias(spec.frame_parent, body, work.oMf, work.Jdv)
