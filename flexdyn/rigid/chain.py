@@ -4,8 +4,9 @@ A Pinocchio model (or an :class:`~flexdyn.rigid.arm.ArmModel`, whose model alrea
 base placement and the world gravity) becomes a :class:`ChainSpec`: a namedtuple of read-only
 arrays read at q = 0 (parent indices, joint types and axes, joint placements, link inertias,
 frames, gravity, damping, armature). A :class:`ChainWork` holds every output and scratch array,
-allocated once. The kernels of :mod:`flexdyn.rigid._chain_kernels` take ``(spec, work, q[, v])``
-and write into ``work``; since the chain is data (array contents and shapes), one compiled
+allocated once. The compiled kernel ``evaluate(spec, work, q, v, what)`` of
+:mod:`flexdyn.rigid._chain_kernels` (:data:`KERNELS`; ``what`` a bit mask of :data:`WHAT`)
+writes into ``work``; since the chain is data (array contents and shapes), one compiled
 version serves every robot and parameter set, and numba's on-disk cache is reused across
 processes::
 
