@@ -130,3 +130,6 @@ ETD_S0_POSE = 1e-5  # m, rad: S0 coupled_composite chord pose, etd2 1 ms (L refr
 S0_ETD_ENERGY_REL = 2e-3  # S0 coupled cases under etd2 at 1 ms: held-command work exact (tau_0 . dq), damping and fast-law powers by the 1 ms trapezoid, which cannot resolve the kHz modes' share; measured 8.3e-4 (composite) / 2.7e-4 (ctc), same at 1 s and 10 s (set by the start transient); RK4 at 0.125 ms: 3e-5
 # spatial constrained dynamics vs Pinocchio's constraintDynamics (two UR5, one weld, 6 non-redundant rows): the same KKT system solved two ways, proximal iterations converged to 1e-14; round-off x KKT conditioning, measured 3e-16
 CONSTRAINT_DYNAMICS_3D_REL = 1e-9
+
+# --- compiled serial-chain arm terms (flexdyn/rigid/chain.py, flexdyn/rigid/_chain_kernels.py) --
+CHAIN_PINOCCHIO_REL = 1e-12  # kernels vs Pinocchio (crba, nonLinearEffects, gravity, oMi/oMf, LWA frame Jacobians, classical Jdot v, energies), max |diff| / max |ref| per array (energies / their term scale): the same recursions in world-origin instead of local coordinates, round-off of O(100) flops ~1e-15 (measured <= 9.4e-15, on Panda with a placed base and oblique gravity; 7e-16 on UR5)
