@@ -109,3 +109,26 @@ def check_nonnegative(name: str, value: float) -> float:
         raise NonPhysicalError(f"{name}: expected a finite non-negative value, got {value!r}",
                                name=name, expected=">= 0", got=value)
     return v
+
+
+# --- scenario grammar: key paths, inheritance, file encoding ---------------------------------
+
+
+class KeyPathError(ScenarioError, KeyError):
+    """A scenario key path is malformed or addresses nothing (fields: ``path``, ``step``,
+    ``expected``, ``got``)."""
+
+
+class ExtendsCycleError(ScenarioError):
+    """Scenario files extend each other in a cycle (fields: ``file``, ``chain``: the files in
+    the order they were followed, the repeated one last)."""
+
+
+class UnknownBaseError(ScenarioError, KeyError):
+    """``extends`` names neither a shipped scenario nor an existing file (fields: ``file``,
+    ``key``, ``got``, ``valid``: the shipped names)."""
+
+
+class ScenarioEncodingError(ScenarioError, UnicodeError):
+    """A scenario file is not plain UTF-8 text: a byte-order mark, NUL bytes (UTF-16/32) or
+    bytes that do not decode (fields: ``file``, ``expected``, ``got``, ``position``)."""
