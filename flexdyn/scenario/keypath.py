@@ -72,9 +72,21 @@ def _selector_text(kind: str, arg: Any) -> str:
     return f"[{fld}={value}]"
 
 
+def _brief(got: Any) -> str:
+    """A short description of what was found (arrays and tables are not printed whole)."""
+    if isinstance(got, list):
+        kind = "tables" if got and all(isinstance(x, dict) for x in got) else "values"
+        return f"an array of {len(got)} {kind}"
+    if isinstance(got, dict):
+        return f"a table with keys {', '.join(sorted(got)) or 'none'}"
+    text = repr(got)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _bad(path: str, at: str, expected: str, got: Any) -> KeyPathError:
-    return KeyPathError(f"key path {path!r}: {at}: expected {expected}, got {got!r}", path=path,
-                        key=path, step=at, expected=expected, got=got)
+    brief = _brief(got)
+    return KeyPathError(f"key path {path!r}: {at}: expected {expected}, got {brief}", path=path,
+                        key=path, step=at, expected=expected, got=brief)
 
 
 def parse_path(path: str) -> tuple[Step, ...]:
@@ -192,7 +204,9 @@ def _walk(data: Any, steps: tuple[Step, ...], path: str, create: bool
             node = data if cont is None else cont[k]
             at = ".".join(done + [step.key]) if done else step.key
             if not isinstance(node, dict):
-                raise _bad(path, ".".join(done) or "top level", "a table", node)
+                hint = " (an array: select with [i], [name=...] or [*])" if isinstance(
+                    node, list) else ""
+                raise _bad(path, ".".join(done) or "top level", f"a table{hint}", node)
             if step.key not in node:
                 if last and not step.selectors and create:
                     nxt.append((node, step.key))
