@@ -253,6 +253,14 @@ def test_extends_unknown_base(tmp_path: Path, ref: str, words: list[str]) -> Non
         assert w in msg
 
 
+def test_extends_with_duplicate_names_names_the_file(tmp_path: Path) -> None:
+    f = _write(tmp_path / "dup.toml", 'extends = "s0-passive"\n[[robots]]\nname = "left"\n'
+               '[[robots]]\nname = "left"\n')
+    with pytest.raises(ScenarioError, match=r"dup.toml: extends 's0-passive': robots: expected "
+                       r"unique names"):
+        load_scenario(f)
+
+
 def test_extends_not_a_string(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError, match=r"extends: expected a shipped scenario name"):
         loads_scenario("extends = 3\n")

@@ -344,7 +344,11 @@ def _resolve(raw: dict[str, Any], file: str, base_dir: Path, chain: tuple[Path, 
                                 expected="no cycle", got=names, chain=names)
     base_raw = _parse(read_scenario_text(base_path), str(base_path))
     base = _resolve(base_raw, str(base_path), base_path.resolve().parent, (*chain, key))
-    return merge(base, raw)
+    try:
+        return merge(base, raw)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{file}: extends {ref!r}: {exc}", file=file, key=exc.key,
+                            expected=exc.expected, got=exc.got) from exc
 
 
 def resolve_raw(path: str | Path) -> dict[str, Any]:
