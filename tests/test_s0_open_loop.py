@@ -169,7 +169,7 @@ def test_pose_plot(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize(("old", "new", "key"), [
     ("force = [184.7, 41.7, 23.8]", "force = [184.7, 41.7]", "object_input.force"),
-    ("mass = 0.68", "mass = -0.68", "object.mass"),
+    ("[object_input]", "[object]\nmass = -0.68\n\n[object_input]", "object.mass"),
     ('elbows = ["up", "down"]', 'elbows = ["up", "sideways"]', "object_space.elbows"),
     ("pose = [0.0, 0.0, 0.1]", "pose = [2.0, 0.0, 0.1]", "object_initial.pose"),
 ])

@@ -133,3 +133,6 @@ CONSTRAINT_DYNAMICS_3D_REL = 1e-9
 
 # --- compiled serial-chain arm terms (flexdyn/rigid/chain.py, flexdyn/rigid/_chain_kernels.py) --
 CHAIN_PINOCCHIO_REL = 1e-12  # kernels vs Pinocchio (crba, nonLinearEffects, gravity, oMi/oMf, LWA frame Jacobians, classical Jdot v, energies), max |diff| / max |ref| per array (energies / their term scale): the same recursions in world-origin instead of local coordinates, round-off of O(100) flops ~1e-15 (measured <= 9.4e-15, on Panda with a placed base and oblique gravity; 7e-16 on UR5)
+
+# --- public API, scenario grammar (flexdyn/__init__.py, flexdyn/sim/simulate.py) ---------------
+PYTHON_VS_SCENARIO_REL = 1e-12  # the same assembly built in Python vs by the scenario runner: the same objects and operations; only the base rotation may be built by another route (rpy pair vs pin.rpy.rpyToMatrix), round-off ~1e-16 carried through 250 RK4 steps
