@@ -5,7 +5,8 @@ the same KKT system (Carpentier et al., "Proximal and sparse resolution of const
 equations", RSS 2021) with its proximal iterations run to convergence, which removes the
 regularisation; the two must agree to round-off in accelerations and multipliers (Pinocchio
 reports the constraint force in the LOCAL frame of the first constraint placement, flexdyn in
-world axes: lam = (R1 f, R1 m))."""
+world axes: lam = (R1 f, R1 m)). Both arm backends: the compiled serial-chain kernel and the
+Pinocchio calls."""
 
 from __future__ import annotations
 
@@ -24,12 +25,13 @@ G = (0.0, 0.0, -9.81)
 R_OFF = pin.rpy.rpyToMatrix(0.0, np.pi, 0.3)
 
 
-@pytest.fixture(scope="module")
-def chain():
+@pytest.fixture(scope="module", params=["compiled", "pinocchio"])
+def chain(request):
     left = load_arm("ur5", name="left", gravity=G)
     base = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, np.pi), np.array([0.8, 0.1, 0.0]))
     right = load_arm("ur5", base=base, name="right", gravity=G)
-    asm = Assembly3D([ArmBody3D(left), ArmBody3D(right)],
+    asm = Assembly3D([ArmBody3D(left, backend=request.param),
+                      ArmBody3D(right, backend=request.param)],
                      [Weld3D("grip", "weld", "left", "tool0", "right", "tool0", R_OFF)])
     full = pin.appendModel(renamed_model(left.model, "l_"), renamed_model(right.model, "r_"),
                            0, pin.SE3.Identity())

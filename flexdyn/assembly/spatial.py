@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -27,27 +28,60 @@ import pinocchio as pin
 from flexdyn.errors import NonPhysicalError, UnknownFrameError
 from flexdyn.rigid import arm as A
 from flexdyn.rigid.arm import ArmModel
+from flexdyn.rigid.chain import arm_terms, chain_spec, chain_work
+
+
+class FramePose(NamedTuple):
+    """A frame placement as views (rotation (3, 3), translation (3,), world axes, m) into the
+    compiled arm kernel's work arrays (valid until the body's next evaluation)."""
+
+    rotation: np.ndarray
+    translation: np.ndarray
 
 
 class ArmBody3D:
-    """A Pinocchio arm (nq == nv joints) in a spatial assembly; points are frame names."""
+    """A Pinocchio arm (nq == nv joints) in a spatial assembly; points are frame names.
 
-    def __init__(self, arm: ArmModel, damping: float | Sequence[float] = 0.0) -> None:
+    ``backend``: ``"compiled"`` (default) evaluates M, the bias forces, the point poses,
+    Jacobians (LOCAL_WORLD_ALIGNED, linear rows first) and classical Jdot v in one call of the
+    serial-chain kernel (:mod:`flexdyn.rigid.chain`, constants read from the Pinocchio model);
+    ``"pinocchio"`` makes the same Pinocchio calls from Python (the reference the kernel is
+    tested against: tests/test_chain_kernels.py, tests/test_spatial_constraint_dynamics.py).
+    """
+
+    def __init__(self, arm: ArmModel, damping: float | Sequence[float] = 0.0,
+                 backend: str = "compiled") -> None:
         if arm.nq != arm.nv:
             raise NonPhysicalError(f"{arm.name}: expected nq == nv, got {arm.nq} != {arm.nv}",
                                    name="arm", expected="nq == nv", got=(arm.nq, arm.nv))
+        if backend not in ("compiled", "pinocchio"):
+            raise NonPhysicalError(f"backend: expected 'compiled' or 'pinocchio', got "
+                                   f"{backend!r}", name="backend",
+                                   expected=("compiled", "pinocchio"), got=backend)
         self.arm = arm
         self.name = arm.name
         self.nq = self.nv = arm.nv
         self.data = arm.create_data()
         self.damping = np.broadcast_to(np.asarray(damping, float), (arm.nv,)).copy()
+        self.backend = backend
+        self._chain: tuple | None = None  # (frames, spec, work), built for the first frame list
 
     def resolve_point(self, point: object) -> int:
         return self.arm.frame_id(point)
 
     def terms(self, q, v, points):  # noqa: ANN001, ANN201
-        M, h, pts = A.spatial_terms(self.arm, self.data, q, v, points)
-        return M, h + self.damping * v, pts
+        if self.backend == "pinocchio":
+            M, h, pts = A.spatial_terms(self.arm, self.data, q, v, points)
+            return M, h + self.damping * v, pts
+        frames = tuple(points)
+        if self._chain is None or self._chain[0] != frames:
+            spec = chain_spec(self.arm, frames=list(frames))
+            self._chain = (frames, spec, chain_work(spec))
+        _, spec, work = self._chain
+        arm_terms(spec, work, q, v)
+        pts = [(FramePose(work.oMf[k, :3, :3], work.oMf[k, :3, 3]), work.J[k], work.Jdv[k])
+               for k in range(len(frames))]
+        return work.M, work.nle + self.damping * v, pts
 
     def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
         return q + dv
