@@ -109,3 +109,15 @@ def check_nonnegative(name: str, value: float) -> float:
         raise NonPhysicalError(f"{name}: expected a finite non-negative value, got {value!r}",
                                name=name, expected=">= 0", got=value)
     return v
+
+
+# -- run status, limits and saved outputs ----------------------------------------------------
+class RunLimitError(FlexdynError, ValueError):
+    """A run would exceed a bound set before it starts (``simulation.max_steps``,
+    ``simulation.max_samples``), or a setting cannot be honoured exactly (an output interval
+    that is not a whole number of steps). Fields: ``name``, ``expected``, ``got``."""
+
+
+class CorruptOutputError(FlexdynError, ValueError):
+    """A saved output file cannot be read back (a truncated or foreign ``timeseries.npz``,
+    an unreadable chunk). Fields: ``path``, ``expected``, ``got``."""

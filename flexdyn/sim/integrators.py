@@ -30,10 +30,13 @@ Units: t in s, everything else as the system defines it.
 
 from __future__ import annotations
 
+import contextlib
 import math
+import numbers
+import sys
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
@@ -43,6 +46,7 @@ from scipy.linalg import LinAlgError, inv, lu_factor, lu_solve
 from flexdyn.errors import (
     FlexdynError,
     NonPhysicalError,
+    RunLimitError,
     SimulationDivergedError,
     UsageError,
     check_positive,
@@ -51,6 +55,9 @@ from flexdyn.errors import (
 from flexdyn.sim.exponential import ExponentialStepper
 
 METHODS = ("euler", "heun", "rk4", "trapezoidal", "etd2", "adaptive")
+#: default bounds of a run, checked before it starts (``IntegratorSettings``)
+DEFAULT_MAX_STEPS = 100_000_000
+DEFAULT_MAX_SAMPLES = 100_000_000
 
 
 class System(Protocol):
@@ -78,6 +85,12 @@ class IntegratorSettings:
 
     ``etd2`` only: the system's ``linear_part`` is re-evaluated every ``linearize_every``
     steps.
+
+    Bounds checked here, before anything runs (:class:`flexdyn.errors.RunLimitError`): the
+    number of steps ceil(duration / dt) at most ``max_steps``, the number of recorded samples
+    at most ``max_samples``; for the fixed-step methods ``output_dt`` must be a whole number of
+    steps (relative tolerance 1e-9), it is never rounded. dt, duration and output_dt must be
+    real numbers (a string such as ``"1e-3"`` is refused) and are stored as floats.
     """
 
     method: str = "rk4"
@@ -93,8 +106,21 @@ class IntegratorSettings:
     jacobian_every: int = 20
     jacobian_theta: float = 0.1
     linearize_every: int = 10
+    max_steps: int = DEFAULT_MAX_STEPS
+    max_samples: int = DEFAULT_MAX_SAMPLES
 
     def __post_init__(self) -> None:
+        for name in ("dt", "duration", "output_dt", "rtol", "atol", "max_state", "newton_tol",
+                     "jacobian_theta", "max_steps", "max_samples"):
+            value = getattr(self, name)
+            if value is None and name in ("output_dt", "newton_tol"):
+                continue
+            if isinstance(value, bool) or not isinstance(value, numbers.Real):
+                raise NonPhysicalError(f"{name}: expected a real number, got {value!r} "
+                                       f"({type(value).__name__})", name=name,
+                                       expected="a real number", got=value)
+            if name not in ("max_steps", "max_samples"):
+                object.__setattr__(self, name, float(value))
         if self.method not in METHODS:
             raise NonPhysicalError(f"integrator: expected one of {', '.join(METHODS)}, got "
                                    f"{self.method!r}", name="method", expected=METHODS,
@@ -116,6 +142,30 @@ class IntegratorSettings:
             raise NonPhysicalError(f"jacobian_theta: expected a value in (0, 1), got "
                                    f"{self.jacobian_theta!r}", name="jacobian_theta",
                                    expected="(0, 1)", got=self.jacobian_theta)
+        for name in ("max_steps", "max_samples"):
+            value = getattr(self, name)
+            if not value >= 1 or value != math.floor(value):
+                raise NonPhysicalError(f"{name}: expected a whole number >= 1, got {value!r}",
+                                       name=name, expected="integer >= 1", got=value)
+        steps = self.duration / self.dt
+        if not steps <= self.max_steps:
+            raise RunLimitError(f"max_steps: expected duration / dt = {self.duration:g} / "
+                                f"{self.dt:g} s to need at most {self.max_steps:g} steps, got "
+                                f"{steps:.6g}", name="max_steps", expected=self.max_steps,
+                                got=steps)
+        if self.output_dt is not None and self.method != "adaptive":
+            ratio = self.output_dt / self.dt
+            if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+                raise RunLimitError(f"output_dt: expected a whole number of steps dt = "
+                                    f"{self.dt:g} s, got {self.output_dt:g} s "
+                                    f"({ratio:.6g} steps)", name="output_dt",
+                                    expected=f"k * {self.dt:g}", got=self.output_dt)
+        samples = self.n_samples
+        if samples > self.max_samples:
+            raise RunLimitError(f"max_samples: expected at most {self.max_samples:g} recorded "
+                                f"samples, got {samples} (duration {self.duration:g} s, output "
+                                f"interval {self.output_dt or self.dt:g} s)",
+                                name="max_samples", expected=self.max_samples, got=samples)
 
     @property
     def record_every(self) -> int:
@@ -127,6 +177,14 @@ class IntegratorSettings:
     @property
     def n_steps(self) -> int:
         return int(math.ceil(self.duration / self.dt - 1e-9))
+
+    @property
+    def n_samples(self) -> int:
+        """Number of samples a run records (the initial one included)."""
+        if self.method == "adaptive":
+            return int(math.ceil(self.duration / (self.output_dt or self.dt) - 1e-9)) + 1
+        n = self.n_steps
+        return n // self.record_every + (1 if n % self.record_every else 0) + 1
 
 
 def euler_step(f: Callable, t: float, x: np.ndarray, h: float, retract: Callable) -> np.ndarray:
@@ -369,51 +427,286 @@ class TrapezoidalStepper:
         return x
 
 
-@dataclass
+# rows per in-memory block of a Trajectory (a block is one array per key, not one per sample)
+_BLOCK_ROWS = 1024
+# keys of the time and the state among the channels (no channel can be named so), and their
+# names in a stored chunk
+_T, _X = "\0t", "\0x"
+_STORE_KEYS = {_T: "t", _X: "_state"}
+# the wall clock is read every this many recorded samples to decide on a flush
+_FLUSH_CHECK_EVERY = 32
+
+
 class Trajectory:
     """Recorded samples: times (N,), states (N, nx) and output channels (N, ...).
 
-    ``n_rhs``: rhs calls; ``stats``: integrator counters (every method: ``steps``,
-    ``rhs_calls``, ``rhs_calls_per_step``; ``trapezoidal`` adds ``jacobian_evals``,
-    ``factorizations``, ``newton_iterations``, ``newton_iterations_mean``, ``newton_retries``),
-    set also when the run stops early.
+    Samples are stored in blocks of rows (one array per key and block). ``t``, ``x`` (arrays)
+    and ``channels`` (dict of arrays) are the samples recorded so far. ``store``: a
+    :class:`flexdyn.sim.result.ChunkStore` the rows are handed to at least every
+    ``store.flush_s`` seconds of wall time (and when the recorder is closed); with
+    ``store.keep`` False the handed-over rows leave memory (``streamed`` is then True and
+    ``t``/``x``/``channels`` hold only the rows not yet handed over).
+
+    ``n_rhs``: rhs calls; ``wall_time_s``: wall time of the integration, compilation of
+    numba kernels excluded; ``compile_time_s``: the compilation inside it; ``stats``:
+    integrator counters (every method: ``steps``, ``rhs_calls``, ``rhs_calls_per_step``;
+    ``trapezoidal`` adds ``jacobian_evals``, ``factorizations``, ``newton_iterations``,
+    ``newton_iterations_mean``, ``newton_retries``), set also when the run stops early.
     """
 
-    t: list[float] = field(default_factory=list)
-    x: list[np.ndarray] = field(default_factory=list)
-    channels: dict[str, list[np.ndarray]] = field(default_factory=dict)
-    n_rhs: int = 0
-    wall_time_s: float = 0.0
-    stats: dict[str, float] = field(default_factory=dict)
+    def __init__(self, store: Any = None) -> None:
+        self.store = store
+        self.n_rhs = 0
+        self.wall_time_s = 0.0
+        self.compile_time_s = 0.0
+        self.stats: dict[str, float] = {}
+        self.n_total = 0  # every sample recorded, handed over or not
+        self.t_last: float | None = None
+        self._done: dict[str, list[np.ndarray]] = {}
+        self._buf: dict[str, np.ndarray] | None = None
+        self._n = 0
+        self._cache: dict[str, np.ndarray] | None = None
+        self._last_flush = time.monotonic()
+        self._since_check = 0
+        self._pending: dict[str, list[np.ndarray]] = {}
+
+    @property
+    def streamed(self) -> bool:
+        return self.store is not None and not self.store.keep and self.store.n_rows > 0
+
+    def __len__(self) -> int:
+        return self.n_total
+
+    # -- recording ---------------------------------------------------------------------------
+    def _row_arrays(self, t: float, x: np.ndarray, out: dict[str, Any]) -> dict[str, Any]:
+        return {_T: t, _X: x, **out}
 
     def record(self, t: float, x: np.ndarray, out: dict[str, Any]) -> None:
-        self.t.append(t)
-        self.x.append(np.array(x, copy=True))
-        for key, value in out.items():
-            self.channels.setdefault(key, []).append(np.array(value, dtype=float, copy=True))
+        row = self._row_arrays(t, x, out)
+        if self._buf is None or self._n == _BLOCK_ROWS:
+            self._seal()
+            self._buf = {k: np.empty((_BLOCK_ROWS, *np.shape(v))) for k, v in row.items()}
+            self._n = 0
+        buf = self._buf
+        n = self._n
+        for k, v in row.items():
+            buf[k][n] = v
+        self._n = n + 1
+        self._added(1, t)
 
     def record_rows(self, t: Any, x: np.ndarray, rows: dict[str, np.ndarray]) -> None:
         """Several samples at once: times t (k,), states x (k, nx), row j of every rows[key]
         is sample j (as :meth:`record` would append them; the keys must be recorded ones)."""
-        self.t.extend(t)
-        self.x.extend(np.array(x, dtype=float, copy=True))
-        for key, value in rows.items():
-            self.channels[key].extend(np.array(value, dtype=float, copy=True))
+        t = np.asarray(t, dtype=float)
+        if t.size == 0:
+            return
+        self._seal()
+        block = {_T: t, _X: np.array(x, dtype=float),
+                 **{k: np.array(v, dtype=float) for k, v in rows.items()}}
+        for k, v in block.items():
+            self._done.setdefault(k, []).append(v)
+            self._pending.setdefault(k, []).append(v)
+        self._added(len(t), float(t[-1]))
+
+    def _added(self, k: int, t_last: float) -> None:
+        self.n_total += k
+        self.t_last = float(t_last)
+        self._cache = None
+        if self.store is not None:
+            self._since_check += k
+            if self._since_check >= _FLUSH_CHECK_EVERY:
+                self._since_check = 0
+                if time.monotonic() - self._last_flush >= self.store.flush_s:
+                    self.flush()
+
+    def _seal(self) -> None:
+        """Move the filled rows of the current block to the finished blocks."""
+        if self._buf is None or self._n == 0:
+            self._buf = None if self._buf is None or self._n == _BLOCK_ROWS else self._buf
+            return
+        for k, v in self._buf.items():
+            part = v[:self._n].copy() if self._n < _BLOCK_ROWS else v
+            self._done.setdefault(k, []).append(part)
+            self._pending.setdefault(k, []).append(part)
+        self._buf = None
+        self._n = 0
+
+    def flush(self) -> None:
+        """Hand every row not yet handed over to the store (no-op without one)."""
+        if self.store is None:
+            return
+        self._seal()
+        self._last_flush = time.monotonic()
+        if not self._pending:
+            return
+        self.store.write({_STORE_KEYS.get(k, k): np.concatenate(v)
+                          for k, v in self._pending.items()})
+        self._pending = {}
+        if not self.store.keep:
+            self._done = {}
+            self._cache = None
+
+    # -- reading -----------------------------------------------------------------------------
+    def _arrays(self) -> dict[str, np.ndarray]:
+        if self._cache is None:
+            keys = list(self._done) or (list(self._buf) if self._buf is not None else [])
+            out = {}
+            for k in keys:
+                parts = list(self._done.get(k, []))
+                if self._buf is not None and self._n:
+                    parts.append(self._buf[k][:self._n])
+                out[k] = np.concatenate(parts) if parts else np.zeros(0)
+            self._cache = out
+        return self._cache
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._arrays().get(_T, np.zeros(0))
+
+    @property
+    def x(self) -> np.ndarray:
+        return self._arrays().get(_X, np.zeros((0, 0)))
+
+    @property
+    def channels(self) -> dict[str, np.ndarray]:
+        return {k: v for k, v in self._arrays().items() if k not in (_T, _X)}
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        return (np.asarray(self.t), np.asarray(self.x),
-                {k: np.asarray(v) for k, v in self.channels.items()})
+        """(t, x, channels) of the samples held in memory (all of them unless ``streamed``)."""
+        return self.t, self.x, self.channels
+
+
+# -- the recording context of a run: where trajectories stream to ------------------------------
+_STREAM: list[Callable[[], Any]] = []
+_CASE: list[str] = []
+
+
+@contextlib.contextmanager
+def streaming(factory: Callable[[str, bool], Any]) -> Iterator[None]:
+    """While active, every :func:`integrate` streams its samples to ``factory(case, keep)``
+    (a :class:`flexdyn.sim.result.ChunkStore`); ``case`` is the innermost :func:`case_label`
+    (default ``"main"``), ``keep`` False inside :func:`bounded_memory`."""
+    _STREAM.append(factory)
+    try:
+        yield
+    finally:
+        _STREAM.pop()
+
+
+_BOUNDED: list[bool] = []
+
+
+@contextlib.contextmanager
+def case_label(name: str) -> Iterator[None]:
+    """Label the trajectories integrated inside (the case they belong to)."""
+    _CASE.append(name)
+    try:
+        yield
+    finally:
+        _CASE.pop()
+
+
+@contextlib.contextmanager
+def bounded_memory() -> Iterator[bool]:
+    """Inside, a streamed trajectory does not keep its rows in memory (the caller reads the
+    case back from its store). Yields whether a stream is active."""
+    _BOUNDED.append(True)
+    try:
+        yield bool(_STREAM)
+    finally:
+        _BOUNDED.pop()
+
+
+def new_trajectory() -> Trajectory:
+    """A :class:`Trajectory` attached to the active stream, if any."""
+    if not _STREAM:
+        return Trajectory()
+    return Trajectory(_STREAM[-1](_CASE[-1] if _CASE else "main", not _BOUNDED))
+
+
+# -- numba compilation time --------------------------------------------------------------------
+_COMPILE = {"total": 0.0, "depth": 0, "t0": 0.0, "installed": False}
+
+
+def _install_compile_clock() -> None:
+    """Register a listener on numba's ``numba:compile`` events (numba.core.event) that sums
+    the wall time of outermost compilations (a kernel compiled while compiling its caller is
+    counted once); loading a kernel from numba's cache is not a compilation. Only once numba
+    is imported (importing it here would slow every start)."""
+    if _COMPILE["installed"] or "numba" not in sys.modules:
+        return
+    from numba.core import event
+
+    class _Clock(event.Listener):
+        def on_start(self, ev: Any) -> None:
+            if _COMPILE["depth"] == 0:
+                _COMPILE["t0"] = time.perf_counter()
+            _COMPILE["depth"] += 1
+
+        def on_end(self, ev: Any) -> None:
+            _COMPILE["depth"] -= 1
+            if _COMPILE["depth"] == 0:
+                _COMPILE["total"] += time.perf_counter() - _COMPILE["t0"]
+
+    event.register("numba:compile", _Clock())
+    _COMPILE["installed"] = True
+
+
+def compile_seconds(install: bool = True) -> float:
+    """Wall time [s] this process has spent compiling numba kernels since the clock was
+    installed (``install``: import numba and install it now if it is not yet)."""
+    if install and not _COMPILE["installed"]:
+        import numba  # noqa: F401
+
+        _install_compile_clock()
+    _install_compile_clock()
+    total = float(_COMPILE["total"])
+    if _COMPILE["depth"] > 0:
+        total += time.perf_counter() - float(_COMPILE["t0"])
+    return total
+
+
+# -- BLAS threads ------------------------------------------------------------------------------
+_BLAS: dict[str, Any] = {"controller": None, "depth": 0}
+
+
+@contextlib.contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    """BLAS/LAPACK thread pools limited to one thread inside (threadpoolctl), restored after:
+    the dense systems here are small (tens of unknowns), where threaded BLAS only spins
+    (issue 13: a factor 3-40 lost on a busy machine). Nested uses limit once (the outermost);
+    the library scan is done once per process."""
+    if _BLAS["depth"] > 0:
+        _BLAS["depth"] += 1
+        try:
+            yield
+        finally:
+            _BLAS["depth"] -= 1
+        return
+    if _BLAS["controller"] is None:
+        from threadpoolctl import ThreadpoolController
+
+        _BLAS["controller"] = ThreadpoolController()
+    _BLAS["depth"] = 1
+    try:
+        with _BLAS["controller"].limit(limits=1, user_api="blas"):
+            yield
+    finally:
+        _BLAS["depth"] = 0
 
 
 def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
               progress: bool | None = None, t0: float = 0.0) -> Trajectory:
     """Integrate ``system`` from ``x0`` at t0 over ``settings.duration``.
 
-    Returns the recorded :class:`Trajectory`. On divergence (non-finite state, or |x|_inf above
-    ``settings.max_state``) raises :class:`SimulationDivergedError` whose ``trajectory`` field holds
-    everything recorded up to the last good sample, and ``t`` the time of failure (for
-    ``trapezoidal`` also when the Newton iteration fails twice in a step). ``trapezoidal``
-    does not support systems with ``retract`` (manifold states): :class:`UsageError`.
+    Returns the recorded :class:`Trajectory` (streamed to disk when a :func:`streaming`
+    context is active). BLAS/LAPACK run single-threaded inside (:func:`single_threaded_blas`);
+    ``wall_time_s`` excludes numba compilation (``compile_time_s``). On divergence
+    (non-finite state, or |x|_inf above ``settings.max_state``) raises
+    :class:`SimulationDivergedError` whose ``trajectory`` field holds everything recorded up
+    to the last good sample, and ``t`` the time of failure (for ``trapezoidal`` also when the
+    Newton iteration fails twice in a step). ``trapezoidal`` does not support systems with
+    ``retract`` (manifold states): :class:`UsageError`.
     """
     if settings.method == "trapezoidal" and hasattr(system, "retract"):
         raise UsageError(f"integrator 'trapezoidal': systems with retract (states on a "
@@ -431,7 +724,9 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
     retract = getattr(system, "retract", _plus)
     begin = getattr(system, "begin_step", None)
     project = getattr(system, "project", None)
-    traj = Trajectory()
+    traj = new_trajectory()
+    if traj.store is not None:
+        traj.store.set_units(dict(getattr(system, "units", {})))
     x = np.array(x0, dtype=float, copy=True)
     t = t0
     t_end = t0 + settings.duration
@@ -448,6 +743,9 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
         trap = ExponentialStepper(system, settings.linearize_every)
     steps = [0]
     bar = _progress_bar(settings.duration, progress)
+    limits = single_threaded_blas()
+    limits.__enter__()
+    compiled0 = compile_seconds(install=False)
     start = time.perf_counter()
     try:
         if begin is not None:
@@ -497,20 +795,23 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
     except SimulationDivergedError:
         raise
     except FlexdynError as exc:
-        if len(traj.t) == 0:
+        if traj.n_total == 0:
             raise  # bad input before anything was computed: the error as it is
         # the system could not go on (e.g. the pose left the arms' reach): keep what was
         # computed, as for a divergence
         raise SimulationDivergedError(f"simulation stopped at t = {t:.6g} s: "
-                                      f"{type(exc).__name__}: {exc}", t=t,
-                                      trajectory=traj) from exc
+                                      f"{type(exc).__name__}: {exc}", t=t, trajectory=traj,
+                                      status="failed") from exc
     finally:
-        traj.wall_time_s = time.perf_counter() - start
+        traj.compile_time_s = compile_seconds(install=False) - compiled0
+        traj.wall_time_s = time.perf_counter() - start - traj.compile_time_s
+        limits.__exit__(None, None, None)
+        traj.flush()
         traj.n_rhs = calls[0]
         if trap is not None:
             traj.stats = trap.stats(calls[0])
         else:
-            n_steps = steps[0] if settings.method != "adaptive" else len(traj.t) - 1
+            n_steps = steps[0] if settings.method != "adaptive" else traj.n_total - 1
             traj.stats = {"steps": n_steps, "rhs_calls": calls[0],
                           "rhs_calls_per_step": calls[0] / max(n_steps, 1)}
         if bar is not None:

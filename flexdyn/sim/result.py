@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from flexdyn.errors import CorruptOutputError
 
 ENERGY_CHANNELS = ("kinetic_energy", "potential_energy", "work_in", "work_diss")
 
@@ -60,7 +64,11 @@ class SimulationResult:
     units: name -> unit string for each channel.
     metrics: name -> float | None | bool; names carry their unit suffix (``_m``, ``_rad``,
         ``_s``...).
-    status: ``"ok"`` or ``"diverged"``; ``message`` says why.
+    status: one of :data:`STATUSES` (``"ok"``, ``"diverged"``, ``"failed"``,
+        ``"interrupted"``); ``message`` says why.
+    stream: the :class:`ChunkStore` holding every sample when they were streamed to disk
+        without being kept in memory (then ``t`` and ``channels`` are an evenly thinned copy
+        for plotting, and the metrics were reduced over the chunks); None otherwise.
     """
 
     t: np.ndarray
@@ -69,6 +77,7 @@ class SimulationResult:
     metrics: dict[str, Any] = field(default_factory=dict)
     status: str = "ok"
     message: str = ""
+    stream: Any = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.channels[name]
@@ -99,35 +108,220 @@ class SimulationResult:
         return problems
 
 
-def write_metrics(path: Path, scenario: str, cases: dict[str, SimulationResult]) -> dict:
-    """Write ``{"scenario": ..., "cases": {CASE: {METRIC: value}}}`` (NaN -> null)."""
-    doc = {"scenario": scenario,
-           "cases": {name: {k: json_number(v) for k, v in r.metrics.items()}
-                     for name, r in cases.items()}}
-    path.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+# -- run status -----------------------------------------------------------------------------
+#: the status of a run (metrics.json "status") and of each case; "running" only while a run
+#: writes into its partial folder
+STATUSES = ("running", "ok", "invalid", "diverged", "failed", "interrupted")
+#: exit status of ``flexdyn run`` for each final status
+EXIT_CODES = {"ok": 0, "invalid": 2, "diverged": 1, "failed": 1, "interrupted": 130}
+#: metrics a case keeps when it is not ok (the physics metrics become null): where and how
+#: far it got, and its own timing
+KEPT_WHEN_NOT_OK = ("diverged_at_s", "simulated_time_s", "wall_time_s", "realtime_factor")
+# severity order used to combine case statuses into the run's status
+_SEVERITY = ("ok", "diverged", "failed", "interrupted", "invalid")
+
+
+def run_status(cases: dict[str, SimulationResult], interrupted: bool = False) -> str:
+    """The run's status from its cases: ``interrupted`` when stopped by the user, else the
+    most severe case status (ok < diverged < failed)."""
+    if interrupted:
+        return "interrupted"
+    worst = "ok"
+    for r in cases.values():
+        s = r.status if r.status in _SEVERITY else "failed"
+        if _SEVERITY.index(s) > _SEVERITY.index(worst):
+            worst = s
+    return worst
+
+
+def case_record(result: SimulationResult) -> dict[str, Any]:
+    """The metrics.json entry of one case: ``status``, ``reason`` (empty when ok), ``t_end_s``
+    (time of the last sample [s], null without samples), then the case's metrics; when the
+    case is not ok every metric but :data:`KEPT_WHEN_NOT_OK` is null."""
+    t = np.asarray(result.t)
+    t_end = float(t[-1]) if t.size else None
+    ok = result.status == "ok"
+    rec: dict[str, Any] = {"status": result.status, "reason": "" if ok else result.message,
+                           "t_end_s": json_number(t_end)}
+    for k, v in result.metrics.items():
+        rec[k] = json_number(v) if ok or k in KEPT_WHEN_NOT_OK else None
+    return rec
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_metrics(path: Path, scenario: str, cases: dict[str, SimulationResult],
+                  status: str | None = None, run: dict[str, Any] | None = None) -> dict:
+    """Write ``{"scenario", "status", "run", "cases": {CASE: case_record}}`` (NaN -> null).
+
+    ``status``: one of :data:`STATUSES` (default: :func:`run_status` of the cases); ``run``:
+    the run table (``wall_time_s``, ``compile_time_s``, ``path``), omitted when None. The file
+    is replaced atomically (a reader never sees half of it)."""
+    doc: dict[str, Any] = {"scenario": scenario,
+                           "status": run_status(cases) if status is None else status}
+    if run is not None:
+        doc["run"] = {k: json_number(v) for k, v in run.items()}
+    doc["cases"] = {name: case_record(r) for name, r in cases.items()}
+    _write_atomic(Path(path), json.dumps(doc, indent=2, allow_nan=False) + "\n")
     return doc
 
 
+# -- streamed samples -------------------------------------------------------------------------
+class ChunkStore:
+    """The samples of one case streamed to disk as numbered chunks.
+
+    Folder ``root/CASE/``: ``NNNNNN.npz`` (each written to a temporary name and renamed, so a
+    chunk on disk is always complete) holding ``t`` (k,), ``_state`` (k, nx) and every recorded
+    channel (k, ...), plus ``_units.json`` (channel -> unit). ``flush_s``: the wall-time
+    interval [s] at which the recorder hands its rows over; ``keep``: whether the recorder also
+    keeps the rows in memory (False: memory stays bounded, the case is read back from here).
+    """
+
+    def __init__(self, root: Path, case: str, flush_s: float = 2.0, keep: bool = True) -> None:
+        base = Path(root) / case
+        n = 1
+        while base.exists():  # a second integration under the same case label
+            n += 1
+            base = Path(root) / f"{case}~{n}"
+        base.mkdir(parents=True)
+        self.folder = base
+        self.case = base.name
+        self.flush_s = float(flush_s)
+        self.keep = bool(keep)
+        self.n_chunks = 0
+        self.n_rows = 0
+
+    def set_units(self, units: dict[str, str]) -> None:
+        _write_atomic(self.folder / "_units.json", json.dumps({"t": "s", **units}))
+
+    def write(self, arrays: dict[str, np.ndarray]) -> None:
+        """Append one chunk (every array has the same number of rows)."""
+        rows = len(arrays["t"])
+        if rows == 0:
+            return
+        self.n_chunks += 1
+        final = self.folder / f"{self.n_chunks:06d}.npz"
+        tmp = self.folder / f".{self.n_chunks:06d}.npz.tmp"
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, final)
+        self.n_rows += rows
+
+    def files(self) -> list[Path]:
+        return chunk_files(self.folder)
+
+    def chunks(self, keys: tuple[str, ...] | None = None):  # noqa: ANN201 - generator
+        """Yield each chunk as a dict of arrays (only ``keys`` when given), in order."""
+        for f in self.files():
+            with np.load(f, allow_pickle=False) as data:
+                yield {k: data[k] for k in (data.files if keys is None else keys)}
+
+
+def chunk_files(folder: Path) -> list[Path]:
+    return sorted(p for p in Path(folder).glob("[0-9]*.npz"))
+
+
+def read_chunks(folder: Path) -> SimulationResult:
+    """A case streamed by :class:`ChunkStore` read back whole (the state is not a channel)."""
+    folder = Path(folder)
+    parts: dict[str, list[np.ndarray]] = {}
+    for f in chunk_files(folder):
+        try:
+            with np.load(f, allow_pickle=False) as data:
+                for k in data.files:
+                    parts.setdefault(k, []).append(data[k])
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise CorruptOutputError(f"{f}: expected a readable numpy chunk, got "
+                                     f"{type(exc).__name__}: {exc}", path=str(f),
+                                     expected="npz", got=str(exc)) from exc
+    units_file = folder / "_units.json"
+    units = json.loads(units_file.read_text()) if units_file.is_file() else {}
+    units.pop("t", None)
+    arrays = {k: np.concatenate(v) for k, v in parts.items()}
+    t = arrays.pop("t", np.zeros(0))
+    arrays.pop("_state", None)
+    return SimulationResult(t=t, channels=arrays, units=units)
+
+
+# -- time series files ------------------------------------------------------------------------
+def _npy_member(zf: zipfile.ZipFile, name: str, blocks: Any, shape: tuple[int, ...]) -> None:
+    """Write one .npy member of an npz archive from a sequence of row blocks (never the whole
+    array in memory)."""
+    with zf.open(name + ".npy", "w", force_zip64=True) as fh:
+        np.lib.format.write_array_header_2_0(fh, {"descr": np.dtype(float).str,
+                                                  "fortran_order": False, "shape": shape})
+        for b in blocks:
+            fh.write(np.ascontiguousarray(b, dtype=float).tobytes())
+
+
 def write_timeseries(path: Path, cases: dict[str, SimulationResult]) -> None:
-    """Write ``CASE/t`` and ``CASE/CHANNEL`` arrays, plus ``CASE/_units`` (JSON string)."""
-    arrays: dict[str, np.ndarray] = {}
-    for name, r in cases.items():
-        arrays[f"{name}/t"] = np.asarray(r.t)
-        for ch, arr in r.channels.items():
-            arrays[f"{name}/{ch}"] = np.asarray(arr)
-        arrays[f"{name}/_units"] = np.array(json.dumps({"t": "s", **r.units}))
-    np.savez_compressed(path, **arrays)
+    """Write ``CASE/t`` and ``CASE/CHANNEL`` arrays, plus ``CASE/_units`` (JSON string).
+
+    A case whose samples were streamed (``result.stream``, a :class:`ChunkStore` that did not
+    keep them in memory) is copied from its chunks block by block; the archive is written to
+    a temporary name and renamed."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED, allowZip64=True) as zf:
+        for name, r in cases.items():
+            store = getattr(r, "stream", None)
+            if store is not None:
+                first = next(store.chunks(), None)
+                keys = [k for k in (first or {}) if k != "_state"]
+                for k in keys:
+                    tail = first[k].shape[1:]
+                    _npy_member(zf, f"{name}/{k}",
+                                (c[k] for c in store.chunks((k,))), (store.n_rows, *tail))
+            else:
+                arrays = {"t": np.asarray(r.t), **{ch: np.asarray(a)
+                                                    for ch, a in r.channels.items()}}
+                for k, a in arrays.items():
+                    a = np.asarray(a, dtype=float)
+                    _npy_member(zf, f"{name}/{k}", (a,), a.shape)
+            units = np.array(json.dumps({"t": "s", **r.units}))
+            with zf.open(f"{name}/_units.npy", "w") as fh:
+                np.lib.format.write_array(fh, units, allow_pickle=False)
+    os.replace(tmp, path)
 
 
 def read_timeseries(path: Path) -> dict[str, SimulationResult]:
-    """Inverse of :func:`write_timeseries` (metrics are not stored there)."""
-    with np.load(path, allow_pickle=False) as data:
-        names = sorted({k.split("/", 1)[0] for k in data.files})
-        out = {}
-        for name in names:
-            units = json.loads(str(data[f"{name}/_units"]))
-            units.pop("t", None)
-            chans = {k.split("/", 1)[1]: data[k] for k in data.files
-                     if k.startswith(name + "/") and k.split("/", 1)[1] not in ("t", "_units")}
-            out[name] = SimulationResult(t=data[f"{name}/t"], channels=chans, units=units)
+    """Inverse of :func:`write_timeseries` (metrics are not stored there). A file that is not a
+    readable archive of that layout raises :class:`CorruptOutputError` naming it."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            names = sorted({k.split("/", 1)[0] for k in data.files})
+            out = {}
+            for name in names:
+                units = json.loads(str(data[f"{name}/_units"]))
+                units.pop("t", None)
+                chans = {k.split("/", 1)[1]: data[k] for k in data.files
+                         if k.startswith(name + "/")
+                         and k.split("/", 1)[1] not in ("t", "_units")}
+                out[name] = SimulationResult(t=data[f"{name}/t"], channels=chans, units=units)
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise CorruptOutputError(f"{path}: expected a readable timeseries.npz written by "
+                                 f"flexdyn run, got {type(exc).__name__}: {exc}",
+                                 path=str(path), expected="timeseries.npz",
+                                 got=str(exc)) from exc
+    return out
+
+
+def read_results(folder: Path) -> dict[str, SimulationResult]:
+    """The cases of a run folder: from ``timeseries.npz``, or, in a partial folder that has
+    none yet (a run still going or killed), from its streamed chunks (``chunks/CASE/``)."""
+    folder = Path(folder)
+    if (folder / "timeseries.npz").is_file():
+        return read_timeseries(folder / "timeseries.npz")
+    chunks = folder / "chunks"
+    out = {}
+    if chunks.is_dir():
+        for sub in sorted(p for p in chunks.iterdir() if p.is_dir()):
+            r = read_chunks(sub)
+            if len(r.t):
+                out[sub.name] = r
     return out
