@@ -1,8 +1,8 @@
 """The ``flexdyn`` command line.
 
 Subcommands (exact names, see README): ``list``, ``run``, ``modes``, ``view``.
-Exit status: 0 success, 2 bad input (one-line named error on stderr), 1 a simulation failed
-(partial output written).
+Exit status: 0 success, 2 bad input (one-line named error on stderr), 1 a simulation diverged
+or failed (partial output written), 130 interrupted (Ctrl-C; partial output written).
 """
 
 from __future__ import annotations
@@ -43,6 +43,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FlexdynError as exc:
         sys.stderr.write(f"flexdyn: {type(exc).__name__}: {exc}\n")
         return 2
+    except KeyboardInterrupt:
+        sys.stderr.write("flexdyn: interrupted\n")
+        return 130
 
 
 if __name__ == "__main__":

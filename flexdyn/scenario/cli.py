@@ -1,24 +1,34 @@
-"""``flexdyn list`` and ``flexdyn run`` (see README for the contract)."""
+"""``flexdyn list`` and ``flexdyn run`` (see README for the contract).
+
+``run`` writes into ``DIR.partial-<pid>/`` and renames it over ``DIR`` at the end
+(:class:`flexdyn.scenario.runner.RunFolder`); its exit status follows the run's status
+(:data:`flexdyn.sim.result.EXIT_CODES`: ok 0, invalid 2, diverged / failed 1, interrupted 130).
+"""
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import time
 from pathlib import Path
 
-from flexdyn.errors import SimulationDivergedError
+from flexdyn.errors import FlexdynError, SimulationDivergedError, UsageError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("list", help="print the shipped scenario names, one per line")
     p.set_defaults(func=cmd_list)
     p = sub.add_parser("run", help="run a scenario and write its outputs")
-    p.add_argument("scenario", metavar="NAME_OR_PATH")
-    p.add_argument("--out", type=Path, default=None,
-                   help="output directory (default ./flexdyn-out/NAME)")
+    p.add_argument("scenario", metavar="NAME_OR_PATH",
+                   help="a shipped scenario name (see `flexdyn list`) or a scenario TOML file")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="output directory (default ./flexdyn-out/NAME); written as "
+                        "DIR.partial-PID while running, renamed over DIR at the end")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--html", type=Path, default=None,
-                   help="also write the animation as a standalone HTML file")
+    p.add_argument("--html", type=Path, default=None, metavar="FILE",
+                   help="also write the animation as a standalone HTML file (scenario kinds "
+                        "with a scene: assembly, s0-study)")
     p.set_defaults(func=cmd_run)
 
 
@@ -30,30 +40,99 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_html(scenario, path: Path) -> None:  # noqa: ANN001 - Scenario
+    """``--html`` needs a kind that has a scene; refused before the run otherwise."""
+    from flexdyn.viz.scene import SCENE_KINDS
+
+    kind = scenario.data["scenario"]["kind"]
+    if kind not in SCENE_KINDS:
+        raise UsageError(f"--html {path}: expected a scenario of a kind with a scene "
+                         f"({', '.join(SCENE_KINDS)}), got {scenario.name!r} of kind {kind!r}",
+                         name="--html", expected=SCENE_KINDS, got=kind)
+
+
+def _partial_results(exc: SimulationDivergedError) -> dict:
+    partial = dict(getattr(exc, "results", None) or {})
+    if getattr(exc, "result", None) is not None and not partial:
+        partial = {"main": exc.result}
+    return partial
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from flexdyn.scenario.loader import load_scenario
-    from flexdyn.scenario.runner import run_scenario, write_outputs
+    from flexdyn.scenario.runner import RunFolder, run_scenario
+    from flexdyn.sim.integrators import compile_seconds, single_threaded_blas, streaming
+    from flexdyn.sim.result import EXIT_CODES, run_status
 
+    compile0 = compile_seconds()  # the clock is installed before any kernel compiles
     scenario = load_scenario(args.scenario)
     out = args.out if args.out is not None else Path("flexdyn-out") / scenario.name
-    try:
-        results = run_scenario(scenario, progress=False if args.no_progress else None)
-    except SimulationDivergedError as exc:
-        partial = dict(getattr(exc, "results", None) or {})
-        if getattr(exc, "result", None) is not None and not partial:
-            partial = {"main": exc.result}
-        if partial:
-            write_outputs(out, scenario, partial)
-        sys.stderr.write(f"flexdyn: SimulationDivergedError: {exc} (partial results in {out})\n")
-        return 1
-    write_outputs(out, scenario, results)
     if args.html is not None:
+        _check_html(scenario, args.html)
+    folder = RunFolder(out).open(scenario)
+    interrupted = False
+    results: dict = {}
+    start = time.perf_counter()
+    try:
+        with single_threaded_blas(), streaming(folder.store):
+            results = run_scenario(scenario, progress=False if args.no_progress else None)
+    except SimulationDivergedError as exc:
+        results = _partial_results(exc)
+        if not results:
+            results = folder.streamed()
+            for r in results.values():
+                r.status, r.message = getattr(exc, "status", "diverged"), str(exc)
+    except KeyboardInterrupt:
+        interrupted = True
+    except FlexdynError:
+        folder.discard()  # bad input found while setting the run up: nothing is written
+        raise
+    except BaseException as exc:
+        # an unexpected error: what was streamed is kept (status failed), then it propagates
+        results = folder.streamed()
+        for r in results.values():
+            r.status, r.message = "failed", f"{type(exc).__name__}: {exc}"
+        _finish(folder, scenario, results, "failed", start, compile0, plots=False)
+        raise
+    wall = time.perf_counter() - start
+    if interrupted:
+        results = folder.streamed()
+        for r in results.values():
+            r.status = "interrupted"
+            r.message = (f"interrupted by the user at t = {r.t[-1]:.6g} s of this case; "
+                         f"metrics not computed")
+    status = run_status(results, interrupted)
+    # the final writing is not interrupted by a second Ctrl-C
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        _finish(folder, scenario, results, status, start, compile0, plots=not interrupted,
+                wall=wall)
+    finally:
+        signal.signal(signal.SIGINT, old)
+    for case, r in results.items():
+        if r.status != "ok":
+            sys.stderr.write(f"flexdyn: case {case}: {r.status} at t = "
+                             f"{(float(r.t[-1]) if len(r.t) else 0.0):.6g} s: {r.message}\n")
+    if status == "ok" and args.html is not None:
         from flexdyn.viz.cli import write_run_html
 
         write_run_html(scenario, results, args.html)
     for case, r in results.items():
         shown = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
                           for k, v in r.metrics.items())
-        print(f"{scenario.name}/{case}: {shown}")
-    print(f"outputs written to {out}")
-    return 0
+        print(f"{scenario.name}/{case}: [{r.status}] {shown}")
+    print(f"outputs written to {out} (status {status})")
+    if status != "ok":
+        sys.stderr.write(f"flexdyn: run {status}; what was computed is in {out}\n")
+    return EXIT_CODES[status]
+
+
+def _finish(folder, scenario, results: dict, status: str, start: float,  # noqa: ANN001
+            compile0: float, plots: bool, wall: float | None = None) -> None:
+    from flexdyn.sim.integrators import compile_seconds
+
+    paths = {getattr(r, "path", "reference") for r in results.values()}
+    run = {"wall_time_s": time.perf_counter() - start if wall is None else wall,
+           "compile_time_s": compile_seconds() - compile0,
+           "path": "compiled" if "compiled" in paths else "reference"}
+    folder.finish(scenario, results, status, run, plots=plots)

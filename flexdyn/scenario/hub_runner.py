@@ -77,6 +77,7 @@ from flexdyn.errors import FlexdynError, NonPhysicalError, ScenarioError, check_
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import register_runner, settings_from, simulate_system
 from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
+from flexdyn.sim.integrators import case_label
 from flexdyn.sim.result import SimulationResult
 
 __all__ = ["HubSpinupSystem", "build_hub_spinup", "linearise", "rotating_frequencies",
@@ -321,8 +322,10 @@ def run_hub_spinup(scenario: Scenario, progress: bool | None = None
     carries the partial result (``result``, and ``results`` by case)."""
     system, x0 = build_hub_spinup(scenario)
     case = "full" if system.stiffening else "no_stiffening"
+    settings = settings_from(scenario.data["simulation"], scenario)
     try:
-        res = simulate_system(system, x0, settings_from(scenario.data["simulation"]), progress)
+        with case_label(case):
+            res = simulate_system(system, x0, settings, progress)
     except FlexdynError as exc:
         if getattr(exc, "result", None) is not None:
             exc.results = {case: exc.result}  # type: ignore[attr-defined]

@@ -8,6 +8,8 @@ Runners are registered per ``scenario.kind`` (:func:`register_runner`): the foun
 
 from __future__ import annotations
 
+import os
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -18,11 +20,25 @@ import pinocchio as pin
 from flexdyn.errors import FlexdynError, OutputError, ScenarioError, SimulationDivergedError
 from flexdyn.rigid.arm import ArmModel
 from flexdyn.rigid.robots import load_arm
-from flexdyn.scenario.format import build_signal
+from flexdyn.scenario.format import SIMULATION, build_signal
 from flexdyn.scenario.loader import Scenario
+from flexdyn.scenario.schema import Field
 from flexdyn.sim.arm_system import ArmSystem
-from flexdyn.sim.integrators import IntegratorSettings, integrate
-from flexdyn.sim.result import SimulationResult, write_metrics, write_timeseries
+from flexdyn.sim.integrators import (
+    DEFAULT_MAX_SAMPLES,
+    DEFAULT_MAX_STEPS,
+    IntegratorSettings,
+    bounded_memory,
+    integrate,
+)
+from flexdyn.sim.result import (
+    ENERGY_CHANNELS,
+    ChunkStore,
+    SimulationResult,
+    read_results,
+    write_metrics,
+    write_timeseries,
+)
 
 Runner = Callable[[Scenario, bool | None], dict[str, SimulationResult]]
 RUNNERS: dict[str, Runner] = {}
@@ -56,9 +72,35 @@ def load_robot(scenario: Scenario, i: int) -> ArmModel:
         raise _rewrap(exc, scenario, f"robots[{i}].{field}") from exc
 
 
-def settings_from(sim: dict[str, Any]) -> IntegratorSettings:
-    return IntegratorSettings(method=sim["integrator"], dt=sim["dt"], duration=sim["duration"],
-                              output_dt=sim.get("output_dt"), rtol=sim["rtol"], atol=sim["atol"])
+def _whole_at_least_one(v: Any) -> str | None:
+    return None if v >= 1 and float(v) == int(v) else "a whole number >= 1"
+
+
+# the run bounds of [simulation] (IntegratorSettings checks them before the run); absent keys
+# take the defaults of flexdyn.sim.integrators
+SIMULATION.setdefault("max_steps", Field("float", check=_whole_at_least_one,
+                                         doc=f"at most this many steps (default "
+                                             f"{DEFAULT_MAX_STEPS:g})"))
+SIMULATION.setdefault("max_samples", Field("float", check=_whole_at_least_one,
+                                           doc=f"at most this many recorded samples (default "
+                                               f"{DEFAULT_MAX_SAMPLES:g})"))
+
+
+def settings_from(sim: dict[str, Any], scenario: Scenario | None = None,
+                  table: str = "simulation") -> IntegratorSettings:
+    """The :class:`IntegratorSettings` of a ``[simulation]`` table (``max_steps`` and
+    ``max_samples`` included). With ``scenario``, a refused setting is a ScenarioError naming
+    the file and ``table.key``."""
+    try:
+        return IntegratorSettings(method=sim["integrator"], dt=sim["dt"],
+                                  duration=sim["duration"], output_dt=sim.get("output_dt"),
+                                  rtol=sim["rtol"], atol=sim["atol"],
+                                  max_steps=int(sim.get("max_steps", DEFAULT_MAX_STEPS)),
+                                  max_samples=int(sim.get("max_samples", DEFAULT_MAX_SAMPLES)))
+    except FlexdynError as exc:
+        if scenario is None:
+            raise
+        raise _rewrap(exc, scenario, f"{table}.{getattr(exc, 'name', '')}") from exc
 
 
 def build_arm_system(scenario: Scenario) -> tuple[ArmSystem, np.ndarray]:
@@ -129,45 +171,138 @@ def check_control_period(scenario: Scenario, table: str, control_dt: float,
                             expected=f"k * {settings.dt:g}", got=control_dt)
 
 
+# samples kept for the plots of a case streamed without keeping its rows in memory
+PLOT_SAMPLES = 20_000
+
+
 def simulate_system(system: Any, x0: np.ndarray, settings: IntegratorSettings,
-                    progress: bool | None = None, integrator: Any = None) -> SimulationResult:
+                    progress: bool | None = None, integrator: Any = None,
+                    peaks: tuple[str, ...] = ()) -> SimulationResult:
     """Integrate and package a :class:`SimulationResult` with the common metrics
-    (``energy_balance_rel``, ``wall_time_s``, ``realtime_factor``, and the system's own).
-    On divergence the partial result is attached to the raised error as ``result``.
-    ``integrator``: a replacement for :func:`flexdyn.sim.integrators.integrate` with its
-    signature and contract (e.g. a compiled closed loop producing the same trajectory)."""
+    (``energy_balance_rel``, ``wall_time_s`` and ``realtime_factor`` without numba
+    compilation, ``simulated_time_s``, and the system's own). On divergence (or a failure
+    after samples were recorded) the partial result (status ``diverged`` / ``failed``,
+    ``diverged_at_s``) is attached to the raised error as ``result``. ``integrator``: a
+    replacement for :func:`flexdyn.sim.integrators.integrate` with its signature and contract
+    (e.g. a compiled closed loop producing the same trajectory).
+
+    When the trajectory was streamed without keeping its rows (inside
+    :func:`flexdyn.sim.integrators.bounded_memory`), the metrics are reduced chunk by chunk:
+    the energy balance exactly, the system's ``metrics`` as the maximum of its value on each
+    chunk (valid for peak metrics only, which the caller vouches for), and ``peaks`` adds
+    ``max_abs[CHANNEL]`` for each named channel; ``t``/``channels`` are then a thinned copy
+    (at most :data:`PLOT_SAMPLES` rows, last sample included) and ``result.stream`` the store.
+    """
     try:
         traj = (integrate if integrator is None else integrator)(system, x0, settings,
                                                                  progress=progress)
         status, message, err = "ok", "", None
     except SimulationDivergedError as exc:
-        traj, status, message, err = exc.trajectory, "diverged", str(exc), exc
-    t, _, chans = traj.arrays()
-    result = SimulationResult(t=t, channels=chans, units=dict(system.units), status=status,
-                              message=message)
-    simulated = float(t[-1] - t[0]) if len(t) > 1 else 0.0
-    result.metrics["energy_balance_rel"] = result.energy_balance_rel()
-    if hasattr(system, "metrics"):
-        result.metrics.update(system.metrics(chans))
+        traj, message, err = exc.trajectory, str(exc), exc
+        status = getattr(exc, "status", "diverged")
+    peak: dict[str, float] = {}
+    if traj.streamed:
+        t, chans, reduced, peak = _reduce_stream(system, traj.store, peaks)
+        result = SimulationResult(t=t, channels=chans, units=dict(system.units),
+                                  status=status, message=message, stream=traj.store)
+        result.metrics["energy_balance_rel"] = reduced.pop("energy_balance_rel")
+        result.metrics.update(reduced)
+        t_first, t_last = float(t[0]), float(t[-1])
+    else:
+        t, _, chans = traj.arrays()
+        result = SimulationResult(t=t, channels=chans, units=dict(system.units),
+                                  status=status, message=message)
+        result.metrics["energy_balance_rel"] = result.energy_balance_rel()
+        if hasattr(system, "metrics"):
+            result.metrics.update(system.metrics(chans))
+        for k in peaks:
+            if k in chans:
+                peak[k] = float(np.max(np.abs(chans[k]))) if len(t) else None
+        t_first, t_last = (float(t[0]), float(t[-1])) if len(t) else (0.0, 0.0)
+    result.peaks = peak  # type: ignore[attr-defined]
+    simulated = t_last - t_first
     result.metrics["wall_time_s"] = traj.wall_time_s
     result.metrics["realtime_factor"] = (simulated / traj.wall_time_s
                                          if traj.wall_time_s > 0 else None)
     result.metrics["simulated_time_s"] = simulated
+    result.metrics["compile_time_s"] = getattr(traj, "compile_time_s", 0.0)
     for k in ("rhs_calls", "rhs_calls_per_step", "jacobian_evals", "newton_iterations_mean",
               "linearizations", "fused_steps"):
         if k in traj.stats:
             result.metrics[k] = traj.stats[k]
+    result.path = ("compiled" if traj.stats.get("compiled_loop") or traj.stats.get("fused_steps")
+                   else "reference")  # type: ignore[attr-defined]
     if err is not None:
+        result.metrics["diverged_at_s"] = float(getattr(err, "t", t_last))
         err.result = result
         raise err
     return result
 
 
+def _reduce_stream(system: Any, store: Any, peaks: tuple[str, ...]
+                   ) -> tuple[np.ndarray, dict, dict, dict]:
+    """(thinned t, thinned channels, metrics, peaks) of a streamed case, chunk by chunk."""
+    stride = max(1, -(-store.n_rows // PLOT_SAMPLES))
+    ts, parts = [], {}
+    e0 = None
+    k_max = w_max = d_max = e_max = err_max = 0.0
+    has_energy = True
+    metric_max: dict[str, Any] = {}
+    peak: dict[str, float] = {}
+    offset = 0
+    last: dict[str, np.ndarray] = {}
+    for c in store.chunks():
+        n = len(c["t"])
+        sel = np.arange((-offset) % stride, n, stride)
+        ts.append(c["t"][sel])
+        for k, v in c.items():
+            if k not in ("t", "_state"):
+                parts.setdefault(k, []).append(v[sel])
+                last[k] = v[-1:]
+        last["t"] = c["t"][-1:]
+        offset += n
+        if has_energy and all(k in c for k in ENERGY_CHANNELS):
+            E = c["kinetic_energy"] + c["potential_energy"]
+            if e0 is None:
+                e0 = float(E[0])
+            k_max = max(k_max, float(np.max(np.abs(c["kinetic_energy"]))))
+            w_max = max(w_max, float(np.max(np.abs(c["work_in"]))))
+            d_max = max(d_max, float(np.max(np.abs(c["work_diss"]))))
+            e_max = max(e_max, float(np.max(np.abs(E))))
+            err_max = max(err_max, float(np.max(np.abs(E - e0 - c["work_in"]
+                                                       + c["work_diss"]))))
+        else:
+            has_energy = False
+        if hasattr(system, "metrics"):
+            for k, v in system.metrics({k: v for k, v in c.items()}).items():
+                if v is not None and (metric_max.get(k) is None or v > metric_max[k]):
+                    metric_max[k] = v
+                else:
+                    metric_max.setdefault(k, None)
+        for k in peaks:
+            if k in c:
+                peak[k] = max(peak.get(k, 0.0), float(np.max(np.abs(c[k]))))
+    t = np.concatenate(ts)
+    chans = {k: np.concatenate(v) for k, v in parts.items()}
+    if t[-1] != last["t"][0]:  # the last sample is always shown
+        t = np.concatenate([t, last["t"]])
+        chans = {k: np.concatenate([v, last[k]]) for k, v in chans.items()}
+    scale = max(k_max, w_max, d_max)
+    eb = (None if not has_energy or scale == 0.0
+          or scale <= 1e3 * np.finfo(float).eps * e_max else err_max / scale)
+    return t, chans, {"energy_balance_rel": eb, **metric_max}, peak
+
+
 def run_arm(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
+    """``kind = "arm"``: one case ``main``. Its metrics are peaks and the energy balance, so
+    under ``flexdyn run`` the samples stream to disk without staying in memory
+    (:func:`flexdyn.sim.integrators.bounded_memory`)."""
     system, x0 = build_arm_system(scenario)
-    res = simulate_system(system, x0, settings_from(scenario.data["simulation"]), progress)
+    settings = settings_from(scenario.data["simulation"], scenario)
+    with bounded_memory():
+        res = simulate_system(system, x0, settings, progress, peaks=("tau",))
     if "tau" in res.channels:
-        res.metrics["max_joint_torque_nm"] = float(np.max(np.abs(res["tau"])))
+        res.metrics["max_joint_torque_nm"] = res.peaks["tau"]
     return {"main": res}
 
 
@@ -180,17 +315,20 @@ def run_scenario(scenario: Scenario, progress: bool | None = None) -> dict[str, 
     return RUNNERS[scenario.data["scenario"]["kind"]](scenario, progress)
 
 
-def write_outputs(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult]) -> None:
-    """metrics.json, timeseries.npz, scenario.toml and (if enabled) PNG plots in ``out_dir``."""
+def write_outputs(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult],
+                  status: str | None = None, run: dict[str, Any] | None = None,
+                  plots: bool = True) -> None:
+    """metrics.json (``status``, ``run`` table, cases), timeseries.npz, scenario.toml and (if
+    enabled in the scenario and by ``plots``) PNG plots in ``out_dir``."""
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise OutputError(f"--out {out_dir}: expected a writable directory, got {exc}",
                           path=str(out_dir), expected="a directory", got=str(exc)) from exc
-    write_metrics(out_dir / "metrics.json", scenario.name, results)
+    write_metrics(out_dir / "metrics.json", scenario.name, results, status=status, run=run)
     write_timeseries(out_dir / "timeseries.npz", results)
     (out_dir / "scenario.toml").write_text(scenario.to_toml())
-    if scenario.data.get("outputs", {}).get("plots", True):
+    if plots and scenario.data.get("outputs", {}).get("plots", True):
         from flexdyn.scenario.plots import plot_results
 
         plot_results(out_dir, scenario, results)
@@ -198,3 +336,61 @@ def write_outputs(out_dir: Path, scenario: Scenario, results: dict[str, Simulati
         if extra is not None:
             extra(out_dir, scenario, results)
 
+
+class RunFolder:
+    """Where ``flexdyn run`` writes without losing anything.
+
+    :meth:`open` creates ``DIR.partial-<pid>/`` beside ``DIR`` (which checks, before any
+    simulation, that the location is writable) with ``scenario.toml`` and a metrics.json of
+    status ``running``; the run streams each case to ``chunks/CASE/`` (:meth:`store`, flushed
+    at least every ``flush_s`` s of wall time); :meth:`finish` writes the final outputs there,
+    drops the chunks and renames the folder over ``DIR`` (an earlier ``DIR`` is moved aside
+    and deleted only then, so it stays whole until the new run is complete, and none of its
+    files survive). A run killed outright leaves the partial folder, readable by numpy and
+    ``flexdyn view``.
+    """
+
+    def __init__(self, out_dir: Path, flush_s: float = 2.0) -> None:
+        self.final = Path(out_dir)
+        self.partial = self.final.with_name(f"{self.final.name}.partial-{os.getpid()}")
+        self.flush_s = flush_s
+
+    def open(self, scenario: Scenario) -> RunFolder:
+        if self.final.exists() and not self.final.is_dir():
+            raise OutputError(f"--out {self.final}: expected a directory, got a file",
+                              path=str(self.final), expected="a directory", got="a file")
+        try:
+            self.final.parent.mkdir(parents=True, exist_ok=True)
+            if self.partial.exists():
+                shutil.rmtree(self.partial)
+            (self.partial / "chunks").mkdir(parents=True)
+            (self.partial / "scenario.toml").write_text(scenario.to_toml())
+            write_metrics(self.partial / "metrics.json", scenario.name, {}, status="running")
+        except OSError as exc:
+            raise OutputError(f"--out {self.final}: expected a writable location, got {exc}",
+                              path=str(self.final), expected="a writable directory",
+                              got=str(exc)) from exc
+        return self
+
+    def store(self, case: str, keep: bool) -> ChunkStore:
+        return ChunkStore(self.partial / "chunks", case, flush_s=self.flush_s, keep=keep)
+
+    def streamed(self) -> dict[str, SimulationResult]:
+        """The cases streamed so far, read back from the chunks."""
+        return read_results(self.partial)
+
+    def finish(self, scenario: Scenario, results: dict[str, SimulationResult], status: str,
+               run: dict[str, Any], plots: bool = True) -> Path:
+        write_outputs(self.partial, scenario, results, status=status, run=run, plots=plots)
+        shutil.rmtree(self.partial / "chunks", ignore_errors=True)
+        old = None
+        if self.final.exists():
+            old = self.final.with_name(f"{self.final.name}.old-{os.getpid()}")
+            os.replace(self.final, old)
+        os.replace(self.partial, self.final)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return self.final
+
+    def discard(self) -> None:
+        shutil.rmtree(self.partial, ignore_errors=True)

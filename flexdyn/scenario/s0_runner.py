@@ -89,7 +89,16 @@ from flexdyn.scenario.object_space_runner import ObjectSpaceSystem
 from flexdyn.scenario.runner import _rewrap, register_runner, simulate_system
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.exponential import ExponentialStepper
-from flexdyn.sim.integrators import METHODS, IntegratorSettings, Trajectory, integrate
+from flexdyn.sim.integrators import (
+    METHODS,
+    IntegratorSettings,
+    Trajectory,
+    case_label,
+    compile_seconds,
+    integrate,
+    new_trajectory,
+    single_threaded_blas,
+)
 from flexdyn.sim.result import SimulationResult
 
 __all__ = ["CASES", "CoupledTorque", "coupled_closed_loop", "elastic_modes", "SlowCTCSystem",
@@ -256,7 +265,7 @@ def simulate_fast(fast: linear.FastModel, vfc: ModalVelocityFeedback, basis: Any
     K[:, n:] = -np.outer(f_dir, vfc.gain)
     A_cl = np.asarray(fast.A_f) + np.asarray(fast.B_load) @ K
     start = time.perf_counter()
-    every = max(1, int(round(output_dt / dt)))
+    every = int(round(output_dt / dt))  # a whole number: check_s0_settings
     nsteps = int(math.ceil(duration / dt - 1e-9))
     step = scipy.linalg.expm(A_cl * dt)
     z = np.concatenate([eta0, np.zeros(n)])
@@ -534,11 +543,16 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
     asm = system.asm
     n, nc = asm.nv, asm.nc
     h, N = settings.dt, settings.n_steps
-    traj = Trajectory()
+    traj = new_trajectory()
+    if traj.store is not None:
+        traj.store.set_units(dict(system.units))
     stepper = ExponentialStepper(system, settings.linearize_every)
     x = np.array(x0, dtype=float)
     held = np.zeros(6)
     torque.reset()  # the kernel samples every step from t = 0
+    limits = single_threaded_blas()
+    limits.__enter__()
+    compiled0 = compile_seconds(install=False)
     start = time.perf_counter()
     try:
         system.begin_step(0.0, x)
@@ -599,13 +613,16 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
                     f"the divergence limit {settings.max_state:.3g}", t=tf, trajectory=traj)
             k += done
     except SingularConfigurationError as exc:
-        if not traj.t:
+        if traj.n_total == 0:
             raise  # nothing computed yet: the error as it is (as integrate does)
-        raise SimulationDivergedError(f"simulation stopped at t = {traj.t[-1]:.6g} s: "
-                                      f"{type(exc).__name__}: {exc}", t=traj.t[-1],
-                                      trajectory=traj) from exc
+        raise SimulationDivergedError(f"simulation stopped at t = {traj.t_last:.6g} s: "
+                                      f"{type(exc).__name__}: {exc}", t=traj.t_last,
+                                      trajectory=traj, status="failed") from exc
     finally:
-        traj.wall_time_s = time.perf_counter() - start
+        traj.compile_time_s = compile_seconds(install=False) - compiled0
+        traj.wall_time_s = time.perf_counter() - start - traj.compile_time_s
+        limits.__exit__(None, None, None)
+        traj.flush()
         traj.n_rhs = 2 * stepper.n_fused
         traj.stats = dict(stepper.stats(0), compiled_loop=1)
     return traj
@@ -712,27 +729,68 @@ def run_s0(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
     ``duration``)."""
     st = scenario.data["s0_study"]
     T = st["fast_duration"] if os.environ.get("FLEXDYN_FAST") == "1" else st["duration"]
+    check_s0_settings(scenario, T)
     parts = build_s0(scenario)
     out: dict[str, SimulationResult] = {}
     for case in st["cases"]:
-        if case == "slow_ctc":
-            out[case] = simulate_slow(parts["model"], parts["ctc"], st["pose0"],
-                                      IntegratorSettings("heun", st["slow_dt"], T,
-                                                         st["output_dt"]), progress)
-        elif case == "fast_vfc":
-            out[case] = simulate_fast(parts["fast"], parts["vfc"], parts["fb"].basis,
-                                      st["pose0"][2], st["fast_peak_m"], T, st["fast_dt"],
-                                      st["output_dt"])
-        else:
-            law = CompositeS0(parts["ctc"], parts["coupled_fast"]
-                              if case == "coupled_composite" else None,
-                              distribution=st["distribution"])
-            out[case] = simulate_coupled(
-                parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
-                coupled_settings(st, T),
-                st["control_rate_hz"], case == "coupled_composite", parts["hold"].tau,
-                parts["model"], progress)
+        with case_label(case):
+            out[case] = _run_case(case, st, parts, T, progress)
     return out
+
+
+def _whole_steps(scenario: Scenario, key: str, interval: float, step_key: str,
+                 step: float) -> None:
+    ratio = interval / step
+    if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+        raise ScenarioError(f"{scenario.path}: s0_study.{key}: expected a whole number of "
+                            f"s0_study.{step_key} = {step:g} s, got {interval:g} s "
+                            f"({ratio:.6g} steps)", file=str(scenario.path),
+                            key=f"s0_study.{key}", expected=f"k * {step:g}", got=interval)
+
+
+def check_s0_settings(scenario: Scenario, duration: float) -> None:
+    """Every case's integrator settings checked before anything runs: output interval and
+    control period whole numbers of their steps (never rounded), the run bounds; errors name
+    the file and the ``[s0_study]`` key."""
+    st = scenario.data["s0_study"]
+    cases = st["cases"]
+    if "fast_vfc" in cases:
+        _whole_steps(scenario, "output_dt", st["output_dt"], "fast_dt", st["fast_dt"])
+    coupled = [c for c in cases if c.startswith("coupled_")]
+    if coupled:
+        _whole_steps(scenario, "control_rate_hz", 1.0 / st["control_rate_hz"], "coupled_dt",
+                     st["coupled_dt"])
+    made = []
+    if "slow_ctc" in cases:
+        made.append(("slow_dt", lambda: IntegratorSettings("heun", st["slow_dt"], duration,
+                                                           st["output_dt"])))
+    if coupled:
+        made.append(("coupled_dt", lambda: coupled_settings(st, duration)))
+    for dt_key, make in made:
+        try:
+            make()
+        except FlexdynError as exc:
+            name = getattr(exc, "name", "")
+            key = dt_key if name == "dt" else name
+            raise _rewrap(exc, scenario, f"s0_study.{key}") from exc
+
+
+def _run_case(case: str, st: dict, parts: dict, T: float, progress: bool | None
+              ) -> SimulationResult:
+    """One case of the study (a diverged coupled case comes back with its status)."""
+    if case == "slow_ctc":
+        return simulate_slow(parts["model"], parts["ctc"], st["pose0"],
+                             IntegratorSettings("heun", st["slow_dt"], T, st["output_dt"]),
+                             progress)
+    if case == "fast_vfc":
+        return simulate_fast(parts["fast"], parts["vfc"], parts["fb"].basis, st["pose0"][2],
+                             st["fast_peak_m"], T, st["fast_dt"], st["output_dt"])
+    law = CompositeS0(parts["ctc"], parts["coupled_fast"] if case == "coupled_composite"
+                      else None, distribution=st["distribution"])
+    return simulate_coupled(parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
+                            coupled_settings(st, T), st["control_rate_hz"],
+                            case == "coupled_composite", parts["hold"].tau, parts["model"],
+                            progress)
 
 
 # --------------------------------------------------------------------------------------------
