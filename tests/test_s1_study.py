@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.linalg
 import tomli_w
 from scipy.optimize import brentq
 
@@ -30,6 +31,8 @@ from tolerances import (
     KERNEL_EQUIV_REL,
     S1_ADAPTER_IDENTITY,
     S1_IDEAL_SETTLE_ABS,
+    S1_MODE_MAC_MIN,
+    S1_MODE_MAC_OTHER_MAX,
 )
 
 METRICS = ("settle_time_s", "settle_time_ideal_s", "energy_balance_rel", "rmse_theta1_rad",
@@ -226,7 +229,8 @@ def test_link_fast_lqr_damps_the_link_vibration(link_study, case):
     """The fast law actively damps: the free tip vibration (arm held at theta = (0.1, 0.1),
     released from the quasi-static deflection of a 10 rad/s^2 joint-2 acceleration) decays to
     2 % faster than under the DSC alone (measured 0.43 vs 1.76 s nominal, 0.55 vs 0.70 s
-    heavy); sampled closed loop at theta = (0.1, 0.1): the second and third elastic modes decay
+    heavy); sampled closed loop at theta = (0.1, 0.1): the second and third elastic modes (the
+    locked-joint modes, identified by MAC, S1_MODE_MAC_MIN) decay
     >= 5x and >= 1.5x faster than under the DSC alone (measured 4.20 vs 0.32 1/s and 2.34 vs
     1.06 1/s nominal, 2.82 vs 0.46 and 1.84 vs 1.03 heavy), and the loop is stable (|z| < 1)
     across the reference's theta_2 range (-1.93 .. 1.32 rad over 20 s)."""
@@ -234,13 +238,34 @@ def test_link_fast_lqr_damps_the_link_vibration(link_study, case):
     assert m["tip_decay_time_s"] < 0.9 * m["tip_decay_time_slow_only_s"], m
     cfg, _ = _shipped()
 
-    def mode_decay(c, band):
-        _, s, _ = s1r.closed_loop_eigenvalues(c, case, [0.1, 0.1])
-        sel = s[(s.imag > band[0]) & (s.imag < band[1])]
-        assert sel.size == 1, sel
-        return -sel[0].real
+    def mode_decay(c, j):
+        # the closed-loop eigenvalue of elastic mode j (0-based) of the arm locked at theta:
+        # largest MAC between the mode shape and the eigenvector's elastic coordinates among
+        # the eigenvalues with Im s > 0 (a band of frequencies can catch a real eigenvalue
+        # whose imaginary part is round-off)
+        _, s, V = s1r.closed_loop_eigenvalues(c, case, theta)
+        cand = np.nonzero(s.imag > 0.0)[0]
+        v = V[elastic, :][:, cand]
+        psi = shapes[:, j]
+        # mass-weighted MAC (the locked-arm modes are B_dd-orthogonal)
+        mac = np.abs(psi @ Bd @ v) ** 2 / (
+            (psi @ Bd @ psi) * np.real(np.einsum("ik,ij,jk->k", v.conj(), Bd, v)))
+        order = np.argsort(mac)[::-1]
+        assert mac[order[0]] >= S1_MODE_MAC_MIN, (j, mac[order[:2]])
+        assert mac[order[1]] <= S1_MODE_MAC_OTHER_MAX, (j, mac[order[:2]])
+        return -s[cand[order[0]]].real
 
-    rates = {name: [mode_decay(c, b) for b in ((150.0, 300.0), (600.0, 900.0))]
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
+    theta = np.array([0.1, 0.1])
+    arm = s1r.build_arm(cfg, case)
+    nj, nd = arm.nj, arm.nd
+    elastic = slice(nj, nj + nd)
+    nu = np.concatenate((theta, np.zeros(nd), theta if arm.nm else np.zeros(0)))
+    cf = ClosedFormArm(arm)
+    Bd = cf.mass(nu)[elastic, elastic].copy()
+    _, shapes = scipy.linalg.eigh(cf.K[elastic, elastic], Bd)
+    rates = {name: [mode_decay(c, j) for j in (1, 2)]
              for name, c in (("lqr", cfg), ("dsc", dict(cfg, fast_modes="none")))}
     assert rates["lqr"][0] >= 5.0 * rates["dsc"][0] > 0.0, rates
     assert rates["lqr"][1] >= 1.5 * rates["dsc"][1] > 0.0, rates

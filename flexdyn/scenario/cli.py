@@ -62,7 +62,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from flexdyn.scenario.loader import load_scenario
     from flexdyn.scenario.runner import RunFolder, run_scenario
     from flexdyn.sim.integrators import compile_seconds, single_threaded_blas, streaming
-    from flexdyn.sim.result import EXIT_CODES, run_status
+    from flexdyn.sim.result import EXIT_CODES, case_record, run_status
 
     compile0 = compile_seconds()  # the clock is installed before any kernel compiles
     scenario = load_scenario(args.scenario)
@@ -111,15 +111,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGINT, old)
     for case, r in results.items():
         if r.status != "ok":
-            sys.stderr.write(f"flexdyn: case {case}: {r.status} at t = "
-                             f"{(float(r.t[-1]) if len(r.t) else 0.0):.6g} s: {r.message}\n")
+            last = f"{float(r.t[-1]):.6g} s" if len(r.t) else "none"
+            sys.stderr.write(f"flexdyn: case {case} {r.status} (last sample at t = {last}): "
+                             f"{r.message}\n")
     if status == "ok" and args.html is not None:
         from flexdyn.viz.cli import write_run_html
 
         write_run_html(scenario, results, args.html)
     for case, r in results.items():
+        rec = case_record(r)  # what metrics.json holds (null physics when not ok)
         shown = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                          for k, v in r.metrics.items())
+                          for k, v in rec.items() if k not in ("status", "reason"))
         print(f"{scenario.name}/{case}: [{r.status}] {shown}")
     print(f"outputs written to {out} (status {status})")
     if status != "ok":

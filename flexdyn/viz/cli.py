@@ -10,35 +10,67 @@ keeps it in the foreground until Ctrl-C.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from flexdyn.viz.export import ExportInfo, export_html, play, scene_and_result
-from flexdyn.viz.scene import SceneStyle
+from flexdyn.errors import UnknownFrameError
+from flexdyn.viz.export import ExportInfo, export_html, load_saved_run, main_case, play
+from flexdyn.viz.scene import AssemblyScene, SceneStyle
 from flexdyn.viz.server import LiveViewer
 
 
+def _port(text: str) -> int:
+    """``--port``: an integer in 1..65535 (argparse reports anything else, exit 2)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer in 1..65535, got {text!r}"
+                                         ) from None
+    if not 1 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"expected an integer in 1..65535, got {value}")
+    return value
+
+
+def _positive(kind: type) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a positive {kind.__name__}, got "
+                                             f"{text!r}") from None
+        if not (value > 0 and math.isfinite(value)):
+            raise argparse.ArgumentTypeError(f"expected a positive {kind.__name__}, got "
+                                             f"{text!r}")
+        return value
+    return parse
+
+
 def _style_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--fps", type=float, default=30.0, help="playback frames per second")
-    p.add_argument("--time-scale", type=float, default=1.0,
+    p.add_argument("--fps", type=_positive(float), default=30.0,
+                   help="playback frames per second (default 30)")
+    p.add_argument("--time-scale", type=_positive(float), default=1.0,
                    help="slow motion factor (result seconds shown per wall second: 1/factor)")
-    p.add_argument("--exaggeration", type=float, default=1.0,
-                   help="factor on the beams' modal coordinates when drawing")
-    p.add_argument("--segments", type=int, default=24, help="segments per beam")
+    p.add_argument("--exaggeration", type=_positive(float), default=1.0,
+                   help="factor on the beams' modal coordinates when drawing (default 1)")
+    p.add_argument("--segments", type=_positive(int), default=24,
+                   help="segments per beam (default 24)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("view", help="replay a saved run (DIR of `flexdyn run`) in the live "
                        "meshcat viewer on 127.0.0.1")
-    p.add_argument("out_dir", metavar="DIR", type=Path)
-    p.add_argument("--case", default="main", help="case of the run (default main)")
-    p.add_argument("--port", type=int, default=None,
-                   help="web port on 127.0.0.1 (default: first free from 7000)")
+    p.add_argument("out_dir", metavar="DIR", type=Path,
+                   help="output folder of `flexdyn run` (a finished DIR or a DIR.partial-PID)")
+    p.add_argument("--case", default=None,
+                   help="case of the run (default: main, or the study's main coupled case)")
+    p.add_argument("--port", type=_port, default=None,
+                   help="web port on 127.0.0.1, 1..65535 (default: first free from 7000)")
     p.add_argument("--block", action="store_true",
                    help="keep serving in the foreground until Ctrl-C (default: return)")
-    p.add_argument("--lifetime", type=float, default=None,
+    p.add_argument("--lifetime", type=_positive(float), default=None,
                    help="the server stops by itself after this many seconds")
     _style_args(p)
     p.set_defaults(func=cmd_view)
@@ -46,7 +78,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def cmd_view(args: argparse.Namespace) -> int:
     style = SceneStyle(segments=args.segments, exaggeration=args.exaggeration)
-    scene, result = scene_and_result(args.out_dir, style, args.case)
+    scenario, result, case = load_saved_run(args.out_dir, args.case)
+    scene = AssemblyScene(scenario, style)
+    args.case = case
     viewer = LiveViewer(port=args.port, lifetime=args.lifetime, detach=not args.block)
     idx = play(viewer.vis, scene, result, args.fps, args.time_scale)
     print(f"viewer: {viewer.url}")
@@ -63,15 +97,18 @@ def cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def write_run_html(scenario, results: dict, path: Path, case: str = "main",  # noqa: ANN001
+def write_run_html(scenario, results: dict, path: Path, case: str | None = None,  # noqa: ANN001
                    fps: float = 30.0) -> ExportInfo:
     """``flexdyn run ... --html PATH``: the animation of ``results[case]`` as standalone HTML;
-    prints one line saying where it went. For a study without a ``main`` case the first
-    coupled case present is drawn (``coupled_composite``, then ``coupled_ctc``)."""
-    from flexdyn.viz.scene import COUPLED_CASES
-
+    prints one line saying where it went. ``case`` None: the main case
+    (:func:`flexdyn.viz.export.main_case`: ``main``, else the study's coupled case
+    ``coupled_composite``, then ``coupled_ctc``)."""
+    if case is None:
+        case = main_case(results)
     if case not in results:
-        case = next((c for c in COUPLED_CASES if c in results), case)
+        raise UnknownFrameError(f"--html {path}: case: expected one of "
+                                f"{', '.join(sorted(results))}, got {case!r}", frame=case,
+                                valid=sorted(results))
     info = export_html((scenario, results[case]), path, fps=fps)
     print(f"animation written to {info.path} ({len(info.frames)} frames, "
           f"{info.bytes / 1e6:.2f} MB)")

@@ -12,17 +12,19 @@ from __future__ import annotations
 import html as _html
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import meshcat
 import numpy as np
 
-from flexdyn.errors import OutputError, ShapeError
-from flexdyn.scenario.loader import Scenario
-from flexdyn.sim.result import SimulationResult
-from flexdyn.viz.scene import AssemblyScene, SceneStyle, load_run
+from flexdyn.errors import OutputError, ScenarioError, ShapeError, UnknownFrameError
+from flexdyn.scenario.loader import Scenario, load_scenario
+from flexdyn.sim.result import SimulationResult, read_results
+from flexdyn.viz.scene import COUPLED_CASES, AssemblyScene, SceneStyle
 from flexdyn.viz.server import LiveViewer
 
-__all__ = ["ExportInfo", "export_html", "play", "inline_html", "scene_and_result"]
+__all__ = ["ExportInfo", "export_html", "play", "inline_html", "scene_and_result",
+           "load_saved_run", "main_case"]
 
 Source = str | Path | tuple[Scenario, SimulationResult]
 
@@ -39,9 +41,45 @@ class ExportInfo:
     duration_s: float
 
 
-def scene_and_result(source: Source, style: SceneStyle | None = None, case: str = "main"
+def main_case(cases: Any) -> str | None:
+    """The case drawn by default: ``main``, else a study's main (coupled) case, else the
+    only case; None when that is ambiguous."""
+    names = list(cases)
+    for c in COUPLED_CASES:
+        if c in names:
+            return c
+    return names[0] if len(names) == 1 else None
+
+
+def load_saved_run(out_dir: str | Path, case: str | None = None
+                   ) -> tuple[Scenario, SimulationResult, str]:
+    """(resolved scenario, result, case name) of a saved ``flexdyn run`` folder: a finished
+    one (``timeseries.npz``) or a partial one (``DIR.partial-PID``: the chunks streamed so
+    far). ``case`` None: :func:`main_case`. Errors name the folder or file: no such run,
+    a corrupt ``timeseries.npz`` (:class:`~flexdyn.errors.CorruptOutputError`), an unknown
+    case (the valid ones listed)."""
+    out = Path(out_dir)
+    if not (out / "scenario.toml").is_file():
+        raise ScenarioError(f"{out}: expected a flexdyn run directory with scenario.toml, got "
+                            "none", file=str(out / "scenario.toml"), key=None,
+                            expected="scenario.toml", got=None)
+    results = read_results(out)
+    if not results:
+        raise ScenarioError(f"{out}: expected a flexdyn run directory with timeseries.npz (or "
+                            "the chunks of a partial run), got none",
+                            file=str(out / "timeseries.npz"), key=None,
+                            expected="timeseries.npz", got=None)
+    name = main_case(results) if case is None else case
+    if name not in results:
+        raise UnknownFrameError(f"{out}: --case: expected one of {', '.join(sorted(results))}, "
+                                f"got {case!r}", frame=case, valid=sorted(results))
+    return load_scenario(out / "scenario.toml"), results[name], name
+
+
+def scene_and_result(source: Source, style: SceneStyle | None = None, case: str | None = None
                      ) -> tuple[AssemblyScene, SimulationResult]:
-    """The scene and result of a saved run directory or of a (scenario, result) pair."""
+    """The scene and result of a saved run directory (finished or partial; ``case`` None:
+    its main case, :func:`main_case`) or of a (scenario, result) pair."""
     if isinstance(source, tuple):
         if len(source) != 2 or not isinstance(source[1], SimulationResult):
             raise ShapeError("source: expected a run directory or (Scenario, SimulationResult), "
@@ -49,7 +87,7 @@ def scene_and_result(source: Source, style: SceneStyle | None = None, case: str 
                              expected="(Scenario, SimulationResult)", got=len(source))
         scenario, result = source
     else:
-        scenario, result = load_run(source, case)
+        scenario, result, _ = load_saved_run(source, case)
     return AssemblyScene(scenario, style), result
 
 
@@ -64,8 +102,8 @@ def play(vis: meshcat.Visualizer, scene: AssemblyScene, result: SimulationResult
 
 
 def static_html(source: Source, fps: float = 30.0, time_scale: float = 1.0,
-                max_frames: int = 150, style: SceneStyle | None = None, case: str = "main",
-                animate: bool = True) -> tuple[str, np.ndarray]:
+                max_frames: int = 150, style: SceneStyle | None = None,
+                case: str | None = None, animate: bool = True) -> tuple[str, np.ndarray]:
     """(standalone HTML text, frame sample indices) of a run (see :func:`export_html`)."""
     scene, result = scene_and_result(source, style, case)
     with LiveViewer(lifetime=600.0) as viewer:
@@ -80,7 +118,7 @@ def static_html(source: Source, fps: float = 30.0, time_scale: float = 1.0,
 
 def export_html(source: Source, path: str | Path, fps: float = 30.0, time_scale: float = 1.0,
                 max_frames: int = 150, style: SceneStyle | None = None,
-                case: str = "main") -> ExportInfo:
+                case: str | None = None) -> ExportInfo:
     """Write the animation of a run (directory of ``flexdyn run`` or (scenario, result)) as a
     standalone HTML file at ``path``."""
     text, idx = static_html(source, fps, time_scale, max_frames, style, case)
