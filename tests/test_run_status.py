@@ -83,10 +83,10 @@ def test_exit_codes_of_the_vocabulary() -> None:
 @pytest.fixture(scope="module")
 def weighted_run(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
     """The s0 study with S0's weighted load distribution on the coupled model (diverges at
-    about 0.74 s: the elastic modes get negative damping), 1 s, one coupled case."""
+    about 0.74 s: the elastic modes get negative damping), 0.8 s, one coupled case."""
     tmp = tmp_path_factory.mktemp("weighted")
     d = load_scenario("s0").data
-    d["s0_study"].update(cases=["coupled_ctc"], distribution="weighted", duration=1.0)
+    d["s0_study"].update(cases=["coupled_ctc"], distribution="weighted", duration=0.8)
     d["outputs"]["plots"] = False
     (tmp / "w.toml").write_text(tomli_w.dumps(d))
     from helpers import run_cli
@@ -111,7 +111,7 @@ def test_metrics_of_a_failed_case_are_null(weighted_run) -> None:  # noqa: ANN00
     only where and how far it got (and its own timing) kept."""
     _, doc = weighted_run
     case = doc["cases"]["coupled_ctc"]
-    assert 0.5 < case["diverged_at_s"] < 1.0 and case["simulated_time_s"] > 0.5
+    assert 0.5 < case["diverged_at_s"] < 0.8 and case["simulated_time_s"] > 0.5
     physics = {k: v for k, v in case.items()
                if k not in (*KEPT_WHEN_NOT_OK, "status", "reason", "t_end_s")}
     assert {"settle_time_s", "rmse_x_m", "max_joint_torque_nm"} <= set(physics)
