@@ -1,6 +1,7 @@
 """The exported animation renders in a real browser (headless Chromium, the flags known to work
 on this machine: PLATFORM-FACTS.md) and shows the robots and the beam: colour masks of their
-distinct colours on the screenshot, against a render of the same scene emptied."""
+distinct colours on the screenshot, against a render of the same scene emptied. The screenshot
+is taken once the scene has loaded (its colours present), not after one fixed time."""
 
 from __future__ import annotations
 
@@ -29,7 +30,10 @@ ARTIFACTS = REPO / "tests" / "artifacts"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                   "--disable-component-update", "--disable-sync", "--no-first-run",
                   "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                  "--virtual-time-budget=3000", "--window-size=1024,768"]
+                  "--window-size=1024,768"]
+# virtual-time budgets [ms] tried in turn until the scene has loaded (its colours are on the
+# screenshot); the last one failing fails the test
+BUDGETS_MS = (3000, 6000, 12000, 24000)
 # hues [deg] of the s0_arm URDF materials (blue, orange, green links) and of the beam (magenta)
 ROBOT_HUES = {"blue": 213.0, "orange": 28.0, "green": 134.0}
 BEAM_HUE = 300.0
@@ -44,13 +48,31 @@ def chromium() -> str:
     return exe
 
 
-def screenshot(exe: str, html: Path, png: Path) -> np.ndarray:
+def screenshot(exe: str, html: Path, png: Path, budget_ms: int = BUDGETS_MS[0]) -> np.ndarray:
     with tempfile.TemporaryDirectory() as profile:
         proc = subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
-                               f"--screenshot={png}", html.resolve().as_uri()],
-                              capture_output=True, text=True, timeout=120)
+                               f"--virtual-time-budget={budget_ms}", f"--screenshot={png}",
+                               html.resolve().as_uri()],
+                              capture_output=True, text=True, timeout=180)
     assert proc.returncode == 0 and png.is_file(), proc.stderr[-2000:]
     return np.asarray(Image.open(png).convert("RGB"), dtype=float) / 255.0
+
+
+def scene_loaded(img: np.ndarray) -> bool:
+    """The scene is drawn: the beam's and every robot colour's pixels are on the image."""
+    return all(hue_mask(img, hue).sum() >= VIZ_MIN_PIXELS
+               for hue in (BEAM_HUE, *ROBOT_HUES.values()))
+
+
+def screenshot_loaded(exe: str, html: Path, png: Path) -> np.ndarray:
+    """A screenshot taken once the scene has loaded: retried with longer virtual-time budgets
+    (BUDGETS_MS) while its colours are missing; the last attempt is returned either way (the
+    test's assertions then say what is missing)."""
+    for budget in BUDGETS_MS:
+        img = screenshot(exe, html, png, budget)
+        if scene_loaded(img):
+            break
+    return img
 
 
 def hue_mask(img: np.ndarray, hue: float, width: float = 15.0) -> np.ndarray:
@@ -78,7 +100,7 @@ def renders(tmp_path_factory):
         scene.draw(viewer.vis)
         viewer.vis["flexdyn"].delete()
         (tmp / "empty.html").write_text(viewer.vis.static_html())
-    full = screenshot(exe, info.path, ARTIFACTS / f"{SCENARIO}.png")
+    full = screenshot_loaded(exe, info.path, ARTIFACTS / f"{SCENARIO}.png")
     empty = screenshot(exe, tmp / "empty.html", ARTIFACTS / f"{SCENARIO}-empty.png")
     return info, full, empty
 

@@ -433,8 +433,6 @@ _BLOCK_ROWS = 1024
 # names in a stored chunk
 _T, _X = "\0t", "\0x"
 _STORE_KEYS = {_T: "t", _X: "_state"}
-# the wall clock is read every this many recorded samples to decide on a flush
-_FLUSH_CHECK_EVERY = 32
 
 
 class Trajectory:
@@ -467,7 +465,6 @@ class Trajectory:
         self._n = 0
         self._cache: dict[str, np.ndarray] | None = None
         self._last_flush = time.monotonic()
-        self._since_check = 0
         self._pending: dict[str, list[np.ndarray]] = {}
 
     @property
@@ -512,12 +509,8 @@ class Trajectory:
         self.n_total += k
         self.t_last = float(t_last)
         self._cache = None
-        if self.store is not None:
-            self._since_check += k
-            if self._since_check >= _FLUSH_CHECK_EVERY:
-                self._since_check = 0
-                if time.monotonic() - self._last_flush >= self.store.flush_s:
-                    self.flush()
+        if self.store is not None and time.monotonic() - self._last_flush >= self.store.flush_s:
+            self.flush()
 
     def _seal(self) -> None:
         """Move the filled rows of the current block to the finished blocks."""
