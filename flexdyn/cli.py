@@ -34,8 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)
         return int(args.func(args))
     except SimulationDivergedError as exc:
         sys.stderr.write(f"flexdyn: {type(exc).__name__}: {exc}\n")

@@ -33,9 +33,16 @@ def _scenario(tmp: Path, name: str, duration: float, plots: bool = False) -> Pat
     return path
 
 
+def _default_sigint() -> None:
+    # a shell without job control starts background jobs with SIGINT ignored, and a child
+    # would inherit that: the run gets Python's own Ctrl-C handling whatever started pytest
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(tmp: Path, scenario: Path, out: Path) -> subprocess.Popen:
     return subprocess.Popen([*CLI, "run", str(scenario), "--out", str(out), "--no-progress"],
-                            cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
 
 
 def _first_chunk(proc: subprocess.Popen, out: Path, timeout: float = 240.0) -> Path:

@@ -308,3 +308,21 @@ def test_readme_table_lists_every_option() -> None:
             for opt in action.option_strings:
                 if opt not in ("-h", "--help"):
                     assert f"{opt}" in table, (command, opt)
+
+
+def test_unwritable_output_refused_before_the_run(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    """--out below a regular file: a named OutputError (exit 2) before anything is simulated
+    (the spy on the model builder is never reached)."""
+    import flexdyn.scenario.runner as runner
+
+    (tmp_path / "file").write_text("not a folder")
+    calls = []
+    original = runner.build_arm_system
+    runner.build_arm_system = lambda scenario: calls.append(1) or original(scenario)
+    try:
+        rc = main(["run", str(swing(tmp_path)), "--out", str(tmp_path / "file" / "o")])
+    finally:
+        runner.build_arm_system = original
+    assert rc == 2 and not calls
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("flexdyn: OutputError: --out") and len(err.splitlines()) == 1

@@ -376,8 +376,9 @@ class RunFolder:
         return ChunkStore(self.partial / "chunks", case, flush_s=self.flush_s, keep=keep)
 
     def streamed(self) -> dict[str, SimulationResult]:
-        """The cases streamed so far, read back from the chunks."""
-        return read_results(self.partial)
+        """The cases streamed so far, left on disk (``stream`` set: copied into
+        timeseries.npz block by block)."""
+        return read_results(self.partial, lazy=True)
 
     def finish(self, scenario: Scenario, results: dict[str, SimulationResult], status: str,
                run: dict[str, Any], plots: bool = True) -> Path:

@@ -195,6 +195,28 @@ class ChunkStore:
         self.n_chunks = 0
         self.n_rows = 0
 
+    @classmethod
+    def existing(cls, folder: Path) -> ChunkStore:
+        """A store over a case folder already on disk (to read it, or copy it block by
+        block)."""
+        store = cls.__new__(cls)
+        store.folder = Path(folder)
+        store.case = store.folder.name
+        store.flush_s, store.keep = 2.0, False
+        files = chunk_files(store.folder)
+        store.n_chunks = len(files)
+        store.n_rows = 0
+        for f in files:
+            with np.load(f, allow_pickle=False) as data:
+                store.n_rows += int(data["t"].shape[0])
+        return store
+
+    def units(self) -> dict[str, str]:
+        f = self.folder / "_units.json"
+        units = json.loads(f.read_text()) if f.is_file() else {}
+        units.pop("t", None)
+        return units
+
     def set_units(self, units: dict[str, str]) -> None:
         _write_atomic(self.folder / "_units.json", json.dumps({"t": "s", **units}))
 
@@ -311,9 +333,12 @@ def read_timeseries(path: Path) -> dict[str, SimulationResult]:
     return out
 
 
-def read_results(folder: Path) -> dict[str, SimulationResult]:
+def read_results(folder: Path, lazy: bool = False) -> dict[str, SimulationResult]:
     """The cases of a run folder: from ``timeseries.npz``, or, in a partial folder that has
-    none yet (a run still going or killed), from its streamed chunks (``chunks/CASE/``)."""
+    none yet (a run still going or killed), from its streamed chunks (``chunks/CASE/``).
+
+    ``lazy`` (chunks only): each case keeps its samples on disk (``stream`` set, ``t`` the
+    sample times, no channels), for copying into a timeseries.npz block by block."""
     folder = Path(folder)
     if (folder / "timeseries.npz").is_file():
         return read_timeseries(folder / "timeseries.npz")
@@ -321,7 +346,13 @@ def read_results(folder: Path) -> dict[str, SimulationResult]:
     out = {}
     if chunks.is_dir():
         for sub in sorted(p for p in chunks.iterdir() if p.is_dir()):
-            r = read_chunks(sub)
-            if len(r.t):
-                out[sub.name] = r
+            if not chunk_files(sub):
+                continue
+            if lazy:
+                store = ChunkStore.existing(sub)
+                t = np.concatenate([c["t"] for c in store.chunks(("t",))])
+                out[sub.name] = SimulationResult(t=t, channels={}, units=store.units(),
+                                                 stream=store)
+            else:
+                out[sub.name] = read_chunks(sub)
     return out
