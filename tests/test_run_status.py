@@ -152,12 +152,21 @@ def test_run_bounds_are_named_errors_before_the_run(tmp_path: Path, capsys, extr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o", "swing.toml"]
 
 
-def test_s0_output_interval_not_a_multiple_is_refused(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+@pytest.mark.parametrize(("study", "key"), [
+    ({"cases": ["fast_vfc"], "output_dt": 2.5e-4, "fast_dt": 1e-4}, "s0_study.output_dt"),
+    ({"cases": ["coupled_ctc"], "control_rate_hz": 300.0}, "s0_study.control_rate_hz"),
+    ({"cases": ["slow_ctc"], "output_dt": 1.5e-3}, "s0_study.output_dt"),
+])
+def test_s0_intervals_not_a_multiple_are_refused(tmp_path: Path, capsys, study: dict,
+                                                 key: str) -> None:  # noqa: ANN001
+    """An output interval or control period that is not a whole number of steps is a named
+    error before the run (it was rounded: 1.1e4 N m torques, exit 0)."""
     d = load_scenario("s0").data
-    d["s0_study"].update(cases=["fast_vfc"], output_dt=2.5e-4, fast_dt=1e-4)
+    d["s0_study"].update(study)
     (tmp_path / "s.toml").write_text(tomli_w.dumps(d))
     assert main(["run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o")]) == 2
-    assert "s0_study.output_dt" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip()
+    assert key in err and str(tmp_path / "s.toml") in err and len(err.splitlines()) == 1
     assert not (tmp_path / "o").exists()
 
 
