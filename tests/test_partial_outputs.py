@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 import tomli_w
 
+from flexdyn.cli import main
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.sim.result import chunk_files, read_results
-from helpers import run_cli
 from tolerances import MEMORY_GROWTH_MB
 
 CLI = [sys.executable, "-P", "-m", "flexdyn.cli"]
@@ -59,7 +59,7 @@ def _first_chunk(proc: subprocess.Popen, out: Path, timeout: float = 240.0) -> P
     pytest.fail("no chunk appeared")
 
 
-def test_sigkill_leaves_a_readable_partial_folder(tmp_path: Path) -> None:
+def test_sigkill_leaves_a_readable_partial_folder(tmp_path: Path, capsys) -> None:  # noqa: ANN001
     """SIGKILL 3 s after the first chunk: the partial folder stays, with metrics.json status
     running, chunks numpy.load reads (more than one: flushed every 2 s) and that
     ``flexdyn view`` replays."""
@@ -83,10 +83,11 @@ def test_sigkill_leaves_a_readable_partial_folder(tmp_path: Path) -> None:
     assert np.all(np.diff(t) > 0) and t[0] == 0.0
     results = read_results(partial)
     assert len(results["main"].t) == len(t)
-    view = run_cli(["view", str(partial), "--lifetime", "5"], cwd=tmp_path, timeout=120)
-    assert view.returncode == 0, view.stderr
-    assert "viewer: http://127.0.0.1:" in view.stdout and "(main)" in view.stdout
-    pid = int(view.stdout.split("server pid ")[1].split()[0])
+    capsys.readouterr()
+    assert main(["view", str(partial), "--lifetime", "5"]) == 0  # returns: non-blocking
+    shown = capsys.readouterr().out
+    assert "viewer: http://127.0.0.1:" in shown and "(main)" in shown
+    pid = int(shown.split("server pid ")[1].split()[0])
     try:
         os.kill(pid, signal.SIGTERM)
     except ProcessLookupError:

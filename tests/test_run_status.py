@@ -83,33 +83,36 @@ def test_exit_codes_of_the_vocabulary() -> None:
 @pytest.fixture(scope="module")
 def weighted_run(tmp_path_factory: pytest.TempPathFactory):  # noqa: ANN201
     """The s0 study with S0's weighted load distribution on the coupled model (diverges at
-    about 0.74 s: the elastic modes get negative damping), 0.8 s, one coupled case."""
+    about 0.74 s: the elastic modes get negative damping), 0.8 s, one coupled case; run
+    in-process through the CLI's main (returns exit status, stderr, metrics.json)."""
+    import contextlib
+    import io
+
     tmp = tmp_path_factory.mktemp("weighted")
     d = load_scenario("s0").data
     d["s0_study"].update(cases=["coupled_ctc"], distribution="weighted", duration=0.8)
     d["outputs"]["plots"] = False
     (tmp / "w.toml").write_text(tomli_w.dumps(d))
-    from helpers import run_cli
-
-    proc = run_cli(["run", str(tmp / "w.toml"), "--out", str(tmp / "out"), "--no-progress"],
-                   cwd=tmp)
-    return proc, json.loads((tmp / "out" / "metrics.json").read_text())
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        rc = main(["run", str(tmp / "w.toml"), "--out", str(tmp / "out"), "--no-progress"])
+    return rc, err.getvalue(), json.loads((tmp / "out" / "metrics.json").read_text())
 
 
 def test_failed_study_case_exits_1_and_names_the_case(weighted_run) -> None:  # noqa: ANN001
-    proc, doc = weighted_run
-    assert proc.returncode == 1, proc.stderr
+    rc, err, doc = weighted_run
+    assert rc == 1, err
     assert doc["status"] == "diverged"
     case = doc["cases"]["coupled_ctc"]
     assert case["status"] == "diverged" and "diverged at t =" in case["reason"]
-    assert "coupled_ctc" in proc.stderr and "t = 0.7" in proc.stderr
-    assert "Traceback" not in proc.stderr
+    assert "coupled_ctc" in err and "t = 0.7" in err
+    assert "Traceback" not in err
 
 
 def test_metrics_of_a_failed_case_are_null(weighted_run) -> None:  # noqa: ANN001
     """No settle_time_s = 0 or a 1.2e6 N m torque as a normal metric: physics metrics null,
     only where and how far it got (and its own timing) kept."""
-    _, doc = weighted_run
+    _, _, doc = weighted_run
     case = doc["cases"]["coupled_ctc"]
     assert 0.5 < case["diverged_at_s"] < 0.8 and case["simulated_time_s"] > 0.5
     physics = {k: v for k, v in case.items()
