@@ -3,7 +3,10 @@ metrics, and write the outputs of ``flexdyn run`` (metrics.json, timeseries.npz,
 scenario.toml).
 
 Runners are registered per ``scenario.kind`` (:func:`register_runner`): the foundation ships
-``"arm"``; later layers add assemblies and studies. A runner returns ``{case: SimulationResult}``.
+``"arm"``; later layers add assemblies and studies. A runner returns ``{case: SimulationResult}``
+(each with its status: ``ok``, ``diverged``, ``failed``). :class:`RunFolder` is where
+``flexdyn run`` writes: a partial folder streamed during the run and renamed over the output
+folder at the end.
 """
 
 from __future__ import annotations
