@@ -112,8 +112,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     for case, r in results.items():
         if r.status != "ok":
             last = f"{float(r.t[-1]):.6g} s" if len(r.t) else "none"
-            sys.stderr.write(f"flexdyn: case {case} {r.status} (last sample at t = {last}): "
-                             f"{r.message}\n")
+            kind = "interrupted" if r.status == "interrupted" else "SimulationDivergedError"
+            sys.stderr.write(f"flexdyn: {kind}: case {case} {r.status} (last sample at t = "
+                             f"{last}): {r.message}\n")
     if status == "ok" and args.html is not None:
         from flexdyn.viz.cli import write_run_html
 
