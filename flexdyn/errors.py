@@ -135,3 +135,13 @@ class UnknownBaseError(ScenarioError, KeyError):
 class ScenarioEncodingError(ScenarioError, UnicodeError):
     """A scenario file is not plain UTF-8 text: a byte-order mark, NUL bytes (UTF-16/32) or
     bytes that do not decode (fields: ``file``, ``expected``, ``got``, ``position``)."""
+# -- run status, limits and saved outputs ----------------------------------------------------
+class RunLimitError(FlexdynError, ValueError):
+    """A run would exceed a bound set before it starts (``simulation.max_steps``,
+    ``simulation.max_samples``), or a setting cannot be honoured exactly (an output interval
+    that is not a whole number of steps). Fields: ``name``, ``expected``, ``got``."""
+
+
+class CorruptOutputError(FlexdynError, ValueError):
+    """A saved output file cannot be read back (a truncated or foreign ``timeseries.npz``,
+    an unreadable chunk). Fields: ``path``, ``expected``, ``got``."""

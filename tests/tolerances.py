@@ -136,3 +136,8 @@ CHAIN_PINOCCHIO_REL = 1e-12  # kernels vs Pinocchio (crba, nonLinearEffects, gra
 
 # --- public API, scenario grammar (flexdyn/__init__.py, flexdyn/sim/simulate.py) ---------------
 PYTHON_VS_SCENARIO_REL = 1e-12  # the same assembly built in Python vs by the scenario runner: the same objects and operations; only the base rotation may be built by another route (rpy pair vs pin.rpy.rpyToMatrix), round-off ~1e-16 carried through 250 RK4 steps
+
+# --- run status, streaming, robust tests (issue 20 part 2) -------------------------------------
+S1_MODE_MAC_MIN = 0.8  # mass-weighted MAC between a locked-arm elastic mode shape and the elastic part of the closed-loop eigenvector selected for it; the joint and filter states carry the rest (measured 0.939-0.9995 for the 2nd and 3rd modes, both readings, LQR and DSC)
+S1_MODE_MAC_OTHER_MAX = 0.5  # the runner-up candidate's MAC must stay below this, so the selection is unambiguous (measured <= 0.24, the spurious eigenvalue near -3.6e4 + 245j 1/s)
+MEMORY_GROWTH_MB = 50.0  # issue 20 acceptance: peak RSS of a 100 s s0-arm-swing run at most 50 MB above a 10 s one (samples streamed to disk, thinned copy for the plots)
