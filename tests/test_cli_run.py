@@ -184,6 +184,7 @@ plots = false
     assert "NaN" not in raw
     m = json.loads(raw)["cases"]["main"]
     assert m["energy_balance_rel"] is None
+    assert m.pop("status") == "ok" and m.pop("reason") in ("", None)  # the case record
     dimensionless = {"max_torque_ratio", "realtime_factor", "rhs_calls", "rhs_calls_per_step",
                      "jacobian_evals", "newton_iterations_mean"}  # counts
     suffixes = ("_m", "_rad", "_s", "_nm", "_n", "_hz", "_rel")

@@ -161,8 +161,11 @@ def test_energy_balance_closes(cli_full: Path) -> None:
 
 
 def test_no_stiffening_diverges_through_cli(tmp_path: Path) -> None:
-    """The same scenario with stiffening = false: SimulationDivergedError (exit 1), partial
-    output written, and by then the tip deflection exceeds the beam length."""
+    """The same scenario with stiffening = false: SimulationDivergedError (exit 1), status
+    ``diverged``, the physics metrics of the failed case null (only the stopping time and the
+    timing kept), and the partial time series written: by then the tip deflection exceeds the
+    beam length. (The growth rate itself is checked against the linearised eigenvalue by
+    test_growth_rate_matches_linearised_eigenvalue.)"""
     text = SHIPPED.read_text().replace("stiffening = true", "stiffening = false")
     assert "stiffening = false" in text
     path = tmp_path / "hub-nostiff.toml"
@@ -171,12 +174,15 @@ def test_no_stiffening_diverges_through_cli(tmp_path: Path) -> None:
     proc = _cli(["run", str(path), "--out", str(out), "--no-progress"], tmp_path)
     assert proc.returncode == 1, proc.stderr[-2000:]
     assert "SimulationDivergedError" in proc.stderr
-    m = json.loads((out / "metrics.json").read_text())["cases"]["no_stiffening"]
-    assert m["stiffening"] is False
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["status"] == "diverged"
+    m = doc["cases"]["no_stiffening"]
+    assert m["status"] == "diverged"
     assert m["simulated_time_s"] < 30.0  # stopped early (measured 10.8 s)
-    assert m["max_tip_deflection_m"] > 10.0  # > L: unbounded (measured 1.07e3 m)
-    sigma = math.sqrt(m["final_rate_rad_s"] ** 2 - m["omega1_rad_s"] ** 2)
-    assert m["growth_rate_1_s"] == pytest.approx(sigma, rel=HUB_LINEAR_EXACT)
+    assert m["max_tip_deflection_m"] is None and m["growth_rate_1_s"] is None
+    with np.load(out / "timeseries.npz") as ts:
+        tip = ts["no_stiffening/tip_deflection"]
+    assert np.max(np.abs(tip)) > 10.0  # > L: unbounded (measured 1.07e3 m)
 
 
 def _constant_rate_run(system: hr.HubSpinupSystem, eta0: np.ndarray, duration: float,
