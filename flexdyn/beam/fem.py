@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -222,51 +222,142 @@ def _check_count(name: str, value: int, minimum: int = 1) -> int:
     return int(value)
 
 
+def _check_nodes(nodes: ArrayLike, length: float) -> FloatArray:
+    x = np.asarray(nodes, dtype=float)
+    if x.ndim != 1 or x.size < 2:
+        raise ShapeError(f"nodes: expected a 1-D array of at least 2 positions, got shape "
+                         f"{x.shape}", name="nodes", expected="(n_elements + 1,)", got=x.shape)
+    tol = 1e-12 * length
+    if (abs(x[0]) > tol or abs(x[-1] - length) > tol or not np.all(np.isfinite(x))
+            or np.any(np.diff(x) <= 0.0)):
+        raise NonPhysicalError(f"nodes: expected strictly increasing positions from 0 to "
+                               f"L = {length}, got [{x[0]}, ..., {x[-1]}] ({x.size} nodes)",
+                               name="nodes", expected=f"0 < ... < {length}", got=x.tolist())
+    x = x.copy()
+    x[0], x[-1] = 0.0, length
+    return x
+
+
+_SECTION_FIELDS = ("EIz", "EIy", "EA", "GJ", "rhoA", "rhoIp")
+
+
+def _element_sections(props: BeamProperties, ne: int,
+                      sections: Sequence[BeamProperties] | Mapping[str, ArrayLike] | None
+                      ) -> tuple[BeamProperties, ...]:
+    """The section of each element: ``props`` everywhere, or per element (see FEMBeam)."""
+    if sections is None:
+        return (props,) * ne
+    if isinstance(sections, Mapping):
+        cols: dict[str, FloatArray] = {}
+        for key, val in sections.items():
+            if key not in _SECTION_FIELDS:
+                raise NonPhysicalError(f"sections: expected fields among {_SECTION_FIELDS}, "
+                                       f"got {key!r}", name="sections",
+                                       expected=_SECTION_FIELDS, got=key)
+            a = np.asarray(val, dtype=float)
+            if a.shape != (ne,):
+                raise ShapeError(f"sections[{key!r}]: expected shape ({ne},), got {a.shape}",
+                                 name=f"sections.{key}", expected=(ne,), got=a.shape)
+            cols[key] = a
+        return tuple(replace(props, **{k: float(v[e]) for k, v in cols.items()})
+                     for e in range(ne))
+    secs = tuple(sections)
+    if len(secs) != ne:
+        raise ShapeError(f"sections: expected {ne} sections (one per element), got "
+                         f"{len(secs)}", name="sections", expected=ne, got=len(secs))
+    for p in secs:
+        if not isinstance(p, BeamProperties):
+            raise NonPhysicalError(f"sections: expected BeamProperties, got "
+                                   f"{type(p).__name__}", name="sections",
+                                   expected="BeamProperties", got=type(p).__name__)
+    return tuple(replace(p, length=props.length) for p in secs)
+
+
 class FEMBeam:
-    """Uniform finite-element beam on [0, L]: assembled stiffness and mass, supports, solutions.
+    """Finite-element beam on [0, L]: assembled stiffness and mass, supports, solutions.
+
+    Elements may differ: each carries its own section (``sections``) and length (``nodes``),
+    e.g. a bonded patch's segment with the patch's added mass and bending stiffness, its edges
+    on nodes. By default every element has the section ``props`` and all are equal in length.
 
     Parameters
     ----------
-    props: sectional properties (planar kind: EIz, rhoA, optional EA; frame kind: also EIy and
-        optional EA, GJ, rhoIp).
-    n_elements: number of equal elements (nodes at x_k = k L / n_elements).
+    props: sectional properties of the beam (planar kind: EIz, rhoA, optional EA; frame kind:
+        also EIy and optional EA, GJ, rhoIp); its ``length`` is L, and it sets which optional
+        fields exist (EA, GJ, rhoIp ``None`` holds those dofs) and the natural eigen-solver
+        scale.
+    n_elements: number of elements; equal elements (nodes at x_k = k L / n_elements) unless
+        ``nodes`` is given, in which case it may be ``None`` or must equal len(nodes) - 1.
     kind: ``"planar"`` (3 dofs per node: u, v, theta_z; alias "theta") or ``"frame"`` (6 dofs
         per node: u, v, w, theta_x, theta_y, theta_z).
     bc: optional boundary-condition name, applied with :meth:`apply_bc`.
+    sections: optional per-element sections, either a sequence of n_elements
+        :class:`BeamProperties` (their ``length`` is not used) or a mapping from field names
+        ("EIz", "EIy", "EA", "GJ", "rhoA", "rhoIp") to (n_elements,) arrays that replace those
+        fields of ``props`` element by element [SI units of each field].
+    nodes: optional (n_elements + 1,) strictly increasing node positions [m] from 0 to L.
 
     Attributes
     ----------
     K, M: (ndof, ndof) dense assembled stiffness [N/m, N, N m] and mass [kg, kg m, kg m^2];
         point masses added with :meth:`add_point_mass` go into M.
     nodes: (n_elements + 1,) node positions x [m].
+    element_lengths: (n_elements,) [m].
+    sections: tuple of n_elements :class:`BeamProperties`, the section of each element.
+    uniform_mesh: True when all elements have the same length (then ``le`` is that length;
+        on an unequal mesh reading ``le`` raises :class:`NonPhysicalError`).
     dof_names: the nodal dof names in order; ndof = len(nodes) * len(dof_names).
     fixed: sorted tuple of fixed (zero) global dofs. Dofs of a missing property (EA, GJ or rhoIp
         ``None``: inextensible or torsion-free model) are held as well, see ``inactive``.
     """
 
-    def __init__(self, props: BeamProperties, n_elements: int, kind: str = "planar",
-                 bc: str | None = None) -> None:
+    def __init__(self, props: BeamProperties, n_elements: int | None, kind: str = "planar",
+                 bc: str | None = None, *,
+                 sections: Sequence[BeamProperties] | Mapping[str, ArrayLike] | None = None,
+                 nodes: ArrayLike | None = None) -> None:
         if kind not in ("planar", "frame"):
             raise NonPhysicalError(f"kind: expected 'planar' or 'frame', got {kind!r}",
                                    name="kind", expected="'planar' | 'frame'", got=kind)
         self.props = props
         self.kind = kind
-        self.n_elements = _check_count("n_elements", n_elements)
         self.length = props.length
-        self.le = props.length / self.n_elements
-        self.nodes = np.linspace(0.0, props.length, self.n_elements + 1)
+        if nodes is None:
+            if n_elements is None:
+                raise ShapeError("n_elements: expected an integer >= 1 when no nodes are "
+                                 "given, got None", name="n_elements", expected=">= 1",
+                                 got=None)
+            self.n_elements = _check_count("n_elements", n_elements)
+            self.nodes = np.linspace(0.0, props.length, self.n_elements + 1)
+        else:
+            self.nodes = _check_nodes(nodes, props.length)
+            ne = len(self.nodes) - 1
+            if n_elements is not None and _check_count("n_elements", n_elements) != ne:
+                raise ShapeError(f"n_elements: expected len(nodes) - 1 = {ne}, got "
+                                 f"{n_elements!r}", name="n_elements", expected=ne,
+                                 got=n_elements)
+            self.n_elements = ne
+        self.element_lengths = np.diff(self.nodes)
+        self.uniform_mesh = bool(np.ptp(self.element_lengths)
+                                 <= 1e-12 * props.length)
+        self._le = props.length / self.n_elements
+        self.sections = _element_sections(props, self.n_elements, sections)
         self.dof_names = PLANAR_DOFS if kind == "planar" else FRAME_DOFS
         self.ndn = len(self.dof_names)
         self.ndof = self.ndn * (self.n_elements + 1)
-        if kind == "planar":
-            EA = 0.0 if props.EA is None else props.EA
-            Ke, Me = planar_element(props.EIz, EA, props.rhoA, self.le)
-        else:
-            Ke, Me = frame_element(props, self.le)
         self._elem_dofs = (np.arange(self.n_elements)[:, None] * self.ndn
                            + np.arange(2 * self.ndn)[None, :])
-        self.K = self.assemble(np.broadcast_to(Ke, (self.n_elements,) + Ke.shape))
-        self.M = self.assemble(np.broadcast_to(Me, (self.n_elements,) + Me.shape))
+        uniform = self.uniform_mesh and all(p == props for p in self.sections)
+        if uniform:  # one element matrix, broadcast
+            Ke, Me = self._element(props, self._le)
+            Ke_all = np.broadcast_to(Ke, (self.n_elements,) + Ke.shape)
+            Me_all = np.broadcast_to(Me, (self.n_elements,) + Me.shape)
+        else:
+            pairs = [self._element(p, float(le))
+                     for p, le in zip(self.sections, self.element_lengths, strict=True)]
+            Ke_all = np.stack([k for k, _ in pairs])
+            Me_all = np.stack([m for _, m in pairs])
+        self.K = self.assemble(Ke_all)
+        self.M = self.assemble(Me_all)
         inactive: list[str] = []
         if props.EA is None:
             inactive.append("u")
@@ -279,6 +370,28 @@ class FEMBeam:
         self.bc: str | None = None
         if bc is not None:
             self.apply_bc(bc)
+
+    def _element(self, p: BeamProperties, le: float) -> tuple[FloatArray, FloatArray]:
+        if self.kind == "planar":
+            return planar_element(p.EIz, 0.0 if p.EA is None else p.EA, p.rhoA, le)
+        return frame_element(p, le)
+
+    @property
+    def le(self) -> float:
+        """Element length [m] of an equal-element mesh (NonPhysicalError on an unequal one:
+        use :attr:`element_lengths`)."""
+        if not self.uniform_mesh:
+            raise NonPhysicalError("le: expected an equal-element mesh, got unequal element "
+                                   "lengths (use element_lengths)", name="le",
+                                   expected="uniform mesh", got="unequal elements")
+        return self._le
+
+    def element_at(self, x: ArrayLike) -> NDArray[np.int_]:
+        """Index of the element holding each x [m] (an interior node belongs to the element on
+        its right, x = L to the last element)."""
+        xa = np.asarray(x, dtype=float)
+        e = np.searchsorted(self.nodes, xa, side="right") - 1
+        return np.clip(e, 0, self.n_elements - 1)
 
     # --- indexing ---------------------------------------------------------------------------
     def _name(self, name: str) -> str:
@@ -311,8 +424,8 @@ class FEMBeam:
         """Index of the node at position x [m]; NonPhysicalError if x is not on a node."""
         k = int(np.argmin(np.abs(self.nodes - x)))
         if abs(self.nodes[k] - x) > 1e-9 * self.length:
-            raise NonPhysicalError(f"x: expected a node position (multiple of {self.le}), "
-                                   f"got {x!r}", name="x", expected="node position", got=x)
+            raise NonPhysicalError(f"x: expected a node position, got {x!r}"
+                                   "", name="x", expected="node position", got=x)
         return k
 
     # --- assembly and supports --------------------------------------------------------------
@@ -406,8 +519,9 @@ class FEMBeam:
         if N.shape != (self.n_elements,):
             raise ShapeError(f"N_elem: expected shape ({self.n_elements},), got {N.shape}",
                              name="N_elem", expected=(self.n_elements,), got=N.shape)
-        g = _hermite_geometric(1.0, self.le)
-        return self._assemble_bending(N[:, None, None] * g[None])
+        blocks = np.stack([_hermite_geometric(float(n_e), float(le))
+                           for n_e, le in zip(N, self.element_lengths, strict=True)])
+        return self._assemble_bending(blocks)
 
     def geometric_stiffness_field(self, N_of_x: Callable[[FloatArray], FloatArray]) -> FloatArray:
         """Assembled geometric stiffness of a varying axial force N(x) [N].
@@ -416,10 +530,12 @@ class FEMBeam:
         exact when N is a polynomial of degree <= 3 (e.g. the centrifugal force, degree 2).
         ``N_of_x`` maps an array of x [m] to N [N] elementwise.
         """
-        x = self.nodes[:-1, None] + self.le * _G4_XI[None, :]  # (ne, 4)
+        le = self.element_lengths
+        x = self.nodes[:-1, None] + le[:, None] * _G4_XI[None, :]  # (ne, 4)
         N = np.asarray(N_of_x(x), dtype=float).reshape(x.shape)
-        B = hermite(_G4_XI, self.le, deriv=1)  # (4 gauss, 4 fns)
-        blocks = np.einsum("eg,g,gi,gj->eij", N, _G4_W * self.le, B, B)
+        # hermite(xi, le, 1) = H'(xi) scaled per element: slope rows carry le, value rows 1/le
+        B = np.stack([hermite(_G4_XI, float(l), deriv=1) for l in le])  # (ne, 4 gauss, 4)
+        blocks = np.einsum("eg,eg,egi,egj->eij", N, _G4_W[None, :] * le[:, None], B, B)
         return self._assemble_bending(blocks)
 
     def _assemble_bending(self, blocks: FloatArray) -> FloatArray:
@@ -524,6 +640,31 @@ class FEMBeam:
                 f"static: stiffness on the free dofs is singular (bc {self.bc!r} leaves a "
                 f"rigid-body mode): {exc}", bc=self.bc) from exc
         return u
+
+
+def mesh_with_nodes_at(length: float, points: ArrayLike, n_elements: int) -> FloatArray:
+    """Node positions on [0, L] with a node at each of ``points`` [m] (e.g. patch edges).
+
+    The points split [0, L] into segments; each segment gets ceil(n_elements l_seg / L) equal
+    elements (rounded when within 1e-9 of an integer), so points already on the equal grid of
+    ``n_elements`` give exactly that grid. Returns the sorted (n + 1,) node array [m].
+    """
+    L = check_positive("length", length)
+    n = _check_count("n_elements", n_elements)
+    pts = np.asarray(points, dtype=float).ravel()
+    if pts.size and (pts.min() < 0.0 or pts.max() > L or not np.all(np.isfinite(pts))):
+        raise NonPhysicalError(f"points: expected positions in [0, {L}], got "
+                               f"{pts.tolist()}", name="points", expected=f"[0, {L}]",
+                               got=pts.tolist())
+    cuts = np.unique(np.concatenate(([0.0, L], pts)))
+    cuts = cuts[np.concatenate(([True], np.diff(cuts) > 1e-12 * L))]
+    cuts[-1] = L
+    out = [np.zeros(1)]
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        r = n * (b - a) / L
+        k = max(1, int(round(r)) if abs(r - round(r)) < 1e-9 else math.ceil(r))
+        out.append(np.linspace(a, b, k + 1)[1:])
+    return np.concatenate(out)
 
 
 def _square(A: ArrayLike, ndof: int, name: str) -> FloatArray:
