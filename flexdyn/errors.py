@@ -109,3 +109,9 @@ def check_nonnegative(name: str, value: float) -> float:
         raise NonPhysicalError(f"{name}: expected a finite non-negative value, got {value!r}",
                                name=name, expected=">= 0", got=value)
     return v
+
+
+class UnsuitableSensorError(FlexdynError, ValueError):
+    """A control law is asked for with a sensor it cannot be stable on (e.g. integral force
+    feedback on a piezo patch pair, whose poles lie below its zeros); fields ``law``,
+    ``sensor``, ``expected``."""
