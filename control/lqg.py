@@ -80,11 +80,22 @@ def _tune(A: Array, B: Array, R: Array, red: _Reduced, active: NDArray[np.bool_]
     fixed point q_k <- q_k (target / zeta_k)^2 from the small-gain estimate
     q_k = (2 target omega_k / |b_k|)^2. ``dual``: A, B are the transposed observer pair.
     Returns (q, P, K, zeta)."""
+    # B scaled to unit size (R = bs^2 I in physical units) keeps the CARE well conditioned
+    # whatever the units of the ports (charges are ~1e-9 C)
+    bs = float(np.max(np.abs(B)))
+    Bs = B / bs
+    Rs = R / bs**2
     q = np.where(active, (2.0 * target * red.omega / np.maximum(bnorm, 1e-300)) ** 2, 0.0)
     zeta = np.zeros(red.n)
     for _ in range(int(max_iter)):
-        P = scipy.linalg.solve_continuous_are(A, B, weight(q), R)
-        K = np.linalg.solve(R, B.T @ P)
+        try:
+            P = scipy.linalg.solve_continuous_are(A, Bs, weight(q), Rs)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            raise SingularConfigurationError(
+                f"Riccati tuning: the weights needed for zeta = {target} make the Riccati "
+                f"equation ill-conditioned ({exc}); expected a lower target, got {target}",
+                expected="a reachable damping ratio", got=target) from exc
+        K = np.linalg.solve(Rs, Bs.T @ P) / bs
         Acl = A - B @ K
         _, zeta, _ = match_modes(red, Acl.T if dual else Acl)  # type: ignore[arg-type]
         if np.all(np.abs(zeta[active] / target - 1.0) < tol):
