@@ -104,8 +104,8 @@ class _Law:
                 raise NonPhysicalError(f"voltage_limit: expected values > 0 V, got {limits!r}",
                                        name="voltage_limit", expected="> 0", got=limits)
             self.limits = lim
-        Ak, _, _, _ = self.realisation()
-        self.x = np.zeros(Ak.shape[0])
+        self._real = self.realisation()  # the law's constants are fixed once built
+        self.x = np.zeros(self._real[0].shape[0])
         self._t: float | None = None
         self._y = np.zeros(self.m)
         self._zoh: dict[float, tuple[Array, Array]] = {}
@@ -117,7 +117,8 @@ class _Law:
 
     def _signal(self, measurement: Any) -> Array:
         if isinstance(measurement, PatchMeasurement):
-            y = np.asarray(getattr(measurement, self._field()), dtype=float).reshape(-1)
+            y = np.asarray(measurement.current if self.measured == "current"
+                           else measurement.charge, dtype=float).reshape(-1)
         else:
             y = np.asarray(measurement, dtype=float).reshape(-1)
         if y.shape != (self.m,):
@@ -125,14 +126,11 @@ class _Law:
                              name="measurement", expected=(self.m,), got=y.shape)
         return y
 
-    def _field(self) -> str:
-        return "current" if self.measured == "current" else "charge"
-
     def __call__(self, t: float, measurement: PatchMeasurement | ArrayLike) -> Array:
         """Command (m,) [V] at time t [s] from the measurement (PatchMeasurement or the
         measured signal itself), saturated at the voltage limits."""
         y = self._signal(measurement)
-        Ak, Bk, Ck, Dk = self.realisation()
+        Ak, Bk, Ck, Dk = self._real
         if Ak.size and self._t is not None and t > self._t:
             dt = round(float(t - self._t), 15)
             if dt not in self._zoh:
@@ -141,8 +139,11 @@ class _Law:
             self.x = Phi @ self.x + Gam @ self._y
         self._t = float(t)
         self._y = y
-        u = (Ck @ self.x if Ak.size else 0.0) + Dk @ y
-        return u if self.limits is None else np.clip(u, -self.limits, self.limits)
+        u = Dk @ y
+        if Ak.size:
+            u += Ck @ self.x
+        return u if self.limits is None else np.minimum(np.maximum(u, -self.limits),
+                                                        self.limits)
 
     # --- linear analysis --------------------------------------------------------------------
     def plant_output(self, model: PiezoBeamModel) -> tuple[Array, Array]:
@@ -419,3 +420,47 @@ def solve_lyapunov_margin(A_cl: ArrayLike) -> float:
     A = np.asarray(A_cl, dtype=float)
     P = scipy.linalg.solve_continuous_lyapunov(A.T, -np.eye(A.shape[0]))
     return float(np.min(np.linalg.eigvalsh(0.5 * (P + P.T))))
+
+
+@dataclass
+class SampledRun:
+    """Result of :func:`simulate_sampled`: t (N + 1,) [s], x (N + 1, 2 n) modal states,
+    u (N, m) [V] commands held over each period, tip (N + 1,) [m] tip displacement, charge
+    (N + 1, m_s) [C] sensor charges."""
+
+    t: Array
+    x: Array
+    u: Array
+    tip: Array
+    charge: Array
+
+
+def simulate_sampled(model: PiezoBeamModel, law: Callable[[float, PatchMeasurement], Array]
+                     | None, x0: ArrayLike, dt: float, duration: float) -> SampledRun:
+    """Time response of ``model`` under a sampled law: the plant is stepped exactly over each
+    period dt [s] (ZOH, one matrix exponential) with the command u_k = law(t_k, measurement
+    at t_k) held; ``law`` None is the open loop. x0 (2 n,) the initial modal state."""
+    check_positive("dt", dt)
+    N = int(round(check_positive("duration", duration) / dt))
+    Phi, Gam = zoh(model.A, model.B, dt)
+    Cq, _ = model.output("charge")
+    Ci, _ = model.output("current")
+    Ct, _ = model.output("tip")
+    x = np.asarray(x0, dtype=float).copy()
+    if x.shape != (2 * model.n,):
+        raise ShapeError(f"x0: expected shape ({2 * model.n},), got {x.shape}", name="x0",
+                         expected=(2 * model.n,), got=x.shape)
+    X = np.empty((N + 1, 2 * model.n))
+    U = np.zeros((N, model.B.shape[1]))
+    X[0] = x
+    if law is None:  # linear and input-free: x_k = V diag(mu^k) V^-1 x0, all k at once
+        mu, V = np.linalg.eig(Phi)
+        c = np.linalg.solve(V, x.astype(complex))
+        k = np.arange(N + 1)[:, None]
+        X[:] = ((mu[None, :] ** k) * c[None, :] @ V.T).real
+    else:
+        for k in range(N):
+            U[k] = law(k * dt, PatchMeasurement(Cq @ X[k], Ci @ X[k]))
+            X[k + 1] = Phi @ X[k] + Gam @ U[k]
+    t = dt * np.arange(N + 1)
+    return SampledRun(t=t, x=X, u=U, tip=X @ Ct[0], charge=X @ Cq.T)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 import control as pycontrol
 from flexdyn.beam.electromechanical import (
@@ -29,6 +30,7 @@ from flexdyn.control.vibration_feedback import (
     first_order_dvf_damping,
     largest_stable_gain,
     residue_sign,
+    simulate_sampled,
     solve_lyapunov_margin,
     spectral_radius,
 )
@@ -272,3 +274,24 @@ def test_controller_call_reproduces_the_sampled_loop(colloc):
     dvf = DirectVelocityFeedback(2.0, voltage_limit=100.0)
     assert dvf(0.0, PatchMeasurement(np.zeros(1), np.array([10.0])))[0] == -20.0
     assert dvf(0.0, PatchMeasurement(np.zeros(1), np.array([1e3])))[0] == -100.0
+
+
+def test_time_response_dvf_shortens_settling_and_saturates(colloc):
+    model = colloc[0]
+    x0 = np.zeros(2 * model.n)
+    x0[0] = 1e-3  # mode 1 displaced: tip ~ 7 mm
+    dt, T = 1e-4, 2.0  # 10 kHz: sampled DVF on ten modes allows ~2 % added on mode 1
+    free = simulate_sampled(model, None, x0, dt, T)
+    # the open loop is the exact solution expm(A t) x0 (independent: scipy's expm at t = T)
+    ref = scipy.linalg.expm(model.A * T) @ x0
+    assert np.abs(free.tip).max() > 5e-3
+    np.testing.assert_allclose(free.x[-1], ref, rtol=1e-8, atol=1e-10 * np.abs(x0).max())
+    g = 2 * 0.015 * model.omega[0] / model.residues()[0]  # ~1.5 % added on mode 1
+    assert g < largest_stable_gain(model, lambda g: DirectVelocityFeedback(g), dt, 1e3 * g)
+    run = simulate_sampled(model, DirectVelocityFeedback(g, voltage_limit=20.0), x0, dt, T)
+    assert np.abs(run.u).max() == 20.0  # saturated at the start (30 V unsaturated)
+
+    # envelope over the last 0.2 s against the open loop's: exp(-0.015 omega_1 1.9) ~ 0.26
+    tail = run.t > T - 0.2
+    ratio = np.abs(run.tip[tail]).max() / np.abs(free.tip[tail]).max()
+    assert ratio < 0.4

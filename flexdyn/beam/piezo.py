@@ -357,6 +357,7 @@ class PatchedBeam:
                                                                   for p in self.patches])
         self.gains = np.array([self._gain(k) for k in range(len(self.patches))])
         self.capacitances = np.array([p.capacitance for p in self.patches])
+        self._cache: dict[tuple[int, tuple[int, ...]], tuple[ModalBasis, FloatArray]] = {}
 
     # --- sections ---------------------------------------------------------------------------
     def _offset(self, p: Patch) -> tuple[float, float]:
@@ -508,9 +509,15 @@ class PatchedBeam:
             raise NonPhysicalError(f"basis: expected a beam of length {self.length}, got "
                                    f"{basis.length}", name="basis", expected=self.length,
                                    got=basis.length)
-        idx = range(len(self.patches)) if patches is None else list(patches)
-        return np.stack([self.gains[k] * self._delta(basis, self.patches[k]) for k in idx],
-                        axis=1)
+        idx = tuple(range(len(self.patches))) if patches is None else tuple(patches)
+        key = (id(basis), idx)
+        hit = self._cache.get(key)
+        if hit is not None and hit[0] is basis:  # bases are immutable once built
+            return hit[1].copy()
+        Bm = np.stack([self.gains[k] * self._delta(basis, self.patches[k]) for k in idx],
+                      axis=1)
+        self._cache[key] = (basis, Bm)
+        return Bm.copy()
 
     def output_matrix(self, basis: ModalBasis | Any,
                       patches: Sequence[int] | None = None) -> FloatArray:
@@ -527,8 +534,9 @@ class PatchedBeam:
         if Va.shape != (len(idx),):
             raise ShapeError(f"V: expected shape ({len(idx)},), got {Va.shape}", name="V",
                              expected=(len(idx),), got=Va.shape)
-        Vs = np.array([float(self.patches[k].saturate(v)) for k, v in zip(idx, Va,
-                                                                          strict=True)])
+        lim = np.array([np.inf if self.patches[k].voltage_limit is None
+                        else self.patches[k].voltage_limit for k in idx])
+        Vs = np.clip(Va, -lim, lim)
         f = np.zeros(body.nv)
         f[body.nv - body.n:] = self.input_matrix(body, idx) @ Vs
         return f
