@@ -130,17 +130,17 @@ ETD_S0_POSE = 1e-5  # m, rad: S0 coupled_composite chord pose, etd2 1 ms (L refr
 S0_ETD_ENERGY_REL = 2e-3  # S0 coupled cases under etd2 at 1 ms: held-command work exact (tau_0 . dq), damping and fast-law powers by the 1 ms trapezoid, which cannot resolve the kHz modes' share; measured 8.3e-4 (composite) / 2.7e-4 (ctc), same at 1 s and 10 s (set by the start transient); RK4 at 0.125 ms: 3e-5
 
 # --- piezoelectric patches and active damping (issue 14, flexdyn/beam/piezo.py, electromechanical.py, control/vibration_feedback.py, control/lqg.py) ---
-PIEZO_STATIC_REL = 1e-6  # issue 14: FEM tip deflection per volt vs g_a l_p (L - x_c) / EI, PVDF bimorph w(x) vs 3 d31 V x^2 / (2 t^2), single patch vs Timoshenko's bimetal curvature: Hermite elements are nodally exact for end moments; round-off of the static solve at cond(K) ~ 1e10 (measured 3e-10)
-PIEZO_CURVATURE_OUTSIDE = 1e-10  # issue 14: |w''| outside the patch / |w''| inside on the FEM static solution (exactly zero in exact arithmetic; round-off measured ~1e-12)
-PIEZO_AMM_STATIC_REL = 1e-3  # issue 14: assumed-modes tip deflection per volt at 10 clamped-free modes vs the closed form (modal truncation; measured 7.9e-4)
-PIEZO_NODAL_EXACT = 1e-12  # modal input vectors from the shapes vs Phi^T (nodal moment pair) on FEM / Craig-Bampton bases: the same Hermite slopes, round-off (measured ~1e-15)
+PIEZO_STATIC_REL = 1e-6  # issue 14: FEM tip deflection per volt vs g_a l_p (L - x_c) / EI, PVDF bimorph w(x) vs 3 d31 V x^2 / (2 t^2), single patch vs Timoshenko's bimetal curvature: Hermite elements are nodally exact for end moments; round-off of the static solve, which grows like n_elements^4 eps (measured 1.4e-11 at 21 elements, 2e-10 bimetal at 51, 7e-13 bimorph)
+PIEZO_CURVATURE_OUTSIDE = 1e-10  # issue 14: |w''| outside the patch / |w''| inside on the FEM static solution (exactly zero in exact arithmetic; solve round-off ~ n^4 eps: measured 8e-12 at 21 elements, 2e-10 at 51, hence the tests use 21)
+PIEZO_AMM_STATIC_REL = 1e-3  # issue 14: assumed-modes tip deflection per volt at 10 clamped-free modes vs the closed form (modal truncation, patch [0.02, 0.12] m; measured 6.2e-5, 7.9e-4 for [0.02, 0.07] m)
+PIEZO_NODAL_EXACT = 1e-12  # modal input vectors from the shapes vs Phi^T (nodal moment pair) on FEM / Craig-Bampton bases: the same Hermite slopes, round-off (measured 2e-16)
 PIEZO_CANCELLATION = 1e-6  # issue 14: |r_k| < 1e-6 max |r| counts as a pole-zero cancellation in the interlacing check
-PIEZO_RECIPROCITY_REL = 1e-12  # G_jk(j w) vs G_kj(j w): the model is symmetric by construction (sensor constant = actuator constant), round-off of the resolvent
+PIEZO_RECIPROCITY_REL = 1e-12  # G_jk(j w) vs G_kj(j w): the model is symmetric by construction (sensor constant = actuator constant), round-off of the resolvent (measured 8e-17)
 DVF_CRITICAL_GAIN_REL = 0.10  # issue 14: non-collocated DVF critical gain vs 2 zeta_s omega_k / |r_k| (first-order perturbation; measured 6e-4 with 5 modes, 9e-4 with 10)
 DVF_FIRST_ORDER_REL = 0.01  # issue 14: DVF damping of modes 1-3 vs g r_i / (2 omega_i) at zeta_1 = 1e-3 (second-order coupling through heavily damped high modes; measured 3.1e-3 on mode 3 with 10 modes, patch [0.02, 0.12] m)
 PPF_LIMIT_REL = 0.01  # issue 14: PPF stability limit found by the gain sweep vs 1 / G(0) (bisection to 1e-4, measured 4e-5)
 PD_DVF_EQUAL = 1e-10  # PD's derivative part vs DVF with g = K_v / C_p: the same closed-loop matrix, eigenvalue round-off relative to |lambda|
 LQG_RICCATI_RESIDUAL = 1e-10  # issue 14: relative CARE residual of the regulator and observer (scipy, measured 7e-14 / 3e-14)
-LQG_SEPARATION_REL = 1e-8  # issue 14: closed-loop eigenvalues vs eig(A - B K) and eig(A - L C) after matching, relative to |lambda| (eigenvalue round-off of a 12 x 12 non-normal matrix)
+LQG_SEPARATION_REL = 1e-8  # issue 14: closed-loop eigenvalues vs eig(A - B K) and eig(A - L C) after matching, relative to |lambda| (eigenvalue round-off of a 12 x 12 non-normal matrix, measured 3e-14)
 LQG_TARGET_ZETA_REL = 0.03  # issue 14: regulator damping of the controllable design modes vs the target (tuning converges to 1e-4)
 SAMPLED_LIMIT_REL = 1e-2  # bracket of the sampled-loop largest stable gain: spectral radius < 1 at (1 - 1e-2) g, > 1 at (1 + 1e-2) g (bisection to 1e-3)
