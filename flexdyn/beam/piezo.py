@@ -56,6 +56,20 @@ G_p the patch shear modulus (the patch's torsional stiffness is neglected).
 
 Materials: manufacturer datasheet values (see each constant). SI units throughout: m, Pa,
 kg/m^3, m/V (= C/N), F/m, V, C.
+
+Floating-frame bodies: :meth:`PatchedBeam.body_force` maps voltages to the body's generalised
+force through its basis; the body's mass points carry the host's rhoA only (the patch mass
+enters FEM sections, hence FEM bases, not the floating body's own quadrature).
+
+Usage (a cantilever with a collocated pair, its model and two laws)::
+
+    act, sen = collocated_pair(PZT_5H, 0.02, 0.12, thickness=0.5e-3, width=0.03)
+    patched = PatchedBeam(props, [act, sen], depth_y=2e-3)
+    basis = FEMBasis(patched.fem_beam(50, bc="clamped-free"), 10)
+    model = PiezoBeamModel(basis, patched, damping=0.01)        # electromechanical.py
+    dvf = DirectVelocityFeedback.for_model(model, gain)          # control/vibration_feedback
+    zeta, lam = dvf.modal_damping(model)                         # MAC-matched closed loop
+    run = simulate_sampled(model, dvf, x0, dt=1e-4, duration=2.0)
 """
 
 from __future__ import annotations
