@@ -372,6 +372,8 @@ class PatchedBeam:
         self.gains = np.array([self._gain(k) for k in range(len(self.patches))])
         self.capacitances = np.array([p.capacitance for p in self.patches])
         self._cache: dict[tuple[int, tuple[int, ...]], tuple[ModalBasis, FloatArray]] = {}
+        self._body_cache: dict[tuple[int, tuple[int, ...]], tuple[Any, FloatArray,
+                                                                  FloatArray]] = {}
 
     # --- sections ---------------------------------------------------------------------------
     def _offset(self, p: Patch) -> tuple[float, float]:
@@ -538,22 +540,36 @@ class PatchedBeam:
         """C (m, n): sensor charges Q = C eta [C] (the transpose of :meth:`input_matrix`)."""
         return self.input_matrix(basis, patches).T
 
+    def body_input_matrix(self, body: Any, patches: Sequence[int] | None = None
+                          ) -> FloatArray:
+        """(body.nv, m) map from the patch voltages to a floating-frame body's generalised
+        force: zero rows on the rigid (frame) coordinates, the moment pairs being
+        self-equilibrated, and :meth:`input_matrix` on the modal rates (the last n)."""
+        idx = tuple(range(len(self.patches))) if patches is None else tuple(patches)
+        key = (id(body), idx)
+        hit = self._body_cache.get(key)
+        if hit is not None and hit[0] is body:
+            return hit[1]
+        Bb = np.zeros((body.nv, len(idx)))
+        Bb[body.nv - body.n:] = self.input_matrix(body, idx)
+        lim = np.array([np.inf if self.patches[k].voltage_limit is None
+                        else self.patches[k].voltage_limit for k in idx])
+        Bb.setflags(write=False)
+        self._body_cache[key] = (body, Bb, lim)
+        return Bb
+
     def body_force(self, body: Any, V: ArrayLike, patches: Sequence[int] | None = None
                    ) -> FloatArray:
-        """Generalised force (body.nv,) of the patch voltages V (m,) on a floating-frame body:
-        zero on the rigid (frame) coordinates, the moment pairs being self-equilibrated, and
-        B V on the modal rates (the last n velocity coordinates). Voltages are saturated."""
-        idx = list(range(len(self.patches))) if patches is None else list(patches)
+        """Generalised force (body.nv,) of the patch voltages V (m,) [V] on a floating-frame
+        body (:meth:`body_input_matrix`), each voltage saturated at its patch's limit."""
+        idx = tuple(range(len(self.patches))) if patches is None else tuple(patches)
+        Bb = self.body_input_matrix(body, idx)
+        lim = self._body_cache[(id(body), idx)][2]
         Va = np.asarray(V, dtype=float).reshape(-1)
         if Va.shape != (len(idx),):
             raise ShapeError(f"V: expected shape ({len(idx)},), got {Va.shape}", name="V",
                              expected=(len(idx),), got=Va.shape)
-        lim = np.array([np.inf if self.patches[k].voltage_limit is None
-                        else self.patches[k].voltage_limit for k in idx])
-        Vs = np.clip(Va, -lim, lim)
-        f = np.zeros(body.nv)
-        f[body.nv - body.n:] = self.input_matrix(body, idx) @ Vs
-        return f
+        return Bb @ np.minimum(np.maximum(Va, -lim), lim)
 
 
 def _basis_of(obj: Any) -> ModalBasis:
