@@ -457,7 +457,7 @@ def simulate_sampled(model: PiezoBeamModel, law: Callable[[float, PatchMeasureme
         mu, V = np.linalg.eig(Phi)
         c = np.linalg.solve(V, x.astype(complex))
         k = np.arange(N + 1)[:, None]
-        X[:] = ((mu[None, :] ** k) * c[None, :] @ V.T).real
+        X[:] = ((np.exp(k * np.log(mu)[None, :]) * c[None, :]) @ V.T).real
     else:
         for k in range(N):
             U[k] = law(k * dt, PatchMeasurement(Cq @ X[k], Ci @ X[k]))
