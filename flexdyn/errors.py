@@ -145,3 +145,7 @@ class RunLimitError(FlexdynError, ValueError):
 class CorruptOutputError(FlexdynError, ValueError):
     """A saved output file cannot be read back (a truncated or foreign ``timeseries.npz``,
     an unreadable chunk). Fields: ``path``, ``expected``, ``got``."""
+class UnsuitableSensorError(FlexdynError, ValueError):
+    """A control law is asked for with a sensor it cannot be stable on (e.g. integral force
+    feedback on a piezo patch pair, whose poles lie below its zeros); fields ``law``,
+    ``sensor``, ``expected``."""
