@@ -109,3 +109,19 @@ def check_nonnegative(name: str, value: float) -> float:
         raise NonPhysicalError(f"{name}: expected a finite non-negative value, got {value!r}",
                                name=name, expected=">= 0", got=value)
     return v
+
+
+# --- viscoelastic layers (flexdyn/beam/viscoelastic.py, flexdyn/beam/layers.py) ---------------
+class NonCausalModelError(FlexdynError, TypeError):
+    """A material model has no causal time-domain form, e.g. a complex modulus with a constant
+    loss factor (fields: ``model``, ``expected``)."""
+
+
+class UnsupportedBasisError(FlexdynError, TypeError):
+    """A model is asked of a basis or beam that cannot carry it, e.g. a constrained layer on
+    an assumed-modes basis (fields: ``got``, ``expected``)."""
+
+
+class LayerPlacementError(NonPhysicalError):
+    """A layer does not fit the beam: outside [0, L], edges off the mesh nodes, or overlapping
+    another layer on the same face (fields: ``name``, ``expected``, ``got``)."""
