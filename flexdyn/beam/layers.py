@@ -438,10 +438,15 @@ class AffineViscoelasticModel:
             iterations=np.asarray(out["it"])[order])
 
     # --- reduction and time domain ----------------------------------------------------------
-    def reduce(self, n_modes: int, omega_ref: float | None = None) -> ReducedViscoelasticModel:
-        """Galerkin reduction on the lowest ``n_modes`` bending modes of Re K(omega_ref) phi =
-        omega^2 M phi (M-normalised). ``omega_ref`` [rad/s] default: the first bending mode's
-        modal-strain-energy frequency. Rigid and non-bending modes are left out. The internal
+    def reduce(self, n_modes: int, omega_ref: float | None = None,
+               enrich: bool = True) -> ReducedViscoelasticModel:
+        """Galerkin reduction on the lowest ``n_modes`` bending modes phi_k of
+        Re K(omega_ref) phi = omega^2 M phi; rigid and non-bending modes are left out.
+        ``enrich`` adds the Ritz vectors (Re K + s M)^-1 K_j phi_k (s = ``stiffness_scale``),
+        the static response to each layer's forces in those modes, which carries the core
+        shear the real modes miss; the basis is then re-orthogonalised (Rayleigh-Ritz: the
+        columns are M-normalised real modes of the subspace, ascending). ``omega_ref`` [rad/s]
+        default: the first bending mode's modal-strain-energy frequency. The internal
         displacement fields of the time domain live in the same basis."""
         if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 1:
             raise ShapeError(f"n_modes: expected an integer >= 1, got {n_modes!r}",
@@ -456,7 +461,18 @@ class AffineViscoelasticModel:
             raise ShapeError(f"n_modes: the model gives {len(keep)} bending modes among its "
                              f"lowest {m}, expected {n_modes}", name="n_modes",
                              expected=f"<= {len(keep)}", got=n_modes)
-        return ReducedViscoelasticModel(self, V[:, keep])
+        V = V[:, keep]
+        if enrich and self.terms:
+            # static responses to the layers' forces of the kept modes: the core's shear field
+            # that the real modes of one modulus miss (Ritz vectors)
+            Kr = self.stiffness(float(omega_ref)).real + self.stiffness_scale * self.M
+            F = np.hstack([K @ V for _, K in self.terms])
+            S = np.hstack([V, scipy.linalg.solve(Kr, F, assume_a="sym")])
+            U, sv, _ = scipy.linalg.svd(S / np.linalg.norm(S, axis=0), full_matrices=False)
+            Q = U[:, sv > 1e-10 * sv[0]]
+            _, Y = scipy.linalg.eigh(Q.T @ Kr @ Q, Q.T @ self.M @ Q)
+            V = Q @ Y
+        return ReducedViscoelasticModel(self, V)
 
     def time_domain(self, force: Callable[[float, FloatArray], FloatArray] | None = None,
                     output_rows: Mapping[str, ArrayLike] | None = None) -> ViscoelasticSystem:
