@@ -132,3 +132,13 @@ S0_ETD_ENERGY_REL = 2e-3  # S0 coupled cases under etd2 at 1 ms: held-command wo
 # --- viscoelastic layers (issue 14 item 2, flexdyn/beam/viscoelastic.py, layers.py) -----------
 ZENER_HARMONIC_REL = 1e-3  # issue 14 acceptance: RK4 (200 steps/period) steady state of the Zener internal variable vs E*(omega); RK4 phase error (w h)^4 / 120 ~ 1e-7, transient after 40 tau e^-40
 ZENER_FIT_ROUNDOFF = 1e-12  # Zener.fit closed form: the fitted modulus, peak frequency and peak loss factor at the data point, a few flops of round-off
+OBERST_LOSS_REL = 1e-2  # issue 14 acceptance: free layer, full coverage, FEM complex eigenvalue vs Oberst's full formula (first order in eta2); measured 1.6e-4 (eta2 0.1), 3.5e-3 (eta2 0.5: the O(eta2^2) Oberst drops)
+OBERST_FREQ_RATIO_REL = 5e-3  # issue 14 acceptance: layered / bare frequency vs sqrt((EI_c/EI_b)/(rhoA_c/rhoA_b)); measured 6e-5 (eta2 0.1), 1.6e-3 (eta2 0.5)
+FREE_LAYER_COMPLEX_REL = 2e-4  # free layer vs the exact composite section with complex E2: the FEM adds only axial inertia, (omega / omega_axial)^2 ~ 1e-5 (measured 2.5e-5)
+RKU_LOSS_REL = 2e-2  # issue 14 acceptance: constrained layer, simply supported, modes 1-3 vs Ross-Kerwin-Ungar; measured 3e-4 (20 elements; axial inertia, which RKU neglects)
+RKU_FREQ_REL = 1e-3  # the same frequencies vs RKU's: measured 1.2e-5
+LAYER_MSE_REL = 5e-2  # issue 14 acceptance: modal strain energy vs complex eigenvalue, partial coverage, core eta <= 0.3; measured 2.6e-3 / 1.1e-2 / 2.4e-2 (eta 0.1 / 0.2 / 0.3; 6.5e-2 at 0.5, 0.25 at 1.0)
+LAYER_REDUCED_REL = 1e-2  # reduced (3 modes + Ritz vectors of the core forces) vs full FEM loss factors and frequencies, modes 1-3, Zener core eta 0.6; measured 4.5e-3 (loss, mode 3), 1e-5 (frequency)
+LAYER_LOGDEC_REL = 3e-2  # issue 14 acceptance: free-decay log decrement (exact stepping) vs the complex-eigenvalue loss factor, mode 1, Zener core eta 0.3; the two differ by the modulus at s = -sigma + i w_d vs at i w (measured 1.5e-2)
+LAYER_ENERGY_EXACT = 1e-8  # exact stepping (expm + Van Loan books): |E - E0 - W_in + W_diss| / scale, round-off of ~1e4 steps (measured 9e-12)
+LAYER_ENERGY_REL = 1e-4  # issue 14 acceptance: the same system under RK4 (T1/2000, stable for the core's Ritz modes) over 2 periods; RK4 truncation (measured 2e-13)

@@ -72,6 +72,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.beam.fem import RIGID_THRESHOLD, FEMBeam, hermite
@@ -85,6 +86,7 @@ from flexdyn.errors import (
     UnsupportedBasisError,
     check_positive,
 )
+from flexdyn.sim.result import SimulationResult
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -475,10 +477,14 @@ class AffineViscoelasticModel:
         return ReducedViscoelasticModel(self, V)
 
     def time_domain(self, force: Callable[[float, FloatArray], FloatArray] | None = None,
-                    output_rows: Mapping[str, ArrayLike] | None = None) -> ViscoelasticSystem:
-        """:class:`ViscoelasticSystem` of this model (Zener / Kelvin-Voigt terms only)."""
+                    output_rows: Mapping[str, ArrayLike] | None = None,
+                    damping: ArrayLike | None = None) -> ViscoelasticSystem:
+        """:class:`ViscoelasticSystem` of this model (Zener / Kelvin-Voigt terms only; a
+        :class:`~flexdyn.beam.viscoelastic.ComplexModulus` raises
+        :class:`~flexdyn.errors.NonCausalModelError`); ``damping`` (n, n) extra viscous
+        damping on the model coordinates."""
         return ViscoelasticSystem(self.M, self.K0, self.terms, force=force,
-                                  output_rows=output_rows)
+                                  output_rows=output_rows, damping=damping)
 
 
 class ReducedViscoelasticModel(AffineViscoelasticModel):
@@ -726,20 +732,6 @@ class LayeredBeam(AffineViscoelasticModel):
         r[i] = 1.0
         return r[self.free]
 
-    @property
-    def rhoA_full(self) -> FloatArray:
-        """(n_elements,) mass per unit length of each element, base plus layers [kg/m]."""
-        out = np.full(self.beam.n_elements, self.beam.props.rhoA)
-        for t in self.layer_terms:
-            lay = t.layer
-            if isinstance(lay, FreeLayer):
-                out[t.elements] += lay.density * lay.width * lay.thickness
-            else:
-                out[t.elements] += lay.width * (lay.core_density * lay.core_thickness
-                                                + lay.constraining.rho
-                                                * lay.constraining_thickness)
-        return out
-
 
 # --------------------------------------------------------------------------------------------
 # Time domain
@@ -749,27 +741,33 @@ class ViscoelasticSystem:
     :func:`flexdyn.sim.integrators.integrate`.
 
     State x = (q (n), q' (n), z_1 .. z_m (n each, one per Zener term), W_in, W_diss): see the
-    module docstring for the equations. Kelvin-Voigt terms add c K_j q' (no state); a
+    module docstring for the equations. Kelvin-Voigt terms add c K_j q' (no state), as does
+    ``damping`` (n, n), an extra symmetric positive semi-definite viscous damping (structural
+    damping, or a velocity feedback law such as direct velocity feedback), its power booked in
+    W_diss; a
     :class:`~flexdyn.beam.viscoelastic.ComplexModulus` raises
     :class:`~flexdyn.errors.NonCausalModelError`. ``force(t, x) -> (n,)`` generalised force on q
     (default none); W_in' = q' . f. Outputs: ``q``, ``kinetic_energy``, ``potential_energy``
     (elastic plus the Maxwell arms' stored energy), ``work_in``, ``work_diss`` [J] and one
     channel per ``output_rows`` entry (row . q). ``linear_part`` is the constant state matrix
     (the energy rows zero), ``state_matrix`` / ``input_matrix`` give A (2n + m n square) and
-    B (2n + m n, n) of the mechanical states.
+    B (2n + m n, n) of the mechanical states. :meth:`simulate` steps the system exactly
+    (matrix exponential, force held over each step) with exact energy books.
     """
 
     def __init__(self, M: FloatArray, K0: FloatArray,
                  terms: Sequence[tuple[ViscoelasticModel, FloatArray]],
                  force: Callable[[float, FloatArray], FloatArray] | None = None,
-                 output_rows: Mapping[str, ArrayLike] | None = None) -> None:
+                 output_rows: Mapping[str, ArrayLike] | None = None,
+                 damping: ArrayLike | None = None) -> None:
         n = M.shape[0]
         forms: list[tuple[TimeDomainForm, FloatArray]] = [(mat.time_domain(), K)
                                                           for mat, K in terms]
         Ks = K0.copy()
         C = np.zeros_like(K0)
         self._zener: list[tuple[float, float, FloatArray]] = []
-        self._kv: list[tuple[float, FloatArray]] = []
+        if damping is not None:
+            C = C + _sym_psd("damping", damping, n)
         for form, K in forms:
             Ks = Ks + form.elastic * K
             if form.kind == "zener":
@@ -777,7 +775,6 @@ class ViscoelasticSystem:
                 self._zener.append((form.arm, form.relaxation_time, K))
             elif form.viscosity > 0.0:
                 C = C + form.viscosity * K
-                self._kv.append((form.viscosity, K))
         m = len(self._zener)
         N = (2 + m) * n
         Minv = scipy.linalg.cho_solve(scipy.linalg.cho_factor(M), np.eye(n))
@@ -895,3 +892,158 @@ class ViscoelasticSystem:
         for k, r in self.output_rows.items():
             out[k] = float(r @ x[:n])
         return out
+
+    def simulate(self, x0: ArrayLike, dt: float, duration: float, output_every: int = 1,
+                 backend: str = "numba") -> SimulationResult:
+        """Exact discretisation of the linear system with the force held over each step
+        (zero-order hold, sampled at the step's start; Franklin, Powell & Workman, *Digital
+        Control of Dynamic Systems*, 3rd ed., 1998, sec. 4.3.3), and the energy books integrated
+        exactly along the step: with y = (x, f), y' = A_y y, each increment of W_diss and W_in
+        is y_k^T (int_0^h e^{A_y^T t} Q e^{A_y t} dt) y_k by Van Loan's block exponential (Van
+        Loan, "Computing integrals involving the matrix exponential", IEEE Trans. Autom.
+        Control 23(3), 1978). Exact for any step length: dt only samples the force and the
+        output. Returns a :class:`~flexdyn.sim.result.SimulationResult` with the channels of
+        :meth:`outputs` every ``output_every`` steps and ``energy_balance_rel`` in its metrics.
+        ``backend`` "numba" runs the step loop compiled when there is no force callback (the
+        callback is Python, so a forced run takes the numpy loop, the reference).
+        """
+        h = check_positive("dt", dt)
+        T = check_positive("duration", duration)
+        x = np.array(x0, dtype=float)
+        if x.shape != (self.state_size,):
+            raise ShapeError(f"x0: expected shape ({self.state_size},), got {x.shape}",
+                             name="x0", expected=(self.state_size,), got=x.shape)
+        n, N = self.n, self.A.shape[0]
+        Ny = N + n
+        Ay = np.zeros((Ny, Ny))
+        Ay[:N, :N] = self.A
+        Ay[:N, N:] = self.B
+        Qd = np.zeros((Ny, Ny))  # dissipated power y^T Qd y
+        Qd[n:2 * n, n:2 * n] = self.C
+        for j, (E1, tau, K) in enumerate(self._zener):
+            idx = np.r_[0:n, (2 + j) * n:(3 + j) * n]
+            Qd[np.ix_(idx, idx)] += E1 / tau * np.block([[K, -K], [-K, K]])
+        Qw = np.zeros((Ny, Ny))  # input power q' . f
+        Qw[n:2 * n, N:] = 0.5 * np.eye(n)
+        Qw[N:, n:2 * n] = 0.5 * np.eye(n)
+
+        # Van Loan's block holds e^{-A^T h}, which overflows for heavily damped (stiff) modes:
+        # take it over h / 2^k with rho(A) h / 2^k <= 1 (rho the spectral radius), then double
+        # k times with G(2h) = G(h) + Phi(h)^T G(h) Phi(h), Phi(2h) = Phi(h)^2
+        rho = float(np.abs(np.linalg.eigvals(self.A)).max()) if N else 0.0
+        k_half = max(0, math.ceil(math.log2(max(rho * h, 1e-300))))
+        h0 = h / 2.0**k_half
+
+        def van_loan(Q: FloatArray) -> tuple[FloatArray, FloatArray]:
+            Z = np.zeros((2 * Ny, 2 * Ny))
+            Z[:Ny, :Ny] = -Ay.T
+            Z[:Ny, Ny:] = Q
+            Z[Ny:, Ny:] = Ay
+            E = scipy.linalg.expm(Z * h0)
+            Phi = E[Ny:, Ny:]
+            G = Phi.T @ E[:Ny, Ny:]
+            for _ in range(k_half):
+                G = G + Phi.T @ G @ Phi
+                Phi = Phi @ Phi
+            return Phi, 0.5 * (G + G.T)
+
+        Phi, Gd = van_loan(Qd)
+        _, Gw = van_loan(Qw)
+        steps = int(math.ceil(T / h - 1e-9))
+        every = max(1, int(output_every))
+        n_out = steps // every + (1 if steps % every else 0) + 1
+        if backend not in ("numba", "numpy"):
+            raise NonPhysicalError(f"backend: expected 'numba' or 'numpy', got {backend!r}",
+                                   name="backend", expected="'numba' | 'numpy'", got=backend)
+        X = np.empty((n_out, x.size))
+        if backend == "numba" and self.force is None:
+            _lti_books_run(np.ascontiguousarray(Phi[:N]), Gw, Gd, x, np.zeros((steps, n)),
+                           every, X)
+        else:
+            X[0] = x
+            y = np.zeros(Ny)
+            r = 0
+            for k in range(steps):
+                y[:N] = x[:N]
+                f = self._force(k * h, x)
+                y[N:] = 0.0 if f is None else f
+                x[N] += float(y @ Gw @ y)
+                x[N + 1] += float(y @ Gd @ y)
+                x[:N] = Phi[:N] @ y
+                if (k + 1) % every == 0 or k + 1 == steps:
+                    r += 1
+                    X[r] = x
+        t = np.minimum(np.arange(n_out) * every * h, steps * h)
+        res = SimulationResult(t=t, channels=self.channels(X), units=dict(self.units))
+        res.metrics["energy_balance_rel"] = res.energy_balance_rel()
+        return res
+
+    def channels(self, X: ArrayLike) -> dict[str, FloatArray]:
+        """The :meth:`outputs` channels of many states X (k, state_size) at once."""
+        X = np.asarray(X, dtype=float)
+        n, N = self.n, self.A.shape[0]
+        q, v = X[:, :n], X[:, n:2 * n]
+        T = 0.5 * np.einsum("ki,ij,kj->k", v, self.M, v)
+        V = 0.5 * np.einsum("ki,ij,kj->k", q, self.K_static, q)
+        for j, (E1, _tau, K) in enumerate(self._zener):
+            r = q - X[:, (2 + j) * n:(3 + j) * n]
+            V = V + 0.5 * E1 * np.einsum("ki,ij,kj->k", r, K, r)
+        out = {"q": q.copy(), "kinetic_energy": T, "potential_energy": V,
+               "work_in": X[:, N].copy(), "work_diss": X[:, N + 1].copy()}
+        for key, row in self.output_rows.items():
+            out[key] = q @ row
+        return out
+
+
+@njit(cache=True)
+def _lti_books_run(Phi, Gw, Gd, x, F, every, X):  # noqa: ANN001, ANN202 - numba kernel
+    """Compiled loop of :meth:`ViscoelasticSystem.simulate` (the numpy loop is its
+    reference): y = (x_mech, f_k); W_in += y^T Gw y; W_diss += y^T Gd y; x_mech = Phi y.
+    Records x into X[r] every ``every`` steps and after the last."""
+    N, Ny = Phi.shape
+    steps = F.shape[0]
+    y = np.zeros(Ny)
+    X[0, :] = x
+    r = 0
+    for k in range(steps):
+        for i in range(N):
+            y[i] = x[i]
+        for i in range(Ny - N):
+            y[N + i] = F[k, i]
+        w_in = 0.0
+        w_d = 0.0
+        for i in range(Ny):
+            si = 0.0
+            sd = 0.0
+            for j in range(Ny):
+                si += Gw[i, j] * y[j]
+                sd += Gd[i, j] * y[j]
+            w_in += y[i] * si
+            w_d += y[i] * sd
+        x[N] += w_in
+        x[N + 1] += w_d
+        for i in range(N):
+            s = 0.0
+            for j in range(Ny):
+                s += Phi[i, j] * y[j]
+            x[i] = s
+        if (k + 1) % every == 0 or k + 1 == steps:
+            r += 1
+            X[r, :] = x
+    return X
+
+
+def _sym_psd(name: str, A: ArrayLike, n: int) -> FloatArray:
+    a = np.asarray(A, dtype=float)
+    if a.shape != (n, n):
+        raise ShapeError(f"{name}: expected shape ({n}, {n}), got {a.shape}", name=name,
+                         expected=(n, n), got=a.shape)
+    if not np.allclose(a, a.T, rtol=0.0, atol=1e-12 * max(float(np.abs(a).max()), 1e-300)):
+        raise NonPhysicalError(f"{name}: expected a symmetric matrix", name=name,
+                               expected="symmetric", got="asymmetric")
+    ev = np.linalg.eigvalsh(a)
+    if ev.size and ev[0] < -1e-12 * max(float(np.abs(ev).max()), 1e-300):
+        raise NonPhysicalError(f"{name}: expected positive semi-definite damping, got "
+                               f"eigenvalue {ev[0]:.3e}", name=name, expected=">= 0",
+                               got=float(ev[0]))
+    return a
