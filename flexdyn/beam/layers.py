@@ -958,7 +958,7 @@ class ViscoelasticSystem:
         X = np.empty((n_out, x.size))
         if backend == "numba" and self.force is None:
             _lti_books_run(np.ascontiguousarray(Phi[:N]), Gw, Gd, x, np.zeros((steps, n)),
-                           every, X)
+                           False, every, X)
         else:
             X[0] = x
             y = np.zeros(Ny)
@@ -996,10 +996,11 @@ class ViscoelasticSystem:
 
 
 @njit(cache=True)
-def _lti_books_run(Phi, Gw, Gd, x, F, every, X):  # noqa: ANN001, ANN202 - numba kernel
+def _lti_books_run(Phi, Gw, Gd, x, F, forced, every, X):  # noqa: ANN001, ANN202 - numba kernel
     """Compiled loop of :meth:`ViscoelasticSystem.simulate` (the numpy loop is its
     reference): y = (x_mech, f_k); W_in += y^T Gw y; W_diss += y^T Gd y; x_mech = Phi y.
-    Records x into X[r] every ``every`` steps and after the last."""
+    Records x into X[r] every ``every`` steps and after the last; ``forced`` False skips
+    W_in (F all zero)."""
     N, Ny = Phi.shape
     steps = F.shape[0]
     y = np.zeros(Ny)
@@ -1013,13 +1014,16 @@ def _lti_books_run(Phi, Gw, Gd, x, F, every, X):  # noqa: ANN001, ANN202 - numba
         w_in = 0.0
         w_d = 0.0
         for i in range(Ny):
-            si = 0.0
             sd = 0.0
             for j in range(Ny):
-                si += Gw[i, j] * y[j]
                 sd += Gd[i, j] * y[j]
-            w_in += y[i] * si
             w_d += y[i] * sd
+        if forced:
+            for i in range(Ny):
+                si = 0.0
+                for j in range(Ny):
+                    si += Gw[i, j] * y[j]
+                w_in += y[i] * si
         x[N] += w_in
         x[N + 1] += w_d
         for i in range(N):
