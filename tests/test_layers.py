@@ -40,6 +40,7 @@ from tolerances import (
     LAYER_LOGDEC_REL,
     LAYER_MSE_REL,
     LAYER_REDUCED_REL,
+    LAYER_STATIC_EXACT,
     OBERST_FREQ_RATIO_REL,
     OBERST_LOSS_REL,
     RKU_FREQ_REL,
@@ -97,6 +98,20 @@ def test_free_layer_full_coverage_matches_oberst(eta2: float) -> None:
     assert np.all(np.abs(res.loss_factors / (R.imag / R.real) - 1.0) < FREE_LAYER_COMPLEX_REL)
     assert np.all(np.abs(res.frequencies_hz / bare / math.sqrt(R.real / mass_ratio) - 1.0)
                   < FREE_LAYER_COMPLEX_REL)
+
+
+def test_free_layer_static_tip_load_has_the_composite_stiffness() -> None:
+    # elastic layer (loss factor 0): tip deflection P L^3 / (3 EI_c), EI_c with the neutral
+    # axis shifted (Oberst's stiffness); Hermite v and the bubble in u are exact for it
+    props = _props()
+    beam = FEMBeam(props, 10, bc="clamped-free")
+    lb = LayeredBeam(beam, [FreeLayer(0.0, L, 4e-3, B, ComplexModulus(2e9, 0.0), 1200.0)])
+    f = np.zeros(beam.ndof)
+    f[beam.dof_index(-1, "v")] = 1.0
+    q = np.linalg.solve(lb.stiffness(0.0).real, lb.beam_vector(f))
+    ratio, _ = oberst_free_layer(AL.E, H1, 2e9, 4e-3, 0.0)
+    assert abs(lb.dof_row(-1, "v") @ q / (L**3 / (3 * props.EIz * ratio)) - 1.0) < (
+        LAYER_STATIC_EXACT)
 
 
 def test_free_layer_faces_are_mirror_images() -> None:

@@ -138,7 +138,8 @@ FREE_LAYER_COMPLEX_REL = 2e-4  # free layer vs the exact composite section with 
 RKU_LOSS_REL = 2e-2  # issue 14 acceptance: constrained layer, simply supported, modes 1-3 vs Ross-Kerwin-Ungar; measured 3e-4 (20 elements; axial inertia, which RKU neglects)
 RKU_FREQ_REL = 1e-3  # the same frequencies vs RKU's: measured 1.2e-5
 LAYER_MSE_REL = 5e-2  # issue 14 acceptance: modal strain energy vs complex eigenvalue, partial coverage, core eta <= 0.3; measured 2.6e-3 / 1.1e-2 / 2.4e-2 (eta 0.1 / 0.2 / 0.3; 6.5e-2 at 0.5, 0.25 at 1.0)
-LAYER_REDUCED_REL = 1e-2  # reduced (3 modes + Ritz vectors of the core forces) vs full FEM loss factors and frequencies, modes 1-3, Zener core eta 0.6; measured 4.5e-3 (loss, mode 3), 1e-5 (frequency)
+LAYER_REDUCED_REL = 1e-2  # reduced (3 modes + Ritz vectors of the core forces) vs full FEM loss factors and frequencies, modes 1-3, Zener core eta 0.6; measured 1.5e-3 (loss, mode 3), 1.2e-5 (frequency); without the Ritz vectors 9 % .. 83 %
 LAYER_LOGDEC_REL = 3e-2  # issue 14 acceptance: free-decay log decrement (exact stepping) vs the complex-eigenvalue loss factor, mode 1, Zener core eta 0.3; the two differ by the modulus at s = -sigma + i w_d vs at i w (measured 1.5e-2)
-LAYER_ENERGY_EXACT = 1e-8  # exact stepping (expm + Van Loan books): |E - E0 - W_in + W_diss| / scale, round-off of ~1e4 steps (measured 9e-12)
+LAYER_ENERGY_EXACT = 1e-8  # exact stepping (expm + Van Loan books, scaled and squared): |E - E0 - W_in + W_diss| / scale, round-off of 3e3 steps and the squarings (measured 5.7e-10)
 LAYER_ENERGY_REL = 1e-4  # issue 14 acceptance: the same system under RK4 (T1/2000, stable for the core's Ritz modes) over 2 periods; RK4 truncation (measured 2e-13)
+LAYER_STATIC_EXACT = 1e-9  # free layer, elastic, tip load: FEM tip deflection vs P L^3 / (3 EI_c); the element is exact for it, round-off of one solve (measured 9e-13)

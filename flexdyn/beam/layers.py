@@ -154,7 +154,8 @@ class ConstrainedLayer:
     ``width`` b [m] (core and constraining layer); ``core_thickness`` h2 [m],
     ``core_material`` the shear modulus model G2*, ``core_density`` rho2 [kg/m^3];
     ``constraining_thickness`` h3 [m], ``constraining`` its :class:`Material` (E3, rho3);
-    ``face`` 'top' (+y) or 'bottom' (-y).
+    ``face`` 'top' (+y) or 'bottom' (-y). The constraining layer's ends are free (it is not
+    held by the beam's supports).
     """
 
     x1: float
@@ -630,11 +631,13 @@ class LayeredBeam(AffineViscoelasticModel):
             use = np.flatnonzero(g >= 0)
             A[np.ix_(g[use], g[use])] += Ke[np.ix_(use, use)]
 
-        EA1, rhoA1 = props.EA, props.rhoA
+        sections = getattr(beam, "sections", None)  # per-element sections when the beam has them
         for e in covered:  # base axial bubble (the linear part is the beam's own)
+            sec = props if sections is None else sections[e]
+            EA1 = props.EA if sec.EA is None else sec.EA
             r = _element_rows(le[e])
             Kb = EA1 * _gram(r["du"], r["du"], le[e])
-            Mb = rhoA1 * _gram(r["u"], r["u"], le[e])
+            Mb = sec.rhoA * _gram(r["u"], r["u"], le[e])
             lin = np.array([0, 3])
             Kb[np.ix_(lin, lin)] = 0.0
             Mb[np.ix_(lin, lin)] = 0.0
@@ -723,6 +726,17 @@ class LayeredBeam(AffineViscoelasticModel):
         out = np.zeros((self.ndof,) + qa.shape[1:], dtype=qa.dtype)
         out[self.free] = qa
         return out
+
+    def beam_vector(self, b: ArrayLike) -> FloatArray:
+        """A vector on the beam's nodal dofs (beam.ndof,), e.g. a patch's input vector or an
+        output row, in model coordinates (n,): the layers' own dofs get zero."""
+        a = np.asarray(b, dtype=float)
+        if a.shape != (self.beam.ndof,):
+            raise ShapeError(f"b: expected shape ({self.beam.ndof},), got {a.shape}", name="b",
+                             expected=(self.beam.ndof,), got=a.shape)
+        full = np.zeros(self.ndof)
+        full[: self.beam.ndof] = a
+        return full[self.free]
 
     def dof_row(self, node: int, name: str) -> FloatArray:
         """Output row (n,) picking the beam's dof ``name`` at ``node`` from the coordinates
