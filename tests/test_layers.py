@@ -183,6 +183,19 @@ def test_zener_layer_log_decrement_gives_the_modal_loss_factor() -> None:
     assert res.metrics["energy_balance_rel"] < LAYER_ENERGY_EXACT
 
 
+def test_zener_layer_in_full_fem_coordinates() -> None:
+    # the time domain on the FEM's own coordinates (coarse mesh): same checks, no reduction
+    core = Zener.fit(CORE_G, 0.3, 2 * math.pi * 11.0)
+    lb = LayeredBeam(FEMBeam(_props(), 4, bc="clamped-free"), [_constrained(L / 2, core)])
+    ref = lb.loss_factors(1)
+    sysm = lb.time_domain(output_rows={"tip": lb.dof_row(-1, "v")})
+    T1 = 1.0 / ref.frequencies_hz[0]
+    res = sysm.simulate(sysm.initial_state(q0=1e-3 * ref.real_modes[:, 0]), T1 / 100, 30 * T1)
+    eta_td = _logdec_loss_factor(res.t, res["tip"], 4 * T1)
+    assert abs(eta_td / ref.loss_factors[0] - 1.0) < LAYER_LOGDEC_REL
+    assert res.metrics["energy_balance_rel"] < LAYER_ENERGY_EXACT
+
+
 def test_zener_layer_energy_balance_closes_under_a_force() -> None:
     lb, red, ref = _zener_cantilever()
     T1 = 1.0 / ref.frequencies_hz[0]

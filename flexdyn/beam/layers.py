@@ -47,6 +47,13 @@ K0 the elastic part, K_j the stiffness of layer j per unit modulus and mu_j its 
   + sum E1_j (q - z_j)^T K_j (q - z_j) / 2, dissipated power
   sum (E1_j / tau_j) (q - z_j)^T K_j (q - z_j) + sum c_j q'^T K_j q' (Kelvin-Voigt: c = E tau).
 
+Speed (bench/bench_layers.py, bench/results/layers.json): with exact stepping
+(:meth:`ViscoelasticSystem.simulate`) a Zener layer reduced to n bending modes carries 2n
+coordinates (the modes and their Ritz vectors) and one internal field, 6n + 2 states against
+the bare beam's 2n + 2; measured 2-8x the bare beam's cost per simulated second at n = 2..6,
+a few ms per simulated second either way. Explicit RK4 is limited by the core's stiff Ritz
+modes (steps 10-40x shorter).
+
 Closed forms: :func:`oberst_free_layer` (Oberst & Frankenfeld 1952), :func:`ross_kerwin_ungar`
 and :func:`rku_simply_supported` (Ross, Kerwin & Ungar 1959).
 
