@@ -47,6 +47,14 @@ K0 the elastic part, K_j the stiffness of layer j per unit modulus and mu_j its 
   + sum E1_j (q - z_j)^T K_j (q - z_j) / 2, dissipated power
   sum (E1_j / tau_j) (q - z_j)^T K_j (q - z_j) + sum c_j q'^T K_j q' (Kelvin-Voigt: c = E tau).
 
+Use (a runner's view)::
+
+    lb = LayeredBeam(FEMBeam(props, 20, bc="clamped-free"), [ConstrainedLayer(...)])
+    res = lb.loss_factors(3)        # frequencies_hz, loss_factors, damping_ratios, mse_...
+    red = lb.reduce(4)              # modes + Ritz vectors; red.row(lb.dof_row(-1, "v"))
+    sysm = red.time_domain(force=f, damping=C, output_rows={"tip": row})
+    result = sysm.simulate(sysm.initial_state(q0), dt, duration)   # or integrate(sysm, ...)
+
 Speed (bench/bench_layers.py, bench/results/layers.json): with exact stepping
 (:meth:`ViscoelasticSystem.simulate`) a Zener layer reduced to n bending modes carries 2n
 coordinates (the modes and their Ritz vectors) and one internal field, 6n + 2 states against
@@ -379,8 +387,12 @@ class AffineViscoelasticModel:
         Mm = self.M
         op = scipy.sparse.linalg.LinearOperator(
             (n, n), matvec=lambda x: scipy.linalg.lu_solve(lu, Mm @ x), dtype=complex)
-        mu, V = scipy.sparse.linalg.eigs(op, k=min(k, n - 2), which="LM",
-                                         v0=np.ones(n, dtype=complex))
+        try:
+            mu, V = scipy.sparse.linalg.eigs(op, k=min(k, n - 2), which="LM",
+                                             v0=np.ones(n, dtype=complex))
+        except scipy.sparse.linalg.ArpackNoConvergence:  # rare: the dense solution instead
+            lam, V = scipy.linalg.eig(K, self.M)
+            return lam, V
         return sigma + 1.0 / mu, V
 
     def loss_factors(self, n_modes: int = 3, tol: float = 1e-10,
