@@ -40,6 +40,7 @@ from tolerances import (
     LAYER_LOGDEC_REL,
     LAYER_MSE_REL,
     LAYER_REDUCED_REL,
+    LAYER_SOLVER_REL,
     LAYER_STATIC_EXACT,
     OBERST_FREQ_RATIO_REL,
     OBERST_LOSS_REL,
@@ -293,15 +294,45 @@ def test_overlapping_layers_on_one_face() -> None:
     assert LayeredBeam(beam, [mirrored, b]).n > beam.free.size
 
 
-def test_layers_need_a_planar_fem_beam() -> None:
+def test_frame_beam_layers_equal_their_planar_counterparts() -> None:
+    # frame beam 20 x 3 mm: plane 'v' bends through H = 3 mm, plane 'w' through B = 20 mm;
+    # the layers in each plane must give the planar beam of that plane's EI and thickness
+    p = BeamProperties.from_material(L, AL, Section.rect(B, H1))
+    frame = BeamProperties(L, p.EIz, p.rhoA, EIy=p.EIy, EA=p.EA)
+    free = ComplexModulus(2e9, 0.5)
+    for plane, EI, h, w in (("v", p.EIz, H1, B), ("w", p.EIy, B, H1)):
+        fbeam = FEMBeam(frame, 10, kind="frame", bc="clamped-free")
+        lb = LayeredBeam(fbeam, [
+            FreeLayer(0.0, 0.3, 2e-3, w, free, 1200.0, face="bottom", plane=plane),
+            ConstrainedLayer(0.3, L, w, CORE_H, ComplexModulus(CORE_G, 0.3), CORE_RHO, CONS_H,
+                             AL, plane=plane)])
+        got = lb.loss_factors(6)
+        # keep the modes bending in this plane (the other plane's modes interleave)
+        dofs = fbeam.dofs_named(("v", "theta_z") if plane == "v" else ("w", "theta_y"))
+        share = [np.sum(lb.to_full(got.real_modes[:, k])[dofs] ** 2)
+                 / np.sum(lb.to_full(got.real_modes[:, k])[: fbeam.ndof] ** 2) for k in range(6)]
+        keep = np.flatnonzero(np.asarray(share) > 0.5)[:2]
+        planar = BeamProperties.planar(L, EI, p.rhoA, EA=p.EA)
+        ref = LayeredBeam(FEMBeam(planar, 10, bc="clamped-free"), [
+            FreeLayer(0.0, 0.3, 2e-3, w, free, 1200.0, face="bottom"),
+            ConstrainedLayer(0.3, L, w, CORE_H, ComplexModulus(CORE_G, 0.3), CORE_RHO, CONS_H,
+                             AL)], base_thickness=h).loss_factors(2)
+        assert len(keep) == 2
+        assert np.allclose(got.loss_factors[keep], ref.loss_factors, rtol=LAYER_SOLVER_REL,
+                           atol=0.0)
+        assert np.allclose(got.frequencies_hz[keep], ref.frequencies_hz, rtol=LAYER_SOLVER_REL,
+                           atol=0.0)
+
+
+def test_layers_need_a_fem_beam() -> None:
     props = _props()
     layer = _constrained(L / 2, ComplexModulus(CORE_G, 0.3))
     with pytest.raises(UnsupportedBasisError) as err:
         LayeredBeam(AnalyticBasis(props, "clamped-free", 3), [layer])
     assert isinstance(err.value, TypeError)
-    frame = BeamProperties(L, props.EIz, props.rhoA, EIy=4 * props.EIz, EA=props.EA)
-    with pytest.raises(UnsupportedBasisError):
-        LayeredBeam(FEMBeam(frame, 8, kind="frame", bc="clamped-free"), [layer])
+    with pytest.raises(UnsupportedBasisError):  # x-z bending needs a frame beam
+        LayeredBeam(FEMBeam(props, 8, bc="clamped-free"),
+                    [FreeLayer(0.0, 0.2, 1e-3, B, ComplexModulus(1e9, 0.1), 1200.0, plane="w")])
     with pytest.raises(NonPhysicalError):  # inextensible base: no neutral-axis shift possible
         LayeredBeam(FEMBeam(BeamProperties.planar(L, props.EIz, props.rhoA), 8,
                             bc="clamped-free"), [layer])

@@ -143,3 +143,4 @@ LAYER_LOGDEC_REL = 3e-2  # issue 14 acceptance: free-decay log decrement (exact 
 LAYER_ENERGY_EXACT = 1e-8  # exact stepping (expm + Van Loan books, scaled and squared): |E - E0 - W_in + W_diss| / scale, round-off of 3e3 steps and the squarings (measured 5.7e-10)
 LAYER_ENERGY_REL = 1e-4  # issue 14 acceptance: the same system under RK4 (T1/2000, stable for the core's Ritz modes) over 2 periods; RK4 truncation (measured 2e-13)
 LAYER_STATIC_EXACT = 1e-9  # free layer, elastic, tip load: FEM tip deflection vs P L^3 / (3 EI_c); the element is exact for it, round-off of one solve (measured 9e-13)
+LAYER_SOLVER_REL = 1e-7  # one model assembled twice (frame beam plane vs planar beam): the complex eigenvalues come from ARPACK shift-invert on models of other sizes (frequency error ~1e-9, divided by eta ~ 0.06 in Im/Re); measured 3.2e-8 (loss), 1.5e-9 (frequency)

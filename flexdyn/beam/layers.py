@@ -1,8 +1,10 @@
-"""Viscoelastic damping layers on planar finite-element beams: free and constrained layers, loss
-factors from complex eigenvalues and modal strain energy, closed-form references, modal
-reduction and time-domain systems with their energy books.
+"""Viscoelastic damping layers on finite-element beams: free and constrained layers, loss factors
+from complex eigenvalues and modal strain energy, closed-form references, modal reduction and
+time-domain systems with their energy books.
 
-Geometry (planar beam, x the axis, y the transverse direction of v): a rectangular base of
+Geometry (written for x-y bending; on a frame beam a layer in plane 'w' is the same with
+(w, z, theta = -theta_y) for (v, y, theta_z); twist is not stiffened by a layer). With x the
+axis and y the transverse direction of v: a rectangular base of
 thickness h1 [m] (mid-plane y = 0, axial displacement u and deflection v of the FEM nodes) and,
 over a segment [x1, x2] whose ends are mesh nodes, on the face ``top`` (+y, s = +1) or
 ``bottom`` (-y, s = -1):
@@ -127,6 +129,12 @@ def _check_face(face: str) -> None:
                                expected=tuple(FACES), got=face)
 
 
+def _check_plane(plane: str) -> None:
+    if plane not in ("v", "w"):
+        raise NonPhysicalError(f"plane: expected 'v' or 'w', got {plane!r}", name="plane",
+                               expected="'v' | 'w'", got=plane)
+
+
 def _check_span(x1: float, x2: float) -> None:
     for name, v in (("x1", x1), ("x2", x2)):
         if not math.isfinite(float(v)):
@@ -142,7 +150,8 @@ class FreeLayer:
     """Free (unconstrained) viscoelastic layer over [x1, x2] [m] on one face of the base.
 
     ``thickness`` h2 [m], ``width`` b [m], ``material`` the Young's modulus model E2*,
-    ``density`` rho2 [kg/m^3], ``face`` 'top' (+y) or 'bottom' (-y).
+    ``density`` rho2 [kg/m^3], ``face`` 'top' or 'bottom' of the bending ``plane``: 'v' (x-y
+    bending, faces +y / -y) or, on a frame beam, 'w' (x-z bending, faces +z / -z).
     """
 
     x1: float
@@ -152,6 +161,7 @@ class FreeLayer:
     material: ViscoelasticModel
     density: float
     face: str = "top"
+    plane: str = "v"
 
     def __post_init__(self) -> None:
         _check_span(self.x1, self.x2)
@@ -160,6 +170,7 @@ class FreeLayer:
         check_positive("density", self.density)
         _check_model("material", self.material)
         _check_face(self.face)
+        _check_plane(self.plane)
 
 
 @dataclass(frozen=True)
@@ -169,8 +180,8 @@ class ConstrainedLayer:
     ``width`` b [m] (core and constraining layer); ``core_thickness`` h2 [m],
     ``core_material`` the shear modulus model G2*, ``core_density`` rho2 [kg/m^3];
     ``constraining_thickness`` h3 [m], ``constraining`` its :class:`Material` (E3, rho3);
-    ``face`` 'top' (+y) or 'bottom' (-y). The constraining layer's ends are free (it is not
-    held by the beam's supports).
+    ``face`` 'top' or 'bottom' of the bending ``plane`` ('v': +y / -y; 'w', frame beams:
+    +z / -z). The constraining layer's ends are free (it is not held by the beam's supports).
     """
 
     x1: float
@@ -182,6 +193,7 @@ class ConstrainedLayer:
     constraining_thickness: float
     constraining: Material
     face: str = "top"
+    plane: str = "v"
 
     def __post_init__(self) -> None:
         _check_span(self.x1, self.x2)
@@ -195,6 +207,7 @@ class ConstrainedLayer:
                                    f"{type(self.constraining).__name__}", name="constraining",
                                    expected="Material", got=type(self.constraining).__name__)
         _check_face(self.face)
+        _check_plane(self.plane)
 
 
 Layer = FreeLayer | ConstrainedLayer
@@ -559,18 +572,20 @@ class _LayerTerm:
 
 
 class LayeredBeam(AffineViscoelasticModel):
-    """A planar FEM beam carrying free and constrained viscoelastic layers (module docstring).
+    """An FEM beam carrying free and constrained viscoelastic layers (module docstring).
 
     Parameters
     ----------
-    source: a planar :class:`~flexdyn.beam.fem.FEMBeam` (its supports and point masses as set
-        up) or a FEM basis built on one (:class:`~flexdyn.beam.fem_basis.FEMBasis`,
+    source: a planar or frame :class:`~flexdyn.beam.fem.FEMBeam` (its supports and point
+        masses as set up; on a frame beam each layer acts in its bending plane, twist is not
+        stiffened) or a FEM basis built on one (:class:`~flexdyn.beam.fem_basis.FEMBasis`,
         :class:`~flexdyn.beam.fem_basis.CraigBamptonBasis`: their beam is used). Other bases
         (assumed modes, stacked) raise :class:`~flexdyn.errors.UnsupportedBasisError`. The
         beam needs EA (the layers couple extension and bending).
     layers: :class:`FreeLayer` / :class:`ConstrainedLayer` objects; their ends must be nodes
         of the beam, inside [0, L]; two layers on the same face must not overlap.
-    base_thickness: h1 [m]; default sqrt(12 EIz / EA) (a solid rectangular base).
+    base_thickness: h1 [m] through the bending plane, a float (plane 'v') or a mapping
+        {'v': H, 'w': B}; default sqrt(12 EI / EA) of that plane (a solid rectangular base).
 
     Model coordinates are the beam's free dofs followed by the layers' own dofs (u bubbles of
     the covered elements, u3 and its bubbles of each constrained layer), in that order;
@@ -581,7 +596,8 @@ class LayeredBeam(AffineViscoelasticModel):
     """
 
     def __init__(self, source: FEMBeam | FEMBasis | CraigBamptonBasis,
-                 layers: Sequence[Layer], base_thickness: float | None = None) -> None:
+                 layers: Sequence[Layer],
+                 base_thickness: float | Mapping[str, float] | None = None) -> None:
         if isinstance(source, FEMBasis | CraigBamptonBasis):
             beam = source.beam
         elif isinstance(source, FEMBeam):
@@ -592,26 +608,33 @@ class LayeredBeam(AffineViscoelasticModel):
                 f"CraigBamptonBasis) built on one, got {type(source).__name__}; constrained and "
                 f"free layers need the FEM's nodal dofs", got=type(source).__name__,
                 expected="FEMBeam | FEMBasis | CraigBamptonBasis")
-        if beam.kind != "planar":
-            raise UnsupportedBasisError(
-                f"layers: expected a planar FEMBeam (x-y bending), got kind {beam.kind!r}",
-                got=beam.kind, expected="planar")
         props = beam.props
         if props.EA is None:
             raise NonPhysicalError("EA: layers couple extension and bending; expected the "
                                    "base's axial stiffness, got None", name="EA",
                                    expected="> 0", got=None)
-        h1 = (math.sqrt(12.0 * props.EIz / props.EA) if base_thickness is None
-              else check_positive("base_thickness", base_thickness))
         self.beam = beam
         self.layers = tuple(layers)
-        self.base_thickness = h1
         for lay in self.layers:
             if not isinstance(lay, FreeLayer | ConstrainedLayer):
                 raise NonPhysicalError(f"layers: expected FreeLayer or ConstrainedLayer, got "
                                        f"{type(lay).__name__}", name="layers",
                                        expected="FreeLayer | ConstrainedLayer",
                                        got=type(lay).__name__)
+            if lay.plane == "w" and beam.kind != "frame":
+                raise UnsupportedBasisError(
+                    "layers: plane 'w' (x-z bending) needs a frame FEMBeam, got kind "
+                    f"{beam.kind!r}", got=beam.kind, expected="frame")
+        given = ({} if base_thickness is None else dict(base_thickness)
+                 if isinstance(base_thickness, Mapping) else {"v": base_thickness})
+        planes = ("v",) if beam.kind == "planar" else ("v", "w")
+        thick: dict[str, float] = {}
+        for pl in planes:
+            if pl in given:
+                thick[pl] = check_positive(f"base_thickness[{pl!r}]", given[pl])
+            elif pl == "v" or props.EIy is not None:
+                thick[pl] = math.sqrt(12.0 * props.bending(pl) / props.EA)
+        self.base_thickness = thick["v"] if beam.kind == "planar" else thick
         spans = [self._span(lay) for lay in self.layers]
         self._check_overlap(spans)
         nodes = beam.nodes
@@ -635,9 +658,19 @@ class LayeredBeam(AffineViscoelasticModel):
         M[:nb, :nb] = beam.M
         K0[:nb, :nb] = beam.K
 
-        def gidx(e: int, lay_i: int | None) -> NDArray[np.int_]:
+        ndn = beam.ndn
+        # local (u, v, theta) of nodes a, b -> nodal dofs; frame 'w': (u, w, theta_y), and
+        # theta_y = -w' flips the sign of the rotation rows
+        offs = {"v": [beam.dof_names.index(k) for k in ("u", "v", "theta_z")]}
+        if beam.kind == "frame":
+            offs["w"] = [beam.dof_names.index(k) for k in ("u", "w", "theta_y")]
+        sign_w = np.ones(10)
+        sign_w[[2, 5]] = -1.0
+
+        def gidx(e: int, lay_i: int | None, plane: str = "v") -> NDArray[np.int_]:
             g = np.full(10, -1)
-            g[:6] = 3 * e + np.arange(6)
+            o = offs[plane]
+            g[:6] = np.r_[ndn * e + np.asarray(o), ndn * (e + 1) + np.asarray(o)]
             g[6] = bubble[e]
             if lay_i is not None and len(u3_dofs[lay_i][0]):
                 a = spans[lay_i][0]
@@ -665,10 +698,17 @@ class LayeredBeam(AffineViscoelasticModel):
         self.layer_terms: list[_LayerTerm] = []
         for i, (lay, (a, b)) in enumerate(zip(self.layers, spans, strict=True)):
             s = FACES[lay.face]
+            if lay.plane not in thick:
+                raise NonPhysicalError("base_thickness: plane 'w' needs EIy or a given "
+                                       "thickness, got neither", name="base_thickness",
+                                       expected="{'w': B}", got=base_thickness)
+            h1 = thick[lay.plane]
             Ku = np.zeros((ndof, ndof))
             for e in range(a, b):
                 r = _element_rows(le[e])
-                g = gidx(e, i)
+                if lay.plane == "w":
+                    r = {k: v * sign_w for k, v in r.items()}
+                g = gidx(e, i, lay.plane)
                 if isinstance(lay, FreeLayer):
                     h2, bw = lay.thickness, lay.width
                     y2 = s * 0.5 * (h1 + h2)
@@ -702,9 +742,10 @@ class LayeredBeam(AffineViscoelasticModel):
         self.free = np.flatnonzero(mask)
         f = self.free
         trans = np.zeros(ndof, dtype=bool)
-        trans[beam.dofs_named(("v", "theta_z"))] = True
+        trans[beam.dofs_named(("v", "theta_z") if beam.kind == "planar"
+                              else ("v", "w", "theta_y", "theta_z"))] = True
         MT = np.where(trans[:, None] & trans[None, :], M, 0.0)
-        scale = props.EIz / (props.rhoA * props.length**4)
+        scale = props.EI_weak / (props.rhoA * props.length**4)
         super().__init__(M[np.ix_(f, f)], K0[np.ix_(f, f)],
                          [(t.layer.material if isinstance(t.layer, FreeLayer)
                            else t.layer.core_material, t.K_unit[np.ix_(f, f)])
@@ -732,7 +773,8 @@ class LayeredBeam(AffineViscoelasticModel):
         for i in range(len(spans)):
             for j in range(i):
                 li, lj = self.layers[i], self.layers[j]
-                if li.face == lj.face and spans[i][0] < spans[j][1] and spans[j][0] < spans[i][1]:
+                if (li.face == lj.face and li.plane == lj.plane
+                        and spans[i][0] < spans[j][1] and spans[j][0] < spans[i][1]):
                     raise LayerPlacementError(
                         f"layers: expected layers on one face not to overlap, got "
                         f"[{lj.x1}, {lj.x2}] and [{li.x1}, {li.x2}] on {li.face!r}",
