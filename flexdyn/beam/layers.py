@@ -89,9 +89,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 import scipy.sparse.linalg
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
+from flexdyn.beam._layers_kernels import lti_books_run
 from flexdyn.beam.fem import RIGID_THRESHOLD, FEMBeam, hermite
 from flexdyn.beam.fem_basis import CraigBamptonBasis, FEMBasis
 from flexdyn.beam.section import Material
@@ -1032,7 +1032,7 @@ class ViscoelasticSystem:
                                    name="backend", expected="'numba' | 'numpy'", got=backend)
         X = np.empty((n_out, x.size))
         if backend == "numba" and self.force is None:
-            _lti_books_run(np.ascontiguousarray(Phi[:N]), Gw, Gd, x, np.zeros((steps, n)),
+            lti_books_run(np.ascontiguousarray(Phi[:N]), Gw, Gd, x, np.zeros((steps, n)),
                            False, every, X)
         else:
             X[0] = x
@@ -1068,48 +1068,6 @@ class ViscoelasticSystem:
         for key, row in self.output_rows.items():
             out[key] = q @ row
         return out
-
-
-@njit(cache=True)
-def _lti_books_run(Phi, Gw, Gd, x, F, forced, every, X):  # noqa: ANN001, ANN202 - numba kernel
-    """Compiled loop of :meth:`ViscoelasticSystem.simulate` (the numpy loop is its
-    reference): y = (x_mech, f_k); W_in += y^T Gw y; W_diss += y^T Gd y; x_mech = Phi y.
-    Records x into X[r] every ``every`` steps and after the last; ``forced`` False skips
-    W_in (F all zero)."""
-    N, Ny = Phi.shape
-    steps = F.shape[0]
-    y = np.zeros(Ny)
-    X[0, :] = x
-    r = 0
-    for k in range(steps):
-        for i in range(N):
-            y[i] = x[i]
-        for i in range(Ny - N):
-            y[N + i] = F[k, i]
-        w_in = 0.0
-        w_d = 0.0
-        for i in range(Ny):
-            sd = 0.0
-            for j in range(Ny):
-                sd += Gd[i, j] * y[j]
-            w_d += y[i] * sd
-        if forced:
-            for i in range(Ny):
-                si = 0.0
-                for j in range(Ny):
-                    si += Gw[i, j] * y[j]
-                w_in += y[i] * si
-        x[N] += w_in
-        x[N + 1] += w_d
-        for i in range(N):
-            s = 0.0
-            for j in range(Ny):
-                s += Phi[i, j] * y[j]
-            x[i] = s
-        if (k + 1) % every == 0 or k + 1 == steps:
-            r += 1
-            X[r, :] = x
-    return X
 
 
 def _sym_psd(name: str, A: ArrayLike, n: int) -> FloatArray:
