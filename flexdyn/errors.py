@@ -149,3 +149,17 @@ class UnsuitableSensorError(FlexdynError, ValueError):
     """A control law is asked for with a sensor it cannot be stable on (e.g. integral force
     feedback on a piezo patch pair, whose poles lie below its zeros); fields ``law``,
     ``sensor``, ``expected``."""
+# --- viscoelastic layers (flexdyn/beam/viscoelastic.py, flexdyn/beam/layers.py) ---------------
+class NonCausalModelError(FlexdynError, TypeError):
+    """A material model has no causal time-domain form, e.g. a complex modulus with a constant
+    loss factor (fields: ``model``, ``expected``)."""
+
+
+class UnsupportedBasisError(FlexdynError, TypeError):
+    """A model is asked of a basis or beam that cannot carry it, e.g. a constrained layer on
+    an assumed-modes basis (fields: ``got``, ``expected``)."""
+
+
+class LayerPlacementError(NonPhysicalError):
+    """A layer does not fit the beam: outside [0, L], edges off the mesh nodes, or overlapping
+    another layer on the same face (fields: ``name``, ``expected``, ``got``)."""
