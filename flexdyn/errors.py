@@ -109,3 +109,22 @@ def check_nonnegative(name: str, value: float) -> float:
         raise NonPhysicalError(f"{name}: expected a finite non-negative value, got {value!r}",
                                name=name, expected=">= 0", got=value)
     return v
+
+
+class URDFError(FlexdynError, ValueError):
+    """A URDF file or the model built from it is invalid (fields: ``file``, ``element``
+    (``"link"``, ``"joint"`` or ``""``), ``name``, ``field``, ``expected``, ``got``)."""
+
+
+class URDFWarning(UserWarning):
+    """A URDF is usable but physically doubtful (zero mass with inertia, inertia violating the
+    triangle inequalities)."""
+
+
+class UnknownJointError(FlexdynError, KeyError):
+    """A joint name is not in the model (fields: ``joint``, ``valid``)."""
+
+
+class NotPlanarError(FlexdynError, ValueError):
+    """A planar view was asked of an arm whose joints do not all turn about world z (fields:
+    ``arm``)."""

@@ -32,7 +32,8 @@ from typing import Any, TypeAlias
 import numpy as np
 import pinocchio as pin
 
-from flexdyn.errors import NonPhysicalError, ShapeError, UnknownFrameError
+from flexdyn.errors import NonPhysicalError, NotPlanarError, ShapeError, UnknownFrameError
+from flexdyn.rigid.urdf_check import check_model
 
 __all__ = [
     "ArmData",
@@ -55,6 +56,7 @@ __all__ = [
     "planar_terms",
     "spatial_terms",
     "potential_energy",
+    "reduce_configuration",
     "saturate",
     "torque_ratio",
 ]
@@ -94,6 +96,9 @@ _get_frame_jacobian = pin.getFrameJacobian
 def _as_vector(x: Any, n: int, name: str) -> np.ndarray:
     """Return ``x`` as a float64 (n,) array (no copy when it already is one) or raise."""
     if x.__class__ is not np.ndarray or x.dtype is not _F64:
+        if np.iscomplexobj(x):  # float64 conversion would drop the imaginary part silently
+            raise ShapeError(f"{name}: expected a real array of shape ({n},), got a complex "
+                             f"one", name=name, expected="real", got="complex")
         try:
             x = np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -181,15 +186,27 @@ class ArmModel:
         World gravity (3,), m/s^2.
     visual_model:
         Optional ``pin.GeometryModel`` of the visuals (copied, placed with the same base).
+    locked_joints:
+        Names of the joints of the original (URDF) model that ``model`` has frozen
+        (``pin.buildReducedModel``, see :func:`flexdyn.rigid.robots.load_arm`); informative.
+    full_nq, kept_q, q_lock:
+        Size of the original configuration vector, the indices (into it) of the coordinates
+        ``model`` keeps, and the original configuration (full_nq,) the locked joints are frozen
+        at. Defaults: nothing locked. :func:`reduce_configuration` uses them.
+
+    The model is checked on construction (:func:`flexdyn.rigid.urdf_check.check_model`):
+    body inertias finite, symmetric and positive semi-definite, some moving mass, and M(q)
+    positive definite at the neutral configuration.
 
     Attributes
     ----------
     model, name, nq, nv, base (copy of the SE3), ee_frame, ee_frame_id, frame_names,
-    joint_names, effort_limit (nv,) N m or N (URDF ``effort``; a zero means "not given" and
-    becomes +inf), lower / upper (nq,) position limits (a joint whose URDF limits have
-    lower >= upper, e.g. ``0, 0``, is unlimited: -inf / +inf), gravity (3,), is_planar (every
-    joint is a 1-DOF revolute joint whose axis is +-world z, checked on the placed model at
-    the neutral configuration), visual_model, urdf_path, package_dirs, q_neutral (nq,).
+    joint_names, locked_joints, full_nq, kept_q, q_lock, effort_limit (nv,) N m or N (URDF
+    ``effort``; a zero means "not given" and becomes +inf), lower / upper (nq,) position
+    limits (a joint whose URDF limits have lower >= upper, e.g. ``0, 0``, is unlimited:
+    -inf / +inf), gravity (3,), is_planar (every joint is a 1-DOF revolute joint whose axis
+    is +-world z, checked on the placed model at the neutral configuration), visual_model,
+    urdf_path, package_dirs, q_neutral (nq,).
     Arrays are read-only.
     """
 
@@ -197,16 +214,20 @@ class ArmModel:
         "model", "name", "nq", "nv", "_base", "ee_frame", "ee_frame_id", "frame_names",
         "joint_names", "effort_limit", "lower", "upper", "gravity", "is_planar", "visual_model",
         "urdf_path", "package_dirs", "q_neutral", "_fids", "_theta0", "_planar_w", "_frozen",
+        "locked_joints", "full_nq", "kept_q", "q_lock",
     )
 
     def __init__(self, model: pin.Model, *, name: str, ee_frame: str | None = None,
                  base: BaseLike | None = None,
                  gravity: Sequence[float] | np.ndarray = (0.0, 0.0, -9.81),
                  visual_model: pin.GeometryModel | None = None, urdf_path: Path | None = None,
-                 package_dirs: tuple[str, ...] = ()) -> None:
+                 package_dirs: tuple[str, ...] = (), locked_joints: Sequence[str] = (),
+                 full_nq: int | None = None, kept_q: Sequence[int] | None = None,
+                 q_lock: np.ndarray | None = None) -> None:
         s = object.__setattr__
         base_se3 = as_se3(base)
         g = _as_vector(gravity, 3, "gravity").copy()
+        check_model(model, pin.neutral(model), str(urdf_path or name), "q_neutral")
         model = model.copy()
         model.name = str(name)
         for j in range(1, model.njoints):
@@ -291,6 +312,18 @@ class ArmModel:
         s(self, "_fids", fids)
         s(self, "_theta0", _readonly(theta0))
         s(self, "_planar_w", _readonly(w))
+        full = int(model.nq if full_nq is None else full_nq)
+        kept = np.arange(model.nq) if kept_q is None else np.asarray(kept_q, dtype=np.int64)
+        if kept.shape != (model.nq,):
+            raise ShapeError(f"kept_q: expected {model.nq} indices, got {kept.shape}",
+                             name="kept_q", expected=(model.nq,), got=kept.shape)
+        lock = np.zeros(full) if q_lock is None else np.asarray(q_lock, dtype=np.float64)
+        s(self, "locked_joints", tuple(str(n) for n in locked_joints))
+        s(self, "full_nq", full)
+        kept = kept.copy()
+        kept.setflags(write=False)
+        s(self, "kept_q", kept)
+        s(self, "q_lock", _readonly(lock))
         s(self, "_frozen", True)
 
     def __setattr__(self, key: str, value: Any) -> None:
@@ -495,20 +528,21 @@ def planar_pose(arm: ArmModel, data: ArmData, q: np.ndarray, frame: str | int) -
     theta_z is the angle of the frame's x axis in the world x-y plane. For a planar arm
     (:attr:`ArmModel.is_planar`) it is UNWRAPPED: theta0 + sum_k s_k q_k over the joints
     supporting the frame (s_k = +-1 the world-z sign of joint k's axis, theta0 the angle at
-    the neutral configuration), so it is continuous along trajectories. For other arms it is
-    atan2(R[1, 0], R[0, 0]) in (-pi, pi] (the projection of the x axis on the x-y plane).
+    the neutral configuration), so it is continuous along trajectories.
+
+    Raises :class:`~flexdyn.errors.NotPlanarError` for an arm that is not planar (a pose in
+    the x-y plane does not describe it; use :func:`frame_placement`).
     """
+    if not arm.is_planar:
+        raise NotPlanarError(f"planar_pose: expected a planar arm (every joint about world z), "
+                             f"got {arm.name!r} with joints off that axis", arm=arm.name,
+                             expected="planar arm", got=arm.name)
     q = _as_vector(q, arm.nq, "q")
     fid = _fid(arm, frame)
     d = _check_data(arm, data)
     _fk(arm.model, d, q)
-    X = _update_frame(arm.model, d, fid)
-    p = X.translation
-    if arm.is_planar:
-        theta = arm._theta0[fid] + arm._planar_w[fid].dot(q)
-    else:
-        R = X.rotation
-        theta = math.atan2(R[1, 0], R[0, 0])
+    p = _update_frame(arm.model, d, fid).translation
+    theta = arm._theta0[fid] + arm._planar_w[fid].dot(q)
     return np.array((p[0], p[1], theta))
 
 
@@ -638,3 +672,48 @@ def torque_ratio(arm: ArmModel, tau: np.ndarray) -> float:
     contribute 0)."""
     tau = _as_vector(tau, arm.nv, "tau")
     return float(np.max(np.abs(tau) / arm.effort_limit)) if arm.nv else 0.0
+
+
+# --------------------------------------------------------------------------------------------
+# locked joints
+# --------------------------------------------------------------------------------------------
+def reduce_configuration(arm: ArmModel, q: Sequence[float] | np.ndarray, name: str = "q0"
+                         ) -> np.ndarray:
+    """The arm's configuration (nq,) from ``q`` given either with ``arm.nq`` values (the
+    unlocked joints) or with ``arm.full_nq`` values (every joint of the URDF, the locked ones
+    at the positions they are locked at, :attr:`ArmModel.q_lock`, rad or m).
+
+    Raises
+    ------
+    ShapeError
+        ``q`` has another length, is complex, or not finite (names ``name``, expected vs got).
+    NonPhysicalError
+        The full-length ``q`` puts a locked joint elsewhere than where it is locked.
+    """
+    if np.iscomplexobj(q):
+        raise ShapeError(f"{name}: expected real values, got complex ones", name=name,
+                         expected="real", got="complex")
+    try:
+        x = np.asarray(q, dtype=np.float64).ravel()
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name}: expected {arm.nq} numbers, got {q!r}", name=name,
+                         expected=arm.nq, got=repr(q)) from exc
+    if x.size == arm.nq:
+        return _as_vector(x, arm.nq, name).copy()
+    if x.size == arm.full_nq and arm.locked_joints:
+        _as_vector(x, arm.full_nq, name)
+        locked = np.setdiff1d(np.arange(arm.full_nq), arm.kept_q)
+        off = locked[np.abs(x[locked] - arm.q_lock[locked]) > 1e-12]
+        if off.size:
+            k = int(off[0])
+            raise NonPhysicalError(
+                f"{name}[{k}]: expected {arm.q_lock[k]:g} (a locked joint of "
+                f"{arm.name!r}: {', '.join(arm.locked_joints)}), got {x[k]:g}", name=name,
+                expected=float(arm.q_lock[k]), got=float(x[k]))
+        return x[arm.kept_q].copy()
+    if arm.locked_joints:
+        expected = f"{arm.nq} values (the unlocked joints) or {arm.full_nq} (every joint)"
+    else:
+        expected = f"{arm.nq} values"
+    raise ShapeError(f"{name}: expected {expected} for {arm.name!r}, got {x.size}", name=name,
+                     expected=expected, got=int(x.size))

@@ -17,17 +17,20 @@ mesh URIs resolve (PLATFORM-FACTS.md, "example-robot-data").
 from __future__ import annotations
 
 import importlib.metadata
+from collections.abc import Sequence
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from flexdyn.errors import UnknownRobotError
+from flexdyn.errors import ShapeError, UnknownJointError, UnknownRobotError, URDFError
 from flexdyn.rigid.arm import ArmModel, BaseLike
+from flexdyn.rigid.urdf_check import check_model, check_urdf
 from flexdyn.urdf import URDF_DIR
 
-__all__ = ["ERD_ROBOTS", "available_robots", "erd_share_dir", "load_arm", "resolve_urdf"]
+__all__ = ["DEFAULT_LOCKED", "ERD_ROBOTS", "available_robots", "erd_share_dir", "load_arm",
+           "resolve_urdf"]
 
 # name -> (path below <share>/example-robot-data/robots, default end-effector frame or None).
 # ``None`` means "the last BODY frame of the model" (see ``ArmModel``); explicit entries are for
@@ -52,6 +55,13 @@ ERD_ROBOTS: dict[str, tuple[str, str | None]] = {
     "z1": ("z1_description/urdf/z1.urdf", "gripperStator"),
     "so100": ("so_arm_description/urdf/so100.urdf", "gripper"),
     "so101": ("so_arm_description/urdf/so101.urdf", None),  # -> "gripper_frame_link"
+}
+
+
+# Joints locked by default (``load_arm(locked_joints=None)``): the ones a user does not drive,
+# such as a gripper's fingers.
+DEFAULT_LOCKED: dict[str, tuple[str, ...]] = {
+    "panda": ("panda_finger_joint1", "panda_finger_joint2"),
 }
 
 
@@ -136,11 +146,36 @@ def _default_ee(source: str | Path) -> str | None:
     return None if entry is None else entry[1]
 
 
+def _stem(source: str | Path) -> str:
+    text = str(source)
+    return text[:-5] if text.lower().endswith(".urdf") else text
+
+
+def _registry_name(source: str | Path, urdf_path: Path) -> str:
+    """The registry name of ``source``, also when it is given as the path of that robot's
+    example-robot-data URDF (so a reload from ``arm.urdf_path`` locks the same joints)."""
+    stem = _stem(source)
+    if stem in ERD_ROBOTS:
+        return stem
+    share = erd_share_dir()
+    if share is not None:
+        root = share / "example-robot-data" / "robots"
+        for n, (rel, _) in ERD_ROBOTS.items():
+            if (root / rel).resolve() == urdf_path.resolve():
+                return n
+    return stem
+
+
 def load_arm(source: str | Path, base: BaseLike | None = None, name: str | None = None,
              ee_frame: str | None = None,
              gravity: tuple[float, float, float] | np.ndarray = (0.0, 0.0, -9.81),
-             with_visuals: bool = False) -> ArmModel:
+             with_visuals: bool = False, locked_joints: Sequence[str] | None = None,
+             q_lock: Sequence[float] | np.ndarray | None = None) -> ArmModel:
     """Load a fixed-base arm from a URDF *source* and place it in the world.
+
+    The URDF is checked first (:func:`flexdyn.rigid.urdf_check.check_urdf`: XML, masses,
+    inertias, axes, limits), then the built model (:func:`flexdyn.rigid.urdf_check.
+    check_model`: M(q) positive definite at the neutral configuration, some moving mass).
 
     Parameters
     ----------
@@ -163,21 +198,69 @@ def load_arm(source: str | Path, base: BaseLike | None = None, name: str | None 
     with_visuals:
         Also build the visual ``pin.GeometryModel`` (meshes resolved through the package
         directories), placed with the same base.
+    locked_joints:
+        Names of joints frozen out of the model (``pin.buildReducedModel``): their links move
+        rigidly with their parents and the arm's q, v, tau no longer contain them. ``None``:
+        the robot's default (:data:`DEFAULT_LOCKED`: the panda's two fingers), ``[]``: none.
+    q_lock:
+        Configuration of the FULL model (every URDF joint, ``pin.neutral`` order) the locked
+        joints are frozen at; default the neutral configuration (fingers closed).
 
     Raises
     ------
-    UnknownRobotError, UnknownFrameError, ShapeError, NonPhysicalError
+    UnknownRobotError, UnknownFrameError, UnknownJointError, ShapeError, NonPhysicalError,
+    URDFError, SingularConfigurationError
     """
     urdf_path, package_dirs = resolve_urdf(source)
-    if with_visuals:
-        model, visual = pin.buildModelsFromUrdf(str(urdf_path), package_dirs=package_dirs,
-                                                geometry_types=pin.GeometryType.VISUAL)
-    else:
-        model, visual = pin.buildModelFromUrdf(str(urdf_path)), None
+    check_urdf(urdf_path)
+    try:
+        if with_visuals:
+            model, visual = pin.buildModelsFromUrdf(str(urdf_path), package_dirs=package_dirs,
+                                                    geometry_types=pin.GeometryType.VISUAL)
+        else:
+            model, visual = pin.buildModelFromUrdf(str(urdf_path)), None
+    except (RuntimeError, ValueError, IndexError) as exc:
+        raise URDFError(f"{urdf_path}: expected a URDF Pinocchio can build, got: "
+                        f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}",
+                        file=str(urdf_path), element="", name="", field="file",
+                        expected="a buildable URDF", got=str(exc)) from exc
+    check_model(model, pin.neutral(model), str(urdf_path), "q_neutral")
     if ee_frame is None:
         ee_frame = _default_ee(source)
     if name is None:
         text = str(source)
         name = text if text in ERD_ROBOTS else urdf_path.stem
+    locked = (DEFAULT_LOCKED.get(_registry_name(source, urdf_path), ())
+              if locked_joints is None else locked_joints)
+    if isinstance(locked, str):
+        locked = (locked,)
+    full_nq = int(model.nq)
+    lock_at = pin.neutral(model) if q_lock is None else np.asarray(q_lock, dtype=np.float64)
+    if lock_at.shape != (full_nq,) or not np.all(np.isfinite(lock_at)):
+        raise ShapeError(f"q_lock: expected {full_nq} finite values (every joint of "
+                         f"{urdf_path.name}), got {np.asarray(q_lock).tolist()}", name="q_lock",
+                         expected=(full_nq,), got=np.asarray(q_lock).shape)
+    kept = np.arange(full_nq)
+    if locked:
+        movable = list(model.names)[1:]
+        unknown = [j for j in locked if j not in movable]
+        if unknown:
+            raise UnknownJointError(
+                f"locked_joints: expected joints of {name!r} ({', '.join(movable)}), got "
+                f"{unknown[0]!r}", joint=unknown[0], valid=movable, expected=movable,
+                got=unknown[0])
+        if len(set(locked)) == len(movable):
+            raise ShapeError(f"locked_joints: expected at least one joint of {name!r} left "
+                             f"free, got all of {list(locked)}", name="locked_joints",
+                             expected="< all joints", got=list(locked))
+        ids = sorted({model.getJointId(j) for j in locked})
+        lost = np.concatenate([np.arange(model.idx_qs[j], model.idx_qs[j] + model.nqs[j])
+                               for j in ids])
+        kept = np.setdiff1d(kept, lost)
+        if visual is not None:
+            model, visual = pin.buildReducedModel(model, visual, ids, lock_at)
+        else:
+            model = pin.buildReducedModel(model, ids, lock_at)
     return ArmModel(model, name=name, ee_frame=ee_frame, base=base, gravity=gravity,
-                    visual_model=visual, urdf_path=urdf_path, package_dirs=tuple(package_dirs))
+                    visual_model=visual, urdf_path=urdf_path, package_dirs=tuple(package_dirs),
+                    locked_joints=tuple(locked), full_nq=full_nq, kept_q=kept, q_lock=lock_at)
