@@ -21,6 +21,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from flexdyn.beam.analytic import (
     BOUNDARY_CONDITIONS,
     AnalyticBasis,
@@ -63,6 +65,27 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, help="write the results to this JSON file")
     p.set_defaults(func=run_modes)
     return p
+
+
+# The assumed-mode characteristic equations hold cosh(beta L): it overflows double precision
+# beyond beta L = 710, so mode n is computable while its root, asymptotically
+# beta_n L = (a n + b) pi (Meirovitch, Fundamentals of Vibrations, 2001, sec. 8.12), stays below
+# 709. (a, b) per boundary condition; a tip body only lowers the roots.
+_AMM_ROOT_ASYMPTOTE: dict[str, tuple[float, float]] = {
+    "clamped-free": (1.0, -0.5), "free-free": (1.0, 0.5), "clamped-clamped": (1.0, 0.5),
+    "pinned-pinned": (1.0, 0.0), "clamped-pinned": (1.0, 0.25),
+}
+AMM_MAX_BETA_L = 709.0
+# Dense FEM matrices of (3 (N + 1))^2 doubles and a dense eigen-solve: 1000 elements is 72 MB
+# and about 10 s; beyond that the command would exhaust memory or time for no accuracy gain.
+MAX_FEM_ELEMENTS = 1000
+
+
+def amm_max_modes(bc: str) -> int:
+    """Largest number of assumed modes whose characteristic roots stay below
+    :data:`AMM_MAX_BETA_L` for boundary condition ``bc``."""
+    a, b = _AMM_ROOT_ASYMPTOTE[bc]
+    return int(math.floor((AMM_MAX_BETA_L / math.pi - b) / a))
 
 
 def _nonneg(name: str, value: float) -> float:
@@ -114,9 +137,15 @@ def run_modes(args: argparse.Namespace) -> int:
     if args.n < 1:
         raise ShapeError(f"--n: expected an integer >= 1, got {args.n}", name="--n",
                          expected=">= 1", got=args.n)
-    if args.method == "fem" and args.elements < 1:
-        raise ShapeError(f"--elements: expected an integer >= 1, got {args.elements}",
-                         name="--elements", expected=">= 1", got=args.elements)
+    if args.method == "fem" and not 1 <= args.elements <= MAX_FEM_ELEMENTS:
+        raise ShapeError(f"--elements: expected an integer in 1..{MAX_FEM_ELEMENTS}, got "
+                         f"{args.elements}", name="--elements",
+                         expected=f"1..{MAX_FEM_ELEMENTS}", got=args.elements)
+    if args.method == "amm" and args.n > amm_max_modes(bc):
+        raise ShapeError(f"--n: expected at most {amm_max_modes(bc)} modes for --method amm "
+                         f"with {bc} ends (beyond, cosh(beta L) overflows double precision), "
+                         f"got {args.n}; use --method fem", name="--n",
+                         expected=f"<= {amm_max_modes(bc)}", got=args.n)
     tip_mass = _nonneg("--tip-mass", args.tip_mass)
     tip_inertia = _nonneg("--tip-inertia", args.tip_inertia)
     tip_polar = _nonneg("--tip-polar-inertia", args.tip_polar_inertia)
@@ -126,6 +155,47 @@ def run_modes(args: argparse.Namespace) -> int:
     if tip_polar > 0.0 and args.G is None:
         raise NonPhysicalError("--tip-polar-inertia: expected --G (torsion), got none",
                                name="--tip-polar-inertia", expected="--G", got=None)
+    try:
+        with np.errstate(over="raise", divide="raise", invalid="raise"):
+            result, beta_l, torsion = _compute(args, props, bc, tip_mass, tip_inertia,
+                                               tip_polar)
+    except ShapeError as exc:
+        if getattr(exc, "name", None) != "n":
+            raise
+        raise ShapeError(f"--n: {args.n} modes: expected at most the elastic modes of "
+                         f"--elements {args.elements} with {bc} ends ({exc}), got {args.n}; use "
+                         f"more --elements", name="--n", expected=getattr(exc, "expected", None),
+                         got=args.n) from exc
+    except ArithmeticError as exc:
+        if isinstance(exc, FlexdynError):
+            raise
+        raise _unrepresentable(args, str(exc)) from exc
+    values = result["frequencies_hz"] + list(result.get("torsion_frequencies_hz", []))
+    if not all(math.isfinite(f) and f > 0.0 for f in values):
+        raise _unrepresentable(args, f"frequencies {values[:3]} ...")
+    _print_table(result, beta_l, torsion)
+    if args.json is not None:
+        try:
+            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        except OSError as exc:
+            raise FlexdynError(f"--json: expected a writable path, got {args.json!r} ({exc})",
+                               name="--json", expected="writable path", got=args.json) from exc
+    return 0
+
+
+def _unrepresentable(args: argparse.Namespace, detail: str) -> NonPhysicalError:
+    given = ", ".join(f"--{k} {getattr(args, k.replace('-', '_'))!r}" for k in
+                      ("length", "E", "rho", "EI", "rhoA", "G", "tip-mass", "tip-inertia")
+                      if getattr(args, k.replace("-", "_")) not in (None, 0.0))
+    return NonPhysicalError(
+        f"--length/material: expected values whose frequencies are finite and > 0 in double "
+        f"precision, got {given} ({detail})", name="--length", expected="representable beam",
+        got=given)
+
+
+def _compute(args: argparse.Namespace, props: BeamProperties, bc: str, tip_mass: float,
+             tip_inertia: float, tip_polar: float) -> tuple[dict[str, Any], Any, Any]:
+    """(result table, beta L or None, torsion frequencies or None) of :func:`run_modes`."""
     plane = props.weak_plane()
     result: dict[str, Any] = {
         "method": args.method, "bc": bc, "n": args.n, "plane": plane,
@@ -162,15 +232,7 @@ def run_modes(args: argparse.Namespace) -> int:
         result["torsion_frequencies_hz"] = [float(f) for f in torsion]
         result["GJ_N_m2"] = props.GJ
         result["tip_polar_inertia_kg_m2"] = tip_polar
-
-    _print_table(result, beta_l, torsion)
-    if args.json is not None:
-        try:
-            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
-        except OSError as exc:
-            raise FlexdynError(f"--json: expected a writable path, got {args.json!r} ({exc})",
-                               name="--json", expected="writable path", got=args.json) from exc
-    return 0
+    return result, beta_l, torsion
 
 
 def _print_table(result: dict[str, Any], beta_l: Any, torsion: Any) -> None:
