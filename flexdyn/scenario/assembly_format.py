@@ -22,7 +22,8 @@ attachments, the initial pose and the analysis (dynamic or static).
 
 from __future__ import annotations
 
-from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
+from flexdyn.beam.cli_modes import MAX_FEM_ELEMENTS
+from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
 
 BEAM = {
     "name": Field("str", required=True),
@@ -34,8 +35,11 @@ BEAM = {
     "EI": Field("float", check=positive, doc="bending stiffness [N m^2]"),
     "rhoA": Field("float", check=positive, doc="mass per length [kg/m]"),
     "basis": Field("str", default="held", choices=("held",)),
-    "modes": Field("int", default=2, check=positive, doc="fixed-interface modes"),
-    "elements": Field("int", default=16, check=positive, doc="FEM elements"),
+    "modes": Field("int", default=2, check=int_range(1, MAX_FEM_ELEMENTS),
+                   doc="fixed-interface modes (at most the interior dofs of the mesh)"),
+    "elements": Field("int", default=16,
+                      check=int_range(1, MAX_FEM_ELEMENTS, "dense FEM matrices: memory"),
+                      doc="FEM elements"),
     "retardation_time": Field("float", default=0.0, check=nonnegative,
                               doc="Kelvin-Voigt material damping C = tau K [s] (0: undamped)"),
     "stiffness_scale": Field("float", default=1.0, check=positive,
@@ -70,13 +74,18 @@ ANALYSIS = {
 CONTROLLER = {
     "robot": Field("str", required=True),
     "kind": Field("str", default="joint-pd", choices=("joint-pd",)),
-    "kp": Field("number_or_vector", required=True, doc="N m/rad"),
-    "kd": Field("number_or_vector", required=True, doc="N m s/rad"),
+    "kp": Field("number_or_vector", required=True, check=nonnegative, doc="N m/rad"),
+    "kd": Field("number_or_vector", required=True, check=nonnegative, doc="N m s/rad"),
     "gravity_compensation": Field("bool", default=True),
     "amplitude": Field("number_or_vector", default=0.0, doc="reference excursion [rad]"),
-    "frequency": Field("float", default=0.0, doc="reference frequency [Hz]"),
+    "frequency": Field("float", default=0.0, check=nonnegative,
+                       doc="reference frequency [Hz]"),
     "rate_hz": Field("float", check=positive,
-                     doc="sample rate (zero-order hold); absent: evaluated at every stage"),
+                     doc="sample rate (zero-order hold; 1/rate_hz a multiple of simulation.dt);"
+                         " absent: evaluated at every stage"),
+    "combine": Field("str", choices=("sum",),
+                     doc='"sum": this law adds to the other controllers of the same robot '
+                         "(without it, two controllers on one robot are an error)"),
 }
 WRENCH = {
     "body": Field("str", required=True),

@@ -31,12 +31,15 @@ from flexdyn.beam.floating import FloatingBeam, FloatingBeam3D
 from flexdyn.beam.section import BeamProperties, Material, Section
 from flexdyn.control.joint_pd import JointPD
 from flexdyn.errors import FlexdynError, ScenarioError
+from flexdyn.rigid import arm as A
+from flexdyn.rigid.arm import reduce_configuration
 from flexdyn.rigid.ik import solve_ik
+from flexdyn.rigid.robots import load_arm
+from flexdyn.rigid.urdf_check import check_model
 from flexdyn.scenario.format import build_signal
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
     _rewrap,
-    load_robot,
     register_runner,
     settings_from,
     simulate_system,
@@ -52,14 +55,24 @@ def _fail(scenario: Scenario, key: str, expected: str, got: Any) -> ScenarioErro
                          expected=expected, got=got)
 
 
-def _check_attachment(scenario: Scenario, i: int, a: dict[str, Any], names: list[str],
+def _check_attachment(scenario: Scenario, i: int, a: dict[str, Any], bodies: list,
                       arms: dict[str, Any]) -> None:
-    """``[[attachments]]`` entry i joins known bodies, and body1 is a robot."""
+    """``[[attachments]]`` entry i joins known bodies at points they have, and body1 is a
+    robot; errors name ``attachments[i].KEY``."""
+    by_name = {b.name: b for b in bodies}
+    names = list(by_name)
     for k in ("body1", "body2"):
-        if a[k] not in names:
+        if a[k] not in by_name:
             raise _fail(scenario, f"attachments[{i}].{k}", f"one of {', '.join(names)}", a[k])
     if a["body1"] not in arms:
         raise _fail(scenario, f"attachments[{i}].body1", "a robot", a["body1"])
+    for k in ("1", "2"):
+        body = by_name[a["body" + k]]
+        check = getattr(body, "check_point", None) or body.resolve_point
+        try:
+            check(a["point" + k])
+        except FlexdynError as exc:
+            raise _rewrap(exc, scenario, f"attachments[{i}].point{k}") from exc
 
 
 def beam_properties(spec: dict[str, Any], scenario: Scenario, key: str) -> BeamProperties:
@@ -97,13 +110,83 @@ def held_beam(props: BeamProperties, spec: dict[str, Any], gravity: tuple[float,
                         points={"left": 0.0, "mid": L / 2, "right": L})
 
 
+def _load_robot(scenario: Scenario, i: int) -> tuple[Any, dict[str, Any]]:
+    """(ArmModel, robot table with ``q0`` of the arm's own size) of ``[[robots]]`` entry i.
+
+    ``locked_joints`` (default: the robot's own, :data:`flexdyn.rigid.robots.DEFAULT_LOCKED`)
+    are frozen through ``pin.buildReducedModel``; ``q0`` lists either the unlocked joints or
+    every joint of the URDF, and then the locked joints are frozen at its values. The arm is
+    checked at q0 (M(q0) positive definite). Errors name the file and ``robots[i].KEY``."""
+    d = scenario.data
+    r = dict(d["robots"][i])
+    base = pin.SE3(pin.rpy.rpyToMatrix(np.array(r["base"]["rpy"])), np.array(r["base"]["xyz"]))
+    locked = r.get("locked_joints")
+
+    def load(q_lock: np.ndarray | None = None) -> Any:
+        try:
+            return load_arm(r["urdf"], base=base, name=r["name"], ee_frame=r.get("ee_frame"),
+                            gravity=tuple(d["world"]["gravity"]), locked_joints=locked,
+                            q_lock=q_lock)
+        except FlexdynError as exc:
+            name = type(exc).__name__.lower()
+            key = ("ee_frame" if "frame" in name else "locked_joints" if "joint" in name
+                   else "urdf")
+            raise _rewrap(exc, scenario, f"robots[{i}].{key}") from exc
+
+    arm = load()
+    if "q0" in r:
+        q0 = np.asarray(r["q0"], dtype=float)
+        if arm.locked_joints and q0.size == arm.full_nq and q0.size != arm.nq:
+            arm = load(q0)  # lock at the given positions
+        try:
+            r["q0"] = reduce_configuration(arm, q0, f"robots[{i}].q0").tolist()
+        except FlexdynError as exc:
+            raise _rewrap(exc, scenario, f"robots[{i}].q0") from exc
+    try:
+        check_model(arm.model, np.asarray(r.get("q0", arm.q_neutral), dtype=float),
+                    str(arm.urdf_path), "q0")
+    except FlexdynError as exc:
+        raise _rewrap(exc, scenario, f"robots[{i}].q0") from exc
+    return arm, r
+
+
+def _check_names(scenario: Scenario) -> None:
+    """Robots, beams and rigid bodies share one name space: a repeated name is an error naming
+    the second occurrence."""
+    seen: dict[str, str] = {}
+    for table in ("robots", "beams", "rigid_bodies"):
+        for i, entry in enumerate(scenario.data.get(table, [])):
+            key = f"{table}[{i}].name"
+            if entry["name"] in seen:
+                raise _fail(scenario, key, f"a name not used before (already {seen[entry['name']]}"
+                            ")", entry["name"])
+            seen[entry["name"]] = f"the name of {key[:-5]}"
+
+
+def _held(build: Any, props: BeamProperties, spec: dict[str, Any], gravity: tuple,
+          scenario: Scenario, i: int) -> Any:
+    """``build(props, spec, gravity)`` with basis errors named ``beams[i].modes`` (too many
+    fixed-interface modes for the mesh) or ``beams[i]``."""
+    try:
+        return build(props, spec, gravity)
+    except FlexdynError as exc:
+        if getattr(exc, "name", None) == "n_modes":
+            most = str(getattr(exc, "expected", "")).lstrip("<= ")
+            raise _fail(scenario, f"beams[{i}].modes",
+                        f"at most {most} fixed-interface modes (the interior bending dofs "
+                        f"{spec['elements']} elements leave once both ends are held; raise "
+                        f"beams[{i}].elements for more)", spec["modes"]) from exc
+        raise _rewrap(exc, scenario, f"beams[{i}]") from exc
+
+
 def _arm_bodies(scenario: Scenario, body_cls: type) -> tuple[list, dict[str, Any]]:
     """The ``[[robots]]`` as assembly bodies of ``body_cls`` (ArmBody or ArmBody3D) and the map
     name -> (ArmModel, robot table); body errors are re-raised naming ``robots[i].urdf``."""
+    _check_names(scenario)
     bodies: list = []
     arms: dict[str, Any] = {}
-    for i, r in enumerate(scenario.data["robots"]):
-        arm = load_robot(scenario, i)
+    for i, _ in enumerate(scenario.data["robots"]):
+        arm, r = _load_robot(scenario, i)
         try:
             bodies.append(body_cls(arm, damping=r["damping"]))
         except FlexdynError as exc:
@@ -121,15 +204,14 @@ def build_assembly(scenario: Scenario) -> tuple[Assembly, np.ndarray, dict[str, 
     beams: dict[str, FloatingBeam] = {}
     for i, b in enumerate(d["beams"]):
         props = beam_properties(b, scenario, f"beams[{i}]")
-        fb = held_beam(props, b, g2)
+        fb = _held(held_beam, props, b, g2, scenario, i)
         beams[b["name"]] = fb
         bodies.append(FlexBody(b["name"], fb))
     for rb in d["rigid_bodies"]:
         bodies.append(RigidBody2D(rb["name"], rb["mass"], rb["inertia"], gravity=g2))
-    names = [b.name for b in bodies]
     atts = []
     for i, a in enumerate(d["attachments"]):
-        _check_attachment(scenario, i, a, names, arms)
+        _check_attachment(scenario, i, a, bodies, arms)
         atts.append(Attachment(a["name"], a["kind"], a["body1"], a["point1"], a["body2"],
                                a["point2"], a["angle_offset"]))
     try:
@@ -168,15 +250,14 @@ def build_assembly3d(scenario: Scenario) -> tuple[Assembly3D, np.ndarray, dict[s
         if props.EIy is None or props.GJ is None or props.rhoIp is None:
             raise _fail(scenario, f"beams[{i}]", "E, rho, G and section (a spatial beam "
                         "needs both bending planes and torsion)", "EI/rhoA")
-        beams[b["name"]] = held_beam_3d(props, b, g)
+        beams[b["name"]] = _held(held_beam_3d, props, b, g, scenario, i)
         bodies.append(FlexBody3D(b["name"], beams[b["name"]]))
     if d["rigid_bodies"]:
         raise _fail(scenario, "rigid_bodies", "none in a spatial assembly (not supported yet)",
                     len(d["rigid_bodies"]))
-    names = [b.name for b in bodies]
     welds = []
     for i, a in enumerate(d["attachments"]):
-        _check_attachment(scenario, i, a, names, arms)
+        _check_attachment(scenario, i, a, bodies, arms)
         welds.append(Weld3D(a["name"], a["kind"], a["body1"], a["point1"], a["body2"],
                             a["point2"], pin.rpy.rpyToMatrix(np.array(a["rpy_offset"]))))
     try:
@@ -212,11 +293,43 @@ def build_assembly3d(scenario: Scenario) -> tuple[Assembly3D, np.ndarray, dict[s
     if phi.size and np.max(np.abs(phi)) > 1e-9:
         raise _fail(scenario, "initial", "a closed chain (|constraint residual| < 1e-9)",
                     float(np.max(np.abs(phi))))
+    check_initial_singularity(scenario, asm, q, arms)
     return asm, q, {"arms": arms, "beams": beams}
+
+
+def check_controllers(scenario: Scenario) -> None:
+    """``[[controllers]]``: at most one per robot unless every law on that robot says
+    ``combine = "sum"``; a ``rate_hz`` whose period 1/rate_hz is a whole number (>= 1) of
+    fixed steps ``simulation.dt`` (the zero-order hold is latched at step starts: another period
+    would be rounded to whole steps). Errors name ``controllers[i].KEY`` and the file."""
+    d = scenario.data
+    ctrls = d["controllers"]
+    for i, c in enumerate(ctrls):
+        others = [j for j, o in enumerate(ctrls) if o["robot"] == c["robot"] and j != i]
+        if others and not all(ctrls[j].get("combine") == "sum" for j in [i, *others]):
+            j = max(i, others[-1])
+            raise _fail(scenario, f"controllers[{j}].robot",
+                        f"one controller per robot (controllers[{min(i, others[0])}] also drives "
+                        f"{c['robot']!r}; set combine = \"sum\" on each to add their torques)",
+                        c["robot"])
+        rate = c.get("rate_hz")
+        if rate is None:
+            continue
+        sim = d["simulation"]
+        dt = sim["dt"]
+        ratio = 1.0 / (rate * dt)
+        k = round(ratio)
+        if sim["integrator"] == "adaptive" or k < 1 or abs(ratio - k) > 1e-9 * max(k, 1):
+            raise _fail(scenario, f"controllers[{i}].rate_hz",
+                        f"a rate whose period is a whole number of fixed steps simulation.dt = "
+                        f"{dt:g} s (1/rate_hz = {1.0 / rate:g} s is {ratio:.6g} steps"
+                        + (", and the adaptive integrator has no fixed step" if
+                           sim["integrator"] == "adaptive" else "") + ")", rate)
 
 
 def _controllers(scenario: Scenario, vslices: dict, arms: dict, q0: np.ndarray,
                  qslices: dict) -> list:
+    check_controllers(scenario)
     out = []
     for i, c in enumerate(scenario.data["controllers"]):
         if c["robot"] not in arms:
@@ -292,6 +405,9 @@ def _loads(scenario: Scenario, names: list[str], spatial: bool) -> list:
                         "one number (mz)", w["moment"])
         value = np.concatenate([force, moment])
         t0, t1 = w["t_start"], w.get("t_end", np.inf)
+        if not t1 > t0:
+            raise _fail(scenario, f"wrenches[{i}].t_end", f"a time after t_start = {t0:g} s",
+                        t1)
 
         def wrench(t: float, value=value, t0=t0, t1=t1) -> np.ndarray:
             return value if t0 <= t < t1 else 0.0 * value
@@ -334,7 +450,41 @@ def initial_configuration(scenario: Scenario, asm: Assembly, arms: dict, beams: 
     if phi.size and np.max(np.abs(phi)) > 1e-9:
         raise _fail(scenario, "initial", "a closed chain (|constraint residual| < 1e-9)",
                     float(np.max(np.abs(phi))))
+    check_initial_singularity(scenario, asm, q, arms)
     return q
+
+
+# An attached arm counts as singular at the start when the smallest singular value of the rows
+# of its attachment-point Jacobian that the attachment constrains is below this fraction of the
+# largest: a stretched-out or folded arm gives round-off (1e-16); an elbow 1e-6 rad from
+# straight gives about 1e-6.
+SINGULAR_RCOND = 1e-6
+
+
+def check_initial_singularity(scenario: Scenario, asm: Any, q: np.ndarray, arms: dict
+                              ) -> None:
+    """Raise a ScenarioError naming ``attachments[i]`` when an arm starts at a kinematic
+    singularity of the point it holds (it cannot move that point along some constrained
+    direction: the closed chain then has no joint torque for that load and the run fails)."""
+    spatial = hasattr(asm, "welds")
+    for i, att in enumerate(asm.welds if spatial else asm.attachments):
+        arm, _ = arms[att.body1]
+        sl = asm.qslices[att.body1] if spatial else asm.slices[att.body1]
+        data = asm.by_name[att.body1].data
+        qa = np.asarray(q[sl], dtype=float)
+        if spatial:
+            J = A.frame_jacobian(arm, data, qa, att.point1)[:att.rows]
+        else:
+            J = A.planar_jacobian(arm, data, qa, att.point1)[:att.rows]
+        sv = np.linalg.svd(J, compute_uv=False)
+        if sv.size == 0 or not sv[-1] > SINGULAR_RCOND * sv[0]:
+            raise _fail(scenario, f"attachments[{i}] (initial pose)",
+                        f"a non-singular configuration of robot {att.body1!r} at "
+                        f"{att.point1!r} (singular values of its {att.rows}-row Jacobian above "
+                        f"{SINGULAR_RCOND:g} x the largest; the arm is stretched out or folded: "
+                        f"move initial.pose or the robot's base)",
+                        f"singular values {np.array2string(sv, precision=3)} at q = "
+                        f"{np.array2string(qa, precision=4)}")
 
 
 def _torque_function(scenario: Scenario, asm: Assembly, arms: dict):  # noqa: ANN202

@@ -53,6 +53,8 @@ ROBOT = {
     "damping": Field("number_or_vector", default=0.0, check=nonnegative,
                      doc="joint viscous damping [N m s/rad]"),
     "saturate_torques": Field("bool", default=False, doc="clip torques at URDF effort limits"),
+    "locked_joints": Field("list_str", doc="joints frozen out of the model (default: the "
+                           "robot's own, e.g. the panda's fingers; [] for none)"),
 }
 
 INPUT = {
@@ -69,13 +71,17 @@ INPUT = {
     "ramp_time": Field("float", check=positive), "theta0": Field("float"),
 }
 
+def _tolerance(v: float) -> str | None:
+    return None if 0.0 < v < 1.0 else "a relative tolerance in (0, 1)"
+
+
 SIMULATION = {
     "integrator": Field("str", default="rk4", choices=METHODS),
     "dt": Field("float", default=1e-3, check=positive, doc="step [s]"),
     "duration": Field("float", required=True, check=positive, doc="final time [s]"),
     "output_dt": Field("float", check=positive, doc="recording interval [s]"),
-    "rtol": Field("float", default=1e-9, check=positive),
-    "atol": Field("float", default=1e-12, check=positive),
+    "rtol": Field("float", default=1e-9, check=_tolerance, doc="adaptive: relative tolerance"),
+    "atol": Field("float", default=1e-12, check=positive, doc="adaptive: absolute tolerance"),
 }
 
 OUTPUTS = {

@@ -251,6 +251,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from flexdyn.beam.cli_modes import amm_max_modes
 from flexdyn.control.chaotic import JerkReference
 from flexdyn.control.s1 import (
     BacksteppingFast,
@@ -278,7 +279,7 @@ from flexdyn.scenario.s1_actuation import (
     S1StudySystem,
 )
 from flexdyn.scenario.s1_plant import FlexJointS1, FlexLinkS1, build_arm, with_payload
-from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
+from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
 from flexdyn.sim.integrators import IntegratorSettings, integrate
 from flexdyn.sim.result import SimulationResult
 
@@ -305,7 +306,10 @@ S1 = {
     "payload_nominal": Field("float", default=0.145, check=positive, doc="kg"),
     "payload_heavy": Field("float", default=0.3, check=positive, doc="kg"),
     "theta0": Field("vector", length=2, default=[0.1, 0.1], doc="initial joint angles, rad"),
-    "n_modes": Field("int", default=2, doc="assumed modes per flexible link"),
+    "n_modes": Field("int", default=2,
+                     check=int_range(1, amm_max_modes("clamped-free"),
+                                     "assumed-mode roots overflow double precision beyond"),
+                     doc="assumed modes per flexible link"),
     "ei_scale": Field("float", default=1.0, check=positive,
                       doc="link reading: factor on the URDF's link EI (module docstring)"),
     "modal_damping_ratio": Field("float", default=0.0, check=nonnegative,
@@ -337,6 +341,7 @@ S1 = {
     "lqr_q": Field("float", default=1.0, check=positive,
                    doc="FastLQR weight on twice the elastic energy"),
     "lqr_grid": Field("int", default=180,
+                      check=int_range(0, 100000, "one discrete LQR design per interval"),
                       doc="FastLQR gain schedule: intervals of theta_2 over [-pi, pi] "
                           "(0: designed at every sample)"),
     "control_dt": Field("float", default=1e-3, check=positive, doc="sample period, s"),

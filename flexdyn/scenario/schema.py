@@ -50,6 +50,25 @@ def nonnegative(v: Any) -> str | None:
     return None if v >= 0 else "a value >= 0"
 
 
+def int_range(lo: int, hi: int, why: str = "") -> Check:
+    """A check for counts: an integer in [lo, hi]; ``why`` explains the bound in the error."""
+    def check(v: Any) -> str | None:
+        if lo <= v <= hi:
+            return None
+        return f"an integer in {lo}..{hi}" + (f" ({why})" if why else "")
+    return check
+
+
+def finite_range(lo: float, hi: float, why: str = "") -> Check:
+    """A check for a number (or each number of a vector) in [lo, hi]."""
+    def check(v: Any) -> str | None:
+        vals = v if isinstance(v, list) else [v]
+        if all(lo <= x <= hi for x in vals):
+            return None
+        return f"values in [{lo:g}, {hi:g}]" + (f" ({why})" if why else "")
+    return check
+
+
 @dataclass
 class Validator:
     file: str
