@@ -128,3 +128,6 @@ ETD_ORDER_RATIO = (3.9, 4.1)  # error ratio when h halves, stiff mode at omega h
 ETD_FUSED_REL = 1e-8  # fused S0 kernel vs the stepper's Python path, 0.3 s: the kernel's velocity projection uses the second stage's mass metric (O(h |v|) away) and full-rank solves instead of lstsq; measured 8.9e-10 (state), 1.2e-9 (multipliers)
 ETD_S0_POSE = 1e-5  # m, rad: S0 coupled_composite chord pose, etd2 1 ms (L refreshed every 0.1 s) vs RK4 62.5 us, 0.3 s: second-order slow error, measured 6.1e-6 (2.4e-6 refreshing every step)
 S0_ETD_ENERGY_REL = 2e-3  # S0 coupled cases under etd2 at 1 ms: held-command work exact (tau_0 . dq), damping and fast-law powers by the 1 ms trapezoid, which cannot resolve the kHz modes' share; measured 8.3e-4 (composite) / 2.7e-4 (ctc), same at 1 s and 10 s (set by the start transient); RK4 at 0.125 ms: 3e-5
+
+# --- validation at the door: URDF checks, locked joints (issue 20) -----------------------------
+LOCKED_MODEL_REL = 1e-12  # reduced model (fingers locked by pin.buildReducedModel) vs the full model's M, G restricted to the arm joints, / max |entry|: the same rigid bodies merged into the hand, round-off of the merged inertias

@@ -11,7 +11,8 @@
 * a non-finite ``origin`` (``xyz`` m, ``rpy`` rad) of a link's inertial or of a joint;
 * a revolute, continuous or prismatic joint axis whose length differs from 1 by more than
   :data:`AXIS_TOL`;
-* a joint ``<limit>`` whose ``lower`` exceeds ``upper``.
+* a joint ``<limit>`` whose ``lower`` exceeds ``upper``;
+* a joint whose parent or child is not a link of the file.
 
 It warns (:class:`~flexdyn.errors.URDFWarning`) for a zero mass carrying a non-zero inertia
 (rotor-like entries whose rotational inertia acts without mass) and for principal moments that
@@ -54,8 +55,8 @@ _AXIS_JOINTS = ("revolute", "continuous", "prismatic")
 
 
 def _fail(file: str, element: str, name: str, fld: str, expected: str, got: object) -> URDFError:
-    where = f"{element} {name!r}" if element else "robot"
-    return URDFError(f"{file}: {where}: {fld}: expected {expected}, got {got!r}", file=file,
+    where = f"{element} {name!r}: " if element else ""
+    return URDFError(f"{file}: {where}{fld}: expected {expected}, got {got!r}", file=file,
                      element=element, name=name, field=fld, expected=expected, got=got)
 
 
@@ -198,10 +199,18 @@ def check_urdf(path: str | Path) -> ET.Element:
                     f"not XML or truncated: {exc}") from None
     if root.tag != "robot":
         raise _fail(file, "", "", "root element", "<robot>", f"<{root.tag}>")
-    for link in root.iter("link"):
+    links = set()
+    for link in root.findall("link"):
         _check_link(link, file)
-    for joint in root.iter("joint"):
+        links.add(link.get("name"))
+    for joint in root.findall("joint"):
         _check_joint(joint, file)
+        for end in ("parent", "child"):
+            el = joint.find(end)
+            ref = None if el is None else el.get("link")
+            if ref not in links:
+                raise _fail(file, "joint", joint.get("name", "?"), f"{end} link",
+                            f"one of the links {sorted(str(n) for n in links)}", ref)
     return root
 
 
