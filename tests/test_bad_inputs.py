@@ -167,6 +167,9 @@ SCENARIO_CASES = [
     ("asm_wrench_ends_before_it_starts", ASM, "[simulation]",
      '\n[[wrenches]]\nbody = "beam"\npoint = "mid"\nforce = [0.0, 1.0]\nt_start = 0.5\n'
      "t_end = 0.1\n\n[simulation]", "wrenches[0].t_end", ["after t_start"]),
+    ("asm_wrench_before_time_zero", ASM, "[simulation]",
+     '\n[[wrenches]]\nbody = "beam"\npoint = "mid"\nforce = [0.0, 1.0]\nt_start = -1.0\n'
+     "\n[simulation]", "wrenches[0].t_start", [">= 0"]),
     ("asm_singular_start", ASM, "pose = [0.0, 0.1, 0.0]", f"pose = [0.0, {_SINGULAR_Y}, 0.0]",
      "attachments[0] (initial pose)", ["non-singular", "stretched"]),
     ("asm_q0_wrong_length", ASM, _LEFT_Q0, "q0 = [1.956, -1.612, -0.345, 0.0]",

@@ -15,9 +15,16 @@ attachments, the initial pose and the analysis (dynamic or static).
                     # space = "planar" | "spatial"
 [[controllers]]     # robot, kind = "joint-pd", kp, kd, gravity_compensation, amplitude,
                     # frequency (flexdyn.control.joint_pd.JointPD about the initial posture),
-                    # rate_hz (sampled with zero-order hold; absent: every integrator stage)
+                    # rate_hz (sampled with zero-order hold, 1/rate_hz a whole number of
+                    # simulation.dt; absent: every integrator stage), combine = "sum" (needed
+                    # on every controller of a robot that has more than one)
 [[wrenches]]        # body, point, force, moment (world axes), t_start, t_end: external loads
 ```
+
+Robots, beams and rigid bodies share one name space (a repeated name is an error). A robot's
+``locked_joints`` (``[[robots]]``, default: the robot's own, e.g. the panda's fingers) are frozen
+out of its model; its ``q0`` then lists the unlocked joints, or every joint of the URDF (the
+locked ones are frozen at those values).
 """
 
 from __future__ import annotations
@@ -92,7 +99,7 @@ WRENCH = {
     "point": Field("point", required=True, doc="frame, beam point or rigid-body offset"),
     "force": Field("vector", required=True, doc="world axes [N]: (fx, fy) planar, 3 spatial"),
     "moment": Field("number_or_vector", default=0.0, doc="world axes [N m]: mz planar, 3 spatial"),
-    "t_start": Field("float", default=0.0, doc="s"),
+    "t_start": Field("float", default=0.0, check=nonnegative, doc="s"),
     "t_end": Field("float", doc="s (default: the whole run)"),
 }
 

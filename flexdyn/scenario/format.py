@@ -5,7 +5,7 @@ settings and outputs. See docs/scenarios.md for a worked example.
 [scenario]                    # name, description, kind ("arm")
 [world]                       # gravity = [gx, gy, gz] m/s^2
 [[robots]]                    # name, urdf, base = {xyz, rpy}, ee_frame, q0, v0, damping,
-                              # saturate_torques
+                              # saturate_torques, locked_joints
 [[inputs]]                    # robot, joint (index or name), kind = "torque" | "motion",
                               # profile = constant | pulses | polynomial | sinusoid
                               #         | cubic | quintic | cycloidal, and the profile's keys
