@@ -139,7 +139,7 @@ def _load_robot(scenario: Scenario, i: int) -> tuple[Any, dict[str, Any]]:
         if arm.locked_joints and q0.size == arm.full_nq and q0.size != arm.nq:
             arm = load(q0)  # lock at the given positions
         try:
-            r["q0"] = reduce_configuration(arm, q0, f"robots[{i}].q0").tolist()
+            r["q0"] = reduce_configuration(arm, q0, "q0").tolist()
         except FlexdynError as exc:
             raise _rewrap(exc, scenario, f"robots[{i}].q0") from exc
     try:
