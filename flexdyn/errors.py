@@ -163,3 +163,20 @@ class UnsupportedBasisError(FlexdynError, TypeError):
 class LayerPlacementError(NonPhysicalError):
     """A layer does not fit the beam: outside [0, L], edges off the mesh nodes, or overlapping
     another layer on the same face (fields: ``name``, ``expected``, ``got``)."""
+class URDFError(FlexdynError, ValueError):
+    """A URDF file or the model built from it is invalid (fields: ``file``, ``element``
+    (``"link"``, ``"joint"`` or ``""``), ``name``, ``field``, ``expected``, ``got``)."""
+
+
+class URDFWarning(UserWarning):
+    """A URDF is usable but physically doubtful (zero mass with inertia, inertia violating the
+    triangle inequalities)."""
+
+
+class UnknownJointError(FlexdynError, KeyError):
+    """A joint name is not in the model (fields: ``joint``, ``valid``)."""
+
+
+class NotPlanarError(FlexdynError, ValueError):
+    """A planar view was asked of an arm whose joints do not all turn about world z (fields:
+    ``arm``)."""

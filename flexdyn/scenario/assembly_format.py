@@ -15,14 +15,22 @@ attachments, the initial pose and the analysis (dynamic or static).
                     # space = "planar" | "spatial"
 [[controllers]]     # robot, kind = "joint-pd", kp, kd, gravity_compensation, amplitude,
                     # frequency (flexdyn.control.joint_pd.JointPD about the initial posture),
-                    # rate_hz (sampled with zero-order hold; absent: every integrator stage)
+                    # rate_hz (sampled with zero-order hold, 1/rate_hz a whole number of
+                    # simulation.dt; absent: every integrator stage), combine = "sum" (needed
+                    # on every controller of a robot that has more than one)
 [[wrenches]]        # body, point, force, moment (world axes), t_start, t_end: external loads
 ```
+
+Robots, beams and rigid bodies share one name space (a repeated name is an error). A robot's
+``locked_joints`` (``[[robots]]``, default: the robot's own, e.g. the panda's fingers) are frozen
+out of its model; its ``q0`` then lists the unlocked joints, or every joint of the URDF (the
+locked ones are frozen at those values).
 """
 
 from __future__ import annotations
 
-from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
+from flexdyn.beam.cli_modes import MAX_FEM_ELEMENTS
+from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
 
 BEAM = {
     "name": Field("str", required=True),
@@ -34,8 +42,11 @@ BEAM = {
     "EI": Field("float", check=positive, doc="bending stiffness [N m^2]"),
     "rhoA": Field("float", check=positive, doc="mass per length [kg/m]"),
     "basis": Field("str", default="held", choices=("held",)),
-    "modes": Field("int", default=2, check=positive, doc="fixed-interface modes"),
-    "elements": Field("int", default=16, check=positive, doc="FEM elements"),
+    "modes": Field("int", default=2, check=int_range(1, MAX_FEM_ELEMENTS),
+                   doc="fixed-interface modes (at most the interior dofs of the mesh)"),
+    "elements": Field("int", default=16,
+                      check=int_range(1, MAX_FEM_ELEMENTS, "dense FEM matrices: memory"),
+                      doc="FEM elements"),
     "retardation_time": Field("float", default=0.0, check=nonnegative,
                               doc="Kelvin-Voigt material damping C = tau K [s] (0: undamped)"),
     "stiffness_scale": Field("float", default=1.0, check=positive,
@@ -70,20 +81,25 @@ ANALYSIS = {
 CONTROLLER = {
     "robot": Field("str", required=True),
     "kind": Field("str", default="joint-pd", choices=("joint-pd",)),
-    "kp": Field("number_or_vector", required=True, doc="N m/rad"),
-    "kd": Field("number_or_vector", required=True, doc="N m s/rad"),
+    "kp": Field("number_or_vector", required=True, check=nonnegative, doc="N m/rad"),
+    "kd": Field("number_or_vector", required=True, check=nonnegative, doc="N m s/rad"),
     "gravity_compensation": Field("bool", default=True),
     "amplitude": Field("number_or_vector", default=0.0, doc="reference excursion [rad]"),
-    "frequency": Field("float", default=0.0, doc="reference frequency [Hz]"),
+    "frequency": Field("float", default=0.0, check=nonnegative,
+                       doc="reference frequency [Hz]"),
     "rate_hz": Field("float", check=positive,
-                     doc="sample rate (zero-order hold); absent: evaluated at every stage"),
+                     doc="sample rate (zero-order hold; 1/rate_hz a multiple of simulation.dt);"
+                         " absent: evaluated at every stage"),
+    "combine": Field("str", choices=("sum",),
+                     doc='"sum": this law adds to the other controllers of the same robot '
+                         "(without it, two controllers on one robot are an error)"),
 }
 WRENCH = {
     "body": Field("str", required=True),
     "point": Field("point", required=True, doc="frame, beam point or rigid-body offset"),
     "force": Field("vector", required=True, doc="world axes [N]: (fx, fy) planar, 3 spatial"),
     "moment": Field("number_or_vector", default=0.0, doc="world axes [N m]: mz planar, 3 spatial"),
-    "t_start": Field("float", default=0.0, doc="s"),
+    "t_start": Field("float", default=0.0, check=nonnegative, doc="s"),
     "t_end": Field("float", doc="s (default: the whole run)"),
 }
 
