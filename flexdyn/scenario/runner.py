@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from flexdyn.errors import FlexdynError, OutputError, ScenarioError, SimulationDivergedError
-from flexdyn.rigid.arm import ArmModel
+from flexdyn.rigid.arm import ArmModel, reduce_configuration
 from flexdyn.rigid.robots import load_arm
 from flexdyn.scenario.format import SIMULATION, build_signal
 from flexdyn.scenario.loader import Scenario
@@ -69,7 +69,8 @@ def load_robot(scenario: Scenario, i: int) -> ArmModel:
     base = pin.SE3(pin.rpy.rpyToMatrix(np.array(r["base"]["rpy"])), np.array(r["base"]["xyz"]))
     try:
         return load_arm(r["urdf"], base=base, name=r["name"], ee_frame=r.get("ee_frame"),
-                        gravity=tuple(d["world"]["gravity"]))
+                        gravity=tuple(d["world"]["gravity"]),
+                        locked_joints=r.get("locked_joints"))
     except FlexdynError as exc:
         field = "ee_frame" if "frame" in type(exc).__name__.lower() else "urdf"
         raise _rewrap(exc, scenario, f"robots[{i}].{field}") from exc
@@ -147,7 +148,10 @@ def build_arm_system(scenario: Scenario) -> tuple[ArmSystem, np.ndarray]:
             arm.frame_id(f)
         except FlexdynError as exc:
             raise _rewrap(exc, scenario, f"outputs.frames[{k}]") from exc
-    q0 = np.asarray(r.get("q0", np.zeros(arm.nq)), float)
+    try:  # q0 of the unlocked joints or of every joint (locked ones where they are locked)
+        q0 = reduce_configuration(arm, r["q0"], "q0") if "q0" in r else np.zeros(arm.nq)
+    except FlexdynError as exc:
+        raise _rewrap(exc, scenario, "robots[0].q0") from exc
     v0 = np.asarray(r.get("v0", np.zeros(arm.nv)), float)
     for key, vec, n in (("q0", q0, arm.nq), ("v0", v0, arm.nv)):
         if vec.shape != (n,):
