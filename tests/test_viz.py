@@ -207,7 +207,7 @@ def test_view_command_returns_and_serves(run_dir):
     """`flexdyn view DIR` (via the module's own entry point) prints the URL and the server pid,
     returns, and leaves a server that answers on 127.0.0.1 only."""
     port = _free_port()
-    proc = subprocess.run([sys.executable, "-P", "-m", "flexdyn.viz.cli", "view", str(run_dir),
+    proc = subprocess.run([sys.executable, "-P", "-m", "flexdyn.cli.view", "view", str(run_dir),
                            "--port", str(port), "--lifetime", "60", "--time-scale", "10"],
                           capture_output=True, text=True, timeout=120, cwd=run_dir)
     assert proc.returncode == 0, proc.stderr
@@ -219,7 +219,7 @@ def test_view_command_returns_and_serves(run_dir):
         _check_loopback_only(pid, port, url)
     finally:
         psutil.Process(pid).terminate()
-    bad = subprocess.run([sys.executable, "-P", "-m", "flexdyn.viz.cli", "view",
+    bad = subprocess.run([sys.executable, "-P", "-m", "flexdyn.cli.view", "view",
                           str(run_dir / "nope")],
                          capture_output=True, text=True, timeout=120, cwd=run_dir)
     assert bad.returncode == 2 and "ScenarioError" in bad.stderr

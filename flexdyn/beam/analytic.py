@@ -58,12 +58,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import brentq
 
 from flexdyn.beam.basis import COMPONENTS, ModalBasis
-from flexdyn.beam.section import BeamProperties
+from flexdyn.beam.section import (
+    BOUNDARY_CONDITIONS,
+    TORSION_BOUNDARY_CONDITIONS,
+    BeamProperties,
+)
 from flexdyn.errors import NonPhysicalError, ShapeError, check_nonnegative
-
-BOUNDARY_CONDITIONS = ("clamped-free", "free-free", "clamped-clamped", "pinned-pinned",
-                       "clamped-pinned")
-TORSION_BOUNDARY_CONDITIONS = ("clamped-free", "free-free", "clamped-clamped")
 
 # Conditions at each end (x = 0, x = L) as names of the dimensionless rows d_m = phi^(m)/beta^m.
 _END_CONDITIONS = {
@@ -449,3 +449,21 @@ class AnalyticTorsionBasis(ModalBasis):
         gx = xa[:, None] * self.gamma[None, :]
         c = self._coef[int(deriv)]
         return c[0] * np.cos(gx) + c[1] * np.sin(gx)
+
+
+# The assumed-mode characteristic equations hold cosh(beta L): it overflows double precision
+# beyond beta L = 710, so mode n is computable while its root, asymptotically
+# beta_n L = (a n + b) pi (Meirovitch, Fundamentals of Vibrations, 2001, sec. 8.12), stays below
+# 709. (a, b) per boundary condition; a tip body only lowers the roots.
+_AMM_ROOT_ASYMPTOTE: dict[str, tuple[float, float]] = {
+    "clamped-free": (1.0, -0.5), "free-free": (1.0, 0.5), "clamped-clamped": (1.0, 0.5),
+    "pinned-pinned": (1.0, 0.0), "clamped-pinned": (1.0, 0.25),
+}
+AMM_MAX_BETA_L = 709.0
+
+
+def amm_max_modes(bc: str) -> int:
+    """Largest number of assumed modes whose characteristic roots stay below
+    :data:`AMM_MAX_BETA_L` for boundary condition ``bc``."""
+    a, b = _AMM_ROOT_ASYMPTOTE[bc]
+    return int(math.floor((AMM_MAX_BETA_L / math.pi - b) / a))

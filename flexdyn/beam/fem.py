@@ -799,3 +799,8 @@ def spinning_frequencies(props: BeamProperties, n_elements: int, Omega: float,
         K_extra = KG - Omega**2 * M_t
     f, _ = beam.eigen(_check_count("n", n), K_extra=K_extra, dofs=("v", "theta_z"))
     return f
+
+
+# Dense FEM matrices of (3 (N + 1))^2 doubles and a dense eigen-solve: 1000 elements is 72 MB
+# and about 10 s; beyond that the command would exhaust memory or time for no accuracy gain.
+MAX_FEM_ELEMENTS = 1000

@@ -19,6 +19,12 @@ from dataclasses import dataclass, replace
 
 from flexdyn.errors import NonPhysicalError, check_positive
 
+# Boundary-condition names of the classical beam problems (assumed modes, FEM supports, the
+# command line); torsion has no pinned variants.
+BOUNDARY_CONDITIONS = ("clamped-free", "free-free", "clamped-clamped", "pinned-pinned",
+                       "clamped-pinned")
+TORSION_BOUNDARY_CONDITIONS = ("clamped-free", "free-free", "clamped-clamped")
+
 
 @dataclass(frozen=True)
 class Material:

@@ -29,7 +29,7 @@ locked ones are frozen at those values).
 
 from __future__ import annotations
 
-from flexdyn.beam.cli_modes import MAX_FEM_ELEMENTS
+from flexdyn.beam.fem import MAX_FEM_ELEMENTS
 from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
 
 BEAM = {

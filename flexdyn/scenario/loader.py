@@ -27,7 +27,6 @@ import copy
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -45,6 +44,7 @@ from flexdyn.errors import (
 )
 from flexdyn.scenario.keypath import merge, set_path
 from flexdyn.scenario.schema import TOP_LEVEL, Validator
+from flexdyn.scenarios import BASE_PREFIX, list_scenarios, shipped_dir
 
 if TYPE_CHECKING:
     from flexdyn.sim.result import SimulationResult
@@ -52,8 +52,6 @@ if TYPE_CHECKING:
 __all__ = ["Scenario", "RunResult", "load_scenario", "loads_scenario", "list_scenarios",
            "shipped_dir", "resolve_path", "read_scenario_text", "resolve_raw", "BASE_PREFIX"]
 
-BASE_PREFIX = "_"
-"""Shipped files named ``_*.toml`` are bases (extended, not listed, not runnable)."""
 
 _BOMS = ((b"\xef\xbb\xbf", "a UTF-8 byte-order mark"),
          (b"\xff\xfe\x00\x00", "a UTF-32-LE byte-order mark"),
@@ -208,17 +206,6 @@ def _plain(value: Any) -> Any:
 
 def _fields(exc: KeyPathError) -> dict[str, Any]:
     return {k: v for k, v in exc.fields.items() if k != "file"}
-
-
-def shipped_dir() -> Path:
-    """Folder of the shipped scenario files (package ``flexdyn.scenarios``)."""
-    return Path(str(resources.files("flexdyn.scenarios")))
-
-
-def list_scenarios() -> list[str]:
-    """Names of the shipped runnable scenarios, sorted (bases ``_*.toml`` left out)."""
-    return sorted(p.stem for p in shipped_dir().glob("*.toml")
-                  if not p.stem.startswith(BASE_PREFIX))
 
 
 def _shipped_all() -> list[str]:

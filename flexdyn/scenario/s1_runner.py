@@ -251,7 +251,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flexdyn.beam.cli_modes import amm_max_modes
+from flexdyn.beam.analytic import amm_max_modes
 from flexdyn.control.chaotic import JerkReference
 from flexdyn.control.s1 import (
     BacksteppingFast,

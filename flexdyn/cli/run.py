@@ -33,7 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from flexdyn.scenario.loader import list_scenarios
+    from flexdyn.scenarios import list_scenarios
 
     for name in list_scenarios():
         print(name)
@@ -116,7 +116,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             sys.stderr.write(f"flexdyn: {kind}: case {case} {r.status} (last sample at t = "
                              f"{last}): {r.message}\n")
     if status == "ok" and args.html is not None:
-        from flexdyn.viz.cli import write_run_html
+        from flexdyn.cli.view import write_run_html
 
         write_run_html(scenario, results, args.html)
     for case, r in results.items():

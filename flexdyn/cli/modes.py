@@ -21,15 +21,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from flexdyn.beam.analytic import (
-    BOUNDARY_CONDITIONS,
-    AnalyticBasis,
-    check_boundary_condition,
-    torsion_frequencies_hz,
-)
-from flexdyn.beam.section import BeamProperties, Material, Section
+from flexdyn.beam.section import BOUNDARY_CONDITIONS, BeamProperties, Material, Section
 from flexdyn.errors import FlexdynError, NonPhysicalError, ShapeError
 
 
@@ -65,27 +57,6 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--json", default=None, help="write the results to this JSON file")
     p.set_defaults(func=run_modes)
     return p
-
-
-# The assumed-mode characteristic equations hold cosh(beta L): it overflows double precision
-# beyond beta L = 710, so mode n is computable while its root, asymptotically
-# beta_n L = (a n + b) pi (Meirovitch, Fundamentals of Vibrations, 2001, sec. 8.12), stays below
-# 709. (a, b) per boundary condition; a tip body only lowers the roots.
-_AMM_ROOT_ASYMPTOTE: dict[str, tuple[float, float]] = {
-    "clamped-free": (1.0, -0.5), "free-free": (1.0, 0.5), "clamped-clamped": (1.0, 0.5),
-    "pinned-pinned": (1.0, 0.0), "clamped-pinned": (1.0, 0.25),
-}
-AMM_MAX_BETA_L = 709.0
-# Dense FEM matrices of (3 (N + 1))^2 doubles and a dense eigen-solve: 1000 elements is 72 MB
-# and about 10 s; beyond that the command would exhaust memory or time for no accuracy gain.
-MAX_FEM_ELEMENTS = 1000
-
-
-def amm_max_modes(bc: str) -> int:
-    """Largest number of assumed modes whose characteristic roots stay below
-    :data:`AMM_MAX_BETA_L` for boundary condition ``bc``."""
-    a, b = _AMM_ROOT_ASYMPTOTE[bc]
-    return int(math.floor((AMM_MAX_BETA_L / math.pi - b) / a))
 
 
 def _nonneg(name: str, value: float) -> float:
@@ -132,6 +103,11 @@ def beam_from_args(args: argparse.Namespace) -> BeamProperties:
 
 def run_modes(args: argparse.Namespace) -> int:
     """Compute, print and optionally write the frequencies; returns the exit status (0)."""
+    import numpy as np
+
+    from flexdyn.beam.analytic import amm_max_modes, check_boundary_condition
+    from flexdyn.beam.fem import MAX_FEM_ELEMENTS
+
     props = beam_from_args(args)
     bc = check_boundary_condition(args.bc)
     if args.n < 1:
@@ -196,6 +172,8 @@ def _unrepresentable(args: argparse.Namespace, detail: str) -> NonPhysicalError:
 def _compute(args: argparse.Namespace, props: BeamProperties, bc: str, tip_mass: float,
              tip_inertia: float, tip_polar: float) -> tuple[dict[str, Any], Any, Any]:
     """(result table, beta L or None, torsion frequencies or None) of :func:`run_modes`."""
+    from flexdyn.beam.analytic import AnalyticBasis, torsion_frequencies_hz
+
     plane = props.weak_plane()
     result: dict[str, Any] = {
         "method": args.method, "bc": bc, "n": args.n, "plane": plane,

@@ -15,11 +15,12 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from flexdyn.errors import UnknownFrameError
-from flexdyn.viz.export import ExportInfo, export_html, load_saved_run, main_case, play
-from flexdyn.viz.scene import AssemblyScene, SceneStyle
-from flexdyn.viz.server import LiveViewer
+
+if TYPE_CHECKING:  # the viewer (meshcat) is imported when a command uses it
+    from flexdyn.viz.export import ExportInfo
 
 
 def _port(text: str) -> int:
@@ -77,6 +78,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    from flexdyn.viz.export import load_saved_run, play
+    from flexdyn.viz.scene import AssemblyScene, SceneStyle
+    from flexdyn.viz.server import LiveViewer
+
     style = SceneStyle(segments=args.segments, exaggeration=args.exaggeration)
     scenario, result, case = load_saved_run(args.out_dir, args.case)
     scene = AssemblyScene(scenario, style)
@@ -103,6 +108,8 @@ def write_run_html(scenario, results: dict, path: Path, case: str | None = None,
     prints one line saying where it went. ``case`` None: the main case
     (:func:`flexdyn.viz.export.main_case`: ``main``, else the study's coupled case
     ``coupled_composite``, then ``coupled_ctc``)."""
+    from flexdyn.viz.export import export_html, main_case
+
     if case is None:
         case = main_case(results)
     if case not in results:
@@ -116,7 +123,7 @@ def write_run_html(scenario, results: dict, path: Path, case: str | None = None,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Standalone entry (``python -m flexdyn.viz.cli view DIR``), same errors and status as
+    """Standalone entry (``python -m flexdyn.cli.view view DIR``), same errors and status as
     ``flexdyn``."""
     from flexdyn.cli import _Parser
     from flexdyn.errors import FlexdynError

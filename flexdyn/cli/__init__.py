@@ -16,7 +16,7 @@ from flexdyn.errors import FlexdynError, SimulationDivergedError
 
 # Each module exposes ``register(subparsers)`` which adds its subcommand(s) and sets
 # ``func(args) -> int`` as the parser default.
-_COMMAND_MODULES = ("flexdyn.scenario.cli", "flexdyn.beam.cli_modes", "flexdyn.viz.cli")
+_COMMAND_MODULES = ("flexdyn.cli.run", "flexdyn.cli.modes", "flexdyn.cli.view")
 
 
 class _Parser(argparse.ArgumentParser):
