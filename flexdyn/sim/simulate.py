@@ -154,7 +154,7 @@ def simulate(system: Any, duration: float, *, x0: Any = None, q0: Any = None, v0
     SimulationDivergedError
         The state became non-finite or too large; the partial result is its ``result`` field.
     """
-    from flexdyn.scenario.runner import simulate_system
+    from flexdyn.sim.run import simulate_system
 
     settings = IntegratorSettings(method=integrator, dt=dt, duration=duration,
                                   output_dt=output_dt, rtol=rtol, atol=atol, **options)
