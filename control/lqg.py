@@ -38,7 +38,7 @@ from flexdyn.beam.electromechanical import (
     closed_loop_matrix,
     match_modes,
 )
-from flexdyn.control.vibration_feedback import Realisation, _Law
+from flexdyn.control.vibration_feedback import Realisation, VibrationLaw
 from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationError
 
 Array = NDArray[np.float64]
@@ -107,7 +107,7 @@ def _tune(A: Array, B: Array, R: Array, red: _Reduced, active: NDArray[np.bool_]
         expected=target, got=zeta.tolist())
 
 
-class ModalLQG(_Law):
+class ModalLQG(VibrationLaw):
     """LQG vibration controller designed on ``n_design`` modes of ``model`` (module doc).
 
     Parameters

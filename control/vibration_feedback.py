@@ -84,8 +84,10 @@ def residue_sign(model: PiezoBeamModel, actuator: int = 0, sensor: int = 0) -> f
     return float(np.sign(r[np.argmax(np.abs(r))]))
 
 
-class _Law:
-    """Shared controller machinery: ZOH state update, saturation, closed loops."""
+class VibrationLaw:
+    """Base of the active vibration laws on patch measurements: the zero-order-hold state
+    update, voltage saturation, and the continuous and sampled closed loops with a
+    :class:`~flexdyn.beam.electromechanical.PiezoBeamModel`."""
 
     measured: str = "current"
     m: int
@@ -185,7 +187,7 @@ class _Law:
         return np.block([[Phi + Gam @ Dk @ C, Gam @ Ck], [Gk @ C, Pk]])
 
 
-class DirectVelocityFeedback(_Law):
+class DirectVelocityFeedback(VibrationLaw):
     """V = -g s i per channel (decentralised), g (m,) [V/A] >= 0, s = +/-1 (module doc)."""
 
     measured = "current"
@@ -211,7 +213,7 @@ class DirectVelocityFeedback(_Law):
                 np.diag(-self.gain * self.sign))
 
 
-class PositivePositionFeedback(_Law):
+class PositivePositionFeedback(VibrationLaw):
     """PPF on the sensor charge: filter omega_f [rad/s], zeta_f, V = g s xi, g (m,) [V/C]."""
 
     measured = "charge"
@@ -247,7 +249,7 @@ class PositivePositionFeedback(_Law):
         return 1.0 / abs(model.dc_gain(actuator, sensor))
 
 
-class VoltagePD(_Law):
+class VoltagePD(VibrationLaw):
     """V = -s (K_p V_s + K_v dV_s/dt) on the sensor voltage V_s = Q / C_p, realised on the
     charge and current of each sensor: V = -s (K_p Q + K_v i) / C_p."""
 
@@ -303,7 +305,7 @@ class VoltagePD(_Law):
 FORCE_SENSORS = ("joint-torque", "force")
 
 
-class IntegralForceFeedback(_Law):
+class IntegralForceFeedback(VibrationLaw):
     """u = -(g / s) y on a collocated force or torque sensor y [N or N m], g >= 0 [1/s per
     unit of u/y]; ``sensor`` must be one of FORCE_SENSORS (a patch model is refused).
 
@@ -353,7 +355,7 @@ def spectral_radius(Phi: ArrayLike) -> float:
     return float(np.max(np.abs(np.linalg.eigvals(np.asarray(Phi, dtype=float)))))
 
 
-def largest_stable_gain(model: PiezoBeamModel, make_law: Callable[[float], _Law], dt: float,
+def largest_stable_gain(model: PiezoBeamModel, make_law: Callable[[float], VibrationLaw], dt: float,
                         g_max: float, *, g_min: float | None = None, rel_tol: float = 1e-3
                         ) -> float:
     """Largest gain g in (g_min, g_max] for which the loop sampled at dt [s] is stable
@@ -381,7 +383,7 @@ def largest_stable_gain(model: PiezoBeamModel, make_law: Callable[[float], _Law]
     return lo
 
 
-def critical_gain(model: PiezoBeamModel, make_law: Callable[[float], _Law], g_lo: float,
+def critical_gain(model: PiezoBeamModel, make_law: Callable[[float], VibrationLaw], g_lo: float,
                   g_hi: float, rel_tol: float = 1e-4) -> float:
     """Gain [law units] where the continuous loop crosses into instability, by bisection in
     log g between a stable g_lo and an unstable g_hi (max Re(eig) of the closed loop)."""

@@ -7,8 +7,8 @@ callee inlined or linked in, so after an edit of the callee the caller's cached 
 numba still loads it. flexdyn's kernels therefore use :func:`njit` from this
 module: its cache locator stamps every kernel's cache entry with one hash over the sources of
 all the package's kernel files (the ``.py`` files under the flexdyn package, ``flexdyn.control``
-included, that import numba). Any edit of any kernel file recompiles every kernel once; an edit
-of a file without kernels recompiles nothing; the cache stays where numba puts it
+included, that use numba or this module). Any edit of any kernel file recompiles every kernel
+once; an edit of a file without kernels recompiles nothing; the cache stays where numba puts it
 (``__pycache__`` beside the sources, or ``NUMBA_CACHE_DIR``).
 
 Compilation is lazy (at the first call with a new type signature); the constants of a model
@@ -55,7 +55,7 @@ def _kernel_files(roots: tuple[Path, ...]) -> list[Path]:
                 text = path.read_bytes()
             except OSError:
                 continue
-            if b"import numba" in text or b"from numba" in text:
+            if b"numba" in text or b"flexdyn.jit" in text:
                 files.append(path)
     return files
 

@@ -1,17 +1,18 @@
 """Compiled step loop of the layered beams' exact time stepping (flexdyn.beam.layers).
 
-Kept in a file of its own: numba's cache is keyed on the defining file, so edits of
-layers.py do not recompile it. Its numpy reference is the loop in
+Compiled with :func:`flexdyn.jit.njit` (cache invalidated by any kernel source edit). Its
+numpy reference is the loop in
 ``ViscoelasticSystem.simulate(backend="numpy")``; tests/test_layers.py compares the two.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from flexdyn.jit import njit
 
 
-@njit(cache=True)
+@njit
 def lti_books_run(Phi, Gw, Gd, x, F, forced, every, X):  # noqa: ANN001, ANN202 - numba kernel
     """Compiled loop of :meth:`flexdyn.beam.layers.ViscoelasticSystem.simulate` (the numpy
     loop is its reference): y = (x_mech, f_k); W_in += y^T Gw y; W_diss += y^T Gd y; x_mech = Phi y.

@@ -42,7 +42,6 @@ Only ``coupling="full"`` arms (the alternate model is not a Lagrangian chain).
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -50,13 +49,14 @@ from flexdyn.beam.basis import gauss_points
 from flexdyn.beam.floating import foreshortening_matrices
 from flexdyn.errors import NonPhysicalError, ShapeError
 from flexdyn.flexarm.model import FlexArm, HubBeamBody
+from flexdyn.jit import njit
 
 Array = NDArray[np.float64]
 
 __all__ = ["ClosedFormArm"]
 
 
-@numba.njit(cache=True)
+@njit
 def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
            Jframe, Jtip, Mconst, M, h, want_h):  # pragma: no cover - compiled
     """Fill M (nv, nv), h (nv,) (module docstring); returns the gravity potential [J]."""
@@ -177,7 +177,7 @@ def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slo
     return Vg
 
 
-@numba.njit(cache=True)
+@njit
 def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
      Mconst) = pars
@@ -187,7 +187,7 @@ def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     return np.linalg.solve(M, rhs)
 
 
-@numba.njit(cache=True)
+@njit
 def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     """n_steps RK4 steps of x = (nu, nud, W_in, W_diss) under the held tau; in place. Returns
     max |(nu, nud)| after the steps (NaN if non-finite), a cheap divergence monitor."""

@@ -36,7 +36,7 @@ Joint types (``spec.joints[:, 1]``): 0 revolute (angle ``q[iq]``), 1 prismatic (
 does). A joint's placement at q = 0 is ``spec.placement`` (parent joint frame -> joint
 frame); the joint motion follows it: ``liMi(q) = placement * (R(u, angle), u * d)``.
 
-Kernels defined here call only kernels of this file (numba's cache is keyed on the defining
+Compiled with :func:`flexdyn.jit.njit` (its cache is invalidated by an edit of any kernel
 file). The references they are tested against are Pinocchio's algorithms
 (tests/test_chain_kernels.py).
 """
@@ -45,8 +45,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from flexdyn.jit import njit
 
 # rows of work.body[i]: joint motion subspace, spatial velocity, bias acceleration, force
 _S = 0
@@ -55,7 +56,7 @@ _A = 2
 _F = 3
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _fk(jt, axis, P, fp, FP, q, oMi, oMf, body):
     """Joint placements oMi, frame placements oMf and the world motion subspaces S (P, FP:
     the joint and frame placements of the spec)."""
@@ -160,7 +161,7 @@ def _fk(jt, axis, P, fp, FP, q, oMi, oMf, body):
         oMf[k, 3, 3] = 1.0
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _inertias(mass, lever, inertia, g, oMi, Ic):
     """Each body's world spatial inertia (m, h, I_O) into Ic[i] (10 numbers: m, h (3), I_O
     upper triangle xx, xy, xz, yy, yz, zz); returns U = -sum m g . c."""
@@ -205,7 +206,7 @@ def _inertias(mass, lever, inertia, g, oMi, Ic):
     return U
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _apply(C, a, out):
     """out = I a for the spatial inertia C = (m, h, I_O) and the motion vector a (6,)."""
     m = C[0]
@@ -220,12 +221,12 @@ def _apply(C, a, out):
     out[5] = hx * vy - hy * vx + C[6] * wx + C[8] * wy + C[9] * wz
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _dot6(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3] + a[4] * b[4] + a[5] * b[5]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _velocities(jt, body, v):
     """Spatial velocities V_i and velocity-product accelerations A_i (needs _fk)."""
     for i in range(jt.shape[0]):
@@ -255,7 +256,7 @@ def _velocities(jt, body, v):
         A[5] += (wx * by - wy * bx) * qd
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _kinetic(jt, armature, body, Ic, v):
     """T = 1/2 sum V_i . I_i V_i + 1/2 sum armature qd^2 (needs _velocities, _inertias)."""
     tmp = np.empty(6)
@@ -268,7 +269,7 @@ def _kinetic(jt, armature, body, Ic, v):
     return 0.5 * T
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _rnea(jt, g, damping, body, Ic, v, nle):
     """nle = C(q, qd) qd + g(q) + D qd (needs _fk, _inertias, _velocities)."""
     nj = jt.shape[0]
@@ -306,7 +307,7 @@ def _rnea(jt, g, damping, body, Ic, v, nle):
                 Fp[r] += F[r]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _crba(jt, g, armature, body, Ic, M, gt, with_mass):
     """Composite inertias (in place over the body inertias of _inertias), the gravity torque
     gt and, when ``with_mass``, the mass matrix M (needs _fk, _inertias)."""
@@ -346,7 +347,7 @@ def _crba(jt, g, armature, body, Ic, M, gt, with_mass):
             j = jt[j, 0]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _jacobians(jt, fp, body, oMf, J):
     """J[k]: LOCAL_WORLD_ALIGNED Jacobian of frame k, (6, nv) linear rows first (needs
     _fk)."""
@@ -370,7 +371,7 @@ def _jacobians(jt, fp, body, oMf, J):
             j = jt[j, 0]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _frame_bias(fp, body, oMf, Jdv):
     """Jdv[k]: classical acceleration of frame k's origin and angular acceleration (world
     axes) at zero joint acceleration (needs _fk, _velocities)."""
@@ -411,7 +412,7 @@ ENERGY = 32  # work.energy
 ALL = MASS | GRAVITY | BIAS | JACOBIAN | FRAME_BIAS | ENERGY
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def evaluate(spec, work, q, v, what):
     """Forward kinematics (work.oMi, work.oMf: world placements of the joint frames and of the
     spec's frames, homogeneous, m) and the outputs selected by the bit mask ``what``:

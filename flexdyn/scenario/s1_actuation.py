@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
@@ -31,6 +30,7 @@ from flexdyn.errors import NonPhysicalError
 from flexdyn.flexarm import FlexArm, FlexArmSystem
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.closed_form import _terms as _cf_terms
+from flexdyn.jit import njit
 from flexdyn.scenario.s1_plant import FlexJointS1, FlexLinkS1
 
 Array = NDArray[np.float64]
@@ -215,7 +215,7 @@ class FlexJointDSC(S1Actuation):
         self.tau_f = self.tau - self.tau_s
 
 
-@numba.njit(cache=True)
+@njit
 def _dsc4_tick(qm, qmd, de, ded, x1d, x1dd, M, h, fst, started, coef, k1, k2, k3, k4, K,
                K_inv, B, g, out):  # pragma: no cover - compiled
     """FlexJointDSC.update (class docstring), compiled. fst (6, n): filter states (x, x_bar of
@@ -281,7 +281,7 @@ class S1StudySystem(FlexArmSystem):
         return out
 
 
-@numba.njit(cache=True)
+@njit
 def _law(z1, z2, A3, B2, k1b, k2b, cross):  # pragma: no cover - compiled
     """BacksteppingFast.law with z_d = 0 (control/s1.py), compiled."""
     e1 = -z1
@@ -296,7 +296,7 @@ def _law(z1, z2, A3, B2, k1b, k2b, cross):  # pragma: no cover - compiled
     return np.linalg.solve(B2.T @ B2, B2.T @ rhs)
 
 
-@numba.njit(cache=True)
+@njit
 def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, Dr, k1, k2, tau1, Ks, K_inv, eps,
           k1b, k2b, cross, mode, M, h, out):  # pragma: no cover - compiled
     """One sample of S1Actuation.update (fast_modes all / lowest / none: mode 0 / 1 / 2) for
@@ -360,7 +360,7 @@ def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, Dr, k1, k2, tau1, Ks, K_inv, eps,
     out[1, :] = _law(W @ z1, W @ z2, np.diag(w[:n]), W @ B21, k1b[:n], k2b[:n], cross)
 
 
-@numba.njit(cache=True)
+@njit
 def _lqr_tail(nu, nud, t, fstate, n, Dr, tau1, K_inv, table, n_grid, lstate, M, h,
               out):  # pragma: no cover - compiled
     """FastLQR.__call__ (control/s1.py) after a mode-2 :func:`_tick` of the link reading
