@@ -25,41 +25,90 @@ the standalone body and the assembly).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba
 import numpy as np
 
-__all__ = ["pack_body", "pack_points", "beam_terms", "beams_terms", "constraint_terms",
-           "assembly_step", "least_norm", "velocity_projection", "chain_terms",
+__all__ = ["pack_body", "pack_invariants", "pack_points", "beam_terms", "beams_terms",
+           "constraint_terms", "assembly_step", "least_norm", "velocity_projection", "chain_terms",
            "etd2_assembly_step", "chord_ctc", "chord_tick", "s0_closed_loop"]
+
+
+def _constant_mass(Mc: np.ndarray, mass: float, mphi: np.ndarray,
+                   mpp: np.ndarray) -> np.ndarray:
+    """Mc plus the configuration-independent F-axes sums (sum m on the translational diagonal,
+    sum m phi_v in row / column y, sum m phi_v phi_v^T in the modal block), exactly
+    symmetric."""
+    Mc = np.array(Mc, dtype=np.float64)
+    Mc[0, 0] += mass
+    Mc[1, 1] += mass
+    Mc[1, 3:] += mphi
+    Mc[3:, 1] += mphi
+    Mc[3:, 3:] += mpp
+    return 0.5 * (Mc + Mc.T)  # exactly symmetric (M is written symmetric)
+
+
+def _tail(Mc: np.ndarray, K: np.ndarray, D: np.ndarray | None, g: np.ndarray,
+          Madd: np.ndarray | None, badd: np.ndarray | None) -> list[np.ndarray]:
+    n = K.shape[0]
+    nv = 3 + n
+    Dm = np.zeros((n, n)) if D is None else D
+    used = Madd is not None or badd is not None
+    Madd = np.zeros((nv, nv)) if Madd is None else Madd
+    badd = np.zeros(nv) if badd is None else badd
+    return [Mc.ravel(), K.ravel(), Dm.ravel(), np.asarray(g, float).ravel(), Madd.ravel(),
+            badd.ravel(), np.array([1.0 if used else 0.0])]
 
 
 def pack_body(S: np.ndarray, a: np.ndarray, m: np.ndarray, phi: np.ndarray, Mc: np.ndarray,
               K: np.ndarray, D: np.ndarray | None, g: np.ndarray,
               Madd: np.ndarray | None = None, badd: np.ndarray | None = None) -> np.ndarray:
-    """The constants of one body as one flat float64 array (one kernel argument):
-    [n, P, S (P, n, n), rows (a, m, phi_v) (P, 2 + n), Mc (nv, nv) constant part of the F-axes
-    mass matrix (the tip rotary term plus the configuration-independent sums sum m,
-    sum m phi_v, sum m phi_v phi_v^T; rotated to world axes with the rest), K, D (n, n),
-    gravity (2,), Madd (nv, nv), badd (nv,) (constant terms added after the rotation, e.g. a
-    hub), flag (1 if Madd/badd are used)]."""
+    """The constants of one body evaluated by point sums, as one flat float64 array (one kernel
+    argument): [n, 0 (kind: points), P, S (P, n, n), rows (a, m, phi_v) (P, 2 + n), then the
+    tail shared with :func:`pack_invariants`: Mc (nv, nv) constant part of the F-axes mass
+    matrix (the tip rotary term plus the configuration-independent sums sum m, sum m phi_v,
+    sum m phi_v phi_v^T; rotated to world axes with the rest), K, D (n, n), gravity (2,),
+    Madd (nv, nv), badd (nv,) (constant terms added after the rotation, e.g. a hub), flag (1 if
+    Madd/badd are used)]."""
     P, n = phi.shape
-    nv = 3 + n
-    Mc = np.array(Mc, dtype=np.float64)
-    mphi = m @ phi
-    Mc[0, 0] += m.sum()
-    Mc[1, 1] += m.sum()
-    Mc[1, 3:] += mphi
-    Mc[3:, 1] += mphi
-    Mc[3:, 3:] += phi.T @ (m[:, None] * phi)
-    Mc = 0.5 * (Mc + Mc.T)  # exactly symmetric (M is written symmetric)
-    Dm = np.zeros((n, n)) if D is None else D
-    used = Madd is not None or badd is not None
-    Madd = np.zeros((nv, nv)) if Madd is None else Madd
-    badd = np.zeros(nv) if badd is None else badd
-    parts = [np.array([n, P], float), S.ravel(), np.column_stack((a, m, phi)).ravel(),
-             Mc.ravel(), K.ravel(), Dm.ravel(), np.asarray(g, float).ravel(), Madd.ravel(),
-             badd.ravel(), np.array([1.0 if used else 0.0])]
+    Mc = _constant_mass(Mc, m.sum(), m @ phi, phi.T @ (m[:, None] * phi))
+    parts = [np.array([n, 0, P], float), S.ravel(), np.column_stack((a, m, phi)).ravel(),
+             *_tail(Mc, K, D, g, Madd, badd)]
+    return np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
+
+
+def _pairs(n: int) -> list[tuple[int, int]]:
+    return [(i, j) for i in range(n) for j in range(i, n)]
+
+
+def pack_invariants(inv: Any, K: np.ndarray, D: np.ndarray | None, g: np.ndarray,
+                    Madd: np.ndarray | None = None,
+                    badd: np.ndarray | None = None) -> np.ndarray:
+    """The constants of one body evaluated from its modal inertia invariants
+    (:class:`flexdyn.beam.invariants.PlanarInvariants` ``inv``), as one flat float64 array:
+    [n, 1 (kind: invariants), m, m_a, J_a, S_phi (n), A_phi (n), M_pp, S_m, S_a (n, n each),
+    T (n, n, n), G_A (np, np), G_W (np, np), then the tail of :func:`pack_body` (Mc built from
+    ``inv.rotary``)]. np = n (n + 1) / 2 pairs (i <= j, row-major); the two quartic
+    contractions are stored on the pairs with the weight w_kl = 2 - [k = l] folded in:
+    G_A[(ij), (kl)] = w_kl (Q_ikjl + Q_iljk) / 2 so that A2_ij = sum G_A[(ij), p] eta_k eta_l,
+    and G_W[(ij), (kl)] = w_kl Q_ijkl so that W_ij = sum G_W[(ij), p] etad_k etad_l."""
+    n = int(inv.n)
+    Q = np.asarray(inv.fs_fs, dtype=float)
+    pairs = _pairs(n)
+    npair = len(pairs)
+    GA = np.empty((npair, npair))
+    GW = np.empty((npair, npair))
+    for r, (i, j) in enumerate(pairs):
+        for c, (k, l) in enumerate(pairs):
+            w = 1.0 if k == l else 2.0
+            GA[r, c] = w * 0.5 * (Q[i, k, j, l] + Q[i, l, j, k])
+            GW[r, c] = w * Q[i, j, k, l]
+    Mc = _constant_mass(inv.rotary, inv.mass, inv.modal_moment, inv.modal_mass)
+    parts = [np.array([n, 1, inv.mass, inv.axial_moment, inv.axial_inertia], float),
+             inv.modal_moment, inv.axial_modal, inv.modal_mass.ravel(), inv.fs_mass.ravel(),
+             inv.fs_axial.ravel(), inv.fs_modal.ravel(), GA.ravel(), GW.ravel(),
+             *_tail(Mc, K, D, g, Madd, badd)]
     return np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
 
 
@@ -98,48 +147,13 @@ def _point_kinematics(S, phi, eta, etad, Se):
 
 
 @numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
-def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
-    """Fill the planar beam's M and bias and the terms of its attached points.
-
-    q, v: the body's coordinates are q[off:off + nv], v[off:off + nv] (assembly stacking);
-    kc: the body's constants (:func:`pack_body`), pt: its points' tables (:func:`pack_points`).
-    Outputs (written, not accumulated): M[off:off + nv, off:off + nv], b[off:off + nv];
-    for point k: pose[kp + k] (x, y, angle), PJ[kp + k, :, off:off + nv] (3 rows x, y,
-    angle), pbias[kp + k] (Jdot v). Other entries of PJ are not touched. Returns the body's
-    potential energy -g . (sum_g m_g p_g) + eta^T K eta / 2 [J] (``FloatingBeam.
-    potential_energy``).
-    """
-    n = int(kc[0])
-    P = int(kc[1])
-    nv = 3 + n
-    o = 2
-    S = kc[o:o + P * n * n].reshape((P, n, n))
-    o += P * n * n
-    tab = kc[o:o + P * (2 + n)].reshape((P, 2 + n))
-    o += P * (2 + n)
-    Mc = kc[o:o + nv * nv].reshape((nv, nv))
-    o += nv * nv
-    KD = kc[o:o + 2 * n * n].reshape((2, n, n))
-    o += 2 * n * n
-    g = kc[o:o + 2]
-    o += 2
-    Madd = kc[o:o + nv * nv].reshape((nv, nv))
-    o += nv * nv
-    badd = kc[o:o + nv]
-    has_add = kc[o + nv] != 0.0
-    Pp = int(pt[0])
-    Sp = pt[1:1 + Pp * n * n].reshape((Pp, n, n))
-    tabp = pt[1 + Pp * n * n:1 + Pp * n * n + Pp * (1 + 2 * n)].reshape((Pp, 1 + 2 * n))
-    th = q[off + 2]
-    thd = v[off + 2]
-    c = math.cos(th)
-    s = math.sin(th)
-    eta = q[off + 3:off + nv]
-    etad = v[off + 3:off + nv]
-    gx = c * g[0] + s * g[1]  # R^T g
-    gy = -s * g[0] + c * g[1]
+def _point_sums(S, tab, eta, etad, thd, gx, gy):
+    """The F-axes sums of the mass points (S (P, n, n), rows (a, m, phi_v) of ``tab``): returns
+    (m, m_02, m_12, m_22, b_0, b_1, b_2, m_0e (n,), m_2e (n,), m_ee (n, n) lower triangle,
+    b_e (n,)) without the constant parts packed in Mc (module docstring)."""
+    P = tab.shape[0]
+    n = eta.shape[0]
     Se = np.empty(n)
-    # F-axes accumulators
     m02 = 0.0
     m12 = 0.0
     m22 = 0.0
@@ -174,6 +188,181 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
             be[i] += m * (ph * cay - Se[i] * cax)
             for j in range(i + 1):
                 mee[i, j] += m * Se[i] * Se[j]
+    return mt, m02, m12, m22, b0, b1, b2, m0e, m2e, mee, be
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _invariant_sums(iv, eta, etad, thd, gx, gy):
+    """The same sums as :func:`_point_sums` from the modal inertia invariants packed in ``iv``
+    (:func:`pack_invariants` after the header; equations in flexdyn.beam.invariants):
+    O(n^4) operations on the pairs instead of O(P n^2) over the mass points."""
+    n = eta.shape[0]
+    npair = n * (n + 1) // 2
+    mt = iv[0]
+    ma = iv[1]
+    ja = iv[2]
+    o = 3
+    sphi = iv[o:o + n]
+    o += n
+    aphi = iv[o:o + n]
+    o += n
+    mpp = iv[o:o + n * n].reshape((n, n))
+    o += n * n
+    sm = iv[o:o + n * n].reshape((n, n))
+    o += n * n
+    sa = iv[o:o + n * n].reshape((n, n))
+    o += n * n
+    t3 = iv[o:o + n * n * n].reshape((n, n, n))
+    o += n * n * n
+    ga = iv[o:o + npair * npair].reshape((npair, npair))
+    o += npair * npair
+    gw = iv[o:o + npair * npair].reshape((npair, npair))
+    ee = np.empty(npair)
+    dd = np.empty(npair)
+    p = 0
+    for i in range(n):
+        for j in range(i, n):
+            ee[p] = eta[i] * eta[j]
+            dd[p] = etad[i] * etad[j]
+            p += 1
+    A2 = np.empty((n, n))
+    W = np.empty((n, n))
+    p = 0
+    for i in range(n):
+        for j in range(i, n):
+            acc = 0.0
+            accw = 0.0
+            for r in range(npair):
+                acc += ga[p, r] * ee[r]
+                accw += gw[p, r] * dd[r]
+            A2[i, j] = acc
+            A2[j, i] = acc
+            W[i, j] = accw
+            W[j, i] = accw
+            p += 1
+    # X = T eta, Xd = T etad (last index); the vectors and scalars of the module docstring
+    se = np.zeros(n)
+    sd = np.zeros(n)
+    sae = np.zeros(n)
+    mpe = np.zeros(n)
+    a2e = np.zeros(n)
+    we = np.zeros(n)
+    xe = np.zeros(n)  # X eta
+    xd = np.zeros(n)  # X etad
+    xte = np.zeros(n)  # X^T eta
+    xtd = np.zeros(n)  # X^T etad
+    exdd = 0.0  # eta^T Xd etad
+    for i in range(n):
+        for j in range(n):
+            x = 0.0
+            y = 0.0
+            for k in range(n):
+                x += t3[i, j, k] * eta[k]
+                y += t3[i, j, k] * etad[k]
+            xe[i] += x * eta[j]
+            xd[i] += x * etad[j]
+            xte[j] += x * eta[i]
+            xtd[j] += x * etad[i]
+            exdd += eta[i] * y * etad[j]
+            se[i] += sm[i, j] * eta[j]
+            sd[i] += sm[i, j] * etad[j]
+            sae[i] += sa[i, j] * eta[j]
+            mpe[i] += mpp[i, j] * eta[j]
+            a2e[i] += A2[i, j] * eta[j]
+            we[i] += W[i, j] * eta[j]
+    see = 0.0
+    sed = 0.0
+    sdd = 0.0
+    pe = 0.0
+    pd = 0.0
+    esae = 0.0
+    dsae = 0.0
+    empe = 0.0
+    dmpe = 0.0
+    ea2e = 0.0
+    da2e = 0.0
+    for i in range(n):
+        see += eta[i] * se[i]
+        sed += eta[i] * sd[i]
+        sdd += etad[i] * sd[i]
+        pe += sphi[i] * eta[i]
+        pd += sphi[i] * etad[i]
+        esae += eta[i] * sae[i]
+        dsae += etad[i] * sae[i]
+        empe += eta[i] * mpe[i]
+        dmpe += etad[i] * mpe[i]
+        ea2e += eta[i] * a2e[i]
+        da2e += etad[i] * a2e[i]
+    thd2 = thd * thd
+    m12 = ma - 0.5 * see
+    m02 = -pe
+    m22 = ja - esae + 0.25 * ea2e + empe
+    b0 = -2.0 * thd * pd - thd2 * m12 - sdd - mt * gx
+    b1 = -2.0 * thd * sed - thd2 * pe - mt * gy
+    b2 = (-2.0 * thd * (dsae - 0.5 * da2e) + 2.0 * thd * dmpe + exdd - gy * m12 + gx * pe)
+    m0e = np.empty(n)
+    m2e = np.empty(n)
+    be = np.empty(n)
+    for i in range(n):
+        m0e[i] = -se[i]
+        m2e[i] = aphi[i] + xte[i] - 0.5 * xe[i]
+        be[i] = (2.0 * thd * (xtd[i] - xd[i]) - thd2 * mpe[i] + thd2 * (sae[i] - 0.5 * a2e[i])
+                 + we[i] + gx * se[i] - gy * sphi[i])
+    return mt, m02, m12, m22, b0, b1, b2, m0e, m2e, A2, be
+
+
+@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
+    """Fill the planar beam's M and bias and the terms of its attached points.
+
+    q, v: the body's coordinates are q[off:off + nv], v[off:off + nv] (assembly stacking);
+    kc: the body's constants (:func:`pack_body`: point sums, or :func:`pack_invariants`: modal
+    inertia invariants), pt: its points' tables (:func:`pack_points`).
+    Outputs (written, not accumulated): M[off:off + nv, off:off + nv], b[off:off + nv];
+    for point k: pose[kp + k] (x, y, angle), PJ[kp + k, :, off:off + nv] (3 rows x, y,
+    angle), pbias[kp + k] (Jdot v). Other entries of PJ are not touched. Returns the body's
+    potential energy -g . (sum_g m_g p_g) + eta^T K eta / 2 [J] (``FloatingBeam.
+    potential_energy``).
+    """
+    n = int(kc[0])
+    kind = int(kc[1])
+    nv = 3 + n
+    if kind == 0:
+        P = int(kc[2])
+        o = 3 + P * n * n + P * (2 + n)
+    else:
+        npair = n * (n + 1) // 2
+        o = 2 + 3 + 2 * n + 3 * n * n + n * n * n + 2 * npair * npair
+    Mc = kc[o:o + nv * nv].reshape((nv, nv))
+    o += nv * nv
+    KD = kc[o:o + 2 * n * n].reshape((2, n, n))
+    o += 2 * n * n
+    g = kc[o:o + 2]
+    o += 2
+    Madd = kc[o:o + nv * nv].reshape((nv, nv))
+    o += nv * nv
+    badd = kc[o:o + nv]
+    has_add = kc[o + nv] != 0.0
+    Pp = int(pt[0])
+    Sp = pt[1:1 + Pp * n * n].reshape((Pp, n, n))
+    tabp = pt[1 + Pp * n * n:1 + Pp * n * n + Pp * (1 + 2 * n)].reshape((Pp, 1 + 2 * n))
+    th = q[off + 2]
+    thd = v[off + 2]
+    c = math.cos(th)
+    s = math.sin(th)
+    eta = q[off + 3:off + nv]
+    etad = v[off + 3:off + nv]
+    gx = c * g[0] + s * g[1]  # R^T g
+    gy = -s * g[0] + c * g[1]
+    if kind == 0:
+        P = int(kc[2])
+        S = kc[3:3 + P * n * n].reshape((P, n, n))
+        tab = kc[3 + P * n * n:3 + P * n * n + P * (2 + n)].reshape((P, 2 + n))
+        mt, m02, m12, m22, b0, b1, b2, m0e, m2e, mee, be = _point_sums(S, tab, eta, etad, thd,
+                                                                       gx, gy)
+    else:
+        mt, m02, m12, m22, b0, b1, b2, m0e, m2e, mee, be = _invariant_sums(kc[2:], eta, etad,
+                                                                           thd, gx, gy)
     # rotate the translational rows to world axes and write M (symmetric), b
     o = off
     M[o, o] = Mc[0, 0]
@@ -216,7 +405,7 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
             b[o + i] += badd[i]
             for j in range(nv):
                 M[o + i, o + j] += Madd[i, j]
-    _points(q, v, o, n, c, s, Sp, tabp, kp, pose, PJ, pbias, Se)
+    _points(q, v, o, n, c, s, Sp, tabp, kp, pose, PJ, pbias, np.empty(n))
     return V
 
 

@@ -97,6 +97,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.beam import _floating_kernels as _fk
+from flexdyn.beam import invariants as _inv
 from flexdyn.beam.basis import ModalBasis, gauss_points
 from flexdyn.errors import (
     NonPhysicalError,
@@ -113,11 +114,13 @@ __all__ = [
     "FloatingBeam", "FloatingBeam3D", "FloatingBeamData", "FloatingBeam3DData",
     "mass_matrix", "bias", "forward_dynamics", "kinetic_energy", "potential_energy",
     "dissipation_power", "momentum", "point_pose", "point_jacobian", "point_bias", "point_force",
-    "foreshortening_matrices", "BACKENDS", "DEFAULT_BACKEND",
+    "foreshortening_matrices", "BACKENDS", "DEFAULT_BACKEND", "TERMS", "DEFAULT_TERMS",
 ]
 
 BACKENDS = ("numpy", "numba")
 DEFAULT_BACKEND = "numba"  # FloatingBeam(..., backend=...): "numpy" is the reference path
+TERMS = ("invariants", "points")
+DEFAULT_TERMS = "invariants"  # FloatingBeam(..., terms=...): "points" is the point-sum reference
 
 
 def resolve_backend(backend: str | None, default: str | None = None) -> str:
@@ -130,6 +133,17 @@ def resolve_backend(backend: str | None, default: str | None = None) -> str:
         raise NonPhysicalError(f"backend: expected one of {BACKENDS}, got {backend!r}",
                                name="backend", expected=BACKENDS, got=backend)
     return backend
+
+def resolve_terms(terms: str | None) -> str:
+    """``terms`` (None: this module's :data:`DEFAULT_TERMS` at call time) checked against
+    :data:`TERMS` (NonPhysicalError naming the choices otherwise)."""
+    if terms is None:
+        terms = DEFAULT_TERMS
+    if terms not in TERMS:
+        raise NonPhysicalError(f"terms: expected one of {TERMS}, got {terms!r}",
+                               name="terms", expected=TERMS, got=terms)
+    return terms
+
 
 _S_TOL = 1e-12  # relative slack on s outside [0, L] accepted as round-off
 _CACHE_MAX = 64  # stations evaluated on the fly and kept (float s)
@@ -428,6 +442,11 @@ class FloatingBeam(_FloatingBase):
         rotating-frame softening (-thetadot^2 r) stays. This flag exists only to demonstrate why
         the stiffening matters (the hub-spinup scenario); the model without it is wrong for
         rotating beams.
+    terms: how the sums over the mass points are evaluated (:data:`TERMS`; None:
+        :data:`DEFAULT_TERMS`): ``"invariants"`` from the modal inertia invariants computed
+        once (:mod:`flexdyn.beam.invariants`: polynomial in eta, O(n^4) per evaluation),
+        ``"points"`` by summing over the mass points at every call (O(P n^2), the reference).
+        The same model either way (equal to round-off); the point functions are not affected.
 
     Coordinates: q = (x, y, theta, eta), v = qdot (translational velocity in world axes);
     ``nq = nv = 3 + n``. Equations: module docstring.
@@ -437,10 +456,15 @@ class FloatingBeam(_FloatingBase):
     _dim = 2
 
     def __init__(self, basis: ModalBasis, *, foreshortening: bool = True,
-                 backend: str | None = None, **kwargs: Any) -> None:
+                 backend: str | None = None, terms: str | None = None, **kwargs: Any) -> None:
         self.backend = resolve_backend(backend)
+        self.terms = resolve_terms(terms)
         self.foreshortening = bool(foreshortening)
         super().__init__(basis, **kwargs)
+        mp = self._mass_points
+        self.invariants: _inv.PlanarInvariants | None = (
+            _inv.planar_invariants(self.m, mp.a, mp.phi_v, mp.S, self._C_const)
+            if self.terms == "invariants" else None)
         # constants of the compiled kernels, packed once (one flat float64 array)
         self._kc = self.kernel_constants()
         self._kpt0 = _fk.pack_points(np.zeros((0, self.n, self.n)), np.zeros(0),
@@ -526,9 +550,26 @@ class FloatingBeam(_FloatingBase):
         """The body's constants packed for the compiled kernels
         (:func:`flexdyn.beam._floating_kernels.pack_body`); ``Madd`` (nv, nv) and ``badd``
         (nv,) are constant terms added to M and bias (e.g. a rigid hub on the frame)."""
+        if self.invariants is not None:
+            return _fk.pack_invariants(self.invariants, self.K, self.D, self.gravity, Madd,
+                                       badd)
         mp = self._mass_points
         return _fk.pack_body(mp.S, mp.a, self.m, mp.phi_v, self._C_const, self.K, self.D,
                              self.gravity, Madd, badd)
+
+    def _numpy_M(self, data: FloatingBeamData, q: Array) -> Array:
+        """Reference M into data.M (invariants or point sums, as ``terms`` says)."""
+        if self.invariants is None:
+            return self._M(data, self._kin(data, q))
+        data.M[...] = _inv.mass_matrix(self.invariants, q)
+        return data.M
+
+    def _numpy_b(self, data: FloatingBeamData, q: Array, v: Array) -> Array:
+        """Reference bias into data.b (invariants or point sums, as ``terms`` says)."""
+        if self.invariants is None:
+            return self._b(data, q, v, self._kin(data, q))
+        data.b[...] = _inv.bias(self.invariants, q, v, self.gravity, self.K, self.D)
+        return data.b
 
     def point_tables(self, points: tuple[str | float, ...]) -> Array:
         """Kernel table of the points (stations or registered names), cached per tuple
@@ -561,28 +602,29 @@ class FloatingBeam(_FloatingBase):
 
     def bias(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike) -> Array:
         """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q."""
-        if self.backend == "numpy":
-            return super().bias(data, q, v)
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
+        if self.backend == "numpy":
+            return self._numpy_b(data, q, v)
         self._kernel(data, q, v)
         return data.b
 
     def forward_dynamics(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike,
                          Q: ArrayLike) -> Array:
         """a = M^-1 (Q - bias), (nv,)."""
-        if self.backend == "numpy":
-            return super().forward_dynamics(data, q, v, Q)
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         Q = _as_vector("Q", Q, self.nv)
+        if self.backend == "numpy":
+            rhs = Q - self._numpy_b(data, q, v)
+            return _solve(self._numpy_M(data, q), rhs)
         self._kernel(data, q, v)
         return _solve(data.M, Q - data.b)
 
     def mass_matrix(self, data: FloatingBeamData, q: ArrayLike) -> Array:
         q = _as_vector("q", q, self.nq)
         if self.backend == "numpy":
-            return self._M(data, self._kin(data, q))
+            return self._numpy_M(data, q)
         self._kernel(data, q, data.v0)
         return data.M
 
@@ -595,6 +637,8 @@ class FloatingBeam(_FloatingBase):
 
     def potential_energy(self, data: FloatingBeamData, q: ArrayLike) -> float:
         q = _as_vector("q", q, self.nq)
+        if self.invariants is not None:
+            return _inv.potential_energy(self.invariants, q, self.gravity, self.K)
         Se, rx, ry, c, s = self._kin(data, q)
         m = self.m
         cx, cy = m @ rx, m @ ry
@@ -684,14 +728,13 @@ class FloatingBeam(_FloatingBase):
             self.fill_terms(_kvec(q), _kvec(v), 0, data.M, data.b, 0, pose, J, bias, tables)
             return (data.M.copy(), data.b.copy(),
                     [(pose[k], J[k], bias[k]) for k in range(P)])
-        kin = self._kin(data, q)
-        M = self._M(data, kin).copy()
-        b = self._b(data, q, v, kin).copy()
+        M = self._numpy_M(data, q).copy()
+        b = self._numpy_b(data, q, v).copy()
         key = tuple(points)
         self.point_tables(key)
         a, S, phi, dphi = self._point_tables[key][:4]
         eta, etad, thd = q[3:], v[3:], v[2]
-        c, s_ = kin[3], kin[4]
+        c, s_ = math.cos(q[2]), math.sin(q[2])
         P = a.size
         Se = S @ eta  # (P, n)
         Sd = S @ etad
