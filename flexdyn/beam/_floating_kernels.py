@@ -217,16 +217,34 @@ def _invariant_sums(iv, eta, etad, thd, gx, gy):
     ga = iv[o:o + npair * npair].reshape((npair, npair))
     o += npair * npair
     gw = iv[o:o + npair * npair].reshape((npair, npair))
-    ee = np.empty(npair)
-    dd = np.empty(npair)
+    # one scratch allocation, cut into the work vectors below
+    wk = np.zeros(2 * npair + 2 * n * n + 13 * n)
+    ee = wk[0:npair]
+    dd = wk[npair:2 * npair]
+    o = 2 * npair
+    A2 = wk[o:o + n * n].reshape((n, n))
+    o += n * n
+    W = wk[o:o + n * n].reshape((n, n))
+    o += n * n
+    se = wk[o:o + n]
+    sd = wk[o + n:o + 2 * n]
+    sae = wk[o + 2 * n:o + 3 * n]
+    mpe = wk[o + 3 * n:o + 4 * n]
+    a2e = wk[o + 4 * n:o + 5 * n]
+    we = wk[o + 5 * n:o + 6 * n]
+    xe = wk[o + 6 * n:o + 7 * n]  # X eta
+    xd = wk[o + 7 * n:o + 8 * n]  # X etad
+    xte = wk[o + 8 * n:o + 9 * n]  # X^T eta
+    xtd = wk[o + 9 * n:o + 10 * n]  # X^T etad
+    m0e = wk[o + 10 * n:o + 11 * n]
+    m2e = wk[o + 11 * n:o + 12 * n]
+    be = wk[o + 12 * n:o + 13 * n]
     p = 0
     for i in range(n):
         for j in range(i, n):
             ee[p] = eta[i] * eta[j]
             dd[p] = etad[i] * etad[j]
             p += 1
-    A2 = np.empty((n, n))
-    W = np.empty((n, n))
     p = 0
     for i in range(n):
         for j in range(i, n):
@@ -241,16 +259,6 @@ def _invariant_sums(iv, eta, etad, thd, gx, gy):
             W[j, i] = accw
             p += 1
     # X = T eta, Xd = T etad (last index); the vectors and scalars of the module docstring
-    se = np.zeros(n)
-    sd = np.zeros(n)
-    sae = np.zeros(n)
-    mpe = np.zeros(n)
-    a2e = np.zeros(n)
-    we = np.zeros(n)
-    xe = np.zeros(n)  # X eta
-    xd = np.zeros(n)  # X etad
-    xte = np.zeros(n)  # X^T eta
-    xtd = np.zeros(n)  # X^T etad
     exdd = 0.0  # eta^T Xd etad
     for i in range(n):
         for j in range(n):
@@ -300,9 +308,6 @@ def _invariant_sums(iv, eta, etad, thd, gx, gy):
     b0 = -2.0 * thd * pd - thd2 * m12 - sdd - mt * gx
     b1 = -2.0 * thd * sed - thd2 * pe - mt * gy
     b2 = (-2.0 * thd * (dsae - 0.5 * da2e) + 2.0 * thd * dmpe + exdd - gy * m12 + gx * pe)
-    m0e = np.empty(n)
-    m2e = np.empty(n)
-    be = np.empty(n)
     for i in range(n):
         m0e[i] = -se[i]
         m2e[i] = aphi[i] + xte[i] - 0.5 * xe[i]
