@@ -1,11 +1,16 @@
 """Benchmark of the floating-frame flexible bodies (flexdyn.beam.floating).
 
-Median wall time per call [us] of mass_matrix, bias, forward_dynamics and point_jacobian (a
+Median time per call [us] of mass_matrix, bias, forward_dynamics and point_jacobian (a
 registered point at the tip) for n = 1, 2, 4, 8, 12, 16, 20 modes, planar (clamped-free v
 modes) and spatial (v and w bending modes, plus n // 4 torsion modes); the planar body for both
-backends ("numpy" reference, "numba" compiled kernels; ``backend`` in each row) plus
-planar_terms (M, bias and the tip point's terms, the assembly's call). Writes
-bench/results/floating.json with the machine information.
+backends ("numpy" reference, "numba" compiled kernels; ``backend`` in each row) and both ways
+of evaluating its terms (``terms``: "invariants", the modal inertia invariants, the default;
+"points", the sums over the mass points) plus planar_terms (M, bias and the tip point's terms,
+the assembly's call). Numba rows also give ``kernel_us``: one compiled evaluation (M, bias,
+the tip point) timed inside a compiled loop, without the Python call overhead (best of the
+repeats). Times are this process's CPU time (``time.process_time``: other processes on a
+shared machine do not inflate it); BLAS / LAPACK on one thread (threadpoolctl); the load
+average is recorded. Writes bench/results/floating.json with the machine information.
 
 Usage: python bench/bench_floating.py [--quick]
 """
@@ -22,8 +27,11 @@ import time
 from functools import partial
 from pathlib import Path
 
+import numba
 import numpy as np
+from threadpoolctl import threadpool_limits
 
+from flexdyn.beam import _floating_kernels as fk
 from flexdyn.beam import floating as fl
 from flexdyn.beam.analytic import AnalyticBasis, AnalyticTorsionBasis
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
@@ -36,20 +44,46 @@ PROPS = BeamProperties.from_material(0.8, ALUMINIUM, Section.rect(0.02, 0.006))
 def _median_us(fn, number: int, repeat: int) -> float:
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(number):
             fn()
-        times.append((time.perf_counter() - t0) / number)
+        times.append((time.process_time() - t0) / number)
     return statistics.median(times) * 1e6
 
 
-def _planar(n: int, backend: str) -> fl.FloatingBeam:
+_terms = fk._terms
+
+
+@numba.njit(cache=False)  # calls the library's kernel: not cached (its cache key is this file)
+def _kernel_loop(q, v, kc, pt, M, b, pose, PJ, pb, reps):  # noqa: ANN001, ANN202
+    V = 0.0
+    for _ in range(reps):
+        V += _terms(q, v, kc, pt, 0, 0, M, b, pose, PJ, pb)
+    return V
+
+
+def _kernel_us(body: fl.FloatingBeam, q: np.ndarray, v: np.ndarray, reps: int,
+               repeat: int) -> float:
+    pt = body.point_tables(("tip",))
+    M, b = np.zeros((body.nv, body.nv)), np.zeros(body.nv)
+    pose, PJ, pb = np.zeros((1, 3)), np.zeros((1, 3, body.nv)), np.zeros((1, 3))
+    args = (q, v, body._kc, pt, M, b, pose, PJ, pb)
+    _kernel_loop(*args, 1)
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.process_time()
+        _kernel_loop(*args, reps)
+        best = min(best, (time.process_time() - t0) / reps)
+    return best * 1e6
+
+
+def _planar(n: int, backend: str, terms: str = "invariants") -> fl.FloatingBeam:
     basis = AnalyticBasis(PROPS, "clamped-free", n, tip_mass=0.1, tip_inertia=1e-4)
     return fl.FloatingBeam(basis, tip_mass=0.1, tip_inertia=1e-4, points={"tip": PROPS.length},
-                           backend=backend)
+                           backend=backend, terms=terms)
 
 
-def _spatial(n: int, backend: str) -> fl.FloatingBeam3D:
+def _spatial(n: int, backend: str, terms: str = "points") -> fl.FloatingBeam3D:
     nt = n // 4
     nv = (n - nt + 1) // 2
     nw = n - nt - nv
@@ -64,19 +98,21 @@ def _spatial(n: int, backend: str) -> fl.FloatingBeam3D:
 
 def bench(quick: bool) -> dict:
     number, repeat = (200, 5) if quick else (2000, 7)
+    load_before = os.getloadavg()
     rng = np.random.default_rng(1)
     rows = []
-    cases = (("planar", _planar, "numpy"), ("planar", _planar, "numba"),
-             ("spatial", _spatial, "numpy"))
-    for kind, make, backend in cases:
+    cases = (("planar", _planar, "numpy", "points"), ("planar", _planar, "numpy", "invariants"),
+             ("planar", _planar, "numba", "points"), ("planar", _planar, "numba", "invariants"),
+             ("spatial", _spatial, "numpy", "points"))
+    for kind, make, backend, terms in cases:
         for n in MODES:
-            body = make(n, backend)
+            body = make(n, backend, terms)
             data = body.create_data()
             dq = np.r_[rng.normal(size=body.nv - n) * 0.3, rng.normal(size=n) * 1e-3]
             q = body.integrate(body.neutral(), dq)
             v = rng.normal(size=body.nv) * 0.1
             Q = rng.normal(size=body.nv)
-            row = {"kind": kind, "backend": backend, "n": n, "nv": body.nv,
+            row = {"kind": kind, "backend": backend, "terms": terms, "n": n, "nv": body.nv,
                    "mass_points": int(body.m.size)}
             fns = [("mass_matrix", partial(fl.mass_matrix, body, data, q)),
                    ("bias", partial(fl.bias, body, data, q, v)),
@@ -86,12 +122,15 @@ def bench(quick: bool) -> dict:
                 fns.append(("planar_terms", partial(body.planar_terms, data, q, v, ("tip",))))
             for name, fn in fns:
                 row[f"{name}_us"] = round(_median_us(fn, number, repeat), 2)
+            if kind == "planar" and backend == "numba":
+                row["kernel_us"] = round(_kernel_us(body, q, v, 10 * number, repeat), 3)
             rows.append(row)
-            print(f"{kind:8s} {backend:5s} n={n:2d} nv={body.nv:2d} "
+            print(f"{kind:8s} {backend:5s} {terms:10s} n={n:2d} nv={body.nv:2d} "
                   + " ".join(f"{k[:-3]}={row[k]:7.1f}us" for k in row if k.endswith("_us")))
     return {
-        "benchmark": "floating-frame bodies, median us per call",
-        "quick": quick, "number": number, "repeat": repeat,
+        "benchmark": "floating-frame bodies, median us per call (CPU time), kernel_us best",
+        "quick": quick, "number": number, "repeat": repeat, "blas_threads": 1,
+        "load_average_before_after": [list(load_before), list(os.getloadavg())],
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "python": sys.version.split()[0], "numpy": np.__version__,
                     "cpu_count": os.cpu_count()},
@@ -106,7 +145,8 @@ def main() -> None:
                         default=Path(__file__).resolve().parent / "results" / "floating.json",
                         help="JSON output file")
     args = parser.parse_args()
-    out = bench(args.quick)
+    with threadpool_limits(1):
+        out = bench(args.quick)
     path = args.out
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")

@@ -78,10 +78,6 @@ def pack_body(S: np.ndarray, a: np.ndarray, m: np.ndarray, phi: np.ndarray, Mc: 
     return np.ascontiguousarray(np.concatenate(parts), dtype=np.float64)
 
 
-def _pairs(n: int) -> list[tuple[int, int]]:
-    return [(i, j) for i in range(n) for j in range(i, n)]
-
-
 def pack_invariants(inv: Any, K: np.ndarray, D: np.ndarray | None, g: np.ndarray,
                     Madd: np.ndarray | None = None,
                     badd: np.ndarray | None = None) -> np.ndarray:
@@ -95,15 +91,12 @@ def pack_invariants(inv: Any, K: np.ndarray, D: np.ndarray | None, g: np.ndarray
     and G_W[(ij), (kl)] = w_kl Q_ijkl so that W_ij = sum G_W[(ij), p] etad_k etad_l."""
     n = int(inv.n)
     Q = np.asarray(inv.fs_fs, dtype=float)
-    pairs = _pairs(n)
-    npair = len(pairs)
-    GA = np.empty((npair, npair))
-    GW = np.empty((npair, npair))
-    for r, (i, j) in enumerate(pairs):
-        for c, (k, l) in enumerate(pairs):
-            w = 1.0 if k == l else 2.0
-            GA[r, c] = w * 0.5 * (Q[i, k, j, l] + Q[i, l, j, k])
-            GW[r, c] = w * Q[i, j, k, l]
+    i, j = np.triu_indices(n)  # the pairs, row-major (the kernel's order)
+    r, c = i[:, None], j[:, None]
+    k, l_ = i[None, :], j[None, :]
+    w = np.where(k == l_, 1.0, 2.0)
+    GA = w * 0.5 * (Q[r, k, c, l_] + Q[r, l_, c, k])
+    GW = w * Q[r, c, k, l_]
     Mc = _constant_mass(inv.rotary, inv.mass, inv.modal_moment, inv.modal_mass)
     parts = [np.array([n, 1, inv.mass, inv.axial_moment, inv.axial_inertia], float),
              inv.modal_moment, inv.axial_modal, inv.modal_mass.ravel(), inv.fs_mass.ravel(),

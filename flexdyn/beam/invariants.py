@@ -135,8 +135,9 @@ def frame_sums(inv: PlanarInvariants, eta: Array, etad: Array, thd: float,
     Sm, Sa, Mpp, sphi = inv.fs_mass, inv.fs_axial, inv.modal_mass, inv.modal_moment
     X = inv.fs_modal @ eta
     Xd = inv.fs_modal @ etad
-    A2 = np.einsum("ikjl,k,l->ij", inv.fs_fs, eta, eta)
-    W = np.einsum("ijkl,k,l->ij", inv.fs_fs, etad, etad)
+    Y = inv.fs_fs @ eta  # Y_ikj = sum_l Q_ikjl eta_l
+    A2 = eta @ Y  # A2_ij = sum_k eta_k Y_ikj
+    W = (inv.fs_fs.reshape(n * n, n * n) @ np.outer(etad, etad).ravel()).reshape(n, n)
     se, sd = Sm @ eta, Sm @ etad
     sae, mpe, a2e = Sa @ eta, Mpp @ eta, A2 @ eta
     pe, pd = float(sphi @ eta), float(sphi @ etad)
