@@ -1,6 +1,9 @@
 """Compiled (numba) kernels of the planar floating-frame beam (:class:`flexdyn.beam.floating.
-FloatingBeam`): mass matrix, bias and attached-point terms in one pass over the mass points;
-and of the planar assembly that contains such beams (:mod:`flexdyn.assembly.planar`: attachment
+FloatingBeam`): mass matrix, bias and attached-point terms, either from the modal inertia
+invariants (:func:`pack_invariants`, :func:`_invariant_sums`; equations in
+:mod:`flexdyn.beam.invariants`) or in one pass over the mass points (:func:`pack_body`,
+:func:`_point_sums`): the packed constants say which (their second entry); and of the planar
+assembly that contains such beams (:mod:`flexdyn.assembly.planar`: attachment
 residuals and Jacobians, the KKT solve, the projection's least-squares steps; second half).
 
 The equations are those of :mod:`flexdyn.beam.floating` (module docstring, "Kinematics" and
@@ -12,8 +15,10 @@ the F-axes point Jacobian rows J_x = (1, 0, -r_y, -(S_g eta)^T), J_y = (0, 1, r_
 
 where Jdot_g v = (-2 thd rdot_y - thd^2 r_x - etad^T S_g etad, 2 thd rdot_x - thd^2 r_y) is the
 classical acceleration bias of the point in F axes. The kernels accumulate the block sums of
-J^T m J directly (translational, angle and modal blocks) instead of forming J. Points use the
-same formulas (``FloatingBeam.point_pose`` / ``point_jacobian`` / ``point_bias``).
+J^T m J directly (translational, angle and modal blocks) instead of forming J; the invariant
+kernel obtains the same block sums as polynomials in eta from sums precomputed over the points
+(the same numbers up to round-off). Points use the same formulas
+(``FloatingBeam.point_pose`` / ``point_jacobian`` / ``point_bias``).
 
 The numpy implementation in :mod:`flexdyn.beam.floating` is the REFERENCE; these kernels are
 tested against it to 1e-12 relative (tests/test_kernels.py). Everything here is plain float64

@@ -71,13 +71,24 @@ Spatial :class:`FloatingBeam3D`: q = (p (3, world), quaternion (x, y, z, w: Pino
 order), eta), v = (pdot (3, world), omega (3, in F's local axes), etadot); nq = 7 + n, nv = 6 + n;
 ``integrate``, ``difference``, ``neutral``; gravity default (0, 0, -9.81) m/s^2.
 
+Terms (planar body): the sums over the mass points in M, bias and the potential energy are
+polynomials in eta of degree <= 4; ``FloatingBeam(..., terms="invariants")`` (the default,
+:data:`DEFAULT_TERMS`) evaluates them from modal inertia invariants precomputed once per basis
+(:mod:`flexdyn.beam.invariants`: O(n^4) per evaluation, independent of the number of mass
+points), ``terms="points"`` sums over the points at every call (O(P n^2), the reference). The
+same model either way, equal to round-off (tests/test_invariants.py); the invariants are the
+cheaper evaluation up to about 12-16 modes on 50-100 points (bench/results/floating.json).
+The spatial body always sums over its points (its mass points are polynomial in eta too, its
+tip body's rotary term is not: :mod:`flexdyn.beam.invariants`).
+
 Backends (planar body): ``FloatingBeam(..., backend="numba")`` (the default,
 :data:`DEFAULT_BACKEND`) computes ``mass_matrix``, ``bias``, ``forward_dynamics`` and
 ``planar_terms`` with the compiled kernel :func:`flexdyn.beam._floating_kernels.beam_terms` (the
-equations above, accumulated block by block over the mass points; constants packed once at
-construction); ``backend="numpy"`` is the REFERENCE implementation (vectorised numpy, the
-methods ``_kin``, ``_M``, ``_b``). They agree to round-off (tests/test_kernels.py). The point
-functions, energies and momentum always use the numpy code; the spatial body has no kernel.
+equations above, from the invariants or accumulated block by block over the mass points;
+constants packed once at construction); ``backend="numpy"`` is the REFERENCE implementation
+(vectorised numpy: :mod:`flexdyn.beam.invariants`, or the methods ``_kin``, ``_M``, ``_b``).
+They agree to round-off (tests/test_kernels.py). The point functions and momentum always use
+the numpy point code; the spatial body has no kernel.
 
 Point functions take the station ``s`` as a float [m] or as the name of a point registered with
 ``points=`` / ``add_point`` (precomputed shapes: no shape evaluation on the hot path). Arrays
