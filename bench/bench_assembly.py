@@ -25,7 +25,8 @@ state: three assembly evaluations, KKT solves, projection), the Python loop over
 loop (no Python call overhead). The ``s0_composite`` and ``beam_terms_us`` times are this
 process's CPU time (``time.process_time``, best of the repeats: on a shared machine other
 processes do not inflate it; wall time at full load is that divided by the CPU share). BLAS /
-LAPACK run on one thread (threadpoolctl); the load average is recorded before and after.
+LAPACK run on one thread (threadpoolctl, when installed: ``blas_threads``); the load average is
+recorded before and after.
 """
 
 from __future__ import annotations
@@ -201,13 +202,15 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
-    from threadpoolctl import threadpool_limits
-
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # BLAS threads as the environment sets them (recorded)
+        return _run(args, "default")
     with threadpool_limits(1):
-        return _run(args)
+        return _run(args, 1)
 
 
-def _run(args: argparse.Namespace) -> dict:
+def _run(args: argparse.Namespace, blas_threads: int | str) -> dict:
     load_before = os.getloadavg()
     from flexdyn.assembly import object_space as osm
     from flexdyn.assembly import planar
@@ -289,7 +292,7 @@ def _run(args: argparse.Namespace) -> dict:
     out = {"machine": {"platform": platform.platform(), "python": sys.version.split()[0],
                        "cpu_count": os.cpu_count()},
            "date": time.strftime("%Y-%m-%d %H:%M:%S"), "quick": args.quick,
-           "blas_threads": 1,
+           "blas_threads": blas_threads,
            "s0_coupled": rows, "object_space": obj,
            "flexarm": {b: flexarm_rhs(b, reps) for b in ("numpy", "numba")},
            "s0_composite": composite,

@@ -9,15 +9,17 @@ of evaluating its terms (``terms``: "invariants", the modal inertia invariants, 
 the assembly's call). Numba rows also give ``kernel_us``: one compiled evaluation (M, bias,
 the tip point) timed inside a compiled loop, without the Python call overhead (best of the
 repeats). Times are this process's CPU time (``time.process_time``: other processes on a
-shared machine do not inflate it); BLAS / LAPACK on one thread (threadpoolctl); the load
-average is recorded. Writes bench/results/floating.json with the machine information.
+shared machine do not inflate it); BLAS / LAPACK on one thread (threadpoolctl when installed:
+``blas_threads``); the load average is recorded. Writes bench/results/floating.json with the
+machine information.
 
-Usage: python bench/bench_floating.py [--quick]
+Usage: python bench/bench_floating.py [--quick]   (--quick: fewer repetitions, n = 1, 4, 12)
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -29,7 +31,6 @@ from pathlib import Path
 
 import numba
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from flexdyn.beam import _floating_kernels as fk
 from flexdyn.beam import floating as fl
@@ -38,7 +39,21 @@ from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
 from flexdyn.beam.stacked import StackedBasis
 
 MODES = (1, 2, 4, 8, 12, 16, 20)
+QUICK_MODES = (1, 4, 12)
 PROPS = BeamProperties.from_material(0.8, ALUMINIUM, Section.rect(0.02, 0.006))
+
+
+@contextlib.contextmanager
+def _one_blas_thread():  # noqa: ANN202
+    """BLAS / LAPACK limited to one thread (threadpoolctl when installed); yields 1 or
+    "default"."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        yield "default"
+        return
+    with threadpool_limits(1):
+        yield 1
 
 
 def _median_us(fn, number: int, repeat: int) -> float:
@@ -105,7 +120,7 @@ def bench(quick: bool) -> dict:
              ("planar", _planar, "numba", "points"), ("planar", _planar, "numba", "invariants"),
              ("spatial", _spatial, "numpy", "points"))
     for kind, make, backend, terms in cases:
-        for n in MODES:
+        for n in QUICK_MODES if quick else MODES:
             body = make(n, backend, terms)
             data = body.create_data()
             dq = np.r_[rng.normal(size=body.nv - n) * 0.3, rng.normal(size=n) * 1e-3]
@@ -129,7 +144,7 @@ def bench(quick: bool) -> dict:
                   + " ".join(f"{k[:-3]}={row[k]:7.1f}us" for k in row if k.endswith("_us")))
     return {
         "benchmark": "floating-frame bodies, median us per call (CPU time), kernel_us best",
-        "quick": quick, "number": number, "repeat": repeat, "blas_threads": 1,
+        "quick": quick, "number": number, "repeat": repeat,
         "load_average_before_after": [list(load_before), list(os.getloadavg())],
         "machine": {"platform": platform.platform(), "processor": platform.processor(),
                     "python": sys.version.split()[0], "numpy": np.__version__,
@@ -145,8 +160,9 @@ def main() -> None:
                         default=Path(__file__).resolve().parent / "results" / "floating.json",
                         help="JSON output file")
     args = parser.parse_args()
-    with threadpool_limits(1):
+    with _one_blas_thread() as threads:
         out = bench(args.quick)
+    out["blas_threads"] = threads
     path = args.out
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")
