@@ -202,6 +202,11 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--quick", action="store_true", help="fewer repeats")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
+    # load every BLAS / LAPACK the run uses (numpy's, scipy's) before limiting their threads:
+    # threadpoolctl limits the libraries loaded when its context is entered
+    import scipy.linalg  # noqa: F401
+
+    import flexdyn.scenario.s0_runner  # noqa: F401
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # BLAS threads as the environment sets them (recorded)
