@@ -176,3 +176,8 @@ LAYER_SOLVER_REL = 1e-7  # one model assembled twice (frame beam plane vs planar
 
 # --- validation at the door: URDF checks, locked joints (issue 20) -----------------------------
 LOCKED_MODEL_REL = 1e-12  # reduced model (fingers locked by pin.buildReducedModel) vs the full model's M, G restricted to the arm joints, / max |entry|: the same rigid bodies merged into the hand, round-off of the merged inertias
+# --- planar floating-frame terms from modal inertia invariants (flexdyn/beam/invariants.py) ---
+INVARIANT_EQUIV_REL = 1e-12  # invariant terms vs the point sums they reorder (M, bias, T, V, point terms), max |diff| / max |ref|, eta up to 0.3 L: same sums, other order; round-off ~1e-15 (measured 8.9e-14 worst, Craig-Bampton through the kernel; 4e-16 typical)
+INVARIANT_ENERGY_RATE_REL = 1e-9  # fourth-order central difference of T + V along (q + t v, v + t a), h = 1e-5 s, vs v.Q - P_diss, / (|v.Q| + |v.b|): truncation O(h^4) (the second-order difference gives 3e-4 here: the stiff modes' rates), round-off eps E / (h scale) ~ 1e-12 (measured 1.2e-12 .. 5.0e-12)
+INVARIANT_SHAPE_INTEGRAL_REL = 1e-12  # invariants (the body's Gauss rule, 2 n + 12 points) vs a 400-point rule on the analytic modes: both rules converged to round-off for these smooth integrands (measured 2.6e-15)
+INVARIANT_ASSEMBLY_REL = 1e-10  # S0 fused etd2, 100 steps of 1 ms, invariant vs point-sum beam (state, tau, lam, energies), / max |ref|: round-off ~1e-15 per evaluation amplified by the KKT solves (cond ~1e4) and the stable closed loop (measured 9.3e-13 state, 1.1e-12 multipliers)
