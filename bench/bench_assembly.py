@@ -74,7 +74,7 @@ def beam_terms_us(fb, number: int = 2000, repeat: int = 30) -> float:
     compiled loop (cache=False: this loop calls the library's kernel)."""
     import numba
 
-    from flexdyn.beam import _floating_kernels as fk
+    from flexdyn.beam import floating_kernels as fk
 
     terms = fk._terms
 

@@ -32,8 +32,8 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from flexdyn.beam import _floating_kernels as fk
 from flexdyn.beam import floating as fl
+from flexdyn.beam import floating_kernels as fk
 from flexdyn.beam.analytic import AnalyticBasis, AnalyticTorsionBasis
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
 from flexdyn.beam.stacked import StackedBasis

@@ -1,5 +1,5 @@
 """Compiled (numba) kernels against the numpy reference paths: the planar floating beam
-(flexdyn.beam._floating_kernels, FloatingBeam(backend=...)), the planar assembly (same module,
+(flexdyn.beam.floating_kernels, FloatingBeam(backend=...)), the planar assembly (same module,
 Assembly(backend=...)) and the planar-chain arm kernel (chain_terms, against Pinocchio
 through flexdyn.rigid.arm.planar_terms). Same model, same equations, different summation order: the
 results agree to round-off (KERNEL_EQUIV_REL, relative to the largest entry of each array)."""
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from flexdyn.assembly import planar
-from flexdyn.beam import _floating_kernels as kk
 from flexdyn.beam import floating as fl
+from flexdyn.beam import floating_kernels as kk
 from flexdyn.beam.analytic import AnalyticBasis
 from flexdyn.beam.fem_basis import CraigBamptonBasis
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section

@@ -447,7 +447,7 @@ def test_composite_call_reuses_slow_evaluation(rng: np.random.Generator) -> None
 
 
 def test_compiled_chord_law_equals_numpy_path(rng: np.random.Generator) -> None:
-    """The compiled tick (chord_ctc in flexdyn/beam/_floating_kernels.py) vs the numpy
+    """The compiled tick (chord_ctc in flexdyn/beam/floating_kernels.py) vs the numpy
     reference path, slow part alone and slow + boundary fast law, at random joint states."""
     parts = s0r.build_s0(load_scenario("s0"))
     from flexdyn.control.s0 import CompositeMeasurement

@@ -18,9 +18,9 @@ sign convention).
 Backends: ``Assembly(..., backend="numba")`` (the default, :data:`DEFAULT_BACKEND`) evaluates
 with preallocated stacked arrays, the compiled floating-beam kernel
 (:meth:`flexdyn.beam.floating.FloatingBeam.fill_terms`), the compiled planar-chain kernel for
-the arms (``_floating_kernels.chain_terms``, constants from Pinocchio at q = 0 by
+the arms (``floating_kernels.chain_terms``, constants from Pinocchio at q = 0 by
 ``flexdyn.rigid.arm.planar_chain_spec``) and one compiled constraint + KKT kernel
-(:mod:`flexdyn.beam._floating_kernels`); bodies with their own ``terms`` (subclasses that
+(:mod:`flexdyn.beam.floating_kernels`); bodies with their own ``terms`` (subclasses that
 override it, rigid bodies, motors, ground) go through ``terms`` as before. ``backend="numpy"``
 is the REFERENCE implementation (per-body ``terms`` and numpy glue); the two agree to round-off
 (tests/test_kernels.py).
@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flexdyn.beam import _floating_kernels as _kk
+from flexdyn.beam import floating_kernels as _kk
 from flexdyn.beam.floating import FloatingBeam, resolve_backend
 from flexdyn.errors import (
     NonPhysicalError,
@@ -433,7 +433,7 @@ class Assembly:
 
     def _chain_tables(self) -> tuple | None:
         """The arms' kernel constants stacked for the fused kernels
-        (``_floating_kernels.etd2_assembly_step``): (ctab (na, 6) [coordinate offset, nv, first
+        (``floating_kernels.etd2_assembly_step``): (ctab (na, 6) [coordinate offset, nv, first
         point row, frames, first joint row, first frame row], par, sgn, o0, c0, m, izz, damp,
         fb, f0, gravity (2,)); None when some body is neither a planar arm nor a compiled beam
         (or the arms disagree on gravity): the fused step is then unavailable."""
@@ -722,7 +722,7 @@ class AssemblySystem:
     def etd2_step(self, t: float, x: np.ndarray, h: float, L: np.ndarray, E: np.ndarray,
                   P1: np.ndarray, P2: np.ndarray, idx: np.ndarray) -> np.ndarray | None:
         """One ``etd2`` step, its projection and the outputs at the new state in ONE compiled
-        call (``_floating_kernels.etd2_assembly_step``: the same equations as
+        call (``floating_kernels.etd2_assembly_step``: the same equations as
         :class:`flexdyn.sim.exponential.ExponentialStepper` + :meth:`project` +
         :meth:`outputs`), or None when the fused path does not apply: then the stepper goes
         through :meth:`rhs`. It applies when the assembly is on the numba backend, every body

@@ -83,7 +83,7 @@ tip body's rotary term is not: :mod:`flexdyn.beam.invariants`).
 
 Backends (planar body): ``FloatingBeam(..., backend="numba")`` (the default,
 :data:`DEFAULT_BACKEND`) computes ``mass_matrix``, ``bias``, ``forward_dynamics`` and
-``planar_terms`` with the compiled kernel :func:`flexdyn.beam._floating_kernels.beam_terms` (the
+``planar_terms`` with the compiled kernel :func:`flexdyn.beam.floating_kernels.beam_terms` (the
 equations above, from the invariants or accumulated block by block over the mass points;
 constants packed once at construction); ``backend="numpy"`` is the REFERENCE implementation
 (vectorised numpy: :mod:`flexdyn.beam.invariants`, or the methods ``_kin``, ``_M``, ``_b``).
@@ -107,7 +107,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from flexdyn.beam import _floating_kernels as _fk
+from flexdyn.beam import floating_kernels as _fk
 from flexdyn.beam import invariants as _inv
 from flexdyn.beam.basis import ModalBasis, gauss_points
 from flexdyn.errors import (
@@ -559,7 +559,7 @@ class FloatingBeam(_FloatingBase):
     # -- compiled path (backend "numba"; the numpy methods above are the reference) ----------
     def kernel_constants(self, Madd: Array | None = None, badd: Array | None = None) -> Array:
         """The body's constants packed for the compiled kernels
-        (:func:`flexdyn.beam._floating_kernels.pack_body`); ``Madd`` (nv, nv) and ``badd``
+        (:func:`flexdyn.beam.floating_kernels.pack_body`); ``Madd`` (nv, nv) and ``badd``
         (nv,) are constant terms added to M and bias (e.g. a rigid hub on the frame)."""
         if self.invariants is not None:
             return _fk.pack_invariants(self.invariants, self.K, self.D, self.gravity, Madd,
@@ -584,7 +584,7 @@ class FloatingBeam(_FloatingBase):
 
     def point_tables(self, points: tuple[str | float, ...]) -> Array:
         """Kernel table of the points (stations or registered names), cached per tuple
-        (:func:`flexdyn.beam._floating_kernels.pack_points`)."""
+        (:func:`flexdyn.beam.floating_kernels.pack_points`)."""
         key = tuple(points)
         tab = self._point_tables.get(key)
         if tab is None:
@@ -600,7 +600,7 @@ class FloatingBeam(_FloatingBase):
 
     def fill_terms(self, q: Array, v: Array, off: int, M: Array, b: Array, kp: int,
                    pose: Array, PJ: Array, pbias: Array, table: Array) -> None:
-        """Compiled planar terms written in place (:func:`_floating_kernels.beam_terms`, the
+        """Compiled planar terms written in place (:func:`floating_kernels.beam_terms`, the
         equations of :meth:`planar_terms`): the body's coordinates are q[off:off + nv],
         v[off:off + nv] (float64, C-contiguous, writable, not validated: hot path);
         M[off:, off:] block, b[off:] and for point k of ``table`` (:meth:`point_tables`)

@@ -600,7 +600,7 @@ def planar_terms(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
 
 
 def planar_chain_spec(arm: ArmModel, frames: Sequence[int]) -> tuple | None:
-    """Constants of the compiled planar-arm kernel :func:`flexdyn.beam._floating_kernels.
+    """Constants of the compiled planar-arm kernel :func:`flexdyn.beam.floating_kernels.
     chain_terms` for ``frames`` (indices), from the Pinocchio model at q = 0: (par, sgn, o0,
     c0, m, izz, fb, f0, grav) (the kernel's argument order without q, v, damp and the output
     arrays). None when the arm is not planar (:attr:`ArmModel.is_planar`). The kernel is tested

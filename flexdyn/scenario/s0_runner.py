@@ -67,7 +67,7 @@ from flexdyn.assembly.planar import (
     constrained_dynamics,
 )
 from flexdyn.assembly.statics import static_hold
-from flexdyn.beam import _floating_kernels as _kk
+from flexdyn.beam import floating_kernels as _kk
 from flexdyn.control.s0 import (
     BoundaryRateFeedback,
     CompositeMeasurement,
@@ -501,7 +501,7 @@ def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> n
 
 def _compiled_loop_tables(law: CompositeS0, torque: CoupledTorque, system: AssemblySystem,
                           settings: IntegratorSettings) -> tuple | None:
-    """The controller's constants for :func:`flexdyn.beam._floating_kernels.s0_closed_loop`
+    """The controller's constants for :func:`flexdyn.beam.floating_kernels.s0_closed_loop`
     when the coupled run can go through it: etd2, one step per control period, the chord CTC
     with the compiled tick (planar-chain arm terms) on S0's reference, a linear fast law (or
     none), an assembly of planar arms and compiled beams. None otherwise (Python loop)."""
@@ -524,7 +524,7 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
                        progress: bool | None = None) -> Trajectory:
     """:func:`flexdyn.sim.integrators.integrate` for the coupled S0 closed loop, with the
     control tick and the etd2 steps in ONE compiled call per re-linearisation interval
-    (:func:`flexdyn.beam._floating_kernels.s0_closed_loop`): the same trajectory (to
+    (:func:`flexdyn.beam.floating_kernels.s0_closed_loop`): the same trajectory (to
     round-off: tests/test_s0_study.py), recorded at every step, the same divergence contract
     (SimulationDivergedError carrying the partial trajectory; a singular arm Jacobian at the
     tick stops it as the Python tick's SingularConfigurationError would). Falls back to

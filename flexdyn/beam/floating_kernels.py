@@ -32,8 +32,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba
 import numpy as np
+
+from flexdyn.jit import njit
 
 __all__ = ["pack_body", "pack_invariants", "pack_points", "beam_terms", "beams_terms",
            "constraint_terms", "assembly_step", "least_norm", "velocity_projection", "chain_terms",
@@ -118,7 +119,7 @@ def pack_points(S: np.ndarray, a: np.ndarray, phi: np.ndarray, dphi: np.ndarray)
         dtype=np.float64)
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@njit(nogil=True, fastmath={"reassoc", "contract"})
 def _point_kinematics(S, phi, eta, etad, Se):
     """Foreshortening and transverse kinematics of one point: Se = S eta (written), and
     (eta^T S eta, eta^T S etad, etad^T S etad, phi . eta, phi . etad) with S (n, n) the point's
@@ -144,7 +145,7 @@ def _point_kinematics(S, phi, eta, etad, Se):
     return see, sed, sdd, ry, rdy
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@njit(nogil=True, fastmath={"reassoc", "contract"})
 def _point_sums(S, tab, eta, etad, thd, gx, gy):
     """The F-axes sums of the mass points (S (P, n, n), rows (a, m, phi_v) of ``tab``): returns
     (m, m_02, m_12, m_22, b_0, b_1, b_2, m_0e (n,), m_2e (n,), m_ee (n, n) lower triangle,
@@ -189,7 +190,7 @@ def _point_sums(S, tab, eta, etad, thd, gx, gy):
     return mt, m02, m12, m22, b0, b1, b2, m0e, m2e, mee, be
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@njit(nogil=True, fastmath={"reassoc", "contract"})
 def _invariant_sums(iv, eta, etad, thd, gx, gy):
     """The same sums as :func:`_point_sums` from the modal inertia invariants packed in ``iv``
     (:func:`pack_invariants` after the header; equations in flexdyn.beam.invariants):
@@ -314,7 +315,7 @@ def _invariant_sums(iv, eta, etad, thd, gx, gy):
     return mt, m02, m12, m22, b0, b1, b2, m0e, m2e, A2, be
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@njit(nogil=True, fastmath={"reassoc", "contract"})
 def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     """Fill the planar beam's M and bias and the terms of its attached points.
 
@@ -412,7 +413,7 @@ def _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     return V
 
 
-@numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract"})
+@njit(nogil=True, fastmath={"reassoc", "contract"})
 def _points(q, v, o, n, c, s, Sp, tabp, kp, pose, PJ, pbias, Se):
     """The attached points of one beam whose coordinates start at q[o] (n modes): pose,
     Jacobian rows and Jdot v of point k into row kp + k (see :func:`_terms`); c, s = cos, sin
@@ -454,7 +455,7 @@ def _points(q, v, o, n, c, s, Sp, tabp, kp, pose, PJ, pbias, Se):
         pbias[r, 2] = 0.0
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _beam_points(q, v, kc, pt, off, kp, pose, PJ, pbias):
     """Only the attached-point terms of one beam (:func:`_terms`' last part, same layout of
     kc / pt): the constraint rows without the mass-point sums."""
@@ -466,13 +467,13 @@ def _beam_points(q, v, kc, pt, off, kp, pose, PJ, pbias):
     _points(q, v, off, n, math.cos(th), math.sin(th), Sp, tabp, kp, pose, PJ, pbias,
             np.empty(n))
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def beam_terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias):
     """One body: :func:`_terms` (the standalone ``FloatingBeam`` calls)."""
     _terms(q, v, kc, pt, off, kp, M, b, pose, PJ, pbias)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def beams_terms(q, v, kc, pt, tab, M, b, pose, PJ, pbias):
     """Several bodies of an assembly in one call: body j's constants start at kc[tab[j, 0]],
     its points' tables at pt[tab[j, 1]], its coordinates at tab[j, 2], its first point row at
@@ -504,7 +505,7 @@ def beams_terms(q, v, kc, pt, tab, M, b, pose, PJ, pbias):
 _TWO_PI = 2.0 * math.pi
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _wrap(a):
     """IEEE remainder of a by 2 pi (``math.remainder``; fmod is exact, the shift by 2 pi of a
     value in (pi, 2 pi) is exact by Sterbenz's lemma). Ties (|a| = pi exactly) keep fmod's."""
@@ -516,7 +517,7 @@ def _wrap(a):
     return r
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def constraint_terms(pose, PJ, pbias, att, offset, phi, A, ad):
     """phi (nc,), A (nc, nv), Adot v (nc,) written from the stacked point terms pose (Np, 3),
     PJ (Np, 3, nv), pbias (Np, 3); att (na, 3) int rows (point 1, point 2, rows), offset (na,)
@@ -538,7 +539,7 @@ def constraint_terms(pose, PJ, pbias, att, offset, phi, A, ad):
         r += nr
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _kkt(phi, A, ad, M, h, tau, v, w, z, K, rhs):
     """The KKT matrix K (n + nc, n + nc) and right-hand side filled in place (K's lower-right
     block must be zero) and solved; returns (a; lam)."""
@@ -560,7 +561,7 @@ def _kkt(phi, A, ad, M, h, tau, v, w, z, K, rhs):
     return np.linalg.solve(K, rhs)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def assembly_step(q, v, kc, pt, ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad, tau, w,
                   z, K, rhs, solve):
     """One compiled pass of the planar assembly after the other bodies filled their parts:
@@ -577,7 +578,7 @@ def assembly_step(q, v, kc, pt, ftab, M, h, pose, PJ, pbias, att, offset, phi, A
     return np.empty(0)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def least_norm(A, b):
     """Least-squares / least-norm solution of A x = b (LAPACK ``dgelsd`` as numpy's
     ``lstsq(A, b, rcond=None)``: singular values below eps max(A.shape) sigma_max dropped)."""
@@ -585,7 +586,7 @@ def least_norm(A, b):
     return np.linalg.lstsq(A, b, rcond)[0]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def velocity_projection(M, A, v):
     """v - M^-1 A^T x with x the least-squares solution of (A M^-1 A^T) x = A v: the velocity
     projected onto A v = 0, least-norm in the mass metric (``planar.project``)."""
@@ -610,7 +611,7 @@ def velocity_projection(M, A, v):
 #
 #     M = sum_i m_i Jc_i^T Jc_i + Izz_i Jw_i^T Jw_i,   h = sum_i m_i Jc_i^T (Jdot_c v - g) + D v.
 # --------------------------------------------------------------------------------------------
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _chain_point(i, x0x, x0y, par, sgn, o0, al, ald, o, od, v, J):
     """World point (x, y), its velocity and classical acceleration bias for the point that sits
     at (x0x, x0y) at q = 0 on body i; its Jacobian rows (2, nv) written into J (zeroed
@@ -642,7 +643,7 @@ def _chain_point(i, x0x, x0y, par, sgn, o0, al, ald, o, od, v, J):
     return x, y, xd, yd, ax, ay
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def chain_terms(q, v, par, sgn, o0, c0, m, izz, damp, fb, f0, grav, off, M, h, kp, pose, PJ,
                 pbias):
     """One planar arm (section comment above) written into the stacked arrays: M and h at
@@ -740,7 +741,7 @@ def chain_terms(q, v, par, sgn, o0, c0, m, izz, damp, fb, f0, grav, off, M, h, k
 # per step instead of one Python round trip per stage. The Python paths are the references
 # (tests/test_integrators_exponential.py).
 # --------------------------------------------------------------------------------------------
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _eval(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M,
           h, pose, PJ, pbias, att, offset, phi, A, ad):
     """Every body's terms and the attachment terms at (q, v) into the stacked arrays; returns
@@ -762,7 +763,7 @@ def _eval(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc,
     return V
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _eval_points(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt,
                  ftab, M, h, pose, PJ, pbias, att, offset, phi, A, ad):
     """The attachment terms phi, A, Adot v at (q, v) without the beams' mass-point sums (the
@@ -780,7 +781,7 @@ def _eval_points(q, v, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, gr
     constraint_terms(pose, PJ, pbias, att, offset, phi, A, ad)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _min_norm_full_rank(A, b):
     """A^T (A A^T)^-1 b: the least-norm solution of A x = b for A (r, n) of full row rank (the
     attachments' Jacobian away from singular grasps), by a Cholesky solve of the r x r normal
@@ -790,7 +791,7 @@ def _min_norm_full_rank(A, b):
     return A.T @ y
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, tau):
     """f = (v, a, (Gv v) . v, v^T Dq v) with tau = tau0 + Gv v written into ``tau``, from
     the terms already in M, h, A, ad (KKT solve :func:`_kkt`); returns the multipliers. The
@@ -819,7 +820,7 @@ def _affine_rhs(x, tau0, Gv, Dq, M, h, phi, A, ad, K, rhs, f, tau):
     return sol[n:]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def etd2_assembly_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_iter, ctab,
                        cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav, kc, pt, ftab, M,
                        h, pose, PJ, pbias, att, offset, phi, A, ad, K, rhs, out_tau, out_lam):
@@ -925,7 +926,7 @@ def etd2_assembly_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_i
 # p (2, 2) grasp offsets in the object frame [m], qd (6,) [rad/s], reference (3,) each, Kp, Kv
 # (3,), M_o (3, 3), G_o (3,). Units SI.
 # --------------------------------------------------------------------------------------------
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def chord_ctc(J61: np.ndarray, J62: np.ndarray, M1: np.ndarray, M2: np.ndarray,
               n1: np.ndarray, n2: np.ndarray, b1: np.ndarray, b2: np.ndarray,
               g1: np.ndarray, g2: np.ndarray, p: np.ndarray, qd: np.ndarray,
@@ -1016,7 +1017,7 @@ def chord_ctc(J61: np.ndarray, J62: np.ndarray, M1: np.ndarray, M2: np.ndarray,
     return det1, det2
 
 
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def chord_tick(q, qd, Xr, Xdr, Xddr, ttab, tpar, tsgn, to0, tc0, tm, tizz, tdamp, tfb, tf0,
                tgrav, p, Mo, Go, Kp, Kv, c_b, tau, X, Xd):
     """S0's chord CTC tick from the joint encoders q[:6], qd[:6] (arm i's coordinates at
@@ -1067,7 +1068,7 @@ def chord_tick(q, qd, Xr, Xdr, Xddr, ttab, tpar, tsgn, to0, tc0, tm, tizz, tdamp
 # then :func:`etd2_assembly_step`. The same operations as CoupledTorque.latch +
 # AssemblySystem.etd2_step in Python (tests/test_s0_study.py: the two runs agree to round-off).
 # --------------------------------------------------------------------------------------------
-@numba.njit(cache=True, nogil=True)
+@njit(nogil=True)
 def s0_closed_loop(x, t0, hs, n_steps, Gv, Dq, L, E, P1, P2, idx, tol, max_iter, max_state,
                    ttab, tpar, tsgn, to0, tc0, tm, tizz, tdamp, tfb, tf0, tgrav, p, Mo, Go, Kp,
                    Kv, ref, det_tol, ctab, cpar, csgn, co0, cc0, cm, cizz, cdamp, cfb, cf0, grav,
