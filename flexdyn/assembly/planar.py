@@ -12,8 +12,8 @@ J_1 - J_2 of the attached points' planar Jacobians), and lam the constraint mult
 wrench that body 1 exerts on body 2 at the attachment point is ``-lam`` ... sign: body 1 receives
 J_1^T lam, body 2 receives -J_2^T lam, so the wrench of body 1 on body 2 is -lam (world axes,
 force [N] then moment [N m]) and of body 2 on body 1 is +lam. Attachments list the arm (or
-holder) first, so ``boundary_wrench`` = -lam is "the wrench of the arm on the beam" (issue 4's
-sign convention).
+holder) first, so ``boundary_wrench`` = -lam is "the wrench of the arm on the beam" (the
+project's sign convention, docs/architecture.md).
 
 Backends: ``Assembly(..., backend="numba")`` (the default, :data:`DEFAULT_BACKEND`) evaluates
 with preallocated stacked arrays, the compiled floating-beam kernel

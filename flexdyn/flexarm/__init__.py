@@ -1,4 +1,4 @@
-"""Flexible-link and flexible-joint planar serial arms (issue 6 items 1-4).
+"""Flexible-link and flexible-joint planar serial arms.
 
 :mod:`~flexdyn.flexarm.skeleton` reads the rigid skeleton (links, hubs, payload, beam data)
 from a URDF through Pinocchio; :mod:`~flexdyn.flexarm.model` builds the arm on the planar

@@ -1,6 +1,6 @@
 """Flexible-link and flexible-joint planar serial arms on the planar assembly.
 
-Model (issue 6 items 1-2; S1, S4; De Luca & Siciliano, "Closed-form dynamic model of planar
+Model (S1, S4; De Luca & Siciliano, "Closed-form dynamic model of planar
 multilink lightweight robots", IEEE SMC 21(4), 1991, for the assumed-modes chain with
 clamped-mass links; Spong, "Modeling and control of elastic joint robots", J. Dyn. Sys. Meas.
 Control 109, 1987, for the elastic joints):

@@ -1,6 +1,6 @@
 """S1-form terms of a :class:`~flexdyn.flexarm.model.FlexArm`, computed from its assembly.
 
-Minimal coordinates (issue 6 item 3; S1 "Model"; De Luca & Siciliano 1991):
+Minimal coordinates (S1 "Model"; De Luca & Siciliano 1991):
 nu = (theta, delta, q_m), nu = S q - offsets with S (n_nu, nv) CONSTANT (joint-angle rows G,
 unit rows of the modal and motor coordinates; :mod:`flexdyn.flexarm.model`). The velocities
 follow from the constraint Jacobian A (nc, nv) of the pins:

@@ -29,7 +29,7 @@ Cases (``[s0_study] cases``, default all four):
   equal to the encoder form w_i - theta' on the welds), or ``"uniform"`` S0's F_ff channel on
   the fixed-interface modal rates (unstable on the coupled model: tests/test_s0_study.py).
 
-Metrics (issue 5): ``rmse_x_m``, ``rmse_y_m``, ``rmse_theta_rad`` (RMS of X_d - X over every
+Metrics: ``rmse_x_m``, ``rmse_y_m``, ``rmse_theta_rad`` (RMS of X_d - X over every
 recorded sample), ``settle_time_s`` (the later of the times after which |(e_x, e_y)| and |e_theta|
 stay within 2 % of their largest values), ``vibration_peak_m`` and
 ``vibration_suppressed_time_s`` (time after which max_s |v_f(s)| stays below 2 % of its peak;

@@ -1,6 +1,6 @@
 """Study S1 (kind ``"s1-study"``): the two-link laboratory arm of S1 (Table 4, urdf/s1_arm.urdf)
 tracking the jerk chaotic reference under the composite dynamic-surface + backstepping law
-(SEEDS.md S1; issue 6 item 8).
+(SEEDS.md S1).
 
 Plant
 -----

@@ -75,7 +75,7 @@ CASES = ("adaptive_position_only", "adaptive_with_velocity", "ctc_wrong_params",
 _LAW = {"adaptive_position_only": "position_only", "adaptive_position_only_noisy": "position_only",
         "adaptive_with_velocity": "slotine_li", "adaptive_with_velocity_noisy": "slotine_li",
         "ctc_wrong_params": "ctc", "adaptive_position_only_flexible": "position_only"}
-# the flexible-beam plant (issue 7 item 5): S0's beam (s0-passive.toml: aluminium, 56 mm x
+# the flexible-beam plant: S0's beam (s0-passive.toml: aluminium, 56 mm x
 # 10 mm, Craig-Bampton held basis with 2 fixed-interface modes) in place of the rigid object,
 # integrated at FLEX_DT (its modes need it) under the same 1 kHz zero-order-hold controller
 FLEX_BEAM = {"length": 0.45, "E": 71e9, "rho": 2700.0, "section": "rect:0.056x0.01",

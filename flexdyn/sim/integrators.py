@@ -666,9 +666,10 @@ _BLAS: dict[str, Any] = {"controller": None, "depth": 0}
 @contextlib.contextmanager
 def single_threaded_blas() -> Iterator[None]:
     """BLAS/LAPACK thread pools limited to one thread inside (threadpoolctl), restored after:
-    the dense systems here are small (tens of unknowns), where threaded BLAS only spins
-    (issue 13: a factor 3-40 lost on a busy machine). Nested uses limit once (the outermost);
-    the library scan is done once per process."""
+    the dense systems here are small (tens of unknowns), where threaded BLAS only spins (a
+    factor 3-40 lost on a busy 2-core machine). Nested uses limit once (the outermost); the
+    library scan is done once per process, after scipy.linalg is loaded (numpy and scipy wheels
+    each bundle an OpenBLAS; threadpoolctl limits only the libraries already loaded)."""
     if _BLAS["depth"] > 0:
         _BLAS["depth"] += 1
         try:
@@ -677,6 +678,7 @@ def single_threaded_blas() -> Iterator[None]:
             _BLAS["depth"] -= 1
         return
     if _BLAS["controller"] is None:
+        import scipy.linalg  # noqa: F401  (load scipy's own BLAS before the scan)
         from threadpoolctl import ThreadpoolController
 
         _BLAS["controller"] = ThreadpoolController()

@@ -1,6 +1,6 @@
 """Simulation results that carry their time series, units, metrics and checks.
 
-Energy bookkeeping (every dynamic scenario, issue 2):
+Energy bookkeeping (every dynamic scenario):
 
     energy_balance_rel = max_t |E(t) - E(0) - W_in(t) + W_diss(t)| / E_scale,
 

@@ -1,4 +1,4 @@
-"""meshcat visualisation of assemblies (issue 8): scenes, playback, standalone HTML export and a
+"""meshcat visualisation of assemblies: scenes, playback, standalone HTML export and a
 live viewer bound to 127.0.0.1. See :mod:`flexdyn.viz.scene`, :mod:`flexdyn.viz.export` and
 :mod:`flexdyn.viz.server`."""
 
