@@ -109,3 +109,9 @@ def check_nonnegative(name: str, value: float) -> float:
         raise NonPhysicalError(f"{name}: expected a finite non-negative value, got {value!r}",
                                name=name, expected=">= 0", got=value)
     return v
+
+
+class StepSizeError(FlexdynError, ValueError):
+    """A fixed explicit integration step exceeds the stability limit of the system's fastest
+    mode (fields: ``key``, ``file``, ``expected`` = the largest stable step [s], ``got`` = the
+    step, ``method``, ``fastest_mode`` [1/s])."""

@@ -60,7 +60,20 @@ __all__ = ["ClosedFormArm"]
 def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
            Jframe, Jtip, Mconst, M, h, want_h):  # pragma: no cover - compiled
     """Fill M (nv, nv), h (nv,) (module docstring); returns the gravity potential [J]."""
+    return _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL,
+                         slopeL, Lr, Jframe, Jtip, Mconst, M, h, want_h, np.empty((0, 3)),
+                         np.empty((0, 3, 0)), np.empty((0, 3)))
+
+
+@numba.njit(cache=True)
+def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
+                  Jframe, Jtip, Mconst, M, h, want_h, tipP, tipJ,
+                  tipA):  # pragma: no cover - compiled
+    """:func:`_terms` that also fills, when tipP has nl rows, each link's tip pose
+    tipP (nl, 3) = (x, y, angle incl. the end slope) [m, rad], its Jacobian tipJ (nl, 3, nv)
+    and velocity-product acceleration tipA (nl, 3) (angle row 0: the angle is linear in nu)."""
     nv = nu.size
+    want_pts = tipP.shape[0] > 0
     nl = nmode.size
     for a in range(nv):
         h[a] = 0.0
@@ -169,6 +182,17 @@ def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slo
                 if Ja[a] != 0.0:
                     for b in range(nv):
                         M[a, b] += jt * Ja[a] * Ja[b]
+        if want_pts:
+            tipP[i, 0] = o[0]
+            tipP[i, 1] = o[1]
+            tipP[i, 2] = alpha
+            for a in range(nv):
+                tipJ[i, 0, a] = Jo[0, a]
+                tipJ[i, 1, a] = Jo[1, a]
+                tipJ[i, 2, a] = Ja[a]
+            tipA[i, 0] = ao[0]
+            tipA[i, 1] = ao[1]
+            tipA[i, 2] = 0.0
     # the point loop filled the upper triangle of the point part; symmetrise it (the rotary
     # parts were added as full outer products, Mconst is symmetric)
     for a in range(nv):
@@ -217,6 +241,19 @@ def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - comp
         v = abs(x[a])
         if not v <= big:  # also catches NaN
             big = v
+    return big
+
+
+@numba.njit(cache=True)
+def _rk4_table(x, dt, taus, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
+    """taus.shape[0] RK4 steps of x = (nu, nud, W_in, W_diss), the torque held at row k of
+    taus (nsteps, nj) over step k (zero-order hold at the step); in place. Returns max
+    |(nu, nud)| after the steps (NaN if non-finite)."""
+    big = 0.0
+    for k in range(taus.shape[0]):
+        big = _rk4(x, dt, taus[k], 1, pars, Kt, Dt, E, M, h)
+        if not big <= 1e300:
+            return big
     return big
 
 
@@ -302,10 +339,16 @@ class ClosedFormArm:
         self._phiL, self._doff, self._nmode = phiL, doff, nmode
         self.M = np.zeros((nv, nv))
         self.h = np.zeros(nv)
+        self.tip_pose = np.zeros((nj, 3))
+        self.tip_jacobian = np.zeros((nj, 3, nv))
+        self.tip_bias = np.zeros((nj, 3))
         # compile (or load from numba's cache) outside any timed loop
         x = np.zeros(2 * nv + 2)
         _rk4(x, 1e-6, np.zeros(nj), 1, self._pars, self.K, self.D, self.E, self.M, self.h)
         _terms(x[:nv], x[:nv], *self._pars, self.M, self.h, True)
+        _rk4_table(x, 1e-6, np.zeros((1, nj)), self._pars, self.K, self.D, self.E, self.M,
+                   self.h)
+        self.tip_kinematics(x[:nv], x[:nv])
 
     def _check(self, name: str, x: ArrayLike, n: int) -> Array:
         a = np.ascontiguousarray(x, dtype=float)
@@ -333,6 +376,32 @@ class ClosedFormArm:
         return _accel(self._check("nu", nu, n), self._check("nud", nud, n),
                       self._check("tau", tau, self.nj), self._pars, self.K, self.D, self.E,
                       self.M, self.h)
+
+    def tip_kinematics(self, nu: ArrayLike, nud: ArrayLike) -> tuple[Array, Array, Array]:
+        """Every link's tip as an attachment point, from the same kernel as :meth:`terms`:
+        pose (nj, 3) = (x, y, angle) [m, m, rad] in world axes (the angle includes the end
+        slope: the frame angle of the next link before its joint angle), Jacobian
+        (nj, 3, n_nu) with tip velocity = J nud, and the velocity-product acceleration
+        (nj, 3) with tip acceleration = J nudd + bias (angle entry 0: the angle is linear in
+        nu). Arrays owned by the model (also fills B, H: :meth:`terms`)."""
+        n = self.n_nu
+        _terms_points(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars,
+                      self.M, self.h, True, self.tip_pose, self.tip_jacobian, self.tip_bias)
+        return self.tip_pose, self.tip_jacobian, self.tip_bias
+
+    def rk4_table(self, x: Array, dt: float, taus: Array) -> float:
+        """Advance x = (nu, nud, W_in, W_diss) by taus.shape[0] RK4 steps of dt [s], the torque
+        held at row k of taus (nsteps, nj) [N m] over step k (in place). Returns max
+        |(nu, nud)| after the steps (NaN if not finite)."""
+        if x.shape != (2 * self.n_nu + 2,) or x.dtype != np.float64:
+            raise ShapeError(f"x: expected float shape ({2 * self.n_nu + 2},), got {x.shape}",
+                             name="x", expected=(2 * self.n_nu + 2,), got=x.shape)
+        taus = np.ascontiguousarray(taus, dtype=float)
+        if taus.ndim != 2 or taus.shape[1] != self.nj:
+            raise ShapeError(f"taus: expected shape (nsteps, {self.nj}), got {taus.shape}",
+                             name="taus", expected=("nsteps", self.nj), got=taus.shape)
+        return float(_rk4_table(x, float(dt), taus, self._pars, self.K, self.D, self.E, self.M,
+                                self.h))
 
     def rk4_step(self, x: Array, dt: float, tau: ArrayLike, n: int = 1) -> float:
         """Advance x = (nu, nud, W_in, W_diss) by n RK4 steps of dt [s] under the held tau

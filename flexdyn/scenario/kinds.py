@@ -6,6 +6,7 @@ them (that would be circular), so whoever loads scenarios imports this module fi
 """
 
 import flexdyn.scenario.assembly_runner  # noqa: F401  (kind "assembly")
+import flexdyn.scenario.flexarm_runner  # noqa: F401  (kind "flexarm")
 import flexdyn.scenario.hub_runner  # noqa: F401  (kind "hub-spinup")
 import flexdyn.scenario.object_space_runner  # noqa: F401  (kind "object-space")
 import flexdyn.scenario.runner  # noqa: F401  (kind "arm")

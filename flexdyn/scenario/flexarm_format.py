@@ -1,0 +1,152 @@
+"""Scenario tables of ``kind = "flexarm"``: a planar serial arm from URDF with flexible links.
+
+```toml
+[scenario]     kind = "flexarm"
+[world]        gravity = [gx, gy, gz]   (the arm moves in the world x-y plane: (gx, gy) act)
+[flexarm]      urdf, name, flexible, method, modes, elements, carried, ei_scale,
+               modal_damping_ratio, joint_damping, hub_rotors, payload_mass, payload_inertia,
+               theta0, thetadot0, initial, analysis ("dynamic" | "static" | "frequencies"),
+               model ("closed_form" | "assembly")
+[[flexarm.joints]]       joint (1-based index or name), stiffness, damping, motor_inertia,
+                         gear_ratio, motor_damping             (flexible joints, Spong's model)
+[[flexarm.torques]]      joint, profile = constant | pulses | bang-bang | sinusoid | samples,
+                         and the profile's keys (below)
+[flexarm.frequencies]    configurations = [{theta = [theta_1, ...]}, ...], joints, n
+[[controllers]]          robot = [flexarm].name, kind = "joint-pd", kp, kd, ... (rate_hz)
+[validity]               max_deflection_ratio (0.05), max_slope_rad (0.1)
+[simulation]             integrator, dt, duration, output_dt; allow_unstable_step (false)
+```
+
+Torque profiles (joint torque [N m] against time [s]; zero-order hold over each integrator
+step, sampled at the step's start):
+
+* ``constant``: ``value``;
+* ``pulses``: piecewise constant, ``values[k]`` on ``[times[k], times[k+1])``, ``before``
+  (default 0) before ``times[0]`` (steps are pulses with one or two entries);
+* ``bang-bang``: ``amplitude`` on ``[t0, t0 + width)``, ``-amplitude`` on
+  ``[t0 + width, t0 + 2 width)``, 0 otherwise (keys ``amplitude``, ``width``, ``t0`` = 0);
+* ``sinusoid``: ``offset + amplitude sin(2 pi frequency t + phase)``;
+* ``samples``: a text file (``file``, relative to the scenario file) of rows ``t tau`` (or
+  columns picked by ``column``, 1-based, default 1), linearly interpolated, held at the end
+  values outside.
+
+``allow_unstable_step`` and the kind name are added to the foundation's tables here, since the
+foundation layer lists neither.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from flexdyn.scenario import format as foundation
+from flexdyn.scenario.schema import TOP_LEVEL, Field, nonnegative, positive, register_table
+
+__all__ = ["TORQUE_PROFILES", "TORQUE_KEYS", "TORQUE_REQUIRED", "FLEXARM", "VALIDITY"]
+
+TORQUE_KEYS: dict[str, tuple[str, ...]] = {
+    "constant": ("value",),
+    "pulses": ("times", "values", "before"),
+    "bang-bang": ("amplitude", "width", "t0"),
+    "sinusoid": ("amplitude", "frequency", "phase", "offset"),
+    "samples": ("file", "column"),
+}
+TORQUE_REQUIRED: dict[str, tuple[str, ...]] = {
+    "constant": ("value",), "pulses": ("times", "values"), "bang-bang": ("amplitude", "width"),
+    "sinusoid": ("amplitude", "frequency"), "samples": ("file",),
+}
+TORQUE_PROFILES = tuple(TORQUE_KEYS)
+
+
+def _modes(v: Any) -> str | None:
+    vals = v if isinstance(v, list) else [v]
+    ok = all(float(x).is_integer() and 1 <= x <= 8 for x in vals)
+    return None if ok else "an integer in 1..8 or one per link"
+
+
+def _int_list(v: Any) -> str | None:
+    ok = all(float(x).is_integer() and x >= 0 for x in v)
+    return None if ok else "a list of 0-based link indices"
+
+
+def _column(v: Any) -> str | None:
+    return None if v >= 1 else "a 1-based column index >= 1"
+
+
+JOINT = {
+    "joint": Field("int_or_str", required=True, doc="1-based joint index or joint name"),
+    "stiffness": Field("float", required=True, check=positive, doc="k, N m/rad"),
+    "damping": Field("float", default=0.0, check=nonnegative, doc="c, N m s/rad"),
+    "motor_inertia": Field("float", check=positive,
+                           doc="J_m at the motor shaft, kg m^2 (default: the hub's izz)"),
+    "gear_ratio": Field("float", default=1.0, check=positive, doc="N"),
+    "motor_damping": Field("float", default=0.0, check=nonnegative,
+                           doc="b_m on the link side, N m s/rad"),
+}
+TORQUE = {
+    "joint": Field("int_or_str", required=True, doc="1-based joint index or joint name"),
+    "profile": Field("str", required=True, choices=TORQUE_PROFILES),
+    "value": Field("float", doc="N m"), "times": Field("vector", doc="s"),
+    "values": Field("vector", doc="N m"), "before": Field("float", doc="N m"),
+    "amplitude": Field("float", doc="N m"), "width": Field("float", check=positive, doc="s"),
+    "t0": Field("float", doc="s"), "frequency": Field("float", check=nonnegative, doc="Hz"),
+    "phase": Field("float", doc="rad"), "offset": Field("float", doc="N m"),
+    "file": Field("str", doc="text file of rows t tau (relative to the scenario file)"),
+    "column": Field("int", check=_column, doc="1-based torque column (default 1)"),
+}
+CONFIGURATION = {"theta": Field("vector", required=True, doc="joint angles, rad")}
+FREQUENCIES = {
+    "configurations": Field("tables", required=True, table=CONFIGURATION,
+                            doc="linearisation points: [{theta = [...]}, ...]"),
+    "joints": Field("str", default="locked", choices=("locked", "free")),
+    "n": Field("int", default=4, check=positive, doc="frequencies reported per configuration"),
+}
+FLEXARM = {
+    "urdf": Field("str", required=True, doc="URDF path or a name in urdf/"),
+    "name": Field("str", default="arm", doc="the arm's name ([[controllers]] robot)"),
+    "flexible": Field("vector", check=_int_list,
+                      doc="0-based indices of flexible links (default: all with beam data)"),
+    "method": Field("str", default="amm", choices=("amm", "fem")),
+    "modes": Field("number_or_vector", default=2, check=_modes, doc="modes per flexible link"),
+    "elements": Field("int", default=12, check=positive, doc="FEM elements per link"),
+    "carried": Field("str", default="mass+inertia", choices=("mass+inertia", "mass", "none"),
+                     doc="clamped-mass boundary condition of the bases"),
+    "ei_scale": Field("float", default=1.0, check=positive, doc="multiplies every beam's EI"),
+    "modal_damping_ratio": Field("number_or_vector", default=0.0, check=nonnegative),
+    "joint_damping": Field("number_or_vector", default=0.0, check=nonnegative,
+                           doc="N m s/rad, rigid joints"),
+    "hub_rotors": Field("str", default="link", choices=("link", "joint")),
+    "payload_mass": Field("float", check=nonnegative,
+                          doc="kg at the last link's tip (replaces the URDF's tip body)"),
+    "payload_inertia": Field("float", default=0.0, check=nonnegative,
+                             doc="kg m^2 about the payload's centre (with payload_mass)"),
+    "theta0": Field("vector", doc="initial / static joint angles, rad (default 0)"),
+    "thetadot0": Field("vector", doc="initial joint rates, rad/s (default 0)"),
+    "initial": Field("str", default="rest", choices=("rest", "static"),
+                     doc="dynamic start: at rest undeflected, or the static sag + holding "
+                         "torques as feed-forward"),
+    "analysis": Field("str", default="dynamic", choices=("dynamic", "static", "frequencies")),
+    "model": Field("str", default="closed_form", choices=("closed_form", "assembly"),
+                   doc="dynamic analysis: compiled minimal-coordinate model or the assembly"),
+    "joints": Field("tables", default=[], table=JOINT),
+    "torques": Field("tables", default=[], table=TORQUE),
+    "frequencies": Field("table", table=FREQUENCIES),
+}
+VALIDITY = {
+    "max_deflection_ratio": Field("float", default=0.05, check=positive,
+                                  doc="bound on max |w| / L of every flexible link"),
+    "max_slope_rad": Field("float", default=0.1, check=positive,
+                           doc="bound on max |w'| of every flexible link, rad"),
+}
+
+register_table("flexarm", Field("table", table=FLEXARM))
+register_table("validity", Field("table", default={}, table=VALIDITY))
+
+# the foundation's tables: the kind name, and the step-size opt-out (left absent unless given,
+# so the resolved files of other kinds do not change)
+foundation.SIMULATION.setdefault(
+    "allow_unstable_step",
+    Field("bool", doc="run a fixed explicit step beyond the fastest mode's stability limit"))
+_kind = TOP_LEVEL["scenario"].table["kind"]
+if "flexarm" not in _kind.choices:
+    TOP_LEVEL["scenario"].table["kind"] = Field(  # type: ignore[index]
+        _kind.kind, default=_kind.default, choices=(*_kind.choices, "flexarm"), doc=_kind.doc)
