@@ -61,6 +61,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--elements", type=int, default=32, help="FEM elements (default 32)")
     p.add_argument("--n", type=int, default=4, help="number of modes (default 4)")
     p.add_argument("--json", default=None, help="write the results to this JSON file")
+    _register_arm_options(p)
     p.set_defaults(func=run_modes)
     return p
 
@@ -109,6 +110,8 @@ def beam_from_args(args: argparse.Namespace) -> BeamProperties:
 
 def run_modes(args: argparse.Namespace) -> int:
     """Compute, print and optionally write the frequencies; returns the exit status (0)."""
+    if getattr(args, "urdf", None) is not None:
+        return run_arm_modes(args)
     props = beam_from_args(args)
     bc = check_boundary_condition(args.bc)
     if args.n < 1:
@@ -188,3 +191,97 @@ def _print_table(result: dict[str, Any], beta_l: Any, torsion: Any) -> None:
         if torsion is not None:
             row += f"  {torsion[k]:>14.6f}"
         out.write(row + "\n")
+
+
+# ---- serial arm form: flexdyn modes --urdf FILE --q Q1,Q2 [--locked] ----------------------------
+
+_BEAM_ONLY = {"--length": "length", "--E": "E", "--rho": "rho", "--section": "section",
+              "--EI": "EI", "--rhoA": "rhoA", "--G": "G"}
+_BEAM_ZERO = {"--tip-mass": "tip_mass", "--tip-inertia": "tip_inertia",
+              "--tip-polar-inertia": "tip_polar_inertia"}
+
+
+def _register_arm_options(p: argparse.ArgumentParser) -> None:
+    """The options of the serial-arm form (see :func:`run_arm_modes`)."""
+    p.add_argument("--urdf", default=None,
+                   help="a planar serial arm (URDF path or a name in urdf/) with <flexdyn_beam> "
+                        "links: its elastic frequencies at --q (the beam options do not apply)")
+    p.add_argument("--q", default=None, help="joint angles Q1,Q2,... [rad] (with --urdf)")
+    p.add_argument("--locked", action="store_true",
+                   help="with --urdf: joints locked (default: free, the hubs' inertia on them)")
+
+
+def run_arm_modes(args: argparse.Namespace) -> int:
+    """``flexdyn modes --urdf FILE --q Q1,Q2 [--locked] [--n N] [--method amm|fem]
+    [--elements E] [--json PATH]``: the elastic natural frequencies [Hz] of a planar serial
+    arm with flexible links (:class:`flexdyn.flexarm.FlexArm`, every link with beam data
+    flexible, N modes per link, assumed modes with clamped-mass boundary conditions or FEM
+    with E elements per link) in a horizontal plane (no gravity), linearised at the joint angles
+    Q (:func:`flexdyn.flexarm.frequencies`): joints locked (actuated coordinates held) or free
+    (zero torque; the rigid-body modes at 0 Hz are dropped). ``frequencies_hz`` ascending.
+    Sources: De Luca & Siciliano (1991), "Closed-form dynamic model of planar multilink
+    lightweight robots"; Meirovitch, *Fundamentals of Vibrations*, ch. 8."""
+    from flexdyn.errors import UsageError
+
+    for opt, attr in _BEAM_ONLY.items():
+        if getattr(args, attr) is not None:
+            raise UsageError(f"{opt}: a beam option, expected none with --urdf, got "
+                             f"{getattr(args, attr)!r}", name=opt, expected="absent with --urdf",
+                             got=getattr(args, attr))
+    for opt, attr in _BEAM_ZERO.items():
+        if getattr(args, attr):
+            raise UsageError(f"{opt}: a beam option, expected none with --urdf, got "
+                             f"{getattr(args, attr)!r}", name=opt, expected="absent with --urdf",
+                             got=getattr(args, attr))
+    if args.bc != "clamped-free":
+        raise UsageError(f"--bc: a beam option, expected none with --urdf, got {args.bc!r}",
+                         name="--bc", expected="absent with --urdf", got=args.bc)
+    if args.q is None:
+        raise UsageError("--q: expected the joint angles Q1,Q2,... [rad] with --urdf, got none",
+                         name="--q", expected="Q1,Q2,...", got=None)
+    try:
+        q = [float(x) for x in args.q.split(",")]
+    except ValueError:
+        raise UsageError(f"--q: expected comma-separated numbers, got {args.q!r}", name="--q",
+                         expected="Q1,Q2,...", got=args.q) from None
+    if not all(math.isfinite(x) for x in q):
+        raise UsageError(f"--q: expected finite numbers, got {args.q!r}", name="--q",
+                         expected="finite", got=args.q)
+    if not 1 <= args.n <= 8:
+        raise ShapeError(f"--n: expected modes per link in 1..8, got {args.n}", name="--n",
+                         expected="1..8", got=args.n)
+    if args.method == "fem" and args.elements < 1:
+        raise ShapeError(f"--elements: expected an integer >= 1, got {args.elements}",
+                         name="--elements", expected=">= 1", got=args.elements)
+    from flexdyn.flexarm import FlexArm, frequencies, read_skeleton
+
+    sk = read_skeleton(args.urdf)
+    if len(q) != sk.n:
+        raise UsageError(f"--q: expected {sk.n} joint angles for {sk.name}, got {len(q)}",
+                         name="--q", expected=sk.n, got=len(q))
+    arm = FlexArm(sk, method=args.method, n_modes=args.n, n_elements=args.elements,
+                  gravity=None)
+    joints = "locked" if args.locked else "free"
+    f = sorted(float(x) for x in frequencies(arm, q, joints=joints, n=None))
+    scale = max([abs(x) for x in f] + [1.0])
+    if joints == "free":
+        f = [x for x in f if abs(x) > 1e-6 * scale]
+    result: dict[str, Any] = {
+        "urdf": str(sk.urdf_path), "q_rad": q, "joints": joints, "method": args.method,
+        "modes_per_link": args.n, "flexible_links": [sk.links[i].name for i in arm.flexible],
+        "frequencies_hz": f,
+    }
+    if args.method == "fem":
+        result["elements"] = args.elements
+    out = sys.stdout
+    out.write(f"{sk.name} at q = {q} rad, joints {joints}, method {args.method}, {args.n} "
+              f"modes per flexible link\n{'mode':>4}  {'f [Hz]':>14}\n")
+    for k, x in enumerate(f):
+        out.write(f"{k + 1:>4}  {x:>14.6f}\n")
+    if args.json is not None:
+        try:
+            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        except OSError as exc:
+            raise FlexdynError(f"--json: expected a writable path, got {args.json!r} ({exc})",
+                               name="--json", expected="writable path", got=args.json) from exc
+    return 0
