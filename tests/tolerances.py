@@ -128,3 +128,12 @@ ETD_ORDER_RATIO = (3.9, 4.1)  # error ratio when h halves, stiff mode at omega h
 ETD_FUSED_REL = 1e-8  # fused S0 kernel vs the stepper's Python path, 0.3 s: the kernel's velocity projection uses the second stage's mass metric (O(h |v|) away) and full-rank solves instead of lstsq; measured 8.9e-10 (state), 1.2e-9 (multipliers)
 ETD_S0_POSE = 1e-5  # m, rad: S0 coupled_composite chord pose, etd2 1 ms (L refreshed every 0.1 s) vs RK4 62.5 us, 0.3 s: second-order slow error, measured 6.1e-6 (2.4e-6 refreshing every step)
 S0_ETD_ENERGY_REL = 2e-3  # S0 coupled cases under etd2 at 1 ms: held-command work exact (tau_0 . dq), damping and fast-law powers by the 1 ms trapezoid, which cannot resolve the kHz modes' share; measured 8.3e-4 (composite) / 2.7e-4 (ctc), same at 1 s and 10 s (set by the start transient); RK4 at 0.125 ms: 3e-5
+# -- flexarm scenario kind, closed-form arm as a body (issue 16 items 1, 2, 5, 6; issue 13 item 8) --
+FLEXARM_POINT_FD = 1e-7  # ClosedFormBody point Jacobian / Jdot v vs central differences (h = 1e-6): truncation h^2 ~1e-12, round-off eps / h ~1e-10 relative; measured ~1e-9
+FLEXARM_SAG_REL = 1e-3  # issue 16 acceptance: static sag of a horizontal flexible link with payload vs the cantilever closed form; 4 clamped-mass modes, foreshortening second order in w/L = 0.02
+FLEXARM_MAP_AMM_FEM_REL = 5e-3  # issue 16 acceptance: frequency map AMM (4 modes/link) vs FEM (16 el., 4 modes), first four, joints locked
+FLEXARM_EXACT_TIP_BODY_REL = 1e-4  # issue 16 acceptance: flexible link carrying a rigid link vs the exact tip-body frequency equation (first three; measured 5e-6 AMM/FEM with 4 modes)
+FLEXARM_SCENARIO_ENERGY = 1e-4  # energy_balance_rel of short flexarm runs, RK4 at 0.5 ms with held torques: the held torque's work is exact per step, RK4 truncation of the kHz modes remains (measured 2e-5..4e-5 on the shipped bang-bang run)
+FLEXARM_STATIC_REST = 1e-8  # rad, rad/s: a run started in the static equilibrium with its holding torques stays there: Newton residual 1e-12 relative times the stiffness, RK4 round-off
+FLEXARM_COMPILED_PY = 1e-11  # compiled RK4 loop vs ClosedFormSystem under integrate (rk4), same held torques, 200 steps: the same arithmetic in a different order (round-off)
+FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.5 ms over 0.1 s, the same ODE in two coordinate sets (the assembly projects onto its pins): RK4 truncation differs
