@@ -3,7 +3,14 @@ time for assumed modes (modes per link) and FEM (elements per link, min(6, 2 x e
 the first four joints-locked frequencies versus theta2 (plot), rhs cost and the passive
 energy balance.
 
-Run: /tmp/venv/bin/python bench/bench_flexarm.py  ->  bench/results/flexarm.json and
+Issue 16: ``speed`` (the shipped ``two-link-bang-bang`` scenario: two flexible links, 4 modes
+each, open-loop torques, RK4 at 0.5 ms on the compiled closed-form model, 1 kHz outputs;
+realtime_factor of metrics.json, post-processing included, compilation excluded, median of 3
+warm runs, load average recorded) and ``validity`` (the single floating-frame link against the
+elastica at growing load: the comparison behind the validity monitor's default bounds).
+
+Run: .venv/bin/python bench/bench_flexarm.py [speed|validity|all]  ->  bench/results/
+flexarm.json (issue 6 study, ``all``), flexarm_speed.json, flexarm_validity.json and
 bench/results/flexarm_frequencies.png. Reference frequencies: FEM with 64 elements and 8 modes
 per link (Hermite cubics converge as h^4: its error is far below the smallest one studied).
 """
@@ -11,6 +18,9 @@ per link (Hermite cubics converge as h^4: its error is far below the smallest on
 from __future__ import annotations
 
 import json
+import os
+import platform
+import sys
 import time
 from pathlib import Path
 
@@ -110,10 +120,122 @@ def main() -> dict:
     return study
 
 
+def _machine() -> dict:
+    return {"python": sys.version.split()[0], "platform": platform.platform(),
+            "cpus": os.cpu_count(), "load_average": list(os.getloadavg())}
+
+
+def speed(repeats: int = 3, duration: float = 5.0) -> dict:
+    """realtime_factor of the shipped two-link-bang-bang scenario (module docstring)."""
+    import dataclasses
+
+    from flexdyn.scenario.loader import load_scenario
+    from flexdyn.scenario.runner import run_scenario
+
+    sc = load_scenario("two-link-bang-bang")
+    data = dict(sc.data, simulation=dict(sc.data["simulation"], duration=duration))
+    sc = dataclasses.replace(sc, data=data)
+    run_scenario(sc)  # warm: compilation and caches
+    rows, cpu = [], []
+    for _ in range(repeats):
+        c0 = time.process_time()
+        rows.append(run_scenario(sc)["main"].metrics)
+        cpu.append(duration / (time.process_time() - c0))
+    rf = sorted(r["realtime_factor"] for r in rows)
+    out = {"scenario": "two-link-bang-bang", "modes_per_link": 4, "integrator": "rk4",
+           "dt_s": data["simulation"]["dt"], "output_dt_s": data["simulation"]["output_dt"],
+           "duration_s": duration, "realtime_factors": rf,
+           "realtime_factor_median": rf[len(rf) // 2],
+           "energy_balance_rel": rows[0]["energy_balance_rel"], "floor": 10.0,
+           "cpu_realtime_factors": sorted(cpu),
+           "cpu_note": "simulated time / process CPU time of the whole run_scenario call "
+                       "(model build included): the speed without waiting for a core",
+           "machine": _machine()}
+    (OUT / "flexarm_speed.json").write_text(json.dumps(out, indent=1))
+    return out
+
+
+def _elastica_tip(EI: float, q: float, P: float, L: float) -> tuple[float, float]:
+    """Tip deflection [m] (downward positive) and tip rotation [rad] of the inextensible
+    elastica, a horizontal cantilever under a dead distributed load q [N/m] and tip load P [N]:
+    EI theta'' = cos(theta) (q (L - s) + P), theta(0) = 0, theta'(L) = 0 (scipy solve_bvp;
+    y(L) = int sin theta ds by the trapezoid on the refined mesh)."""
+    from scipy.integrate import solve_bvp, trapezoid
+
+    s = np.linspace(0.0, L, 201)
+
+    def f(s, y):
+        return np.vstack([y[1], np.cos(y[0]) * (q * (L - s) + P) / EI])
+
+    def bc(ya, yb):
+        return np.array([ya[0], yb[1]])
+
+    sol = solve_bvp(f, bc, s, np.zeros((2, s.size)), tol=1e-10, max_nodes=100000)
+    ss = np.linspace(0.0, L, 20001)
+    th = sol.sol(ss)[0]
+    return -float(trapezoid(np.sin(th), ss)), -float(th[-1])
+
+
+def validity() -> dict:
+    """Link 2 of two_link_flexible (link 1 rigid), horizontal, under gravity and a growing
+    payload: the single floating-frame beam (4 clamped-mass modes, static_deflection) against
+    the elastica. Errors of the tip deflection and the tip rotation against max |w|/L."""
+    from flexdyn.scenario.loader import loads_scenario
+    from flexdyn.scenario.runner import run_scenario
+
+    rows = []
+    lk = FlexArm(URDF, [1], n_modes=1).skeleton.links[1]
+    EI, rhoA, L, g = lk.beam.EIz, lk.beam.rhoA, lk.length, 9.81
+    for payload in (0.0, 0.1, 0.2, 0.3, 0.5, 0.8, 1.2, 2.0):
+        text = f"""
+[scenario]
+name = "v"
+kind = "flexarm"
+[world]
+gravity = [0.0, -9.81, 0.0]
+[flexarm]
+urdf = "{URDF}"
+flexible = [1]
+modes = 4
+analysis = "static"
+payload_mass = {payload}
+[outputs]
+plots = false
+[simulation]
+duration = 1.0
+"""
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            r = run_scenario(loads_scenario(text))["main"]
+        w_model = -r.metrics["link2_tip_deflection_m"]
+        w_ref, rot_ref = _elastica_tip(EI, rhoA * g, payload * g, L)
+        cf_lin = rhoA * g * L ** 4 / (8 * EI) + payload * g * L ** 3 / (3 * EI)
+        rows.append({"payload_kg": payload, "max_deflection_ratio": r.metrics[
+            "max_deflection_ratio"], "max_slope_rad": r.metrics["max_slope_rad"],
+            "tip_deflection_model_m": w_model, "tip_deflection_elastica_m": w_ref,
+            "tip_deflection_linear_m": cf_lin, "rel_err_tip_deflection": w_model / w_ref - 1,
+            "tip_rotation_elastica_rad": rot_ref})
+    out = {"study": "single floating-frame link vs elastica, static, growing payload",
+           "link": "two_link_flexible link2 (L = 0.4 m, EI = 3.195 N m^2), 4 modes",
+           "rows": rows, "machine": _machine()}
+    (OUT / "flexarm_validity.json").write_text(json.dumps(out, indent=1))
+    return out
+
+
 if __name__ == "__main__":
-    res = main()
-    for key in ("amm", "fem"):
-        for row in res[key]:
-            print(key, row)
-    for row in res["energy"]:
-        print(row)
+    what = sys.argv[1] if len(sys.argv) > 1 else "all"
+    OUT.mkdir(parents=True, exist_ok=True)
+    if what in ("validity", "all"):
+        for row in validity()["rows"]:
+            print(row)
+    if what in ("speed", "all"):
+        print(speed())
+    if what == "all":
+        res = main()
+        for key in ("amm", "fem"):
+            for row in res[key]:
+                print(key, row)
+        for row in res["energy"]:
+            print(row)

@@ -257,6 +257,47 @@ def _rk4_table(x, dt, taus, pars, Kt, Dt, E, M, h):  # pragma: no cover - compil
     return big
 
 
+@numba.njit(cache=True)
+def _rk4_record(x, dt, taus, rec, k0, X, row0, limit, pars, Kt, Dt, E, M,
+                h):  # pragma: no cover - compiled
+    """taus.shape[0] RK4 steps as :func:`_rk4_table` (global step numbers k0, k0 + 1, ...), x
+    copied into X[row0 + j] (j = 0, 1, ...) after every step whose global number + 1 is a
+    multiple of rec, and after a step that leaves max |(nu, nud)| >= limit or non-finite
+    (then the loop stops). Returns (rows written, steps done)."""
+    nrow = 0
+    n = taus.shape[0]
+    for k in range(n):
+        big = _rk4(x, dt, taus[k], 1, pars, Kt, Dt, E, M, h)
+        bad = not big < limit
+        if (k0 + k + 1) % rec == 0 or bad:
+            X[row0 + nrow, :] = x
+            nrow += 1
+        if bad:
+            return nrow, k + 1
+    return nrow, n
+
+
+@numba.njit(cache=True)
+def _outputs(X, pars, nv, T, V, tipP):  # pragma: no cover - compiled
+    """Per row of X (N, 2 nv + 2): kinetic and potential energy T, V (N,) [J] (V without the
+    elastic part K, added by the caller) and the tip poses tipP (N, nl, 3)."""
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst) = pars
+    nl = nmode.size
+    M = np.zeros((nv, nv))
+    h = np.zeros(nv)
+    tJ = np.zeros((nl, 3, nv))
+    tA = np.zeros((nl, 3))
+    tP = np.zeros((nl, 3))
+    for r in range(X.shape[0]):
+        nu = X[r, :nv].copy()
+        nud = X[r, nv:2 * nv].copy()
+        V[r] = _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL,
+                             SL, slopeL, Lr, Jframe, Jtip, Mconst, M, h, False, tP, tJ, tA)
+        T[r] = 0.5 * (nud @ (M @ nud))
+        tipP[r] = tP
+
+
 class ClosedFormArm:
     """The closed-form model of a :class:`FlexArm` (module docstring).
 
@@ -349,6 +390,8 @@ class ClosedFormArm:
         _rk4_table(x, 1e-6, np.zeros((1, nj)), self._pars, self.K, self.D, self.E, self.M,
                    self.h)
         self.tip_kinematics(x[:nv], x[:nv])
+        self.simulate(x, 1e-6, np.zeros((1, nj)), 1, np.zeros((2, x.size)))
+        self.outputs(np.zeros((1, x.size)))
 
     def _check(self, name: str, x: ArrayLike, n: int) -> Array:
         a = np.ascontiguousarray(x, dtype=float)
@@ -402,6 +445,39 @@ class ClosedFormArm:
                              name="taus", expected=("nsteps", self.nj), got=taus.shape)
         return float(_rk4_table(x, float(dt), taus, self._pars, self.K, self.D, self.E, self.M,
                                 self.h))
+
+    def simulate(self, x: Array, dt: float, taus: Array, rec: int, X: Array, row0: int = 0,
+                 k0: int = 0, limit: float = 1e8) -> tuple[int, int]:
+        """RK4 steps as :meth:`rk4_table` (torque row k held over step k; global step numbers
+        from k0), x copied into X[row0 + j] after every step whose global number + 1 is a
+        multiple of rec; stops early (after recording) when max |(nu, nud)| >= limit or not
+        finite. X needs row0 + taus.shape[0] // rec + 1 rows. Returns (rows written, steps
+        done)."""
+        if x.shape != (2 * self.n_nu + 2,) or x.dtype != np.float64:
+            raise ShapeError(f"x: expected float shape ({2 * self.n_nu + 2},), got {x.shape}",
+                             name="x", expected=(2 * self.n_nu + 2,), got=x.shape)
+        taus = np.ascontiguousarray(taus, dtype=float)
+        rec = max(1, int(rec))
+        need = (row0 + taus.shape[0] // rec + 1, x.size)
+        if X.ndim != 2 or X.shape[1] != x.size or X.shape[0] < need[0]:
+            raise ShapeError(f"X: expected shape (>= {need[0]}, {x.size}), got {X.shape}",
+                             name="X", expected=need, got=X.shape)
+        r, k = _rk4_record(x, float(dt), taus, rec, int(k0), X, int(row0), float(limit),
+                           self._pars, self.K, self.D, self.E, self.M, self.h)
+        return int(r), int(k)
+
+    def outputs(self, X: Array) -> tuple[Array, Array, Array]:
+        """(T (N,), V (N,), tip poses (N, nj, 3)) [J, J, m/rad] of the states X (N, 2 n_nu + 2)
+        (rows as in :meth:`rk4_step`), one compiled pass (:meth:`energies`,
+        :meth:`tip_kinematics`)."""
+        X = np.ascontiguousarray(X, dtype=float)
+        N, n = X.shape[0], self.n_nu
+        T, V = np.zeros(N), np.zeros(N)
+        P = np.zeros((N, self.nj, 3))
+        _outputs(X, self._pars, n, T, V, P)
+        nu = X[:, :n]
+        V += 0.5 * np.einsum("ij,jk,ik->i", nu, self.K, nu)
+        return T, V, P
 
     def rk4_step(self, x: Array, dt: float, tau: ArrayLike, n: int = 1) -> float:
         """Advance x = (nu, nud, W_in, W_diss) by n RK4 steps of dt [s] under the held tau

@@ -528,64 +528,56 @@ def _static(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, theta: Array
 
 
 def _simulate_compiled(cf: ClosedFormArm, x: Array, held: _HeldTorque,
-                       settings: IntegratorSettings) -> tuple[Array, Array, Array, str, float]:
-    """RK4 with the torque held over each step, recorded every ``record_every`` steps.
-    Returns (t (N,), states (N, 2n+2), tau (N, nj), status, wall time [s])."""
+                       settings: IntegratorSettings) -> tuple[Array, Array, Array, str]:
+    """RK4 with the torque held over each step (compiled loop: one call without a controller,
+    one per control sample with it), recorded every ``record_every`` steps. Returns
+    (t (N,), states (N, 2n+2), tau (N, nj) held from each sample time on, status)."""
     n, nj, dt = cf.n_nu, cf.nj, settings.dt
     n_steps, rec = settings.n_steps, settings.record_every
-    ctrl_every = 1
-    if held.pd is not None and held.period is not None:
-        ctrl_every = max(1, int(round(held.period / dt)))
-    elif held.pd is not None:
-        ctrl_every = 1
+    taus = held.table(np.arange(n_steps) * dt) + held.tau_ff
+    X = np.zeros((n_steps // rec + 2, x.size))
+    X[0] = x
+    rows = 1
+    if held.pd is None:
+        r, done = cf.simulate(x, dt, taus, rec, X, 1, 0, MAX_STATE)
+        rows += r
     else:
-        ctrl_every = n_steps + 1
-    # chunk boundaries: every recording and every control sample
-    marks = np.union1d(np.arange(0, n_steps + 1, rec), np.arange(0, n_steps + 1, ctrl_every))
-    marks = np.union1d(marks, [n_steps]).astype(np.int64)
-    t_steps = np.arange(n_steps) * dt
-    base = held.table(t_steps) + held.tau_ff
-    ts, xs, taus = [0.0], [x.copy()], []
-    status = "ok"
-    pd_tau = np.zeros(nj)
-    t0 = time.perf_counter()
-    held.latch(0.0, x[:nj], x[n:n + nj])
-    taus.append(held.value.copy())
-    for a, b in zip(marks[:-1], marks[1:], strict=True):
-        if held.pd is not None and a % ctrl_every == 0:
-            pd_tau = np.asarray(held.pd(a * dt, x[:nj], x[n:n + nj]), float)
-        chunk = base[a:b] + pd_tau
-        big = cf.rk4_table(x, dt, chunk)
-        if b % rec == 0 or b == n_steps:
-            ts.append(b * dt)
-            xs.append(x.copy())
-            taus.append(chunk[-1].copy())
-        if not big < MAX_STATE:
-            status = "diverged"
-            if ts[-1] != b * dt:
-                ts.append(b * dt)
-                xs.append(x.copy())
-                taus.append(chunk[-1].copy())
-            break
-    wall = time.perf_counter() - t0
-    return np.asarray(ts), np.asarray(xs), np.asarray(taus), status, wall
+        every = 1 if held.period is None else max(1, int(round(held.period / dt)))
+        done = 0
+        while done < n_steps:
+            b = min(n_steps, done + every)
+            taus[done:b] += np.asarray(held.pd(done * dt, x[:nj], x[n:n + nj]), float)
+            r, k = cf.simulate(x, dt, taus[done:b], rec, X, rows, done, MAX_STATE)
+            rows += r
+            full = k == b - done
+            done += k
+            if not full:
+                break
+    X = X[:rows]
+    steps = np.minimum(np.arange(rows) * rec, n_steps)
+    if done < n_steps:  # diverged: the last row is the state after step `done`
+        steps[-1] = done
+    t = steps * dt
+    tau = taus[np.minimum(steps, n_steps - 1)]
+    status = "ok" if done == n_steps and np.all(np.isfinite(X[-1])) else "diverged"
+    return t, X, tau, status
 
 
 def _closed_form_channels(cf: ClosedFormArm, t: Array, X: Array, tau: Array
                           ) -> dict[str, Array]:
     n, nj, nd = cf.n_nu, cf.nj, cf.arm.nd
     nu, nud = X[:, :n], X[:, n:2 * n]
-    T = np.zeros(t.size)
-    V = np.zeros(t.size)
-    for k in range(t.size):
-        T[k], V[k] = cf.energies(nu[k], nud[k])
-    tipdef = np.array([cf.tip_deflections(v) for v in nu]) if t.size else np.zeros((0, nj))
+    T, V, P = cf.outputs(X)
+    phiL = np.zeros((n, nj))  # tip deflections = nu @ phiL
+    for i in cf.arm.flexible:
+        r = nj + np.arange(nd)[cf.arm.delta_slices[i]]
+        phiL[r, i] = cf.arm.body(i).body.station("tip").phi_v[0]
     ch = {"theta": nu[:, :nj].copy(), "thetadot": nud[:, :nj].copy(),
           "delta": nu[:, nj:nj + nd].copy(), "deltadot": nud[:, nj:nj + nd].copy(),
-          "motor_angle": nu[:, nj + nd:].copy(), "tau": tau,
-          "tip_deflection": tipdef, **_tip_channels(cf, nu),
-          "kinetic_energy": T, "potential_energy": V, "work_in": X[:, 2 * n].copy(),
-          "work_diss": X[:, 2 * n + 1].copy()}
+          "motor_angle": nu[:, nj + nd:].copy(), "tau": tau, "tip_deflection": nu @ phiL,
+          "link_tips": P[:, :, :2].copy(), "tip_x": P[:, -1, 0].copy(),
+          "tip_y": P[:, -1, 1].copy(), "kinetic_energy": T, "potential_energy": V,
+          "work_in": X[:, 2 * n].copy(), "work_diss": X[:, 2 * n + 1].copy()}
     return ch
 
 
@@ -639,8 +631,10 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
             res = _dynamic_assembly(arm, nu0, nud0, held, settings, progress)
         elif settings.method == "rk4":
             x = np.concatenate([nu0, nud0, [0.0, 0.0]])
-            t, X, tau, status, wall = _simulate_compiled(cf, x, held, settings)
+            w0 = time.perf_counter()
+            t, X, tau, status = _simulate_compiled(cf, x, held, settings)
             ch = _closed_form_channels(cf, t, X, tau)
+            wall = time.perf_counter() - w0  # integration and post-processing
             res = SimulationResult(t=t, channels=ch, units={k: UNITS[k] for k in ch},
                                    status=status,
                                    message="" if status == "ok" else
