@@ -325,23 +325,30 @@ values = [0.05, -0.05]
 """
 
 
-def test_compiled_path_equals_the_python_integrator() -> None:
+@pytest.mark.parametrize("pd", [False, True])
+def test_compiled_path_equals_the_python_integrator(pd) -> None:
     """The compiled RK4 loop and ClosedFormSystem through integrate (rk4) take the same steps
-    under the same held torques."""
-    s = scen("modes = 3\nmodal_damping_ratio = 0.01" + TORQUES, sim="duration = 0.1\ndt = 5e-4")
-    r = run_scenario(s)["main"]
+    under the same held torques (open loop, and with a joint PD sampled at 1 kHz)."""
     import flexdyn.scenario.flexarm_runner as fr
 
+    ctrl = "[[controllers]]\nrobot = \"arm\"\nkp = 1.0\nkd = 0.01\nrate_hz = 1000.0\n"
+    s = scen("modes = 3\nmodal_damping_ratio = 0.01\ntheta0 = [0.1, 0.2]" + TORQUES,
+             sim="duration = 0.1\ndt = 5e-4", extra=ctrl if pd else "")
+    r = run_scenario(s)["main"]
     arm = fr.build_flexarm(s)
     cf = ClosedFormArm(arm)
-    held = fr._HeldTorque(fr.torque_table(s, 2, ["joint1", "joint2"]), 2, np.zeros(2), None,
-                          None)
-    tr = integrate(ClosedFormSystem(cf, held), np.zeros(2 * cf.n_nu + 2),
+    law, period = fr._controller(s, arm, np.array([0.1, 0.2]))
+    held = fr._HeldTorque(fr.torque_table(s, 2, ["joint1", "joint2"]), 2, np.zeros(2), law,
+                          period)
+    x0 = np.zeros(2 * cf.n_nu + 2)
+    x0[:2] = [0.1, 0.2]
+    tr = integrate(ClosedFormSystem(cf, held), x0,
                    IntegratorSettings(method="rk4", dt=5e-4, duration=0.1))
     _, _, ch = tr.arrays()
     assert np.abs(ch["theta"][-1] - r["theta"][-1]).max() <= FLEXARM_COMPILED_PY
     assert np.abs(ch["delta"][-1] - r["delta"][-1]).max() <= FLEXARM_COMPILED_PY
     assert abs(ch["work_in"][-1] - r["work_in"][-1]) <= FLEXARM_COMPILED_PY
+    assert r.metrics["validity_ok"] is True
 
 
 def test_closed_form_equals_the_assembly_model() -> None:
