@@ -236,6 +236,11 @@ def test_flexible_link_carrying_a_rigid_link_is_the_exact_tip_body_beam(method) 
      "flexarm.torques[0].file"),
     ("[[flexarm.joints]]\njoint = 1\nstiffness = -1.0", "flexarm.joints[0].stiffness"),
     ("analysis = \"static\"", "world.gravity"),
+    ("analysis = \"static\"\n[[flexarm.torques]]\njoint = 1\nprofile = \"constant\"\n"
+     "value = 1.0", "flexarm.torques"),
+    ("[flexarm.frequencies]\nconfigurations = [{theta = [0.0, 0.0]}]", "flexarm.frequencies"),
+    ("analysis = \"frequencies\"\n[flexarm.frequencies]\nconfigurations = [{theta = [0.0]}]",
+     "flexarm.frequencies.configurations[0].theta"),
 ])
 def test_bad_keys_are_named(flex, key) -> None:
     with pytest.raises(ScenarioError) as e:
@@ -394,3 +399,58 @@ def test_modes_cli_urdf(tmp_path) -> None:
                                          G=None, tip_mass=0.0, tip_inertia=0.0,
                                          tip_polar_inertia=0.0, bc="clamped-free", n=2,
                                          method="amm", elements=4, json=None))
+
+
+def test_closed_form_body_inside_an_assembly() -> None:
+    """The arm without its payload as a ClosedFormBody, the payload as a rigid body welded to
+    its tip (KKT constrained dynamics), equals the closed-form arm that carries the payload as
+    its tip body (same clamped-free bases: carried = "none")."""
+    import dataclasses
+
+    from flexdyn.assembly import planar
+
+    sk = read_skeleton("two_link_flexible")
+    l2 = sk.links[1]
+    bare = dataclasses.replace(sk, links=(sk.links[0], dataclasses.replace(l2, tip=None)))
+    g = (0.0, -9.81)
+    whole = ClosedFormArm(FlexArm(sk, n_modes=2, carried="none", gravity=g,
+                                  modal_damping_ratio=0.02))
+    body = ClosedFormBody("arm", FlexArm(bare, n_modes=2, carried="none", gravity=g,
+                                         modal_damping_ratio=0.02))
+    payload = planar.RigidBody2D("payload", l2.tip.m, l2.tip.izz, g)
+    asm = planar.Assembly([body, payload], [planar.Attachment("w", "weld", "arm", "tip",
+                                                              "payload", (0.0, 0.0))],
+                          backend="numpy")
+    rng = np.random.default_rng(11)
+    n = body.nv
+    for _ in range(3):
+        nu, nud = rng.normal(size=n) * 0.3, rng.normal(size=n)
+        tau = rng.normal(size=2)
+        P, J, _ = body.cf.tip_kinematics(nu, nud)
+        q = np.concatenate([nu, P[-1]])
+        v = np.concatenate([nud, J[-1] @ nud])
+        a, _ = planar.constrained_dynamics(asm, q, v, np.concatenate([body.input_map @ tau,
+                                                                       np.zeros(3)]))
+        ref = whole.accelerations(nu, nud, tau)
+        assert np.abs(a[:n] - ref).max() <= CLOSED_FORM_ARM_TERMS * np.abs(ref).max()
+
+
+def test_samples_profile_and_payload_override(tmp_path) -> None:
+    """A torque given as samples from a file (linear interpolation) equals the same sinusoid
+    sampled at the step instants; payload_mass replaces the URDF's tip body (static sag with
+    0.25 kg = the cantilever closed form with P = 0.25 g)."""
+    t = np.arange(0.0, 0.1 + 1e-12, 5e-4)
+    np.savetxt(tmp_path / "tau.txt", np.column_stack([t, 0.2 * np.sin(2 * np.pi * 3.0 * t)]))
+    sim = "duration = 0.1\ndt = 5e-4"
+    common = "modes = 2\n[[flexarm.torques]]\njoint = 1\n"
+    a = run_scenario(scen(common + "profile = \"samples\"\nfile = \"tau.txt\"", sim=sim,
+                          file=str(tmp_path / "a.toml")))["main"]
+    b = run_scenario(scen(common + "profile = \"sinusoid\"\namplitude = 0.2\nfrequency = 3.0",
+                          sim=sim))["main"]
+    assert np.abs(a["theta"] - b["theta"]).max() <= 1e-12
+    lk = read_skeleton("two_link_flexible").links[1]
+    r = run_scenario(scen("modes = 4\nflexible = [1]\nanalysis = \"static\"\n"
+                          "payload_mass = 0.25", g="[0.0, -9.81, 0.0]"))["main"]
+    q, P, L, EI = lk.beam.rhoA * 9.81, 0.25 * 9.81, lk.length, lk.beam.EIz
+    w = q * L ** 4 / (8 * EI) + P * L ** 3 / (3 * EI)
+    assert abs(-r.metrics["link2_tip_deflection_m"] / w - 1) <= FLEXARM_SAG_REL

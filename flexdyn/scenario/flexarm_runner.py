@@ -738,6 +738,15 @@ def run_flexarm(scenario: Scenario, progress: bool | None = None
                 ) -> dict[str, SimulationResult]:
     """Run a ``kind = "flexarm"`` scenario (module docstring)."""
     cfg = _cfg(scenario)
+    if cfg["analysis"] != "dynamic":
+        for key, present in (("flexarm.torques", cfg["torques"]),
+                             ("controllers", scenario.data.get("controllers"))):
+            if present:
+                raise _err(scenario, key, f"no inputs for analysis = {cfg['analysis']!r} "
+                           "(inputs drive the dynamic analysis only)", f"{len(present)} entries")
+    if "frequencies" in cfg and cfg["analysis"] != "frequencies":
+        raise _err(scenario, "flexarm.frequencies", "analysis = 'frequencies' with this table",
+                   cfg["analysis"])
     arm = build_flexarm(scenario)
     if cfg["analysis"] == "frequencies":
         return _frequencies(scenario, arm)
