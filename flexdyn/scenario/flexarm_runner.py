@@ -112,6 +112,7 @@ def _skeleton(scenario: Scenario, cfg: dict[str, Any]) -> Skeleton:
     if src.endswith(".urdf") or "/" in src:
         p = Path(src).expanduser()
         src = str(p if p.is_absolute() else (Path(scenario.path).resolve().parent / p))
+        cfg["urdf"] = src  # the resolved scenario.toml then reruns from anywhere
     try:
         sk = read_skeleton(src)
     except FlexdynError as exc:
