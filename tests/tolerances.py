@@ -181,3 +181,12 @@ INVARIANT_EQUIV_REL = 1e-12  # invariant terms vs the point sums they reorder (M
 INVARIANT_ENERGY_RATE_REL = 1e-9  # fourth-order central difference of T + V along (q + t v, v + t a), h = 1e-5 s, vs v.Q - P_diss, / (|v.Q| + |v.b|): truncation O(h^4) (the second-order difference gives 3e-4 here: the stiff modes' rates), round-off eps E / (h scale) ~ 1e-12 (measured 1.2e-12 .. 5.0e-12)
 INVARIANT_SHAPE_INTEGRAL_REL = 1e-12  # invariants (the body's Gauss rule, 2 n + 12 points) vs a 400-point rule on the analytic modes: both rules converged to round-off for these smooth integrands (measured 2.6e-15)
 INVARIANT_ASSEMBLY_REL = 1e-10  # S0 fused etd2, 100 steps of 1 ms, invariant vs point-sum beam (state, tau, lam, energies), / max |ref|: round-off ~1e-15 per evaluation amplified by the KKT solves (cond ~1e4) and the stable closed loop (measured 9.3e-13 state, 1.1e-12 multipliers)
+# -- flexarm scenario kind, closed-form arm as a body (issue 16 items 1, 2, 5, 6; issue 13 item 8) --
+FLEXARM_POINT_FD = 1e-7  # ClosedFormBody point Jacobian / Jdot v vs central differences (h = 1e-6): truncation h^2 ~1e-12, round-off eps / h ~1e-10 relative; measured ~1e-9
+FLEXARM_SAG_REL = 1e-3  # issue 16 acceptance: static sag of a horizontal flexible link with payload vs the cantilever closed form; 4 clamped-mass modes, foreshortening second order in w/L = 0.02
+FLEXARM_MAP_AMM_FEM_REL = 5e-3  # issue 16 acceptance: frequency map AMM (4 modes/link) vs FEM (16 el., 4 modes), first four, joints locked
+FLEXARM_EXACT_TIP_BODY_REL = 1e-4  # issue 16 acceptance: flexible link carrying a rigid link vs the exact tip-body frequency equation (first three; measured 5e-6 AMM/FEM with 4 modes)
+FLEXARM_SCENARIO_ENERGY = 1e-4  # energy_balance_rel of short flexarm runs, RK4 at 0.5 ms with held torques: the held torque's work is exact per step, RK4 truncation of the kHz modes remains (measured 2e-5..4e-5 on the shipped bang-bang run)
+FLEXARM_STATIC_REST = 1e-8  # rad, rad/s: a run started in the static equilibrium with its holding torques stays there: Newton residual 1e-12 relative times the stiffness, RK4 round-off
+FLEXARM_COMPILED_PY = 1e-11  # compiled RK4 loop vs ClosedFormSystem under integrate (rk4), same held torques, 200 steps: the same arithmetic in a different order (round-off)
+FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.5 ms over 0.1 s, the same ODE in two coordinate sets (the assembly projects onto its pins): RK4 truncation differs
