@@ -65,7 +65,7 @@ def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slo
                          np.empty((0, 3, 0)), np.empty((0, 3)))
 
 
-@numba.njit(cache=True)
+@njit
 def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
                   Jframe, Jtip, Mconst, M, h, want_h, tipP, tipJ,
                   tipA):  # pragma: no cover - compiled
@@ -244,7 +244,7 @@ def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - comp
     return big
 
 
-@numba.njit(cache=True)
+@njit
 def _rk4_table(x, dt, taus, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     """taus.shape[0] RK4 steps of x = (nu, nud, W_in, W_diss), the torque held at row k of
     taus (nsteps, nj) over step k (zero-order hold at the step); in place. Returns max
@@ -257,7 +257,7 @@ def _rk4_table(x, dt, taus, pars, Kt, Dt, E, M, h):  # pragma: no cover - compil
     return big
 
 
-@numba.njit(cache=True)
+@njit
 def _rk4_record(x, dt, taus, rec, k0, X, row0, limit, pars, Kt, Dt, E, M,
                 h):  # pragma: no cover - compiled
     """taus.shape[0] RK4 steps as :func:`_rk4_table` (global step numbers k0, k0 + 1, ...), x
@@ -277,7 +277,7 @@ def _rk4_record(x, dt, taus, rec, k0, X, row0, limit, pars, Kt, Dt, E, M,
     return nrow, n
 
 
-@numba.njit(cache=True)
+@njit
 def _outputs(X, pars, nv, T, V, tipP):  # pragma: no cover - compiled
     """Per row of X (N, 2 nv + 2): kinetic and potential energy T, V (N,) [J] (V without the
     elastic part K, added by the caller) and the tip poses tipP (N, nl, 3)."""
