@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from flexdyn.beam.cli_modes import run_arm_modes
+from flexdyn.cli.modes import run_arm_modes
 from flexdyn.cli import main as cli_main
 from flexdyn.errors import (
     NonPhysicalError,
