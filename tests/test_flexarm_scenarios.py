@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from flexdyn.cli.modes import run_arm_modes
 from flexdyn.cli import main as cli_main
+from flexdyn.cli.modes import run_arm_modes
 from flexdyn.errors import (
     NonPhysicalError,
     ScenarioError,
