@@ -30,6 +30,8 @@ def _shipped(name: str, duration: float) -> str:
 ARM = _shipped("s0-arm-swing", 0.02)
 ASM = _shipped("s0-passive", 0.002)
 S1 = _shipped("s1", 0.01)
+S0 = _shipped("s0", 0.01)
+S3 = _shipped("s3", 0.01)
 
 
 def _good_folder(tmp_path: Path) -> tuple[Path, dict[str, bytes]]:
@@ -179,6 +181,12 @@ SCENARIO_CASES = [
     ("s1_negative_lqr_grid", S1, "lqr_grid = 180", "lqr_grid = -1", "s1.lqr_grid",
      ["0..100000"]),
     ("s1_zero_modes", S1, "n_modes = 2 ", "n_modes = 0 ", "s1.n_modes", ["1..226"]),
+    ("s0_negative_kp", S0, "Kp = [900.0, 900.0, 900.0]", "Kp = [900.0, -900.0, 900.0]",
+     "s0_study.Kp", ["> 0"]),
+    ("s0_zero_kv", S0, "Kv = [60.0, 60.0, 60.0]", "Kv = [60.0, 0.0, 60.0]", "s0_study.Kv",
+     ["> 0"]),
+    ("s3_zero_kf", S3, "k_f = [3.5, 2.8, 1.0]", "k_f = [3.5, 0.0, 1.0]", "s3.k_f", ["> 0"]),
+    ("s3_negative_seed", S3, "noise_seed = 3", "noise_seed = -3", "s3.noise_seed", [">= 0"]),
 ]
 
 

@@ -100,12 +100,13 @@ S3 = {
     "lam": Field("float", default=20.0, check=positive, doc="Lambda, 1/s"),
     "gamma": Field("float", default=150.0, check=positive, doc="lead-filter gain, 1/s"),
     "beta": Field("float", default=150.0, check=positive, doc="filter pole offset, 1/s"),
-    "k_f": Field("vector", length=3, default=[3.5, 2.8, 1.0],
+    "k_f": Field("vector", length=3, default=[3.5, 2.8, 1.0], check=positive,
                  doc="K_f diagonal (kg, kg, kg m^2); K_D = gamma K_f"),
-    "k_p": Field("vector", length=3, doc="K_p diagonal (default K_f lam beta)"),
+    "k_p": Field("vector", length=3, check=positive,
+                 doc="K_p diagonal (default K_f lam beta)"),
     "noise_std": Field("vector", length=3, default=[0.0, 0.0, 0.0], check=nonnegative,
                        doc="pose noise of the *_noisy cases (m, m, rad)"),
-    "noise_seed": Field("int", default=3),
+    "noise_seed": Field("int", default=3, check=nonnegative),
     "cases": Field("list_str", default=list(CASES[:3]), check=_cases),
 }
 S3_OBJECT = {

@@ -41,6 +41,8 @@ class Field:
 
 
 def positive(v: Any) -> str | None:
+    if isinstance(v, list):
+        return None if all(x > 0 for x in v) else "values > 0"
     return None if v > 0 else "a value > 0"
 
 
