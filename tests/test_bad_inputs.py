@@ -28,7 +28,9 @@ def _shipped(name: str, duration: float) -> str:
 
 
 ARM = _shipped("s0-arm-swing", 0.02)
-ASM = _shipped("s0-passive", 0.002)
+# s0-passive extends the base file holding S0's arms, layout, beam and grips: a bad value is
+# written into a copy of whichever of the two files holds the text it replaces
+ASM = (_shipped("s0-passive", 0.002), (shipped_dir() / "_s0-system.toml").read_text())
 S1 = _shipped("s1", 0.01)
 S0 = _shipped("s0", 0.01)
 S3 = _shipped("s3", 0.01)
@@ -157,7 +159,8 @@ SCENARIO_CASES = [
      "controllers[1].robot", ["combine"]),
     ("asm_rate_not_whole_steps", ASM, "[simulation]",
      _PD + "rate_hz = 3000.0\n\n[simulation]", "controllers[0].rate_hz", ["whole number"]),
-    ("asm_rate_with_adaptive", ASM.replace('integrator = "rk4"', 'integrator = "adaptive"'),
+    ("asm_rate_with_adaptive",
+     (ASM[0].replace('integrator = "rk4"', 'integrator = "adaptive"'), ASM[1]),
      "[simulation]", _PD + "rate_hz = 1000.0\n\n[simulation]", "controllers[0].rate_hz",
      ["adaptive"]),
     ("asm_negative_gain", ASM, "[simulation]", _PD.replace("kp = 20.0", "kp = -20.0")
@@ -194,7 +197,17 @@ SCENARIO_CASES = [
 def test_bad_scenario_value(tmp_path: Path, capsys: pytest.CaptureFixture, case: tuple) -> None:
     cid, template, old, new, key, parts = case
     scenario = tmp_path / f"{cid}.toml"
-    scenario.write_text(_sub(template, old, new))
+    if isinstance(template, tuple):  # (file, its base): the base copied beside it
+        child, base = template
+        base_path = tmp_path / "_base.toml"
+        if old in child:
+            child = _sub(child, old, new)
+        else:
+            base = _sub(base, old, new)
+        base_path.write_text(base)
+        scenario.write_text(child.replace('extends = "_s0-system"', 'extends = "_base.toml"'))
+    else:
+        scenario.write_text(_sub(template, old, new))
     good, before = _good_folder(tmp_path)
     code, err = _run_bad(["run", str(scenario), "--out", str(good), "--no-progress"], capsys)
     assert code == 2, err

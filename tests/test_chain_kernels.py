@@ -78,7 +78,7 @@ def _pinocchio(model: pin.Model, q: np.ndarray, v: np.ndarray, fids) -> dict:
 @pytest.mark.parametrize("case", list(CASES))
 def test_arm_terms_equal_pinocchio(case: str) -> None:
     source, base, gravity = CASES[case]
-    arm = load_arm(source, base=base, gravity=gravity)
+    arm = load_arm(source, base=base, gravity=gravity, locked_joints=[])  # every joint: fingers too
     fids = list(range(arm.model.nframes))  # every frame, the world-fixed ones included
     spec = C.chain_spec(arm, fids)
     work = C.chain_work(spec)
@@ -116,7 +116,7 @@ def test_arm_terms_equal_pinocchio(case: str) -> None:
 def test_damping_and_armature_from_a_plain_pinocchio_model() -> None:
     """A pin.Model used as it is: the armature enters M and T as in Pinocchio 3+, the spec's
     damping D adds D v to nle (Pinocchio's nle has none)."""
-    model = load_arm("panda").model.copy()
+    model = load_arm("panda", locked_joints=[]).model.copy()
     rng = np.random.default_rng(7)
     model.armature = rng.uniform(0.01, 0.2, model.nv)
     damping = rng.uniform(0.1, 2.0, model.nv)
@@ -128,7 +128,7 @@ def test_damping_and_armature_from_a_plain_pinocchio_model() -> None:
     ref = _pinocchio(model, q, v, fids)
     C.arm_terms(spec, work, q, v)
     assert _rel(work.M, ref["M"]) < CHAIN_PINOCCHIO_REL
-    bare = C.chain_spec(load_arm("panda").model)
+    bare = C.chain_spec(load_arm("panda", locked_joints=[]).model)
     bare_work = C.chain_work(bare)
     C.mass_matrix(bare, bare_work, q)
     assert _rel(work.M - bare_work.M, np.diag(model.armature)) < CHAIN_PINOCCHIO_REL
@@ -155,7 +155,7 @@ def test_one_compiled_version_serves_every_chain_and_parameter_set() -> None:
         Y = heavy.inertias[j]
         heavy.inertias[j] = pin.Inertia(2.5 * Y.mass, Y.lever + 0.01, 2.5 * Y.inertia)
     other = ArmModel(heavy, name="ur5_heavy", base=BASE, gravity=(0.0, -9.81, 0.0))
-    panda = load_arm("panda")
+    panda = load_arm("panda", locked_joints=[])
     for a, frames in ((other, ["tool0", "wrist_1_link"]), (panda, []),
                       (load_arm("double_pendulum_continuous"), [0])):
         s = C.chain_spec(a, frames, damping=0.1)
@@ -199,7 +199,8 @@ def test_named_errors() -> None:
         C.arm_terms(spec, work, np.zeros(5), np.zeros(6))
     assert err.value.expected == (6,) and err.value.got == (5,)
     with pytest.raises(ShapeError):
-        C.arm_terms(spec, C.chain_work(C.chain_spec(load_arm("panda"), ["panda_hand_tcp"])),
+        panda = load_arm("panda", locked_joints=[])
+        C.arm_terms(spec, C.chain_work(C.chain_spec(panda, ["panda_hand_tcp"])),
                     np.zeros(6), np.zeros(6))
     joints = spec.joints.copy()
     joints[3, 0] = 5  # a parent after its child: the kernels would read unset placements
@@ -214,7 +215,7 @@ def test_named_errors() -> None:
 def test_reduced_model_with_locked_fingers() -> None:
     """Panda with its fingers locked by Pinocchio's reduced model (nq 7) is a chain like any
     other: the fingers' bodies are folded into the hand."""
-    arm = load_arm("panda", base=BASE)
+    arm = load_arm("panda", locked_joints=[], base=BASE)
     model = arm.model
     locked = [model.getJointId(n) for n in ("panda_finger_joint1", "panda_finger_joint2")]
     q_lock = pin.neutral(model)
@@ -237,7 +238,8 @@ import json
 import numpy as np
 from flexdyn.rigid import chain as C
 from flexdyn.rigid.robots import load_arm
-arm = load_arm("panda", base=((1.0, 2.0, 0.5), (0.0, 0.0, 1.0)), gravity=(0.0, -9.81, 0.0))
+arm = load_arm("panda", locked_joints=[], base=((1.0, 2.0, 0.5), (0.0, 0.0, 1.0)),
+               gravity=(0.0, -9.81, 0.0))
 spec = C.chain_spec(arm, ["panda_hand_tcp", "panda_link4"], damping=0.3)
 work = C.chain_work(spec)
 C.arm_terms(spec, work, np.full(9, 0.1), np.ones(9))
