@@ -24,6 +24,7 @@ from tolerances import PYTHON_VS_SCENARIO_REL
 HEAVY = ("numba", "scipy", "pinocchio", "matplotlib", "meshcat")
 # metrics that measure the machine, not the physics
 TIMING = {"wall_time_s", "realtime_factor", "compile_time_s"}
+RECORD = {"status", "reason", "t_end_s"}  # metrics.json's case record beside the metrics
 SHORT = 0.05  # s of simulated time: 250 RK4 steps of s0-passive
 
 
@@ -146,7 +147,8 @@ def test_s0_passive_in_python_matches_flexdyn_run(tmp_path: Path) -> None:
     out = tmp_path / "out"
     assert main(["run", str(f), "--out", str(out), "--no-progress"]) == 0
     ref = json.loads((out / "metrics.json").read_text())["cases"]["main"]
-    ref = {k: v for k, v in ref.items() if k not in TIMING}
+    assert ref["status"] == "ok" and ref["t_end_s"] == pytest.approx(SHORT)
+    ref = {k: v for k, v in ref.items() if k not in TIMING | RECORD}
     assert set(ref) <= set(mine), sorted(set(ref) - set(mine))
     bad = {k: (mine[k], ref[k]) for k in ref if not _close(mine[k], ref[k])}
     assert not bad, bad
@@ -216,7 +218,9 @@ def test_override_run_writes_a_scenario_that_reruns_alone(tmp_path: Path) -> Non
     m2 = json.loads((tmp_path / "second" / "metrics.json").read_text())["cases"]
     strip = {c: {k: v for k, v in m.items() if k not in TIMING} for c, m in m1.items()}
     assert strip == {c: {k: v for k, v in m.items() if k not in TIMING} for c, m in m2.items()}
-    assert strip["main"] == {k: v for k, v in first.metrics["main"].items() if k not in TIMING}
+    assert m1["main"]["status"] == "ok"
+    assert ({k: v for k, v in strip["main"].items() if k not in RECORD}
+            == {k: v for k, v in first.metrics["main"].items() if k not in TIMING})
     a = read_timeseries(tmp_path / "first" / "timeseries.npz")["main"]
     b = read_timeseries(tmp_path / "second" / "timeseries.npz")["main"]
     assert set(a.channels) == set(b.channels)
