@@ -21,6 +21,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.util
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -31,6 +32,9 @@ from numba.core import caching
 __all__ = ["njit", "kernel_roots", "kernel_source_stamp"]
 
 _MARK = "_flexdyn_kernel"
+# a kernel file imports numba or this module (an import statement, not a word in a docstring)
+_KERNEL_IMPORT = re.compile(rb"^\s*(import numba|from numba|from flexdyn\.jit import|"
+                            rb"from flexdyn import jit|import flexdyn\.jit)", re.M)
 
 
 def kernel_roots() -> tuple[Path, ...]:
@@ -55,7 +59,7 @@ def _kernel_files(roots: tuple[Path, ...]) -> list[Path]:
                 text = path.read_bytes()
             except OSError:
                 continue
-            if b"numba" in text or b"flexdyn.jit" in text:
+            if _KERNEL_IMPORT.search(text):
                 files.append(path)
     return files
 

@@ -244,14 +244,13 @@ def test_compile_time_measured_and_excluded_from_wall_time() -> None:
 
 # -- command line -------------------------------------------------------------------------------
 def test_html_on_a_kind_without_scene_exits_2_before_the_run(tmp_path: Path, capsys) -> None:  # noqa: ANN001
-    t0 = time.perf_counter()
     rc = main(["run", "hub-spinup", "--out", str(tmp_path / "o"), "--html",
                str(tmp_path / "a.html")])
     assert rc == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--html" in err and "hub-spinup" in err, err
+    # refused up front: no run folder, partial or final, was ever created
     assert not (tmp_path / "o").exists() and not list(tmp_path.iterdir())
-    assert time.perf_counter() - t0 < 60.0  # refused up front, not after a simulation
 
 
 def test_view_on_a_corrupt_timeseries_is_a_named_error(tmp_path: Path, capsys) -> None:  # noqa: ANN001

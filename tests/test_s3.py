@@ -190,7 +190,12 @@ def test_cli_run_writes_three_cases(tmp_path) -> None:
     text = (REPO / "flexdyn" / "scenarios" / "s3.toml").read_text()
     text = text.replace("duration = 20.0", "duration = 0.5").replace("plots = true",
                                                                       "plots = false")
-    text = text.replace('"adaptive_position_only_noisy", "adaptive_with_velocity_noisy"]', "]")
+    import re
+
+    text, n = re.subn(r'(?ms)^cases = \[.*?\]$',
+                      'cases = ["adaptive_position_only", "adaptive_with_velocity", '
+                      '"ctc_wrong_params"]', text)
+    assert n == 1  # the three cases only (the noisy and flexible-plant ones are not run)
     path = tmp_path / "s3_short.toml"
     path.write_text(text)
     # the lead registers flexdyn.scenario.s3_runner in runner.py; import it explicitly here

@@ -64,7 +64,7 @@ class ArmBody3D:
         self.data = arm.create_data()
         self.damping = np.broadcast_to(np.asarray(damping, float), (arm.nv,)).copy()
         self.backend = backend
-        self._chain: tuple | None = None  # (frames, spec, work), built for the first frame list
+        self._chain: dict[tuple, tuple] = {}  # frames -> (spec, work), built once per list
 
     def resolve_point(self, point: object) -> int:
         return self.arm.frame_id(point)
@@ -74,10 +74,11 @@ class ArmBody3D:
             M, h, pts = A.spatial_terms(self.arm, self.data, q, v, points)
             return M, h + self.damping * v, pts
         frames = tuple(points)
-        if self._chain is None or self._chain[0] != frames:
+        pair = self._chain.get(frames)
+        if pair is None:
             spec = chain_spec(self.arm, frames=list(frames))
-            self._chain = (frames, spec, chain_work(spec))
-        _, spec, work = self._chain
+            pair = self._chain[frames] = (spec, chain_work(spec))
+        spec, work = pair
         arm_terms(spec, work, q, v)
         pts = [(FramePose(work.oMf[k, :3, :3], work.oMf[k, :3, 3]), work.J[k], work.Jdv[k])
                for k in range(len(frames))]
@@ -280,7 +281,8 @@ class AssemblySystem3D:
 
     def _tau(self, t, q, v):  # noqa: ANN001, ANN202
         """Generalised input: actuator torques plus J^T w of the external wrenches."""
-        tau = np.zeros(self.asm.nv) if self.torque is None else self.torque(t, q, v)
+        tau = (np.zeros(self.asm.nv) if self.torque is None
+               else np.array(self.torque(t, q, v), dtype=float))  # a held command stays intact
         for body, qs, vs, point, wrench in self.loads:
             pt = body.resolve_point(point)
             _, _, [(_, J, _)] = body.terms(q[qs], v[vs], [pt])

@@ -84,9 +84,19 @@ def cmd_run(args: argparse.Namespace) -> int:
                 r.status, r.message = getattr(exc, "status", "diverged"), str(exc)
     except KeyboardInterrupt:
         interrupted = True
-    except FlexdynError:
-        folder.discard()  # bad input found while setting the run up: nothing is written
-        raise
+    except FlexdynError as exc:
+        results = folder.streamed()
+        if not results:
+            folder.discard()  # bad input found while setting the run up: nothing is written
+            raise
+        # a named error after cases ran (a later case's set-up, a post-processing check):
+        # what was computed is kept with status failed
+        for r in results.values():
+            r.status, r.message = "failed", f"{type(exc).__name__}: {exc}"
+        _finish(folder, scenario, results, "failed", start, compile0, plots=False)
+        sys.stderr.write(f"flexdyn: {type(exc).__name__}: {exc} (what was computed is in "
+                         f"{out}, status failed)\n")
+        return EXIT_CODES["failed"]
     except BaseException as exc:
         # an unexpected error: what was streamed is kept (status failed), then it propagates
         results = folder.streamed()
@@ -112,7 +122,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     for case, r in results.items():
         if r.status != "ok":
             last = f"{float(r.t[-1]):.6g} s" if len(r.t) else "none"
-            kind = "interrupted" if r.status == "interrupted" else "SimulationDivergedError"
+            kind = {"interrupted": "interrupted", "diverged": "SimulationDivergedError"
+                    }.get(r.status, "failed")
             sys.stderr.write(f"flexdyn: {kind}: case {case} {r.status} (last sample at t = "
                              f"{last}): {r.message}\n")
     if status == "ok" and args.html is not None:

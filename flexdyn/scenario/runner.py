@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -215,10 +217,15 @@ def write_outputs(out_dir: Path, scenario: Scenario, results: dict[str, Simulati
     if plots and scenario.data.get("outputs", {}).get("plots", True):
         from flexdyn.scenario.plots import plot_results
 
-        plot_results(out_dir, scenario, results)
-        extra = PLOTTERS.get(scenario.data["scenario"]["kind"])
-        if extra is not None:
-            extra(out_dir, scenario, results)
+        # the results are written by now: a plot that fails is reported, it loses nothing
+        try:
+            plot_results(out_dir, scenario, results)
+            extra = PLOTTERS.get(scenario.data["scenario"]["kind"])
+            if extra is not None:
+                extra(out_dir, scenario, results)
+        except Exception as exc:  # noqa: BLE001 - any plotting failure, named on stderr
+            sys.stderr.write(f"flexdyn: warning: plots of {scenario.name} not all written: "
+                             f"{type(exc).__name__}: {exc}\n")
 
 
 class RunFolder:
@@ -239,14 +246,22 @@ class RunFolder:
         self.partial = self.final.with_name(f"{self.final.name}.partial-{os.getpid()}")
         self.flush_s = flush_s
 
+    def _free_partial(self) -> Path:
+        """``DIR.partial-<pid>``, or ``DIR.partial-<pid>-<k>`` when a killed run with the same
+        process id left its folder there (never deleted: it is that run's result)."""
+        base, k = self.partial, 1
+        while self.partial.exists():
+            self.partial = base.with_name(f"{base.name}-{k}")
+            k += 1
+        return self.partial
+
     def open(self, scenario: Scenario) -> RunFolder:
         if self.final.exists() and not self.final.is_dir():
             raise OutputError(f"--out {self.final}: expected a directory, got a file",
                               path=str(self.final), expected="a directory", got="a file")
         try:
             self.final.parent.mkdir(parents=True, exist_ok=True)
-            if self.partial.exists():
-                shutil.rmtree(self.partial)
+            self._free_partial()
             (self.partial / "chunks").mkdir(parents=True)
             (self.partial / "scenario.toml").write_text(scenario.to_toml())
             write_metrics(self.partial / "metrics.json", scenario.name, {}, status="running")
@@ -269,12 +284,24 @@ class RunFolder:
         write_outputs(self.partial, scenario, results, status=status, run=run, plots=plots)
         shutil.rmtree(self.partial / "chunks", ignore_errors=True)
         old = None
-        if self.final.exists():
-            old = self.final.with_name(f"{self.final.name}.old-{os.getpid()}")
-            os.replace(self.final, old)
-        os.replace(self.partial, self.final)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+        try:
+            if self.final.exists():
+                # a fresh empty folder to rename the earlier DIR onto (POSIX rename replaces
+                # an empty directory): a unique name, so no other run's leftovers collide
+                old = Path(tempfile.mkdtemp(prefix=f"{self.final.name}.old-",
+                                            dir=self.final.parent))
+                os.replace(self.final, old)
+            os.replace(self.partial, self.final)
+        except OSError as exc:
+            if old is not None and not self.final.exists():
+                os.replace(old, self.final)  # the earlier DIR back where it was
+                old = None
+            raise OutputError(f"--out {self.final}: could not move the finished run there "
+                              f"({exc}); it is in {self.partial}", path=str(self.final),
+                              expected="a replaceable directory", got=str(exc)) from exc
+        finally:
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
         return self.final
 
     def discard(self) -> None:

@@ -801,7 +801,13 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
         traj.compile_time_s = compile_seconds(install=False) - compiled0
         traj.wall_time_s = time.perf_counter() - start - traj.compile_time_s
         limits.__exit__(None, None, None)
-        traj.flush()
+        try:
+            traj.flush()
+        except OSError as exc:  # a full disk must not hide the error being raised
+            import sys
+
+            sys.stderr.write(f"flexdyn: warning: the last rows were not written to disk: "
+                             f"{exc}\n")
         traj.n_rhs = calls[0]
         if trap is not None:
             traj.stats = trap.stats(calls[0])

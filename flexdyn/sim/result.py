@@ -25,20 +25,9 @@ from typing import Any
 import numpy as np
 
 from flexdyn.errors import CorruptOutputError
+from flexdyn.sim.metrics import energy_balance_rel
 
 ENERGY_CHANNELS = ("kinetic_energy", "potential_energy", "work_in", "work_diss")
-
-
-def energy_balance_rel(kinetic: np.ndarray, potential: np.ndarray, work_in: np.ndarray,
-                       work_diss: np.ndarray) -> float | None:
-    """The energy balance error defined in the module docstring; arrays of shape (N,) [J]."""
-    E = np.asarray(kinetic) + np.asarray(potential)
-    scale = max(float(np.max(np.abs(kinetic))), float(np.max(np.abs(work_in))),
-                float(np.max(np.abs(work_diss))))
-    if scale == 0.0 or scale <= 1e3 * np.finfo(float).eps * float(np.max(np.abs(E))):
-        return None
-    err = E - E[0] - np.asarray(work_in) + np.asarray(work_diss)
-    return float(np.max(np.abs(err)) / scale)
 
 
 def json_number(value: Any) -> Any:
