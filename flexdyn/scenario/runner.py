@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from flexdyn.errors import FlexdynError, OutputError, ScenarioError
+from flexdyn.errors import FlexdynError, OutputError, ScenarioError, SimulationDivergedError
 from flexdyn.rigid.arm import ArmModel, reduce_configuration
 from flexdyn.rigid.robots import load_arm
 from flexdyn.scenario.format import SIMULATION, build_signal
@@ -34,6 +34,7 @@ from flexdyn.sim.integrators import (
     DEFAULT_MAX_STEPS,
     IntegratorSettings,
     bounded_memory,
+    case_label,
 )
 from flexdyn.sim.result import (
     ChunkStore,
@@ -177,6 +178,25 @@ def check_control_period(scenario: Scenario, table: str, control_dt: float,
                             f"simulation.dt = {settings.dt:g} s, got {control_dt:g} s",
                             file=str(scenario.path), key=f"{table}.control_dt",
                             expected=f"k * {settings.dt:g}", got=control_dt)
+
+
+def run_cases(cases: list[str], run_one: Callable[[str], SimulationResult]
+              ) -> dict[str, SimulationResult]:
+    """``{case: run_one(case)}`` in order, each case's trajectories labelled with its name (its
+    stream folder under a partial run); when a case diverges the error carries every case so
+    far as ``results`` (the finished ones whole, the diverged one partial), so nothing computed
+    is lost or mislabelled."""
+    out: dict[str, SimulationResult] = {}
+    for case in cases:
+        with case_label(case):
+            try:
+                out[case] = run_one(case)
+            except SimulationDivergedError as exc:
+                if getattr(exc, "result", None) is not None:
+                    out[case] = exc.result
+                exc.results = dict(out)
+                raise
+    return out
 
 
 def run_arm(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:

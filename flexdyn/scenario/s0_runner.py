@@ -86,14 +86,13 @@ from flexdyn.errors import (
 from flexdyn.scenario.assembly_runner import _max_internal_force, build_assembly
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.object_space_runner import ObjectSpaceSystem
-from flexdyn.scenario.runner import _rewrap, register_runner, simulate_system
+from flexdyn.scenario.runner import _rewrap, register_runner, run_cases, simulate_system
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.exponential import ExponentialStepper
 from flexdyn.sim.integrators import (
     METHODS,
     IntegratorSettings,
     Trajectory,
-    case_label,
     compile_seconds,
     integrate,
     new_trajectory,
@@ -732,11 +731,7 @@ def run_s0(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
     T = st["fast_duration"] if os.environ.get("FLEXDYN_FAST") == "1" else st["duration"]
     check_s0_settings(scenario, T)
     parts = build_s0(scenario)
-    out: dict[str, SimulationResult] = {}
-    for case in st["cases"]:
-        with case_label(case):
-            out[case] = _run_case(case, st, parts, T, progress)
-    return out
+    return run_cases(st["cases"], lambda case: _run_case(case, st, parts, T, progress))
 
 
 def _whole_steps(scenario: Scenario, key: str, interval: float, step_key: str,

@@ -269,6 +269,7 @@ from flexdyn.scenario.runner import (
     _rewrap,
     check_control_period,
     register_runner,
+    run_cases,
     settings_from,
     simulate_system,
 )
@@ -758,15 +759,15 @@ def run_s1(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
         raise ScenarioError(f"{scenario.path}: s1.n_modes: expected >= 1, got {cfg['n_modes']}",
                             file=str(scenario.path), key="s1.n_modes", expected=">= 1",
                             got=cfg["n_modes"])
-    out: dict[str, SimulationResult] = {}
-    for case in cfg["cases"]:
+    def one(case: str) -> SimulationResult:
         try:
-            out[case] = run_case(cfg, case, settings, progress)
+            return run_case(cfg, case, settings, progress)
         except FlexdynError as exc:
             if isinstance(exc, SimulationDivergedError):
                 raise
             raise _rewrap(exc, scenario, "s1") from exc
-    return out
+
+    return run_cases(cfg["cases"], one)
 
 
 # --------------------------------------------------------------------------------------------

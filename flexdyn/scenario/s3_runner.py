@@ -59,6 +59,7 @@ from flexdyn.scenario.runner import (
     check_control_period,
     load_robot,
     register_runner,
+    run_cases,
     settings_from,
     simulate_system,
 )
@@ -335,9 +336,8 @@ def run_s3(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
     model, reg, cfg = build_s3(scenario)
     settings = settings_from(scenario.data["simulation"])
     check_control_period(scenario, "s3", cfg["control_dt"], settings)
-    out: dict[str, SimulationResult] = {}
-    for case in cfg["cases"]:
-        out[case] = run_case(model, reg, cfg, case, settings, progress)
+    out = run_cases(cfg["cases"],
+                    lambda case: run_case(model, reg, cfg, case, settings, progress))
     for case, r in out.items():
         clean = case.removesuffix("_noisy")
         if case.endswith("_noisy") and clean in out:
