@@ -87,7 +87,11 @@ def cmd_view(args: argparse.Namespace) -> int:
     scene = AssemblyScene(scenario, style)
     args.case = case
     viewer = LiveViewer(port=args.port, lifetime=args.lifetime, detach=not args.block)
-    idx = play(viewer.vis, scene, result, args.fps, args.time_scale)
+    try:
+        idx = play(viewer.vis, scene, result, args.fps, args.time_scale)
+    except BaseException:
+        viewer.close()  # a detached server would otherwise outlive a failed playback
+        raise
     print(f"viewer: {viewer.url}")
     print(f"{len(idx)} frames of {args.out_dir} ({args.case}); server pid {viewer.pid}"
           + ("" if args.block else f" (stop it with: kill {viewer.pid})"), flush=True)
