@@ -75,9 +75,9 @@ def kernel_source_stamp() -> str:
     return h.hexdigest()
 
 
-class _KernelCacheLocator(caching.InTreeCacheLocator):
-    """numba's in-tree locator (``__pycache__`` beside the source) with the package-wide source
-    stamp; used only for functions decorated by :func:`njit`."""
+class _PackageStamp:
+    """Mixin for numba's cache locators: the package-wide source stamp, and only for the
+    functions decorated by :func:`njit` (others fall through to numba's own locators)."""
 
     def get_source_stamp(self) -> Any:
         return ("flexdyn-kernels", kernel_source_stamp())
@@ -86,33 +86,19 @@ class _KernelCacheLocator(caching.InTreeCacheLocator):
     def from_function(cls, py_func: Callable, py_file: str) -> Any:
         if not getattr(py_func, _MARK, False):
             return None
-        return super().from_function(py_func, py_file)
+        return super().from_function(py_func, py_file)  # type: ignore[misc]
 
 
-class _KernelUserWideLocator(caching.UserWideCacheLocator):
-    """The same stamp when ``__pycache__`` is not writable (numba's user-wide cache dir)."""
-
-    def get_source_stamp(self) -> Any:
-        return ("flexdyn-kernels", kernel_source_stamp())
-
-    @classmethod
-    def from_function(cls, py_func: Callable, py_file: str) -> Any:
-        if not getattr(py_func, _MARK, False):
-            return None
-        return super().from_function(py_func, py_file)
+class _KernelCacheLocator(_PackageStamp, caching.InTreeCacheLocator):
+    """``__pycache__`` beside the source, with the package-wide stamp."""
 
 
-class _KernelUserProvidedLocator(caching.UserProvidedCacheLocator):
-    """The same stamp in ``NUMBA_CACHE_DIR`` when the user sets it."""
+class _KernelUserWideLocator(_PackageStamp, caching.UserWideCacheLocator):
+    """numba's user-wide cache folder when ``__pycache__`` is not writable."""
 
-    def get_source_stamp(self) -> Any:
-        return ("flexdyn-kernels", kernel_source_stamp())
 
-    @classmethod
-    def from_function(cls, py_func: Callable, py_file: str) -> Any:
-        if not getattr(py_func, _MARK, False):
-            return None
-        return super().from_function(py_func, py_file)
+class _KernelUserProvidedLocator(_PackageStamp, caching.UserProvidedCacheLocator):
+    """``NUMBA_CACHE_DIR`` when the user sets it."""
 
 
 def _register() -> None:

@@ -31,9 +31,10 @@ Cases (``[s0_study] cases``, default all four):
 
 Metrics: ``rmse_x_m``, ``rmse_y_m``, ``rmse_theta_rad`` (RMS of X_d - X over every
 recorded sample), ``settle_time_s`` (the later of the times after which |(e_x, e_y)| and |e_theta|
-stay within 2 % of their largest values), ``vibration_peak_m`` and
-``vibration_suppressed_time_s`` (time after which max_s |v_f(s)| stays below 2 % of its peak;
-None if it never does within the run), ``max_joint_torque_nm``, ``max_internal_force_n``,
+stay within 2 % of their largest values; None if either never does within the run),
+``vibration_peak_m`` and ``vibration_suppressed_time_s`` (time after which max_s |v_f(s)| stays
+below 2 % of its peak; None if it never does), both as defined in :mod:`flexdyn.sim.metrics`;
+``max_joint_torque_nm``, ``max_internal_force_n``,
 ``max_constraint_residual_m`` / ``_rad``, ``energy_balance_rel``, ``wall_time_s``,
 ``realtime_factor`` (simulated / wall time of the case's simulation).
 
@@ -98,6 +99,7 @@ from flexdyn.sim.integrators import (
     new_trajectory,
     single_threaded_blas,
 )
+from flexdyn.sim.metrics import settle_time, suppressed_time
 from flexdyn.sim.result import SimulationResult
 
 __all__ = ["CASES", "CoupledTorque", "coupled_closed_loop", "elastic_modes", "SlowCTCSystem",
@@ -151,38 +153,12 @@ register_table("s0_study", Field("table", default={}, table=S0_STUDY))
 # --------------------------------------------------------------------------------------------
 # metrics
 # --------------------------------------------------------------------------------------------
-def settle_time(t: np.ndarray, err: np.ndarray, frac: float = 0.02) -> float:
-    """First time after which |err| (N,) stays within ``frac`` of its largest value (the next
-    sample after the last one outside; 0 if none; t[-1] if the last sample is outside)."""
-    a = np.abs(np.asarray(err))
-    peak = float(a.max())
-    if peak == 0.0:
-        return 0.0
-    out = np.nonzero(a > frac * peak)[0]
-    if out.size == 0:
-        return float(t[0])
-    k = int(out[-1])
-    return float(t[k + 1]) if k + 1 < len(t) else float(t[-1])
-
-
-def suppressed_time(t: np.ndarray, amp: np.ndarray, frac: float = 0.02) -> float | None:
-    """Like :func:`settle_time` for a vibration amplitude (N,), but None when it is still above
-    ``frac`` of its peak at the last sample (not suppressed within the run)."""
-    a = np.abs(np.asarray(amp))
-    peak = float(a.max())
-    if peak == 0.0:
-        return 0.0
-    out = np.nonzero(a > frac * peak)[0]
-    if out.size and out[-1] == len(t) - 1:
-        return None
-    return settle_time(t, a, frac)
-
-
 def tracking_metrics(t: np.ndarray, X: np.ndarray, Xd_ref: np.ndarray) -> dict[str, float]:
     """rmse_x_m, rmse_y_m, rmse_theta_rad and settle_time_s of e = X_d - X (N, 3)."""
     e = Xd_ref - X
     rms = np.sqrt(np.mean(e ** 2, axis=0))
-    ts = max(settle_time(t, np.hypot(e[:, 0], e[:, 1])), settle_time(t, e[:, 2]))
+    parts = (settle_time(t, np.hypot(e[:, 0], e[:, 1])), settle_time(t, e[:, 2]))
+    ts = None if None in parts else max(parts)  # None: not settled within the run
     return {"rmse_x_m": float(rms[0]), "rmse_y_m": float(rms[1]),
             "rmse_theta_rad": float(rms[2]), "settle_time_s": ts}
 

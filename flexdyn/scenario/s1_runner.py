@@ -282,6 +282,7 @@ from flexdyn.scenario.s1_actuation import (
 from flexdyn.scenario.s1_plant import FlexJointS1, FlexLinkS1, build_arm, with_payload
 from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
 from flexdyn.sim.integrators import IntegratorSettings, integrate
+from flexdyn.sim.metrics import settle_time
 from flexdyn.sim.result import SimulationResult
 
 Array = NDArray[np.float64]
@@ -458,21 +459,6 @@ def simulate_closed_form(arm: FlexArm, cf: ClosedFormArm, act: S1Actuation,
 # --------------------------------------------------------------------------------------------
 # metrics
 # --------------------------------------------------------------------------------------------
-def settle_time(t: Array, err_norm: Array, fraction: float = 0.02) -> float | None:
-    """Time [s] after which ``err_norm`` (N,) stays within ``fraction`` of its largest value
-    (linear interpolation at the last crossing); t[0] if it always does, None if the last sample
-    is still outside the band."""
-    e = np.asarray(err_norm, float)
-    thr = fraction * float(np.max(e))
-    above = np.flatnonzero(e > thr)
-    if above.size == 0:
-        return float(t[0])
-    k = int(above[-1])
-    if k == e.size - 1:
-        return None
-    return float(t[k] + (e[k] - thr) / (e[k] - e[k + 1]) * (t[k + 1] - t[k]))
-
-
 class _IdealSlow:
     """The ideal slow closed loop: the manifold model B_r thetadd + h_r = tau under
     JointComputedTorque(Kp = k1 k2, Kv = k1 + k2) (= DSC with the filter neglected); state
