@@ -153,13 +153,19 @@ def run_modes(args: argparse.Namespace) -> int:
     if not all(math.isfinite(f) and f > 0.0 for f in values):
         raise _unrepresentable(args, f"frequencies {values[:3]} ...")
     _print_table(result, beta_l, torsion)
-    if args.json is not None:
-        try:
-            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
-        except OSError as exc:
-            raise FlexdynError(f"--json: expected a writable path, got {args.json!r} ({exc})",
-                               name="--json", expected="writable path", got=args.json) from exc
+    _write_json(args, result)
     return 0
+
+
+def _write_json(args: argparse.Namespace, result: dict[str, Any]) -> None:
+    """``--json PATH``: the result table as JSON; a named error when PATH is not writable."""
+    if args.json is None:
+        return
+    try:
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+    except OSError as exc:
+        raise FlexdynError(f"--json: expected a writable path, got {args.json!r} ({exc})",
+                           name="--json", expected="writable path", got=args.json) from exc
 
 
 def _unrepresentable(args: argparse.Namespace, detail: str) -> NonPhysicalError:
@@ -318,10 +324,5 @@ def run_arm_modes(args: argparse.Namespace) -> int:
               f"modes per flexible link\n{'mode':>4}  {'f [Hz]':>14}\n")
     for k, x in enumerate(f):
         out.write(f"{k + 1:>4}  {x:>14.6f}\n")
-    if args.json is not None:
-        try:
-            Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
-        except OSError as exc:
-            raise FlexdynError(f"--json: expected a writable path, got {args.json!r} ({exc})",
-                               name="--json", expected="writable path", got=args.json) from exc
+    _write_json(args, result)
     return 0
