@@ -180,7 +180,14 @@ class UnknownJointError(FlexdynError, KeyError):
 class NotPlanarError(FlexdynError, ValueError):
     """A planar view was asked of an arm whose joints do not all turn about world z (fields:
     ``arm``)."""
+
+
 class StepSizeError(FlexdynError, ValueError):
     """A fixed explicit integration step exceeds the stability limit of the system's fastest
     mode (fields: ``key``, ``file``, ``expected`` = the largest stable step [s], ``got`` = the
     step, ``method``, ``fastest_mode`` [1/s])."""
+
+
+class MissingExtraError(FlexdynError, ImportError):
+    """A feature needs an optional dependency group that is not installed (fields: ``extra``,
+    the name to give pip, ``module``, the import that failed)."""
