@@ -190,3 +190,6 @@ FLEXARM_SCENARIO_ENERGY = 1e-4  # energy_balance_rel of short flexarm runs, RK4 
 FLEXARM_STATIC_REST = 1e-8  # rad, rad/s: a run started in the static equilibrium with its holding torques stays there: Newton residual 1e-12 relative times the stiffness, RK4 round-off
 FLEXARM_COMPILED_PY = 1e-11  # compiled RK4 loop vs ClosedFormSystem under integrate (rk4), same held torques, 200 steps: the same arithmetic in a different order (round-off)
 FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.5 ms over 0.1 s, the same ODE in two coordinate sets (the assembly projects onto its pins): RK4 truncation differs
+SEGMENTS_UNSPLIT_ABS = 1e-12  # SI: ClosedFormArm with segments = 1 against the default, B and H at a random state: the same kernel on the same tables (round-off of the O(1..10) entries)
+ELASTICA_SEGMENTED_REL = 1e-2  # issue 16 acceptance: tip displacement of a segmented cantilever (<= 8 segments, tip rotation ~0.5 rad) vs the elastica, relative to the elastica's tip displacement
+SEGMENTS_SMALL_DEFLECTION_REL = 1e-3  # issue 16 acceptance: max |dq| / max |q| of the joint angles over 1 s, segmented vs single-segment arm at |w|/L < 1 %

@@ -42,13 +42,15 @@ Only ``coupling="full"`` arms (the alternate model is not a Lagrangian chain).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flexdyn.beam.basis import gauss_points
-from flexdyn.beam.floating import foreshortening_matrices
-from flexdyn.errors import NonPhysicalError, ShapeError
-from flexdyn.flexarm.model import FlexArm, HubBeamBody
+from flexdyn.beam.basis import ModalBasis
+from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationError
+from flexdyn.flexarm.model import FlexArm
+from flexdyn.flexarm.segments import chain_bodies, segment_counts
 from flexdyn.jit import njit
 
 Array = NDArray[np.float64]
@@ -58,18 +60,18 @@ __all__ = ["ClosedFormArm"]
 
 @njit
 def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
-           Jframe, Jtip, Mconst, M, h, want_h):  # pragma: no cover - compiled
+           Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h):  # pragma: no cover - compiled
     """Fill M (nv, nv), h (nv,) (module docstring); returns the gravity potential [J]."""
     return _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL,
-                         slopeL, Lr, Jframe, Jtip, Mconst, M, h, want_h, np.empty((0, 3)),
-                         np.empty((0, 3, 0)), np.empty((0, 3)))
+                         slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h,
+                         np.empty((0, 3)), np.empty((0, 3, 0)), np.empty((0, 3)))
 
 
 @njit
 def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
-                  Jframe, Jtip, Mconst, M, h, want_h, tipP, tipJ,
+                  Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
                   tipA):  # pragma: no cover - compiled
-    """:func:`_terms` that also fills, when tipP has nl rows, each link's tip pose
+    """:func:`_terms` that also fills, when tipP has nl rows, each body's tip pose
     tipP (nl, 3) = (x, y, angle incl. the end slope) [m, rad], its Jacobian tipJ (nl, 3, nv)
     and velocity-product acceleration tipA (nl, 3) (angle row 0: the angle is linear in nu)."""
     nv = nu.size
@@ -91,10 +93,13 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
     Vg = 0.0
     Se = np.zeros(8)
     for i in range(nl):
-        alpha += nu[i]
-        Ja[i] += 1.0
+        j = jidx[i]
+        if j >= 0:  # a joint; j < 0: a rigid clamp to the previous body's tip
+            alpha += nu[j]
+            Ja[j] += 1.0
+        nc = ncol[i]  # columns 0..nc-1 hold every nonzero of this body's Jacobians
         ad = 0.0
-        for a in range(nv):
+        for a in range(nc):
             ad += Ja[a] * nud[a]
         c = np.cos(alpha)
         s = np.sin(alpha)
@@ -103,9 +108,9 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
         # hub / rigid-link rotary inertia on the frame angle
         jf = Jframe[i]
         if jf != 0.0:
-            for a in range(nv):
+            for a in range(nc):
                 if Ja[a] != 0.0:
-                    for b in range(nv):
+                    for b in range(nc):
                         M[a, b] += jf * Ja[a] * Ja[b]
         for p in range(npts[i] + 1):
             tip = p == npts[i]
@@ -138,13 +143,13 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
                 rdy += ph * nud[off + k]
                 sdd += accd * nud[off + k]
             # F-axes Jacobian: (E r) J_alpha + deformation columns
-            for a in range(nv):
+            for a in range(nc):
                 JF[0, a] = -ry * Ja[a]
                 JF[1, a] = rx * Ja[a]
             for k in range(n):
                 JF[0, off + k] -= Se[k]
                 JF[1, off + k] += phiL[i, k] if tip else phi[i, p, k]
-            for a in range(nv):
+            for a in range(nc):
                 Jp[0, a] = Jo[0, a] + c * JF[0, a] - s * JF[1, a]
                 Jp[1, a] = Jo[1, a] + s * JF[0, a] + c * JF[1, a]
             bx = -ad * ad * rx - 2.0 * ad * rdy - sdd
@@ -154,7 +159,7 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
             if tip:
                 o[0] += c * rx - s * ry
                 o[1] += s * rx + c * ry
-                for a in range(nv):
+                for a in range(nc):
                     Jo[0, a] = Jp[0, a]
                     Jo[1, a] = Jp[1, a]
                 ao[0] = apx
@@ -163,12 +168,12 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
                 px = o[0] + c * rx - s * ry
                 py = o[1] + s * rx + c * ry
                 Vg -= m * (grav[0] * px + grav[1] * py)
-                for a in range(nv):
+                for a in range(nc):
                     ja0 = m * Jp[0, a]
                     ja1 = m * Jp[1, a]
                     if ja0 == 0.0 and ja1 == 0.0:
                         continue
-                    for b in range(a, nv):
+                    for b in range(a, nc):
                         M[a, b] += ja0 * Jp[0, b] + ja1 * Jp[1, b]
                     if want_h:
                         h[a] += ja0 * (apx - grav[0]) + ja1 * (apy - grav[1])
@@ -178,9 +183,9 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
             Ja[off + k] += slopeL[i, k]
         jt = Jtip[i]
         if jt != 0.0:
-            for a in range(nv):
+            for a in range(nc):
                 if Ja[a] != 0.0:
-                    for b in range(nv):
+                    for b in range(nc):
                         M[a, b] += jt * Ja[a] * Ja[b]
         if want_pts:
             tipP[i, 0] = o[0]
@@ -204,9 +209,9 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
 @njit
 def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
-     Mconst) = pars
+     Mconst, jidx, ncol) = pars
     _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
-           Jframe, Jtip, Mconst, M, h, True)
+           Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
     rhs = E @ tau - h - Kt @ nu - Dt @ nud
     return np.linalg.solve(M, rhs)
 
@@ -282,7 +287,7 @@ def _outputs(X, pars, nv, T, V, tipP):  # pragma: no cover - compiled
     """Per row of X (N, 2 nv + 2): kinetic and potential energy T, V (N,) [J] (V without the
     elastic part K, added by the caller) and the tip poses tipP (N, nl, 3)."""
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
-     Mconst) = pars
+     Mconst, jidx, ncol) = pars
     nl = nmode.size
     M = np.zeros((nv, nv))
     h = np.zeros(nv)
@@ -293,7 +298,8 @@ def _outputs(X, pars, nv, T, V, tipP):  # pragma: no cover - compiled
         nu = X[r, :nv].copy()
         nud = X[r, nv:2 * nv].copy()
         V[r] = _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL,
-                             SL, slopeL, Lr, Jframe, Jtip, Mconst, M, h, False, tP, tJ, tA)
+                             SL, slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, False,
+                             tP, tJ, tA)
         T[r] = 0.5 * (nud @ (M @ nud))
         tipP[r] = tP
 
@@ -309,7 +315,7 @@ class ClosedFormArm:
     rigid links). K, D, E: the arm's nu-space stiffness, damping and input map.
     """
 
-    def __init__(self, arm: FlexArm) -> None:
+    def __init__(self, arm: FlexArm, segments: int | Sequence[int] = 1) -> None:
         if not isinstance(arm, FlexArm):
             raise NonPhysicalError(f"ClosedFormArm: expected a FlexArm, got "
                                    f"{type(arm).__name__}", name="arm", expected="FlexArm",
@@ -319,70 +325,83 @@ class ClosedFormArm:
                                    f"is not a Lagrangian chain), got {arm.coupling!r}",
                                    name="coupling", expected="full", got=arm.coupling)
         self.arm = arm
-        nj, nv = arm.nj, arm.n_nu
-        self.nj, self.n_nu = nj, nv
-        nmode = np.zeros(nj, dtype=np.int64)
-        doff = np.zeros(nj, dtype=np.int64)
-        tables = []
-        Jframe, Jtip, Lr = np.zeros(nj), np.zeros(nj), np.zeros(nj)
-        for i in range(nj):
-            b = arm.body(i)
-            if isinstance(b, HubBeamBody):
-                fb = b.body
-                basis = fb.basis
-                n = int(fb.n)
-                if n > 8:
-                    raise NonPhysicalError(f"ClosedFormArm: expected <= 8 modes per link, got {n}",
-                                           name="n_modes", expected="<= 8", got=n)
-                L = float(fb.length)
-                xg, wg = gauss_points(np.asarray(basis.breakpoints, float), fb.quad_order)
-                s = np.concatenate(([0.0], xg, [L]))
-                m = np.concatenate(([b.hub_mass], float(fb.props.rhoA) * wg, [fb.tip_mass]))
-                ph = np.asarray(basis.shapes(s, "v", 0), float)
-                Sm = (foreshortening_matrices(basis, s, 0.0, ("v",), fb.quad_order)
-                      if fb.foreshortening else np.zeros((s.size, n, n)))
-                slope = np.asarray(basis.shapes(np.array([L]), "v", 1), float)[0]
-                nmode[i] = n
-                doff[i] = nj + int(np.arange(arm.nd)[arm.delta_slices[i]][0]) if n else 0
-                tables.append((s, m, ph, Sm, ph[-1], Sm[-1], slope))
-                Jframe[i] = b.hub_inertia
-                Jtip[i] = fb.tip_inertia
-                Lr[i] = L
-            else:  # _RigidLink: COM on the link axis at com_x, tip at the link length
-                L = float(arm.skeleton.links[i].length)
-                s = np.array([float(b.com_x)])
-                tables.append((s, np.array([float(b.m)]), np.zeros((1, 0)), np.zeros((1, 0, 0)),
-                               np.zeros(0), np.zeros((0, 0)), np.zeros(0)))
-                Jframe[i] = float(b.inertia)
-                Lr[i] = L
-        P = max(t[0].size for t in tables)
+        bodies = chain_bodies(arm, segments)
+        self.bodies = tuple(bodies)
+        self.segments = segment_counts(arm, segments)
+        nj, nb = arm.nj, len(bodies)
+        self.nj = nj
+        # nu = (theta (nj), delta of every flexible body in chain order, q_m (nm))
+        nmode = np.array([cb.n for cb in bodies], dtype=np.int64)
+        self.nd = int(nmode.sum())
+        nv = nj + self.nd + arm.nm
+        self.n_nu = nv
+        doff = np.zeros(nb, dtype=np.int64)
+        jidx = np.array([cb.joint for cb in bodies], dtype=np.int64)
+        ncol = np.zeros(nb, dtype=np.int64)
+        o, top = nj, 0
+        self.delta_slices: list[slice] = []  # per body, into delta
+        for b, cb in enumerate(bodies):
+            doff[b] = o if cb.n else 0
+            self.delta_slices.append(slice(o - nj, o - nj + cb.n))
+            o += cb.n
+            top = max(top, cb.joint + 1, int(doff[b] + cb.n) if cb.n else 0)
+            ncol[b] = top
+        self.link_last = np.array([max(b for b, cb in enumerate(bodies) if cb.link == i)
+                                   for i in range(nj)], dtype=np.int64)
+        P = max(cb.s.size for cb in bodies)
         nmx = max(1, int(nmode.max()))
-        sa, sm = np.zeros((nj, P)), np.zeros((nj, P))
-        phi, S = np.zeros((nj, P, nmx)), np.zeros((nj, P, nmx, nmx))
-        phiL, SL, slopeL = np.zeros((nj, nmx)), np.zeros((nj, nmx, nmx)), np.zeros((nj, nmx))
-        npts = np.zeros(nj, dtype=np.int64)
-        for i, (s, m, ph, Sm, pL, sL, sl) in enumerate(tables):
-            k, n = s.size, int(nmode[i])
-            npts[i] = k
-            sa[i, :k], sm[i, :k] = s, m
-            phi[i, :k, :n], S[i, :k, :n, :n] = ph, Sm
-            phiL[i, :n], SL[i, :n, :n], slopeL[i, :n] = pL, sL, sl
-        Mconst = np.array(arm.B_rotor, dtype=float)  # hub rotors on the joint rates (if any)
+        sa, sm = np.zeros((nb, P)), np.zeros((nb, P))
+        phi, S = np.zeros((nb, P, nmx)), np.zeros((nb, P, nmx, nmx))
+        phiL, SL, slopeL = np.zeros((nb, nmx)), np.zeros((nb, nmx, nmx)), np.zeros((nb, nmx))
+        npts = np.zeros(nb, dtype=np.int64)
+        Jframe, Jtip, Lr = np.zeros(nb), np.zeros(nb), np.zeros(nb)
+        for b, cb in enumerate(bodies):
+            k, n = cb.s.size, cb.n
+            npts[b] = k
+            sa[b, :k], sm[b, :k] = cb.s, cb.m
+            phi[b, :k, :n], S[b, :k, :n, :n] = cb.phi, cb.S
+            if n:
+                phiL[b, :n], SL[b, :n, :n] = cb.phi[-1], cb.S[-1]
+            slopeL[b, :n] = cb.slope
+            Jframe[b], Jtip[b], Lr[b] = cb.frame_inertia, cb.tip_inertia, cb.length
+        # the arm's joint, motor and rotor terms, moved from its nu layout to this one
+        keep = np.concatenate([np.arange(nj), arm.nj + arm.nd + np.arange(arm.nm)])
+        to = np.concatenate([np.arange(nj), nj + self.nd + np.arange(arm.nm)])
+
+        def moved(A: Array) -> Array:
+            out = np.zeros((nv, nv))
+            out[np.ix_(to, to)] = A[np.ix_(keep, keep)]
+            return out
+
+        Kb, Db = np.zeros((nv, nv)), np.zeros((nv, nv))
+        for b, cb in enumerate(bodies):
+            if cb.n:
+                r = nj + np.arange(self.nd)[self.delta_slices[b]]
+                Kb[np.ix_(r, r)] = cb.K
+                if cb.D is not None:
+                    Db[np.ix_(r, r)] = cb.D
+        Mconst = moved(np.asarray(arm.B_rotor, float))  # hub rotors on the joint rates
         if arm.nm:
-            r = nj + arm.nd + np.arange(arm.nm)
+            r = nj + self.nd + np.arange(arm.nm)
             Mconst[r, r] = arm.asm.by_name["motors"].inertia
-        self.K = np.ascontiguousarray(arm.K_body + arm.K_joint)
-        self.D = np.ascontiguousarray(arm.D_body + arm.D_joint)
-        self.E = np.ascontiguousarray(arm.E, dtype=float)
+            Db[r, r] = arm.asm.by_name["motors"].damping
+        self.K = np.ascontiguousarray(Kb + moved(np.asarray(arm.K_joint, float)))
+        self.D = np.ascontiguousarray(Db + moved(np.asarray(arm.D_joint, float)))
+        E = np.zeros((nv, nj))
+        E[to] = np.asarray(arm.E, float)[keep]
+        self.E = np.ascontiguousarray(E)
         base = np.asarray(arm.skeleton.base, float)
         self._pars = (base, np.asarray(arm.gravity, float).copy(), nmode, doff, npts, sa, sm,
-                      phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip, Mconst)
+                      phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol)
         self._phiL, self._doff, self._nmode = phiL, doff, nmode
         self.M = np.zeros((nv, nv))
         self.h = np.zeros(nv)
-        self.tip_pose = np.zeros((nj, 3))
-        self.tip_jacobian = np.zeros((nj, 3, nv))
-        self.tip_bias = np.zeros((nj, 3))
+        self._pose = np.zeros((nb, 3))
+        self._jac = np.zeros((nb, 3, nv))
+        self._bias = np.zeros((nb, 3))
+        self.tip_pose = self._pose[self.link_last] if nb != nj else self._pose
+        self.tip_jacobian = self._jac[self.link_last] if nb != nj else self._jac
+        self.tip_bias = self._bias[self.link_last] if nb != nj else self._bias
         # compile (or load from numba's cache) outside any timed loop
         x = np.zeros(2 * nv + 2)
         _rk4(x, 1e-6, np.zeros(nj), 1, self._pars, self.K, self.D, self.E, self.M, self.h)
@@ -429,8 +448,20 @@ class ClosedFormArm:
         nu). Arrays owned by the model (also fills B, H: :meth:`terms`)."""
         n = self.n_nu
         _terms_points(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars,
-                      self.M, self.h, True, self.tip_pose, self.tip_jacobian, self.tip_bias)
+                      self.M, self.h, True, self._pose, self._jac, self._bias)
+        if self._pose is not self.tip_pose:  # segmented links: each link's last segment
+            self.tip_pose[:] = self._pose[self.link_last]
+            self.tip_jacobian[:] = self._jac[self.link_last]
+            self.tip_bias[:] = self._bias[self.link_last]
         return self.tip_pose, self.tip_jacobian, self.tip_bias
+
+    def body_poses(self, nu: ArrayLike) -> Array:
+        """Tip pose (x, y, angle incl. the end slope) [m, m, rad] of every chain body
+        (n_bodies, 3) at nu, world axes (a copy)."""
+        n = self.n_nu
+        _terms_points(self._check("nu", nu, n), np.zeros(n), *self._pars, self.M, self.h,
+                      False, self._pose, self._jac, self._bias)
+        return self._pose.copy()
 
     def rk4_table(self, x: Array, dt: float, taus: Array) -> float:
         """Advance x = (nu, nud, W_in, W_diss) by taus.shape[0] RK4 steps of dt [s], the torque
@@ -473,8 +504,9 @@ class ClosedFormArm:
         X = np.ascontiguousarray(X, dtype=float)
         N, n = X.shape[0], self.n_nu
         T, V = np.zeros(N), np.zeros(N)
-        P = np.zeros((N, self.nj, 3))
+        P = np.zeros((N, len(self.bodies), 3))
         _outputs(X, self._pars, n, T, V, P)
+        P = P[:, self.link_last]
         nu = X[:, :n]
         V += 0.5 * np.einsum("ij,jk,ik->i", nu, self.K, nu)
         return T, V, P
@@ -497,10 +529,72 @@ class ClosedFormArm:
         return 0.5 * float(nud @ self.M @ nud), 0.5 * float(nu @ self.K @ nu) + float(Vg)
 
     def tip_deflections(self, nu: ArrayLike) -> Array:
-        """v_i(L_i) (nj,) [m] in link i's root frame (0 for rigid links)."""
+        """v_i(L_i) (nj,) [m] in link i's root frame (0 for rigid links); for a segmented
+        link the tip's exact lateral offset from the root frame's x axis
+        (:meth:`root_frame_deflections`)."""
         nu = self._check("nu", nu, self.n_nu)
         out = np.zeros(self.nj)
+        if len(self.bodies) != self.nj:
+            self.tip_kinematics(nu, np.zeros(self.n_nu))
+            return self.root_frame_deflections(nu[None, :self.nj], self.tip_pose[None])[0]
         for i in range(self.nj):
             n, o = int(self._nmode[i]), int(self._doff[i])
             out[i] = float(self._phiL[i, :n] @ nu[o:o + n])
         return out
+
+    def root_frame_deflections(self, theta: Array, tips: Array) -> Array:
+        """Lateral offset (N, nj) [m] of every link's tip from its root frame's x axis,
+        -sin(a) dx + cos(a) dy with (dx, dy) = tip_i - root_i and a = the root frame angle
+        (previous tip angle + theta_i), from joint angles theta (N, nj) [rad] and link tip
+        poses tips (N, nj, 3) (:meth:`outputs`); 0 for rigid links. Equals v_i(L_i) for an
+        unsegmented link (its tip sits at (L - u_f, v(L)) in the root frame)."""
+        theta = np.atleast_2d(theta)
+        tips = np.asarray(tips, float).reshape(theta.shape[0], self.nj, 3)
+        base = np.asarray(self.arm.skeleton.base, float)
+        root = np.concatenate([np.broadcast_to(base, (theta.shape[0], 1, 3)), tips[:, :-1]],
+                              axis=1)
+        a = root[:, :, 2] + theta
+        d = tips[:, :, :2] - root[:, :, :2]
+        out = -np.sin(a) * d[:, :, 0] + np.cos(a) * d[:, :, 1]
+        rigid = [i for i in range(self.nj) if i not in self.arm.flexible]
+        out[:, rigid] = 0.0
+        return out
+
+    def segment_table(self) -> list[tuple[int, int, ModalBasis, slice]]:
+        """(link, segment, basis, slice into delta) of every flexible chain body."""
+        return [(cb.link, cb.segment, cb.basis, self.delta_slices[b])
+                for b, cb in enumerate(self.bodies) if cb.n]
+
+    def static_deflection(self, theta: ArrayLike, tol: float = 1e-11) -> tuple[Array, Array]:
+        """Equilibrium nu0 (n_nu,) with the joint angles (and the motor angles of flexible
+        joints, through their springs) at theta (nj,) [rad] under gravity, and the holding
+        torques tau0 (nj,) [N m]: H(nu, 0) + K nu = E tau0 solved for (delta, q_m, tau0) by
+        ``scipy.optimize.root`` (hybrid Powell) from the undeflected arm."""
+        import scipy.optimize
+
+        th = self._check("theta", theta, self.nj)
+        nj, nd, n = self.nj, self.nd, self.n_nu
+        nu0 = np.zeros(n)
+        nu0[:nj] = th
+        fj = list(self.arm.flex_joints)
+        if fj:
+            nu0[nj + nd:] = th[fj]
+
+        def residual(zz: Array) -> Array:
+            nu = nu0.copy()
+            nu[nj:] = zz[:n - nj]
+            _, H = self.terms(nu, np.zeros(n))
+            return H + self.K @ nu - self.E @ zz[n - nj:]
+
+        z = np.concatenate([nu0[nj:], np.zeros(nj)])
+        sol = scipy.optimize.root(residual, z, method="hybr", tol=tol)
+        r = residual(sol.x)
+        scale = max(1.0, float(np.max(np.abs(self.K @ nu0 + self.terms(nu0, np.zeros(n))[1]))))
+        if not np.max(np.abs(r)) <= 1e-8 * scale:
+            raise SingularConfigurationError(
+                f"static_deflection: expected a residual <= {1e-8 * scale:.3g}, got "
+                f"{np.max(np.abs(r)):.3g} ({sol.message})", expected=1e-8 * scale,
+                got=float(np.max(np.abs(r))))
+        nu = nu0.copy()
+        nu[nj:] = sol.x[:n - nj]
+        return nu, sol.x[n - nj:].copy()

@@ -298,6 +298,9 @@ class FlexArm:
         self.joint_damping = np.broadcast_to(np.asarray(joint_damping, float), (nj,)).copy()
         n_modes = _per_link("n_modes", n_modes, nj)
         zetas = _per_link("modal_damping_ratio", modal_damping_ratio, nj)
+        self.n_modes = tuple(int(n) for n in n_modes)
+        self.modal_damping_ratio = tuple(float(z) for z in zetas)
+        self.n_elements = int(n_elements)
 
         # ---- bodies -----------------------------------------------------------------------
         x0, y0, yaw0 = sk.base

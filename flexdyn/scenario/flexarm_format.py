@@ -6,7 +6,7 @@
 [flexarm]      urdf, name, flexible, method, modes, elements, carried, ei_scale,
                modal_damping_ratio, joint_damping, hub_rotors, payload_mass, payload_inertia,
                theta0, thetadot0, initial, analysis ("dynamic" | "static" | "frequencies"),
-               model ("closed_form" | "assembly")
+               model ("closed_form" | "assembly"), segments (per flexible link)
 [[flexarm.joints]]       joint (1-based index or name), stiffness, damping, motor_inertia,
                          gear_ratio, motor_damping             (flexible joints, Spong's model)
 [[flexarm.torques]]      joint, profile = constant | pulses | bang-bang | sinusoid | samples,
@@ -61,6 +61,12 @@ def _modes(v: Any) -> str | None:
     vals = v if isinstance(v, list) else [v]
     ok = all(float(x).is_integer() and 1 <= x <= 8 for x in vals)
     return None if ok else "an integer in 1..8 or one per link"
+
+
+def _segments(v: Any) -> str | None:
+    vals = v if isinstance(v, list) else [v]
+    ok = all(float(x).is_integer() and 1 <= x <= 64 for x in vals)
+    return None if ok else "an integer in 1..64 or one per link"
 
 
 def _int_list(v: Any) -> str | None:
@@ -127,6 +133,9 @@ FLEXARM = {
     "analysis": Field("str", default="dynamic", choices=("dynamic", "static", "frequencies")),
     "model": Field("str", default="closed_form", choices=("closed_form", "assembly"),
                    doc="dynamic analysis: compiled minimal-coordinate model or the assembly"),
+    "segments": Field("number_or_vector", default=1, check=_segments,
+                      doc="segments per flexible link (large deflections: floating-frame "
+                          "segments clamped tip to root, each with `modes` modes)"),
     "joints": Field("tables", default=[], table=JOINT),
     "torques": Field("tables", default=[], table=TORQUE),
     "frequencies": Field("table", table=FREQUENCIES),

@@ -345,7 +345,7 @@ class ClosedFormSystem:
     def outputs(self, t: float, x: Array) -> dict[str, Array]:
         n, nj = self.n, self.cf.nj
         T, V = self.cf.energies(x[:n], x[n:2 * n])
-        nd = self.cf.arm.nd
+        nd = self.cf.nd
         return {"theta": x[:nj].copy(), "thetadot": x[n:n + nj].copy(),
                 "delta": x[nj:nj + nd].copy(), "motor_angle": x[nj + nd:n].copy(),
                 "tau": self.torque.value.copy(),
@@ -443,11 +443,15 @@ def _link_label(arm: FlexArm, i: int) -> str:
     return arm.skeleton.links[i].name
 
 
-def validity_metrics(arm: FlexArm, delta: Array, bounds: dict[str, float]
-                     ) -> tuple[dict[str, float], list[str]]:
+def validity_metrics(arm: FlexArm, delta: Array, bounds: dict[str, float],
+                     cf: ClosedFormArm | None = None) -> tuple[dict[str, float], list[str]]:
     """Validity monitor (module docstring): metrics and warning sentences of the modal history
-    delta (nt, nd)."""
+    delta (nt, nd) (the arm's layout, or that of ``cf`` when given: with segmented links the
+    ratios are each segment's |w| / l and |w'| in its own frame, the largest over the link's
+    segments reported, ``<link>_segments`` the count)."""
     delta = np.atleast_2d(delta)
+    if cf is not None and len(cf.bodies) != cf.nj:
+        return _segment_validity(arm, cf, delta, bounds)
     metrics: dict[str, float] = {}
     msgs = []
     one = len(arm.flexible) == 1
@@ -468,6 +472,38 @@ def validity_metrics(arm: FlexArm, delta: Array, bounds: dict[str, float]
                         f"{bounds['max_deflection_ratio']:g}), max slope = {slope:.3g} rad "
                         f"(bound {bounds['max_slope_rad']:g}): beyond the small-deflection "
                         "range of the single floating-frame beam; split the link into segments "
+                        "or lower the load")
+    metrics["validity_ok"] = not msgs
+    return metrics, msgs
+
+
+def _segment_validity(arm: FlexArm, cf: ClosedFormArm, delta: Array, bounds: dict[str, float]
+                      ) -> tuple[dict[str, float], list[str]]:
+    metrics: dict[str, float] = {}
+    msgs = []
+    one = len(arm.flexible) == 1
+    worst: dict[int, list[float]] = {i: [0.0, 0.0] for i in arm.flexible}
+    for i, _, basis, sl_d in cf.segment_table():
+        ls = float(basis.length)
+        s = np.linspace(0.0, ls, N_STATIONS)
+        d = delta[:, sl_d]
+        w = d @ np.asarray(basis.shapes(s, "v", 0), float).T
+        sl = d @ np.asarray(basis.shapes(s, "v", 1), float).T
+        worst[i][0] = max(worst[i][0], float(np.max(np.abs(w)) / ls))
+        worst[i][1] = max(worst[i][1], float(np.max(np.abs(sl))))
+    for i in arm.flexible:
+        ratio, slope = worst[i]
+        name = _link_label(arm, i)
+        pre = "" if one else f"{name}_"
+        k = cf.segments[i]
+        metrics[f"{pre}max_deflection_ratio"] = ratio
+        metrics[f"{pre}max_slope_rad"] = slope
+        metrics[f"{pre}segments"] = k
+        if ratio > bounds["max_deflection_ratio"] or slope > bounds["max_slope_rad"]:
+            msgs.append(f"flexible link {name} ({k} segments): max |w|/l of a segment = "
+                        f"{ratio:.3g} (bound {bounds['max_deflection_ratio']:g}), max slope in a "
+                        f"segment's frame = {slope:.3g} rad (bound {bounds['max_slope_rad']:g}): "
+                        "beyond the small-deflection range of the segments; use more segments "
                         "or lower the load")
     metrics["validity_ok"] = not msgs
     return metrics, msgs
@@ -507,12 +543,15 @@ def _static(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, theta: Array
             ) -> tuple[SimulationResult, Array, Array]:
     t0 = time.perf_counter()
     try:
-        nu0, tau0 = static_deflection(arm, theta)
+        if len(cf.bodies) != cf.nj:  # segmented links: on the chain itself
+            nu0, tau0 = cf.static_deflection(theta)
+        else:
+            nu0, tau0 = static_deflection(arm, theta)
     except FlexdynError as exc:
         raise SimulationDivergedError(f"{scenario.path}: static solve: {exc}",
                                       result=None) from exc
     tip = cf.tip_deflections(nu0)
-    ch = {"theta": nu0[None, :arm.nj], "delta": nu0[None, arm.nj:arm.nj + arm.nd],
+    ch = {"theta": nu0[None, :arm.nj], "delta": nu0[None, arm.nj:arm.nj + cf.nd],
           "tau": tau0[None], "tip_deflection": tip[None], **_tip_channels(cf, nu0[None])}
     res = SimulationResult(t=np.zeros(1), channels=ch, units={k: UNITS[k] for k in ch})
     for i in range(arm.nj):
@@ -521,7 +560,7 @@ def _static(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, theta: Array
         res.metrics[f"{_link_label(arm, i)}_tip_deflection_m"] = float(tip[i])
     res.metrics["tip_x_m"] = float(ch["tip_x"][0])
     res.metrics["tip_y_m"] = float(ch["tip_y"][0])
-    vm, msgs = validity_metrics(arm, ch["delta"], scenario.data["validity"])
+    vm, msgs = validity_metrics(arm, ch["delta"], scenario.data["validity"], cf)
     res.metrics.update(vm)
     _warn_validity(msgs)
     res.metrics["wall_time_s"] = time.perf_counter() - t0
@@ -566,16 +605,20 @@ def _simulate_compiled(cf: ClosedFormArm, x: Array, held: _HeldTorque,
 
 def _closed_form_channels(cf: ClosedFormArm, t: Array, X: Array, tau: Array
                           ) -> dict[str, Array]:
-    n, nj, nd = cf.n_nu, cf.nj, cf.arm.nd
+    n, nj, nd = cf.n_nu, cf.nj, cf.nd
     nu, nud = X[:, :n], X[:, n:2 * n]
     T, V, P = cf.outputs(X)
-    phiL = np.zeros((n, nj))  # tip deflections = nu @ phiL
-    for i in cf.arm.flexible:
-        r = nj + np.arange(nd)[cf.arm.delta_slices[i]]
-        phiL[r, i] = cf.arm.body(i).body.station("tip").phi_v[0]
+    if len(cf.bodies) != nj:  # segmented links: the tip's offset from the root frame's axis
+        tipd = cf.root_frame_deflections(nu[:, :nj], P)
+    else:
+        phiL = np.zeros((n, nj))  # tip deflections = nu @ phiL
+        for i in cf.arm.flexible:
+            r = nj + np.arange(nd)[cf.arm.delta_slices[i]]
+            phiL[r, i] = cf.arm.body(i).body.station("tip").phi_v[0]
+        tipd = nu @ phiL
     ch = {"theta": nu[:, :nj].copy(), "thetadot": nud[:, :nj].copy(),
           "delta": nu[:, nj:nj + nd].copy(), "deltadot": nud[:, nj:nj + nd].copy(),
-          "motor_angle": nu[:, nj + nd:].copy(), "tau": tau, "tip_deflection": nu @ phiL,
+          "motor_angle": nu[:, nj + nd:].copy(), "tau": tau, "tip_deflection": tipd,
           "link_tips": P[:, :, :2].copy(), "tip_x": P[:, -1, 0].copy(),
           "tip_y": P[:, -1, 1].copy(), "kinetic_energy": T, "potential_energy": V,
           "work_in": X[:, 2 * n].copy(), "work_diss": X[:, 2 * n + 1].copy()}
@@ -603,7 +646,7 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
     nu0 = np.zeros(n)
     nu0[:nj] = theta0
     if arm.nm:
-        nu0[nj + arm.nd:] = theta0[list(arm.flex_joints)]
+        nu0[nj + cf.nd:] = theta0[list(arm.flex_joints)]
     tau_ff = np.zeros(nj)
     if cfg.get("initial", "rest") == "static":
         sres, nu0, tau_ff = _static(scenario, arm, cf, theta0)
@@ -611,7 +654,7 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
     nud0 = np.zeros(n)
     nud0[:nj] = thetadot0
     if arm.nm:
-        nud0[nj + arm.nd:] = thetadot0[list(arm.flex_joints)]
+        nud0[nj + cf.nd:] = thetadot0[list(arm.flex_joints)]
     pd, period = _controller(scenario, arm, theta0)
     if period is not None:
         from flexdyn.scenario.runner import check_control_period
@@ -664,7 +707,7 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
         raise
     res.metrics.update(step)
     _dynamic_metrics(res, arm, nj)
-    vm, msgs = validity_metrics(arm, res["delta"], bounds)
+    vm, msgs = validity_metrics(arm, res["delta"], bounds, cf)
     res.metrics.update(vm)
     _warn_validity(msgs)
     results["main"] = res
@@ -749,16 +792,28 @@ def run_flexarm(scenario: Scenario, progress: bool | None = None
         raise _err(scenario, "flexarm.frequencies", "analysis = 'frequencies' with this table",
                    cfg["analysis"])
     arm = build_flexarm(scenario)
+    segments = cfg["segments"]
+    if isinstance(segments, list) and len(segments) != arm.nj:
+        raise _err(scenario, "flexarm.segments", f"one value or one per link ({arm.nj})",
+                   segments)
+    segments = [int(k) for k in segments] if isinstance(segments, list) else int(segments)
+    split = any(k > 1 for k in (segments if isinstance(segments, list) else [segments]))
+    if split and (cfg["analysis"] == "frequencies" or cfg["model"] == "assembly"):
+        what = ("analysis = 'frequencies'" if cfg["analysis"] == "frequencies"
+                else "model = 'assembly'")
+        raise _err(scenario, "flexarm.segments", f"1 with {what} (segmented links run on the "
+                   "closed-form chain: analyses 'dynamic' and 'static')", segments)
     if cfg["analysis"] == "frequencies":
         return _frequencies(scenario, arm)
     if cfg["analysis"] == "static" and not np.any(arm.gravity):
         raise _err(scenario, "world.gravity", "an in-plane gravity (gx, gy) != 0 for "
                    "analysis = 'static'", scenario.data["world"]["gravity"])
     try:
-        cf = ClosedFormArm(arm)
+        cf = ClosedFormArm(arm, segments)
     except FlexdynError as exc:
-        raise ScenarioError(f"{scenario.path}: flexarm: {exc}", file=str(scenario.path),
-                            key="flexarm", expected=getattr(exc, "expected", None),
+        key = "flexarm.segments" if getattr(exc, "name", None) == "segments" else "flexarm"
+        raise ScenarioError(f"{scenario.path}: {key}: {exc}", file=str(scenario.path),
+                            key=key, expected=getattr(exc, "expected", None),
                             got=getattr(exc, "got", None)) from exc
     if cfg["analysis"] == "static":
         theta0, _ = _theta0(cfg, arm.nj)

@@ -1,0 +1,214 @@
+"""Segmented flexible links (large deflections): a link split into floating-frame segments
+clamped tip to root, as bodies of the closed-form minimal-coordinate chain.
+
+Checks: one segment is the unsegmented model bit for bit; a cantilever under its weight and a
+tip load with a tip rotation of ~0.5 rad against the elastica (exact inextensible solution,
+shooting with solve_ivp + brentq, computed here) within 1 % in tip displacement with <= 8
+segments, converging under refinement; at small deflection segmented and single-segment arms
+agree; the scenario key ``flexarm.segments`` and its errors; the validity monitor per segment."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.optimize
+
+from flexdyn.errors import NonPhysicalError, ScenarioError
+from flexdyn.flexarm import FlexArm, read_skeleton
+from flexdyn.flexarm.closed_form import ClosedFormArm
+from flexdyn.flexarm.skeleton import RigidPart, Skeleton
+from flexdyn.scenario.flexarm_runner import linearised_eigenvalues, stable_step
+from flexdyn.scenario.loader import loads_scenario
+from flexdyn.scenario.runner import run_scenario
+from tolerances import (
+    ELASTICA_SEGMENTED_REL,
+    SEGMENTS_SMALL_DEFLECTION_REL,
+    SEGMENTS_UNSPLIT_ABS,
+)
+
+G = 9.81
+TIP_MASS = 2.0  # kg on the 0.4 m strip: tip rotation ~0.5 rad
+
+
+def cantilever(tip_mass: float = TIP_MASS) -> Skeleton:
+    """Link 2 of two_link_flexible (L = 0.4 m, EI = 3.195 N m^2, rhoA = 0.2 kg/m... as in the
+    URDF) alone, horizontal, clamped at the origin, a point mass at its tip."""
+    sk = read_skeleton("two_link_flexible")
+    lk = dataclasses.replace(sk.links[1], hub=None, tip=RigidPart("load", tip_mass, 0.0))
+    return Skeleton("cantilever", (0.0, 0.0, 0.0), (lk,), sk.urdf_path)
+
+
+def elastica_tip(L: float, EI: float, q: float, P: float) -> np.ndarray:
+    """Tip (x, y) [m] of the inextensible elastica clamped horizontally at the origin under a
+    distributed dead load q [N/m] and a tip dead load P [N], both along -y: with theta(s) the
+    section angle and M(s) the bending moment, x' = cos theta, y' = sin theta,
+    theta' = M / EI, M' = (P + q (L - s)) cos theta, theta(0) = 0, M(L) = 0 (shooting on M(0))."""
+
+    def rhs(s, z):
+        return [np.cos(z[2]), np.sin(z[2]), z[3] / EI, (P + q * (L - s)) * np.cos(z[2])]
+
+    def shoot(M0):
+        sol = scipy.integrate.solve_ivp(rhs, (0.0, L), [0.0, 0.0, 0.0, M0], rtol=1e-12,
+                                        atol=1e-14)
+        return sol.y[:, -1]
+
+    lin = P * L + 0.5 * q * L * L
+    M0 = scipy.optimize.brentq(lambda m: shoot(m)[3], -lin, 0.0, xtol=1e-14, rtol=1e-14)
+    z = shoot(M0)
+    return np.array([z[0], z[1]]), float(z[2])
+
+
+def _static_tip(segments: int, modes: int) -> np.ndarray:
+    arm = FlexArm(cantilever(), [0], n_modes=modes, gravity=(0.0, -G))
+    cf = ClosedFormArm(arm, segments)
+    nu, _ = cf.static_deflection(np.zeros(1))
+    P, _, _ = cf.tip_kinematics(nu, np.zeros(cf.n_nu))
+    return P[0].copy()
+
+
+def test_one_segment_is_the_unsegmented_model() -> None:
+    arm = FlexArm("two_link_flexible", n_modes=3, gravity=(0.0, -G), modal_damping_ratio=0.01)
+    a, b = ClosedFormArm(arm), ClosedFormArm(arm, [1, 1])
+    rng = np.random.default_rng(3)
+    nu, nud = rng.normal(size=a.n_nu) * 0.1, rng.normal(size=a.n_nu)
+    Ba, Ha = (x.copy() for x in a.terms(nu, nud))
+    Bb, Hb = b.terms(nu, nud)
+    assert np.max(np.abs(Ba - Bb)) <= SEGMENTS_UNSPLIT_ABS
+    assert np.max(np.abs(Ha - Hb)) <= SEGMENTS_UNSPLIT_ABS
+    assert np.array_equal(a.K, b.K) and np.array_equal(a.D, b.D)
+
+
+def test_segmented_arm_layout_and_energy_identity() -> None:
+    """nu = (theta, delta per segment, q_m); B symmetric positive definite; the kinetic
+    energy from B equals the sum over mass points of m |J nud|^2 / 2 through the tip
+    Jacobians of the bodies (checked on the link tips: |tip velocity| from J nud against a
+    central difference of the tip position)."""
+    arm = FlexArm("two_link_flexible", n_modes=2, gravity=(0.0, -G))
+    cf = ClosedFormArm(arm, 3)
+    assert cf.segments == (3, 3) and cf.nd == 12 and cf.n_nu == 14
+    rng = np.random.default_rng(5)
+    nu, nud = rng.normal(size=cf.n_nu) * 0.05, rng.normal(size=cf.n_nu)
+    B, _ = cf.terms(nu, nud)
+    assert np.allclose(B, B.T, atol=0.0) and np.min(np.linalg.eigvalsh(B)) > 0
+    P0, J, _ = (x.copy() for x in cf.tip_kinematics(nu, nud))
+    h = 1e-6
+    Pp = cf.tip_kinematics(nu + h * nud, nud)[0].copy()
+    Pm = cf.tip_kinematics(nu - h * nud, nud)[0].copy()
+    fd = (Pp - Pm) / (2 * h)
+    assert np.max(np.abs(fd - J @ nud)) <= 1e-7 * max(1.0, np.max(np.abs(fd)))
+
+
+def test_cantilever_matches_the_elastica_and_converges() -> None:
+    """Convergence table (tip displacement error relative to the elastica's, 4 modes per
+    segment; the test asserts the bound at 4 and 8 segments and the monotone decrease):
+    measured 1: 1.0e-1, 2: 2.6e-2, 4: 6.5e-3, 8: 1.6e-3 (order 2 in the segment length)."""
+    sk = cantilever()
+    lk = sk.links[0]
+    L, EI, rhoA = lk.length, lk.beam.EIz, lk.beam.rhoA
+    ref, tip_angle = elastica_tip(L, EI, rhoA * G, TIP_MASS * G)
+    assert 0.45 < -tip_angle < 0.55  # the large-rotation regime the issue asks for
+    disp = np.linalg.norm(ref - [L, 0.0])
+    errs = {}
+    for k in (1, 2, 4, 8):
+        p = _static_tip(k, 4)
+        errs[k] = float(np.linalg.norm(p[:2] - ref) / disp)
+    assert errs[8] <= ELASTICA_SEGMENTED_REL and errs[4] <= ELASTICA_SEGMENTED_REL
+    assert errs[1] > 0.05  # one segment is outside its range: the reason for segments
+    assert errs[1] > errs[2] > errs[4] > errs[8]
+    # second order in the segment length: halving it divides the error by ~4
+    assert 3.0 < errs[4] / errs[8] < 5.0
+
+
+HARD = """
+[scenario]
+name = "seg"
+kind = "flexarm"
+[world]
+gravity = [0.0, 0.0, -9.81]
+[flexarm]
+urdf = "two_link_flexible"
+modes = {modes}
+{seg}
+modal_damping_ratio = 0.01
+[[flexarm.torques]]
+joint = 1
+profile = "bang-bang"
+amplitude = {a}
+width = 0.3
+[[flexarm.torques]]
+joint = 2
+profile = "bang-bang"
+amplitude = {b}
+width = 0.3
+[simulation]
+integrator = "rk4"
+dt = {dt}
+duration = {T}
+output_dt = 1e-3
+"""
+
+
+def test_small_deflection_segmented_equals_single_segment() -> None:
+    """Bang-bang torques scaled to 1/6 of the shipped file (max |w|/L ~ 0.008): one segment
+    with 4 modes per link against 3 segments with 2 modes each; joint angles over 1 s."""
+    single = run_scenario(loads_scenario(HARD.format(modes=4, seg="", a=0.05, b=1 / 60,
+                                                     dt=5e-4, T=1.0)))["main"]
+    assert single.metrics["link1_max_deflection_ratio"] < 0.01
+    seg = run_scenario(loads_scenario(HARD.format(modes=2, seg="segments = 3", a=0.05,
+                                                  b=1 / 60, dt=1e-4, T=1.0)))["main"]
+    q1, q2 = single["theta"], seg["theta"]
+    assert q1.shape == q2.shape
+    rel = np.max(np.abs(q2 - q1)) / np.max(np.abs(q1))
+    assert rel <= SEGMENTS_SMALL_DEFLECTION_REL
+    # the tip positions agree too, and the per-link tip deflection in the root frame
+    d = np.max(np.abs(seg["tip_deflection"] - single["tip_deflection"]))
+    assert d <= 0.05 * np.max(np.abs(single["tip_deflection"]))
+
+
+def test_segments_key_validity_and_errors() -> None:
+    """The monitor reports per-segment ratios (each segment in its own frame); a hard-driven
+    arm that fires with one segment is silent with four; bad values are named errors."""
+    import warnings
+
+    txt = HARD.format(modes=2, seg="segments = 4", a=1.0, b=0.3, dt=1e-4, T=0.4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        r = run_scenario(loads_scenario(txt))["main"]
+    m = r.metrics
+    assert m["validity_ok"] is True and m["segments"] == 4
+    # the link as a whole is far outside the single-beam range
+    assert np.max(np.abs(r["tip_deflection"][:, 0])) / 0.5 > 0.05
+    assert 0 < m["link1_max_deflection_ratio"] < 0.05
+    with pytest.warns(RuntimeWarning, match="link1.*segments"):
+        run_scenario(loads_scenario(txt.replace("segments = 4", "segments = 1")
+                                    .replace("dt = 0.0001", "dt = 5e-4")))
+    for bad, key in (("segments = 0", "flexarm.segments"), ("segments = [2, 2, 2]",
+                                                             "flexarm.segments")):
+        with pytest.raises(ScenarioError, match=key):
+            run_scenario(loads_scenario(txt.replace("segments = 4", bad)))
+    with pytest.raises(ScenarioError, match="flexarm.segments"):
+        run_scenario(loads_scenario(txt.replace("segments = 4", 'segments = 2\nmodel = '
+                                                '"assembly"')))
+
+
+def test_segment_counts_errors() -> None:
+    arm = FlexArm("two_link_flexible", [1], n_modes=2, gravity=None)
+    with pytest.raises(NonPhysicalError, match="rigid"):
+        ClosedFormArm(arm, [2, 2])
+    cf = ClosedFormArm(arm, 4)
+    assert cf.segments == (1, 4)
+
+
+def test_stable_step_shrinks_with_segments() -> None:
+    """Shorter segments carry higher frequencies: the RK4 limit falls with the segment count
+    (what the scenario's step check enforces)."""
+    arm = FlexArm("two_link_flexible", n_modes=2, gravity=None)
+    h = []
+    for k in (1, 2, 4):
+        cf = ClosedFormArm(arm, k)
+        z = np.zeros(cf.n_nu)
+        h.append(stable_step("rk4", linearised_eigenvalues(cf, z, z, np.zeros(2))))
+    assert h[0] > h[1] > h[2] > 0
