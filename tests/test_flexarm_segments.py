@@ -103,8 +103,9 @@ def test_segmented_arm_layout_and_energy_identity() -> None:
 
 def test_cantilever_matches_the_elastica_and_converges() -> None:
     """Convergence table (tip displacement error relative to the elastica's, 4 modes per
-    segment; the test asserts the bound at 4 and 8 segments and the monotone decrease):
-    measured 1: 1.0e-1, 2: 2.6e-2, 4: 6.5e-3, 8: 1.6e-3 (order 2 in the segment length)."""
+    segment; tip rotation 0.459 rad): measured 1: 1.07e-1, 2: 1.43e-2, 4: 1.72e-3,
+    8: 2.08e-4 (16: 2.5e-5), order 3 in the segment length (halving it divides the error by
+    8.3); 2..6 modes per segment give the same errors to three digits."""
     sk = cantilever()
     lk = sk.links[0]
     L, EI, rhoA = lk.length, lk.beam.EIz, lk.beam.rhoA
@@ -118,8 +119,8 @@ def test_cantilever_matches_the_elastica_and_converges() -> None:
     assert errs[8] <= ELASTICA_SEGMENTED_REL and errs[4] <= ELASTICA_SEGMENTED_REL
     assert errs[1] > 0.05  # one segment is outside its range: the reason for segments
     assert errs[1] > errs[2] > errs[4] > errs[8]
-    # second order in the segment length: halving it divides the error by ~4
-    assert 3.0 < errs[4] / errs[8] < 5.0
+    # at least second order in the segment length (measured: third, ratio 8.3)
+    assert errs[2] / errs[4] > 4.0 and errs[4] / errs[8] > 4.0
 
 
 HARD = """
@@ -151,21 +152,57 @@ output_dt = 1e-3
 """
 
 
+SMOOTH = HARD.replace('profile = "bang-bang"\namplitude = {a}\nwidth = 0.3',
+                      'profile = "sinusoid"\namplitude = {a}\nfrequency = 1.0').replace(
+    'profile = "bang-bang"\namplitude = {b}\nwidth = 0.3',
+    'profile = "sinusoid"\namplitude = {b}\nfrequency = 1.0')
+
+
 def test_small_deflection_segmented_equals_single_segment() -> None:
-    """Bang-bang torques scaled to 1/6 of the shipped file (max |w|/L ~ 0.008): one segment
-    with 4 modes per link against 3 segments with 2 modes each; joint angles over 1 s."""
-    single = run_scenario(loads_scenario(HARD.format(modes=4, seg="", a=0.05, b=1 / 60,
-                                                     dt=5e-4, T=1.0)))["main"]
+    """Sinusoidal torques at 1 Hz (0.1 and 0.03 N m; max |w|/L 0.0064): one segment with 4
+    modes per link against 2 segments of 2 modes each, joint angles over 1 s. Smooth torques:
+    bang-bang steps ring the high modes, and the joint angles then measure modal truncation
+    (4 against 8 single-segment modes differ by 2.8e-3) rather than the segmentation.
+    Measured 5.1e-4, all of it the damping model: with the link's modal damping taken on the
+    straight chain for both (static moment of the carried arm included), 2.5e-5."""
+    single = run_scenario(loads_scenario(SMOOTH.format(modes=4, seg="", a=0.1, b=0.03,
+                                                       dt=1e-4, T=1.0)))["main"]
     assert single.metrics["link1_max_deflection_ratio"] < 0.01
-    seg = run_scenario(loads_scenario(HARD.format(modes=2, seg="segments = 3", a=0.05,
-                                                  b=1 / 60, dt=1e-4, T=1.0)))["main"]
+    seg = run_scenario(loads_scenario(SMOOTH.format(modes=2, seg="segments = 2", a=0.1,
+                                                    b=0.03, dt=5e-5, T=1.0)))["main"]
     q1, q2 = single["theta"], seg["theta"]
     assert q1.shape == q2.shape
     rel = np.max(np.abs(q2 - q1)) / np.max(np.abs(q1))
     assert rel <= SEGMENTS_SMALL_DEFLECTION_REL
-    # the tip positions agree too, and the per-link tip deflection in the root frame
+    # the tip deflections in the link root frames agree too
     d = np.max(np.abs(seg["tip_deflection"] - single["tip_deflection"]))
-    assert d <= 0.05 * np.max(np.abs(single["tip_deflection"]))
+    assert d <= 0.02 * np.max(np.abs(single["tip_deflection"]))
+
+
+def test_segmented_link_damping_is_modal_on_the_whole_link() -> None:
+    """The segmented link's damping gives every mode of the link (segment coordinates,
+    clamped at the root, outboard arm locked straight) the ratio zeta; the same construction
+    on an unsegmented link reproduces the arm's modal damping up to the carried body's static
+    moment (the clamped-mass basis keeps its mass and inertia only)."""
+    import scipy.linalg
+
+    zeta = 0.02
+    arm = FlexArm("two_link_flexible", n_modes=2, gravity=None, modal_damping_ratio=zeta)
+    cf = ClosedFormArm(arm, 3)
+    r = np.arange(2, 8)  # link 1: 3 segments x 2 modes
+    B0 = cf.mass(np.zeros(cf.n_nu))[np.ix_(r, r)].copy()
+    w2, V = scipy.linalg.eigh(cf.K[np.ix_(r, r)], B0)
+    Dm = V.T @ cf.D[np.ix_(r, r)] @ V
+    assert np.allclose(Dm, np.diag(2 * zeta * np.sqrt(w2)), rtol=0, atol=1e-9 * np.max(Dm))
+    # link 2 carries nothing outboard (its payload is its own tip body): the construction on
+    # the unsegmented arm reproduces the arm's modal damping of link 2
+    from flexdyn.beam.damping import modal_damping
+
+    one = ClosedFormArm(arm)
+    r2 = np.array([4, 5])
+    B2 = one.mass(np.zeros(one.n_nu))[np.ix_(r2, r2)].copy()
+    D2 = modal_damping(B2, one.K[np.ix_(r2, r2)], zeta)
+    assert np.max(np.abs(D2 - one.D[np.ix_(r2, r2)])) <= 1e-9 * np.max(np.abs(D2))
 
 
 def test_segments_key_validity_and_errors() -> None:
@@ -173,12 +210,12 @@ def test_segments_key_validity_and_errors() -> None:
     arm that fires with one segment is silent with four; bad values are named errors."""
     import warnings
 
-    txt = HARD.format(modes=2, seg="segments = 4", a=1.0, b=0.3, dt=1e-4, T=0.4)
+    txt = HARD.format(modes=2, seg="segments = 4", a=0.8, b=0.25, dt=1e-4, T=0.4)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         r = run_scenario(loads_scenario(txt))["main"]
     m = r.metrics
-    assert m["validity_ok"] is True and m["segments"] == 4
+    assert m["validity_ok"] is True and m["link1_segments"] == m["link2_segments"] == 4
     # the link as a whole is far outside the single-beam range
     assert np.max(np.abs(r["tip_deflection"][:, 0])) / 0.5 > 0.05
     assert 0 < m["link1_max_deflection_ratio"] < 0.05

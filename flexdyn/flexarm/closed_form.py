@@ -402,6 +402,7 @@ class ClosedFormArm:
         self.tip_pose = self._pose[self.link_last] if nb != nj else self._pose
         self.tip_jacobian = self._jac[self.link_last] if nb != nj else self._jac
         self.tip_bias = self._bias[self.link_last] if nb != nj else self._bias
+        self._link_damping()
         # compile (or load from numba's cache) outside any timed loop
         x = np.zeros(2 * nv + 2)
         _rk4(x, 1e-6, np.zeros(nj), 1, self._pars, self.K, self.D, self.E, self.M, self.h)
@@ -411,6 +412,26 @@ class ClosedFormArm:
         self.tip_kinematics(x[:nv], x[:nv])
         self.simulate(x, 1e-6, np.zeros((1, nj)), 1, np.zeros((2, x.size)))
         self.outputs(np.zeros((1, x.size)))
+
+    def _link_damping(self) -> None:
+        """Modal damping of every segmented link as a whole (:mod:`flexdyn.flexarm.segments`):
+        D_ll = M_ll Phi diag(2 zeta omega) Phi^T M_ll on the link's segment coordinates, with
+        M_ll the block of B at the straight chain (nu = 0: the link clamped at its root, the
+        outboard arm locked straight), K_ll its stiffness and zeta the link's ratio
+        (``FlexArm.modal_damping_ratio``)."""
+        from flexdyn.beam.damping import modal_damping
+
+        nv, nj = self.n_nu, self.nj
+        D = self.D.copy()
+        for i in range(nj):
+            zeta = self.arm.modal_damping_ratio[i]
+            if self.segments[i] == 1 or not zeta:
+                continue
+            r = nj + np.concatenate([np.arange(self.nd)[self.delta_slices[b]]
+                                     for b, cb in enumerate(self.bodies) if cb.link == i])
+            B0 = self.mass(np.zeros(nv))
+            D[np.ix_(r, r)] = modal_damping(B0[np.ix_(r, r)], self.K[np.ix_(r, r)], zeta)
+        self.D = np.ascontiguousarray(D)
 
     def _check(self, name: str, x: ArrayLike, n: int) -> Array:
         a = np.ascontiguousarray(x, dtype=float)

@@ -24,7 +24,14 @@ Per segment: hub mass / inertia of the link on the first segment's root, the lin
 body on the last segment's tip; the clamped-mass boundary condition of each segment's basis
 is what it carries (the outboard segments of its link, the link's tip body and everything
 outboard of the link, stretched straight: ``FlexArm.carried``); FEM segments get the link's
-element count each; the modal damping ratio of the link applies to every segment's modes.
+element count each. Damping: the modal damping ratio zeta of a segment's own modes would damp
+the link's motion far more than zeta (a short segment's modes are stiff) and differently for
+every segment count, and stiffness-proportional damping makes the high segment modes
+overdamped, stiff for explicit steps. A segmented link instead gets modal damping of the link
+as a whole (:class:`~flexdyn.flexarm.closed_form.ClosedFormArm`): the ratio zeta on every mode
+of the link's segment coordinates clamped at the root with the outboard arm locked straight
+(the mass block of the straight chain), the clamped-mass problem whose modes the unsegmented
+link is damped in.
 A link with one segment is exactly the arm's own body (same basis, points and matrices).
 
 Units SI (m, kg, kg m^2, N m^2).
@@ -41,7 +48,6 @@ from numpy.typing import NDArray
 
 from flexdyn.beam.analytic import AnalyticBasis
 from flexdyn.beam.basis import ModalBasis, gauss_points
-from flexdyn.beam.damping import modal_damping
 from flexdyn.beam.fem_basis import fem_basis
 from flexdyn.beam.floating import FloatingBeam, foreshortening_matrices
 from flexdyn.errors import NonPhysicalError, ShapeError
@@ -194,7 +200,6 @@ def chain_bodies(arm: FlexArm, segments: int | Sequence[int] = 1) -> list[ChainB
         ls = L / k
         props = dataclasses.replace(fb.props, length=ls)
         n = int(fb.n)
-        zeta = arm.modal_damping_ratio[i]
         for j in range(k):
             bm, bJ = _segment_boundary(arm, i, j, k, ls)
             if arm.method == "amm":
@@ -203,7 +208,7 @@ def chain_bodies(arm: FlexArm, segments: int | Sequence[int] = 1) -> list[ChainB
                 basis = fem_basis(props, "clamped-free", arm.n_elements, n, tip_mass=bm,
                                   tip_inertia=bJ)
             last = j == k - 1
-            D = modal_damping(basis.mass, basis.stiffness, zeta) if zeta else None
+            D = None  # the link's modal damping is set on the chain (module docstring)
             seg = FloatingBeam(basis, s_ref=0.0, s_origin=0.0,
                                tip_mass=fb.tip_mass if last else 0.0,
                                tip_inertia=fb.tip_inertia if last else 0.0, damping=D,
