@@ -10,6 +10,7 @@ agree; the scenario key ``flexarm.segments`` and its errors; the validity monito
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
 import pytest
@@ -21,7 +22,7 @@ from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.skeleton import RigidPart, Skeleton
 from flexdyn.scenario.flexarm_runner import linearised_eigenvalues, stable_step
-from flexdyn.scenario.loader import loads_scenario
+from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario
 from tolerances import (
     ELASTICA_SEGMENTED_REL,
@@ -219,9 +220,12 @@ def test_segments_key_validity_and_errors() -> None:
     # the link as a whole is far outside the single-beam range
     assert np.max(np.abs(r["tip_deflection"][:, 0])) / 0.5 > 0.05
     assert 0 < m["link1_max_deflection_ratio"] < 0.05
-    with pytest.warns(RuntimeWarning, match="link1.*segments"):
+    with pytest.warns(RuntimeWarning, match="link1.*segments") as rec:
         run_scenario(loads_scenario(txt.replace("segments = 4", "segments = 1")
                                     .replace("dt = 0.0001", "dt = 5e-4")))
+    # the warning names the key and a count; the 4-segment run above shows 4 is enough
+    hint = re.search(r"link1.*flexarm\.segments = (\d+)", str(rec[0].message))
+    assert hint and 2 <= int(hint.group(1)) <= 4
     for bad, key in (("segments = 0", "flexarm.segments"), ("segments = [2, 2, 2]",
                                                              "flexarm.segments")):
         with pytest.raises(ScenarioError, match=key):
@@ -249,3 +253,38 @@ def test_stable_step_shrinks_with_segments() -> None:
         z = np.zeros(cf.n_nu)
         h.append(stable_step("rk4", linearised_eigenvalues(cf, z, z, np.zeros(2))))
     assert h[0] > h[1] > h[2] > 0
+
+
+def test_segments_through_the_cli(tmp_path) -> None:
+    """``flexdyn run FILE`` with ``flexarm.segments``: a static sag on 3 segments writes its
+    metrics; a bad value exits 2 and the message names the key and the file."""
+    import json
+
+    from flexdyn.cli import main as cli_main
+
+    sag = """
+[scenario]
+name = "sag"
+kind = "flexarm"
+[world]
+gravity = [0.0, -9.81, 0.0]
+[flexarm]
+urdf = "two_link_flexible"
+flexible = [1]
+modes = 2
+segments = [1, 3]
+analysis = "static"
+[simulation]
+duration = 1.0
+"""
+    f = tmp_path / "sag.toml"
+    f.write_text(sag)
+    assert cli_main(["run", str(f), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
+    m = json.loads((tmp_path / "o" / "metrics.json").read_text())["cases"]["main"]
+    assert m["segments"] == 3 and m["validity_ok"] is True
+    bad = tmp_path / "bad.toml"
+    bad.write_text(sag.replace("segments = [1, 3]", "segments = 2.5"))
+    assert cli_main(["run", str(bad), "--out", str(tmp_path / "o2")]) == 2
+    with pytest.raises(ScenarioError, match=r"flexarm\.segments") as e:
+        run_scenario(load_scenario(bad))
+    assert e.value.key == "flexarm.segments" and str(bad) in str(e.value)

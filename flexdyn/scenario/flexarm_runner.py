@@ -472,9 +472,18 @@ def validity_metrics(arm: FlexArm, delta: Array, bounds: dict[str, float],
                         f"{bounds['max_deflection_ratio']:g}), max slope = {slope:.3g} rad "
                         f"(bound {bounds['max_slope_rad']:g}): beyond the small-deflection "
                         "range of the single floating-frame beam; split the link into segments "
-                        "or lower the load")
+                        f"(flexarm.segments = {_segments_hint(1, ratio, slope, bounds)}) or "
+                        "lower the load")
     metrics["validity_ok"] = not msgs
     return metrics, msgs
+
+
+def _segments_hint(k: int, ratio: float, slope: float, bounds: dict[str, float]) -> int:
+    """Segment count suggested by the monitor: a segment of a link bent to curvature kappa has
+    |w|/l ~ kappa l / 2 and slope ~ kappa l, both proportional to its length, so k segments
+    beyond the bounds by a factor f become ceil(f k) (capped at the key's 64)."""
+    f = max(ratio / bounds["max_deflection_ratio"], slope / bounds["max_slope_rad"])
+    return int(min(64, max(k + 1, np.ceil(f * k))))
 
 
 def _segment_validity(arm: FlexArm, cf: ClosedFormArm, delta: Array, bounds: dict[str, float]
@@ -504,7 +513,8 @@ def _segment_validity(arm: FlexArm, cf: ClosedFormArm, delta: Array, bounds: dic
                         f"{ratio:.3g} (bound {bounds['max_deflection_ratio']:g}), max slope in a "
                         f"segment's frame = {slope:.3g} rad (bound {bounds['max_slope_rad']:g}): "
                         "beyond the small-deflection range of the segments; use more segments "
-                        "or lower the load")
+                        f"(flexarm.segments = {_segments_hint(k, ratio, slope, bounds)}) or "
+                        "lower the load")
     metrics["validity_ok"] = not msgs
     return metrics, msgs
 
