@@ -10,14 +10,22 @@ bang-bang torques raised to 2.0 and 0.667 N m (max |w|/L of link 1 = 0.29 on the
 single-segment model), joint angles q1, q2 at 0.5 s and 1 s for segments x modes per segment,
 RK4 at min(0.5 ms, 0.8 x the stability limit); the differences are given against the finest
 runs (8 segments x 2 modes and 16 x 1), whose mutual difference bounds their own error.
-A geometrically exact ANCF reference (Exudyn) is not part of this script.
+
+``exact``: the same hard-driven arm undamped against an independent geometrically exact
+model: a Hencky bar-chain (each link as rigid elements of length h = L/N, half elements at the
+ends, joined by rotational springs EI/h at the element midpoints; large rotations exact,
+inextensible, converging as h^2 to the Euler-Bernoulli elastica dynamics), built as a rigid
+serial chain in Pinocchio (ABA) and integrated by scipy's DOP853 (rtol 1e-9) piecewise between
+the torque switches; N = 8, 16, 32 per link and the Richardson extrapolation from 16 and 32 as
+the reference. (Exudyn's ANCF beams installed here, but the comparison is built on Pinocchio:
+rigid joints and torques without a cable-to-rigid clamp to validate.)
 
 ``speed``: realtime factor (wall clock and process CPU time, run_scenario with
 post-processing, compilation excluded, median of 3 warm runs) of the shipped bang-bang arm
 with 4 segments per link, 1 and 2 modes per segment, at the largest round step the RK4
 stability check allows; the unsegmented 4-mode figure is bench_flexarm.py's ``speed``.
 
-Run: .venv/bin/python bench/bench_segments.py [static|dynamic|speed|all] ->
+Run: .venv/bin/python bench/bench_segments.py [static|dynamic|speed|exact|all] ->
 bench/results/segments.json (each part updates its own entry).
 """
 
@@ -93,9 +101,12 @@ def static() -> dict:
 
 
 def _bang_bang(segments: int, modes: int, amplitude: tuple[float, float], dt: float | None,
-               duration: float) -> tuple[dict, np.ndarray, np.ndarray, float, float]:
+               duration: float, zeta: float | None = None
+               ) -> tuple[dict, np.ndarray, np.ndarray, float, float]:
     sc = load_scenario("two-link-bang-bang")
     fa = dict(sc.data["flexarm"], modes=modes, segments=segments)
+    if zeta is not None:
+        fa["modal_damping_ratio"] = zeta
     fa["torques"] = [dict(t, amplitude=a) for t, a in zip(fa["torques"], amplitude, strict=True)]
     sim = dict(sc.data["simulation"], duration=duration, allow_unstable_step=True)
     if dt is None:  # the largest round step within 0.8 x the RK4 stability limit
@@ -144,6 +155,86 @@ def dynamic() -> dict:
             "rows": list(runs.values())}
 
 
+def _hencky(N: int, amps: tuple[float, float], rtol: float = 1e-9
+            ) -> tuple[dict[float, np.ndarray], float]:
+    """Joint angles of the actuated joints at the torque-switch times and 1 s, and CPU [s],
+    of the Hencky bar-chain two-link arm (module docstring), from rest."""
+    import pinocchio as pin
+
+    sk = read_skeleton("two_link_flexible")
+    model = pin.Model()
+    parent, place = 0, pin.SE3.Identity()
+    act, K = [], []
+    tiny = 1e-12  # out-of-plane moments of the point-like parts (planar motion)
+    for li, lk in enumerate(sk.links):
+        L, rA, EI = lk.length, lk.beam.rhoA, lk.beam.EIz
+        h = L / N
+        lens = [h / 2] + [h] * (N - 1) + [h / 2]
+        for e, le in enumerate(lens):
+            jid = model.addJoint(parent, pin.JointModelRZ(), place, f"j{li}_{e}")
+            m = rA * le
+            inertia = pin.Inertia(m, np.array([le / 2, 0, 0]),
+                                  np.diag([tiny, tiny, m * le**2 / 12]))
+            if e == 0 and lk.hub:
+                inertia += pin.Inertia(lk.hub.m, np.zeros(3), np.diag([tiny, tiny, lk.hub.izz]))
+            if e == len(lens) - 1 and lk.tip:
+                inertia += pin.Inertia(lk.tip.m, np.array([le, 0, 0]),
+                                       np.diag([tiny, tiny, lk.tip.izz]))
+            model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+            if e == 0:
+                act.append(jid - 1)
+            K.append(0.0 if e == 0 else EI / h)
+            parent, place = jid, pin.SE3(np.eye(3), np.array([le, 0, 0]))
+    data = model.createData()
+    Kv, nv = np.array(K), model.nv
+
+    def torque(t: float, a: float) -> float:
+        return a if t < 0.3 else (-a if t < 0.6 else 0.0)
+
+    def f(t: float, x: np.ndarray) -> np.ndarray:
+        q, v = x[:nv], x[nv:]
+        tau = -Kv * q
+        tau[act[0]] += torque(t, amps[0])
+        tau[act[1]] += torque(t, amps[1])
+        return np.concatenate([v, pin.aba(model, data, q, v, tau)])
+
+    x, out = np.zeros(2 * nv), {}
+    c0 = time.process_time()
+    ts = (0.0, 0.3, 0.5, 0.6, 1.0)
+    for a, b in zip(ts[:-1], ts[1:], strict=True):
+        x = scipy.integrate.solve_ivp(f, (a, b), x, method="DOP853", rtol=rtol,
+                                      atol=rtol * 1e-2).y[:, -1]
+        out[b] = x[act].copy()
+    return out, time.process_time() - c0
+
+
+def exact() -> dict:
+    hen = {}
+    for N in (8, 16, 32):
+        o, c = _hencky(N, HARD)
+        hen[N] = {"elements_per_link": N, "cpu_s": c, "q_0.5s": o[0.5].tolist(),
+                  "q_1s": o[1.0].tolist()}
+        print(hen[N], flush=True)
+    ref = {key: np.array(hen[32][key]) + (np.array(hen[32][key]) - np.array(hen[16][key])) / 3
+           for key in ("q_0.5s", "q_1s")}
+    orig = load_scenario("two-link-bang-bang")
+    rows = []
+    for k, n in ((1, 4), (2, 2), (4, 1), (4, 2), (8, 1), (8, 2)):
+        m, t, th, cpu, dt = _bang_bang(k, n, HARD, None, 1.0, zeta=0.0)
+        i05, i1 = int(np.argmin(abs(t - 0.5))), int(np.argmin(abs(t - 1.0)))
+        r = {"segments": k, "modes_per_segment": n, "dt_s": dt, "cpu_s": cpu,
+             "q_0.5s": th[i05].tolist(), "q_1s": th[i1].tolist()}
+        for key in ("q_0.5s", "q_1s"):
+            r[f"rel_err_{key}"] = (np.abs(np.array(r[key]) - ref[key]) / np.abs(ref[key])).tolist()
+        rows.append(r)
+        print(r, flush=True)
+    return {"case": "two-link-bang-bang, amplitudes 2.0, 0.667 N m, undamped",
+            "scenario_file": str(orig.path), "hencky": list(hen.values()),
+            "reference": "Hencky chain, Richardson from 16 and 32 elements per link",
+            "reference_q_0.5s": ref["q_0.5s"].tolist(), "reference_q_1s": ref["q_1s"].tolist(),
+            "rows": rows}
+
+
 def speed(repeats: int = 3, duration: float = 2.0) -> dict:
     rows = []
     for k, n in ((4, 1), (4, 2)):
@@ -171,7 +262,8 @@ if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / "segments.json"
     res = json.loads(path.read_text()) if path.exists() else {}
-    for name, fn in (("static", static), ("dynamic", dynamic), ("speed", speed)):
+    for name, fn in (("static", static), ("dynamic", dynamic), ("speed", speed),
+                     ("exact", exact)):
         if what in (name, "all"):
             res[name] = fn()
             res[name]["machine"] = _machine()
