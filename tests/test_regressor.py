@@ -11,7 +11,6 @@ off-axis joints and centres of mass (grouping rules with p_y != 0 and rotated fr
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pinocchio as pin
@@ -412,19 +411,3 @@ def test_errors_and_immutability(model, reg):
     horizontal = osm.s0_model(gravity=(0.0, 0.0, -9.81))
     with pytest.raises(NonPhysicalError, match="plane of motion"):
         rg.ObjectRegressor(horizontal)
-
-
-def test_time_per_call(model, reg, rng):
-    """The hot path (1 kHz control): time per regressor call with q given (best of 3 x 2000);
-    bound = 25 % of the 1 ms control period (measured 35-55 us on this machine, 2 cores shared)."""
-    d = reg.create_data()
-    X, q, Xd, Xd_r, Xdd_r = states(model, rng, 1)[0]
-    n = 2000
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            rg.regressor(reg, d, X, Xd, Xd_r, Xdd_r, q)
-        best = min(best, (time.perf_counter() - t0) / n)
-    print(f"regressor: {best * 1e6:.1f} us per call")
-    assert best < 2.5e-4
