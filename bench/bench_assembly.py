@@ -19,7 +19,8 @@ chord CTC at 1 kHz, etd2 at 1 ms) per 1 ms step for the beam's two ways of evalu
 terms (``FloatingBeam(..., terms=...)``: "invariants", the default, and "points", the point-sum
 reference), interleaved: the fused compiled step alone (``AssemblySystem.etd2_step`` from one
 state: three assembly evaluations, KKT solves, projection), the Python loop over fused steps
-(``integrate``) and the compiled closed loop (``s0_runner.integrate_compiled``, the path of
+(``integrate``) and the compiled closed loop
+(``flexdyn.studies.s0.runner.integrate_compiled``, the path of
 ``flexdyn run s0``), both including the amortised expm every 100 steps. ``beam_terms_us``
 (numba rows) is one compiled beam evaluation (M, bias, two end points) timed inside a compiled
 loop (no Python call overhead). The ``s0_composite`` and ``beam_terms_us`` times are this
@@ -56,7 +57,7 @@ def _backend(backend: str, terms: str = "invariants") -> None:
 
 
 def s0_coupled(n_modes: int, backend: str = "numba", terms: str = "invariants"):  # noqa: ANN201
-    from flexdyn.scenario.assembly_runner import build_assembly
+    from flexdyn.runners.assembly import build_assembly
     from flexdyn.scenario.loader import load_scenario
 
     _backend(backend, terms)
@@ -98,12 +99,12 @@ def beam_terms_us(fb, number: int = 2000, repeat: int = 30) -> float:
 def s0_composite(duration: float, repeat: int) -> dict:
     """Per-step times of the S0 coupled composite case for both beam terms (module docstring),
     interleaved repeats, best of ``repeat``."""
-    import flexdyn.scenario.s0_runner as s0r
+    import flexdyn.studies.s0.runner as s0r
     from flexdyn.assembly.planar import AssemblySystem, FlexBody
-    from flexdyn.control.s0 import CompositeS0
     from flexdyn.scenario.loader import load_scenario
     from flexdyn.sim.exponential import ExponentialStepper
     from flexdyn.sim.integrators import IntegratorSettings, integrate
+    from flexdyn.studies.s0.laws import CompositeS0
 
     settings = IntegratorSettings("etd2", 1e-3, duration, linearize_every=100)
     cases = {}
@@ -206,7 +207,7 @@ def main(argv: list[str] | None = None) -> dict:
     # threadpoolctl limits the libraries loaded when its context is entered
     import scipy.linalg  # noqa: F401
 
-    import flexdyn.scenario.s0_runner  # noqa: F401
+    import flexdyn.studies.s0.runner  # noqa: F401
     try:
         from threadpoolctl import threadpool_limits
     except ImportError:  # BLAS threads as the environment sets them (recorded)
@@ -222,6 +223,7 @@ def _run(args: argparse.Namespace, blas_threads: int | str) -> dict:
     from flexdyn.assembly.planar import AssemblySystem
     from flexdyn.rigid import arm as A
     from flexdyn.sim.integrators import rk4_step
+    from flexdyn.studies.s0.model import s0_model
 
     reps = 20 if args.quick else 200
     rows = {}
@@ -283,7 +285,7 @@ def _run(args: argparse.Namespace, blas_threads: int | str) -> dict:
                         "beam_terms_us_points": timings["numba"]["beam_terms_us_points"],
                         "rhs_parts_us": timings["numba"]["rhs_parts_us"],
                         "reference_numpy": timings["numpy"]}
-    model = osm.s0_model()
+    model = s0_model()
     data = model.create_data()
     X = np.array([0.0, 0.1, 0.05])
     Xd = np.array([0.1, -0.2, 0.3])

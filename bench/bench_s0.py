@@ -2,7 +2,7 @@
 
     python bench/bench_s0.py [--quick] [--out PATH]
 
-Runs exactly the study's code path (:func:`flexdyn.scenario.s0_runner.simulate_coupled` with
+Runs exactly the study's code path (:func:`flexdyn.studies.s0.runner.simulate_coupled` with
 the shipped ``s0`` scenario's coupled integrator (etd2 at 1 ms, the compiled closed loop
 ``integrate_compiled``), 1 kHz zero-order-hold CTC, fast law at every stage), with 4
 fixed-interface beam modes, for 10 s (``--quick``: 1 s), after a 10 ms warm-up run (kernels
@@ -34,9 +34,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args(argv)
-    import flexdyn.scenario.s0_runner as s0r
-    from flexdyn.control.s0 import CompositeMeasurement, CompositeS0
+    import flexdyn.studies.s0.runner as s0r
     from flexdyn.scenario.loader import load_scenario
+    from flexdyn.studies.s0.laws import CompositeMeasurement, CompositeS0
 
     sc = load_scenario("s0")
     st = sc.data["s0_study"]

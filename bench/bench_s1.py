@@ -6,7 +6,8 @@ joint reading: FlexJointDSC), on
 * ``closed_form``: the closed-form model of the arm (flexdyn/flexarm/closed_form.py, verified
   against the assembly) with the compiled controller tick (CompiledS1Tick) -- the study's plant;
 * ``closed_form_python_tick``: the same plant, the controller through the Python classes of
-  control/s1.py (S1Actuation.update); in the joint reading with ``joint_law = "dsc4"`` the law
+  control/dynamic_surface.py (S1Actuation.update);
+  in the joint reading with ``joint_law = "dsc4"`` the law
   (FlexJointDSC) has a single, compiled, update, so both rows run the same code;
 * ``assembly``: the full assembly model (FlexArmSystem, RK4 with projection), the controller's
   model terms from the closed-form model (``--no-assembly`` skips it).
@@ -28,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-import flexdyn.scenario.s1_runner as s1r
+import flexdyn.studies.s1.runner as s1r
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.scenario.runner import settings_from

@@ -376,7 +376,7 @@ class DynamicSurfaceControl:
     def set_filter_state(self, t: float, x2d: Array, x2_bar: Array) -> None:
         """Commit the filter state x2d (n,) and the virtual control x2_bar (n,) at time t [s]
         (the next call at a later time advances from it): linearisations of the sampled loop
-        (:func:`flexdyn.scenario.s1_runner.closed_loop_eigenvalues`)."""
+        (:func:`flexdyn.studies.s1.runner.closed_loop_eigenvalues`)."""
         n = self.model.n
         self._committed = (float(t), _vec("x2d", x2d, n).copy(), _vec("x2_bar", x2_bar, n).copy())
         self._tentative = None

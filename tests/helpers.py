@@ -29,9 +29,10 @@ def s0_flexible(model=None, n_modes: int = 2):  # noqa: ANN001, ANN201 - test fi
     from flexdyn.beam.fem_basis import CraigBamptonBasis
     from flexdyn.beam.floating import FloatingBeam
     from flexdyn.beam.section import BeamProperties, Material, Section
+    from flexdyn.studies.s0.model import s0_model
 
     L = 0.45
-    model = osm.s0_model() if model is None else model
+    model = s0_model() if model is None else model
     props = BeamProperties.from_material(L, Material(E=71e9, rho=2700.0),
                                          Section.rect(0.056, 0.01))
     cb = CraigBamptonBasis(props, 16, fixed=[(0.0, "v"), (L, "v")],

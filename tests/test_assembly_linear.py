@@ -20,6 +20,7 @@ from flexdyn.beam.floating import FloatingBeam
 from flexdyn.beam.section import BeamProperties, Material, Section
 from flexdyn.errors import NonPhysicalError, ShapeError, UnknownFrameError
 from flexdyn.sim.integrators import IntegratorSettings, integrate
+from flexdyn.studies.s0.model import s0_model
 from tolerances import (
     FEM_QUADRATURE,
     FEM_ROUNDOFF,
@@ -42,7 +43,7 @@ def props() -> BeamProperties:
 
 def s0_assembly(g: float, n_elements: int = 16, n_modes: int = 4, arm_damping: float = 0.0):
     """(assembly, basis, q at X0 with eta = 0, holding torques of the rigid-beam statics)."""
-    model = osm.s0_model(mass=props().rhoA * L, gravity=(0.0, -g, 0.0))
+    model = s0_model(mass=props().rhoA * L, gravity=(0.0, -g, 0.0))
     cb = CraigBamptonBasis(props(), n_elements, fixed=[(0.0, "v"), (L, "v")],
                            interface=[(0.0, "theta"), (L, "theta")], n_modes=n_modes)
     fb = FloatingBeam(cb, s_ref=L / 2, s_origin=L / 2, gravity=(0.0, -g),
@@ -141,7 +142,7 @@ def test_rigid_beam_stiffness_matches_object_space_model() -> None:
     assembly (arms passive at the rigid statics torques, gravity) against the object-space
     model, K_X = d/dX (G_cr(X) - U_cr(q(X), tau0)) by central differences, eigenvalues of
     (K_X, M_cr) (coordinate-invariant). Without the lam0 term they differ by 15-30 %."""
-    model = osm.s0_model()
+    model = s0_model()
     data = model.create_data()
     beam = planar.RigidBody2D("beam", model.mass, model.inertia)
     a1, a2 = model.arms
@@ -304,7 +305,7 @@ def test_slow_model_is_the_rigid_beam_limit(fast, rng) -> None:
     """S0's slow model is object_space's M_cr Xdd + c_cr + G_cr = U_cr; the flexible assembly
     with the modal accelerations constrained to zero reproduces it (undeformed beam)."""
     asm, cb, _, _ = fast
-    model = osm.s0_model(mass=cb.props.rhoA * L)
+    model = s0_model(mass=cb.props.rhoA * L)
     data = model.create_data()
     for _ in range(3):
         X = X0 + np.array([0.05, 0.05, 0.2]) * rng.uniform(-1, 1, 3)

@@ -20,6 +20,7 @@ from flexdyn.assembly.planar import (
 from flexdyn.errors import UnknownFrameError
 from flexdyn.scenario.runner import simulate_system
 from flexdyn.sim.integrators import IntegratorSettings
+from flexdyn.studies.s0.model import s0_model
 from helpers import s0_flexible
 from tolerances import OBJECT_SPACE_KKT
 
@@ -28,7 +29,7 @@ L, MASS = 0.45, 0.68
 
 @pytest.fixture(scope="module")
 def model():
-    return osm.s0_model()
+    return s0_model()
 
 
 def rigid_assembly(model) -> Assembly:

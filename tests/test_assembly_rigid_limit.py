@@ -11,7 +11,7 @@ import numpy as np
 
 from flexdyn.assembly.planar import ArmBody, Assembly, AssemblySystem, Attachment, RigidBody2D
 from flexdyn.assembly.statics import static_hold
-from flexdyn.scenario.assembly_runner import build_assembly
+from flexdyn.runners.assembly import build_assembly
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.sim.integrators import IntegratorSettings, integrate
 from tolerances import STIFF_RIGID_LIMIT

@@ -1,6 +1,6 @@
 """Closed-form minimal-coordinate model of the planar flexible arm (flexdyn/flexarm/closed_form.py)
 against the assembly model of the SAME FlexArm (independent route: bodies + pin constraints +
-null-space projection, flexdyn/flexarm/s1form.py), and the joint-rate hub rotors
+null-space projection, flexdyn/flexarm/minimal_form.py), and the joint-rate hub rotors
 (FlexArm(hub_rotors="joint"))."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import flexdyn.scenario.s1_runner as s1r
+import flexdyn.studies.s1.runner as s1r
 from flexdyn.errors import NonPhysicalError, ShapeError
 from flexdyn.flexarm import FlexArm, FlexArmSystem, s1_terms
 from flexdyn.flexarm.closed_form import ClosedFormArm

@@ -26,8 +26,8 @@ from flexdyn.errors import (
 from flexdyn.flexarm import FlexArm, FlexibleJoint, frequencies, read_skeleton
 from flexdyn.flexarm.body import ClosedFormBody
 from flexdyn.flexarm.closed_form import ClosedFormArm
-from flexdyn.flexarm.s1form import s1_terms, velocity_map
-from flexdyn.scenario.flexarm_runner import ClosedFormSystem, stable_step
+from flexdyn.flexarm.minimal_form import s1_terms, velocity_map
+from flexdyn.runners.flexarm import ClosedFormSystem, stable_step
 from flexdyn.scenario.loader import load_scenario, loads_scenario, shipped_dir
 from flexdyn.scenario.runner import run_scenario
 from flexdyn.sim.integrators import IntegratorSettings, integrate
@@ -334,7 +334,7 @@ values = [0.05, -0.05]
 def test_compiled_path_equals_the_python_integrator(pd) -> None:
     """The compiled RK4 loop and ClosedFormSystem through integrate (rk4) take the same steps
     under the same held torques (open loop, and with a joint PD sampled at 1 kHz)."""
-    import flexdyn.scenario.flexarm_runner as fr
+    import flexdyn.runners.flexarm as fr
 
     ctrl = "[[controllers]]\nrobot = \"arm\"\nkp = 1.0\nkd = 0.01\nrate_hz = 1000.0\n"
     s = scen("modes = 3\nmodal_damping_ratio = 0.01\ntheta0 = [0.1, 0.2]" + TORQUES,

@@ -10,13 +10,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-import flexdyn.scenario.s1_runner as s1r
+import flexdyn.studies.s1.runner as s1r
 from flexdyn.flexarm import FlexArm
 from flexdyn.flexarm.closed_form import ClosedFormArm
-from flexdyn.scenario.flexarm_runner import validity_metrics
+from flexdyn.runners.flexarm import validity_metrics
 from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario, settings_from
-from flexdyn.scenario.s1_plant import build_arm
+from flexdyn.studies.s1.plant import build_arm
 
 HARD = """
 [scenario]

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import flexdyn.scenario.hub_runner as hr
+import flexdyn.runners.hub as hr
 from flexdyn.beam.analytic import AnalyticBasis
 from flexdyn.beam.fem import spinning_frequencies
 from flexdyn.beam.floating import FloatingBeam
@@ -52,7 +52,7 @@ L_SHIPPED = 10.0  # m, the shipped beam (checked in test_shipped_parameters)
 def _cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     """``flexdyn ARGS`` in a subprocess, importing the runner first (it registers the kind even
     before flexdyn.scenario.runner imports it)."""
-    code = ("import sys, flexdyn.scenario.hub_runner; from flexdyn.cli import main; "
+    code = ("import sys, flexdyn.runners.hub; from flexdyn.cli import main; "
             f"sys.exit(main({args!r}))")
     return subprocess.run([sys.executable, "-c", code], cwd=cwd, capture_output=True, text=True,
                           timeout=600)

@@ -1,5 +1,6 @@
-"""The layering contract (pyproject.toml [tool.importlinter]) holds: errors < rigid | beam <
-assembly < flexarm < sim < control < scenario < viz < cli, no package importing one above it.
+"""The layering contract (pyproject.toml [tool.importlinter]) holds: errors | jit < rigid | beam <
+assembly < flexarm < sim < control < scenario < runners < studies < viz < cli, no package
+importing one above it.
 Checked with import-linter on the INSTALLED package (the test command installs it
 non-editable, so flexdyn.control sits inside flexdyn/ as in a wheel); under an editable install,
 which keeps control/ elsewhere, on a wheel-like copy installed into a temporary folder."""
@@ -32,6 +33,10 @@ def test_layers_contract_holds(tmp_path: Path) -> None:
     assert lint is not None, "import-linter is part of the test extra"
     cfg = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]
     assert cfg["contracts"][0]["type"] == "layers"
+    assert cfg["contracts"][0]["layers"] == [
+        "flexdyn.cli", "flexdyn.viz", "flexdyn.studies", "flexdyn.runners", "flexdyn.scenario",
+        "flexdyn.control", "flexdyn.sim", "flexdyn.flexarm", "flexdyn.assembly",
+        "flexdyn.rigid | flexdyn.beam", "flexdyn.jit | flexdyn.errors"]
     shutil.copy(REPO / "pyproject.toml", tmp_path / "pyproject.toml")
     out = subprocess.run([lint, str(tmp_path / "pyproject.toml")], cwd=tmp_path, env=env,
                          capture_output=True, text=True, timeout=300)

@@ -124,10 +124,10 @@ def test_etd2_needs_a_linear_part_and_positive_refresh() -> None:
 def test_fused_s0_step_equals_python_path() -> None:
     """The compiled ETD2 + projection + outputs kernel (AssemblySystem.etd2_step) against the
     stepper's Python path on the S0 coupled composite case, 0.3 s from the static hold."""
-    import flexdyn.scenario.s0_runner as s0r
+    import flexdyn.studies.s0.runner as s0r
     from flexdyn.assembly import planar as P
-    from flexdyn.control.s0 import CompositeS0
     from flexdyn.scenario.loader import load_scenario
+    from flexdyn.studies.s0.laws import CompositeS0
 
     parts = s0r.build_s0(load_scenario("s0"))
     asm = parts["asm"]
@@ -165,10 +165,10 @@ def test_fused_outputs_with_out_of_plane_gravity() -> None:
     """With a gravity component along z the arms' Pinocchio potential has a constant
     -sum m g_z z that the planar-chain kernel leaves out; the fused step's recorded
     potential_energy adds it back (the same channel as the Python outputs at that state)."""
-    import flexdyn.scenario.s0_runner as s0r
+    import flexdyn.studies.s0.runner as s0r
     from flexdyn.assembly import planar as P
-    from flexdyn.control.s0 import CompositeS0
     from flexdyn.scenario.loader import load_scenario
+    from flexdyn.studies.s0.laws import CompositeS0
 
     sc = load_scenario("s0")
     sc.data["world"]["gravity"] = [0.0, -9.81, -2.0]

@@ -189,7 +189,7 @@ def test_stiff_mixed_system_slow_states() -> None:
 # ---------------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def s0_parts():
-    from flexdyn.scenario import s0_runner
+    import flexdyn.studies.s0.runner as s0_runner
     from flexdyn.scenario.loader import load_scenario
     from helpers import REPO
 

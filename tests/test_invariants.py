@@ -198,11 +198,11 @@ def test_compiled_s0_step_equal_with_point_sums(monkeypatch):
     """The fused compiled ETD2 step of the S0 coupled composite case (two arms + held beam,
     chord CTC) with the invariant beam against the same with the point-sum beam, 100 steps of
     1 ms from the static hold: the same model, different summation order."""
-    import flexdyn.scenario.s0_runner as s0r
+    import flexdyn.studies.s0.runner as s0r
     from flexdyn.assembly import planar as P
-    from flexdyn.control.s0 import CompositeS0
     from flexdyn.scenario.loader import load_scenario
     from flexdyn.sim.integrators import IntegratorSettings, integrate
+    from flexdyn.studies.s0.laws import CompositeS0
 
     runs = []
     for terms in ("invariants", "points"):

@@ -213,7 +213,7 @@ def _check(worst: tuple[float, float, float]) -> None:
 
 
 def test_s0_assembly_matches_numpy(reference_backends, rng):
-    from flexdyn.scenario.assembly_runner import build_assembly
+    from flexdyn.runners.assembly import build_assembly
     from flexdyn.scenario.loader import load_scenario
 
     def build(backend):
@@ -306,7 +306,7 @@ def test_constant_terms_hook(rng):
 
 
 def test_assembly_shape_errors():
-    from flexdyn.scenario.assembly_runner import build_assembly
+    from flexdyn.runners.assembly import build_assembly
     from flexdyn.scenario.loader import load_scenario
 
     asm, q0, _ = build_assembly(load_scenario("s0-passive"))

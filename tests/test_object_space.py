@@ -24,6 +24,7 @@ from flexdyn.errors import (
 )
 from flexdyn.rigid import arm as ra
 from flexdyn.rigid.robots import load_arm
+from flexdyn.studies.s0.model import s0_model
 from helpers import renamed_model
 from tolerances import (
     IK_ROUNDTRIP,
@@ -40,7 +41,7 @@ G = 9.81
 
 @pytest.fixture(scope="module")
 def model() -> osm.ObjectSpaceModel:
-    return osm.s0_model()
+    return s0_model()
 
 
 @pytest.fixture(scope="module")

@@ -26,6 +26,7 @@ from flexdyn.errors import (
     UnreachablePoseError,
 )
 from flexdyn.rigid.robots import load_arm
+from flexdyn.studies.s0.model import s0_model
 from tolerances import (
     MDOT_FD,
     NLE_IDENTITY,
@@ -39,7 +40,7 @@ N_STATES = 25
 
 @pytest.fixture(scope="module")
 def model() -> osm.ObjectSpaceModel:
-    return osm.s0_model()
+    return s0_model()
 
 
 @pytest.fixture(scope="module")
@@ -409,7 +410,7 @@ def test_errors_and_immutability(model, reg):
         reg.n_params = 3
     with pytest.raises(ValueError):
         reg.theta_true[0] = 1.0
-    horizontal = osm.s0_model(gravity=(0.0, 0.0, -9.81))
+    horizontal = s0_model(gravity=(0.0, 0.0, -9.81))
     with pytest.raises(NonPhysicalError, match="plane of motion"):
         rg.ObjectRegressor(horizontal)
 

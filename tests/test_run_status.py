@@ -197,7 +197,7 @@ def test_blas_single_threaded_inside_a_cli_run(tmp_path: Path) -> None:
     """The run loop (model building included) runs with one BLAS thread; restored after."""
     from threadpoolctl import threadpool_limits
 
-    import flexdyn.scenario.runner as runner
+    import flexdyn.runners.arm as runner
 
     seen: list[list[int]] = []
     original = runner.build_arm_system
@@ -324,7 +324,7 @@ def test_readme_table_lists_every_option() -> None:
 def test_unwritable_output_refused_before_the_run(tmp_path: Path, capsys) -> None:  # noqa: ANN001
     """--out below a regular file: a named OutputError (exit 2) before anything is simulated
     (the spy on the model builder is never reached)."""
-    import flexdyn.scenario.runner as runner
+    import flexdyn.runners.arm as runner
 
     (tmp_path / "file").write_text("not a folder")
     calls = []

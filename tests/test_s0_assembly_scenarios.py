@@ -102,7 +102,7 @@ def test_retardation_time_gives_kelvin_voigt_damping() -> None:
     (flexdyn.beam.damping.kelvin_voigt); tau = 0 leaves the beam undamped."""
     import numpy as np
 
-    from flexdyn.scenario.assembly_runner import build_assembly
+    from flexdyn.runners.assembly import build_assembly
 
     sc = load_scenario("s0-passive")
     sc.data["beams"][0]["retardation_time"] = 2e-5

@@ -11,11 +11,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import flexdyn.scenario.object_space_runner as osr  # registers kind "object-space" + tables
+import flexdyn.runners.object_space as osr  # registers kind "object-space" + tables
 from flexdyn.assembly import object_space as osm
 from flexdyn.scenario.loader import load_scenario, loads_scenario, shipped_dir
 from flexdyn.scenario.runner import run_scenario
 from flexdyn.sim.result import read_timeseries
+from flexdyn.studies.s0.model import s0_model
 from helpers import run_cli
 from tolerances import EXIT_MARGIN_M, OBJECT_SPACE_ENERGY, POINT_JACOBIAN_FD
 
@@ -65,7 +66,7 @@ def test_run_stops_cleanly_at_the_workspace_boundary(cli_run: tuple[dict, Path])
     assert np.all(margin[:-1] > 1e-3)  # stop_margin of the scenario
     assert abs(margin[-1] - 1e-3) <= EXIT_MARGIN_M
     # the arms really close the chain along the run: FK of each arm = grasp pose
-    model = osm.s0_model()
+    model = s0_model()
     data = model.create_data()
     for k in range(0, len(res.t), 10):
         r = osm.closure_residual(model, data, res["q"][k], res["X"][k])
@@ -137,7 +138,7 @@ def _scenario_text(**repl: str) -> str:
 def test_static_hold_never_leaves_and_window() -> None:
     """U = G_cr(X0): the object stays at rest, left_workspace_at_s is None, the ranges are the
     initial pose (and they only use t <= range_window)."""
-    model = osm.s0_model()
+    model = s0_model()
     data = model.create_data()
     G = [float(g) for g in osm.terms(model, data, X0, np.zeros(3))[2]]
     text = _scenario_text(**{"force = [184.7, 41.7, 23.8]": f"force = {G!r}",

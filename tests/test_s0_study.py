@@ -12,10 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import flexdyn.scenario.s0_runner as s0r  # registers kind "s0-study"
+import flexdyn.studies.s0.runner as s0r  # registers kind "s0-study"
 from flexdyn.assembly import object_space as osm
 from flexdyn.assembly.planar import _PROJECT_TOL
-from flexdyn.control.s0 import (
+from flexdyn.scenario.loader import load_scenario
+from flexdyn.sim.integrators import IntegratorSettings, heun_step
+from flexdyn.studies.s0.laws import (
     CompositeS0,
     ModalVelocityFeedback,
     ObjectComputedTorque,
@@ -23,8 +25,7 @@ from flexdyn.control.s0 import (
     S0Reference,
     chord_jacobian,
 )
-from flexdyn.scenario.loader import load_scenario
-from flexdyn.sim.integrators import IntegratorSettings, heun_step
+from flexdyn.studies.s0.model import s0_model
 from tolerances import (
     DAMPING_RATIO,
     ETD_S0_POSE,
@@ -58,7 +59,7 @@ def _error_closed_form(t: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def model() -> osm.ObjectSpaceModel:
-    return osm.s0_model()
+    return s0_model()
 
 
 def test_slow_ctc_follows_closed_form_adaptive(model: osm.ObjectSpaceModel) -> None:
@@ -127,7 +128,7 @@ def test_vfc_damping_single_reachable_mode_closed_form(rng: np.random.Generator)
 @pytest.fixture(scope="module")
 def cli_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("s0")
-    code = ("import sys, flexdyn.scenario.s0_runner; from flexdyn.cli import main; "
+    code = ("import sys, flexdyn.studies.s0.runner; from flexdyn.cli import main; "
             f"sys.exit(main(['run', 's0', '--out', {str(out)!r}, '--no-progress']))")
     proc = subprocess.run([sys.executable, "-c", code], cwd=out, capture_output=True,
                           text=True, timeout=1200)
@@ -437,7 +438,7 @@ def test_composite_call_reuses_slow_evaluation(rng: np.random.Generator) -> None
     """CompositeS0.__call__ (fast part from the slow part's Jacobians) == slow + fast."""
     parts = s0r.build_s0(load_scenario("s0"))
     law = CompositeS0(parts["ctc"], parts["coupled_fast"])
-    from flexdyn.control.s0 import CompositeMeasurement
+    from flexdyn.studies.s0.laws import CompositeMeasurement
 
     for _ in range(3):
         q = parts["hold"].q[:6] + 0.01 * rng.standard_normal(6)
@@ -447,10 +448,10 @@ def test_composite_call_reuses_slow_evaluation(rng: np.random.Generator) -> None
 
 
 def test_compiled_chord_law_equals_numpy_path(rng: np.random.Generator) -> None:
-    """The compiled tick (chord_ctc in flexdyn/beam/floating_kernels.py) vs the numpy
+    """The compiled tick (chord_ctc in flexdyn/studies/s0/kernels.py) vs the numpy
     reference path, slow part alone and slow + boundary fast law, at random joint states."""
     parts = s0r.build_s0(load_scenario("s0"))
-    from flexdyn.control.s0 import CompositeMeasurement
+    from flexdyn.studies.s0.laws import CompositeMeasurement
 
     for fast in (None, parts["coupled_fast"]):
         fused = CompositeS0(parts["ctc"], fast)
@@ -479,8 +480,8 @@ def test_boundary_law_from_slopes_equals_encoders(rng: np.random.Generator) -> N
 
 
 def test_bad_law_parameters_are_named(model: osm.ObjectSpaceModel) -> None:
-    from flexdyn.control.s0 import BoundaryRateFeedback
     from flexdyn.errors import NonPhysicalError
+    from flexdyn.studies.s0.laws import BoundaryRateFeedback
 
     ctc = ObjectComputedTorque(model)
     with pytest.raises(NonPhysicalError, match="distribution"):

@@ -1,4 +1,5 @@
-"""S1 controllers (control/s1.py): dynamic surface control on a rigid two-link arm tracking the
+"""S1 controllers (control/dynamic_surface.py):
+dynamic surface control on a rigid two-link arm tracking the
 chaotic reference, its tau1 -> 0 limit (computed torque), backstepping on linear fast plants
 (closed-form error dynamics), the composite on a two-link arm with linearly coupled elastic
 coordinates (singular-perturbation limit of the closed-loop eigenvalues, time response), the
@@ -12,7 +13,7 @@ import scipy.linalg
 from scipy.integrate import cumulative_trapezoid, solve_ivp
 
 from flexdyn.control.chaotic import JerkReference
-from flexdyn.control.s1 import (
+from flexdyn.control.dynamic_surface import (
     BacksteppingFast,
     CompositeS1,
     DynamicSurfaceControl,

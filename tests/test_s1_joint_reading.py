@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import flexdyn.scenario.s1_runner as s1r
+import flexdyn.studies.s1.runner as s1r
 from flexdyn.scenario.schema import Validator
 
 

@@ -19,7 +19,7 @@ import scipy.linalg
 import tomli_w
 from scipy.optimize import brentq
 
-import flexdyn.scenario.s1_runner as s1r  # noqa: F401  (registers kind "s1-study")
+import flexdyn.studies.s1.runner as s1r  # noqa: F401  (registers kind "s1-study")
 from flexdyn.control.chaotic import JerkReference
 from flexdyn.flexarm import nu_accelerations
 from flexdyn.scenario.loader import load_scenario
@@ -110,7 +110,7 @@ def test_cli_short_run(tmp_path: Path):
     src = tmp_path / "s1_short.toml"
     src.write_text(tomli_w.dumps(data))
     out = tmp_path / "out"
-    code = ("import sys, flexdyn.scenario.s1_runner; from flexdyn.cli import main; "
+    code = ("import sys, flexdyn.studies.s1.runner; from flexdyn.cli import main; "
             f"sys.exit(main(['run', {str(src)!r}, '--out', {str(out)!r}]))")
     proc = subprocess.run([sys.executable, "-P", "-c", code], cwd=tmp_path,
                           capture_output=True, text=True, timeout=600)
@@ -139,9 +139,10 @@ def test_shipped_scenario_resolves():
                                                       ("joint_heavy", "all", "backstepping"),
                                                       ("link_heavy", "lowest", "lqr")])
 def test_compiled_tick_equals_the_controller_classes(case, fast_modes, fast_law):
-    """CompiledS1Tick vs S1Actuation.update (control/s1.py) in the same 0.3 s closed loop on the
-    closed-form plant: the same torques to round-off (1e-9 relative for the backstepping laws,
-    KERNEL_EQUIV_REL for the fast LQR: the same equations, measured bit-identical)."""
+    """CompiledS1Tick vs S1Actuation.update (control/dynamic_surface.py) in the same 0.3 s
+    closed loop on the closed-form plant: the same torques to round-off (1e-9 relative for the
+    backstepping laws, KERNEL_EQUIV_REL for the fast LQR: the same equations, measured
+    bit-identical)."""
     from flexdyn.flexarm.closed_form import ClosedFormArm
     from flexdyn.sim.integrators import IntegratorSettings
 
@@ -278,7 +279,7 @@ def test_fast_lqr_gain_schedule_converges():
     """The theta_2 gain table of the study's link arm (2-degree grid, linear interpolation) vs
     the exact design at mid-interval points: relative error <= FAST_LQR_SCHEDULE_REL, and
     O(h^2) (the error is ~4x larger on a grid twice as coarse)."""
-    from flexdyn.control.s1 import FastLQR, fast_lqr_gain
+    from flexdyn.control.dynamic_surface import FastLQR, fast_lqr_gain
     from flexdyn.flexarm.closed_form import ClosedFormArm
 
     cfg, _ = _shipped()

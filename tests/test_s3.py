@@ -17,7 +17,7 @@ import sys
 import numpy as np
 import pytest
 
-import flexdyn.scenario.s3_runner as s3
+import flexdyn.studies.s3.runner as s3
 from flexdyn.assembly import object_space as osm
 from flexdyn.assembly import regressor as rg
 from flexdyn.control import adaptive as ad
@@ -198,8 +198,8 @@ def test_cli_run_writes_three_cases(tmp_path) -> None:
     assert n == 1  # the three cases only (the noisy and flexible-plant ones are not run)
     path = tmp_path / "s3_short.toml"
     path.write_text(text)
-    # the lead registers flexdyn.scenario.s3_runner in runner.py; import it explicitly here
-    code = ("import sys, flexdyn.scenario.s3_runner; from flexdyn.cli import main; "
+    # the lead registers flexdyn.studies.s3.runner in runner.py; import it explicitly here
+    code = ("import sys, flexdyn.studies.s3.runner; from flexdyn.cli import main; "
             "sys.exit(main(sys.argv[1:]))")
     out = tmp_path / "out"
     p = subprocess.run([sys.executable, "-c", code, "run", str(path), "--out", str(out),

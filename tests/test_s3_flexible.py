@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from flexdyn.scenario import s3_runner as S
+import flexdyn.studies.s3.runner as S
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.sim.integrators import IntegratorSettings
 

@@ -11,7 +11,6 @@ import math
 import numpy as np
 import pytest
 
-from flexdyn.assembly import object_space as osm
 from flexdyn.assembly.planar import (
     ArmBody,
     Assembly,
@@ -33,6 +32,7 @@ from flexdyn.errors import (
     UnknownFrameError,
     UnreachablePoseError,
 )
+from flexdyn.studies.s0.model import s0_model
 from tolerances import (
     CB_VS_MODAL_SERIES_REL,
     STATIC_ACCEL,
@@ -51,7 +51,7 @@ X_LEVEL = (0.0, 0.1, 0.0)
 
 @pytest.fixture(scope="module")
 def model():
-    return osm.s0_model()
+    return s0_model()
 
 
 def assemble(model, basis) -> Assembly:

@@ -15,7 +15,7 @@ import pytest
 import tomli_w
 
 from flexdyn.errors import NonPhysicalError, ScenarioError, ShapeError
-from flexdyn.scenario.assembly_runner import build_assembly3d
+from flexdyn.runners.assembly import build_assembly3d
 from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario, write_outputs
 from flexdyn.viz import AssemblyScene, BeamDrawing, LiveViewer, Obstacle, SceneStyle, load_run

@@ -53,7 +53,7 @@ FULL parameters (p_full = 62): per arm i = 1, 2 and link j = 1, 2, 3 Pinocchio's
 ``model.inertias[j].toDynamicParameters()`` = (m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz,
 I_yz, I_zz) in joint frame j, the inertia ABOUT THE JOINT FRAME ORIGIN (kg, kg m, kg m^2); then
 the object (m, I) with I the object's moment of inertia about its centre of mass (S3 and
-:func:`~flexdyn.assembly.object_space.s0_model`: I = m L^2 / 12 for a uniform beam).
+:func:`~flexdyn.studies.s0.model.s0_model`: I = m L^2 / 12 for a uniform beam).
 
 BASE parameters (n_params = 20), order (this is the vector the regressor multiplies)::
 

@@ -57,7 +57,8 @@ With eta known, the held points' poses follow (:meth:`FloatingBeam.point_pose`);
 end frame is put there (weld: angle + ``angle_offset``) by planar IK,
 :func:`flexdyn.rigid.ik.solve_ik` (planar target) seeded by ``q_seed`` or, for standard planar
 3R arms, by the closed form :func:`flexdyn.rigid.ik.ik_planar_3r` on the ``elbows`` branch
-(default S0's: left "up", right "down", :data:`flexdyn.assembly.object_space.S0_LAYOUT`), then
+(default for two arms: the first "up", the second "down", mirror-image postures of two arms
+facing each other across the beam), then
 polished to ``tol``. Holding torques (arm rows of M a + h = tau + A^T lam, a = 0; the beam pushes
 on the arm with -W)::
 
@@ -80,7 +81,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flexdyn.assembly.object_space import S0_LAYOUT, closed_form_3r
+from flexdyn.assembly.object_space import closed_form_3r
 from flexdyn.assembly.planar import (
     ArmBody,
     Assembly,
@@ -111,6 +112,7 @@ _RANK_TOL = 1e-12  # smallest / largest singular value of the equilibrated Jacob
 _ARM_RANK_TOL = 1e-8  # same for an arm's planar Jacobian at the holding posture
 _END_V_TOL = 1e-9  # |v(s_k)| per unit shape, relative to the largest |Phi_v|: fixed by the basis
 _SCALE_STATIONS = 33  # stations sampled for the largest |Phi_v|, |Phi_v'| of the basis
+_MIRROR_ELBOWS = ("up", "down")  # two arms facing each other: mirror-image elbow branches
 
 
 @dataclass(frozen=True)
@@ -228,7 +230,8 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
         of a chord-framed beam) and must be 0 where the basis fixes it.
     q_seed: (asm.nv,) optional seed for the arms' IK (beam entries ignored).
     elbows: (N,) elbow branches ("up"/"down") for the closed-form 3R seed when ``q_seed`` is
-        None; default S0's ``S0_LAYOUT.elbows`` for N = 2, "up" for every arm otherwise.
+        None; default ("up", "down") for N = 2 (mirror-image postures of two arms facing each
+        other), "up" for every arm otherwise.
     tol: Newton / IK tolerance (beam equations scaled by the beam weight m |g|; IK residual
         norm [m, rad]).
 
@@ -412,7 +415,7 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
     lam = np.zeros(asm.nc)
     q[asm.slices[beam]] = qb
     if elbows is None:
-        elb = tuple(S0_LAYOUT.elbows) if N == 2 else ("up",) * N
+        elb = _MIRROR_ELBOWS if N == 2 else ("up",) * N
     else:
         elb = tuple(elbows)
     if len(elb) != N or any(b not in ("up", "down") for b in elb):

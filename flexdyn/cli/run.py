@@ -59,6 +59,8 @@ def _partial_results(exc: SimulationDivergedError) -> dict:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    import flexdyn.runners  # noqa: F401  (registers the general kinds)
+    import flexdyn.studies  # noqa: F401  (registers the study kinds)
     from flexdyn.scenario.loader import load_scenario
     from flexdyn.scenario.runner import RunFolder, run_scenario
     from flexdyn.sim.integrators import compile_seconds, single_threaded_blas, streaming

@@ -2,13 +2,12 @@
 
 :mod:`~flexdyn.flexarm.skeleton` reads the rigid skeleton (links, hubs, payload, beam data)
 from a URDF through Pinocchio; :mod:`~flexdyn.flexarm.model` builds the arm on the planar
-assembly (:class:`FlexArm`, :class:`FlexArmSystem`); :mod:`~flexdyn.flexarm.s1form` gives the
+assembly (:class:`FlexArm`, :class:`FlexArmSystem`); :mod:`~flexdyn.flexarm.minimal_form` gives the
 S1-form terms, the singular-perturbation slow and fast models, the alternate model and the
 configuration-dependent natural frequencies.
 """
 
-from flexdyn.flexarm.model import FlexArm, FlexArmSystem, FlexibleJoint
-from flexdyn.flexarm.s1form import (
+from flexdyn.flexarm.minimal_form import (
     FastModel,
     S1Terms,
     SlowModel,
@@ -21,6 +20,7 @@ from flexdyn.flexarm.s1form import (
     static_deflection,
     velocity_map,
 )
+from flexdyn.flexarm.model import FlexArm, FlexArmSystem, FlexibleJoint
 from flexdyn.flexarm.skeleton import LinkSpec, RigidPart, Skeleton, read_skeleton
 
 __all__ = ["FlexArm", "FlexArmSystem", "FlexibleJoint", "FastModel", "S1Terms", "SlowModel",

@@ -31,7 +31,7 @@ propagated from root to tip (o_{i+1} = the tip point of link i). Kane's equation
 K = K_body + K_joint, D = D_body + D_joint, E the arm's input map (identical matrices). Rotary
 inertias (hubs: J_w = J_alpha; tip bodies: J_alpha + phi'(L) on eta) have constant angle rows,
 hence no velocity terms in the plane. This is the same Lagrangian as the assembly's projected
-equations (:mod:`flexdyn.flexarm.s1form`: B = T^T M T), so B and H agree to round-off (tests:
+equations (:mod:`flexdyn.flexarm.minimal_form`: B = T^T M T), so B and H agree to round-off (tests:
 1e-10 relative at random states) and trajectories to integration accuracy.
 
 Speed: one :func:`ClosedFormArm.terms` call is a compiled loop over the mass points

@@ -45,7 +45,7 @@ rigid motion, centrifugal stiffening through the foreshortening). Gravity on or 
 
 Coordinates of the user: nu = (theta (nj), delta (modal coordinates, link order), q_m
 (flexible joints, joint order)); :meth:`FlexArm.configure` maps (nu, nudot) to (q, v);
-:func:`flexdyn.flexarm.s1form.s1_terms` gives the S1-form terms.
+:func:`flexdyn.flexarm.minimal_form.s1_terms` gives the S1-form terms.
 """
 
 from __future__ import annotations
@@ -238,7 +238,7 @@ class FlexArm:
     joint_damping: viscous damping d_i [N m s/rad] of rigid joints (float or per joint).
     joints: per joint None (rigid transmission) or a :class:`FlexibleJoint`.
     coupling: "full" or "alternate" (S4's alternate model, used by the S1-form functions and
-        by :class:`FlexArmSystem`: see :mod:`flexdyn.flexarm.s1form`).
+        by :class:`FlexArmSystem`: see :mod:`flexdyn.flexarm.minimal_form`).
     """
 
     def __init__(self, skeleton: Skeleton | str | Path, flexible: Sequence[int] | None = None, *,
@@ -478,7 +478,7 @@ class FlexArm:
                   ) -> tuple[Array, Array]:
         """Assembly state (q, v) (nv,) with minimal coordinates nu (n_nu,) and rates nudot
         (default 0): the chain is placed root to tip (root_i = tip_{i-1}, angle_i = tip angle
-        of the previous body + theta_i), v = T(q) nudot (:mod:`flexdyn.flexarm.s1form`)."""
+        of the previous body + theta_i), v = T(q) nudot (:mod:`flexdyn.flexarm.minimal_form`)."""
         nu = np.asarray(nu, float)
         if nu.shape != (self.n_nu,):
             raise ShapeError(f"nu: expected shape ({self.n_nu},), got {nu.shape}", name="nu",
@@ -502,7 +502,7 @@ class FlexArm:
             q[self.motor_idx] = qm
         if nudot is None:
             return q, np.zeros(self.nv)
-        from flexdyn.flexarm.s1form import velocity_map
+        from flexdyn.flexarm.minimal_form import velocity_map
 
         nd_ = np.asarray(nudot, float)
         if nd_.shape != (self.n_nu,):
@@ -560,7 +560,7 @@ class FlexArm:
 
     def accelerations(self, q: Array, v: Array, tau: ArrayLike) -> tuple[Array, Array]:
         """(a (nv,), lam (nc,)) of the assembly under joint torques tau (nj,) [N m]
-        (coupling "full"; the alternate model lives in :mod:`flexdyn.flexarm.s1form`)."""
+        (coupling "full"; the alternate model lives in :mod:`flexdyn.flexarm.minimal_form`)."""
         tau = np.asarray(tau, float)
         return planar.constrained_dynamics(self.asm, q, v, self.joint_force(q, v, tau))
 
@@ -618,7 +618,7 @@ class FlexArmSystem:
     torques [N m] (None: passive). W_in' = Q_tau . v with Q_tau = E-mapped torques (the power
     of the inputs alone), W_diss' = modal + motor + joint dissipation, integrated as states of
     their own. With ``coupling="alternate"`` the accelerations come from the alternate S1-form
-    model (:func:`flexdyn.flexarm.s1form.alternate_accelerations`). ``project`` keeps the pin
+    model (:func:`flexdyn.flexarm.minimal_form.alternate_accelerations`). ``project`` keeps the pin
     residuals at round-off (after every step). Channels: q, v, theta, thetadot, delta, tau,
     tip_deflection, kinetic_energy, potential_energy, work_in, work_diss, residual_m.
     """
@@ -656,13 +656,13 @@ class FlexArmSystem:
         tau = self._tau(t, q, v)
         if arm.coupling == "full" and not arm.has_rotors:
             a, _ = planar.constrained_dynamics(arm.asm, q, v, arm.joint_force(q, v, tau))
-        elif arm.coupling == "full":  # joint-rate rotors: the null-space form (s1form)
-            from flexdyn.flexarm.s1form import s1_terms
+        elif arm.coupling == "full":  # joint-rate rotors: the null-space form (minimal_form)
+            from flexdyn.flexarm.minimal_form import s1_terms
 
             st = s1_terms(arm, q, v)
             a = st.T @ np.linalg.solve(st.B, st.E @ tau + st.rhs) + st.a0
         else:
-            from flexdyn.flexarm.s1form import alternate_accelerations
+            from flexdyn.flexarm.minimal_form import alternate_accelerations
 
             a = alternate_accelerations(arm, q, v, tau)
         p_in = float(tau @ (arm.E.T @ (arm.S @ v)))

@@ -64,7 +64,7 @@ from flexdyn.errors import (
 )
 from flexdyn.flexarm import FlexArm, FlexArmSystem, FlexibleJoint, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
-from flexdyn.flexarm.s1form import frequencies, static_deflection
+from flexdyn.flexarm.minimal_form import frequencies, static_deflection
 from flexdyn.flexarm.skeleton import RigidPart, Skeleton
 from flexdyn.scenario.flexarm_format import TORQUE_KEYS, TORQUE_REQUIRED
 from flexdyn.scenario.loader import Scenario

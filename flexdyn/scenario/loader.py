@@ -377,9 +377,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 
 
 def _register_all() -> None:
-    """Import the runners: each registers its scenario tables (done lazily: the runners import
-    this module)."""
-    import flexdyn.scenario.kinds  # noqa: F401
+    """Import the modules that register the scenario kinds and their tables
+    (:func:`flexdyn.scenario.kinds.load_kinds`; lazily: the runners import this module)."""
+    from flexdyn.scenario.kinds import load_kinds
+
+    load_kinds()
 
 
 def loads_scenario(text: str, file: str = "<string>") -> Scenario:

@@ -2,8 +2,10 @@
 metrics, and write the outputs of ``flexdyn run`` (metrics.json, timeseries.npz, plots,
 scenario.toml).
 
-Runners are registered per ``scenario.kind`` (:func:`register_runner`): the foundation ships
-``"arm"``; later layers add assemblies and studies. A runner returns ``{case: SimulationResult}``
+Runners are registered per ``scenario.kind`` (:func:`register_runner`) by the modules that
+:mod:`flexdyn.scenario.kinds` lists (the general kinds in :mod:`flexdyn.runners`, the studies in
+:mod:`flexdyn.studies`); this module imports none of them.
+A runner returns ``{case: SimulationResult}``
 (each with its status: ``ok``, ``diverged``, ``failed``). :class:`RunFolder` is where
 ``flexdyn run`` writes: a partial folder streamed during the run and renamed over the output
 folder at the end.
@@ -23,17 +25,16 @@ import numpy as np
 import pinocchio as pin
 
 from flexdyn.errors import FlexdynError, OutputError, ScenarioError, SimulationDivergedError
-from flexdyn.rigid.arm import ArmModel, reduce_configuration
+from flexdyn.rigid.arm import ArmModel
 from flexdyn.rigid.robots import load_arm
-from flexdyn.scenario.format import SIMULATION, build_signal
+from flexdyn.scenario.format import SIMULATION
+from flexdyn.scenario.kinds import load_kinds
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.schema import Field
-from flexdyn.sim.arm_system import ArmSystem
 from flexdyn.sim.integrators import (
     DEFAULT_MAX_SAMPLES,
     DEFAULT_MAX_STEPS,
     IntegratorSettings,
-    bounded_memory,
     case_label,
 )
 from flexdyn.sim.result import (
@@ -48,6 +49,21 @@ from flexdyn.sim.run import PLOT_SAMPLES, simulate_system  # noqa: F401  (re-exp
 Runner = Callable[[Scenario, bool | None], dict[str, SimulationResult]]
 RUNNERS: dict[str, Runner] = {}
 PLOTTERS: dict[str, Callable] = {}
+
+
+# Names that lived here before the general kinds' runners moved above the file format: still
+# importable from this module, resolved on first access (importing them eagerly would make the
+# file-format layer import a runner).
+_MOVED = {"build_arm_system": "flexdyn.runners.arm", "run_arm": "flexdyn.runners.arm"}
+
+
+def __getattr__(name: str) -> Any:
+    """``build_arm_system`` and ``run_arm`` from :mod:`flexdyn.runners.arm`, on first access."""
+    if name in _MOVED:
+        from importlib import import_module
+
+        return getattr(import_module(_MOVED[name]), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def register_runner(kind: str, runner: Runner, plotter: Callable | None = None) -> None:
@@ -109,64 +125,6 @@ def settings_from(sim: dict[str, Any], scenario: Scenario | None = None,
         raise _rewrap(exc, scenario, f"{table}.{getattr(exc, 'name', '')}") from exc
 
 
-def build_arm_system(scenario: Scenario) -> tuple[ArmSystem, np.ndarray]:
-    """The :class:`ArmSystem` and initial state x0 of an ``kind = "arm"`` scenario."""
-    d = scenario.data
-    file = str(scenario.path)
-    if len(d["robots"]) != 1:
-        raise ScenarioError(f"{file}: robots: expected exactly one robot for kind 'arm', got "
-                            f"{len(d['robots'])}", file=file, key="robots", expected=1,
-                            got=len(d["robots"]))
-    r = d["robots"][0]
-    arm = load_robot(scenario, 0)
-    torques, motions = {}, {}
-    joint_names = list(arm.model.names)[1:]
-    for i, spec in enumerate(d["inputs"]):
-        path = f"inputs[{i}]"
-        if spec["robot"] != r["name"]:
-            raise ScenarioError(f"{file}: {path}.robot: expected one of {r['name']!r}, got "
-                                f"{spec['robot']!r}", file=file, key=f"{path}.robot",
-                                expected=[r["name"]], got=spec["robot"])
-        j = spec["joint"]
-        if isinstance(j, str):
-            if j not in joint_names:
-                raise ScenarioError(f"{file}: {path}.joint: expected one of "
-                                    f"{', '.join(joint_names)}, got {j!r}", file=file,
-                                    key=f"{path}.joint", expected=joint_names, got=j)
-            j = arm.model.joints[arm.model.getJointId(j)].idx_v
-        if not 0 <= j < arm.nv:
-            raise ScenarioError(f"{file}: {path}.joint: expected an index in 0..{arm.nv - 1}, "
-                                f"got {j}", file=file, key=f"{path}.joint",
-                                expected=f"0..{arm.nv - 1}", got=j)
-        target = torques if spec["kind"] == "torque" else motions
-        if j in torques or j in motions:
-            raise ScenarioError(f"{file}: {path}.joint: joint {j} already has an input",
-                                file=file, key=f"{path}.joint", expected="one input per joint",
-                                got=j)
-        target[j] = build_signal(spec, path, file)
-    frames = tuple(d["outputs"]["frames"])
-    for k, f in enumerate(frames):
-        try:
-            arm.frame_id(f)
-        except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"outputs.frames[{k}]") from exc
-    try:  # q0 of the unlocked joints or of every joint (locked ones where they are locked)
-        q0 = reduce_configuration(arm, r["q0"], "q0") if "q0" in r else np.zeros(arm.nq)
-    except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "robots[0].q0") from exc
-    v0 = np.asarray(r.get("v0", np.zeros(arm.nv)), float)
-    for key, vec, n in (("q0", q0, arm.nq), ("v0", v0, arm.nv)):
-        if vec.shape != (n,):
-            raise ScenarioError(f"{file}: robots[0].{key}: expected {n} values, got {vec.size}",
-                                file=file, key=f"robots[0].{key}", expected=n, got=vec.size)
-    try:
-        system = ArmSystem(arm, torques=torques, motions=motions, damping=r["damping"],
-                           saturate=r["saturate_torques"], frames=frames)
-    except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "robots[0].damping") from exc
-    return system, system.initial_state(q0, v0)
-
-
 def check_control_period(scenario: Scenario, table: str, control_dt: float,
                          settings: IntegratorSettings) -> None:
     """A sampled controller's period ``[table] control_dt`` must be a whole number (>= 1) of fixed
@@ -199,25 +157,10 @@ def run_cases(cases: list[str], run_one: Callable[[str], SimulationResult]
     return out
 
 
-def run_arm(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
-    """``kind = "arm"``: one case ``main``. Its metrics are peaks and the energy balance, so
-    under ``flexdyn run`` the samples stream to disk without staying in memory
-    (:func:`flexdyn.sim.integrators.bounded_memory`)."""
-    system, x0 = build_arm_system(scenario)
-    settings = settings_from(scenario.data["simulation"], scenario)
-    with bounded_memory():
-        res = simulate_system(system, x0, settings, progress, peaks=("tau",))
-    if "tau" in res.channels:
-        res.metrics["max_joint_torque_nm"] = res.peaks["tau"]
-    return {"main": res}
-
-
-register_runner("arm", run_arm)
-
-
 def run_scenario(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     """Run every case of a scenario. On divergence raises SimulationDivergedError whose
     ``results`` field holds all cases computed so far (the failing one partial)."""
+    load_kinds()
     return RUNNERS[scenario.data["scenario"]["kind"]](scenario, progress)
 
 

@@ -273,7 +273,7 @@ class AssemblyScene:
     """
 
     def __init__(self, scenario: Scenario, style: SceneStyle | None = None) -> None:
-        from flexdyn.scenario.assembly_runner import build_assembly, build_assembly3d
+        from flexdyn.runners.assembly import build_assembly, build_assembly3d
 
         d = scenario.data
         kind = d["scenario"]["kind"]

@@ -92,8 +92,6 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from flexdyn.assembly import object_space as osm
-from flexdyn.beam.floating_kernels import chord_ctc as _chord_ctc
-from flexdyn.beam.floating_kernels import chord_tick as _chord_tick
 from flexdyn.errors import (
     NonPhysicalError,
     ShapeError,
@@ -102,6 +100,8 @@ from flexdyn.errors import (
     check_positive,
 )
 from flexdyn.rigid.arm import planar_chain_spec
+from flexdyn.studies.s0.kernels import chord_ctc as _chord_ctc
+from flexdyn.studies.s0.kernels import chord_tick as _chord_tick
 
 Array = NDArray[np.float64]
 
@@ -191,7 +191,7 @@ class ObjectComputedTorque:
     """S0 eq. (26) on the slow model (module docstring).
 
     Parameters: ``model`` (:class:`~flexdyn.assembly.object_space.ObjectSpaceModel`, e.g.
-    :func:`~flexdyn.assembly.object_space.s0_model`), ``reference`` (t -> (X_d, Xd_d, Xdd_d),
+    :func:`~flexdyn.studies.s0.model.s0_model`), ``reference`` (t -> (X_d, Xd_d, Xdd_d),
     default :class:`S0Reference`), ``Kp`` [1/s^2] and ``Kv`` [1/s] diagonal (scalar, (3,) or
     diag (3, 3); S0: 900 and 60).
 
@@ -556,7 +556,7 @@ class CompositeS0:
         self._data = self.ctc.model.create_data()
         self._work = (np.zeros(6), np.zeros(3), np.zeros(3), np.zeros(3))
         # the compiled tick's arm constants (planar-chain kernel, from Pinocchio at q = 0) in
-        # the stacked layout of flexdyn.beam.floating_kernels.chord_tick; None (non-planar
+        # the stacked layout of flexdyn.studies.s0.kernels.chord_tick; None (non-planar
         # arms, or arms under different gravity): Pinocchio calls
         model = self.ctc.model
         specs = [planar_chain_spec(arm, (fid,)) for arm, fid in zip(model.arms, model._fids,
@@ -575,8 +575,8 @@ class CompositeS0:
 
     def _compiled_chord(self, t: float, q: Array, qd: Array, c_b: float) -> Array:
         """tau_s (+ boundary tau_f when c_b > 0) (6,) through the compiled kernel
-        :func:`flexdyn.beam.floating_kernels.chord_ctc` (same equations as the numpy
-        path); for planar arms in one call of ``flexdyn.beam.floating_kernels.chord_tick``
+        :func:`flexdyn.studies.s0.kernels.chord_ctc` (same equations as the numpy
+        path); for planar arms in one call of ``flexdyn.studies.s0.kernels.chord_tick``
         (the arms' terms from the planar-chain kernel), else with Pinocchio's terms."""
         model, d = self.ctc.model, self._data
         tau, X, Xd, zero = self._work

@@ -1,9 +1,9 @@
 """Runner of ``kind = "s0-study"``: S0's composite computed-torque + velocity-feedback control of
-two 3R arms carrying a flexible beam (SEEDS.md S0; controllers in :mod:`flexdyn.control.s0`).
+two 3R arms carrying a flexible beam (SEEDS.md S0; controllers in :mod:`flexdyn.studies.s0.laws`).
 
 Cases (``[s0_study] cases``, default all four):
 
-* ``slow_ctc`` -- slow (rigid-beam) model :func:`flexdyn.assembly.object_space.s0_model`,
+* ``slow_ctc`` -- slow (rigid-beam) model :func:`flexdyn.studies.s0.model.s0_model`,
   state x = (X, Xd, W_in), CTC (S0 eq. 26) evaluated at EVERY integrator stage (Simulink), Heun
   at ``slow_dt`` (1 ms); the arms follow by closed-form IK; joint torques by the load
   distribution (recorded, not integrated).
@@ -17,7 +17,7 @@ Cases (``[s0_study] cases``, default all four):
   (:func:`flexdyn.assembly.statics.static_hold`, whose holding torques are the t < 0 input),
   CTC sampled at ``control_rate_hz`` (1 kHz) with zero-order hold, on the chord through the two
   end-effectors (joint encoders only) and applied as tau_s = J_X^T U_s (``distribution =
-  "chord"``, :class:`flexdyn.control.s0.CompositeS0`); integrated by ``coupled_integrator``
+  "chord"``, :class:`flexdyn.studies.s0.laws.CompositeS0`); integrated by ``coupled_integrator``
   at ``coupled_dt`` (shipped: ``etd2`` at 1 ms, :mod:`flexdyn.sim.exponential`: the beam's
   elastic and damping forces through the constrained inverse mass, plus the fast law, form the
   exactly integrated linear part, re-linearised every ``coupled_linearize_every`` steps; checked
@@ -25,7 +25,7 @@ Cases (``[s0_study] cases``, default all four):
   tests/test_s0_study.py).
 * ``coupled_composite`` -- the same plus the fast law evaluated CONTINUOUSLY (every stage):
   ``coupled_fast_law = "boundary"`` (default) the end-moment feedback of the beam's end-slope
-  rates (:class:`flexdyn.control.s0.BoundaryRateFeedback`, fed the held beam's interface rates,
+  rates (:class:`flexdyn.studies.s0.laws.BoundaryRateFeedback`, fed the held beam's interface rates,
   equal to the encoder form w_i - theta' on the welds), or ``"uniform"`` S0's F_ff channel on
   the fixed-interface modal rates (unstable on the coupled model: tests/test_s0_study.py).
 
@@ -68,25 +68,15 @@ from flexdyn.assembly.planar import (
     constrained_dynamics,
 )
 from flexdyn.assembly.statics import static_hold
-from flexdyn.beam import floating_kernels as _kk
-from flexdyn.control.s0 import (
-    BoundaryRateFeedback,
-    CompositeMeasurement,
-    CompositeS0,
-    ModalVelocityFeedback,
-    ObjectComputedTorque,
-    ObjectMeasurement,
-    S0Reference,
-)
 from flexdyn.errors import (
     FlexdynError,
     ScenarioError,
     SimulationDivergedError,
     SingularConfigurationError,
 )
-from flexdyn.scenario.assembly_runner import _max_internal_force, build_assembly
+from flexdyn.runners.assembly import _max_internal_force, build_assembly
+from flexdyn.runners.object_space import ObjectSpaceSystem
 from flexdyn.scenario.loader import Scenario
-from flexdyn.scenario.object_space_runner import ObjectSpaceSystem
 from flexdyn.scenario.runner import _rewrap, register_runner, run_cases, simulate_system
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.exponential import ExponentialStepper
@@ -101,6 +91,17 @@ from flexdyn.sim.integrators import (
 )
 from flexdyn.sim.metrics import settle_time, suppressed_time
 from flexdyn.sim.result import SimulationResult
+from flexdyn.studies.s0.kernels import s0_closed_loop
+from flexdyn.studies.s0.laws import (
+    BoundaryRateFeedback,
+    CompositeMeasurement,
+    CompositeS0,
+    ModalVelocityFeedback,
+    ObjectComputedTorque,
+    ObjectMeasurement,
+    S0Reference,
+)
+from flexdyn.studies.s0.model import S0_LAYOUT, s0_model
 
 __all__ = ["CASES", "CoupledTorque", "coupled_closed_loop", "elastic_modes", "SlowCTCSystem",
            "run_s0", "plot_s0", "settle_time",
@@ -131,7 +132,8 @@ S0_STUDY = {
     "fast_dt": Field("float", default=1e-4, check=positive, doc="exact step of fast_vfc, s"),
     "fast_peak_m": Field("float", default=5e-3, check=positive, doc="initial first-mode peak"),
     "vfc_k": Field("float", default=1.0, check=positive),
-    "vfc_lambda": Field("float", default=2.0, check=positive, doc="S0: 80 (see control/s0.py)"),
+    "vfc_lambda": Field("float", default=2.0, check=positive,
+                        doc="S0: 80 (see flexdyn/studies/s0/laws.py)"),
     "vfc_beta": Field("float", default=-0.5),
     "control_rate_hz": Field("float", default=1000.0, check=positive, doc="CTC sampling"),
     "distribution": Field("str", default="chord", choices=("chord", "weighted"),
@@ -169,7 +171,7 @@ def tracking_metrics(t: np.ndarray, X: np.ndarray, Xd_ref: np.ndarray) -> dict[s
 class SlowCTCSystem(ObjectSpaceSystem):
     """The slow model x = (X, Xd, W_in) (7,) under the CTC evaluated at every stage:
     Xdd = M_cr^-1 (U_s - c_cr - G_cr), W_in' = U_s . Xd. Outputs as
-    :class:`~flexdyn.scenario.object_space_runner.ObjectSpaceSystem` plus ``X_ref``, ``tau``
+    :class:`~flexdyn.runners.object_space.ObjectSpaceSystem` plus ``X_ref``, ``tau``
     (load distribution) and ``f_o`` (grasp wrenches on the beam)."""
 
     def __init__(self, model: osm.ObjectSpaceModel, ctc: ObjectComputedTorque) -> None:
@@ -477,7 +479,7 @@ def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> n
 
 def _compiled_loop_tables(law: CompositeS0, torque: CoupledTorque, system: AssemblySystem,
                           settings: IntegratorSettings) -> tuple | None:
-    """The controller's constants for :func:`flexdyn.beam.floating_kernels.s0_closed_loop`
+    """The controller's constants for :func:`flexdyn.studies.s0.kernels.s0_closed_loop`
     when the coupled run can go through it: etd2, one step per control period, the chord CTC
     with the compiled tick (planar-chain arm terms) on S0's reference, a linear fast law (or
     none), an assembly of planar arms and compiled beams. None otherwise (Python loop)."""
@@ -500,7 +502,7 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
                        progress: bool | None = None) -> Trajectory:
     """:func:`flexdyn.sim.integrators.integrate` for the coupled S0 closed loop, with the
     control tick and the etd2 steps in ONE compiled call per re-linearisation interval
-    (:func:`flexdyn.beam.floating_kernels.s0_closed_loop`): the same trajectory (to
+    (:func:`flexdyn.studies.s0.kernels.s0_closed_loop`): the same trajectory (to
     round-off: tests/test_s0_study.py), recorded at every step, the same divergence contract
     (SimulationDivergedError carrying the partial trajectory; a singular arm Jacobian at the
     tick stops it as the Python tick's SingularConfigurationError would). Falls back to
@@ -542,7 +544,7 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
             ox, ot, ol, oe = (np.empty((nk, x.size)), np.empty((nk, n)), np.empty((nk, nc)),
                               np.empty((nk, 4)))
             try:
-                done, status = _kk.s0_closed_loop(
+                done, status = s0_closed_loop(
                     x, t, h, nk, G, asm._Dq_full, stepper.L, stepper.E, stepper.P1,
                     stepper.P2, stepper.idx, _PROJECT_TOL, _PROJECT_ITER, settings.max_state,
                     *ctl, *asm._chains, asm._kc, asm._kpt, asm._ftab, asm._M, asm._h,
@@ -682,8 +684,8 @@ def build_s0(scenario: Scenario) -> dict[str, Any]:
     L = fb.length
     layout = osm.DualArmLayout(
         bases=tuple((r["base"]["xyz"][0], r["base"]["xyz"][1], r["base"]["rpy"][2])
-                    for r in d["robots"]), elbows=osm.S0_LAYOUT.elbows)
-    model = osm.s0_model(layout, mass=fb.mass_total, length=L,
+                    for r in d["robots"]), elbows=S0_LAYOUT.elbows)
+    model = s0_model(layout, mass=fb.mass_total, length=L,
                          gravity=tuple(d["world"]["gravity"]))
     ctc = ObjectComputedTorque(model, ref, Kp=st["Kp"], Kv=st["Kv"])
     try:

@@ -1,9 +1,10 @@
-"""The S1 study's sampled actuation: the composite laws of :mod:`flexdyn.control.s1` held over
+"""The S1 study's sampled actuation: the composite laws of :mod:`flexdyn.control.dynamic_surface`
+held over
 one control period (:class:`S1Actuation`), the flexible-joint fourth-order dynamic surface law
 (:class:`FlexJointDSC`), the assembly-model system that carries them (:class:`S1StudySystem`)
 and the compiled sample of the composite law on the closed-form model
 (:class:`CompiledS1Tick`, tested against the Python law to round-off). Equations and choices:
-:mod:`flexdyn.scenario.s1_runner` (module docstring).
+:mod:`flexdyn.studies.s1.runner` (module docstring).
 
 Compiled kernels here never call kernels of another file (numba's on-disk cache is keyed on the
 defining file only)."""
@@ -17,7 +18,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from flexdyn.control.chaotic import JerkReference
-from flexdyn.control.s1 import (
+from flexdyn.control.dynamic_surface import (
     BacksteppingFast,
     CompositeS1,
     FastLQR,
@@ -31,7 +32,7 @@ from flexdyn.flexarm import FlexArm, FlexArmSystem
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.closed_form import _terms as _cf_terms
 from flexdyn.jit import njit
-from flexdyn.scenario.s1_plant import FlexJointS1, FlexLinkS1
+from flexdyn.studies.s1.plant import FlexJointS1, FlexLinkS1
 
 Array = NDArray[np.float64]
 
@@ -52,7 +53,7 @@ class S1Actuation:
     :class:`FlexArmSystem`. ``latch(t, q, v)`` measures the arm (S1 coordinates through the
     adapter), evaluates tau = tau_s + tau_f and holds it; ``__call__`` returns the held torque.
     :attr:`tau_s`, :attr:`tau_f` (nj,) the held parts. The fast part: the composite's
-    :class:`~flexdyn.control.s1.FastLQR` (link reading, ``fast_law = "lqr"``) or S1's
+    :class:`~flexdyn.control.dynamic_surface.FastLQR` (link reading, ``fast_law = "lqr"``) or S1's
     backstepping selected by ``fast_modes``; ``fast_modes = "none"`` switches either off."""
 
     _compilable = True  # simulate_closed_form may sample it through CompiledS1Tick
@@ -142,7 +143,8 @@ class FlexJointDSC(S1Actuation):
     M_ml theta_l'' + M_mm q_m'' + h_m - K delta + B q_m' = tau (Spong 1987).
 
     Surfaces (first-order filters tau x_d' + x_d = x_bar, x_d(0) = x_bar(0),
-    advanced exactly over a sample with x_bar linear in between, as DSC in control/s1.py):
+    advanced exactly over a sample with x_bar linear in between, as DSC in
+    control/dynamic_surface.py):
     S1 = theta_l - theta_d, x2_bar = theta_d' - k1 S1 (filter tau1);
     S2 = theta_l' - x2d, link torque tau_l = M_ll (x2d' - k2 S2) + h_l, x3_bar = -K^-1 tau_l
     (the quasi-static deflection that delivers it: theta_m,d = theta_l + K^-1 tau_l) (filter
@@ -283,7 +285,7 @@ class S1StudySystem(FlexArmSystem):
 
 @njit
 def _law(z1, z2, A3, B2, k1b, k2b, cross):  # pragma: no cover - compiled
-    """BacksteppingFast.law with z_d = 0 (control/s1.py), compiled."""
+    """BacksteppingFast.law with z_d = 0 (control/dynamic_surface.py), compiled."""
     e1 = -z1
     vd = k1b * e1
     vdd = -k1b * z2
@@ -363,7 +365,8 @@ def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, Dr, k1, k2, tau1, Ks, K_inv, eps,
 @njit
 def _lqr_tail(nu, nud, t, fstate, n, Dr, tau1, K_inv, table, n_grid, lstate, M, h,
               out):  # pragma: no cover - compiled
-    """FastLQR.__call__ (control/s1.py) after a mode-2 :func:`_tick` of the link reading
+    """FastLQR.__call__ (control/dynamic_surface.py)
+    after a mode-2 :func:`_tick` of the link reading
     (S1 coordinates = nu): tau_s = out[0], x2d' = (x2_bar - x2d) / tau1 from the DSC state
     fstate, manifold terms M, h at (theta, 0). lstate = (t_prev, started, delta_bar_s (m))
     (updated); out[1] = tau_f."""
@@ -394,7 +397,7 @@ def _lqr_tail(nu, nud, t, fstate, n, Dr, tau1, K_inv, table, n_grid, lstate, M, 
 
 class CompiledS1Tick:
     """The sampled composite law of an :class:`S1Actuation` on the closed-form model, compiled
-    (:func:`_tick`; with a :class:`~flexdyn.control.s1.FastLQR` fast law the DSC in
+    (:func:`_tick`; with a :class:`~flexdyn.control.dynamic_surface.FastLQR` fast law the DSC in
     :func:`_tick` and the fast law in :func:`_lqr_tail`): the same equations as
     ``S1Actuation.update`` (tests: the same torques to round-off), ~5 us per sample instead of
     ~90 us. ``update(t, nu, nud)`` sets

@@ -1,9 +1,9 @@
 """The S1 study's plants and their S1-form adapters (kind ``"s1-study"``, SEEDS.md S1):
 the two readings of Table 4 as :class:`~flexdyn.flexarm.FlexArm` models (:func:`build_arm`,
 :func:`with_payload`) and the adapters that present them to the controllers of
-:mod:`flexdyn.control.s1` through the ``S1Model`` protocol (:class:`FlexLinkS1`,
+:mod:`flexdyn.control.dynamic_surface` through the ``S1Model`` protocol (:class:`FlexLinkS1`,
 :class:`FlexJointS1`). The readings and every choice are documented in
-:mod:`flexdyn.scenario.s1_runner` (module docstring) and flexdyn/scenarios/s1.toml."""
+:mod:`flexdyn.studies.s1.runner` (module docstring) and flexdyn/scenarios/s1.toml."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ Array = NDArray[np.float64]
 
 
 # --------------------------------------------------------------------------------------------
-# model adapters to the S1Model protocol of flexdyn.control.s1
+# model adapters to the S1Model protocol of flexdyn.control.dynamic_surface
 # --------------------------------------------------------------------------------------------
 class _Adapter:
     """Shared cache: ``prime(theta, thetad)`` evaluates the S1-form terms ONCE on the manifold

@@ -37,18 +37,19 @@ Table 4 documented in urdf/s1_arm.urdf:
 
 ``*_nominal`` carry the 0.145 kg payload, ``*_heavy`` 0.3 kg (``payload_heavy``).
 
-Controller (:mod:`flexdyn.control.s1`; joint reading with ``joint_law = "dsc4"``:
+Controller (:mod:`flexdyn.control.dynamic_surface`; joint reading with ``joint_law = "dsc4"``:
 :class:`FlexJointDSC`, below), sampled every ``control_dt`` with a zero-order hold:
 tau = tau_s + tau_f, tau_s the dynamic surface control of the slow model (gains k1, k2, filter
 tau1). Link reading with ``fast_law = "lqr"`` (shipped): tau_f the sampled fast LQR
-(:class:`~flexdyn.control.s1.FastLQR`, weights ``lqr_q``, ``lqr_r``, gain schedule
+(:class:`~flexdyn.control.dynamic_surface.FastLQR`, weights ``lqr_q``, ``lqr_r``, gain schedule
 ``lqr_grid``; "Link fast law" below). ``fast_law = "backstepping"`` (the schema default, and
 always in the joint reading with ``joint_law = "s1"``): tau_f S1's backstepping on the fast
 model (k1b, k2b in stretched time s = t / sqrt(eps):
 physical rates k / sqrt(eps); ``fast_modes = "lowest"`` (shipped): the law on the n lowest
 fast modes (modal truncation, square input matrix W B21, W the left modal vectors of B22 Ks);
 ``"all"``: S1's B21^+ least-squares law on all m modes; ``"none"``: DSC alone). The controller
-sees the model through a small adapter to the :class:`~flexdyn.control.s1.S1Model` protocol:
+sees the model through a small adapter to the
+:class:`~flexdyn.control.dynamic_surface.S1Model` protocol:
 
 * :class:`FlexLinkS1` (link reading): S1's coordinates are the arm's own nu = (theta, delta)
   (joint angles, modal amplitudes); B, H from the closed-form model (or
@@ -253,7 +254,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.beam.analytic import amm_max_modes
 from flexdyn.control.chaotic import JerkReference
-from flexdyn.control.s1 import (
+from flexdyn.control.dynamic_surface import (
     BacksteppingFast,
     CompositeS1,
     DynamicSurfaceControl,
@@ -273,17 +274,17 @@ from flexdyn.scenario.runner import (
     settings_from,
     simulate_system,
 )
-from flexdyn.scenario.s1_actuation import (
+from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
+from flexdyn.sim.integrators import IntegratorSettings, integrate
+from flexdyn.sim.metrics import settle_time
+from flexdyn.sim.result import SimulationResult
+from flexdyn.studies.s1.actuation import (
     CompiledS1Tick,
     FlexJointDSC,
     S1Actuation,
     S1StudySystem,
 )
-from flexdyn.scenario.s1_plant import FlexJointS1, FlexLinkS1, build_arm, with_payload
-from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
-from flexdyn.sim.integrators import IntegratorSettings, integrate
-from flexdyn.sim.metrics import settle_time
-from flexdyn.sim.result import SimulationResult
+from flexdyn.studies.s1.plant import FlexJointS1, FlexLinkS1, build_arm, with_payload
 
 Array = NDArray[np.float64]
 

@@ -18,7 +18,7 @@ refers to the desired rather than the actual motion), the velocity laws their me
 
 Trajectory scaling: S3 prints X_d = (sin t, cos t, 0) (metres would be far outside the S0 arms'
 reach, l1 + l2 = 0.56 m); we use S0's X_d = (0.1 sin t, 0.1 cos t + 0.1, 0) m (radius 0.1 m,
-centre (0, 0.1) m, 1 rad/s), for which :data:`~flexdyn.assembly.object_space.S0_LAYOUT` was
+centre (0, 0.1) m, 1 rad/s), for which :data:`~flexdyn.studies.s0.model.S0_LAYOUT` was
 placed. Initial estimates: S3's twenty values via
 :func:`flexdyn.assembly.regressor.s3_initial_estimate`; Gamma = 0.1 I; 20 s.
 
@@ -222,7 +222,7 @@ def flexible_assembly(model: osm.ObjectSpaceModel) -> Assembly:
     (the beam's end points, chord frame at mid-span: its pose is the object pose X)."""
     from flexdyn.assembly.planar import FlexBody
     from flexdyn.beam.section import BeamProperties, Material, Section
-    from flexdyn.scenario.assembly_runner import held_beam
+    from flexdyn.runners.assembly import held_beam
 
     a1, a2 = model.arms
     g = model.arms[0].gravity
