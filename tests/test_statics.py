@@ -1,8 +1,9 @@
 """Static equilibrium of the S0 assembly (two s0 arms welded to a flexible Craig-Bampton beam):
 KKT accelerations and weld residuals at the solution, force balance, clamped-clamped fixed-end
 moments, tilted chord, prescribed end slopes (slope-deflection equations), tension, convergence
-in the number of fixed-interface modes against the analytic clamped-clamped modal series, and
-named errors for bad input."""
+in the number of fixed-interface modes against the analytic clamped-clamped modal series,
+three holders (two clamped spans, with and without a lifted middle holder, against the
+closed-form fixed-end forces), and named errors for bad input."""
 
 from __future__ import annotations
 
@@ -295,3 +296,75 @@ def test_bad_inputs(model, s0) -> None:
                        Attachment("right", "weld", a2.name, "ee", "beam", "right", np.pi)])
     with pytest.raises(NonPhysicalError, match="weld"):
         static_hold(pinned, "beam", X_LEVEL)
+
+
+# --- three holders ---------------------------------------------------------------------------
+def three_holder_assembly(n_modes: int) -> Assembly:
+    """The S0 beam welded at both ends and at mid-span to three s0 arms (the third standing
+    below the middle, its end effector pointing up): a Craig-Bampton basis whose interface
+    coordinates are the end slopes and the mid-span displacement and slope."""
+    from flexdyn.rigid.robots import load_arm
+
+    def base(x: float, y: float, yaw: float):  # noqa: ANN202
+        import pinocchio as pin
+
+        return pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), np.array([x, y, 0.0]))
+
+    arms = [load_arm("s0_arm", base=base(-0.5, -0.26, 0.0), name="a1", gravity=(0.0, -G, 0.0)),
+            load_arm("s0_arm", base=base(0.0, -0.3, np.pi / 2), name="a2",
+                     gravity=(0.0, -G, 0.0)),
+            load_arm("s0_arm", base=base(0.5, -0.26, np.pi), name="a3", gravity=(0.0, -G, 0.0))]
+    cb = CraigBamptonBasis(PROPS, N_EL, fixed=[(0.0, "v"), (L, "v")],
+                           interface=[(0.0, "theta"), (L / 2, "v"), (L / 2, "theta"),
+                                      (L, "theta")], n_modes=n_modes)
+    fb = FloatingBeam(cb, s_ref=L / 2, s_origin=L / 2, gravity=(0.0, -G),
+                      points={"left": 0.0, "mid": L / 2, "right": L})
+    return Assembly([ArmBody(a) for a in arms] + [FlexBody("beam", fb)],
+                    [Attachment("right", "weld", "a3", "ee", "beam", "right", np.pi),
+                     Attachment("left", "weld", "a1", "ee", "beam", "left"),
+                     Attachment("mid", "weld", "a2", "ee", "beam", "mid", np.pi / 2)])
+
+
+@pytest.mark.parametrize("n_modes", [2, 6])
+def test_three_holders_two_clamped_spans(n_modes: int) -> None:
+    """(8) Three arms hold the beam level at both ends and at mid-span, slopes clamped along the
+    chord. Each half is then a clamped-clamped span l = L/2 under w = m g / L, so (closed form,
+    Przemieniecki 1968 ch. 5) the vertical forces are w l / 2, w l, w l / 2, the end moments
+    +-w l^2 / 12 and the mid-span moment 0 (the two spans' fixed-end moments cancel); lifting
+    the middle holder by d adds the clamped-clamped settlement terms 12 EI d / l^3 (twice at the
+    middle, down at the ends) and -+6 EI d / l^2 at the ends. The Craig-Bampton interface rows
+    make both exact whatever the number of fixed-interface modes; holders are sorted by station
+    whatever the attachment order; the assembly's own KKT dynamics are at rest."""
+    asm = three_holder_assembly(n_modes)
+    elbows = ("up", "up", "down")  # station order: left, mid, right
+    sol = static_hold(asm, "beam", X_LEVEL, elbows=elbows)
+    assert sol.holders == ("left", "mid", "right")
+    assert (sol.left, sol.right) == ("left", "right")
+    a, lam = constrained_dynamics(asm, sol.q, np.zeros(asm.nv), sol.tau)
+    assert np.max(np.abs(a)) < STATIC_ACCEL and sol.acceleration_residual < STATIC_ACCEL
+    assert sol.constraint_residual < STATIC_WELD
+    assert np.allclose(lam, sol.lam, rtol=0.0, atol=STATIC_ACCEL)
+    mg = mass(asm) * G
+    w, l = mg / L, L / 2
+    W = sol.wrenches
+    assert sol.metrics["vertical_force_sum_n"] == pytest.approx(mg, rel=STATIC_BALANCE_REL)
+    for name, fy in (("left", w * l / 2), ("mid", w * l), ("right", w * l / 2)):
+        assert W[name][1] == pytest.approx(fy, rel=STATIC_EXACT_REL)
+        assert abs(W[name][0]) < STATIC_EXACT_REL * mg
+    m_fe = w * l ** 2 / 12
+    assert W["left"][2] == pytest.approx(m_fe, rel=STATIC_EXACT_REL)
+    assert W["right"][2] == pytest.approx(-m_fe, rel=STATIC_EXACT_REL)
+    assert abs(W["mid"][2]) < STATIC_EXACT_REL * m_fe
+    assert abs(sol.metrics["midspan_deflection_m"]) < 1e-15  # held there
+
+    d = 1e-4
+    lifted = static_hold(asm, "beam", X_LEVEL, offsets=(0.0, d, 0.0), elbows=elbows)
+    assert lifted.constraint_residual < STATIC_WELD
+    assert lifted.acceleration_residual < STATIC_ACCEL
+    EI = PROPS.EIz
+    F, M = 12 * EI * d / l ** 3, 6 * EI * d / l ** 2
+    dW = {k: lifted.wrenches[k] - W[k] for k in W}
+    for name, dfy, dmz in (("left", -F, -M), ("mid", 2 * F, 0.0), ("right", -F, M)):
+        assert dW[name][1] == pytest.approx(dfy, rel=STATIC_EXACT_REL)
+        assert dW[name][2] == pytest.approx(dmz, rel=STATIC_EXACT_REL, abs=STATIC_EXACT_REL * M)
+    assert lifted.metrics["midspan_deflection_m"] == pytest.approx(d, rel=STATIC_EXACT_REL)

@@ -4,7 +4,9 @@ Problem
 -------
 A :class:`~flexdyn.assembly.planar.FlexBody` beam (floating frame in the CHORD frame: a basis
 with v = 0 at both held ends, ``s_ref = s_origin = L/2``, see :mod:`flexdyn.beam.floating`) is
-welded at its two ends to two planar arms (:class:`~flexdyn.assembly.planar.ArmBody`). Everything
+welded to N >= 1 planar arms (:class:`~flexdyn.assembly.planar.ArmBody`), one weld each; the
+equations are written below for the two-arm case (ends held) and generalised at the end of this
+section. Everything
 is at rest (v = a = 0). Prescribed: the chord-frame pose X = (x0, y0, theta) [m, m, rad], the end
 slopes of the beam relative to the chord v'(s_left), v'(s_right) [rad] (0, 0: both ends clamped
 along the chord, "the beam horizontal" for theta = 0) and the internal axial force ``tension``
@@ -18,7 +20,12 @@ Beam equations (rows of ``M a + h = Q`` of the beam at v = a = 0; planar.py conv
     (W_R[:2] - W_L[:2]) . e / 2 = tension,  e = (cos theta, sin theta)   (1)
 
 with h_b(q, 0) = K eta - Q_gravity(q) and J_end the planar point Jacobians of the held stations
-(:meth:`FloatingBeam.point_jacobian`). n + 6 equations in n + 6 unknowns (eta, W_L, W_R). The
+(:meth:`FloatingBeam.point_jacobian`). n + 6 equations in n + 6 unknowns (eta, W_L, W_R).
+N holders at stations s_1 < ... < s_N: the sum runs over the N wrenches, one slope row per
+station whose slope is a beam coordinate (``slopes``), one transverse row v(s_k) = offsets[k]
+per station whose displacement is one (interior holders: a Craig-Bampton basis with v and v'
+interface coordinates there), and N - 1 segment tensions; n + 3 N equations in n + 3 N
+unknowns (checked: otherwise the wrenches are indeterminate or over-constrained). The
 residual is a polynomial of degree <= 2 in eta (the foreshortening u_f = eta^T S eta / 2 is
 quadratic, the rest linear) and linear in W, so Newton's method with a central-difference
 Jacobian in eta (exact for quadratics) and the exact W columns converges quadratically; the
