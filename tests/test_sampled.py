@@ -97,3 +97,51 @@ def test_clock_counts_skipped_samples_and_rejects_bad_input() -> None:
         ZeroOrderHold(lambda t: 0.0, 1e-3, delay=-1e-3)
     with pytest.raises(NonPhysicalError, match="latch"):
         ZeroOrderHold(lambda t: 0.0, 1e-3)(0.0)
+
+
+def test_stage_laws_and_sampled_laws_in_one_schedule() -> None:
+    """An assembly scenario's torque schedule (:class:`flexdyn.runners.assembly.TorqueSchedule`)
+    mixes a law evaluated at every integrator stage (no ``rate_hz``, as S0's fast law) with a
+    law sampled through :class:`ZeroOrderHold`: under RK4 at h = T / 4 the stage law sees the
+    four stage times of every step (t, t + h/2 twice, t + h), the sampled one exactly
+    t_k = k T once each, and the torque is their sum."""
+    from flexdyn.runners.assembly import TorqueSchedule
+
+    T, h, duration = 4e-3, 1e-3, 0.2
+    stage_t: list[float] = []
+    sample_t: list[float] = []
+
+    def stage_law(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        stage_t.append(t)
+        return -2.0 * v
+
+    def sampled_law(tk: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        sample_t.append(tk)
+        return -50.0 * q
+
+    one = slice(0, 1)
+    sched = TorqueSchedule(None, [(one, one, stage_law), (one, one, sampled_law)],
+                           [None, 1.0 / T], 1)
+
+    class Plant:
+        units = {"q": "m"}
+
+        def begin_step(self, t: float, x: np.ndarray) -> None:
+            sched.latch(t, x[:1], x[1:])
+
+        def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+            return np.concatenate([x[1:], sched(t, x[:1], x[1:])])
+
+        def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
+            return {"q": x[:1].copy()}
+
+    integrate(Plant(), np.array([0.1, 0.0]), IntegratorSettings(method="rk4", dt=h,
+                                                                duration=duration))
+    n_steps = round(duration / h)
+    n_samples = round(duration / T)
+    assert np.array_equal(sample_t, np.arange(n_samples) * T)
+    starts = np.arange(n_steps) * h
+    expected = np.stack([starts, starts + h / 2, starts + h / 2, starts + h], axis=1).ravel()
+    assert len(stage_t) == 4 * n_steps
+    assert np.allclose(stage_t, expected, rtol=0.0, atol=1e-15)
+    assert sched.held[0] is None and sched.held[1] is not None

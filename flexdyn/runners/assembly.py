@@ -30,6 +30,7 @@ from flexdyn.beam.fem_basis import CraigBamptonBasis
 from flexdyn.beam.floating import FloatingBeam, FloatingBeam3D
 from flexdyn.beam.section import BeamProperties, Material, Section
 from flexdyn.control.joint_pd import JointPD
+from flexdyn.control.sampled import ZeroOrderHold
 from flexdyn.errors import FlexdynError, ScenarioError
 from flexdyn.rigid import arm as A
 from flexdyn.rigid.arm import reduce_configuration
@@ -349,34 +350,44 @@ def _controllers(scenario: Scenario, vslices: dict, arms: dict, q0: np.ndarray,
 class TorqueSchedule:
     """Actuator torques of an assembly scenario: the ``[[inputs]]`` torque profiles plus the
     controllers, each evaluated at every integrator stage or, with ``rate_hz``, sampled at its
-    own rate with zero-order hold (the assembly system calls :meth:`latch` before every step;
-    a sample is taken when t reaches the next sample time)."""
+    own rate through the sampled-data actuator :class:`~flexdyn.control.sampled.ZeroOrderHold`
+    (the assembly system calls :meth:`latch` before every step; sample k of a controller is
+    taken at t_k = k / rate_hz from an integer counter and the law is handed t_k)."""
 
     def __init__(self, signal_torque, laws: list, rates: list, nv: int) -> None:  # noqa: ANN001
         self.signal_torque = signal_torque
         self.laws = laws
         self.period = [None if r is None else 1.0 / r for r in rates]
-        self.next_t = [0.0] * len(laws)
-        self.held = [None] * len(laws)
+        self.holds = [None if T is None else ZeroOrderHold(_sliced(law, qs, vs), T)
+                      for (qs, vs, law), T in zip(laws, self.period, strict=True)]
         self.nv = nv
 
+    @property
+    def held(self) -> list:
+        """The held command of each controller (None: evaluated at every stage, or no sample
+        yet)."""
+        return [None if z is None else z.held for z in self.holds]
+
     def latch(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
-        for k, (qs, vs, law) in enumerate(self.laws):
-            T = self.period[k]
-            if T is not None and t >= self.next_t[k] - 1e-9 * T:
-                self.held[k] = law(t, q[qs], v[vs])
-                self.next_t[k] += T * max(1, int((t - self.next_t[k]) / T + 1e-9) + 1)
+        for z in self.holds:
+            if z is not None:
+                z.latch(t, q, v)
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         tau = np.zeros(self.nv) if self.signal_torque is None else self.signal_torque(t, q, v)
-        for k, (qs, vs, law) in enumerate(self.laws):
-            if self.period[k] is None:
+        for (qs, vs, law), z in zip(self.laws, self.holds, strict=True):
+            if z is None:
                 tau[vs] += law(t, q[qs], v[vs])
             else:
-                if self.held[k] is None:
-                    self.latch(t, q, v)
-                tau[vs] += self.held[k]
+                if z.held is None:
+                    z.latch(t, q, v)
+                tau[vs] += z.held
         return tau
+
+
+def _sliced(law, qs: slice, vs: slice):  # noqa: ANN001, ANN202
+    """``law(t, q[qs], v[vs])`` as a function of the whole assembly state."""
+    return lambda tk, q, v: law(tk, q[qs], v[vs])
 
 
 def _combined_torque(scenario: Scenario, signal_torque, laws: list, nv: int):  # noqa: ANN001, ANN202

@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import flexdyn.scenario.flexarm_format  # noqa: F401  (registers the tables)
+from flexdyn.control.sampled import ZeroOrderHold
 from flexdyn.errors import (
     FlexdynError,
     ScenarioError,
@@ -300,21 +301,25 @@ def _controller(scenario: Scenario, arm: FlexArm, theta0: Array):
 
 class _HeldTorque:
     """Joint torques held over a step: open-loop table + feed-forward + PD on (theta, thetadot);
-    ``latch(t, theta, thetadot)`` samples, ``value`` is the held torque (nj,) [N m]."""
+    ``latch(t, theta, thetadot)`` samples, ``value`` is the held torque (nj,) [N m]. With a
+    ``period`` the PD goes through the sampled-data actuator
+    (:class:`~flexdyn.control.sampled.ZeroOrderHold`: t_k = t0 + k period from an integer
+    counter), without one it is sampled at every step start."""
 
     def __init__(self, table: Callable, nj: int, tau_ff: Array, pd: Any, period: float | None,
                  t0: float = 0.0) -> None:
         self.table, self.tau_ff, self.pd, self.period = table, tau_ff, pd, period
         self.value = np.zeros(nj)
         self._pd = np.zeros(nj)
-        self._next = t0
+        self._hold = (None if pd is None or period is None
+                      else ZeroOrderHold(pd, period, initial=np.zeros(nj), t0=t0))
 
     def latch(self, t: float, theta: Array, thetadot: Array) -> None:
-        if self.pd is not None and (self.period is None or t >= self._next - 1e-12):
+        if self._hold is not None:
+            self._hold.latch(t, theta, thetadot)
+            self._pd = np.asarray(self._hold.held, float)
+        elif self.pd is not None:
             self._pd = np.asarray(self.pd(t, theta, thetadot), float)
-            if self.period is not None:
-                self._next += self.period * max(1, math.floor((t - self._next) / self.period
-                                                              + 1e-9) + 1)
         self.value = self.table(np.array([t]))[0] + self.tau_ff + self._pd
 
 

@@ -68,6 +68,7 @@ from flexdyn.assembly.planar import (
     constrained_dynamics,
 )
 from flexdyn.assembly.statics import static_hold
+from flexdyn.control.sampled import ZeroOrderHold
 from flexdyn.errors import (
     FlexdynError,
     ScenarioError,
@@ -288,9 +289,10 @@ class CoupledTorque:
     ``period`` s with zero-order hold (latched in :meth:`latch`, called by the integrator
     before each step), the fast part (if any) evaluated at every stage. Measurement: joint
     encoders (q, qd of both arms), the beam's chord angle, its fixed-interface modal rates and
-    its end-slope rates (the Craig-Bampton interface coordinates). Sample k is due at
-    t = k period (from an integer counter: no drift over long runs); one object per run,
-    :meth:`reset` to reuse it."""
+    its end-slope rates (the Craig-Bampton interface coordinates). The slow part goes through
+    the library's sampled-data actuator (:class:`~flexdyn.control.sampled.ZeroOrderHold`:
+    sample k at t_k = k period from an integer counter, the law handed t_k); one object per
+    run, :meth:`reset` to reuse it."""
 
     def __init__(self, asm: Any, beam: str, law: CompositeS0, period: float,
                  n_interface: int, fast: bool) -> None:
@@ -314,17 +316,43 @@ class CoupledTorque:
         m.slope_rate = v[self._slopes] if self._slopes is not None else None
         return m
 
+    def _sample(self, tk: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return self.law.slow(tk, self._meas(q, v))
+
     def reset(self) -> None:
         """Forget the held command and the sample count (a new run from t = 0)."""
-        self.k_next = 0  # index of the next sample, due at k_next * period
-        self.held: np.ndarray | None = None
-        self.ticks = 0
+        self.hold = ZeroOrderHold(self._sample, self.period)
+
+    @property
+    def held(self) -> np.ndarray | None:
+        """The held slow command (6,) [N m] (None before the first sample)."""
+        return self.hold.held
+
+    @held.setter
+    def held(self, value: np.ndarray | None) -> None:
+        self.hold.held = value
+
+    @property
+    def ticks(self) -> int:
+        """Samples taken so far."""
+        return self.hold.clock.taken
+
+    @ticks.setter
+    def ticks(self, value: int) -> None:
+        self.hold.clock.taken = int(value)
+
+    @property
+    def k_next(self) -> int:
+        """Index of the next sample, due at t = k_next period."""
+        return self.hold.clock.k
+
+    @k_next.setter
+    def k_next(self, value: int) -> None:
+        self.hold.clock.k = int(value)
 
     def latch(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
-        if t >= (self.k_next - 1e-9) * self.period:
-            self.held = self.law.slow(t, self._meas(q, v))
-            self.ticks += 1
-            self.k_next = math.floor(t / self.period + 1e-9) + 1
+        """Sample the slow law if sample k_next is due at the step start t [s]."""
+        self.hold.latch(t, q, v)
 
     def _linear_fast_gain(self) -> np.ndarray | None:
         """G_v (nv, nv) with tau_f = G_v v when the fast law is linear in v (the boundary law
