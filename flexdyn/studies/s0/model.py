@@ -1,24 +1,39 @@
 """The S0 study's plant set-up: where its two arms stand (:data:`S0_LAYOUT`) and the slow
 (rigid-object) model of the two S0 arms holding the beam (:func:`s0_model`, S0 eq. 12-13), also
-the plant of the S3 study. S0's layout and beam numbers are written here and in the base
-scenario file ``flexdyn/scenarios/_s0-system.toml`` only (tests/test_studies_layout.py)."""
+the plant of the S3 study. S0's layout and beam numbers are written once, in the base scenario
+file ``flexdyn/scenarios/_s0-system.toml`` (the shipped S0 and S3 files extend it); this module
+reads them from there (tests/test_s0_numbers_once.py)."""
 
 from __future__ import annotations
 
 import math
+import tomllib
+from typing import Any
 
 from flexdyn.assembly.object_space import DualArmLayout, Grasp, ObjectSpaceModel
 from flexdyn.errors import check_positive
 from flexdyn.rigid.robots import load_arm
+from flexdyn.scenarios import shipped_dir
 
-__all__ = ["S0_BEAM_LENGTH", "S0_BEAM_MASS", "S0_LAYOUT", "s0_model"]
+__all__ = ["S0_BASE_FILE", "S0_BEAM_LENGTH", "S0_BEAM_MASS", "S0_LAYOUT", "s0_model"]
 
-S0_BEAM_MASS = 0.68
-"""Mass of S0's beam (S0 Table 2), kg."""
-S0_BEAM_LENGTH = 0.45
-"""Length of S0's beam and span of the grasps (S0 Table 2), m."""
+S0_BASE_FILE = shipped_dir() / "_s0-system.toml"
+"""The base scenario file that holds S0's arms, layout and beam."""
 
-S0_LAYOUT = DualArmLayout(bases=((-0.5, -0.26, 0.0), (0.5, -0.26, math.pi)),
+
+def _base() -> dict[str, Any]:
+    with open(S0_BASE_FILE, "rb") as f:
+        return tomllib.load(f)
+
+
+_BASE = _base()
+S0_BEAM_MASS: float = float(_BASE["object"]["mass"])
+"""Mass of S0's beam (S0 Table 2; ``[object] mass`` of the base file), kg."""
+S0_BEAM_LENGTH: float = float(_BASE["object"]["length"])
+"""Length of S0's beam and span of the grasps (S0 Table 2; ``[object] length``), m."""
+
+S0_LAYOUT = DualArmLayout(bases=tuple((r["base"]["xyz"][0], r["base"]["xyz"][1],
+                                        r["base"]["rpy"][2]) for r in _BASE["robots"]),
                           elbows=("up", "down"))
 """S0 placement chosen by this project (S0 gives only "bases 1 m apart", open point 2).
 

@@ -52,6 +52,7 @@ from flexdyn.assembly import object_space as osm
 from flexdyn.assembly import regressor as rg
 from flexdyn.assembly.planar import ArmBody, Assembly, AssemblySystem, Attachment, RigidBody2D
 from flexdyn.control import adaptive as ad
+from flexdyn.control.sampled import SampleClock
 from flexdyn.errors import FlexdynError, ScenarioError, SimulationDivergedError
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
@@ -76,11 +77,9 @@ CASES = ("adaptive_position_only", "adaptive_with_velocity", "ctc_wrong_params",
 _LAW = {"adaptive_position_only": "position_only", "adaptive_position_only_noisy": "position_only",
         "adaptive_with_velocity": "slotine_li", "adaptive_with_velocity_noisy": "slotine_li",
         "ctc_wrong_params": "ctc", "adaptive_position_only_flexible": "position_only"}
-# the flexible-beam plant: S0's beam (s0-passive.toml: aluminium, 56 mm x
-# 10 mm, Craig-Bampton held basis with 2 fixed-interface modes) in place of the rigid object,
-# integrated at FLEX_DT (its modes need it) under the same 1 kHz zero-order-hold controller
-FLEX_BEAM = {"length": 0.45, "E": 71e9, "rho": 2700.0, "section": "rect:0.056x0.01",
-             "modes": 2, "elements": 16}
+# the flexible-beam plant: the scenario's [[beams]] entry (the S0 beam of the base file
+# _s0-system.toml: Craig-Bampton held basis) in place of the rigid object, integrated at FLEX_DT
+# (its modes need it) under the same 1 kHz zero-order-hold controller
 FLEX_DT = 2e-4
 
 
@@ -110,19 +109,15 @@ S3 = {
     "noise_seed": Field("int", default=3, check=nonnegative),
     "cases": Field("list_str", default=list(CASES[:3]), check=_cases),
 }
-S3_OBJECT = {
-    "mass": Field("float", default=0.68, check=positive, doc="kg (S0 Table 2)"),
-    "length": Field("float", default=0.45, check=positive, doc="m (S0 Table 2)"),
-}
 register_table("s3", Field("table", default={}, table=S3))
-register_table("s3_object", Field("table", default={}, table=S3_OBJECT))
 
 
 class S3Actuation:
     """Sampled controller + measurement + torque mapping, as the ``torque`` of an
     :class:`AssemblySystem` with assembly coordinates q = (q_1, q_2, X_beam) (9,).
 
-    ``latch(t, q, v)`` samples at t = 0, dt, 2 dt, ... (zero-order hold in between) and
+    ``latch(t, q, v)`` samples at t_k = k dt from the integer counter of a
+    :class:`~flexdyn.control.sampled.SampleClock` (zero-order hold in between) and
     ``__call__(t, q, v)`` returns the held torques (9,) (zeros on the beam). ``velocity``:
     "none" (a :class:`PositionMeasurement` is built), "true" (the plant's velocities) or
     "difference" (backward differences of the measured poses).
@@ -146,15 +141,18 @@ class S3Actuation:
         self.velocity = velocity
         self.tau = np.zeros(9)
         self.U = np.zeros(3)
-        self.t_next = 0.0
+        self.clock = SampleClock(self.dt)
         self.X_prev: np.ndarray | None = None
-        self.n_samples = 0
+
+    @property
+    def n_samples(self) -> int:
+        """Samples taken so far."""
+        return self.clock.taken
 
     def latch(self, t: float, q: np.ndarray, v: np.ndarray) -> None:
-        if t < self.t_next - 1e-9 * self.dt:
+        if not self.clock.due(t):
             return
-        self.n_samples += 1
-        self.t_next = (self.n_samples) * self.dt
+        t = self.clock.take(t)  # the sample instant t_k = k dt
         X = q[6:9] + (self.rng.normal(size=3) * self.noise_std if self.noise_std.any()
                       else 0.0)
         m, d = self.model, self.data
@@ -217,18 +215,19 @@ def rigid_assembly(model: osm.ObjectSpaceModel) -> Assembly:
                                 (p2.offset[0], p2.offset[1], p2.angle))])
 
 
-def flexible_assembly(model: osm.ObjectSpaceModel) -> Assembly:
-    """The same two arms welded to S0's flexible beam (:data:`FLEX_BEAM`) at the model's grasps
-    (the beam's end points, chord frame at mid-span: its pose is the object pose X)."""
+def flexible_assembly(model: osm.ObjectSpaceModel, beam: dict[str, Any]) -> Assembly:
+    """The same two arms welded to the flexible beam ``beam`` (a resolved ``[[beams]]`` entry:
+    length, E, rho, section, modes, elements) at the model's grasps (the beam's end points,
+    chord frame at mid-span: its pose is the object pose X)."""
     from flexdyn.assembly.planar import FlexBody
     from flexdyn.beam.section import BeamProperties, Material, Section
     from flexdyn.runners.assembly import held_beam
 
     a1, a2 = model.arms
     g = model.arms[0].gravity
-    props = BeamProperties.from_material(FLEX_BEAM["length"], Material(
-        E=FLEX_BEAM["E"], rho=FLEX_BEAM["rho"]), Section.parse(FLEX_BEAM["section"]))
-    fb = held_beam(props, FLEX_BEAM, (float(g[0]), float(g[1])))
+    props = BeamProperties.from_material(beam["length"], Material(
+        E=beam["E"], rho=beam["rho"]), Section.parse(beam["section"]))
+    fb = held_beam(props, beam, (float(g[0]), float(g[1])))
     (p1, p2) = model.grasps
     return Assembly([ArmBody(a1), ArmBody(a2), FlexBody("beam", fb)],
                     [Attachment("left", "weld", a1.name, a1.ee_frame, "beam", "left",
@@ -253,7 +252,9 @@ def make_controller(law: str, reg: rg.ObjectRegressor, trajectory: Any, gains: a
 def build_s3(scenario: Scenario) -> tuple[osm.ObjectSpaceModel, rg.ObjectRegressor,
                                           dict[str, Any]]:
     """Model, regressor and the resolved [s3] settings of an ``s3-study`` scenario (two planar
-    3R ``[[robots]]``, optional ``[s3_object]`` and ``[s3]``)."""
+    3R ``[[robots]]``, the rigid beam ``[object]`` (mass, length, optional inertia: default
+    m L^2 / 12), optional ``[s3]``; the flexible case's beam is the first ``[[beams]]`` entry,
+    carried in the returned settings as ``flexible_beam``)."""
     d = scenario.data
     file = str(scenario.path)
     if len(d["robots"]) != 2:
@@ -261,15 +262,26 @@ def build_s3(scenario: Scenario) -> tuple[osm.ObjectSpaceModel, rg.ObjectRegress
                             f"got {len(d['robots'])}", file=file, key="robots", expected=2,
                             got=len(d["robots"]))
     arms = [load_robot(scenario, i) for i in range(len(d["robots"]))]
-    ob = d["s3_object"]
+    if "object" not in d:
+        raise ScenarioError(f"{file}: object: expected the carried beam's [object] table (mass, "
+                            "length), got none", file=file, key="object",
+                            expected="[object]", got=None)
+    ob = d["object"]
     L, mass = ob["length"], ob["mass"]
+    inertia = ob.get("inertia", mass * L * L / 12.0)
     try:
         model = osm.ObjectSpaceModel(arms, ((-0.5 * L, 0.0, 0.0), (0.5 * L, 0.0, math.pi)),
-                                     mass, mass * L * L / 12.0)
+                                     mass, inertia)
         reg = rg.ObjectRegressor(model)
     except FlexdynError as exc:
         raise _rewrap(exc, scenario, "robots") from exc
-    return model, reg, d["s3"]
+    cfg = dict(d["s3"])
+    cfg["flexible_beam"] = d["beams"][0] if d.get("beams") else None
+    if "adaptive_position_only_flexible" in cfg["cases"] and cfg["flexible_beam"] is None:
+        raise ScenarioError(f"{file}: beams: expected a [[beams]] entry for the case "
+                            "adaptive_position_only_flexible, got none", file=file,
+                            key="beams", expected="[[beams]]", got=None)
+    return model, reg, cfg
 
 
 def case_metrics(res: SimulationResult, reg: rg.ObjectRegressor, velocity_used: bool,
@@ -312,7 +324,7 @@ def run_case(model: osm.ObjectSpaceModel, reg: rg.ObjectRegressor, cfg: dict[str
     noise = cfg["noise_std"] if noisy else [0.0, 0.0, 0.0]
     act = S3Actuation(model, ctrl, cfg["control_dt"], noise, cfg["noise_seed"], velocity)
     flexible = case.endswith("_flexible")
-    asm = flexible_assembly(model) if flexible else rigid_assembly(model)
+    asm = flexible_assembly(model, cfg["flexible_beam"]) if flexible else rigid_assembly(model)
     system = S3System(asm, act, traj)
     X0 = traj(0.0)[0] + np.asarray(cfg["initial_offset"], dtype=float)
     q0 = osm.joint_configuration(model, model.create_data(), X0)
