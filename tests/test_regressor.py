@@ -27,6 +27,7 @@ from flexdyn.errors import (
 )
 from flexdyn.rigid.robots import load_arm
 from flexdyn.studies.s0.model import s0_model
+from flexdyn.studies.s3.model import s3_initial_estimate
 from tolerances import (
     MDOT_FD,
     NLE_IDENTITY,
@@ -378,7 +379,7 @@ def test_grouping_general_planar_geometry(tmp_path, rng):
 # S3 mapping, errors, speed
 # ------------------------------------------------------------------------------------------
 def test_s3_initial_estimate_and_error(reg):
-    th0 = rg.s3_initial_estimate(reg)
+    th0 = s3_initial_estimate(reg)
     assert th0.shape == (20,)
     assert np.array_equal(th0[:9], th0[9:18])  # identical arms
     assert th0[0] == 0.11 and th0[18] == 0.16 and th0[19] == 0.01

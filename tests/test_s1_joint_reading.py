@@ -2,7 +2,8 @@
 separation, so the singular-perturbation composite (S1's slow DSC + fast backstepping) is
 unstable about a rest pose on both joint readings: its sampled closed loop has an eigenvalue
 with positive real part. That is why the study ships the full-order dynamic surface law through
-the joint deflection (FlexJointDSC) for the ``joint_*`` cases (flexdyn/studies/s1/runner.py docstring)."""
+the joint deflection (FlexJointDSC) for the ``joint_*`` cases (docstring of
+flexdyn/studies/s1/runner.py)."""
 
 from __future__ import annotations
 

@@ -19,9 +19,9 @@ import pytest
 
 import flexdyn.studies.s3.runner as s3
 from flexdyn.assembly import object_space as osm
-from flexdyn.assembly import regressor as rg
 from flexdyn.control import adaptive as ad
 from flexdyn.scenario.loader import load_scenario
+from flexdyn.studies.s3.model import s3_initial_estimate
 from helpers import REPO
 
 METRICS = ("rmse_x_m", "rmse_y_m", "rmse_theta_rad", "final_position_error_m",
@@ -40,7 +40,7 @@ def _law(setup, **kw):
     _, _, reg, cfg = setup
     traj = ad.CircleTrajectory(cfg["radius"], tuple(cfg["center"]), cfg["omega"])
     gains = ad.s3_gains(lam=cfg["lam"], gamma=cfg["gamma"], beta=cfg["beta"], k_f=cfg["k_f"])
-    return ad.PositionOnlyAdaptive(reg, traj, gains, kw.get("theta0", rg.s3_initial_estimate(reg)),
+    return ad.PositionOnlyAdaptive(reg, traj, gains, kw.get("theta0", s3_initial_estimate(reg)),
                                    kw.get("Gamma", cfg["Gamma"]), cfg["control_dt"])
 
 

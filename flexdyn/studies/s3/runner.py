@@ -20,7 +20,7 @@ Trajectory scaling: S3 prints X_d = (sin t, cos t, 0) (metres would be far outsi
 reach, l1 + l2 = 0.56 m); we use S0's X_d = (0.1 sin t, 0.1 cos t + 0.1, 0) m (radius 0.1 m,
 centre (0, 0.1) m, 1 rad/s), for which :data:`~flexdyn.studies.s0.model.S0_LAYOUT` was
 placed. Initial estimates: S3's twenty values via
-:func:`flexdyn.assembly.regressor.s3_initial_estimate`; Gamma = 0.1 I; 20 s.
+:func:`flexdyn.studies.s3.model.s3_initial_estimate`; Gamma = 0.1 I; 20 s.
 
 Cases (exact names): ``adaptive_position_only``, ``adaptive_with_velocity`` (Slotine-Li, true
 velocities), ``ctc_wrong_params`` (computed torque with the initial estimates, true
@@ -67,6 +67,7 @@ from flexdyn.scenario.runner import (
 from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
 from flexdyn.sim.integrators import IntegratorSettings
 from flexdyn.sim.result import SimulationResult
+from flexdyn.studies.s3.model import s3_initial_estimate
 
 __all__ = ["CASES", "S3Actuation", "S3System", "build_s3", "make_controller", "run_s3",
            "case_metrics"]
@@ -318,7 +319,7 @@ def run_case(model: osm.ObjectSpaceModel, reg: rg.ObjectRegressor, cfg: dict[str
                         k_p=cfg.get("k_p"))
     law = _LAW[case]
     noisy = case.endswith("_noisy")
-    ctrl = make_controller(law, reg, traj, gains, rg.s3_initial_estimate(reg), cfg["Gamma"],
+    ctrl = make_controller(law, reg, traj, gains, s3_initial_estimate(reg), cfg["Gamma"],
                            cfg["control_dt"])
     velocity = "none" if law == "position_only" else ("difference" if noisy else "true")
     noise = cfg["noise_std"] if noisy else [0.0, 0.0, 0.0]
