@@ -86,7 +86,11 @@ def test_no_module_outside_the_s0_study_repeats_them() -> None:
     files = [p for root in (REPO / "flexdyn", REPO / "control") for p in sorted(root.rglob("*.py"))
              if study not in p.parents]
     assert len(files) > 50
-    found = [(str(p.relative_to(REPO)), line, tok) for p in files for line, tok in _literals(p)]
+    # tokenize only the files whose text holds one of the numbers at all (fast pre-filter)
+    needles = ("0.68", "0.45", "0.26", "0.056", ".68", ".45", ".26", ".056")
+    suspects = [p for p in files if any(n in p.read_text(encoding="utf-8") for n in needles)]
+    found = [(str(p.relative_to(REPO)), line, tok) for p in suspects
+             for line, tok in _literals(p)]
     assert found == []
 
 
