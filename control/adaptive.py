@@ -64,7 +64,7 @@ makes V' <= -(l_0 / 4) |z|^2 on {V <= V(0)}: every signal stays bounded (theta_h
 is square integrable with bounded derivative, and e, e_f, r -> 0 (Barbalat). Parameter
 convergence is not implied (it needs persistent excitation of Y_d). The condition is only
 sufficient and rho_1, rho_2 are not computed; gamma is the gain that the condition asks to be
-large, and the other gains fix the closed-loop shape (see :func:`s3_gains`).
+large, and the other gains fix the closed-loop shape (see :func:`lead_filter_gains`).
 
 Baselines
 ---------
@@ -115,7 +115,7 @@ __all__ = [
     "PositionOnlyAdaptive",
     "SlotineLiAdaptive",
     "StateMeasurement",
-    "s3_gains",
+    "lead_filter_gains",
 ]
 
 
@@ -199,15 +199,14 @@ class Gains:
         return self.gamma * self.k_f
 
 
-def s3_gains(lam: float = 20.0, gamma: float = 150.0, beta: float = 150.0,
-             k_f: Any = (3.5, 2.8, 1.0), k_p: Any = None) -> Gains:
-    """The study's gains. K_f (x, y) is the diagonal of M_cr at the path's top point
-    X = (0, 0.2, 0) of the S0 arms and beam (3.49 kg, 2.79 kg; M_cr[2, 2] = 0.266 kg m^2 is
-    raised to 1.0 kg m^2 because of the x-theta coupling M_cr[0, 2] = -0.49 kg m), so that
-    K_D = gamma K_f ~ gamma M; the nominal Slotine-Li error dynamics s^2 + gamma s +
-    gamma Lambda then have poles at -21 and -129 rad/s. Tuned up from (5, 20, 20) (final error
-    7.8e-3 m after 20 s) by raising gamma, the gain the Lyapunov condition asks to be large.
-    K_p defaults to K_f Lambda beta (l_0 = beta lambda_min(K_f Lambda) balances e and e_f)."""
+def lead_filter_gains(lam: float, gamma: float, beta: float, k_f: Any,
+                      k_p: Any = None) -> Gains:
+    """:class:`Gains` of the position-only law from Lambda = ``lam`` [1/s], the lead-filter gain
+    ``gamma`` [1/s], the filter pole offset ``beta`` [1/s] and the diagonal K_f (scalar or (3,);
+    kg, kg, kg m^2); K_D = gamma K_f, so K_f ~ diag M_cr makes K_D ~ gamma M and the nominal
+    Slotine-Li error dynamics s^2 + gamma s + gamma Lambda. K_p defaults to K_f Lambda beta
+    (l_0 = beta lambda_min(K_f Lambda) balances e and e_f). The values a study uses and why
+    live with the study (S3: ``flexdyn/scenarios/s3.toml``)."""
     k_f = _diag("k_f", k_f)
     if k_p is None:
         k_p = k_f * lam * beta

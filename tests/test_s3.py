@@ -39,7 +39,8 @@ def setup():
 def _law(setup, **kw):
     _, _, reg, cfg = setup
     traj = ad.CircleTrajectory(cfg["radius"], tuple(cfg["center"]), cfg["omega"])
-    gains = ad.s3_gains(lam=cfg["lam"], gamma=cfg["gamma"], beta=cfg["beta"], k_f=cfg["k_f"])
+    gains = ad.lead_filter_gains(lam=cfg["lam"], gamma=cfg["gamma"], beta=cfg["beta"],
+                                 k_f=cfg["k_f"])
     return ad.PositionOnlyAdaptive(reg, traj, gains, kw.get("theta0", s3_initial_estimate(reg)),
                                    kw.get("Gamma", cfg["Gamma"]), cfg["control_dt"])
 

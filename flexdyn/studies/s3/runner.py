@@ -315,8 +315,8 @@ def run_case(model: osm.ObjectSpaceModel, reg: rg.ObjectRegressor, cfg: dict[str
     """Simulate one case of the study (names in :data:`CASES`) with the [s3] settings ``cfg``."""
     traj = ad.CircleTrajectory(cfg["radius"], tuple(cfg["center"]), cfg["omega"],
                                cfg["theta0"])
-    gains = ad.s3_gains(lam=cfg["lam"], gamma=cfg["gamma"], beta=cfg["beta"], k_f=cfg["k_f"],
-                        k_p=cfg.get("k_p"))
+    gains = ad.lead_filter_gains(lam=cfg["lam"], gamma=cfg["gamma"], beta=cfg["beta"],
+                                 k_f=cfg["k_f"], k_p=cfg.get("k_p"))
     law = _LAW[case]
     noisy = case.endswith("_noisy")
     ctrl = make_controller(law, reg, traj, gains, s3_initial_estimate(reg), cfg["Gamma"],
