@@ -25,6 +25,8 @@ from flexdyn.errors import (
     UnreachablePoseError,
 )
 from flexdyn.rigid.robots import load_arm
+from flexdyn.studies.s0.model import s0_model
+from flexdyn.studies.s3.model import s3_initial_estimate
 from tolerances import (
     MDOT_FD,
     NLE_IDENTITY,
@@ -38,7 +40,7 @@ N_STATES = 25
 
 @pytest.fixture(scope="module")
 def model() -> osm.ObjectSpaceModel:
-    return osm.s0_model()
+    return s0_model()
 
 
 @pytest.fixture(scope="module")
@@ -376,7 +378,7 @@ def test_grouping_general_planar_geometry(tmp_path, rng):
 # S3 mapping, errors, speed
 # ------------------------------------------------------------------------------------------
 def test_s3_initial_estimate_and_error(reg):
-    th0 = rg.s3_initial_estimate(reg)
+    th0 = s3_initial_estimate(reg)
     assert th0.shape == (20,)
     assert np.array_equal(th0[:9], th0[9:18])  # identical arms
     assert th0[0] == 0.11 and th0[18] == 0.16 and th0[19] == 0.01
@@ -408,6 +410,6 @@ def test_errors_and_immutability(model, reg):
         reg.n_params = 3
     with pytest.raises(ValueError):
         reg.theta_true[0] = 1.0
-    horizontal = osm.s0_model(gravity=(0.0, 0.0, -9.81))
+    horizontal = s0_model(gravity=(0.0, 0.0, -9.81))
     with pytest.raises(NonPhysicalError, match="plane of motion"):
         rg.ObjectRegressor(horizontal)
