@@ -13,7 +13,8 @@ import pytest
 from helpers import REPO
 
 
-@pytest.mark.parametrize("script", ["bench_rigid.py", "bench_beam_bases.py", "bench_floating.py"])
+@pytest.mark.parametrize("script", ["bench_rigid.py", "bench_beam_bases.py", "bench_floating.py",
+                                    "bench_regressor.py"])
 def test_bench_script_writes_json(script: str, tmp_path: Path) -> None:
     out = tmp_path / "r.json"
     proc = subprocess.run([sys.executable, str(REPO / "bench" / script), "--quick", "--out",
