@@ -21,7 +21,7 @@ from flexdyn.errors import NonPhysicalError, ScenarioError
 from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.skeleton import RigidPart, Skeleton
-from flexdyn.scenario.flexarm_runner import linearised_eigenvalues, stable_step
+from flexdyn.runners.flexarm import linearised_eigenvalues, stable_step
 from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario
 from tolerances import (
