@@ -968,26 +968,19 @@ class ViscoelasticSystem:
             out[k] = float(r @ x[:n])
         return out
 
-    def simulate(self, x0: ArrayLike, dt: float, duration: float, output_every: int = 1,
-                 backend: str = "numba") -> SimulationResult:
-        """Exact discretisation of the linear system with the force held over each step
-        (zero-order hold, sampled at the step's start; Franklin, Powell & Workman, *Digital
-        Control of Dynamic Systems*, 3rd ed., 1998, sec. 4.3.3), and the energy books integrated
-        exactly along the step: with y = (x, f), y' = A_y y, each increment of W_diss and W_in
-        is y_k^T (int_0^h e^{A_y^T t} Q e^{A_y t} dt) y_k by Van Loan's block exponential (Van
-        Loan, "Computing integrals involving the matrix exponential", IEEE Trans. Autom.
-        Control 23(3), 1978). Exact for any step length: dt only samples the force and the
-        output. Returns a :class:`~flexdyn.sim.result.SimulationResult` with the channels of
-        :meth:`outputs` every ``output_every`` steps and ``energy_balance_rel`` in its metrics.
-        ``backend`` "numba" runs the step loop compiled when there is no force callback (the
-        callback is Python, so a forced run takes the numpy loop, the reference).
+    def discretise(self, dt: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Exact zero-order-hold step of the mechanical states with the generalised force f
+        (n,) held over dt [s], and its energy books.
+
+        With y = (x, f) (x the (2 + m) n mechanical states) and y' = A_y y (f constant):
+        x(t + dt) = Phi[:N] y(t) (Phi = e^{A_y dt}, one matrix exponential), and the work of
+        f and the dissipated energy over the step are the quadratic forms y^T Gw y and
+        y^T Gd y, Gw, Gd = int_0^dt e^{A_y^T t} Q e^{A_y t} dt from Van Loan's block
+        exponential (Van Loan, "Computing integrals involving the matrix exponential", IEEE
+        Trans. Autom. Control 23(3), 1978), Q the input-power and dissipation forms. Returns
+        (Phi (N + n, N + n), Gw, Gd (N + n, N + n)), N = (2 + m) n.
         """
         h = check_positive("dt", dt)
-        T = check_positive("duration", duration)
-        x = np.array(x0, dtype=float)
-        if x.shape != (self.state_size,):
-            raise ShapeError(f"x0: expected shape ({self.state_size},), got {x.shape}",
-                             name="x0", expected=(self.state_size,), got=x.shape)
         n, N = self.n, self.A.shape[0]
         Ny = N + n
         Ay = np.zeros((Ny, Ny))
@@ -1024,6 +1017,31 @@ class ViscoelasticSystem:
 
         Phi, Gd = van_loan(Qd)
         _, Gw = van_loan(Qw)
+        return Phi, Gw, Gd
+
+    def simulate(self, x0: ArrayLike, dt: float, duration: float, output_every: int = 1,
+                 backend: str = "numba") -> SimulationResult:
+        """Exact discretisation of the linear system with the force held over each step
+        (zero-order hold, sampled at the step's start; Franklin, Powell & Workman, *Digital
+        Control of Dynamic Systems*, 3rd ed., 1998, sec. 4.3.3), and the energy books integrated
+        exactly along the step: with y = (x, f), y' = A_y y, each increment of W_diss and W_in
+        is y_k^T (int_0^h e^{A_y^T t} Q e^{A_y t} dt) y_k by Van Loan's block exponential (Van
+        Loan, "Computing integrals involving the matrix exponential", IEEE Trans. Autom.
+        Control 23(3), 1978). Exact for any step length: dt only samples the force and the
+        output. Returns a :class:`~flexdyn.sim.result.SimulationResult` with the channels of
+        :meth:`outputs` every ``output_every`` steps and ``energy_balance_rel`` in its metrics.
+        ``backend`` "numba" runs the step loop compiled when there is no force callback (the
+        callback is Python, so a forced run takes the numpy loop, the reference).
+        """
+        h = check_positive("dt", dt)
+        T = check_positive("duration", duration)
+        x = np.array(x0, dtype=float)
+        if x.shape != (self.state_size,):
+            raise ShapeError(f"x0: expected shape ({self.state_size},), got {x.shape}",
+                             name="x0", expected=(self.state_size,), got=x.shape)
+        n, N = self.n, self.A.shape[0]
+        Ny = N + n
+        Phi, Gw, Gd = self.discretise(h)
         steps = int(math.ceil(T / h - 1e-9))
         every = max(1, int(output_every))
         n_out = steps // every + (1 if steps % every else 0) + 1
