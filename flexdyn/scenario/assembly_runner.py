@@ -305,6 +305,10 @@ def check_controllers(scenario: Scenario) -> None:
     d = scenario.data
     ctrls = d["controllers"]
     for i, c in enumerate(ctrls):
+        if c.get("kind", "joint-pd") != "joint-pd":
+            raise _fail(scenario, f"controllers[{i}].kind", "joint-pd (the active-damping "
+                        "laws drive the patches of a smart-beam scenario)", c["kind"])
+    for i, c in enumerate(ctrls):
         others = [j for j, o in enumerate(ctrls) if o["robot"] == c["robot"] and j != i]
         if others and not all(ctrls[j].get("combine") == "sum" for j in [i, *others]):
             j = max(i, others[-1])

@@ -280,6 +280,8 @@ def _controller(scenario: Scenario, arm: FlexArm, theta0: Array):
     if len(ctrls) > 1:
         raise _err(scenario, "controllers", "at most one controller for a flexarm", len(ctrls))
     c = ctrls[0]
+    if c.get("kind", "joint-pd") != "joint-pd":
+        raise _err(scenario, "controllers[0].kind", "joint-pd for a flexarm", c["kind"])
     if c["robot"] != name:
         raise _err(scenario, "controllers[0].robot", f"{name!r} (flexarm.name)", c["robot"])
     from flexdyn.control.joint_pd import JointPD

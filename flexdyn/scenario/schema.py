@@ -27,7 +27,9 @@ class Field:
     | "int_or_str" | "list_str" | "point"``; required; default (filled when absent; ``None`` =
     leave absent);
     choices (allowed strings); length (vector length); table (sub-schema for ``table``/``tables``);
-    check (extra validation returning an error sentence or None); doc (one line).
+    check (extra validation returning an error sentence or None); doc (one line);
+    item_check (``tables``: called on each validated item, may fill defaults, returns
+    (key, expected sentence) of the item's first problem or None: keys that depend on a kind).
     """
 
     kind: str
@@ -38,6 +40,7 @@ class Field:
     table: Mapping[str, Field] | None = None
     check: Check | None = None
     doc: str = ""
+    item_check: Callable[[dict[str, Any]], tuple[str, str] | None] | None = None
 
 
 def positive(v: Any) -> str | None:
@@ -143,6 +146,11 @@ class Validator:
             if not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
                 self.fail(path, "an array of tables ([[...]])", v)
             v = [self.table(x, spec.table or {}, f"{path}[{i}]") for i, x in enumerate(v)]
+            for i, item in enumerate(v):
+                problem_at = spec.item_check(item) if spec.item_check is not None else None
+                if problem_at is not None:
+                    key, expected = problem_at
+                    self.fail(f"{path}[{i}].{key}", expected, item.get(key))
         else:  # pragma: no cover - schema bug
             raise AssertionError(f"unknown field kind {k}")
         if spec.check is not None:

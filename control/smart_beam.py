@@ -1,0 +1,391 @@
+"""A beam with bonded piezoelectric patches and, optionally, viscoelastic layers, as one linear
+time-invariant model with electrical ports, and its sampled closed loop under an active damping
+law, stepped exactly (the plant of the ``smart-beam`` scenario kind).
+
+Model
+-----
+A planar FEM beam (:class:`~flexdyn.beam.fem.FEMBeam`, nodes at every patch and layer edge,
+each element with its composite patch section from :class:`~flexdyn.beam.piezo.PatchedBeam`)
+is reduced to coordinates q (n,):
+
+- without layers: the first ``n_modes`` mass-normalised FEM modes (M = I, K = diag omega^2);
+- with layers (:class:`~flexdyn.beam.layers.LayeredBeam` on that beam): the Ritz-enriched
+  reduction :meth:`~flexdyn.beam.layers.AffineViscoelasticModel.reduce` on ``n_modes`` bending
+  modes, the cores' Zener or Kelvin-Voigt terms kept (:class:`~flexdyn.beam.layers.
+  ViscoelasticSystem`, Zener internal fields as states).
+
+The structural damping is modal, ratio zeta_s on every real mode of (K_s, M) (K_s the relaxed
+stiffness): C = M Phi diag(2 zeta_s omega) Phi^T M. Patch voltages V (m_a,) act through the
+generalised force f = b V, b (n, m_a) the projection of the nodal moment pairs g_a [theta(x2) -
+theta(x1)] (Preumont, *Vibration Control of Active Structures*, 3rd ed., 2011, ch. 4); the
+sensor charges are Q = c q, c (m_s, n) the same projection of the sensor patches (collocated
+sensor: c = b^T). The mechanical state x = (q, q', z_j) (N,) obeys x' = A x + B_f b V.
+
+Sampled loop
+------------
+A law of :mod:`flexdyn.control.vibration_feedback` (or :class:`~flexdyn.control.lqg.ModalLQG`)
+with realisation (Ak, Bk, Ck, Dk) on its measured signal y = C_y x is sampled at the step h:
+u_k = sat(Ck xk_k + Dk y_k), held over [t_k, t_k + h); the plant and the controller state
+advance by their exact zero-order-hold maps (one matrix exponential each, built once), and the
+work of the voltages and the dissipated energy over each step are exact quadratic forms in
+(x_k, u_k) (:meth:`~flexdyn.beam.layers.ViscoelasticSystem.discretise`). A step is a few small
+matrix-vector products whatever the law, so the bare beam and the patched, layered beam cost
+the same per step up to the extra states (Franklin, Powell & Workman, *Digital Control of
+Dynamic Systems*, 3rd ed., 1998, sec. 4.3.3).
+
+Damping ratios by mode identity: the eigenvalues of the continuous closed loop are matched to
+the open-loop real modes by the mass-weighted MAC of their displacement parts
+|phi^T M v_q|^2 / ((phi^T M phi) (v_q^H M v_q)) (an optimal assignment,
+scipy.optimize.linear_sum_assignment); zeta = -Re lambda / |lambda|.
+
+Units: SI (m, s, V, C, A, J).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+from numpy.typing import ArrayLike, NDArray
+
+from flexdyn.beam.electromechanical import PiezoBeamModel, closed_loop_matrix, zoh
+from flexdyn.beam.fem import FEMBeam, mesh_with_nodes_at
+from flexdyn.beam.fem_basis import FEMBasis
+from flexdyn.beam.layers import Layer, LayeredBeam, ModalLossFactors, ViscoelasticSystem
+from flexdyn.beam.piezo import Patch, PatchedBeam
+from flexdyn.beam.section import BeamProperties
+from flexdyn.errors import NonPhysicalError, ShapeError, check_nonnegative, check_positive
+from flexdyn.sim.metrics import energy_balance_rel
+
+__all__ = ["LoopRun", "SmartBeamPlant", "build_smart_plant", "sampled_loop_matrix",
+           "simulate_loop"]
+
+FloatArray = NDArray[np.float64]
+OUTPUTS = ("charge", "current", "voltage", "tip", "tip_velocity")
+
+
+class SmartBeamPlant:
+    """Linear model of a patched (optionally layered) beam with its electrical ports (module
+    docstring). It offers what the laws of :mod:`flexdyn.control.vibration_feedback` and
+    :class:`~flexdyn.control.lqg.ModalLQG` read from a plant for their closed loops: ``A``
+    (N, N), ``B`` (N, m_a) [per volt], ``output(name)``.
+
+    Parameters
+    ----------
+    system: the :class:`ViscoelasticSystem` of the coordinates (structural damping included).
+    b: (n, m_a) generalised force per actuator volt [N m / V per coordinate].
+    c: (m_s, n) sensor charge per coordinate [C].
+    tip_row: (n,) tip deflection per coordinate [m].
+    capacitance: (m_s,) sensor capacitances [F].
+    layered: whether the coordinates carry viscoelastic layers.
+
+    Attributes: ``n``, ``N`` (mechanical states), ``omega`` (n,) [rad/s] and ``Phi`` (n, n)
+    the real M-normalised modes of (K_s, M) (K_s the relaxed stiffness), ``M``, ``layered``;
+    set by :func:`build_smart_plant`: ``beam`` (the FEM beam), ``patched`` (its
+    :class:`~flexdyn.beam.piezo.PatchedBeam`), ``patched_model`` (the
+    :class:`~flexdyn.beam.electromechanical.PiezoBeamModel` of the beam without layers, on the
+    same mesh and modes: the LQG design model), ``loss`` (the layered beam's
+    :class:`~flexdyn.beam.layers.ModalLossFactors` of its first modes, or None).
+    """
+
+    def __init__(self, system: ViscoelasticSystem, b: ArrayLike, c: ArrayLike,
+                 tip_row: ArrayLike, capacitance: ArrayLike, layered: bool = False) -> None:
+        self.system = system
+        self.n = system.n
+        self.N = system.A.shape[0]
+        self.b = np.asarray(b, dtype=float).reshape(self.n, -1)
+        self.c = np.asarray(c, dtype=float).reshape(-1, self.n)
+        self.tip_row = np.asarray(tip_row, dtype=float).reshape(self.n)
+        self.capacitance = np.asarray(capacitance, dtype=float).reshape(-1)
+        if self.capacitance.shape != (self.c.shape[0],):
+            raise ShapeError(f"capacitance: expected {self.c.shape[0]} values, got "
+                             f"{self.capacitance.shape}", name="capacitance",
+                             expected=self.c.shape[0], got=self.capacitance.shape)
+        self.layered = bool(layered)
+        self.M = system.M
+        lam, Phi = scipy.linalg.eigh(system.K_static, system.M)
+        self.omega = np.sqrt(np.maximum(lam, 0.0))
+        self.Phi = Phi
+        self.A = system.A
+        self.B = system.B @ self.b
+        self.beam: FEMBeam | None = None
+        self.patched: PatchedBeam | None = None
+        self.patched_model: PiezoBeamModel | None = None
+        self.loss: ModalLossFactors | None = None
+
+    def output(self, name: str) -> tuple[FloatArray, FloatArray]:
+        """(C, D) of output ``name`` on the mechanical state: 'charge' [C], 'current' [A],
+        'voltage' [V] (sensors), 'tip' [m], 'tip_velocity' [m/s]."""
+        n, N = self.n, self.N
+        ma = self.b.shape[1]
+        rows = {"charge": (self.c, 0), "current": (self.c, 1),
+                "voltage": (self.c / self.capacitance[:, None], 0),
+                "tip": (self.tip_row[None, :], 0), "tip_velocity": (self.tip_row[None, :], 1)}
+        if name not in rows:
+            raise NonPhysicalError(f"output: expected one of {OUTPUTS}, got {name!r}",
+                                   name="output", expected=OUTPUTS, got=name)
+        r, block = rows[name]
+        C = np.zeros((r.shape[0], N))
+        C[:, block * n:(block + 1) * n] = r
+        return C, np.zeros((r.shape[0], ma))
+
+    def residues(self, actuator: int = 0, sensor: int = 0) -> FloatArray:
+        """Modal residues r_k = (c Phi)_sk (Phi^T b)_ka (n,) of the charge transfer function
+        sensor <- actuator on the real modes of (K_s, M) [C / (V s^2)]."""
+        return (self.c[sensor] @ self.Phi) * (self.Phi.T @ self.b[:, actuator])
+
+    def residue_sign(self, actuator: int = 0, sensor: int = 0) -> float:
+        """sgn of the channel's residues (that of the largest |r_k| when they differ)."""
+        r = self.residues(actuator, sensor)
+        return float(np.sign(r[np.argmax(np.abs(r))]))
+
+    def dvf_gain(self, added_zeta: float, mode: int = 0, actuator: int = 0,
+                 sensor: int = 0) -> float:
+        """DVF gain g [V/A] whose first-order damping increment g |r_k| / (2 omega_k) on mode
+        ``mode`` (0-based) equals ``added_zeta`` (Preumont 2011, ch. 6)."""
+        z = check_positive("added_zeta", added_zeta)
+        r = abs(float(self.residues(actuator, sensor)[mode]))
+        if r == 0.0:
+            raise NonPhysicalError(f"mode {mode + 1}: expected a mode the patch pair "
+                                   "controls, got a zero residue", name="mode",
+                                   expected="|r_k| > 0", got=0.0)
+        return 2.0 * z * float(self.omega[mode]) / r
+
+    def closed_loop(self, law: Any | None) -> FloatArray:
+        """Continuous closed-loop matrix under ``law`` (state (x, xk)); A for None."""
+        if law is None:
+            return self.A.copy()
+        C, D = law.plant_output(self)
+        return closed_loop_matrix(self.A, self.B, C, D, law.realisation())
+
+    def modal_damping(self, A_cl: ArrayLike, n_modes: int = 3
+                      ) -> tuple[NDArray[np.complex128], FloatArray, FloatArray]:
+        """(lambda, zeta, mac) (n_modes,) of the closed-loop eigenvalues matched to the first
+        ``n_modes`` real modes by the mass-weighted MAC of the displacement part (module
+        docstring)."""
+        lam, V = np.linalg.eig(np.asarray(A_cl, dtype=float))
+        keep = lam.imag > 1e-9 * np.abs(lam)
+        lam, Vq = lam[keep], V[: self.n, keep]
+        P = self.Phi[:, :n_modes]
+        MP = self.M @ P
+        num = np.abs(MP.T @ Vq) ** 2
+        den = np.outer(np.einsum("ij,ij->j", P, MP),
+                       np.einsum("ij,ik,kj->j", np.conj(Vq), self.M, Vq).real)
+        mac = num / den
+        rows, cols = scipy.optimize.linear_sum_assignment(-mac)
+        order = np.argsort(rows)
+        lam_k = lam[cols[order]]
+        return lam_k, -lam_k.real / np.abs(lam_k), mac[rows[order], cols[order]]
+
+    def static_state(self, tip: float) -> FloatArray:
+        """Mechanical state (N,) at rest under the static tip force that gives the tip
+        deflection ``tip`` [m] (relaxed internal fields: held long at that shape)."""
+        q = np.linalg.solve(self.system.K_static, self.tip_row)
+        q *= tip / float(self.tip_row @ q)
+        return self.system.initial_state(q)[: self.N]
+
+
+def _modal_damping_matrix(M: FloatArray, K: FloatArray, zeta: float) -> FloatArray:
+    """C = M Phi diag(2 zeta omega) Phi^T M on the real modes of (K, M)."""
+    lam, Phi = scipy.linalg.eigh(K, M)
+    MP = M @ Phi
+    C = MP @ np.diag(2.0 * zeta * np.sqrt(np.maximum(lam, 0.0))) @ MP.T
+    return 0.5 * (C + C.T)
+
+
+def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Patch],
+                      actuators: Sequence[int], sensors: Sequence[int], *,
+                      layers: Sequence[Layer] = (), n_modes: int = 6, elements: int = 20,
+                      bc: str = "clamped-free", zeta_s: float = 0.0,
+                      loss_modes: int = 3) -> SmartBeamPlant:
+    """The :class:`SmartBeamPlant` of a beam.
+
+    Parameters
+    ----------
+    props: the host beam (length L [m], EA needed with layers or patch stiffness).
+    depth: host depth [m] through the bending plane (faces +/-y at +/- depth / 2).
+    patches: the bonded :class:`~flexdyn.beam.piezo.Patch` objects; ``actuators`` and
+        ``sensors`` index them (driven by voltages, read as charges).
+    layers: :class:`~flexdyn.beam.layers.FreeLayer` / ``ConstrainedLayer`` objects (Zener or
+        Kelvin-Voigt cores).
+    n_modes: bending modes kept (with layers: plus their Ritz vectors).
+    elements: about this many FEM elements (nodes added at every patch and layer edge).
+    bc: supports of the FEM beam.
+    zeta_s: structural damping ratio on every real mode of (K_s, M), >= 0.
+    loss_modes: modes whose loss factors are computed when there are layers.
+    """
+    check_nonnegative("zeta_s", zeta_s)
+    check_positive("depth", depth)
+    pb = PatchedBeam(props, list(patches), depth_y=depth)
+    L = props.length
+    edges = set(pb.edges.tolist())
+    for lay in layers:
+        edges |= {float(lay.x1), float(lay.x2)}
+    nodes = mesh_with_nodes_at(L, sorted(e for e in edges if 0.0 < e < L), elements)
+    mids = 0.5 * (nodes[:-1] + nodes[1:])
+    beam = FEMBeam(props, None, bc=bc, sections=[pb.section_at(float(x)) for x in mids],
+                   nodes=nodes)
+    f_a = np.stack([pb.fem_load(beam, k) for k in actuators], axis=1)
+    f_s = np.stack([pb.fem_load(beam, k) for k in sensors], axis=1)
+    tip_dof = beam.dof_index(len(nodes) - 1, "v")
+    cap = pb.capacitances[list(sensors)]
+    basis = FEMBasis(beam, n_modes)
+    bare = PiezoBeamModel(basis, pb, actuators=actuators, sensors=sensors, damping=zeta_s)
+    if not layers:
+        V = basis.vectors
+        M = np.eye(basis.n)
+        K = np.asarray(basis.stiffness, dtype=float)
+        sysm = ViscoelasticSystem(M, K, [], damping=_modal_damping_matrix(M, K, zeta_s))
+        plant = SmartBeamPlant(sysm, V.T @ f_a, (V.T @ f_s).T, V[tip_dof], cap)
+    else:
+        lb = LayeredBeam(beam, list(layers), base_thickness=depth)
+        red = lb.reduce(n_modes)
+        Ks = ViscoelasticSystem(red.M, red.K0, red.terms).K_static
+        sysm = ViscoelasticSystem(red.M, red.K0, red.terms,
+                                  damping=_modal_damping_matrix(red.M, Ks, zeta_s))
+        b = np.stack([red.row(lb.beam_vector(f_a[:, j])) for j in range(f_a.shape[1])],
+                     axis=1)
+        c = np.stack([red.row(lb.beam_vector(f_s[:, j])) for j in range(f_s.shape[1])],
+                     axis=0)
+        tip = np.zeros(beam.ndof)
+        tip[tip_dof] = 1.0
+        plant = SmartBeamPlant(sysm, b, c, red.row(lb.beam_vector(tip)), cap, layered=True)
+        plant.loss = lb.loss_factors(loss_modes)
+    plant.beam, plant.patched, plant.patched_model = beam, pb, bare
+    return plant
+
+
+@dataclass
+class LoopRun:
+    """Result of :func:`simulate_loop`: t (K,) [s] recorded times, x (K, N) mechanical states,
+    tip (K,) [m], voltage (K, m_a) [V] the command held from each recorded time on (the last
+    one repeated at the end), kinetic, potential, work_in, work_diss (K,) [J],
+    energy_balance_rel (:func:`flexdyn.sim.metrics.energy_balance_rel`), voltage_peak [V]
+    (max |u| over every step)."""
+
+    t: FloatArray
+    x: FloatArray
+    tip: FloatArray
+    voltage: FloatArray
+    kinetic: FloatArray
+    potential: FloatArray
+    work_in: FloatArray
+    work_diss: FloatArray
+    energy_balance_rel: float | None
+    voltage_peak: float
+
+
+class _LoopMaps:
+    """The exact maps of one step h of plant + law (built once per plant, law and h)."""
+
+    def __init__(self, plant: SmartBeamPlant, law: Any | None, h: float) -> None:
+        N = plant.N
+        n = plant.n
+        Phi, Gw, Gd = plant.system.discretise(h)
+        m = plant.b.shape[1]
+        T = np.zeros((N + n, N + m))  # (x, f) = T (x, u), f = b u
+        T[:N, :N] = np.eye(N)
+        T[N:, N:] = plant.b
+        self.F = Phi[:N] @ T  # x_{k+1} = F (x_k, u_k)
+        self.Gw = T.T @ Gw @ T
+        self.Gd = T.T @ Gd @ T
+        self.m = m
+        self.Cy = np.zeros((0, N))
+        self.Pk = self.Gk = self.Ck = self.Dk = None
+        self.limits = None
+        if law is None:
+            return
+        Cy, Dy = law.plant_output(plant)
+        if np.any(Dy):
+            raise NonPhysicalError("sampled loop: expected a strictly proper measured output "
+                                   "(no feedthrough)", name="feedthrough", expected=0.0,
+                                   got=float(np.abs(Dy).max()))
+        Ak, Bk, Ck, Dk = law.realisation()
+        self.Cy = Cy
+        if Ak.size:
+            self.Pk, self.Gk = zoh(Ak, Bk, h)
+            self.Ck = Ck
+        self.Dk = Dk
+        self.limits = getattr(law, "limits", None)
+
+    def transition(self) -> FloatArray:
+        """Transition matrix of the unsaturated sampled loop on (x, xk)."""
+        N = self.Cy.shape[1]
+        Fx, Fu = self.F[:, :N], self.F[:, N:]
+        if self.Dk is None:
+            return Fx
+        top = Fx + Fu @ self.Dk @ self.Cy
+        if self.Pk is None:
+            return top
+        return np.block([[top, Fu @ self.Ck], [self.Gk @ self.Cy, self.Pk]])
+
+
+def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float) -> FloatArray:
+    """Transition matrix of the loop sampled at dt [s] (plant and law held over each period,
+    the measurement taken at the period's start), state (x, xk); its spectral radius < 1 iff
+    the sampled loop is stable (saturation aside)."""
+    return _LoopMaps(plant, law, check_positive("dt", dt)).transition()
+
+
+def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: float,
+                  duration: float, output_every: int = 1) -> LoopRun:
+    """Sampled closed loop of ``plant`` under ``law`` (None: open loop, V = 0) from the
+    mechanical state x0 (N,), step (= control period) dt [s], over ``duration`` [s] (a whole
+    number of steps, rounded); states recorded every ``output_every`` steps (module
+    docstring). The law's command is saturated at its ``limits`` [V] when it has them."""
+    h = check_positive("dt", dt)
+    steps = max(1, int(round(check_positive("duration", duration) / h)))
+    every = max(1, int(output_every))
+    N = plant.N
+    x = np.array(x0, dtype=float).reshape(-1)
+    if x.shape != (N,):
+        raise ShapeError(f"x0: expected shape ({N},), got {x.shape}", name="x0",
+                         expected=(N,), got=x.shape)
+    maps = _LoopMaps(plant, law, h)
+    F, Gw, Gd, Cy, m = maps.F, maps.Gw, maps.Gd, maps.Cy, maps.m
+    Pk, Gk, Ck, Dk, lim = maps.Pk, maps.Gk, maps.Ck, maps.Dk, maps.limits
+    xk = np.zeros(0 if Pk is None else Pk.shape[0])
+    n_rec = steps // every + 1
+    X = np.empty((n_rec, N))
+    W = np.zeros((n_rec, 2))
+    U = np.zeros((n_rec, m))
+    z = np.zeros(N + m)
+    X[0] = x
+    w_in = w_d = 0.0
+    peak = 0.0
+    r = 0
+    for k in range(steps):
+        z[:N] = x
+        if Dk is not None:
+            y = Cy @ x
+            u = Dk @ y
+            if Pk is not None:
+                u = u + Ck @ xk
+                xk = Pk @ xk + Gk @ y
+            if lim is not None:
+                u = np.minimum(np.maximum(u, -lim), lim)
+            z[N:] = u
+            peak = max(peak, float(np.max(np.abs(u))))
+            if k % every == 0:
+                U[k // every] = u
+        w_in += z @ Gw @ z
+        w_d += z @ Gd @ z
+        x = F @ z
+        if (k + 1) % every == 0:
+            r += 1
+            X[r] = x
+            W[r] = w_in, w_d
+    X, W, U = X[: r + 1], W[: r + 1], U[: r + 1]
+    if r >= 1:
+        U[r] = U[r - 1]
+    t = h * every * np.arange(r + 1)
+    ch = plant.system.channels(np.hstack([X, np.zeros((X.shape[0], 2))]))
+    ebr = energy_balance_rel(ch["kinetic_energy"], ch["potential_energy"], W[:, 0], W[:, 1])
+    return LoopRun(t=t, x=X, tip=X[:, : plant.n] @ plant.tip_row, voltage=U,
+                   kinetic=ch["kinetic_energy"], potential=ch["potential_energy"],
+                   work_in=W[:, 0], work_diss=W[:, 1], energy_balance_rel=ebr,
+                   voltage_peak=peak)
