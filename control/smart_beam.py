@@ -58,6 +58,7 @@ from flexdyn.beam.fem_basis import FEMBasis
 from flexdyn.beam.layers import Layer, LayeredBeam, ModalLossFactors, ViscoelasticSystem
 from flexdyn.beam.piezo import Patch, PatchedBeam
 from flexdyn.beam.section import BeamProperties
+from flexdyn.control.smart_kernels import sampled_loop_run
 from flexdyn.errors import NonPhysicalError, ShapeError, check_nonnegative, check_positive
 from flexdyn.sim.metrics import energy_balance_rel
 
@@ -263,7 +264,7 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
 class LoopRun:
     """Result of :func:`simulate_loop`: t (K,) [s] recorded times, x (K, N) mechanical states,
     tip (K,) [m], voltage (K, m_a) [V] the command held from each recorded time on (the last
-    one repeated at the end), kinetic, potential, work_in, work_diss (K,) [J],
+    step's at the end), kinetic, potential, work_in, work_diss (K,) [J],
     energy_balance_rel (:func:`flexdyn.sim.metrics.energy_balance_rel`), voltage_peak [V]
     (max |u| over every step)."""
 
@@ -332,60 +333,70 @@ def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float) -> Fl
 
 
 def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: float,
-                  duration: float, output_every: int = 1) -> LoopRun:
+                  duration: float, output_every: int = 1, backend: str = "numba") -> LoopRun:
     """Sampled closed loop of ``plant`` under ``law`` (None: open loop, V = 0) from the
     mechanical state x0 (N,), step (= control period) dt [s], over ``duration`` [s] (a whole
     number of steps, rounded); states recorded every ``output_every`` steps (module
-    docstring). The law's command is saturated at its ``limits`` [V] when it has them."""
+    docstring). The law's command is saturated at its ``limits`` [V] when it has them.
+    ``backend`` "numba" runs the step loop compiled (:mod:`flexdyn.control.smart_kernels`),
+    "numpy" the reference loop."""
     h = check_positive("dt", dt)
     steps = max(1, int(round(check_positive("duration", duration) / h)))
     every = max(1, int(output_every))
+    if backend not in ("numba", "numpy"):
+        raise NonPhysicalError(f"backend: expected 'numba' or 'numpy', got {backend!r}",
+                               name="backend", expected="'numba' | 'numpy'", got=backend)
     N = plant.N
     x = np.array(x0, dtype=float).reshape(-1)
     if x.shape != (N,):
         raise ShapeError(f"x0: expected shape ({N},), got {x.shape}", name="x0",
                          expected=(N,), got=x.shape)
     maps = _LoopMaps(plant, law, h)
-    F, Gw, Gd, Cy, m = maps.F, maps.Gw, maps.Gd, maps.Cy, maps.m
-    Pk, Gk, Ck, Dk, lim = maps.Pk, maps.Gk, maps.Ck, maps.Dk, maps.limits
-    xk = np.zeros(0 if Pk is None else Pk.shape[0])
+    m = maps.m
+    nk = 0 if maps.Pk is None else maps.Pk.shape[0]
+    ny = maps.Cy.shape[0]
+    Z = np.zeros((nk + m, nk + ny))  # (xk', u) = Z (xk, y)
+    if maps.Dk is not None:
+        Z[nk:, nk:] = maps.Dk
+        if nk:
+            Z[:nk, :nk], Z[:nk, nk:], Z[nk:, :nk] = maps.Pk, maps.Gk, maps.Ck
+    lim = np.full(m, np.inf) if maps.limits is None else np.asarray(maps.limits, dtype=float)
     n_rec = steps // every + 1
     X = np.empty((n_rec, N))
     W = np.zeros((n_rec, 2))
-    U = np.zeros((n_rec, m))
-    z = np.zeros(N + m)
-    X[0] = x
-    w_in = w_d = 0.0
-    peak = 0.0
-    r = 0
-    for k in range(steps):
-        z[:N] = x
-        if Dk is not None:
-            y = Cy @ x
-            u = Dk @ y
-            if Pk is not None:
-                u = u + Ck @ xk
-                xk = Pk @ xk + Gk @ y
-            if lim is not None:
-                u = np.minimum(np.maximum(u, -lim), lim)
+    U = np.zeros((steps, m))
+    xk = np.zeros(nk)
+    if backend == "numba":
+        peak = float(sampled_loop_run(np.ascontiguousarray(maps.F), maps.Gw, maps.Gd,
+                                      np.ascontiguousarray(maps.Cy), Z, lim, x, xk, every,
+                                      X, W, U))
+    else:
+        F, Gw, Gd, Cy = maps.F, maps.Gw, maps.Gd, maps.Cy
+        z = np.zeros(N + m)
+        X[0] = x
+        w_in = w_d = 0.0
+        r = 0
+        for k in range(steps):
+            s = np.concatenate([xk, Cy @ x])
+            out = Z @ s
+            xk = out[:nk]
+            u = np.minimum(np.maximum(out[nk:], -lim), lim)
+            z[:N] = x
             z[N:] = u
-            peak = max(peak, float(np.max(np.abs(u))))
-            if k % every == 0:
-                U[k // every] = u
-        w_in += z @ Gw @ z
-        w_d += z @ Gd @ z
-        x = F @ z
-        if (k + 1) % every == 0:
-            r += 1
-            X[r] = x
-            W[r] = w_in, w_d
-    X, W, U = X[: r + 1], W[: r + 1], U[: r + 1]
-    if r >= 1:
-        U[r] = U[r - 1]
-    t = h * every * np.arange(r + 1)
-    ch = plant.system.channels(np.hstack([X, np.zeros((X.shape[0], 2))]))
+            U[k] = u
+            w_in += z @ Gw @ z
+            w_d += z @ Gd @ z
+            x = F @ z
+            if (k + 1) % every == 0:
+                r += 1
+                X[r] = x
+                W[r] = w_in, w_d
+        peak = float(np.max(np.abs(U))) if U.size else 0.0
+    Urec = np.vstack([U[::every][:n_rec], U[-1:]])[:n_rec]
+    t = h * every * np.arange(n_rec)
+    ch = plant.system.channels(np.hstack([X, np.zeros((n_rec, 2))]))
     ebr = energy_balance_rel(ch["kinetic_energy"], ch["potential_energy"], W[:, 0], W[:, 1])
-    return LoopRun(t=t, x=X, tip=X[:, : plant.n] @ plant.tip_row, voltage=U,
+    return LoopRun(t=t, x=X, tip=X[:, : plant.n] @ plant.tip_row, voltage=Urec,
                    kinetic=ch["kinetic_energy"], potential=ch["potential_energy"],
                    work_in=W[:, 0], work_diss=W[:, 1], energy_balance_rel=ebr,
                    voltage_peak=peak)

@@ -34,6 +34,7 @@ ASM = (_shipped("s0-passive", 0.002), (shipped_dir() / "_s0-system.toml").read_t
 S1 = _shipped("s1", 0.01)
 S0 = _shipped("s0", 0.01)
 S3 = _shipped("s3", 0.01)
+SMART = _shipped("smart-cantilever", 0.01)
 
 
 def _good_folder(tmp_path: Path) -> tuple[Path, dict[str, bytes]]:
@@ -190,6 +191,38 @@ SCENARIO_CASES = [
      ["> 0"]),
     ("s3_zero_kf", S3, "k_f = [3.5, 2.8, 1.0]", "k_f = [3.5, 0.0, 1.0]", "s3.k_f", ["> 0"]),
     ("s3_negative_seed", S3, "noise_seed = 3", "noise_seed = -3", "s3.noise_seed", [">= 0"]),
+    ("smart_negative_patch_thickness", SMART, "thickness = 0.25e-3", "thickness = -0.25e-3",
+     "piezo[0].thickness", ["> 0"]),
+    ("smart_patch_outside_the_beam", SMART, "x2 = 0.06 ", "x2 = 0.35 ", "piezo[0].x2",
+     ["inside the beam", "0.3"]),
+    ("smart_zero_voltage_limit", SMART, "voltage_limit = 150.0", "voltage_limit = 0.0",
+     "piezo[0].voltage_limit", ["> 0"]),
+    ("smart_negative_loss_factor", SMART, "loss_factor = 0.6", "loss_factor = -0.6",
+     "layers[0].loss_factor", ["> 0"]),
+    ("smart_negative_layer_thickness", SMART, "thickness = 0.003 ", "thickness = -0.003 ",
+     "layers[0].thickness", ["> 0"]),
+    ("smart_layer_outside_the_beam", SMART, "x2 = 0.30", "x2 = 0.45", "layers[0].x2",
+     ["inside the beam"]),
+    ("smart_layer_under_the_patch", SMART, "x1 = 0.08              # m: clear of the pair",
+     "x1 = 0.05", "layers[0].x1", ["not under piezo[0]"]),
+    ("smart_constrained_layer_missing_core", SMART, "core_thickness = 0.25e-3", "",
+     "layers[1].core_thickness", ["required by kind 'constrained'"]),
+    ("smart_dvf_gain_and_zeta", SMART, "added_zeta = 0.01", "added_zeta = 0.01\ngain = 1.0",
+     "controllers[0].gain", ["exactly one of gain, added_zeta"]),
+    ("smart_joint_pd_key_on_dvf", SMART, "added_zeta = 0.01", "added_zeta = 0.01\nkp = 1.0",
+     "controllers[0].kp", ["no 'kp' for kind 'dvf'"]),
+    ("smart_zero_voltage_limit_on_a_law", SMART, "added_zeta = 0.01",
+     "added_zeta = 0.01\nvoltage_limit = 0.0", "controllers[0].voltage_limit", ["> 0"]),
+    ("smart_case_unknown_controller", SMART, 'controller = "ppf"', 'controller = "pff"',
+     "cases[2].controller", ["pff"]),
+    ("smart_lqg_more_design_modes_than_modes", SMART, "n_design = 3", "n_design = 9",
+     "controllers[2].n_design", ["at most smart_beam.modes"]),
+    ("asm_active_damping_law", ASM, "[simulation]",
+     '\n[[controllers]]\nname = "d"\nkind = "dvf"\ngain = 1.0\n\n[simulation]',
+     "controllers[0].kind", ["joint-pd"]),
+    ("asm_joint_pd_without_kp", ASM, "[simulation]",
+     '\n[[controllers]]\nrobot = "left"\nkd = 0.5\n\n[simulation]', "controllers[0].kp",
+     ["required by kind 'joint-pd'"]),
 ]
 
 

@@ -325,6 +325,10 @@ def check_smart_tables(data: dict[str, Any], file: str) -> None:
         if names.count(c["name"]) > 1:
             raise _fail(file, f"controllers[{i}].name", "a name used by one controller only",
                         c["name"])
+        modes = data.get("smart_beam", {}).get("modes")
+        if c["kind"] == "lqg" and modes is not None and c["n_design"] > modes:
+            raise _fail(file, f"controllers[{i}].n_design", f"at most smart_beam.modes = "
+                        f"{modes}", c["n_design"])
         if "patch" in c and c["patch"] not in pairs:
             raise _fail(file, f"controllers[{i}].patch", "the name of a collocated [[piezo]] "
                         f"pair ({', '.join(pairs) or 'none'})", c["patch"])

@@ -34,25 +34,11 @@ from __future__ import annotations
 import math
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from flexdyn.beam.section import BeamProperties, Material, Section
-from flexdyn.control.lqg import ModalLQG
-from flexdyn.control.smart_beam import (
-    SmartBeamPlant,
-    build_smart_plant,
-    sampled_loop_matrix,
-    simulate_loop,
-)
-from flexdyn.control.vibration_feedback import (
-    DirectVelocityFeedback,
-    PositivePositionFeedback,
-    VibrationLaw,
-    VoltagePD,
-    spectral_radius,
-)
 from flexdyn.errors import FlexdynError, ScenarioError, SimulationDivergedError
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import register_runner, run_cases
@@ -65,6 +51,10 @@ from flexdyn.scenario.smart_format import (
 from flexdyn.sim.integrators import single_threaded_blas
 from flexdyn.sim.metrics import settle_time
 from flexdyn.sim.result import SimulationResult
+
+if TYPE_CHECKING:  # the plant and the laws load python-control: imported when a run starts
+    from flexdyn.control.smart_beam import SmartBeamPlant
+    from flexdyn.control.vibration_feedback import VibrationLaw
 
 __all__ = ["SmartSetup", "build_smart_setup", "run_smart_beam", "plot_smart_beam"]
 
@@ -111,6 +101,13 @@ class SmartSetup:
 def _law(scenario: Scenario, i: int, c: dict[str, Any], bare: SmartBeamPlant,
          pairs: dict[str, tuple[int, int]], limits: np.ndarray) -> tuple[VibrationLaw, float]:
     """(law, its scalar gain or nan) of controllers[i] on the pairs of ``bare``."""
+    from flexdyn.control.lqg import ModalLQG
+    from flexdyn.control.vibration_feedback import (
+        DirectVelocityFeedback,
+        PositivePositionFeedback,
+        VoltagePD,
+    )
+
     m = len(pairs)
     names = list(pairs)
     on = np.ones(m)
@@ -148,8 +145,11 @@ def _law(scenario: Scenario, i: int, c: dict[str, Any], bare: SmartBeamPlant,
                     voltage_limit=lim_arg), float("nan")
 
 
-def build_smart_setup(scenario: Scenario) -> SmartSetup:
-    """Validate the smart-beam tables across each other and build the plants and laws."""
+def build_smart_setup(scenario: Scenario, bare_only: bool = False) -> SmartSetup:
+    """Validate the smart-beam tables across each other and build the plants and laws
+    (``bare_only``: the plant without layers alone)."""
+    from flexdyn.control.smart_beam import build_smart_plant
+
     d = scenario.data
     file = str(scenario.path)
     if "smart_beam" not in d:
@@ -199,13 +199,8 @@ def build_smart_setup(scenario: Scenario) -> SmartSetup:
 
     su.bare = plant((), 1.0)
     su.plants[()] = su.bare
-    fit_hz = float(su.bare.omega[0]) / (2.0 * math.pi)
-    cases = d.get("cases") or [{"name": "open_loop", "layers": []}]
-    for case in cases:
-        key = tuple(case["layers"])
-        if key not in su.plants:
-            su.plants[key] = plant(key, fit_hz)
-        su.cases.append((case["name"], case.get("controller"), key))
+    if bare_only:
+        return su
     limits = np.array([patches[a].voltage_limit or math.inf for a in a_idx], dtype=float)
     for i, c in enumerate(d.get("controllers", [])):
         try:
@@ -217,11 +212,20 @@ def build_smart_setup(scenario: Scenario) -> SmartSetup:
         su.laws[c["name"]] = law
         su.kinds[c["name"]] = c["kind"]
         su.gains[c["name"]] = g
+    fit_hz = float(su.bare.omega[0]) / (2.0 * math.pi)
+    cases = d.get("cases") or [{"name": "open_loop", "layers": []}]
+    for case in cases:
+        key = tuple(case["layers"])
+        if key not in su.plants:
+            su.plants[key] = plant(key, fit_hz)
+        su.cases.append((case["name"], case.get("controller"), key))
     return su
 
 
 def _with_gain(law: VibrationLaw, g: float) -> VibrationLaw:
     """The law of the same kind and channels at scalar gain g (the case's gain pattern)."""
+    from flexdyn.control.vibration_feedback import DirectVelocityFeedback, PositivePositionFeedback
+
     on = (np.asarray(law.gain) > 0).astype(float)  # type: ignore[attr-defined]
     if isinstance(law, DirectVelocityFeedback):
         return DirectVelocityFeedback(g * on, law.sign, m=law.m)
@@ -234,6 +238,9 @@ def largest_stable_sampled_gain(plant: SmartBeamPlant, law: VibrationLaw, g: flo
     """Largest scalar gain in (0, GAIN_SEARCH_MAX g] whose loop sampled at dt [s] is stable
     (spectral radius of :func:`~flexdyn.control.smart_beam.sampled_loop_matrix` < 1), by
     bisection in log g from the case's gain g; None when g itself is unstable."""
+    from flexdyn.control.smart_beam import sampled_loop_matrix
+    from flexdyn.control.vibration_feedback import spectral_radius
+
     def stable(gain: float) -> bool:
         return spectral_radius(sampled_loop_matrix(plant, _with_gain(law, gain), dt)) < 1.0
 
@@ -253,6 +260,9 @@ def largest_stable_sampled_gain(plant: SmartBeamPlant, law: VibrationLaw, g: flo
 
 def run_case(su: SmartSetup, name: str) -> SimulationResult:
     """One case of a :class:`SmartSetup` (module docstring for the metrics)."""
+    from flexdyn.control.smart_beam import sampled_loop_matrix, simulate_loop
+    from flexdyn.control.vibration_feedback import spectral_radius
+
     case = next(c for c in su.cases if c[0] == name)
     _, ctrl, layers = case
     plant = su.plants[layers]
@@ -313,10 +323,11 @@ def plot_smart_beam(out_dir: Path, scenario: Scenario,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from flexdyn.control.vibration_feedback import DirectVelocityFeedback
     from flexdyn.scenario.plots import save_figure
 
     with single_threaded_blas():
-        su = build_smart_setup(scenario)
+        su = build_smart_setup(scenario, bare_only=True)
     model = su.bare.patched_model
     assert model is not None
     files: list[Path] = []

@@ -1,0 +1,81 @@
+"""Compiled step loop of the sampled closed loop of a smart beam (flexdyn.control.smart_beam).
+
+Compiled with :func:`flexdyn.jit.njit` (cache invalidated by any kernel source edit). Its numpy
+reference is the loop of ``simulate_loop(..., backend="numpy")``; tests/test_smart_beam.py
+compares the two.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flexdyn.jit import njit
+
+
+@njit
+def sampled_loop_run(F, Gw, Gd, Cy, Z, lim, x, xk, every, X, W, U):  # noqa: ANN001, ANN202
+    """Steps of the sampled loop: y = Cy x; (xk', u) = Z (xk, y); u clipped to +/- lim;
+    z = (x, u); W_in += z^T Gw z, W_diss += z^T Gd z; x = F z. U (steps, m) receives every
+    command, X[r] / W[r] the state and the books every ``every`` steps (r = 0 the start).
+    Returns the largest |u|."""
+    N = x.shape[0]
+    m = U.shape[1]
+    steps = U.shape[0]
+    ny = Cy.shape[0]
+    nk = xk.shape[0]
+    Nz = N + m
+    z = np.zeros(Nz)
+    s = np.zeros(nk + ny)
+    w_in = 0.0
+    w_d = 0.0
+    peak = 0.0
+    X[0, :] = x
+    W[0, 0] = 0.0
+    W[0, 1] = 0.0
+    r = 0
+    for k in range(steps):
+        for i in range(N):
+            z[i] = x[i]
+        for i in range(nk):
+            s[i] = xk[i]
+        for i in range(ny):
+            acc = 0.0
+            for j in range(N):
+                acc += Cy[i, j] * x[j]
+            s[nk + i] = acc
+        for i in range(nk):
+            acc = 0.0
+            for j in range(nk + ny):
+                acc += Z[i, j] * s[j]
+            xk[i] = acc
+        for i in range(m):
+            acc = 0.0
+            for j in range(nk + ny):
+                acc += Z[nk + i, j] * s[j]
+            if acc > lim[i]:
+                acc = lim[i]
+            elif acc < -lim[i]:
+                acc = -lim[i]
+            z[N + i] = acc
+            U[k, i] = acc
+            if abs(acc) > peak:
+                peak = abs(acc)
+        for i in range(Nz):
+            a = 0.0
+            b = 0.0
+            for j in range(Nz):
+                a += Gw[i, j] * z[j]
+                b += Gd[i, j] * z[j]
+            w_in += z[i] * a
+            w_d += z[i] * b
+        for i in range(N):
+            acc = 0.0
+            for j in range(Nz):
+                acc += F[i, j] * z[j]
+            x[i] = acc
+        if (k + 1) % every == 0:
+            r += 1
+            X[r, :] = x
+            W[r, 0] = w_in
+            W[r, 1] = w_d
+    return peak

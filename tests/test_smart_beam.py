@@ -1,0 +1,173 @@
+"""Smart-beam plant and scenario (issue 14): the shipped smart-cantilever through the CLI (its
+metrics, plots and the settle-time ordering), the hybrid check (a constrained layer plus DVF on
+spans that do not overlap: the damping added by DVF equals its first-order increment on the
+layered beam), the exact sampled loop against the law called as a controller, and its energy
+books with a Zener layer under PPF."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexdyn.beam.electromechanical import PiezoBeamModel
+from flexdyn.beam.fem_basis import FEMBasis
+from flexdyn.beam.layers import ConstrainedLayer
+from flexdyn.beam.piezo import PZT_5H, collocated_pair
+from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
+from flexdyn.beam.viscoelastic import Zener
+from flexdyn.cli import main
+from flexdyn.control.smart_beam import build_smart_plant, sampled_loop_matrix, simulate_loop
+from flexdyn.control.vibration_feedback import (
+    DirectVelocityFeedback,
+    PositivePositionFeedback,
+    simulate_sampled,
+    spectral_radius,
+)
+from flexdyn.sim.integrators import single_threaded_blas
+from tolerances import (
+    HYBRID_ADDITIVITY_REL,
+    KERNEL_EQUIV_REL,
+    LAYER_ENERGY_EXACT,
+    SMART_LOOP_EQUAL_REL,
+)
+
+L, B, H, TP = 0.3, 0.03, 2e-3, 0.25e-3
+PROPS = BeamProperties.from_material(L, ALUMINIUM, Section.rect(B, H))
+PAIR = collocated_pair(PZT_5H, 0.01, 0.06, TP, B)
+ACTIVE = ("dvf", "ppf", "lqg", "hybrid")
+CASES = ("open_loop", "dvf", "ppf", "lqg", "free_layer", "constrained_layer", "hybrid")
+METRICS = ("zeta_mode1", "zeta_mode2", "zeta_mode3", "settle_time_s", "piezo_voltage_peak_v",
+           "energy_balance_rel")
+
+
+def _core(f_hz: float, eta: float = 1.0) -> Zener:
+    return Zener.fit(1.0e6, eta, 2 * math.pi * f_hz)
+
+
+@pytest.fixture(scope="module")
+def cantilever_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    out = tmp_path_factory.mktemp("smart") / "run"
+    code = main(["run", "smart-cantilever", "--out", str(out), "--no-progress"])
+    assert code == 0
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_smart_cantilever_writes_every_metric_and_plot(cantilever_run) -> None:
+    out, metrics = cantilever_run
+    cases = metrics["cases"]
+    assert tuple(cases) == CASES
+    for name, m in cases.items():
+        assert m["status"] == "ok", (name, m)
+        for key in METRICS:
+            assert m[key] is not None, (name, key)
+        assert m["closed_loop_stable"] and m["sampled_spectral_radius"] < 1.0, name
+        assert m["energy_balance_rel"] < LAYER_ENERGY_EXACT, name
+        assert ("loss_factor_mode1" in m) == (name in ("free_layer", "constrained_layer",
+                                                       "hybrid")), name
+    for name in ("free_layer", "constrained_layer"):
+        assert cases[name]["loss_factor_mode1"] > 0.0
+        # a layer damps mode 1 by about half its loss factor beyond the structural damping
+        assert cases[name]["zeta_mode1"] > cases["open_loop"]["zeta_mode1"]
+    assert cases["open_loop"]["piezo_voltage_peak_v"] == 0.0
+    for name in ACTIVE:
+        assert 0.0 < cases[name]["piezo_voltage_peak_v"] <= 150.0 * (1 + 1e-12), name
+    assert cases["dvf"]["largest_stable_sampled_gain"] > cases["dvf"]["gain"]
+    for png in ("bode_collocated.png", "dvf_root_locus.png", "tip_response.png"):
+        assert (out / png).stat().st_size > 1000, png
+
+
+def test_every_active_case_settles_before_the_open_loop(cantilever_run) -> None:
+    cases = cantilever_run[1]["cases"]
+    t_open = cases["open_loop"]["settle_time_s"]
+    assert t_open is not None
+    # the open loop decays as exp(-zeta_s omega_1 t): 2 % after ln(50) / (zeta_s omega_1)
+    z, f1 = cases["open_loop"]["zeta_mode1"], cases["open_loop"]["frequency_mode1_hz"]
+    assert t_open == pytest.approx(math.log(50.0) / (z * 2 * math.pi * f1), rel=0.05)
+    for name in ACTIVE:
+        assert cases[name]["settle_time_s"] < t_open, name
+    # the hybrid adds DVF's damping to the layer's
+    assert cases["hybrid"]["settle_time_s"] < cases["constrained_layer"]["settle_time_s"]
+
+
+@pytest.fixture(scope="module")
+def layered():
+    with single_threaded_blas():
+        bare = build_smart_plant(PROPS, H, PAIR, [0], [1], n_modes=4, elements=30)
+        f1 = float(bare.omega[0]) / (2 * math.pi)
+        layer = ConstrainedLayer(0.08, L, B, 0.25e-3, _core(f1), 1000.0, 0.5e-3, ALUMINIUM)
+        plant = build_smart_plant(PROPS, H, PAIR, [0], [1], layers=[layer], n_modes=4,
+                                  elements=30)
+    return bare, plant
+
+
+def test_hybrid_damping_adds_the_dvf_increment_of_the_layered_beam(layered) -> None:
+    _, plant = layered
+    with single_threaded_blas():
+        _, zeta_layer, _ = plant.modal_damping(plant.closed_loop(None), 1)
+        # the gain whose first-order increment on the layered beam is half zeta_layer
+        g = plant.dvf_gain(0.5 * float(zeta_layer[0]))
+        law = DirectVelocityFeedback(g, plant.residue_sign(), m=1)
+        _, zeta_hybrid, mac = plant.modal_damping(plant.closed_loop(law), 1)
+    r = abs(float(plant.residues()[0]))
+    increment = g * r / (2.0 * float(plant.omega[0]))
+    assert increment >= 0.25 * zeta_layer[0]
+    assert mac[0] > 0.99
+    added = zeta_hybrid[0] - zeta_layer[0]
+    assert added == pytest.approx(increment, rel=HYBRID_ADDITIVITY_REL)
+    assert zeta_layer[0] > 0.01  # the layer itself damps (no structural damping here)
+
+
+def test_sampled_loop_equals_the_law_called_as_a_controller(layered) -> None:
+    bare, _ = layered
+    pb = bare.patched
+    model = PiezoBeamModel(FEMBasis(bare.beam, 4), pb, damping=0.0)
+    g = bare.dvf_gain(0.02)
+    x0 = bare.static_state(1e-3)
+    dt, T = 1e-4, 0.05
+    with single_threaded_blas():
+        law = DirectVelocityFeedback(g, bare.residue_sign(), m=1, voltage_limit=10.0)
+        ours = simulate_loop(bare, law, x0, dt, T)
+        # the plant's coordinates q are the FEM basis' (M = I): z = Phi^T q
+        z0 = np.concatenate([model.Phi.T @ x0[:4], model.Phi.T @ x0[4:]])
+        ref = simulate_sampled(model, DirectVelocityFeedback(g, bare.residue_sign(), m=1,
+                                                             voltage_limit=10.0), z0, dt, T)
+    scale = np.max(np.abs(ref.tip))
+    assert np.max(np.abs(ours.tip - ref.tip)) / scale < SMART_LOOP_EQUAL_REL
+    assert ours.voltage_peak == pytest.approx(float(np.max(np.abs(ref.u))),
+                                              rel=SMART_LOOP_EQUAL_REL)
+    assert ours.voltage_peak == pytest.approx(10.0)  # saturated
+
+
+def test_zener_layer_under_ppf_closes_the_energy_books(layered) -> None:
+    _, plant = layered
+    model = plant.patched_model
+    with single_threaded_blas():
+        law = PositivePositionFeedback(0.5 / abs(model.dc_gain()), float(plant.omega[0]), 0.3,
+                                       plant.residue_sign(), m=1)
+        assert spectral_radius(sampled_loop_matrix(plant, law, 1e-4)) < 1.0
+        run = simulate_loop(plant, law, plant.static_state(1e-3), 1e-4, 0.2, 5)
+    assert run.energy_balance_rel < LAYER_ENERGY_EXACT
+    assert run.work_diss[-1] > 0.0 and abs(run.work_in[-1]) > 0.0
+
+
+def test_compiled_loop_matches_numpy_reference(layered) -> None:
+    _, plant = layered
+    model = plant.patched_model
+    with single_threaded_blas():
+        for law in (None, DirectVelocityFeedback(plant.dvf_gain(0.02), plant.residue_sign(), m=1,
+                                                 voltage_limit=10.0),
+                    PositivePositionFeedback(0.5 / abs(model.dc_gain()), float(plant.omega[0]),
+                                             0.3, plant.residue_sign(), m=1,
+                                             voltage_limit=10.0)):
+            x0 = plant.static_state(1e-3)
+            a = simulate_loop(plant, law, x0, 1e-4, 0.02, 3, backend="numba")
+            b = simulate_loop(plant, law, x0, 1e-4, 0.02, 3, backend="numpy")
+            assert np.max(np.abs(a.x - b.x)) <= KERNEL_EQUIV_REL * np.max(np.abs(b.x))
+            assert np.max(np.abs(a.work_diss - b.work_diss)) <= (
+                KERNEL_EQUIV_REL * np.max(np.abs(b.work_diss)))
+            np.testing.assert_array_equal(a.voltage.shape, b.voltage.shape)
+            assert a.voltage_peak == pytest.approx(b.voltage_peak, rel=KERNEL_EQUIV_REL)
