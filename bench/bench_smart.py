@@ -7,10 +7,21 @@ control period of 0.1 ms (10 kHz), for
 - the patched beam under sampled DVF (a collocated PZT-5H pair; the law called every period),
 - the patched beam under sampled PPF (a filter state advanced by the law),
 and the cost per call of the floating-frame body's terms (mass_matrix + bias) with and without
-the patch's generalised force (body_force) added. Writes bench/results/smart.json with the
-machine information.
+the patch's generalised force (body_force) added.
 
-Usage: python bench/bench_smart.py [--quick]
+Smart-beam loop (``smart_loop`` in the JSON; :func:`flexdyn.control.smart_beam.simulate_loop`,
+the stepping of the ``smart-beam`` scenario kind): CPU time per simulated second at the 10 kHz
+control period of the shipped smart-cantilever (L = 0.3 m, 4 bending modes) for the bare
+uniform beam (no patch, no layer, open loop), the patched beam under DVF and PPF, and the
+patched beam with a constrained layer (Zener core: 4 modes + 4 Ritz vectors + their internal
+field) open and under DVF (the hybrid case). Each step is exact (one zero-order-hold map), so
+the accuracy the tests require holds at any step and the cost differs only by the state size
+(reported) and the law's few operations. Ratios are against the bare beam; the load average is
+recorded beside them (CPU time is used: the machine is shared).
+
+Writes bench/results/smart.json with the machine information.
+
+Usage: python bench/bench_smart.py [--quick] [--out PATH]
 """
 
 from __future__ import annotations
@@ -31,13 +42,17 @@ from flexdyn.beam.electromechanical import PiezoBeamModel
 from flexdyn.beam.fem import FEMBeam
 from flexdyn.beam.fem_basis import FEMBasis
 from flexdyn.beam.floating import FloatingBeam
+from flexdyn.beam.layers import ConstrainedLayer, ViscoelasticSystem
 from flexdyn.beam.piezo import PZT_5H, PatchedBeam, collocated_pair
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
+from flexdyn.beam.viscoelastic import Zener
+from flexdyn.control.smart_beam import SmartBeamPlant, build_smart_plant, simulate_loop
 from flexdyn.control.vibration_feedback import (
     DirectVelocityFeedback,
     PositivePositionFeedback,
     simulate_sampled,
 )
+from flexdyn.sim.integrators import single_threaded_blas
 
 L, B, H, TP = 0.5, 0.03, 2e-3, 0.5e-3
 PROPS = BeamProperties.from_material(L, ALUMINIUM, Section.rect(B, H))
@@ -52,9 +67,79 @@ def _median(fn, repeat: int) -> float:
     return statistics.median(times)
 
 
+def _cpu_median(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return statistics.median(times)
+
+
+def smart_loop(repeat: int, T: float) -> dict:
+    """CPU seconds per simulated second of simulate_loop for the bare, patched and layered
+    cantilever of the shipped smart-cantilever scenario (module docstring)."""
+    Ls, Bs, Hs = 0.3, 0.03, 2e-3
+    props = BeamProperties.from_material(Ls, ALUMINIUM, Section.rect(Bs, Hs))
+    act, sen = collocated_pair(PZT_5H, 0.01, 0.06, 0.25e-3, Bs, voltage_limit=150.0)
+    n, dt = 4, 1e-4
+    patched = build_smart_plant(props, Hs, [act, sen], [0], [1], n_modes=n, elements=30,
+                                zeta_s=0.01)
+    f1 = float(patched.omega[0]) / (2 * np.pi)
+    core = Zener.fit(1.0e6, 1.0, 2 * np.pi * f1)
+    layer = ConstrainedLayer(0.08, Ls, Bs, 0.25e-3, core, 1000.0, 0.5e-3, ALUMINIUM)
+    layered = build_smart_plant(props, Hs, [act, sen], [0], [1], layers=[layer], n_modes=n,
+                                elements=30, zeta_s=0.01)
+    beam = FEMBeam(props, 30, bc="clamped-free")
+    basis = FEMBasis(beam, n)
+    K = np.asarray(basis.stiffness, dtype=float)
+    bare_sys = ViscoelasticSystem(np.eye(n), K, [],
+                                  damping=np.diag(2 * 0.01 * np.sqrt(np.diag(K))))
+    tip = basis.vectors[beam.dof_index(len(beam.nodes) - 1, "v")]
+    bare = SmartBeamPlant(bare_sys, np.zeros((n, 1)), np.zeros((1, n)), tip, [1e-9])
+    g = patched.dvf_gain(0.01)
+    sgn = patched.residue_sign()
+    gp = 0.5 / abs(patched.patched_model.dc_gain())
+
+    def dvf():
+        return DirectVelocityFeedback(g, sgn, m=1, voltage_limit=150.0)
+
+    cases = {
+        "bare_open_loop": (bare, None),
+        "patched_dvf": (patched, dvf()),
+        "patched_ppf": (patched, PositivePositionFeedback(gp, patched.omega[0], 0.3, sgn, m=1,
+                                                          voltage_limit=150.0)),
+        "layered_zener_open_loop": (layered, None),
+        "layered_zener_dvf": (layered, dvf()),
+    }
+    # compile once outside the timing
+    simulate_loop(patched, dvf(), patched.static_state(1e-3), dt, 10 * dt)
+    out: dict = {"control_period_s": dt, "simulated_s": T, "modes": n,
+                 "load_average_before": os.getloadavg()}
+    for name, (plant, law) in cases.items():
+        x0 = plant.static_state(2e-3)
+        cpu = _cpu_median(lambda p=plant, c=law, x=x0: simulate_loop(p, c, x, dt, T, 10),
+                          repeat) / T
+        out[name] = {"cpu_s_per_simulated_s": cpu, "mechanical_states": plant.N,
+                     "law_states": 0 if law is None else law.realisation()[0].shape[0]}
+    ref = out["bare_open_loop"]["cpu_s_per_simulated_s"]
+    ref_n = out["bare_open_loop"]["mechanical_states"] + 1
+    for name in cases:
+        out[name]["ratio_to_bare"] = out[name]["cpu_s_per_simulated_s"] / ref
+        # a step is a few dense products of size (states + inputs): cost ~ size^2
+        size = out[name]["mechanical_states"] + out[name]["law_states"] + 1
+        out[name]["ratio_to_bare_per_size_squared"] = (out[name]["ratio_to_bare"]
+                                                       * (ref_n / size) ** 2)
+    out["target_ratio"] = 1.5
+    out["worst_ratio"] = max(out[k]["ratio_to_bare"] for k in cases)
+    out["load_average_after"] = os.getloadavg()
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", type=Path, default=Path(__file__).parent / "results" / "smart.json")
     args = ap.parse_args()
     repeat = 3 if args.quick else 7
     n, dt, T = 10, 1e-4, 1.0
@@ -106,16 +191,19 @@ def main() -> None:
     rows["floating_terms_us"] = t_bare * 1e6
     rows["floating_terms_with_patch_us"] = t_patch * 1e6
     rows["floating_patch_ratio"] = t_patch / t_bare
+    with single_threaded_blas():
+        loop = smart_loop(repeat, 0.2 if args.quick else 2.0)
     out = {
         "machine": {"python": sys.version.split()[0], "platform": platform.platform(),
-                    "cpus": os.cpu_count()},
+                    "cpus": os.cpu_count(), "load_average": os.getloadavg()},
         "setup": {"modes": n, "control_period_s": dt, "simulated_s": T,
                   "patch": "collocated PZT-5H pair over [0.02, 0.12] m, t = 0.5 mm"},
         "results": rows,
+        "smart_loop": loop,
     }
-    path = Path(__file__).parent / "results" / "smart.json"
-    path.write_text(json.dumps(out, indent=2) + "\n")
-    print(json.dumps(rows, indent=2))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(out, indent=2) + "\n")
+    print(json.dumps({"results": rows, "smart_loop": loop}, indent=2))
 
 
 if __name__ == "__main__":
