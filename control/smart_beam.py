@@ -28,10 +28,12 @@ with realisation (Ak, Bk, Ck, Dk) on its measured signal y = C_y x is sampled at
 u_k = sat(Ck xk_k + Dk y_k), held over [t_k, t_k + h); the plant and the controller state
 advance by their exact zero-order-hold maps (one matrix exponential each, built once), and the
 work of the voltages and the dissipated energy over each step are exact quadratic forms in
-(x_k, u_k) (:meth:`~flexdyn.beam.layers.ViscoelasticSystem.discretise`). A step is a few small
-matrix-vector products whatever the law, so the bare beam and the patched, layered beam cost
-the same per step up to the extra states (Franklin, Powell & Workman, *Digital Control of
-Dynamic Systems*, 3rd ed., 1998, sec. 4.3.3).
+(x_k, u_k) (:meth:`~flexdyn.beam.layers.ViscoelasticSystem.discretise`). A step is a few dense
+matrix-vector products of size N + m_a whatever the law (compiled:
+:mod:`flexdyn.control.smart_kernels`), so the bare and the patched beam cost the same per step
+and a layered beam costs ~ ((N + m_a) / (N_bare + m_a))^2 more (bench/bench_smart.py)
+(Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, 3rd ed., 1998, sec. 4.3.3).
+The dynamics are exact for any step: the step only samples the law.
 
 Damping ratios by mode identity: the eigenvalues of the continuous closed loop are matched to
 the open-loop real modes by the mass-weighted MAC of their displacement parts
