@@ -32,6 +32,7 @@ from tolerances import (
     HYBRID_ADDITIVITY_REL,
     KERNEL_EQUIV_REL,
     LAYER_ENERGY_EXACT,
+    PD_DVF_EQUAL,
     SMART_LOOP_EQUAL_REL,
 )
 
@@ -171,3 +172,89 @@ def test_compiled_loop_matches_numpy_reference(layered) -> None:
                 KERNEL_EQUIV_REL * np.max(np.abs(b.work_diss)))
             np.testing.assert_array_equal(a.voltage.shape, b.voltage.shape)
             assert a.voltage_peak == pytest.approx(b.voltage_peak, rel=KERNEL_EQUIV_REL)
+
+
+SMALL = """
+[scenario]
+name = "small-smart"
+kind = "smart-beam"
+
+[smart_beam]
+length = 0.3
+E = 70.0e9
+rho = 2700.0
+width = 0.03
+thickness = 0.002
+elements = 20
+modes = 3
+damping_ratio = 0.01
+
+[[piezo]]
+name = "pair"
+x1 = 0.01
+x2 = 0.06
+thickness = 0.25e-3
+width = 0.03
+
+[[controllers]]
+name = "pd"
+kind = "voltage-pd"
+kp = 0.0
+kd = {kd}
+
+[[controllers]]
+name = "dvf"
+kind = "dvf"
+gain = {gain}
+
+[[cases]]
+name = "pd"
+controller = "pd"
+
+[[cases]]
+name = "dvf"
+controller = "dvf"
+
+[simulation]
+dt = 1e-4
+duration = 0.01
+"""
+
+
+def test_scenario_voltage_pd_is_dvf_with_g_equal_kv_over_cp() -> None:
+    from flexdyn.scenario.loader import loads_scenario
+    from flexdyn.scenario.smart_runner import build_smart_setup
+
+    kd = 1e-4  # s
+    cap = collocated_pair(PZT_5H, 0.01, 0.06, TP, B)[1].capacitance
+    sc = loads_scenario(SMALL.format(kd=kd, gain=kd / cap))
+    with single_threaded_blas():
+        su = build_smart_setup(sc)
+        plant = su.plants[()]
+        lam_pd = np.sort_complex(np.linalg.eigvals(plant.closed_loop(su.laws["pd"])))
+        lam_dvf = np.sort_complex(np.linalg.eigvals(plant.closed_loop(su.laws["dvf"])))
+        res = sc.run()
+    np.testing.assert_allclose(lam_pd, lam_dvf, rtol=PD_DVF_EQUAL)
+    assert res.metrics["pd"]["zeta_mode1"] == pytest.approx(res.metrics["dvf"]["zeta_mode1"],
+                                                            rel=PD_DVF_EQUAL)
+    assert res.metrics["dvf"]["zeta_mode1"] > 0.01  # above the structural damping
+
+
+def test_fem_basis_shapes_on_an_unequal_mesh_interpolate_the_nodal_modes() -> None:
+    from flexdyn.beam.fem import FEMBeam, mesh_with_nodes_at
+
+    nodes = mesh_with_nodes_at(L, [0.01, 0.06], 20)  # 0.015 m grid plus the patch edges
+    beam = FEMBeam(PROPS, None, bc="clamped-free", nodes=nodes)
+    assert not beam.uniform_mesh
+    basis = FEMBasis(beam, 3)
+    iv = [beam.dof_index(k, "v") for k in range(len(nodes))]
+    it = [beam.dof_index(k, "theta_z") for k in range(len(nodes))]
+    full = np.zeros((beam.ndof, 3))
+    full[:] = basis.vectors
+    np.testing.assert_allclose(basis.shapes(nodes, "v", 0), full[iv], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(basis.shapes(nodes, "v", 1), full[it], rtol=0, atol=1e-9)
+    # inside an element: the Hermite cubic of its own length
+    x = 0.5 * (nodes[1] + nodes[2])
+    le = nodes[2] - nodes[1]
+    mid = 0.5 * (full[iv[1]] + full[iv[2]]) + le / 8 * (full[it[1]] - full[it[2]])
+    np.testing.assert_allclose(basis.shapes([x], "v", 0)[0], mid, rtol=0, atol=1e-12)

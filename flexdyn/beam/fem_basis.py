@@ -89,15 +89,22 @@ class _NodalBasis(ModalBasis):
                                    expected=f"[0, {L}]", got=(xa.min(), xa.max()))
         if component not in self._nodal:
             return np.zeros((xa.size, self.n))
-        le = self.beam.le
-        e = np.clip(np.floor(xa / le).astype(int), 0, self.beam.n_elements - 1)
-        xi = xa / le - e
+        if self.beam.uniform_mesh:
+            le = self.beam.le
+            e = np.clip(np.floor(xa / le).astype(int), 0, self.beam.n_elements - 1)
+            xi = xa / le - e
+            le_col = le
+        else:  # explicit nodes (e.g. at patch or layer edges): each x in its own element
+            e = np.asarray(self.beam.element_at(xa), dtype=int)
+            le = self.beam.element_lengths[e]
+            xi = (xa - self.beam.nodes[e]) / le
+            le_col = le[:, None]
         val, slope = self._nodal[component]
         if slope is None:  # linear twist
             if deriv == 0:
                 return (1.0 - xi)[:, None] * val[e] + xi[:, None] * val[e + 1]
             if deriv == 1:
-                return (val[e + 1] - val[e]) / le
+                return (val[e + 1] - val[e]) / le_col
             return np.zeros((xa.size, self.n))
         H = hermite(xi, le, deriv)  # (m, 4)
         return (H[:, 0:1] * val[e] + H[:, 1:2] * slope[e]
