@@ -220,6 +220,9 @@ SCENARIO_CASES = [
     ("asm_active_damping_law", ASM, "[simulation]",
      '\n[[controllers]]\nname = "d"\nkind = "dvf"\ngain = 1.0\n\n[simulation]',
      "controllers[0].kind", ["joint-pd"]),
+    ("asm_piezo_patch_on_an_assembly_beam", ASM, "[simulation]",
+     '\n[[piezo]]\nname = "p"\nbeam = "beam"\nx1 = 0.1\nx2 = 0.2\nthickness = 1e-4\n'
+     'width = 0.01\n\n[simulation]', "piezo", ["smart-beam"]),
     ("asm_joint_pd_without_kp", ASM, "[simulation]",
      '\n[[controllers]]\nrobot = "left"\nkd = 0.5\n\n[simulation]', "controllers[0].kp",
      ["required by kind 'joint-pd'"]),

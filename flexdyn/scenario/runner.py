@@ -218,7 +218,14 @@ register_runner("arm", run_arm)
 def run_scenario(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     """Run every case of a scenario. On divergence raises SimulationDivergedError whose
     ``results`` field holds all cases computed so far (the failing one partial)."""
-    return RUNNERS[scenario.data["scenario"]["kind"]](scenario, progress)
+    kind = scenario.data["scenario"]["kind"]
+    for table in ("piezo", "layers"):  # read by the smart-beam kind only: never ignored
+        if scenario.data.get(table) and kind != "smart-beam":
+            raise ScenarioError(f"{scenario.path}: {table}: expected none for kind {kind!r} "
+                                f"(patches and layers are modelled by kind 'smart-beam'), got "
+                                f"{len(scenario.data[table])}", file=str(scenario.path),
+                                key=table, expected=0, got=len(scenario.data[table]))
+    return RUNNERS[kind](scenario, progress)
 
 
 def write_outputs(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult],
