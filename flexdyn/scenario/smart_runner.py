@@ -192,7 +192,7 @@ def build_smart_setup(scenario: Scenario, bare_only: bool = False) -> SmartSetup
             return build_smart_plant(props, sb["thickness"], patches, a_idx, s_idx,
                                      layers=layers, n_modes=sb["modes"],
                                      elements=sb["elements"], bc=sb["bc"],
-                                     zeta_s=sb["damping_ratio"])
+                                     zeta_s=sb["damping_ratio"], loss_modes=1)
         except FlexdynError as exc:
             key = "layers" if layer_names else "smart_beam"
             raise _rewrap(scenario, key, exc) from exc
