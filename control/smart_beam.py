@@ -295,6 +295,9 @@ class _LoopMaps:
         T[N:, N:] = plant.b
         self.F = Phi[:N] @ T  # x_{k+1} = F (x_k, u_k)
         self.Gw = T.T @ Gw @ T
+        # the work of a held force f over a step is int q' . f dt: bilinear in (x_k, f) plus
+        # quadratic in f, never quadratic in x_k; the state-state block is round-off
+        self.Gw[:N, :N] = 0.0
         self.Gd = T.T @ Gd @ T
         self.m = m
         self.Cy = np.zeros((0, N))

@@ -15,7 +15,8 @@ from flexdyn.jit import njit
 @njit
 def sampled_loop_run(F, Gw, Gd, Cy, Z, lim, x, xk, every, X, W, U):  # noqa: ANN001, ANN202
     """Steps of the sampled loop: y = Cy x; (xk', u) = Z (xk, y); u clipped to +/- lim;
-    z = (x, u); W_in += z^T Gw z, W_diss += z^T Gd z; x = F z. U (steps, m) receives every
+    z = (x, u); W_in += z^T Gw z (its state-state block is zero: only the blocks with u are
+    read), W_diss += z^T Gd z; x = F z. U (steps, m) receives every
     command, X[r] / W[r] the state and the books every ``every`` steps (r = 0 the start).
     Returns the largest |u|."""
     N = x.shape[0]
@@ -61,13 +62,15 @@ def sampled_loop_run(F, Gw, Gd, Cy, Z, lim, x, xk, every, X, W, U):  # noqa: ANN
             if abs(acc) > peak:
                 peak = abs(acc)
         for i in range(Nz):
-            a = 0.0
             b = 0.0
             for j in range(Nz):
-                a += Gw[i, j] * z[j]
                 b += Gd[i, j] * z[j]
-            w_in += z[i] * a
             w_d += z[i] * b
+        for i in range(Nz):  # Gw has no state-state block (the work is q' . f, f held)
+            a = 0.0
+            for j in range(N, Nz):
+                a += Gw[i, j] * z[j]
+            w_in += (2.0 if i < N else 1.0) * z[i] * a
         for i in range(N):
             acc = 0.0
             for j in range(Nz):
