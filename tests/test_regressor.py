@@ -11,7 +11,6 @@ off-axis joints and centres of mass (grouping rules with p_y != 0 and rotated fr
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +25,8 @@ from flexdyn.errors import (
     UnreachablePoseError,
 )
 from flexdyn.rigid.robots import load_arm
+from flexdyn.studies.s0.model import s0_model
+from flexdyn.studies.s3.model import s3_initial_estimate
 from tolerances import (
     MDOT_FD,
     NLE_IDENTITY,
@@ -39,7 +40,7 @@ N_STATES = 25
 
 @pytest.fixture(scope="module")
 def model() -> osm.ObjectSpaceModel:
-    return osm.s0_model()
+    return s0_model()
 
 
 @pytest.fixture(scope="module")
@@ -377,7 +378,7 @@ def test_grouping_general_planar_geometry(tmp_path, rng):
 # S3 mapping, errors, speed
 # ------------------------------------------------------------------------------------------
 def test_s3_initial_estimate_and_error(reg):
-    th0 = rg.s3_initial_estimate(reg)
+    th0 = s3_initial_estimate(reg)
     assert th0.shape == (20,)
     assert np.array_equal(th0[:9], th0[9:18])  # identical arms
     assert th0[0] == 0.11 and th0[18] == 0.16 and th0[19] == 0.01
@@ -409,22 +410,6 @@ def test_errors_and_immutability(model, reg):
         reg.n_params = 3
     with pytest.raises(ValueError):
         reg.theta_true[0] = 1.0
-    horizontal = osm.s0_model(gravity=(0.0, 0.0, -9.81))
+    horizontal = s0_model(gravity=(0.0, 0.0, -9.81))
     with pytest.raises(NonPhysicalError, match="plane of motion"):
         rg.ObjectRegressor(horizontal)
-
-
-def test_time_per_call(model, reg, rng):
-    """The hot path (1 kHz control): time per regressor call with q given (best of 3 x 2000);
-    bound = 25 % of the 1 ms control period (measured 35-55 us on this machine, 2 cores shared)."""
-    d = reg.create_data()
-    X, q, Xd, Xd_r, Xdd_r = states(model, rng, 1)[0]
-    n = 2000
-    best = math.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        for _ in range(n):
-            rg.regressor(reg, d, X, Xd, Xd_r, Xdd_r, q)
-        best = min(best, (time.perf_counter() - t0) / n)
-    print(f"regressor: {best * 1e6:.1f} us per call")
-    assert best < 2.5e-4

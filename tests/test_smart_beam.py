@@ -222,8 +222,8 @@ duration = 0.01
 
 
 def test_scenario_voltage_pd_is_dvf_with_g_equal_kv_over_cp() -> None:
+    from flexdyn.runners.smart_beam import build_smart_setup
     from flexdyn.scenario.loader import loads_scenario
-    from flexdyn.scenario.smart_runner import build_smart_setup
 
     kd = 1e-4  # s
     cap = collocated_pair(PZT_5H, 0.01, 0.06, TP, B)[1].capacitance
