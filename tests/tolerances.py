@@ -193,3 +193,6 @@ FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.
 SEGMENTS_UNSPLIT_ABS = 1e-12  # SI: ClosedFormArm with segments = 1 against the default, B and H at a random state: the same kernel on the same tables (round-off of the O(1..10) entries)
 ELASTICA_SEGMENTED_REL = 1e-2  # issue 16 acceptance: tip displacement of a segmented cantilever (<= 8 segments, tip rotation ~0.5 rad) vs the elastica, relative to the elastica's tip displacement
 SEGMENTS_SMALL_DEFLECTION_REL = 1e-3  # issue 16 acceptance: max |dq| / max |q| of the joint angles over 1 s, segmented vs single-segment arm at |w|/L < 1 %
+# -- smart-beam plant and scenario (issue 14: control/smart_beam.py, kind smart-beam) ----------
+HYBRID_ADDITIVITY_REL = 1e-1  # issue 14 acceptance: layer + DVF, zeta_hybrid - zeta_layer vs the first-order DVF increment g |r_1| / (2 omega_1) on the layered beam, increment = zeta_layer / 2
+SMART_LOOP_EQUAL_REL = 1e-9  # smart_beam.simulate_loop vs vibration_feedback.simulate_sampled with the law called, same FEM modes, 500 saturated DVF steps: two exact ZOH maps (expm of different block matrices), round-off
