@@ -15,6 +15,7 @@ from flexdyn.errors import MissingExtraError
 EXTRAS: dict[str, tuple[str, ...]] = {
     "sweep": ("dask", "distributed", "pandas", "pyarrow"),
     "docs": ("sphinx", "myst_nb", "numpydoc"),
+    "browser": ("PIL",),
     "peers": ("mujoco",),
 }
 
