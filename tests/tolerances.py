@@ -190,3 +190,4 @@ FLEXARM_SCENARIO_ENERGY = 1e-4  # energy_balance_rel of short flexarm runs, RK4 
 FLEXARM_STATIC_REST = 1e-8  # rad, rad/s: a run started in the static equilibrium with its holding torques stays there: Newton residual 1e-12 relative times the stiffness, RK4 round-off
 FLEXARM_COMPILED_PY = 1e-11  # compiled RK4 loop vs ClosedFormSystem under integrate (rk4), same held torques, 200 steps: the same arithmetic in a different order (round-off)
 FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.5 ms over 0.1 s, the same ODE in two coordinate sets (the assembly projects onto its pins): RK4 truncation differs
+USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (issue 13 acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)

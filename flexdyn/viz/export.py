@@ -26,7 +26,7 @@ from flexdyn.viz.server import LiveViewer
 __all__ = ["ExportInfo", "export_html", "play", "inline_html", "scene_and_result",
            "load_saved_run", "main_case"]
 
-Source = str | Path | tuple[Scenario, SimulationResult]
+Source = str | Path | tuple[Scenario, SimulationResult] | tuple[AssemblyScene, SimulationResult]
 
 
 @dataclass(frozen=True)
@@ -79,12 +79,16 @@ def load_saved_run(out_dir: str | Path, case: str | None = None
 def scene_and_result(source: Source, style: SceneStyle | None = None, case: str | None = None
                      ) -> tuple[AssemblyScene, SimulationResult]:
     """The scene and result of a saved run directory (finished or partial; ``case`` None:
-    its main case, :func:`main_case`) or of a (scenario, result) pair."""
+    its main case, :func:`main_case`), of a (scenario, result) pair, or of a (scene, result)
+    pair (a scene built in Python, :meth:`AssemblyScene.from_assembly`; ``style`` is then the
+    scene's own)."""
     if isinstance(source, tuple):
         if len(source) != 2 or not isinstance(source[1], SimulationResult):
             raise ShapeError("source: expected a run directory or (Scenario, SimulationResult), "
                              f"got a tuple of {len(source)}", name="source",
                              expected="(Scenario, SimulationResult)", got=len(source))
+        if isinstance(source[0], AssemblyScene):
+            return source
         scenario, result = source
     else:
         scenario, result, _ = load_saved_run(source, case)

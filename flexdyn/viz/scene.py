@@ -282,26 +282,72 @@ class AssemblyScene:
                                 f"{', '.join(SCENE_KINDS)} for a scene, got {kind!r}",
                                 file=str(scenario.path), key="scenario.kind",
                                 expected=SCENE_KINDS, got=kind)
-        self.scenario = scenario
-        self.style = style or SceneStyle()
-        self.spatial = d["analysis"]["space"] == "spatial"
-        build = build_assembly3d if self.spatial else build_assembly
-        self.asm, self.q0, info = build(scenario)
-        qsl = self.asm.qslices if self.spatial else self.asm.slices
-        self.nq = self.asm.nq if self.spatial else self.asm.nv
-        self.robots: list[_Robot] = []
+        self.scenario: Scenario | None = scenario
+        spatial = d["analysis"]["space"] == "spatial"
+        build = build_assembly3d if spatial else build_assembly
+        asm, q0, info = build(scenario)
+        qsl = asm.qslices if spatial else asm.slices
+        arms = []
         for r in d["robots"]:
             base = pin.SE3(pin.rpy.rpyToMatrix(np.array(r["base"]["rpy"])),
                            np.array(r["base"]["xyz"]))
-            arm = load_arm(r["urdf"], base=base, name=r["name"], ee_frame=r.get("ee_frame"),
-                           gravity=tuple(d["world"]["gravity"]), with_visuals=True)
-            self.robots.append(_Robot(r["name"], arm, qsl[r["name"]]))
+            arms.append(load_arm(r["urdf"], base=base, name=r["name"], ee_frame=r.get("ee_frame"),
+                                 gravity=tuple(d["world"]["gravity"]), with_visuals=True))
         sections = {b["name"]: b.get("section") for b in d["beams"]}
+        self._setup(asm, q0, arms, info["beams"], sections,
+                    {rb["name"]: qsl[rb["name"]] for rb in d.get("rigid_bodies", [])}, style)
+
+    @classmethod
+    def from_assembly(cls, asm: Any, q0: np.ndarray, style: SceneStyle | None = None,
+                      sections: dict[str, str] | None = None) -> AssemblyScene:
+        """The drawing of an assembly built in Python (no scenario file).
+
+        Parameters
+        ----------
+        asm : Assembly3D or Assembly
+            Spatial (:class:`flexdyn.assembly.spatial.Assembly3D`) or planar
+            (:class:`flexdyn.assembly.planar.Assembly`) assembly; its arm bodies are drawn
+            from their URDF visuals (load the arms with ``load_arm(..., with_visuals=True)``;
+            an arm without visuals is not drawn), its flexible bodies as chains of segments.
+        q0 : numpy.ndarray
+            Initial coordinates, shape (nq,) (spatial) or (nv,) (planar): the pose the
+            camera frames and the scene centre.
+        style : SceneStyle, optional
+            Colours, segments per beam, exaggeration of the modal coordinates.
+        sections : dict of str to str, optional
+            Beam name -> section string (``"tube:DOxDI"``, ...) for the drawn cross-section.
+
+        Returns
+        -------
+        AssemblyScene
+            ``scenario`` is None; drawing and animation as for a scenario's scene.
+        """
+        self = cls.__new__(cls)
+        self.scenario = None
+        spatial = hasattr(asm, "welds")
+        qsl = asm.qslices if spatial else asm.slices
+        arms = [b.arm for b in asm.bodies if hasattr(b, "arm")]
+        beams = {b.name: b.body for b in asm.bodies if hasattr(b, "body")
+                 and hasattr(b.body, "basis")}
+        rigid = {b.name: qsl[b.name] for b in asm.bodies
+                 if not hasattr(b, "arm") and b.name not in beams}
+        self._setup(asm, np.asarray(q0, dtype=float), arms, beams, sections or {}, rigid, style)
+        return self
+
+    def _setup(self, asm: Any, q0: np.ndarray, arms: list, beams: dict[str, Any],
+               sections: dict[str, str | None], rigid: dict[str, slice],
+               style: SceneStyle | None) -> None:
+        self.style = style or SceneStyle()
+        self.spatial = hasattr(asm, "welds")
+        self.asm, self.q0 = asm, q0
+        qsl = self.asm.qslices if self.spatial else self.asm.slices
+        self.nq = self.asm.nq if self.spatial else self.asm.nv
+        self.robots: list[_Robot] = [_Robot(arm.name, arm, qsl[arm.name]) for arm in arms]
         self.beams = {name: BeamDrawing(fb, self.style.segments, self.style.exaggeration,
                                         sections.get(name))
-                      for name, fb in info["beams"].items()}
+                      for name, fb in beams.items()}
         self._beam_q = {name: qsl[name] for name in self.beams}
-        self.rigid = {rb["name"]: qsl[rb["name"]] for rb in d.get("rigid_bodies", [])}
+        self.rigid = rigid
         self.obstacles: dict[str, Obstacle] = {}
         self.root = np.eye(4)
         if not self.spatial:

@@ -1,0 +1,110 @@
+"""A user-built system that no study ships: ``dual-panda-tube`` (two Franka Panda arms from
+example-robot-data holding an aluminium tube in 3-D). A short run writes metrics.json with the
+run's ``path`` (``compiled`` or ``reference``) and keeps the welds closed below 1e-9 m / rad;
+``q0`` may list the seven arm joints or all nine configuration variables (the fingers are
+locked either way, and the closed initial configuration is the same); any other length is a
+named error with the key and the file."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexdyn.cli import main
+from flexdyn.errors import ScenarioError
+from flexdyn.scenario.assembly_runner import build_assembly3d
+from flexdyn.scenario.loader import load_scenario
+from tolerances import USER_SYSTEM_WELD
+
+NAME = "dual-panda-tube"
+DURATION_S = 0.02  # 80 RK4 steps of 0.25 ms
+SHORT = f"""
+extends = "{NAME}"
+[simulation]
+duration = {DURATION_S}
+output_dt = 0.0025
+[outputs]
+plots = false
+"""
+READY = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("panda")
+    (root / "short.toml").write_text(SHORT)
+    out = root / "out"
+    assert main(["run", str(root / "short.toml"), "--out", str(out), "--no-progress"]) == 0
+    return out
+
+
+def test_short_run_records_path_and_keeps_welds(out: Path) -> None:
+    doc = json.loads((out / "metrics.json").read_text())
+    assert doc["status"] == "ok"
+    assert doc["run"]["path"] in ("compiled", "reference")
+    m = doc["cases"]["main"]
+    assert m["simulated_time_s"] == pytest.approx(DURATION_S)
+    assert m["max_constraint_residual_m"] < USER_SYSTEM_WELD
+    assert m["max_constraint_residual_rad"] < USER_SYSTEM_WELD
+    assert m["max_boundary_force_n"] > 0.0  # the arms carry the tube
+
+
+def test_resolved_scenario_lists_seven_arm_joints(out: Path) -> None:
+    sc = load_scenario(out / "scenario.toml")
+    assert [len(r["q0"]) for r in sc.data["robots"]] == [7, 7]
+    with np.load(out / "timeseries.npz") as ts:
+        q = ts["main/q"]
+    # two arms, the tube's frame (position + quaternion), its 5 interface + 2 fixed-interface modes
+    assert q.shape[1] == 7 + 7 + (3 + 4) + (5 + 2)
+
+
+def _closed(q0_left: list[float]) -> np.ndarray:
+    sc = load_scenario(NAME).with_overrides({"robots[name=left].q0": q0_left})
+    asm, q, info = build_assembly3d(sc)
+    assert info["arms"]["left"][0].nq == 7
+    return q
+
+
+def test_q0_with_all_nine_values_is_accepted() -> None:
+    q7 = _closed(READY)
+    q9 = _closed([*READY, 0.03, 0.03])  # fingers open: locked there, same hand frame
+    np.testing.assert_allclose(q9, q7, rtol=0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [6, 8, 10])
+def test_q0_of_another_length_is_a_named_error(n: int) -> None:
+    q0 = (READY + [0.0, 0.0, 0.0])[:n]
+    sc = load_scenario(NAME).with_overrides({"robots[name=left].q0": q0})
+    with pytest.raises(ScenarioError) as info:
+        build_assembly3d(sc)
+    msg = str(info.value)
+    assert "robots[0].q0" in msg and f"{NAME}.toml" in msg and str(n) in msg
+
+
+def test_wrong_q0_from_the_command_line_exits_2(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    path = tmp_path / "eight.toml"
+    path.write_text(SHORT + f"\n[[robots]]\nname = \"left\"\nq0 = {READY + [0.0]}\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "robots[0].q0" in err[0] and "eight.toml" in err[0]
+
+
+def test_scene_of_a_python_assembly_equals_the_scenario_scene() -> None:
+    """AssemblyScene.from_assembly (a system built in Python) draws the same nodes at the same
+    places as the scene of the scenario file describing it."""
+    from flexdyn.assembly.spatial import ArmBody3D, Assembly3D, FlexBody3D
+    from flexdyn.viz.scene import AssemblyScene
+
+    ref = AssemblyScene(load_scenario(NAME))
+    bodies = [ArmBody3D(rb.arm) for rb in ref.robots]
+    bodies += [FlexBody3D(name, bd.body) for name, bd in ref.beams.items()]
+    scene = AssemblyScene.from_assembly(Assembly3D(bodies, ref.asm.welds), ref.q0,
+                                        sections={"tube": "tube:0.016x0.013"})
+    want, got = ref.transforms(ref.q0), scene.transforms(ref.q0)
+    assert sorted(got) == sorted(want) and len(got) > 20
+    for key, T in want.items():
+        np.testing.assert_allclose(got[key], T, rtol=0.0, atol=1e-14, err_msg=key)
+    assert scene.beams["tube"].round and scene.scenario is None
