@@ -1,6 +1,9 @@
 """A plain install works: ``pip install .`` (no extras, pip's real resolver, the machine's pip
-configuration and cache) into a fresh virtual environment completes, and ``flexdyn run
-s0-static`` then runs without any optional dependency group.
+configuration and cache) into a fresh virtual environment completes, and ``flexdyn run s0`` then
+runs without any optional dependency group (by default on a file that extends ``s0`` with
+``[s0_study] duration`` shortened, the study's command-line short form; ``--duration 0``: the
+shipped run). The fresh environment's numba cache is cold: the run's ``compile_time_s`` is the
+first-run compilation.
 
 The source tree (without ``.git``, virtual environments and build products) is copied to a
 temporary directory first, so the build leaves nothing in the checkout. Records the time of
@@ -9,7 +12,7 @@ extras' modules are importable (none should be, except Pillow, which matplotlib 
 requires), and the run's exit status and metrics status. Writes bench/results/install.json
 (machine info, load average at start and end).
 
-Run: .venv/bin/python bench/bench_install.py [--scenario s0-static] [--out PATH]
+Run: .venv/bin/python bench/bench_install.py [--scenario s0] [--duration 1.0] [--out PATH]
 """
 
 from __future__ import annotations
@@ -43,13 +46,16 @@ def tree_size_mb(path: Path) -> float:
 
 def main() -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="s0-static", help="shipped scenario to run")
+    ap.add_argument("--scenario", default="s0", help="shipped scenario to run")
+    ap.add_argument("--duration", type=float, default=1.0,
+                    help="[s0_study] duration of the run [s] (0: the shipped scenario as is)")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "install.json",
                     help="result JSON")
     args = ap.parse_args()
     doc: dict = {"machine": {"platform": platform.platform(),
                              "python": platform.python_version(), "cpus": os.cpu_count()},
-                 "load_average_start": os.getloadavg(), "scenario": args.scenario}
+                 "load_average_start": os.getloadavg(), "scenario": args.scenario,
+                 "s0_study_duration_s": args.duration or None}
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         src, venv = tmp / "src", tmp / "venv"
@@ -75,8 +81,14 @@ def main() -> dict:
             doc["extra_modules_present"] = (json.loads(pr.stdout) if pr.returncode == 0
                                             else pr.stderr[-2000:])
             out = tmp / "run-out"
-            proc, doc["run_s"] = timed([str(venv / "bin" / "flexdyn"), "run", args.scenario,
-                                        "--out", str(out), "--no-progress"], tmp)
+            target = args.scenario
+            if args.duration:
+                target = str(tmp / "short.toml")
+                Path(target).write_text(f'extends = "{args.scenario}"\n[s0_study]\n'
+                                        f"duration = {args.duration!r}\n")
+            env = {k: v for k, v in os.environ.items() if k != "FLEXDYN_FAST"}
+            proc, doc["run_s"] = timed([str(venv / "bin" / "flexdyn"), "run", target,
+                                        "--out", str(out), "--no-progress"], tmp, env)
             doc["run_rc"] = proc.returncode
             if proc.returncode:
                 doc["run_stderr"] = proc.stderr[-4000:]
