@@ -16,7 +16,7 @@ EXTRAS: dict[str, tuple[str, ...]] = {
     "sweep": ("dask", "distributed", "pandas", "pyarrow"),
     "docs": ("sphinx", "myst_nb", "numpydoc"),
     "browser": ("PIL",),
-    "peers": ("mujoco",),
+    "peers": ("mujoco", "exudyn"),
 }
 
 
