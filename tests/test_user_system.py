@@ -108,3 +108,21 @@ def test_scene_of_a_python_assembly_equals_the_scenario_scene() -> None:
     for key, T in want.items():
         np.testing.assert_allclose(got[key], T, rtol=0.0, atol=1e-14, err_msg=key)
     assert scene.beams["tube"].round and scene.scenario is None
+
+
+def test_collision_meshes_can_stand_in_for_the_visuals() -> None:
+    """``with_visuals="collision"`` draws the URDF's collision geometry (the notebook's light
+    animation): the same reduced model, geometry on the same links; a bad value is named."""
+    from flexdyn.errors import UsageError
+    from flexdyn.rigid.robots import load_arm
+
+    vis = load_arm("panda", with_visuals=True)
+    col = load_arm("panda", with_visuals="collision")
+    assert col.nq == vis.nq == 7
+    links = {g.parentJoint for g in col.visual_model.geometryObjects}
+    assert links == {g.parentJoint for g in vis.visual_model.geometryObjects}
+    meshes = [g.meshPath for g in col.visual_model.geometryObjects
+              if g.meshPath.endswith((".stl", ".dae"))]
+    assert meshes and all(Path(m).parent.name == "collision" for m in meshes)
+    with pytest.raises(UsageError, match="with_visuals"):
+        load_arm("panda", with_visuals="meshes")

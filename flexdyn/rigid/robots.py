@@ -24,7 +24,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from flexdyn.errors import ShapeError, UnknownJointError, UnknownRobotError, URDFError
+from flexdyn.errors import (
+    ShapeError,
+    UnknownJointError,
+    UnknownRobotError,
+    URDFError,
+    UsageError,
+)
 from flexdyn.rigid.arm import ArmModel, BaseLike
 from flexdyn.rigid.urdf_check import check_model, check_urdf
 from flexdyn.urdf import URDF_DIR
@@ -169,7 +175,7 @@ def _registry_name(source: str | Path, urdf_path: Path) -> str:
 def load_arm(source: str | Path, base: BaseLike | None = None, name: str | None = None,
              ee_frame: str | None = None,
              gravity: tuple[float, float, float] | np.ndarray = (0.0, 0.0, -9.81),
-             with_visuals: bool = False, locked_joints: Sequence[str] | None = None,
+             with_visuals: bool | str = False, locked_joints: Sequence[str] | None = None,
              q_lock: Sequence[float] | np.ndarray | None = None) -> ArmModel:
     """Load a fixed-base arm from a URDF *source* and place it in the world.
 
@@ -197,7 +203,9 @@ def load_arm(source: str | Path, base: BaseLike | None = None, name: str | None 
         Gravity vector in world coordinates, m/s^2 (S0 passes ``(0, -9.81, 0)``).
     with_visuals:
         Also build the visual ``pin.GeometryModel`` (meshes resolved through the package
-        directories), placed with the same base.
+        directories), placed with the same base. ``"collision"``: the URDF's collision
+        geometry stands in for it (coarser meshes: a standalone HTML animation of two Pandas
+        is about 1 MB instead of 30 MB).
     locked_joints:
         Names of joints frozen out of the model (``pin.buildReducedModel``): their links move
         rigidly with their parents and the arm's q, v, tau no longer contain them. ``None``:
@@ -211,12 +219,18 @@ def load_arm(source: str | Path, base: BaseLike | None = None, name: str | None 
     UnknownRobotError, UnknownFrameError, UnknownJointError, ShapeError, NonPhysicalError,
     URDFError, SingularConfigurationError
     """
+    if with_visuals not in (False, True, "collision"):
+        raise UsageError(f"with_visuals: expected True, False or 'collision', got "
+                         f"{with_visuals!r}", expected=(True, False, "collision"),
+                         got=with_visuals)
     urdf_path, package_dirs = resolve_urdf(source)
     check_urdf(urdf_path)
     try:
         if with_visuals:
+            kind = (pin.GeometryType.COLLISION if with_visuals == "collision"
+                    else pin.GeometryType.VISUAL)
             model, visual = pin.buildModelsFromUrdf(str(urdf_path), package_dirs=package_dirs,
-                                                    geometry_types=pin.GeometryType.VISUAL)
+                                                    geometry_types=kind)
         else:
             model, visual = pin.buildModelFromUrdf(str(urdf_path)), None
     except (RuntimeError, ValueError, IndexError) as exc:
