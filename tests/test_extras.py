@@ -24,8 +24,9 @@ from helpers import REPO
 
 GROUPS: dict[str, list[str]] = tomllib.loads((REPO / "pyproject.toml").read_text())[
     "project"]["optional-dependencies"]
-# the extras that the test command installs through ``.[test]`` (the suite needs them)
-IN_TEST = ("browser",)
+# the extras that the test command installs through ``.[test]`` (the suite needs them), each
+# checked once pyproject declares it
+IN_TEST = tuple(e for e in ("sweep", "docs", "browser") if e in GROUPS)
 
 
 @cache
