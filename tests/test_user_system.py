@@ -17,7 +17,7 @@ from flexdyn.cli import main
 from flexdyn.errors import ScenarioError
 from flexdyn.scenario.assembly_runner import build_assembly3d
 from flexdyn.scenario.loader import load_scenario
-from tolerances import USER_SYSTEM_WELD
+from tolerances import USER_SYSTEM_TUBE_F1_REL, USER_SYSTEM_WELD
 
 NAME = "dual-panda-tube"
 DURATION_S = 0.02  # 80 RK4 steps of 0.25 ms
@@ -126,3 +126,20 @@ def test_collision_meshes_can_stand_in_for_the_visuals() -> None:
     assert meshes and all(Path(m).parent.name == "collision" for m in meshes)
     with pytest.raises(UsageError, match="with_visuals"):
         load_arm("panda", with_visuals="meshes")
+
+
+def test_tube_modes_are_the_clamped_clamped_closed_form() -> None:
+    """The held tube's fixed-interface modes (both bending planes) are the clamped-clamped
+    Euler-Bernoulli frequency f1 = (beta1 L)^2 / (2 pi L^2) sqrt(E I / (rho A)), beta1 L =
+    4.730041 (Blevins, *Formulas for Natural Frequency and Mode Shape*, table 8-1), of the
+    16 x 13 mm aluminium tube: 376.4 Hz."""
+    sc = load_scenario(NAME)
+    _, _, info = build_assembly3d(sc)
+    b = sc.data["beams"][0]
+    D, d = 0.016, 0.013
+    assert b["section"] == f"tube:{D}x{d}"
+    inertia, area = np.pi / 64 * (D**4 - d**4), np.pi / 4 * (D**2 - d**2)
+    f1 = 4.730040744862704**2 / (2 * np.pi * b["length"]**2) * np.sqrt(
+        b["E"] * inertia / (b["rho"] * area))
+    f = info["beams"]["tube"].basis.fixed_interface_frequencies_hz
+    np.testing.assert_allclose(f, [f1, f1], rtol=USER_SYSTEM_TUBE_F1_REL)

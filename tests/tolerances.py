@@ -191,3 +191,4 @@ FLEXARM_STATIC_REST = 1e-8  # rad, rad/s: a run started in the static equilibriu
 FLEXARM_COMPILED_PY = 1e-11  # compiled RK4 loop vs ClosedFormSystem under integrate (rk4), same held torques, 200 steps: the same arithmetic in a different order (round-off)
 FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.5 ms over 0.1 s, the same ODE in two coordinate sets (the assembly projects onto its pins): RK4 truncation differs
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (issue 13 acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
+USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
