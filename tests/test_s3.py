@@ -17,11 +17,11 @@ import sys
 import numpy as np
 import pytest
 
-import flexdyn.scenario.s3_runner as s3
+import flexdyn.studies.s3.runner as s3
 from flexdyn.assembly import object_space as osm
-from flexdyn.assembly import regressor as rg
 from flexdyn.control import adaptive as ad
 from flexdyn.scenario.loader import load_scenario
+from flexdyn.studies.s3.model import s3_initial_estimate
 from helpers import REPO
 
 METRICS = ("rmse_x_m", "rmse_y_m", "rmse_theta_rad", "final_position_error_m",
@@ -39,8 +39,9 @@ def setup():
 def _law(setup, **kw):
     _, _, reg, cfg = setup
     traj = ad.CircleTrajectory(cfg["radius"], tuple(cfg["center"]), cfg["omega"])
-    gains = ad.s3_gains(lam=cfg["lam"], gamma=cfg["gamma"], beta=cfg["beta"], k_f=cfg["k_f"])
-    return ad.PositionOnlyAdaptive(reg, traj, gains, kw.get("theta0", rg.s3_initial_estimate(reg)),
+    gains = ad.lead_filter_gains(lam=cfg["lam"], gamma=cfg["gamma"], beta=cfg["beta"],
+                                 k_f=cfg["k_f"])
+    return ad.PositionOnlyAdaptive(reg, traj, gains, kw.get("theta0", s3_initial_estimate(reg)),
                                    kw.get("Gamma", cfg["Gamma"]), cfg["control_dt"])
 
 
@@ -198,8 +199,8 @@ def test_cli_run_writes_three_cases(tmp_path) -> None:
     assert n == 1  # the three cases only (the noisy and flexible-plant ones are not run)
     path = tmp_path / "s3_short.toml"
     path.write_text(text)
-    # the lead registers flexdyn.scenario.s3_runner in runner.py; import it explicitly here
-    code = ("import sys, flexdyn.scenario.s3_runner; from flexdyn.cli import main; "
+    # the lead registers flexdyn.studies.s3.runner in runner.py; import it explicitly here
+    code = ("import sys, flexdyn.studies.s3.runner; from flexdyn.cli import main; "
             "sys.exit(main(sys.argv[1:]))")
     out = tmp_path / "out"
     p = subprocess.run([sys.executable, "-c", code, "run", str(path), "--out", str(out),

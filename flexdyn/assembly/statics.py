@@ -4,7 +4,9 @@ Problem
 -------
 A :class:`~flexdyn.assembly.planar.FlexBody` beam (floating frame in the CHORD frame: a basis
 with v = 0 at both held ends, ``s_ref = s_origin = L/2``, see :mod:`flexdyn.beam.floating`) is
-welded at its two ends to two planar arms (:class:`~flexdyn.assembly.planar.ArmBody`). Everything
+welded to N >= 1 planar arms (:class:`~flexdyn.assembly.planar.ArmBody`), one weld each; the
+equations are written below for the two-arm case (ends held) and generalised at the end of this
+section. Everything
 is at rest (v = a = 0). Prescribed: the chord-frame pose X = (x0, y0, theta) [m, m, rad], the end
 slopes of the beam relative to the chord v'(s_left), v'(s_right) [rad] (0, 0: both ends clamped
 along the chord, "the beam horizontal" for theta = 0) and the internal axial force ``tension``
@@ -18,7 +20,12 @@ Beam equations (rows of ``M a + h = Q`` of the beam at v = a = 0; planar.py conv
     (W_R[:2] - W_L[:2]) . e / 2 = tension,  e = (cos theta, sin theta)   (1)
 
 with h_b(q, 0) = K eta - Q_gravity(q) and J_end the planar point Jacobians of the held stations
-(:meth:`FloatingBeam.point_jacobian`). n + 6 equations in n + 6 unknowns (eta, W_L, W_R). The
+(:meth:`FloatingBeam.point_jacobian`). n + 6 equations in n + 6 unknowns (eta, W_L, W_R).
+N holders at stations s_1 < ... < s_N: the sum runs over the N wrenches, one slope row per
+station whose slope is a beam coordinate (``slopes``), one transverse row v(s_k) = offsets[k]
+per station whose displacement is one (interior holders: a Craig-Bampton basis with v and v'
+interface coordinates there), and N - 1 segment tensions; n + 3 N equations in n + 3 N
+unknowns (checked: otherwise the wrenches are indeterminate or over-constrained). The
 residual is a polynomial of degree <= 2 in eta (the foreshortening u_f = eta^T S eta / 2 is
 quadratic, the rest linear) and linear in W, so Newton's method with a central-difference
 Jacobian in eta (exact for quadratics) and the exact W columns converges quadratically; the
@@ -57,7 +64,8 @@ With eta known, the held points' poses follow (:meth:`FloatingBeam.point_pose`);
 end frame is put there (weld: angle + ``angle_offset``) by planar IK,
 :func:`flexdyn.rigid.ik.solve_ik` (planar target) seeded by ``q_seed`` or, for standard planar
 3R arms, by the closed form :func:`flexdyn.rigid.ik.ik_planar_3r` on the ``elbows`` branch
-(default S0's: left "up", right "down", :data:`flexdyn.assembly.object_space.S0_LAYOUT`), then
+(default for two arms: the first "up", the second "down", mirror-image postures of two arms
+facing each other across the beam), then
 polished to ``tol``. Holding torques (arm rows of M a + h = tau + A^T lam, a = 0; the beam pushes
 on the arm with -W)::
 
@@ -80,7 +88,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from flexdyn.assembly.object_space import S0_LAYOUT, closed_form_3r
+from flexdyn.assembly.object_space import closed_form_3r
 from flexdyn.assembly.planar import (
     ArmBody,
     Assembly,
@@ -111,6 +119,7 @@ _RANK_TOL = 1e-12  # smallest / largest singular value of the equilibrated Jacob
 _ARM_RANK_TOL = 1e-8  # same for an arm's planar Jacobian at the holding posture
 _END_V_TOL = 1e-9  # |v(s_k)| per unit shape, relative to the largest |Phi_v|: fixed by the basis
 _SCALE_STATIONS = 33  # stations sampled for the largest |Phi_v|, |Phi_v'| of the basis
+_MIRROR_ELBOWS = ("up", "down")  # two arms facing each other: mirror-image elbow branches
 
 
 @dataclass(frozen=True)
@@ -228,7 +237,8 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
         of a chord-framed beam) and must be 0 where the basis fixes it.
     q_seed: (asm.nv,) optional seed for the arms' IK (beam entries ignored).
     elbows: (N,) elbow branches ("up"/"down") for the closed-form 3R seed when ``q_seed`` is
-        None; default S0's ``S0_LAYOUT.elbows`` for N = 2, "up" for every arm otherwise.
+        None; default ("up", "down") for N = 2 (mirror-image postures of two arms facing each
+        other), "up" for every arm otherwise.
     tol: Newton / IK tolerance (beam equations scaled by the beam weight m |g|; IK residual
         norm [m, rad]).
 
@@ -412,7 +422,7 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
     lam = np.zeros(asm.nc)
     q[asm.slices[beam]] = qb
     if elbows is None:
-        elb = tuple(S0_LAYOUT.elbows) if N == 2 else ("up",) * N
+        elb = _MIRROR_ELBOWS if N == 2 else ("up",) * N
     else:
         elb = tuple(elbows)
     if len(elb) != N or any(b not in ("up", "down") for b in elb):
