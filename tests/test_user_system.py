@@ -15,7 +15,7 @@ import pytest
 
 from flexdyn.cli import main
 from flexdyn.errors import ScenarioError
-from flexdyn.scenario.assembly_runner import build_assembly3d
+from flexdyn.runners.assembly import build_assembly3d
 from flexdyn.scenario.loader import load_scenario
 from tolerances import USER_SYSTEM_TUBE_F1_REL, USER_SYSTEM_WELD
 
