@@ -196,3 +196,5 @@ SEGMENTS_SMALL_DEFLECTION_REL = 1e-3  # issue 16 acceptance: max |dq| / max |q| 
 # -- smart-beam plant and scenario (issue 14: control/smart_beam.py, kind smart-beam) ----------
 HYBRID_ADDITIVITY_REL = 1e-1  # issue 14 acceptance: layer + DVF, zeta_hybrid - zeta_layer vs the first-order DVF increment g |r_1| / (2 omega_1) on the layered beam, increment = zeta_layer / 2
 SMART_LOOP_EQUAL_REL = 1e-9  # smart_beam.simulate_loop vs vibration_feedback.simulate_sampled with the law called, same FEM modes, 500 saturated DVF steps: two exact ZOH maps (expm of different block matrices), round-off
+USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (issue 13 acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
+USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
