@@ -14,6 +14,14 @@ closure is (v1 - v2, w1 - w2), so the rows of A are J1 - J2 with LOCAL_WORLD_ALI
 Jacobians (linear rows first), and Adot v = a1 - a2 from the classical accelerations. Body 1
 receives J1^T lam, body 2 -J2^T lam: the wrench (force, moment, world axes) of the arm (body 1)
 on the beam (body 2) is -lam. Source: Featherstone 2008 ch. 8; Bauchau 2011 ch. 12.
+
+Paths: ``"compiled"`` (the default, :data:`DEFAULT_PATH`) evaluates the whole assembly (arms
+through the serial-chain kernel, beams through the invariant kernel of
+:mod:`flexdyn.beam.spatial_kernels`, welds, KKT solve, projection) in one call of
+:mod:`flexdyn.assembly.spatial_kernels`, and integrates RK4 runs under joint-space PD laws in
+one compiled loop (:meth:`AssemblySystem3D.fused_steps`); ``"reference"`` is the numpy code
+below, calling each body's own ``terms`` (the reference the compiled path is tested against,
+tests/test_spatial_compiled.py).
 """
 
 from __future__ import annotations
@@ -22,13 +30,57 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+import numba
 import numpy as np
 import pinocchio as pin
 
+from flexdyn.assembly import spatial_kernels as _sk
+from flexdyn.beam.spatial_kernels import beam3d_work
 from flexdyn.errors import NonPhysicalError, UnknownFrameError
 from flexdyn.rigid import arm as A
 from flexdyn.rigid.arm import ArmModel
 from flexdyn.rigid.chain import arm_terms, chain_spec, chain_work
+
+PATHS = ("compiled", "reference")
+DEFAULT_PATH = "compiled"  # evaluate / constrained_dynamics / project / AssemblySystem3D path
+
+
+def resolve_path(path: str | None) -> str:
+    """``path`` (None: :data:`DEFAULT_PATH`) checked against :data:`PATHS`."""
+    path = DEFAULT_PATH if path is None else path
+    if path not in PATHS:
+        raise NonPhysicalError(f"path: expected one of {PATHS}, got {path!r}", name="path",
+                               expected=PATHS, got=path)
+    return path
+
+
+class _Entry:
+    """A kernel called through the entry point of its one compiled version (the packed
+    arguments keep their types for an assembly; numba's dispatcher would re-type the nested
+    namedtuples at every call)."""
+
+    __slots__ = ("dispatcher", "entry")
+
+    def __init__(self, dispatcher: object) -> None:
+        self.dispatcher = dispatcher
+        self.entry = None
+
+    def __call__(self, *args: object) -> object:
+        if self.entry is None:
+            out = self.dispatcher(*args)  # compiles or loads from the cache
+            sig = tuple(numba.typeof(a) for a in args)
+            try:
+                self.entry = self.dispatcher.overloads[sig].entry_point
+            except (AttributeError, KeyError):
+                self.entry = self.dispatcher
+            return out
+        return self.entry(*args)
+
+
+_TERMS = _Entry(_sk.terms)
+_CONSTRAINED = _Entry(_sk.constrained)
+_PROJECT = _Entry(_sk.project)
+_RK4 = _Entry(_sk.rk4_steps)
 
 
 class FramePose(NamedTuple):
@@ -185,6 +237,13 @@ class Assembly3D:
         self.nc = sum(w.rows for w in self.welds)
         self._lin = np.concatenate([[True] * 3 + [False] * (w.rows - 3) for w in self.welds]
                                    ) if self.welds else np.zeros(0, bool)
+        self._kernel: CompiledAssembly | None = None
+
+    def compiled(self) -> CompiledAssembly:
+        """The packed constants and work arrays of the compiled path (built once)."""
+        if self._kernel is None:
+            self._kernel = CompiledAssembly(self)
+        return self._kernel
 
     def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
         """q (+) dv body by body, (nq,)."""
@@ -195,8 +254,81 @@ class Assembly3D:
         return out
 
 
-def evaluate(asm: Assembly3D, q: np.ndarray, v: np.ndarray):  # noqa: ANN201
-    """(M (nv, nv), bias (nv,), phi (nc,), A (nc, nv), Adot v (nc,)), new arrays."""
+class CompiledAssembly:
+    """The compiled path's arguments for an :class:`Assembly3D`: one :class:`~flexdyn.assembly.
+    spatial_kernels.ArmSlot` per arm (chain constants over its weld frames), one
+    :class:`~flexdyn.assembly.spatial_kernels.BeamSlot` per beam, the layout and the work
+    arrays. Bodies other than :class:`ArmBody3D` and :class:`FlexBody3D` are not supported
+    (NonPhysicalError naming the body)."""
+
+    def __init__(self, asm: Assembly3D) -> None:
+        arms, beams, rows = [], [], []
+        damping = np.zeros(asm.nv)
+        for b, pts in zip(asm.bodies, asm._points, strict=True):
+            qs, vs = asm.qslices[b.name], asm.vslices[b.name]
+            if isinstance(b, ArmBody3D):
+                spec = chain_spec(b.arm, frames=list(pts))
+                arms.append(_sk.ArmSlot(spec, chain_work(spec)))
+                rows.append((_sk.ARM, len(arms) - 1, qs.start, vs.start, b.nq, b.nv))
+                damping[vs] = b.damping
+            elif isinstance(b, FlexBody3D):
+                spec = b.body.kernel_spec(tuple(pts))
+                beams.append(_sk.BeamSlot(spec, beam3d_work(spec)))
+                rows.append((_sk.BEAM, len(beams) - 1, qs.start, vs.start, b.nq, b.nv))
+            else:
+                raise NonPhysicalError(f"body {b.name!r}: the compiled path expects ArmBody3D "
+                                       f"or FlexBody3D bodies, got {type(b).__name__} (use "
+                                       f"path='reference')", name=b.name,
+                                       expected=("ArmBody3D", "FlexBody3D"),
+                                       got=type(b).__name__)
+        self.arms = tuple(arms) if arms else (_sk.empty_arm_slot(),)
+        self.beams = tuple(beams) if beams else (_sk.empty_beam_slot(),)
+        welds = np.array([[i1, k1, i2, k2, w.rows] for w, (i1, k1, i2, k2)
+                          in zip(asm.welds, asm._sides, strict=True)],
+                         dtype=np.int64).reshape(-1, 5)
+        rot = np.array([np.asarray(w.rotation, float) for w in asm.welds]).reshape(-1, 3, 3)
+        self.layout = _sk.Layout(bodies=_sk_ro(np.array(rows, dtype=np.int64).reshape(-1, 6)),
+                                 welds=_sk_ro(welds), rotation=_sk_ro(rot),
+                                 damping=_sk_ro(damping))
+        self.work = _sk.assembly_work(asm.nv, asm.nc)
+        self.nq, self.nv, self.nc = asm.nq, asm.nv, asm.nc
+
+    def terms(self, q: np.ndarray, v: np.ndarray, dyn: bool = True) -> _sk.AssemblyWork:
+        """Fill and return the work arrays (M, h, phi, A, Adot v; owned, overwritten)."""
+        _TERMS(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work, dyn)
+        return self.work
+
+    def constrained(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """(a (nv,), lam (nc,)) new arrays."""
+        self.work.tau[:] = tau
+        _CONSTRAINED(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work)
+        return self.work.sol[:self.nv].copy(), self.work.sol[self.nv:].copy()
+
+    def project(self, q: np.ndarray, v: np.ndarray, tol: float, max_iter: int
+                ) -> tuple[np.ndarray, np.ndarray]:
+        return _PROJECT(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work,
+                        float(tol), int(max_iter))
+
+
+def _sk_ro(a: np.ndarray) -> np.ndarray:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def _f64(x: np.ndarray) -> np.ndarray:
+    if not (x.__class__ is np.ndarray and x.dtype == np.float64 and x.flags.c_contiguous):
+        x = np.ascontiguousarray(x, dtype=np.float64)
+    return x
+
+
+def evaluate(asm: Assembly3D, q: np.ndarray, v: np.ndarray, path: str | None = None):  # noqa: ANN201
+    """(M (nv, nv), bias (nv,), phi (nc,), A (nc, nv), Adot v (nc,)), new arrays;
+    ``path`` :data:`PATHS` (None: :data:`DEFAULT_PATH`)."""
+    if resolve_path(path) == "compiled":
+        w = asm.compiled().terms(q, v)
+        return w.M.copy(), w.h.copy(), w.phi.copy(), w.A.copy(), w.ad.copy()
     M = np.zeros((asm.nv, asm.nv))
     h = np.zeros(asm.nv)
     res = []
@@ -226,10 +358,12 @@ def evaluate(asm: Assembly3D, q: np.ndarray, v: np.ndarray):  # noqa: ANN201
     return M, h, phi, Amat, ad
 
 
-def constrained_dynamics(asm: Assembly3D, q: np.ndarray, v: np.ndarray, tau: np.ndarray
-                         ) -> tuple[np.ndarray, np.ndarray]:
+def constrained_dynamics(asm: Assembly3D, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                         path: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(a (nv,), lam (nc,)): M a + h = tau + A^T lam, A a + Adot v = 0 (KKT)."""
-    M, h, _, Amat, ad = evaluate(asm, q, v)
+    if resolve_path(path) == "compiled":
+        return asm.compiled().constrained(q, v, np.asarray(tau, dtype=float))
+    M, h, _, Amat, ad = evaluate(asm, q, v, "reference")
     n, c = asm.nv, asm.nc
     K = np.zeros((n + c, n + c))
     K[:n, :n] = M
@@ -240,10 +374,12 @@ def constrained_dynamics(asm: Assembly3D, q: np.ndarray, v: np.ndarray, tau: np.
 
 
 def project(asm: Assembly3D, q: np.ndarray, v: np.ndarray, tol: float = 1e-13,
-            max_iter: int = 8) -> tuple[np.ndarray, np.ndarray]:
+            max_iter: int = 8, path: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Newton onto phi(q) = 0 (steps on each body's manifold), then v onto A v = 0 in
     the mass metric; unchanged when both residuals are below ``tol``."""
-    M, _, phi, Amat, _ = evaluate(asm, q, v)
+    if resolve_path(path) == "compiled":
+        return asm.compiled().project(q, v, tol, max_iter)
+    M, _, phi, Amat, _ = evaluate(asm, q, v, "reference")
     scale = max(1.0, float(np.max(np.abs(v), initial=0.0)))
     if (np.max(np.abs(phi), initial=0.0) < tol
             and np.max(np.abs(Amat @ v), initial=0.0) < tol * scale):
@@ -252,20 +388,70 @@ def project(asm: Assembly3D, q: np.ndarray, v: np.ndarray, tol: float = 1e-13,
         if np.max(np.abs(phi), initial=0.0) < tol:
             break
         q = asm.integrate(q, -np.linalg.lstsq(Amat, phi, rcond=None)[0])
-        M, _, phi, Amat, _ = evaluate(asm, q, v)
+        M, _, phi, Amat, _ = evaluate(asm, q, v, "reference")
     MiAt = np.linalg.solve(M, Amat.T)
     v = v - MiAt @ np.linalg.lstsq(Amat @ MiAt, Amat @ v, rcond=None)[0]
     return q, v
 
 
+class JointPDLaw(NamedTuple):
+    """A joint-space PD law on one arm of the assembly, as data for the compiled loop
+    (:class:`flexdyn.control.joint_pd.JointPD`: tau = Kp (q_c + a sin(2 pi f t) - q) - Kd qd
+    (+ G(q)); gains scalar or per joint)."""
+
+    arm: str
+    kp: object
+    kd: object
+    center: object
+    amplitude: object
+    frequency: float
+    gravity_compensation: bool
+
+
+def pack_joint_laws(asm: Assembly3D, laws: Sequence[JointPDLaw]) -> _sk.JointLaws:
+    """The packed :class:`~flexdyn.assembly.spatial_kernels.JointLaws` of ``laws`` (one per
+    arm at most; arms without a law get zero torque)."""
+    nv = asm.nv
+    arr = {k: np.zeros(nv) for k in ("kp", "kd", "center", "amplitude", "frequency",
+                                     "gravity")}
+    qindex = np.full(nv, -1, dtype=np.int64)
+    for law in laws:
+        body = asm.by_name.get(law.arm)
+        if not isinstance(body, ArmBody3D):
+            raise NonPhysicalError(f"joint law: expected the name of an arm of the assembly, "
+                                   f"got {law.arm!r}", name="arm", got=law.arm,
+                                   expected=[b.name for b in asm.bodies
+                                             if isinstance(b, ArmBody3D)])
+        vs, qs = asm.vslices[law.arm], asm.qslices[law.arm]
+        if np.any(qindex[vs] >= 0):
+            raise NonPhysicalError(f"joint law: two laws on arm {law.arm!r}", name="arm",
+                                   expected="one law per arm", got=law.arm)
+        for key, val in (("kp", law.kp), ("kd", law.kd), ("center", law.center),
+                         ("amplitude", law.amplitude), ("frequency", law.frequency)):
+            arr[key][vs] = np.broadcast_to(np.asarray(val, dtype=float), (body.nv,))
+        arr["gravity"][vs] = 1.0 if law.gravity_compensation else 0.0
+        qindex[vs] = np.arange(qs.start, qs.stop)
+    return _sk.JointLaws(**{k: _sk_ro(a) for k, a in arr.items()}, qindex=_sk_ro(qindex))
+
+
 class AssemblySystem3D:
     """A spatial assembly under generalised forces ``torque(t, q, v)`` for the RK4/Euler/Heun
     integrators (state x = (q, v, W_in, W_diss), tangent dx = (dq in velocity space, dv, ...);
-    ``retract`` moves q on the bodies' manifolds). Channels as in the planar AssemblySystem."""
+    ``retract`` moves q on the bodies' manifolds). Channels as in the planar AssemblySystem.
+
+    ``path`` (:data:`PATHS`): the evaluation of the constrained dynamics and the projection.
+    ``joint_laws``: the same torques as ``torque`` written as :class:`JointPDLaw` data (every
+    law evaluated at every stage, no other input); with them, the compiled path and no
+    external loads, RK4 runs go through one compiled loop (:meth:`fused_steps`)."""
 
     def __init__(self, asm: Assembly3D, torque=None, projection: bool = True,  # noqa: ANN001
-                 loads=()) -> None:  # noqa: ANN001
+                 loads=(), path: str | None = None,  # noqa: ANN001
+                 joint_laws: Sequence[JointPDLaw] | None = None) -> None:
         self.asm = asm
+        self.path = resolve_path(path)
+        self.joint_laws = None if joint_laws is None else list(joint_laws)
+        self._laws = (None if joint_laws is None or self.path != "compiled"
+                      else pack_joint_laws(asm, joint_laws))
         self.torque = torque
         # external wrenches: (body name, point, wrench(t) -> (force, moment) world axes)
         self.loads = [(asm.by_name[b], asm.qslices[b], asm.vslices[b], p, w)
@@ -289,6 +475,25 @@ class AssemblySystem3D:
             tau[vs] += J.T @ np.asarray(wrench(t), float)
         return tau
 
+    def fused_steps(self, method: str):  # noqa: ANN201
+        """The compiled RK4 loop (``flexdyn.sim.integrators.integrate`` protocol) when the
+        path is compiled, the torques are joint laws given as data and no external load acts;
+        None otherwise."""
+        if method != "rk4" or self._laws is None or self.loads:
+            return None
+        k = self.asm.compiled()
+        clock = np.array([0.0, 0.0, 0.0, self.asm.nq, self.asm.nv, 1e-13, 8.0])
+        proj = bool(self.projection)
+
+        def run(t0: float, k0: int, x: np.ndarray, h: float, m: int, t_end: float
+                ) -> tuple[np.ndarray, int]:
+            clock[0], clock[1], clock[2] = t0, h, t_end
+            x = _RK4(_f64(x), clock, int(k0), int(m), k.arms, k.beams, k.layout, self._laws,
+                     k.work, proj)
+            return x, 4 * m
+
+        return run
+
     def begin_step(self, t: float, x: np.ndarray) -> None:
         """Zero-order hold: sampled controllers inside ``torque`` latch their command here."""
         latch = getattr(self.torque, "latch", None)
@@ -299,7 +504,7 @@ class AssemblySystem3D:
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         q, v = self.split(x)
         tau = self._tau(t, q, v)
-        a, _ = constrained_dynamics(self.asm, q, v, tau)
+        a, _ = constrained_dynamics(self.asm, q, v, tau, self.path)
         pd = sum(b.dissipation_power(q[self.asm.qslices[b.name]], v[self.asm.vslices[b.name]])
                  for b in self.asm.bodies)
         return np.concatenate([v, a, [tau @ v, pd]])
@@ -312,14 +517,14 @@ class AssemblySystem3D:
         if not self.projection:
             return x
         q, v = self.split(x)
-        q, v = project(self.asm, q, v)
+        q, v = project(self.asm, q, v, path=self.path)
         return np.concatenate([q, v, x[self.asm.nq + self.asm.nv:]])
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
         q, v = self.split(x)
         tau = self._tau(t, q, v)
-        _, lam = constrained_dynamics(self.asm, q, v, tau)
-        _, _, phi, _, _ = evaluate(self.asm, q, v)
+        _, lam = constrained_dynamics(self.asm, q, v, tau, self.path)
+        _, _, phi, _, _ = evaluate(self.asm, q, v, self.path)
         T = V = 0.0
         for b in self.asm.bodies:
             qs, vs = self.asm.qslices[b.name], self.asm.vslices[b.name]
@@ -335,4 +540,5 @@ class AssemblySystem3D:
 
     def metrics(self, channels: dict[str, np.ndarray]) -> dict[str, float | None]:
         return {"max_constraint_residual_m": float(np.max(channels["residual_m"])),
-                "max_constraint_residual_rad": float(np.max(channels["residual_rad"]))}
+                "max_constraint_residual_rad": float(np.max(channels["residual_rad"])),
+                "path": self.path}

@@ -109,6 +109,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.beam import floating_kernels as _fk
 from flexdyn.beam import invariants as _inv
+from flexdyn.beam import spatial_invariants as _sinv
+from flexdyn.beam import spatial_kernels as _sk
 from flexdyn.beam.basis import ModalBasis, gauss_points
 from flexdyn.errors import (
     NonPhysicalError,
@@ -794,6 +796,10 @@ class FloatingBeam3DData:
         self.J[2, :, 6:] = body._mass_points.phi_w
         self.Jf = self.J.reshape(3 * P, nv)
         self.mJ = np.zeros((3 * P, nv))
+        # compiled-kernel outputs (M and b shared with the numpy path), no points
+        self.work = _sk.Beam3DWork(M=self.M, b=self.b, oMp=np.zeros((0, 4, 4)),
+                                   J=np.zeros((0, 6, nv)), Jdv=np.zeros((0, 6)),
+                                   R=np.zeros((3, 3)))
 
 
 def _skew(x: Array) -> Array:
@@ -813,12 +819,62 @@ class FloatingBeam3D(_FloatingBase):
     about F's x axis with angular velocity omega_x + phi_dot; with no torsion and no rhoIp the
     mass matrix is singular about the beam axis (fine inside an assembly that fixes that spin).
 
+    terms: the mass-point sums of the numpy reference path from the modal inertia invariants
+        (``"invariants"``, :mod:`flexdyn.beam.spatial_invariants`) or summed over the points
+        (``"points"``); the same model to round-off.
+    backend: ``"numba"`` (default): ``mass_matrix``, ``bias``, ``forward_dynamics`` and the
+        assembly's terms from the compiled kernel :func:`flexdyn.beam.spatial_kernels.evaluate`
+        (invariants); ``"numpy"`` the reference.
+
     Coordinates: q = (p, quaternion xyzw, eta) (nq = 7 + n), v = (pdot world, omega local,
     etadot) (nv = 6 + n).
     """
 
     _components = ("v", "w", "phi")
     _dim = 3
+
+    def __init__(self, basis: ModalBasis, *, backend: str | None = None,
+                 terms: str | None = None, **kwargs: Any) -> None:
+        self.backend = resolve_backend(backend)
+        self.terms = resolve_terms(terms)
+        super().__init__(basis, **kwargs)
+        mp = self._mass_points
+        self._kinv = _sinv.spatial_invariants(self.m, mp.a, mp.phi_v, mp.phi_w, mp.S)
+        self.invariants: _sinv.SpatialInvariants | None = (
+            self._kinv if self.terms == "invariants" else None)
+        self._kspecs: dict[tuple, _sk.Beam3DSpec] = {}
+
+    def kernel_spec(self, points: tuple[str | float, ...] = ()) -> _sk.Beam3DSpec:
+        """The packed constants of the compiled kernel with the attachment ``points``
+        (registered names or stations s [m]), cached per tuple."""
+        key = tuple(points)
+        spec = self._kspecs.get(key)
+        if spec is not None:
+            return spec
+        n = self.n
+        sts = [self.station(p) for p in key]
+        P = len(sts)
+
+        def frozen(x: ArrayLike) -> Array:
+            a = np.ascontiguousarray(np.array(x, dtype=np.float64))
+            a.setflags(write=False)
+            return a
+
+        spec = _sk.Beam3DSpec(
+            inv=self._kinv, C=frozen(self._C_const), K=frozen(self.K),
+            D=frozen(np.zeros((n, n)) if self.D is None else self.D),
+            gravity=frozen(self.gravity), rotor=frozen(np.r_[self.rotor_inertia, self._ipPhi]),
+            tip_inertia=frozen(self.tip_inertia), tip_psi=frozen(self._tip_Psi),
+            pa=frozen([st.a[0] for st in sts]),
+            pS=frozen(np.array([st.S[0] for st in sts]).reshape(P, n, n)),
+            pphi=frozen(np.array([[st.phi_v[0], st.phi_w[0]] for st in sts]).reshape(P, 2, n)),
+            ppsi=frozen(np.array([[st.phi_t[0], -st.dphi_w[0], st.dphi_v[0]] for st in sts]
+                                 ).reshape(P, 3, n)))
+        self._kspecs[key] = spec
+        return spec
+
+    def _kernel(self, data: FloatingBeam3DData, q: Array, v: Array, what: int) -> None:
+        _sk.evaluate(self.kernel_spec(), data.work, _kvec(q), _kvec(v), what)
 
     def _init_inertia(self, tip_inertia: Any) -> None:
         J = np.asarray(tip_inertia, dtype=float)
@@ -929,8 +985,13 @@ class FloatingBeam3D(_FloatingBase):
     def _M(self, data: FloatingBeam3DData, q: Array, kin: tuple) -> Array:
         """M = T (sum_g m_g J_g^T J_g + rotors + tip) T^T, T = diag(R, I)."""
         R = kin[2]
-        np.multiply(self._m3, data.Jf, out=data.mJ)
-        M = np.matmul(data.Jf.T, data.mJ, out=data.M)
+        if self.invariants is not None:
+            M = data.M
+            M[...] = _sinv.frame_sums(self.invariants, q[7:], np.zeros(self.n), np.zeros(3),
+                                      np.zeros(3))[0]
+        else:
+            np.multiply(self._m3, data.Jf, out=data.mJ)
+            M = np.matmul(data.Jf.T, data.mJ, out=data.M)
         M += self._C_const
         if self._has_tip_rot:
             _, Psi, Rl, E, _ = self._tip_rot(q, None)
@@ -950,15 +1011,20 @@ class FloatingBeam3D(_FloatingBase):
         mp = self._mass_points
         etad, w = v[6:], v[3:6]
         Se, r, R = kin
-        Sd = np.matmul(mp.S_flat, etad, out=data.Sd.reshape(-1)).reshape(mp.s.size, self.n)
-        rd = data.J[:, :, 6:] @ etad  # (3, P) F-axes deformation velocity
         W = _skew(w)
-        # classical acceleration bias in F axes: w x (w x r + 2 rdot) + Bdot etad
-        ca = W @ (W @ r + 2.0 * rd)
-        ca[0] -= Sd @ etad
-        if gravity:
-            ca -= (R.T @ self.gravity)[:, None]
-        b = np.matmul(self._m3flat * ca.reshape(-1), data.Jf, out=data.b)
+        if self.invariants is not None:
+            gF = R.T @ self.gravity if gravity else np.zeros(3)
+            b = data.b
+            b[...] = _sinv.frame_sums(self.invariants, q[7:], etad, w, gF)[1]
+        else:
+            Sd = np.matmul(mp.S_flat, etad, out=data.Sd.reshape(-1)).reshape(mp.s.size, self.n)
+            rd = data.J[:, :, 6:] @ etad  # (3, P) F-axes deformation velocity
+            # classical acceleration bias in F axes: w x (w x r + 2 rdot) + Bdot etad
+            ca = W @ (W @ r + 2.0 * rd)
+            ca[0] -= Sd @ etad
+            if gravity:
+                ca -= (R.T @ self.gravity)[:, None]
+            b = np.matmul(self._m3flat * ca.reshape(-1), data.Jf, out=data.b)
         b[0:3] = R @ b[0:3]
         # torsional rotors: omega rows get w x (h_x e_x)
         hx = self.rotor_inertia * w[0] + self._ipPhi @ etad
@@ -983,7 +1049,30 @@ class FloatingBeam3D(_FloatingBase):
 
     def mass_matrix(self, data: FloatingBeam3DData, q: ArrayLike) -> Array:
         q = _as_vector("q", q, self.nq)
+        if self.backend == "numba":
+            self._kernel(data, q, np.zeros(self.nv), _sk.MASS)
+            return data.M
         return self._M(data, q, self._kin(data, q))
+
+    def bias(self, data: FloatingBeam3DData, q: ArrayLike, v: ArrayLike) -> Array:
+        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q."""
+        q = _as_vector("q", q, self.nq)
+        v = _as_vector("v", v, self.nv)
+        if self.backend == "numba":
+            self._kernel(data, q, v, _sk.BIAS)
+            return data.b
+        return self._b(data, q, v, self._kin(data, q))
+
+    def forward_dynamics(self, data: FloatingBeam3DData, q: ArrayLike, v: ArrayLike,
+                         Q: ArrayLike) -> Array:
+        """a = M^-1 (Q - bias), (nv,)."""
+        if self.backend != "numba":
+            return super().forward_dynamics(data, q, v, Q)
+        q = _as_vector("q", q, self.nq)
+        v = _as_vector("v", v, self.nv)
+        Q = _as_vector("Q", Q, self.nv)
+        self._kernel(data, q, v, _sk.MASS | _sk.BIAS)
+        return _solve(data.M, Q - data.b)
 
     def _mass_at(self, data: FloatingBeam3DData, q: Array, kin: Any) -> Array:
         return self._M(data, q, kin)
@@ -994,9 +1083,13 @@ class FloatingBeam3D(_FloatingBase):
 
     def potential_energy(self, data: FloatingBeam3DData, q: ArrayLike) -> float:
         q = _as_vector("q", q, self.nq)
-        _, r, R = self._kin(data, q)
-        pw = R @ (r @ self.m) + self.mass_total * q[:3]
         eta = q[7:]
+        if self.invariants is not None:
+            pw = self.rotation(q) @ _sinv.first_moment(self.invariants, eta)
+        else:
+            _, r, R = self._kin(data, q)
+            pw = R @ (r @ self.m)
+        pw = pw + self.mass_total * q[:3]
         return float(-self.gravity @ pw + 0.5 * eta @ self.K @ eta)
 
     def momentum(self, data: FloatingBeam3DData, q: ArrayLike,

@@ -23,7 +23,12 @@ A system handed to :func:`simulate` provides
 - ``linear_part(t, x) -> (n, n)`` (required by ``"etd2"``): the linear operator L of the split
   f = L x + N integrated exactly (:mod:`flexdyn.sim.exponential`);
 - ``outputs(t, x) -> dict[str, ndarray]`` the channels recorded at output times, and ``units``, a
-  dict channel -> unit string.
+  dict channel -> unit string;
+- optionally ``fused_steps(method) -> None | run``: a compiled loop of the system's own for a
+  fixed-step method, ``run(t0, k, x, h, m, t_end) -> (x, n_rhs)`` doing m whole steps from step
+  index k (step j from t0 + j h, of length min(h, t_end - t)), each with its ``begin_step``,
+  the method's stages and ``project``, exactly as the generic loop would; None: not supported
+  for this method (the generic loop runs).
 
 Units: t in s, everything else as the system defines it.
 """
@@ -718,6 +723,10 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
                          got=type(system).__name__)
     retract = getattr(system, "retract", _plus)
     begin = getattr(system, "begin_step", None)
+    # optional: system.fused_steps(method) -> None or run(t0, k, x, h, m, t_end) -> (x, n_rhs),
+    # m whole fixed steps from step index k (each: begin_step, the method's step, project)
+    fuse = getattr(system, "fused_steps", None)
+    fused = fuse(settings.method) if fuse is not None and settings.method in STEPPERS else None
     project = getattr(system, "project", None)
     traj = new_trajectory()
     if traj.store is not None:
@@ -765,6 +774,24 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
                 traj.record(t, x, system.outputs(t, x))
                 if bar is not None:
                     bar.update(t_next - bar.n)
+        elif fused is not None:
+            # the system's own compiled loop: m whole steps (begin_step, step, project) at a time
+            h = settings.dt
+            every = settings.record_every
+            k = 0
+            while k < settings.n_steps:
+                m = min(every - k % every, settings.n_steps - k)
+                x, n_rhs = fused(t0, k, x, h, m, t_end)
+                calls[0] += n_rhs
+                steps[0] += m
+                k += m
+                t = t0 + k * h if k < settings.n_steps else t_end
+                if not np.isfinite(x).all() or np.abs(x).max() > settings.max_state:
+                    _check_state(traj, t, x, settings.max_state)
+                if k % every == 0 or k == settings.n_steps:
+                    traj.record(t, x, system.outputs(t, x))
+                    if bar is not None:
+                        bar.update(t - t0 - bar.n)
         else:
             step = trap if trap is not None else STEPPERS[settings.method]
             h = settings.dt

@@ -1,0 +1,585 @@
+"""Compiled constrained dynamics of a spatial assembly (:mod:`flexdyn.assembly.spatial`): the
+stacked terms of every body, the weld residuals and Jacobians, the KKT solve, the projection
+onto the constraint manifold, and fixed-step RK4 runs with joint-space PD laws.
+
+Equations (those of :mod:`flexdyn.assembly.spatial`; Featherstone 2008 ch. 8, Bauchau 2011
+ch. 12): with M (nv, nv) block diagonal, h the bias forces, phi the weld residuals
+(p1 - p2, log3(R1 (R2 R_off)^T)), A = J1 - J2 and Adot v = Jdot1 v - Jdot2 v,
+
+    [[M, -A^T], [A, 0]] (a; lam) = (tau - h; -Adot v),
+
+solved by LAPACK ``dgesv`` as the numpy reference. Projection after a step: Gauss-Newton
+steps dq = -A^+ phi on each body's manifold (``dgelsd``, as ``numpy.linalg.lstsq``) until
+max |phi| < tol, then v <- v - M^-1 A^T (A M^-1 A^T)^+ A v. Arms come from the serial-chain
+kernel (:data:`flexdyn.rigid.chain.KERNELS`), beams from
+:func:`flexdyn.beam.spatial_kernels.evaluate`.
+
+The joint-space PD law of :class:`flexdyn.control.joint_pd.JointPD` (Spong, Hutchinson &
+Vidyasagar, *Robot Modeling and Control*, ch. 8), tau = Kp (q_c + a sin(2 pi f t) - q) - Kd qd
++ G(q), is evaluated at every RK4 stage with G(q) from the same chain evaluation; the RK4 step
+and the retraction are those of :func:`flexdyn.sim.integrators.rk4_step` and
+:meth:`flexdyn.assembly.spatial.AssemblySystem3D.retract`. The numpy code of
+:mod:`flexdyn.assembly.spatial` (path ``"reference"``) is the REFERENCE
+(tests/test_spatial_compiled.py).
+
+Packed arguments: :class:`ArmSlot` / :class:`BeamSlot` (constants and outputs of one body),
+tuples of them (padded with one empty slot when an assembly has no arm or no beam),
+:class:`Layout` (where each body and weld sits), :class:`AssemblyWork` (outputs) and
+:class:`JointLaws`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from flexdyn.beam.floating_kernels import least_norm, velocity_projection
+from flexdyn.beam.spatial_invariants import SpatialInvariants
+from flexdyn.beam.spatial_kernels import Beam3DSpec, Beam3DWork, quaternion_rotation
+from flexdyn.beam.spatial_kernels import evaluate as beam_evaluate
+from flexdyn.jit import njit
+from flexdyn.rigid.chain import KERNELS, WHAT, ChainSpec, ChainWork
+
+__all__ = ["ArmSlot", "BeamSlot", "Layout", "AssemblyWork", "JointLaws", "ARM", "BEAM",
+           "terms", "constrained", "project", "integrate_q", "rk4_steps", "empty_arm_slot",
+           "empty_beam_slot", "assembly_work"]
+
+ARM = 0
+BEAM = 1
+_chain_evaluate = KERNELS["evaluate"]
+_ARM_DYN = WHAT["all"]
+_ARM_POS = WHAT["mass_matrix"] | WHAT["jacobian"]
+_BEAM_DYN = 15  # MASS | BIAS | POINTS | POINT_BIAS of flexdyn.beam.spatial_kernels
+_BEAM_POS = 5  # MASS | POINTS
+
+
+class ArmSlot(NamedTuple):
+    """An arm: its chain constants (frames = its weld points, in order) and work arrays."""
+
+    spec: ChainSpec
+    work: ChainWork
+
+
+class BeamSlot(NamedTuple):
+    """A spatial beam: its kernel constants (points = its weld points) and work arrays."""
+
+    spec: Beam3DSpec
+    work: Beam3DWork
+
+
+class Layout(NamedTuple):
+    """Where the bodies and welds sit (int64 / float64 arrays, read-only).
+
+    Attributes
+    ----------
+    bodies : int64 (nb, 6)
+        Per body: kind (:data:`ARM`, :data:`BEAM`), slot index in its tuple, q offset,
+        v offset, nq, nv.
+    welds : int64 (nw, 5)
+        Per weld: body 1, point index on body 1, body 2, point index on body 2, rows (6 weld,
+        3 pin).
+    rotation : float64 (nw, 3, 3)
+        R_off of each weld (R1 = R2 R_off when closed).
+    damping : float64 (nv,)
+        Joint viscous damping of the arms (zero on beam coordinates), N m s/rad.
+    """
+
+    bodies: np.ndarray
+    welds: np.ndarray
+    rotation: np.ndarray
+    damping: np.ndarray
+
+
+class AssemblyWork(NamedTuple):
+    """Outputs and scratch of the assembly kernels (overwritten by every call)."""
+
+    M: np.ndarray  # (nv, nv)
+    h: np.ndarray  # (nv,)
+    phi: np.ndarray  # (nc,)
+    A: np.ndarray  # (nc, nv)
+    ad: np.ndarray  # (nc,)
+    K: np.ndarray  # (nv + nc, nv + nc)
+    rhs: np.ndarray  # (nv + nc,)
+    tau: np.ndarray  # (nv,)
+    sol: np.ndarray  # (nv + nc,) accelerations then multipliers
+
+
+class JointLaws(NamedTuple):
+    """Joint-space PD laws over the assembly's velocity indices (zero where no law acts).
+
+    Attributes
+    ----------
+    kp, kd : (nv,)
+        Gains, N m/rad and N m s/rad.
+    center, amplitude, frequency : (nv,)
+        q_c [rad], a [rad], f [Hz] of the reference q_c + a sin(2 pi f t).
+    gravity : (nv,)
+        1.0 where the law adds the arm's gravity torque G(q), else 0.0.
+    qindex : int64 (nv,)
+        The configuration index of each velocity index (arms: nq = nv), -1 where no law acts.
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+    center: np.ndarray
+    amplitude: np.ndarray
+    frequency: np.ndarray
+    gravity: np.ndarray
+    qindex: np.ndarray
+
+
+def _ro(a: np.ndarray, dtype: type = np.float64) -> np.ndarray:
+    out = np.ascontiguousarray(np.array(a, dtype=dtype))
+    out.setflags(write=False)
+    return out
+
+
+def empty_arm_slot() -> ArmSlot:
+    """A slot with no joints and no frames (pads an assembly without arms)."""
+    i0 = np.zeros((0, 4), dtype=np.int64)
+    spec = ChainSpec(joints=_ro(i0, np.int64), axis=_ro(np.zeros((0, 3))),
+                     placement=_ro(np.zeros((0, 4, 4))), mass=_ro(np.zeros(0)),
+                     lever=_ro(np.zeros((0, 3))), inertia=_ro(np.zeros((0, 3, 3))),
+                     frame_parent=_ro(np.zeros(0), np.int64),
+                     frame_placement=_ro(np.zeros((0, 4, 4))),
+                     frame_ids=_ro(np.zeros(0), np.int64), gravity=_ro(np.zeros(3)),
+                     damping=_ro(np.zeros(0)), armature=_ro(np.zeros(0)))
+    work = ChainWork(oMi=np.zeros((0, 4, 4)), oMf=np.zeros((0, 4, 4)), M=np.zeros((0, 0)),
+                     nle=np.zeros(0), g=np.zeros(0), J=np.zeros((0, 6, 0)),
+                     Jdv=np.zeros((0, 6)), energy=np.zeros(2), body=np.zeros((0, 4, 6)),
+                     composite=np.zeros((0, 10)))
+    return ArmSlot(spec, work)
+
+
+def empty_beam_slot() -> BeamSlot:
+    """A slot with no modes and no points (pads an assembly without beams)."""
+    inv = SpatialInvariants(scalars=_ro(np.zeros(3)), modal_moment=_ro(np.zeros((3, 0))),
+                            axial_modal=_ro(np.zeros((3, 0))),
+                            modal_mass=_ro(np.zeros((3, 3, 0, 0))),
+                            fs_mass=_ro(np.zeros((0, 0))), fs_axial=_ro(np.zeros((0, 0))),
+                            fs_modal=_ro(np.zeros((3, 0, 0, 0))),
+                            fs_fs=_ro(np.zeros((0, 0, 0, 0))))
+    spec = Beam3DSpec(inv=inv, C=_ro(np.zeros((6, 6))), K=_ro(np.zeros((0, 0))),
+                      D=_ro(np.zeros((0, 0))), gravity=_ro(np.zeros(3)), rotor=_ro(np.zeros(1)),
+                      tip_inertia=_ro(np.zeros((3, 3))), tip_psi=_ro(np.zeros((3, 0))),
+                      pa=_ro(np.zeros(0)), pS=_ro(np.zeros((0, 0, 0))),
+                      pphi=_ro(np.zeros((0, 2, 0))), ppsi=_ro(np.zeros((0, 3, 0))))
+    work = Beam3DWork(M=np.zeros((6, 6)), b=np.zeros(6), oMp=np.zeros((0, 4, 4)),
+                      J=np.zeros((0, 6, 6)), Jdv=np.zeros((0, 6)), R=np.zeros((3, 3)))
+    return BeamSlot(spec, work)
+
+
+def assembly_work(nv: int, nc: int) -> AssemblyWork:
+    """Zeroed outputs for an assembly of nv velocities and nc constraint rows."""
+    return AssemblyWork(M=np.zeros((nv, nv)), h=np.zeros(nv), phi=np.zeros(nc),
+                        A=np.zeros((nc, nv)), ad=np.zeros(nc), K=np.zeros((nv + nc, nv + nc)),
+                        rhs=np.zeros(nv + nc), tau=np.zeros(nv), sol=np.zeros(nv + nc))
+
+
+# --------------------------------------------------------------------------------------------
+# rotations
+# --------------------------------------------------------------------------------------------
+@njit(nogil=True)
+def _log3(R, out):
+    """Rotation vector of R (3, 3) (``pin.log3``): angle in [0, pi], axis from the
+    antisymmetric part, from the symmetric part near pi."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    c = 0.5 * (tr - 1.0)
+    if c > 1.0:
+        c = 1.0
+    elif c < -1.0:
+        c = -1.0
+    x = 0.5 * (R[2, 1] - R[1, 2])
+    y = 0.5 * (R[0, 2] - R[2, 0])
+    z = 0.5 * (R[1, 0] - R[0, 1])
+    s = math.sqrt(x * x + y * y + z * z)
+    theta = math.atan2(s, c)
+    if theta < 1e-4:
+        t2 = theta * theta
+        f = 1.0 + t2 / 6.0 + 7.0 * t2 * t2 / 360.0
+        out[0] = f * x
+        out[1] = f * y
+        out[2] = f * z
+        return
+    if theta < math.pi - 1e-3:
+        f = theta / s
+        out[0] = f * x
+        out[1] = f * y
+        out[2] = f * z
+        return
+    # near pi: R = c 1 + (1 - c) u u^T + s [u]x
+    k = 0
+    if R[1, 1] > R[0, 0]:
+        k = 1
+    if R[2, 2] > R[k, k]:
+        k = 2
+    u = np.zeros(3)
+    uk = math.sqrt(max((R[k, k] - c) / (1.0 - c), 0.0))
+    sk = (x, y, z)[k]
+    if sk < 0.0:
+        uk = -uk
+    u[k] = uk
+    for j in range(3):
+        if j != k:
+            u[j] = 0.5 * (R[k, j] + R[j, k]) / ((1.0 - c) * uk)
+    nrm = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    for j in range(3):
+        out[j] = theta * u[j] / nrm
+
+
+@njit(nogil=True)
+def _exp3(w, R):
+    """Rotation matrix of the rotation vector w (``pin.exp3``, Rodrigues)."""
+    t2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    t = math.sqrt(t2)
+    if t2 > 1e-8:
+        ct = math.cos(t)
+        a = math.sin(t) / t
+        b = (1.0 - ct) / t2
+    else:
+        ct = 1.0 - 0.5 * t2
+        a = 1.0 - t2 / 6.0
+        b = 0.5 - t2 / 24.0
+    R[0, 0] = ct + b * w[0] * w[0]
+    R[1, 1] = ct + b * w[1] * w[1]
+    R[2, 2] = ct + b * w[2] * w[2]
+    R[0, 1] = b * w[0] * w[1] - a * w[2]
+    R[1, 0] = b * w[0] * w[1] + a * w[2]
+    R[0, 2] = b * w[0] * w[2] + a * w[1]
+    R[2, 0] = b * w[0] * w[2] - a * w[1]
+    R[1, 2] = b * w[1] * w[2] - a * w[0]
+    R[2, 1] = b * w[1] * w[2] + a * w[0]
+
+
+@njit(nogil=True)
+def _quaternion_of(R, out):
+    """Unit quaternion (x, y, z, w) of R into out[0:4] (Eigen's conversion, then
+    normalised)."""
+    t = R[0, 0] + R[1, 1] + R[2, 2]
+    if t > 0.0:
+        t = math.sqrt(t + 1.0)
+        w = 0.5 * t
+        t = 0.5 / t
+        x = (R[2, 1] - R[1, 2]) * t
+        y = (R[0, 2] - R[2, 0]) * t
+        z = (R[1, 0] - R[0, 1]) * t
+    else:
+        i = 0
+        if R[1, 1] > R[0, 0]:
+            i = 1
+        if R[2, 2] > R[i, i]:
+            i = 2
+        j = (i + 1) % 3
+        k = (j + 1) % 3
+        t = math.sqrt(R[i, i] - R[j, j] - R[k, k] + 1.0)
+        qv = np.zeros(3)
+        qv[i] = 0.5 * t
+        t = 0.5 / t
+        w = (R[k, j] - R[j, k]) * t
+        qv[j] = (R[j, i] + R[i, j]) * t
+        qv[k] = (R[k, i] + R[i, k]) * t
+        x, y, z = qv[0], qv[1], qv[2]
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    out[0] = x / n
+    out[1] = y / n
+    out[2] = z / n
+    out[3] = w / n
+
+
+@njit(nogil=True)
+def _mm3(A, B):
+    """A[:3, :3] @ B[:3, :3] by loops."""
+    out = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+    return out
+
+
+@njit(nogil=True)
+def integrate_q(q, dv, lay, out):
+    """q (+) dv body by body into out (nq,): arms q + dv; beams p + dp, R exp3(domega)
+    (quaternion renormalised), eta + deta."""
+    R = np.zeros((3, 3))
+    E = np.zeros((3, 3))
+    for i in range(lay.bodies.shape[0]):
+        kind = lay.bodies[i, 0]
+        qo = lay.bodies[i, 2]
+        vo = lay.bodies[i, 3]
+        nq = lay.bodies[i, 4]
+        nv = lay.bodies[i, 5]
+        if kind == ARM:
+            for j in range(nq):
+                out[qo + j] = q[qo + j] + dv[vo + j]
+        else:
+            for j in range(3):
+                out[qo + j] = q[qo + j] + dv[vo + j]
+            quaternion_rotation(q[qo + 3], q[qo + 4], q[qo + 5], q[qo + 6], R)
+            _exp3(dv[vo + 3:vo + 6], E)
+            _quaternion_of(_mm3(R, E), out[qo + 3:qo + 7])
+            for j in range(nv - 6):
+                out[qo + 7 + j] = q[qo + 7 + j] + dv[vo + 6 + j]
+
+
+# --------------------------------------------------------------------------------------------
+# terms
+# --------------------------------------------------------------------------------------------
+@njit(nogil=True)
+def _side(arms, beams, lay, b, k):
+    """(placement (4, 4), Jacobian (6, nv_b), Jdot v (6,)) of point k of body b."""
+    if lay.bodies[b, 0] == ARM:
+        w = arms[lay.bodies[b, 1]].work
+        return w.oMf[k], w.J[k], w.Jdv[k]
+    w = beams[lay.bodies[b, 1]].work
+    return w.oMp[k], w.J[k], w.Jdv[k]
+
+
+@njit(nogil=True)
+def _assemble(q, v, arms, beams, lay, out, dyn):
+    """M, h (with ``dyn``; M only otherwise), phi, A and (with ``dyn``) Adot v into out."""
+    M = out.M
+    M[:, :] = 0.0
+    if dyn:
+        out.h[:] = 0.0
+    for i in range(lay.bodies.shape[0]):
+        kind = lay.bodies[i, 0]
+        slot = lay.bodies[i, 1]
+        qo = lay.bodies[i, 2]
+        vo = lay.bodies[i, 3]
+        nq = lay.bodies[i, 4]
+        nv = lay.bodies[i, 5]
+        if kind == ARM:
+            a = arms[slot]
+            _chain_evaluate(a.spec, a.work, q[qo:qo + nq], v[vo:vo + nv],
+                            _ARM_DYN if dyn else _ARM_POS)
+            Mb = a.work.M
+            for r in range(nv):
+                for c in range(nv):
+                    M[vo + r, vo + c] = Mb[r, c]
+                if dyn:
+                    out.h[vo + r] = a.work.nle[r] + lay.damping[vo + r] * v[vo + r]
+        else:
+            bm = beams[slot]
+            beam_evaluate(bm.spec, bm.work, q[qo:qo + nq], v[vo:vo + nv],
+                          _BEAM_DYN if dyn else _BEAM_POS)
+            Mb = bm.work.M
+            for r in range(nv):
+                for c in range(nv):
+                    M[vo + r, vo + c] = Mb[r, c]
+                if dyn:
+                    out.h[vo + r] = bm.work.b[r]
+    A = out.A
+    A[:, :] = 0.0
+    Rt = np.zeros((3, 3))
+    rv = np.zeros(3)
+    row = 0
+    for j in range(lay.welds.shape[0]):
+        b1 = lay.welds[j, 0]
+        b2 = lay.welds[j, 2]
+        nr = lay.welds[j, 4]
+        P1, J1, a1 = _side(arms, beams, lay, b1, lay.welds[j, 1])
+        P2, J2, a2 = _side(arms, beams, lay, b2, lay.welds[j, 3])
+        for k in range(3):
+            out.phi[row + k] = P1[k, 3] - P2[k, 3]
+        if nr == 6:
+            Ro = lay.rotation[j]
+            # R1 (R2 R_off)^T = R1 R_off^T R2^T
+            R2o = _mm3(P2, Ro)
+            for r in range(3):
+                for c in range(3):
+                    acc = 0.0
+                    for m in range(3):
+                        acc += P1[r, m] * R2o[c, m]
+                    Rt[r, c] = acc
+            _log3(Rt, rv)
+            for k in range(3):
+                out.phi[row + 3 + k] = rv[k]
+        vo1 = lay.bodies[b1, 3]
+        vo2 = lay.bodies[b2, 3]
+        for k in range(nr):
+            for c in range(lay.bodies[b1, 5]):
+                A[row + k, vo1 + c] += J1[k, c]
+            for c in range(lay.bodies[b2, 5]):
+                A[row + k, vo2 + c] -= J2[k, c]
+            if dyn:
+                out.ad[row + k] = a1[k] - a2[k]
+        row += nr
+
+
+@njit(nogil=True)
+def _kkt(out, v):
+    """Solve the KKT system with out.M, out.h, out.A, out.ad and out.tau into out.sol."""
+    n = out.M.shape[0]
+    nc = out.A.shape[0]
+    K = out.K
+    for i in range(n):
+        for j in range(n):
+            K[i, j] = out.M[i, j]
+        out.rhs[i] = out.tau[i] - out.h[i]
+    for r in range(nc):
+        for j in range(n):
+            K[n + r, j] = out.A[r, j]
+            K[j, n + r] = -out.A[r, j]
+        for c in range(nc):
+            K[n + r, n + c] = 0.0
+        out.rhs[n + r] = -out.ad[r]
+    out.sol[:] = np.linalg.solve(K, out.rhs)
+
+
+@njit(nogil=True)
+def terms(q, v, arms, beams, lay, out, dyn):
+    """Fill out (M, h, phi, A, Adot v; M, phi, A only when ``dyn`` is False)."""
+    _assemble(q, v, arms, beams, lay, out, dyn)
+
+
+@njit(nogil=True)
+def constrained(q, v, arms, beams, lay, out):
+    """Terms and the KKT solve with the torques already in out.tau: out.sol = (a; lam)."""
+    _assemble(q, v, arms, beams, lay, out, True)
+    _kkt(out, v)
+
+
+@njit(nogil=True)
+def project(q, v, arms, beams, lay, out, tol, max_iter):
+    """(q, v) projected onto phi(q) = 0 and A(q) v = 0 (module docstring); returns the
+    projected copies, or the inputs themselves when both residuals are below tol (the
+    velocity residual relative to max(1, max |v|))."""
+    _assemble(q, v, arms, beams, lay, out, False)
+    scale = 1.0
+    for x in v:
+        if abs(x) > scale:
+            scale = abs(x)
+    ok = np.max(np.abs(out.phi)) < tol if out.phi.size else True
+    if ok:
+        for r in range(out.A.shape[0]):
+            acc = 0.0
+            for c in range(v.shape[0]):
+                acc += out.A[r, c] * v[c]
+            if not abs(acc) < tol * scale:
+                ok = False
+    if ok:
+        return q, v
+    q = q.copy()
+    qn = np.empty_like(q)
+    for _ in range(max_iter):
+        if np.max(np.abs(out.phi)) < tol:
+            break
+        dq = -least_norm(out.A, out.phi)
+        integrate_q(q, dq, lay, qn)
+        q[:] = qn
+        _assemble(q, v, arms, beams, lay, out, False)
+    return q, velocity_projection(out.M, out.A, v)
+
+
+@njit(nogil=True)
+def _law(t, q, v, arms, lay, laws, tau):
+    """tau = Kp (q_c + a sin(2 pi f t) - q) - Kd v (+ G(q)) on the law indices, zero
+    elsewhere (the arms' work.g must hold G at q)."""
+    tau[:] = 0.0
+    for i in range(lay.bodies.shape[0]):
+        if lay.bodies[i, 0] != ARM:
+            continue
+        g = arms[lay.bodies[i, 1]].work.g
+        vo = lay.bodies[i, 3]
+        for j in range(lay.bodies[i, 5]):
+            c = vo + j
+            iq = laws.qindex[c]
+            if iq < 0:
+                continue
+            ref = laws.center[c] + laws.amplitude[c] * math.sin(
+                2.0 * math.pi * laws.frequency[c] * t)
+            u = laws.kp[c] * (ref - q[iq]) - laws.kd[c] * v[c]
+            if laws.gravity[c] != 0.0:
+                u += g[j]
+            tau[c] = u
+
+
+@njit(nogil=True)
+def _rhs(t, x, nq, nv, arms, beams, lay, laws, out, dx):
+    """dx = (v, a, tau . v, P_diss) of the state x = (q, v, W_in, W_diss)."""
+    q = x[:nq]
+    v = x[nq:nq + nv]
+    _assemble(q, v, arms, beams, lay, out, True)
+    _law(t, q, v, arms, lay, laws, out.tau)
+    _kkt(out, v)
+    pw = 0.0
+    pd = 0.0
+    for i in range(nv):
+        dx[i] = v[i]
+        dx[nv + i] = out.sol[i]
+        pw += out.tau[i] * v[i]
+        pd += v[i] * (lay.damping[i] * v[i])
+    for i in range(lay.bodies.shape[0]):
+        if lay.bodies[i, 0] == BEAM:
+            D = beams[lay.bodies[i, 1]].spec.D
+            e0 = lay.bodies[i, 3] + 6
+            n = D.shape[0]
+            acc = 0.0
+            for r in range(n):
+                s = 0.0
+                for c in range(n):
+                    s += D[r, c] * v[e0 + c]
+                acc += v[e0 + r] * s
+            pd += acc
+    dx[2 * nv] = pw
+    dx[2 * nv + 1] = pd
+
+
+@njit(nogil=True)
+def _retract(x, dx, nq, nv, lay, out):
+    integrate_q(x[:nq], dx[:nv], lay, out[:nq])
+    for i in range(nq, x.shape[0]):
+        out[i] = x[i] + dx[i - nq + nv]
+
+
+@njit(nogil=True)
+def rk4_steps(x, clock, k0, m, arms, beams, lay, laws, out, proj):
+    """m RK4 steps from step index k0 of the state x = (q, v, W_in, W_diss) under the joint
+    laws, each followed by the projection; ``clock`` = (t0, h, t_end, nq, nv, tol, max_iter,
+    project?): step j starts at t0 + j h and lasts min(h, t_end - t). Returns the new state
+    (non-finite values are left for the caller to detect)."""
+    t0 = clock[0]
+    h = clock[1]
+    t_end = clock[2]
+    nq = int(clock[3])
+    nv = int(clock[4])
+    tol = clock[5]
+    max_iter = int(clock[6])
+    n = x.shape[0]
+    nt = 2 * nv + 2
+    k1 = np.empty(nt)
+    k2 = np.empty(nt)
+    k3 = np.empty(nt)
+    k4 = np.empty(nt)
+    dx = np.empty(nt)
+    xs = np.empty(n)
+    x = x.copy()
+    for j in range(k0, k0 + m):
+        t = t0 + j * h if j > 0 else t0
+        hk = min(h, t_end - t)
+        _rhs(t, x, nq, nv, arms, beams, lay, laws, out, k1)
+        for i in range(nt):
+            dx[i] = 0.5 * hk * k1[i]
+        _retract(x, dx, nq, nv, lay, xs)
+        _rhs(t + 0.5 * hk, xs, nq, nv, arms, beams, lay, laws, out, k2)
+        for i in range(nt):
+            dx[i] = 0.5 * hk * k2[i]
+        _retract(x, dx, nq, nv, lay, xs)
+        _rhs(t + 0.5 * hk, xs, nq, nv, arms, beams, lay, laws, out, k3)
+        for i in range(nt):
+            dx[i] = hk * k3[i]
+        _retract(x, dx, nq, nv, lay, xs)
+        _rhs(t + hk, xs, nq, nv, arms, beams, lay, laws, out, k4)
+        for i in range(nt):
+            dx[i] = (hk / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        _retract(x, dx, nq, nv, lay, xs)
+        x[:] = xs
+        if proj:
+            qp, vp = project(x[:nq], x[nq:nq + nv], arms, beams, lay, out, tol, max_iter)
+            x[:nq] = qp
+            x[nq:nq + nv] = vp
+        if not np.isfinite(x).all():
+            return x
+    return x
