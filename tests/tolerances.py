@@ -190,3 +190,6 @@ FLEXARM_SCENARIO_ENERGY = 1e-4  # energy_balance_rel of short flexarm runs, RK4 
 FLEXARM_STATIC_REST = 1e-8  # rad, rad/s: a run started in the static equilibrium with its holding torques stays there: Newton residual 1e-12 relative times the stiffness, RK4 round-off
 FLEXARM_COMPILED_PY = 1e-11  # compiled RK4 loop vs ClosedFormSystem under integrate (rk4), same held torques, 200 steps: the same arithmetic in a different order (round-off)
 FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.5 ms over 0.1 s, the same ODE in two coordinate sets (the assembly projects onto its pins): RK4 truncation differs
+
+# --- compiled spatial assembly (flexdyn/assembly/spatial_kernels.py, flexdyn/beam/spatial_kernels.py) --
+SPATIAL_COMPILED_RUN_REL = 1e-10  # dual-arm-3d-beam: fused compiled RK4 loop vs the Python loop on the numpy reference path (q, v, lam, tau, energies), and projected velocities, max |diff| / max |ref|: the same equations in another order; round-off ~1e-15 amplified by the KKT solves (cond ~1e4) and the Gauss-Newton projection (measured 1.6e-13 v, 9.9e-13 lam over 0.1 s)

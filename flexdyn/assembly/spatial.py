@@ -30,7 +30,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
-import numba
 import numpy as np
 import pinocchio as pin
 
@@ -54,33 +53,6 @@ def resolve_path(path: str | None) -> str:
     return path
 
 
-class _Entry:
-    """A kernel called through the entry point of its one compiled version (the packed
-    arguments keep their types for an assembly; numba's dispatcher would re-type the nested
-    namedtuples at every call)."""
-
-    __slots__ = ("dispatcher", "entry")
-
-    def __init__(self, dispatcher: object) -> None:
-        self.dispatcher = dispatcher
-        self.entry = None
-
-    def __call__(self, *args: object) -> object:
-        if self.entry is None:
-            out = self.dispatcher(*args)  # compiles or loads from the cache
-            sig = tuple(numba.typeof(a) for a in args)
-            try:
-                self.entry = self.dispatcher.overloads[sig].entry_point
-            except (AttributeError, KeyError):
-                self.entry = self.dispatcher
-            return out
-        return self.entry(*args)
-
-
-_TERMS = _Entry(_sk.terms)
-_CONSTRAINED = _Entry(_sk.constrained)
-_PROJECT = _Entry(_sk.project)
-_RK4 = _Entry(_sk.rk4_steps)
 
 
 class FramePose(NamedTuple):
@@ -292,22 +264,27 @@ class CompiledAssembly:
                                  damping=_sk_ro(damping))
         self.work = _sk.assembly_work(asm.nv, asm.nc)
         self.nq, self.nv, self.nc = asm.nq, asm.nv, asm.nc
+        # one entry point per kernel and assembly: the argument types are fixed here
+        self._terms = _sk.EntryPoint(_sk.terms)
+        self._constrained = _sk.EntryPoint(_sk.constrained)
+        self._project = _sk.EntryPoint(_sk.project)
+        self.rk4 = _sk.EntryPoint(_sk.rk4_steps)
 
     def terms(self, q: np.ndarray, v: np.ndarray, dyn: bool = True) -> _sk.AssemblyWork:
         """Fill and return the work arrays (M, h, phi, A, Adot v; owned, overwritten)."""
-        _TERMS(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work, dyn)
+        self._terms(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work, dyn)
         return self.work
 
     def constrained(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray
                     ) -> tuple[np.ndarray, np.ndarray]:
         """(a (nv,), lam (nc,)) new arrays."""
         self.work.tau[:] = tau
-        _CONSTRAINED(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work)
+        self._constrained(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work)
         return self.work.sol[:self.nv].copy(), self.work.sol[self.nv:].copy()
 
     def project(self, q: np.ndarray, v: np.ndarray, tol: float, max_iter: int
                 ) -> tuple[np.ndarray, np.ndarray]:
-        return _PROJECT(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work,
+        return self._project(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work,
                         float(tol), int(max_iter))
 
 
@@ -488,7 +465,7 @@ class AssemblySystem3D:
         def run(t0: float, k0: int, x: np.ndarray, h: float, m: int, t_end: float
                 ) -> tuple[np.ndarray, int]:
             clock[0], clock[1], clock[2] = t0, h, t_end
-            x = _RK4(_f64(x), clock, int(k0), int(m), k.arms, k.beams, k.layout, self._laws,
+            x = k.rk4(_f64(x), clock, int(k0), int(m), k.arms, k.beams, k.layout, self._laws,
                      k.work, proj)
             return x, 4 * m
 
@@ -540,5 +517,4 @@ class AssemblySystem3D:
 
     def metrics(self, channels: dict[str, np.ndarray]) -> dict[str, float | None]:
         return {"max_constraint_residual_m": float(np.max(channels["residual_m"])),
-                "max_constraint_residual_rad": float(np.max(channels["residual_rad"])),
-                "path": self.path}
+                "max_constraint_residual_rad": float(np.max(channels["residual_rad"]))}

@@ -8,10 +8,12 @@ ch. 12): with M (nv, nv) block diagonal, h the bias forces, phi the weld residua
 
     [[M, -A^T], [A, 0]] (a; lam) = (tau - h; -Adot v),
 
-solved by LAPACK ``dgesv`` as the numpy reference. Projection after a step: Gauss-Newton
-steps dq = -A^+ phi on each body's manifold (``dgelsd``, as ``numpy.linalg.lstsq``) until
-max |phi| < tol, then v <- v - M^-1 A^T (A M^-1 A^T)^+ A v. Arms come from the serial-chain
-kernel (:data:`flexdyn.rigid.chain.KERNELS`), beams from
+solved by the Schur complement (Cholesky of each body's block of M, then of A M^-1 A^T;
+non-redundant welds), else densely by LU (``dgesv``, as the numpy reference). Projection
+after a step: Gauss-Newton steps dq = -A^+ phi on each body's manifold (A^T (A A^T)^-1 phi
+for A of full row rank, else ``dgelsd`` as ``numpy.linalg.lstsq``) until max |phi| < tol,
+then v <- v - M^-1 A^T (A M^-1 A^T)^-1 A v (pseudo-inverse when singular). Arms come from
+the serial-chain kernel (:data:`flexdyn.rigid.chain.KERNELS`), beams from
 :func:`flexdyn.beam.spatial_kernels.evaluate`.
 
 The joint-space PD law of :class:`flexdyn.control.joint_pd.JointPD` (Spong, Hutchinson &
@@ -33,6 +35,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+import numba
 import numpy as np
 
 from flexdyn.beam.floating_kernels import least_norm, velocity_projection
@@ -44,7 +47,7 @@ from flexdyn.rigid.chain import KERNELS, WHAT, ChainSpec, ChainWork
 
 __all__ = ["ArmSlot", "BeamSlot", "Layout", "AssemblyWork", "JointLaws", "ARM", "BEAM",
            "terms", "constrained", "project", "integrate_q", "rk4_steps", "empty_arm_slot",
-           "empty_beam_slot", "assembly_work"]
+           "empty_beam_slot", "assembly_work", "EntryPoint"]
 
 ARM = 0
 BEAM = 1
@@ -128,6 +131,29 @@ class JointLaws(NamedTuple):
     frequency: np.ndarray
     gravity: np.ndarray
     qindex: np.ndarray
+
+
+class EntryPoint:
+    """A kernel called through the entry point of its one compiled version (the packed
+    arguments keep their types for an assembly; numba's dispatcher would re-type the nested
+    namedtuples at every call)."""
+
+    __slots__ = ("dispatcher", "entry")
+
+    def __init__(self, dispatcher: object) -> None:
+        self.dispatcher = dispatcher
+        self.entry = None
+
+    def __call__(self, *args: object) -> object:
+        if self.entry is None:
+            out = self.dispatcher(*args)  # compiles or loads from the cache
+            sig = tuple(numba.typeof(a) for a in args)
+            try:
+                self.entry = self.dispatcher.overloads[sig].entry_point
+            except (AttributeError, KeyError):
+                self.entry = self.dispatcher
+            return out
+        return self.entry(*args)
 
 
 def _ro(a: np.ndarray, dtype: type = np.float64) -> np.ndarray:
@@ -409,8 +435,145 @@ def _assemble(q, v, arms, beams, lay, out, dyn):
 
 
 @njit(nogil=True)
-def _kkt(out, v):
-    """Solve the KKT system with out.M, out.h, out.A, out.ad and out.tau into out.sol."""
+def _block_cholesky(M, lay, L):
+    """Cholesky factors of the diagonal blocks of M (one per body) into L (lower triangles of
+    the blocks, zero elsewhere); False when a block is not positive definite."""
+    L[:, :] = 0.0
+    for b in range(lay.bodies.shape[0]):
+        o = lay.bodies[b, 3]
+        nb = lay.bodies[b, 5]
+        for j in range(nb):
+            d = M[o + j, o + j]
+            for k in range(j):
+                d -= L[o + j, o + k] * L[o + j, o + k]
+            if not d > 0.0:
+                return False
+            d = math.sqrt(d)
+            L[o + j, o + j] = d
+            for i in range(j + 1, nb):
+                s = M[o + i, o + j]
+                for k in range(j):
+                    s -= L[o + i, o + k] * L[o + j, o + k]
+                L[o + i, o + j] = s / d
+    return True
+
+
+@njit(nogil=True)
+def _block_solve(L, lay, x):
+    """x <- M^-1 x in place with the block factors L of :func:`_block_cholesky`."""
+    for b in range(lay.bodies.shape[0]):
+        o = lay.bodies[b, 3]
+        nb = lay.bodies[b, 5]
+        for i in range(nb):
+            s = x[o + i]
+            for k in range(i):
+                s -= L[o + i, o + k] * x[o + k]
+            x[o + i] = s / L[o + i, o + i]
+        for i in range(nb - 1, -1, -1):
+            s = x[o + i]
+            for k in range(i + 1, nb):
+                s -= L[o + k, o + i] * x[o + k]
+            x[o + i] = s / L[o + i, o + i]
+
+
+@njit(nogil=True)
+def _cholesky_solve(S, x):
+    """x <- S^-1 x for a small symmetric S by Cholesky; False (x unchanged) when S is not
+    numerically positive definite (pivot below 1e-12 of the largest diagonal)."""
+    n = S.shape[0]
+    C = np.zeros((n, n))
+    big = 0.0
+    for i in range(n):
+        big = max(big, S[i, i])
+    for j in range(n):
+        d = S[j, j]
+        for k in range(j):
+            d -= C[j, k] * C[j, k]
+        if not d > 1e-12 * big:
+            return False
+        d = math.sqrt(d)
+        C[j, j] = d
+        for i in range(j + 1, n):
+            s = S[i, j]
+            for k in range(j):
+                s -= C[i, k] * C[j, k]
+            C[i, j] = s / d
+    for i in range(n):
+        s = x[i]
+        for k in range(i):
+            s -= C[i, k] * x[k]
+        x[i] = s / C[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= C[k, i] * x[k]
+        x[i] = s / C[i, i]
+    return True
+
+
+@njit(nogil=True)
+def _schur(out, lay):
+    """With the block factors of M in out.K[:n, :n]: Y = M^-1 A^T into out.K[:n, n:] and
+    S = A Y into out.K[n:, n:]."""
+    n = out.M.shape[0]
+    nc = out.A.shape[0]
+    K = out.K
+    L = K[:n, :n]
+    col = np.empty(n)
+    for r in range(nc):
+        for i in range(n):
+            col[i] = out.A[r, i]
+        _block_solve(L, lay, col)
+        for i in range(n):
+            K[i, n + r] = col[i]
+    for r in range(nc):
+        for c in range(nc):
+            acc = 0.0
+            for i in range(n):
+                acc += out.A[r, i] * K[i, n + c]
+            K[n + r, n + c] = acc
+
+
+@njit(nogil=True)
+def _kkt_schur(out, lay):
+    """The KKT solution by the Schur complement (block-diagonal M): a = f + Y lam with
+    f = M^-1 (tau - h), Y = M^-1 A^T, (A Y) lam = -Adot v - A f; False when M or A Y is not
+    positive definite (the caller falls back to the dense solve)."""
+    n = out.M.shape[0]
+    nc = out.A.shape[0]
+    K = out.K
+    if not _block_cholesky(out.M, lay, K[:n, :n]):
+        return False
+    _schur(out, lay)
+    f = np.empty(n)
+    for i in range(n):
+        f[i] = out.tau[i] - out.h[i]
+    _block_solve(K[:n, :n], lay, f)
+    lam = np.empty(nc)
+    for r in range(nc):
+        acc = -out.ad[r]
+        for i in range(n):
+            acc -= out.A[r, i] * f[i]
+        lam[r] = acc
+    if nc > 0 and not _cholesky_solve(K[n:, n:].copy(), lam):
+        return False
+    for i in range(n):
+        acc = f[i]
+        for r in range(nc):
+            acc += K[i, n + r] * lam[r]
+        out.sol[i] = acc
+    for r in range(nc):
+        out.sol[n + r] = lam[r]
+    return True
+
+
+@njit(nogil=True)
+def _kkt(out, lay):
+    """Solve the KKT system with out.M, out.h, out.A, out.ad and out.tau into out.sol: the
+    Schur complement when M and A M^-1 A^T are positive definite (non-redundant welds), else
+    the dense KKT matrix by LU (``dgesv``)."""
+    if _kkt_schur(out, lay):
+        return
     n = out.M.shape[0]
     nc = out.A.shape[0]
     K = out.K
@@ -438,7 +601,7 @@ def terms(q, v, arms, beams, lay, out, dyn):
 def constrained(q, v, arms, beams, lay, out):
     """Terms and the KKT solve with the torques already in out.tau: out.sol = (a; lam)."""
     _assemble(q, v, arms, beams, lay, out, True)
-    _kkt(out, v)
+    _kkt(out, lay)
 
 
 @njit(nogil=True)
@@ -466,11 +629,48 @@ def project(q, v, arms, beams, lay, out, tol, max_iter):
     for _ in range(max_iter):
         if np.max(np.abs(out.phi)) < tol:
             break
-        dq = -least_norm(out.A, out.phi)
+        dq = -_min_norm(out.A, out.phi)
         integrate_q(q, dq, lay, qn)
         q[:] = qn
         _assemble(q, v, arms, beams, lay, out, False)
+    n = out.M.shape[0]
+    nc = out.A.shape[0]
+    if _block_cholesky(out.M, lay, out.K[:n, :n]):
+        _schur(out, lay)
+        x = out.A @ v if nc > 0 else np.zeros(0)
+        if nc == 0 or _cholesky_solve(out.K[n:, n:].copy(), x):
+            vn = v.copy()
+            for i in range(n):
+                acc = 0.0
+                for r in range(nc):
+                    acc += out.K[i, n + r] * x[r]
+                vn[i] -= acc
+            return q, vn
     return q, velocity_projection(out.M, out.A, v)
+
+
+@njit(nogil=True)
+def _min_norm(A, b):
+    """Least-norm solution A^T (A A^T)^-1 b of A x = b for A of full row rank, else the
+    least-squares least-norm solution (``dgelsd``)."""
+    nc = A.shape[0]
+    n = A.shape[1]
+    G = np.zeros((nc, nc))
+    for r in range(nc):
+        for c in range(r, nc):
+            acc = 0.0
+            for i in range(n):
+                acc += A[r, i] * A[c, i]
+            G[r, c] = acc
+            G[c, r] = acc
+    y = b.copy()
+    if not _cholesky_solve(G, y):
+        return least_norm(A, b)
+    x = np.zeros(n)
+    for r in range(nc):
+        for i in range(n):
+            x[i] += A[r, i] * y[r]
+    return x
 
 
 @njit(nogil=True)
@@ -503,7 +703,7 @@ def _rhs(t, x, nq, nv, arms, beams, lay, laws, out, dx):
     v = x[nq:nq + nv]
     _assemble(q, v, arms, beams, lay, out, True)
     _law(t, q, v, arms, lay, laws, out.tau)
-    _kkt(out, v)
+    _kkt(out, lay)
     pw = 0.0
     pd = 0.0
     for i in range(nv):

@@ -78,8 +78,9 @@ polynomials in eta of degree <= 4; ``FloatingBeam(..., terms="invariants")`` (th
 points), ``terms="points"`` sums over the points at every call (O(P n^2), the reference). The
 same model either way, equal to round-off (tests/test_invariants.py); the invariants are the
 cheaper evaluation up to about 12-16 modes on 50-100 points (bench/results/floating.json).
-The spatial body always sums over its points (its mass points are polynomial in eta too, its
-tip body's rotary term is not: :mod:`flexdyn.beam.invariants`).
+The spatial body likewise (``FloatingBeam3D(..., terms=...)``): its mass-point sums from
+:mod:`flexdyn.beam.spatial_invariants`; its tip body's rotary term (through the rpy map of
+the tip slopes) and the torsional rotors are single rigid bodies added as they are.
 
 Backends (planar body): ``FloatingBeam(..., backend="numba")`` (the default,
 :data:`DEFAULT_BACKEND`) computes ``mass_matrix``, ``bias``, ``forward_dynamics`` and
@@ -88,7 +89,10 @@ equations above, from the invariants or accumulated block by block over the mass
 constants packed once at construction); ``backend="numpy"`` is the REFERENCE implementation
 (vectorised numpy: :mod:`flexdyn.beam.invariants`, or the methods ``_kin``, ``_M``, ``_b``).
 They agree to round-off (tests/test_kernels.py). The point functions and momentum always use
-the numpy point code; the spatial body has no kernel.
+the numpy point code. The spatial body's ``backend="numba"`` (default) uses
+:func:`flexdyn.beam.spatial_kernels.evaluate` (invariants; also the attachment points' poses,
+Jacobians and Jdot v for the spatial assembly), tested against the numpy reference in
+tests/test_spatial_compiled.py.
 
 Point functions take the station ``s`` as a float [m] or as the name of a point registered with
 ``points=`` / ``add_point`` (precomputed shapes: no shape evaluation on the hot path). Arrays

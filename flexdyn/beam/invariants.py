@@ -49,9 +49,9 @@ tip's rotary inertia (constant in F axes), and the potential energy
 V = -g . (m p + R (m_12, -m_02)) + eta^T K eta / 2. Shapes: q = (x, y, theta, eta) (3 + n,),
 v likewise; SI units.
 
-The spatial body (``FloatingBeam3D``) has the same polynomial structure for its mass points;
-only its tip body's rotary term goes through the trigonometric rpy map of the slopes, and that
-term is a single rigid body (no quadrature): it is not covered here.
+The spatial body (``FloatingBeam3D``) has the same polynomial structure for its mass points:
+its invariants are in :mod:`flexdyn.beam.spatial_invariants`; its tip body's rotary term goes
+through the trigonometric rpy map of the slopes and is a single rigid body (no quadrature).
 """
 
 from __future__ import annotations

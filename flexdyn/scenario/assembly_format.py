@@ -12,7 +12,7 @@ attachments, the initial pose and the analysis (dynamic or static).
                     # body2 (a beam or rigid body), point2, angle_offset (weld: angle1 - angle2)
 [initial]           # body = the held object, pose = [x, y, theta]: the arms are placed by IK
 [analysis]          # kind = "dynamic" | "static"; projection (constraint stabilisation);
-                    # space = "planar" | "spatial"
+                    # space = "planar" | "spatial"; path = "compiled" | "reference" (spatial)
 [[controllers]]     # robot, kind = "joint-pd", kp, kd, gravity_compensation, amplitude,
                     # frequency (flexdyn.control.joint_pd.JointPD about the initial posture),
                     # rate_hz (sampled with zero-order hold, 1/rate_hz a whole number of
@@ -77,6 +77,9 @@ ANALYSIS = {
     "kind": Field("str", default="dynamic", choices=("dynamic", "static")),
     "projection": Field("bool", default=True, doc="project onto the constraints each step"),
     "space": Field("str", default="planar", choices=("planar", "spatial")),
+    "path": Field("str", default="compiled", choices=("compiled", "reference"),
+                  doc="spatial: compiled kernels (RK4 under joint-pd laws in one compiled "
+                      "loop) or the numpy reference; recorded in metrics.json as path"),
 }
 CONTROLLER = {
     "robot": Field("str", required=True),

@@ -23,7 +23,14 @@ from flexdyn.assembly.planar import (
     RigidBody2D,
     constraints,
 )
-from flexdyn.assembly.spatial import ArmBody3D, Assembly3D, AssemblySystem3D, FlexBody3D, Weld3D
+from flexdyn.assembly.spatial import (
+    ArmBody3D,
+    Assembly3D,
+    AssemblySystem3D,
+    FlexBody3D,
+    JointPDLaw,
+    Weld3D,
+)
 from flexdyn.assembly.spatial import evaluate as evaluate3d
 from flexdyn.beam.damping import kelvin_voigt
 from flexdyn.beam.fem_basis import CraigBamptonBasis
@@ -379,6 +386,18 @@ class TorqueSchedule:
         return tau
 
 
+def _joint_law_data(scenario: Scenario, laws: list) -> list[JointPDLaw] | None:
+    """The controllers as data for the compiled spatial loop, when every one is evaluated at
+    every stage and no robot has two; None otherwise (the Python torque function runs)."""
+    ctrl = scenario.data["controllers"]
+    robots = [c["robot"] for c in ctrl]
+    if any(c.get("rate_hz") is not None for c in ctrl) or len(set(robots)) != len(robots):
+        return None
+    return [JointPDLaw(c["robot"], law.kp, law.kd, law.q_center, law.amplitude,
+                       law.frequency, law.gravity_compensation)
+            for c, (_, _, law) in zip(ctrl, laws, strict=True)]
+
+
 def _combined_torque(scenario: Scenario, signal_torque, laws: list, nv: int):  # noqa: ANN001, ANN202
     if signal_torque is None and not laws:
         return None
@@ -590,10 +609,13 @@ def run_assembly(scenario: Scenario, progress: bool | None = None) -> dict[str, 
         laws = _controllers(scenario, asm3.vslices, info["arms"], q0, asm3.qslices)
         system3 = AssemblySystem3D(asm3, torque=_combined_torque(scenario, None, laws, asm3.nv),
                                    projection=analysis["projection"],
-                                   loads=_loads(scenario, [b.name for b in asm3.bodies], True))
+                                   loads=_loads(scenario, [b.name for b in asm3.bodies], True),
+                                   path=analysis["path"],
+                                   joint_laws=_joint_law_data(scenario, laws))
         x0 = np.concatenate([q0, np.zeros(asm3.nv), [0.0, 0.0]])
         res = simulate_system(system3, x0, settings_from(d["simulation"]), progress)
         _assembly_metrics(res, asm3, info["beams"])
+        res.metrics["path"] = system3.path
         return {"main": res}
     asm, q0, info = build_assembly(scenario)
     torque, _ = _torque_function(scenario, asm, info["arms"])
@@ -624,6 +646,7 @@ def run_assembly(scenario: Scenario, progress: bool | None = None) -> dict[str, 
     x0 = np.concatenate([q0, np.zeros(asm.nv), [0.0, 0.0]])
     res = simulate_system(system, x0, settings_from(d["simulation"]), progress)
     _assembly_metrics(res, asm, info["beams"])
+    res.metrics["path"] = "compiled" if asm.backend == "numba" else "reference"
     res.metrics.update(static_metrics)
     if static_metrics:
         res.metrics["max_drift_m"] = float(np.max(np.abs(res["q"] - q0)))

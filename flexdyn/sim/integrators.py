@@ -842,6 +842,8 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
             n_steps = steps[0] if settings.method != "adaptive" else traj.n_total - 1
             traj.stats = {"steps": n_steps, "rhs_calls": calls[0],
                           "rhs_calls_per_step": calls[0] / max(n_steps, 1)}
+            if fused is not None:
+                traj.stats["fused_steps"] = n_steps
         if bar is not None:
             bar.close()
     return traj
