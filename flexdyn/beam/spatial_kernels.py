@@ -669,6 +669,12 @@ def evaluate(spec, work, q, v, what):
             for a in range(3):
                 M[a, j] = col[a]
                 M[j, a] = col[a]
+        # exactly symmetric (the tip body's R I R^T and E^T I E products are so to round-off)
+        for i in range(3, nv):
+            for j in range(i + 1, nv):
+                m = 0.5 * (M[i, j] + M[j, i])
+                M[i, j] = m
+                M[j, i] = m
         if with_bias:
             for a in range(3):
                 col[a] = R[a, 0] * b[0] + R[a, 1] * b[1] + R[a, 2] * b[2]
