@@ -44,8 +44,7 @@ def _child_cpu() -> float:
 
 def compiled_runs(repeats: int) -> dict:
     """``repeats`` CLI runs of the shipped scenario (after a short warm-up run)."""
-    from flexdyn.scenario import kinds  # noqa: F401  (registers the runners)
-    from flexdyn.scenario.assembly_runner import run_assembly
+    from flexdyn.runners.assembly import run_assembly
     from flexdyn.scenario.loader import load_scenario
 
     # warm numba's on-disk cache (shared with the CLI processes)
@@ -79,8 +78,7 @@ def compiled_runs(repeats: int) -> dict:
 
 
 def reference_run(duration: float) -> dict:
-    from flexdyn.scenario import kinds  # noqa: F401  (registers the runners)
-    from flexdyn.scenario.assembly_runner import run_assembly
+    from flexdyn.runners.assembly import run_assembly
     from flexdyn.scenario.loader import load_scenario
 
     sc = load_scenario(SCENARIO).with_overrides({"simulation.duration": duration,

@@ -17,7 +17,7 @@ from flexdyn.beam import spatial_kernels as sk
 from flexdyn.beam.analytic import AnalyticBasis, AnalyticTorsionBasis
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
 from flexdyn.beam.stacked import StackedBasis
-from flexdyn.scenario.assembly_runner import build_assembly3d, run_assembly
+from flexdyn.runners.assembly import build_assembly3d, run_assembly
 from flexdyn.scenario.loader import load_scenario
 from tolerances import (
     INVARIANT_ENERGY_RATE_REL,
