@@ -91,6 +91,8 @@ _EXPORTS: dict[str, str] = {
     "list_scenarios": "flexdyn.scenario.loader",
     "Scenario": "flexdyn.scenario.loader",
     "RunResult": "flexdyn.scenario.loader",
+    # parameter sweeps (the sweep extra)
+    "sweep": "flexdyn.sweep.runner",
 }
 
 __all__ = sorted([*_EXPORTS, "FlexdynError"])

@@ -191,3 +191,19 @@ class StepSizeError(FlexdynError, ValueError):
 class MissingExtraError(FlexdynError, ImportError):
     """A feature needs an optional dependency group that is not installed (fields: ``extra``,
     the name to give pip, ``module``, the import that failed)."""
+
+
+class SweepFileError(FlexdynError, ValueError):
+    """A sweep file is unreadable or holds an unknown or ill-typed key, or ``--resume`` was
+    given a sweep file that differs from the one the output folder was started with (fields:
+    ``file``, ``key``, ``expected``, ``got``)."""
+
+
+class NothingRandomError(SweepFileError):
+    """``repetitions > 1`` over the generic seed on a scenario that draws no random numbers
+    (fields: ``file``, ``key``, ``expected``, ``got``)."""
+
+
+class RunTimeoutError(FlexdynError, TimeoutError):
+    """A run exceeded its wall-time budget, checked between integration chunks (fields:
+    ``timeout_s``, ``elapsed_s``, ``t_s`` the simulated time reached)."""

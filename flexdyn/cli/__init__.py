@@ -16,7 +16,8 @@ from flexdyn.errors import FlexdynError, SimulationDivergedError
 
 # Each module exposes ``register(subparsers)`` which adds its subcommand(s) and sets
 # ``func(args) -> int`` as the parser default.
-_COMMAND_MODULES = ("flexdyn.cli.run", "flexdyn.cli.modes", "flexdyn.cli.view")
+_COMMAND_MODULES = ("flexdyn.cli.run", "flexdyn.cli.modes", "flexdyn.cli.view",
+                    "flexdyn.cli.sweep")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -329,6 +329,17 @@ class ArmModel:
     def __setattr__(self, key: str, value: Any) -> None:
         raise AttributeError(f"ArmModel is immutable: cannot set {key!r}")
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickling: the slots (``pin.Model`` and ``pin.GeometryModel`` pickle themselves)."""
+        return {k: getattr(self, k) for k in self.__slots__}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Unpickling: the slots set past the immutability guard, arrays read-only again."""
+        for k, v in state.items():
+            if isinstance(v, np.ndarray):
+                v.setflags(write=False)
+            object.__setattr__(self, k, v)
+
     def __delattr__(self, key: str) -> None:
         raise AttributeError(f"ArmModel is immutable: cannot delete {key!r}")
 

@@ -1,0 +1,292 @@
+"""Sweeps on a real dask.distributed LocalCluster (two worker processes on 127.0.0.1):
+rows equal ``flexdyn run`` of the same points bit for bit; invalid / diverged / timeout rows; a
+worker killed mid-sweep loses no finished row; Ctrl-C then ``--resume`` runs exactly the
+missing points and refuses a changed sweep file; exit statuses; plots without rerunning."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from flexdyn.sweep.rows import read_rows
+from flexdyn.sweep.runner import run_sweep
+from flexdyn.sweep.spec import loads_sweep
+from flexdyn.sweep.task import run_point
+from helpers import run_cli
+
+# metrics that measure the machine, not the physics
+TIMING = ("wall_time_s", "realtime_factor")
+
+SWING = """
+[sweep]
+name = "swing"
+scenario = "s0-arm-swing"
+metrics = []
+[sweep.fixed]
+"simulation.duration" = {duration}
+"outputs.plots" = false
+[space]
+kind = "list"
+{points}
+"""
+OK_POINTS = """
+[[points]]
+"robots[name=arm].damping" = 0.0
+[[points]]
+"robots[name=arm].damping" = 0.4
+"robots[name=arm].q0" = [0.3, -0.2, 0.1]
+"""
+# RK4 at 0.25 s on a whirling arm: the state overflows within a few steps
+DIVERGING = """
+[[points]]
+"simulation.dt" = 0.25
+"robots[name=arm].v0" = [300.0, -300.0, 300.0]
+"""
+
+
+def swing(tmp: Path, points: str, duration: float = 0.2, name: str = "swing.toml") -> Path:
+    path = tmp / name
+    path.write_text(SWING.format(duration=duration, points=points))
+    return path
+
+
+@pytest.fixture(scope="module")
+def client():  # noqa: ANN201
+    import dask
+    from distributed import Client, LocalCluster
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", scheduler_port=0, dashboard_address=None,
+                               silence_logs=50)
+        c = Client(cluster)
+        yield c
+        c.close()
+        cluster.close()
+
+
+def test_cluster_listens_on_loopback_with_two_processes(client) -> None:  # noqa: ANN001
+    info = client.scheduler_info()
+    assert client.scheduler.address.startswith("tcp://127.0.0.1:")
+    assert len(info["workers"]) == 2
+    assert all(a.startswith("tcp://127.0.0.1:") for a in info["workers"])
+    pids = client.run(os.getpid)
+    assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
+
+
+def test_rows_equal_flexdyn_run_point_by_point(client, tmp_path: Path) -> None:  # noqa: ANN001
+    path = swing(tmp_path, OK_POINTS + DIVERGING)
+    run = run_sweep(path, tmp_path / "out", client=client, warm=False, progress=False)
+    df = run.frame
+    assert list(df["status"]) == ["ok", "ok", "diverged"]
+    assert df["error"].iloc[2] == "SimulationDivergedError"
+    assert len(set(df["worker"])) >= 1 and all(w.startswith("tcp://127.0.0.1:")
+                                                for w in df["worker"])
+    assert (df["compile_time_s"] >= 0).all() and (df["wall_time_s"] > 0).all()
+    spec = loads_sweep(path.read_text(), str(path))
+    base = spec.load_base()
+    for i, point in enumerate(spec.points):
+        f = tmp_path / f"point{i}.toml"
+        f.write_text(base.with_overrides(point.overrides).to_toml())
+        out = run_cli(["run", str(f), "--out", str(tmp_path / f"run{i}"), "--no-progress"],
+                      cwd=tmp_path)
+        assert out.returncode == (0 if i < 2 else 1), out.stderr
+        case = json.loads((tmp_path / f"run{i}" / "metrics.json").read_text())["cases"]["main"]
+        row = df.iloc[i]
+        assert row["status"] == case["status"]
+        compared = [k for k in case if k not in (*TIMING, "reason")]
+        assert len(compared) >= 5
+        for k in compared:
+            got, want = row[f"main.{k}"], case[k]
+            if want is None:
+                assert got is None or got != got, k  # null (NaN in the DataFrame)
+            else:
+                assert got == want, (i, k, got, want)  # bit-identical
+
+
+def test_negative_E_is_an_invalid_row_with_the_named_error(client, tmp_path: Path) -> None:  # noqa: ANN001
+    path = tmp_path / "bad.toml"
+    path.write_text("""
+[sweep]
+name = "bad-beam"
+scenario = "s0-passive"
+metrics = ["main.energy_balance_rel"]
+[space]
+kind = "list"
+[[points]]
+"beams[name=beam].E" = -71e9
+""")
+    df = run_sweep(path, tmp_path / "out", client=client, warm=False, progress=False).frame
+    row = df.iloc[0]
+    assert row["status"] == "invalid" and row["error"] == "ScenarioError"
+    assert "beams[0].E" in row["reason"] and "-7.1e+10" in row["reason"]
+    assert row["main.energy_balance_rel"] is None
+
+
+def test_timeout_is_checked_between_chunks() -> None:
+    spec = loads_sweep(SWING.format(duration=100.0, points=OK_POINTS), "t.toml")
+    from flexdyn.sweep.runner import tasks_of
+
+    task = tasks_of(spec, [spec.points[0]], timeout_s=0.3)[0]
+    t0 = time.perf_counter()
+    row = run_point(task)
+    assert row["status"] == "timeout" and row["error"] == "RunTimeoutError"
+    assert "--timeout 0.3 s" in row["reason"]
+    # stopped at the first chunk after the budget, far from the 100 s of simulated time
+    assert time.perf_counter() - t0 < 60.0
+
+
+def test_killed_worker_loses_no_finished_row(client, tmp_path: Path) -> None:  # noqa: ANN001
+    points = "".join(f'[[points]]\n"robots[name=arm].damping" = {0.05 * k}\n'
+                     for k in range(6))
+    path = swing(tmp_path, points, duration=1.5)
+    out = tmp_path / "out"
+    seen: dict[str, object] = {}
+
+    def killer() -> None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            rows = read_rows(out)
+            busy = [w for w, keys in client.processing().items() if keys]
+            if rows and busy:
+                seen["rows"] = rows
+                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
+                os.kill(pid, signal.SIGKILL)
+                seen["killed"] = pid
+                return
+            time.sleep(0.05)
+
+    th = threading.Thread(target=killer)
+    th.start()
+    run = run_sweep(path, out, client=client, warm=False, progress=False)
+    th.join()
+    assert "killed" in seen, "no worker was killed mid-sweep"
+    df = run.frame
+    assert len(df) == 6 and set(df["status"]) <= {"ok", "lost"}
+    assert (df["status"] == "ok").sum() >= 5
+    final = {r["point_id"]: r for r in read_rows(out)}
+    for r in seen["rows"]:
+        assert final[r["point_id"]] == r  # every row finished before the kill is still there
+    client.wait_for_workers(2, timeout=60)
+
+
+def _wait_rows(folder: Path, n: int, proc: subprocess.Popen, limit: float = 120.0) -> None:
+    deadline = time.monotonic() + limit
+    while len(read_rows(folder)) < n:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no rows arrived"
+        time.sleep(0.05)
+
+
+def test_interrupt_then_resume_runs_exactly_the_missing_points(tmp_path: Path) -> None:
+    points = "".join(f'[[points]]\n"robots[name=arm].damping" = {0.1 * k}\n'
+                     for k in range(6)) + DIVERGING
+    path = swing(tmp_path, points, duration=1.0)
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-P", "-m", "flexdyn.cli", "sweep", str(path), "--out", str(out),
+           "--workers", "1", "--no-progress"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    _wait_rows(out, 2, proc)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "dask: scheduler tcp://127.0.0.1:" in stdout
+    assert "--resume" in stderr
+    first = read_rows(out)
+    assert 2 <= len(first) < 7
+    import pandas as pd
+
+    assert len(pd.read_parquet(out / "results.parquet")) == len(first)
+    # a changed sweep file is refused
+    changed = tmp_path / "changed.toml"
+    changed.write_text(path.read_text().replace("= 0.5", "= 0.55"))
+    res = run_cli(["sweep", str(changed), "--out", str(out), "--resume"], cwd=tmp_path)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.startswith("flexdyn: SweepFileError: ") and "changed" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    # resume: exactly the missing points; one diverged row, so the exit status is 1
+    res = run_cli(["sweep", str(path), "--out", str(out), "--resume", "--workers", "1",
+                   "--no-progress"], cwd=tmp_path)
+    assert res.returncode == 1, res.stderr
+    lines = [json.loads(x) for x in (out / "rows.jsonl").read_text().splitlines()]
+    ids = [r["point_id"] for r in lines]
+    assert len(ids) == len(set(ids)) == 7  # nothing ran twice
+    spec = loads_sweep(path.read_text(), str(path))
+    done_first = {r["point_id"] for r in first}
+    assert {r["point_id"] for r in lines if r["session"] == 2} == (
+        {p.point_id for p in spec.points} - done_first)
+    df = pd.read_parquet(out / "results.parquet")
+    assert list(df["point_id"]) == [p.point_id for p in spec.points]
+    assert list(df["status"]) == ["ok"] * 6 + ["diverged"]
+    # plots from the folder, without rerunning
+    res = run_cli(["sweep", str(out), "--plot", "main.max_joint_torque_nm"], cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    png = out / "plots" / "main.max_joint_torque_nm.png"
+    assert png.is_file() and png.stat().st_size > 5000
+    assert len(read_rows(out)) == 7
+
+
+def test_plots_line_heat_map_and_scatter_matrix(tmp_path: Path) -> None:
+    from flexdyn.sweep.plots import plot_metric
+    from flexdyn.sweep.rows import MANIFEST, ROWS
+
+    def folder(name: str, columns: list[str], rows: list[dict], space: str) -> Path:
+        d = tmp_path / name
+        d.mkdir()
+        (d / MANIFEST).write_text(json.dumps({"name": name, "columns": columns, "space": space,
+                                              "points": [r["point_id"] for r in rows]}))
+        (d / ROWS).write_text("".join(json.dumps(r) + "\n" for r in rows))
+        return d
+
+    grid = [{"point_id": f"{i}{j}", "a": float(i), "b": 10.0 ** j, "m": i * j or None,
+             "status": "ok" if i * j else "failed"} for i in range(3) for j in range(4)]
+    for name, cols, space in (("line", ["a"], "zip"), ("heat", ["a", "b"], "grid"),
+                              ("matrix", ["a", "b", "m2"], "random")):
+        rows = [dict(r, m2=r["a"] + r["b"]) for r in grid] if name == "matrix" else grid
+        png = plot_metric(folder(name, cols, rows, space), "m")
+        assert png.is_file() and png.stat().st_size > 5000
+    from flexdyn.errors import UsageError
+
+    with pytest.raises(UsageError, match="expected one of the sweep's metrics"):
+        plot_metric(tmp_path / "line", "nope")
+
+
+def test_missing_extra_exits_2_naming_it(monkeypatch, capsys) -> None:  # noqa: ANN001
+    import importlib.util
+
+    from flexdyn.cli import main
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "distributed" else real(name, *a))
+    assert main(["sweep", "s0-gains"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexdyn: MissingExtraError: flexdyn sweep needs the 'sweep' extra")
+    assert 'pip install "flexdyn[sweep]"' in err
+
+
+def test_workers_with_scheduler_is_usage_error(tmp_path: Path) -> None:
+    from flexdyn.cli import main
+
+    assert main(["sweep", "s0-gains", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2",
+                 "--out", str(tmp_path / "o")]) == 2
+
+
+def test_sweep_help_stays_light(tmp_path: Path) -> None:
+    probe = ("import sys\nfrom flexdyn.cli import main\ntry:\n    main(['sweep', '--help'])\n"
+             "except SystemExit:\n    pass\nheavy = {'dask', 'distributed', 'pandas', 'numba', "
+             "'scipy', 'pinocchio'} & {m.split('.')[0] for m in sys.modules}\n"
+             "print(sorted(heavy))\n")
+    out = subprocess.run([sys.executable, "-P", "-c", probe], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[]"
