@@ -16,8 +16,9 @@ from pathlib import Path
 
 import pytest
 
+from flexdyn.cli import main
 from flexdyn.sweep.rows import read_rows
-from flexdyn.sweep.runner import run_sweep
+from flexdyn.sweep.runner import engine, run_sweep
 from flexdyn.sweep.spec import loads_sweep
 from flexdyn.sweep.task import run_point
 from helpers import run_cli
@@ -60,26 +61,38 @@ def swing(tmp: Path, points: str, duration: float = 0.2, name: str = "swing.toml
 
 @pytest.fixture(scope="module")
 def client():  # noqa: ANN201
-    import dask
-    from distributed import Client, LocalCluster
-
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
-        cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", scheduler_port=0, dashboard_address=None,
-                               silence_logs=50)
-        c = Client(cluster)
+    """The LocalCluster ``flexdyn sweep`` starts (two worker processes, one thread each)."""
+    with engine(None, None, 2, None, True) as c:
         yield c
-        c.close()
-        cluster.close()
+
+
+def _listening(pid: int) -> set[tuple[str, int]]:
+    import psutil
+
+    return {(c.laddr.ip, c.laddr.port) for c in psutil.Process(pid).net_connections("inet")
+            if c.status == psutil.CONN_LISTEN}
 
 
 def test_cluster_listens_on_loopback_with_two_processes(client) -> None:  # noqa: ANN001
+    from urllib.parse import urlparse
+
     info = client.scheduler_info()
     assert client.scheduler.address.startswith("tcp://127.0.0.1:")
     assert len(info["workers"]) == 2
     assert all(a.startswith("tcp://127.0.0.1:") for a in info["workers"])
+    assert all(w["nthreads"] == 1 for w in info["workers"].values())
     pids = client.run(os.getpid)
     assert len(set(pids.values())) == 2 and os.getpid() not in pids.values()
+    dash = urlparse(client.dashboard_link)
+    assert dash.hostname == "127.0.0.1"
+    # the sockets themselves: scheduler and dashboard (in this process) and every socket a
+    # worker process listens on are bound to the loopback address
+    ports = {int(urlparse(client.scheduler.address).port), int(dash.port)}
+    here = {(ip, port) for ip, port in _listening(os.getpid()) if port in ports}
+    assert {port for _, port in here} == ports and {ip for ip, _ in here} == {"127.0.0.1"}
+    for pid in pids.values():
+        socks = _listening(pid)
+        assert socks and {ip for ip, _ in socks} == {"127.0.0.1"}, socks
 
 
 def test_rows_equal_flexdyn_run_point_by_point(client, tmp_path: Path) -> None:  # noqa: ANN001
@@ -96,13 +109,12 @@ def test_rows_equal_flexdyn_run_point_by_point(client, tmp_path: Path) -> None: 
     for i, point in enumerate(spec.points):
         f = tmp_path / f"point{i}.toml"
         f.write_text(base.with_overrides(point.overrides).to_toml())
-        out = run_cli(["run", str(f), "--out", str(tmp_path / f"run{i}"), "--no-progress"],
-                      cwd=tmp_path)
-        assert out.returncode == (0 if i < 2 else 1), out.stderr
+        code = main(["run", str(f), "--out", str(tmp_path / f"run{i}"), "--no-progress"])
+        assert code == (0 if i < 2 else 1)
         case = json.loads((tmp_path / f"run{i}" / "metrics.json").read_text())["cases"]["main"]
         row = df.iloc[i]
         assert row["status"] == case["status"]
-        compared = [k for k in case if k not in (*TIMING, "reason")]
+        compared = [k for k in case if k not in (*TIMING, "status", "reason")]
         assert len(compared) >= 5
         for k in compared:
             got, want = row[f"main.{k}"], case[k]
@@ -127,7 +139,7 @@ kind = "list"
     df = run_sweep(path, tmp_path / "out", client=client, warm=False, progress=False).frame
     row = df.iloc[0]
     assert row["status"] == "invalid" and row["error"] == "ScenarioError"
-    assert "beams[0].E" in row["reason"] and "-7.1e+10" in row["reason"]
+    assert "beams[0].E: expected a value > 0, got -71000000000.0" in row["reason"]
     assert row["main.energy_balance_rel"] is None
 
 
@@ -144,41 +156,63 @@ def test_timeout_is_checked_between_chunks() -> None:
     assert time.perf_counter() - t0 < 60.0
 
 
-def test_killed_worker_loses_no_finished_row(client, tmp_path: Path) -> None:  # noqa: ANN001
+def test_killed_worker_retried_once_then_lost_and_no_finished_row_lost(
+        client, tmp_path: Path) -> None:  # noqa: ANN001
+    """SIGKILL (what a nanny's memory kill amounts to) the worker running a point, then the
+    worker running the same point again: the first death reschedules it, the second makes it
+    a ``lost`` row; every row finished before the kills stays as it was."""
     points = "".join(f'[[points]]\n"robots[name=arm].damping" = {0.05 * k}\n'
-                     for k in range(6))
-    path = swing(tmp_path, points, duration=1.5)
+                     for k in range(4))
+    path = swing(tmp_path, points, duration=2.0)
     out = tmp_path / "out"
-    seen: dict[str, object] = {}
+    seen: dict[str, object] = {"kills": []}
+
+    def busy() -> dict[str, list[str]]:
+        return {w: list(keys) for w, keys in client.processing().items() if keys}
+
+    def kill(worker: str) -> None:
+        pid = client.run(os.getpid, workers=[worker])[worker]
+        os.kill(pid, signal.SIGKILL)
+        seen["kills"].append(pid)
 
     def killer() -> None:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and "key" not in seen:
             rows = read_rows(out)
-            busy = [w for w, keys in client.processing().items() if keys]
-            if rows and busy:
+            now = busy()
+            if rows and now:
                 seen["rows"] = rows
-                pid = client.run(os.getpid, workers=[busy[0]])[busy[0]]
-                os.kill(pid, signal.SIGKILL)
-                seen["killed"] = pid
+                worker, keys = next(iter(now.items()))
+                seen["key"] = keys[0]
+                kill(worker)
+            time.sleep(0.02)
+        while time.monotonic() < deadline:  # the point again, on a live worker: kill again
+            again = [w for w, keys in busy().items() if seen["key"] in keys]
+            if again:
+                kill(again[0])
                 return
-            time.sleep(0.05)
+            time.sleep(0.02)
 
     th = threading.Thread(target=killer)
     th.start()
     run = run_sweep(path, out, client=client, warm=False, progress=False)
     th.join()
-    assert "killed" in seen, "no worker was killed mid-sweep"
+    assert len(seen["kills"]) == 2, "the point was not killed twice mid-sweep"
     df = run.frame
-    assert len(df) == 6 and set(df["status"]) <= {"ok", "lost"}
-    assert (df["status"] == "ok").sum() >= 5
+    assert len(df) == 4
+    pid_lost = str(seen["key"]).split("-")[2]
+    # (a task queued on a killed worker counts that death too: it may be lost as well)
+    assert set(df["status"]) <= {"ok", "lost"} and (df["status"] == "ok").sum() >= 2
+    lost = df[df["point_id"] == pid_lost].iloc[0]
+    assert lost["status"] == "lost" and lost["error"] == "KilledWorker"
+    assert "KilledWorker" in lost["reason"] and "rescheduled once" in lost["reason"]
     final = {r["point_id"]: r for r in read_rows(out)}
     for r in seen["rows"]:
         assert final[r["point_id"]] == r  # every row finished before the kill is still there
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2, timeout=120)
 
 
-def _wait_rows(folder: Path, n: int, proc: subprocess.Popen, limit: float = 120.0) -> None:
+def _wait_rows(folder: Path, n: int, proc: subprocess.Popen, limit: float = 240.0) -> None:
     deadline = time.monotonic() + limit
     while len(read_rows(folder)) < n:
         assert proc.poll() is None, proc.communicate()
@@ -186,20 +220,25 @@ def _wait_rows(folder: Path, n: int, proc: subprocess.Popen, limit: float = 120.
         time.sleep(0.05)
 
 
-def test_interrupt_then_resume_runs_exactly_the_missing_points(tmp_path: Path) -> None:
+def test_interrupt_then_resume_runs_exactly_the_missing_points(client, tmp_path: Path  # noqa: ANN001
+                                                               ) -> None:
+    """SIGINT to a ``flexdyn sweep`` process (connected to the test cluster), then
+    ``--resume``: exactly the missing points run; a changed sweep file is refused (exit 2);
+    one diverged row makes the exit status 1; ``--plot`` draws from the folder."""
     points = "".join(f'[[points]]\n"robots[name=arm].damping" = {0.1 * k}\n'
                      for k in range(6)) + DIVERGING
     path = swing(tmp_path, points, duration=1.0)
     out = tmp_path / "out"
+    address = client.scheduler.address
     cmd = [sys.executable, "-P", "-m", "flexdyn.cli", "sweep", str(path), "--out", str(out),
-           "--workers", "1", "--no-progress"]
+           "--scheduler", address, "--no-progress"]
     proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
     _wait_rows(out, 2, proc)
     proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=120)
+    stdout, stderr = proc.communicate(timeout=240)
     assert proc.returncode == 130, stderr
-    assert "dask: scheduler tcp://127.0.0.1:" in stdout
+    assert f"dask: scheduler {address}; dashboard http://127.0.0.1:" in stdout
     assert "--resume" in stderr
     first = read_rows(out)
     assert 2 <= len(first) < 7
@@ -214,9 +253,9 @@ def test_interrupt_then_resume_runs_exactly_the_missing_points(tmp_path: Path) -
     assert res.stderr.startswith("flexdyn: SweepFileError: ") and "changed" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
     # resume: exactly the missing points; one diverged row, so the exit status is 1
-    res = run_cli(["sweep", str(path), "--out", str(out), "--resume", "--workers", "1",
-                   "--no-progress"], cwd=tmp_path)
-    assert res.returncode == 1, res.stderr
+    client.wait_for_workers(2, timeout=120)
+    assert main(["sweep", str(path), "--out", str(out), "--resume", "--scheduler", address,
+                 "--no-progress"]) == 1
     lines = [json.loads(x) for x in (out / "rows.jsonl").read_text().splitlines()]
     ids = [r["point_id"] for r in lines]
     assert len(ids) == len(set(ids)) == 7  # nothing ran twice
@@ -228,11 +267,68 @@ def test_interrupt_then_resume_runs_exactly_the_missing_points(tmp_path: Path) -
     assert list(df["point_id"]) == [p.point_id for p in spec.points]
     assert list(df["status"]) == ["ok"] * 6 + ["diverged"]
     # plots from the folder, without rerunning
-    res = run_cli(["sweep", str(out), "--plot", "main.max_joint_torque_nm"], cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
+    assert main(["sweep", str(out), "--plot", "main.max_joint_torque_nm"]) == 0
     png = out / "plots" / "main.max_joint_torque_nm.png"
     assert png.is_file() and png.stat().st_size > 5000
     assert len(read_rows(out)) == 7
+
+
+#: overrides that make one point of each shipped sweep a short run (the sweep's own grid and
+#: metrics otherwise)
+SHORT = {"s0-gains": {"s0_study.duration": 0.05, "s0_study.fast_duration": 0.05},
+         "s1-payload": {"simulation.duration": 0.05},
+         "beam-convergence": {}}
+
+
+@pytest.mark.parametrize("name", sorted(SHORT))
+def test_shipped_sweep_runs_one_short_point(client, tmp_path: Path, name: str) -> None:  # noqa: ANN001
+    import dataclasses
+
+    from flexdyn.sweep.spec import load_sweep
+
+    spec = load_sweep(name)
+    extra = SHORT[name]
+    last = spec.points[-1]
+    short = dataclasses.replace(spec, fixed={**spec.fixed, **extra}, points=(
+        dataclasses.replace(last, overrides={**last.overrides, **extra}),))
+    df = run_sweep(short, tmp_path / name, client=client, warm=False, progress=False).frame
+    row = df.iloc[0]
+    assert row["status"] == "ok", row["reason"]
+    assert {c: row[c] for c in spec.columns} == last.params
+    wanted = [m for m in spec.metrics if m != "coupled_composite.diverged_at_s"]
+    assert all(row[m] is not None and row[m] == row[m] for m in wanted), row.to_dict()
+    if not spec.metrics:  # every metric of every case
+        assert sum(c.endswith(".energy_balance_rel") for c in df.columns) >= 1
+
+
+def test_python_api_with_an_existing_client(client, tmp_path: Path) -> None:  # noqa: ANN001
+    import flexdyn
+
+    path = tmp_path / "grid.toml"
+    path.write_text(SWING.format(duration=0.1, points="").replace('kind = "list"', """kind = "grid"
+[[parameters]]
+path = "robots[name=arm].damping"
+name = "c"
+values = [0.0, 0.3]
+[[parameters]]
+path = "robots[name=arm].q0"
+name = "q0"
+values = [[0.0, 0.0, 0.0], [0.2, 0.0, 0.0]]
+"""))
+    df = flexdyn.sweep(path, tmp_path / "out", client=client, warm=False)
+    assert len(df) == 4 and (df["status"] == "ok").all()
+    assert client.status == "running"  # the caller's client is left open
+    assert list(df["c"]) == [0.0, 0.0, 0.3, 0.3]
+    table = df.assign(q0=df["q0"].map(tuple)).pivot(index="c", columns="q0",
+                                                    values="main.max_joint_torque_nm")
+    assert table.shape == (2, 2) and table.notna().all().all()
+    import importlib.util
+
+    if importlib.util.find_spec("xarray") is None:
+        from flexdyn.errors import MissingExtraError
+
+        with pytest.raises(MissingExtraError, match="xarray"):
+            flexdyn.sweep(path, tmp_path / "out2", client=client, warm=False, dataset=True)
 
 
 def test_plots_line_heat_map_and_scatter_matrix(tmp_path: Path) -> None:

@@ -37,14 +37,15 @@ from flexdyn.sweep.task import run_point
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SweepRun", "run_sweep", "sweep", "tasks_of", "DEFAULT_TIMEOUT_S", "WARM_TIMEOUT_S",
-           "to_dataset"]
+__all__ = ["SweepRun", "run_sweep", "sweep", "tasks_of", "engine", "DEFAULT_TIMEOUT_S",
+           "WARM_TIMEOUT_S", "to_dataset"]
 
 DEFAULT_TIMEOUT_S = 600.0
-#: wall-time budget of the client's warm-up run (compiles the kernels the first point needs
-#: into numba's cache before the workers start; a warm-up cut short by it has still compiled
-#: the kernels of the first integration chunk)
-WARM_TIMEOUT_S = 20.0
+#: wall-time budget [s] of the client's warm-up run of the first point: numba compiles (or
+#: loads from its cache) the kernels on the first integration step, before the first chunk
+#: is handed over and the budget checked, so a warm-up cut short by it has still filled the
+#: cache the workers then load from; the budget only bounds the physics run after that
+WARM_TIMEOUT_S = 2.0
 #: statuses of a row that are not failures of the physics
 NOT_OK = ("invalid", "diverged", "failed", "timeout", "lost")
 
@@ -92,10 +93,28 @@ def _session(out: Path) -> int:
 
 
 @contextlib.contextmanager
-def _engine(client: Any, scheduler: str | None, workers: int | None,
+def engine(client: Any, scheduler: str | None, workers: int | None,
             memory_limit: str | int | None, dashboard: bool) -> Iterator[Any]:
-    """The Dask client to submit to: the caller's, one connected to ``scheduler``, or a new
-    LocalCluster on 127.0.0.1 (closed on exit)."""
+    """The Dask client to submit to (a context manager).
+
+    Parameters
+    ----------
+    client : distributed.Client or None
+        Used as it is (not closed on exit).
+    scheduler : str or None
+        Address of an existing scheduler to connect to (``tcp://host:port``).
+    workers : int or None
+        Worker processes of a new LocalCluster (default: one per core), one thread each,
+        scheduler, workers and dashboard on 127.0.0.1 (closed on exit).
+    memory_limit : str, int or None
+        Memory limit of each new worker (Dask's syntax; default ``"auto"``).
+    dashboard : bool
+        Serve the Dask dashboard of a new cluster (on 127.0.0.1, a free port; needs bokeh).
+
+    Yields
+    ------
+    distributed.Client
+    """
     import dask
     from distributed import Client, LocalCluster
 
@@ -247,7 +266,7 @@ def _submit_all(run: SweepRun, store: RowStore, tasks: list[dict[str, Any]], ses
     from distributed import as_completed
 
     by_key = {}
-    with _engine(client, scheduler, workers, memory_limit, dashboard) as c:
+    with engine(client, scheduler, workers, memory_limit, dashboard) as c:
         run.scheduler = c.scheduler.address
         run.dashboard = c.dashboard_link if _has_dashboard(c) else None
         if announce is not None:

@@ -45,11 +45,13 @@ class DeadlineStore(ChunkStore):
         super().__init__(root, case, flush_s=flush_s, keep=keep)
         self.deadline = deadline
         self.timeout_s = timeout_s
+        self.expired = False
 
     def write(self, arrays: dict[str, Any]) -> None:
         super().write(arrays)
         now = time.monotonic()
-        if now > self.deadline:
+        if now > self.deadline and not self.expired:
+            self.expired = True  # raised once: the recorder's final flush then just writes
             t = float(arrays["t"][-1]) if len(arrays["t"]) else 0.0
             elapsed = self.timeout_s + now - self.deadline
             raise RunTimeoutError(f"case {self.case}: expected a run within --timeout "
@@ -79,6 +81,18 @@ def collect_metrics(results: dict[str, Any], wanted: tuple[str, ...] | list[str]
             case, metric = (next(iter(records)) if len(records) == 1 else "main"), name
         out[name] = records.get(case, {}).get(metric)
     return out
+
+
+def _timed_out(exc: BaseException) -> RunTimeoutError | None:
+    """The :class:`~flexdyn.errors.RunTimeoutError` behind ``exc`` (an integrator reports an
+    error raised after samples were recorded as a ``failed`` SimulationDivergedError whose
+    cause is that error), or None."""
+    seen: BaseException | None = exc
+    while seen is not None:
+        if isinstance(seen, RunTimeoutError):
+            return seen
+        seen = seen.__cause__ or seen.__context__
+    return None
 
 
 def _worker_name() -> str:
@@ -144,7 +158,12 @@ def run_point(task: dict[str, Any]) -> dict[str, Any]:
         if getattr(exc, "result", None) is not None and not partial:
             partial = {"main": exc.result}
         results = partial
-        status, reason, error = getattr(exc, "status", "diverged"), str(exc), type(exc).__name__
+        late = _timed_out(exc)
+        if late is not None:
+            status, reason, error = "timeout", str(late), type(late).__name__
+        else:
+            status, reason = getattr(exc, "status", "diverged"), str(exc)
+            error = type(exc).__name__
     except RunTimeoutError as exc:
         status, reason, error = "timeout", str(exc), type(exc).__name__
     except FlexdynError as exc:
