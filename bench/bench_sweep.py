@@ -85,6 +85,13 @@ def main(argv: list[str] | None = None) -> dict:
            "overhead_fraction_of_run": r1["median_overhead_s"] / r1["median_point_s"],
            "targets": {"throughput_ratio_min": 1.7, "overhead_s_max": 0.05,
                        "overhead_fraction_max": 0.10},
+           "reduced": (args.points, args.duration) != (64, 2.0),
+           "note": ("" if (args.points, args.duration) == (64, 2.0) else
+                    f"reduced from the issue's 64 points at 2 s to {args.points} points at "
+                    f"{args.duration:g} s: the shared machine was too loaded") + (
+                    "; load average above the core count: the 2-worker ratio measures the "
+                    "other load as much as the sweep" if load0[0] > (os.cpu_count() or 1)
+                    else ""),
            "loadavg_before": load0, "loadavg_after": os.getloadavg(),
            "cpu_count": os.cpu_count(), "python": platform.python_version(),
            "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}

@@ -11,7 +11,8 @@ import sys
 
 import pytest
 
-HEAVY = ("numba", "scipy", "pinocchio", "matplotlib", "meshcat", "dask")
+HEAVY = ("numba", "scipy", "pinocchio", "matplotlib", "meshcat", "dask", "distributed", "pandas",
+         "pyarrow")
 
 PROBE = """
 import json, sys

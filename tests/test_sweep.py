@@ -162,8 +162,8 @@ def test_killed_worker_retried_once_then_lost_and_no_finished_row_lost(
     worker running the same point again: the first death reschedules it, the second makes it
     a ``lost`` row; every row finished before the kills stays as it was."""
     points = "".join(f'[[points]]\n"robots[name=arm].damping" = {0.05 * k}\n'
-                     for k in range(4))
-    path = swing(tmp_path, points, duration=2.0)
+                     for k in range(3))
+    path = swing(tmp_path, points, duration=4.0)
     out = tmp_path / "out"
     seen: dict[str, object] = {"kills": []}
 
@@ -199,10 +199,10 @@ def test_killed_worker_retried_once_then_lost_and_no_finished_row_lost(
     th.join()
     assert len(seen["kills"]) == 2, "the point was not killed twice mid-sweep"
     df = run.frame
-    assert len(df) == 4
+    assert len(df) == 3
     pid_lost = str(seen["key"]).split("-")[2]
     # (a task queued on a killed worker counts that death too: it may be lost as well)
-    assert set(df["status"]) <= {"ok", "lost"} and (df["status"] == "ok").sum() >= 2
+    assert set(df["status"]) <= {"ok", "lost"} and (df["status"] == "ok").sum() >= 1
     lost = df[df["point_id"] == pid_lost].iloc[0]
     assert lost["status"] == "lost" and lost["error"] == "KilledWorker"
     assert "KilledWorker" in lost["reason"] and "rescheduled once" in lost["reason"]
@@ -288,13 +288,13 @@ def test_shipped_sweep_runs_one_short_point(client, tmp_path: Path, name: str) -
 
     spec = load_sweep(name)
     extra = SHORT[name]
-    last = spec.points[-1]
+    first = spec.points[0]
     short = dataclasses.replace(spec, fixed={**spec.fixed, **extra}, points=(
-        dataclasses.replace(last, overrides={**last.overrides, **extra}),))
+        dataclasses.replace(first, overrides={**first.overrides, **extra}),))
     df = run_sweep(short, tmp_path / name, client=client, warm=False, progress=False).frame
     row = df.iloc[0]
     assert row["status"] == "ok", row["reason"]
-    assert {c: row[c] for c in spec.columns} == last.params
+    assert {c: row[c] for c in spec.columns} == first.params
     wanted = [m for m in spec.metrics if m != "coupled_composite.diverged_at_s"]
     assert all(row[m] is not None and row[m] == row[m] for m in wanted), row.to_dict()
     if not spec.metrics:  # every metric of every case

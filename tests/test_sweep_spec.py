@@ -202,7 +202,7 @@ def test_shipped_sweeps_load() -> None:
     s = load_sweep("s0-gains")
     base = s.load_base()
     pt = base.with_overrides(s.points[-1].overrides)
-    assert pt.data["s0_study"]["Kp"] == [10000.0] * 3
+    assert pt.data["s0_study"]["Kp"] == [100000.0] * 3
 
 
 # -- pickling of model objects ------------------------------------------------------------------

@@ -105,7 +105,7 @@ from flexdyn.sim.result import SimulationResult
 __all__ = ["CASES", "CoupledTorque", "coupled_closed_loop", "elastic_modes", "SlowCTCSystem",
            "run_s0", "plot_s0", "settle_time",
            "suppressed_time", "tracking_metrics", "simulate_slow", "simulate_fast",
-           "simulate_coupled", "build_s0"]
+           "simulate_coupled", "build_s0", "coupled_loop_matrices", "sampled_loop"]
 
 CASES = ("slow_ctc", "fast_vfc", "coupled_ctc", "coupled_composite")
 STATIONS = 41
@@ -384,25 +384,34 @@ class CoupledTorque:
         return tau
 
 
-def coupled_closed_loop(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
-                        rate_hz: float | None = None, h: float = 1e-7) -> np.ndarray:
-    """Eigenvalues of the coupled closed loop linearised at the configuration q0 at rest.
+def coupled_loop_matrices(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
+                          sampled: bool = True, h: float = 1e-7
+                          ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """The linearised coupled loop of :func:`coupled_closed_loop` as matrices.
 
-    Finite differences (central, step ``h``) of the :class:`AssemblySystem` vector field in the
-    redundant coordinates x = (q, v) (2 nv). ``rate_hz`` None: the whole law continuous
-    (eigenvalues s, 1/s). Else the sampled-data loop of the study: the slow part held over
-    T = 1/rate_hz (zero-order hold), the fast part continuous inside the plant; returns the
-    multipliers mu of x_{k+1} = (Phi + Gamma K) x_k, Phi = e^{A T}, Gamma = int_0^T e^{A s} ds B
-    (Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, 3rd ed., sec. 4.3).
-    Constraint-drift directions of the redundant coordinates give s = 0 / mu = 1 (marginal, not
-    physical); elastic modes are the pairs with |Im s| > 0 (or |arg mu| > 0).
-    Linearised at q0 whether or not it is an equilibrium of the law (the Jacobian of the vector
-    field); use a gravity-free assembly for a true equilibrium."""
+    Parameters
+    ----------
+    asm, beam, q0, law, h :
+        As :func:`coupled_closed_loop`.
+    sampled : bool
+        True: the plant with the fast law only, and the slow law's input and gain apart;
+        False: the whole law continuous inside the plant.
+
+    Returns
+    -------
+    A : ndarray, shape (2 nv, 2 nv)
+        Jacobian of the vector field in x = (q, v) [1/s, mixed units].
+    B : ndarray, shape (2 nv, 6) or None
+        Jacobian with respect to the held actuator torques [N m] (None unless ``sampled``).
+    K : ndarray, shape (6, 2 nv) or None
+        Jacobian of the slow law's torques with respect to x (None unless ``sampled``); the
+        CTC is affine in its gains, so K is affine in (Kp, Kv).
+    """
     nb = len(getattr(asm.by_name[beam].body.basis, "interface_dofs", ()))
     n = asm.nv
     N = 2 * n
     torque = CoupledTorque(asm, beam, law, 1.0, nb, True)
-    slow = rate_hz is None
+    slow = not sampled
     held = np.zeros(n)
 
     def tau_fn(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -426,7 +435,7 @@ def coupled_closed_loop(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
             K[:, i] = (law.slow(0.0, torque._meas(xp[:n], xp[n:N]))
                        - law.slow(0.0, torque._meas(xm[:n], xm[n:N]))) / (2 * h)
     if slow:
-        return np.linalg.eigvals(A)
+        return A, None, None
     B = np.empty((N, 6))
     for j in range(6):
         held[:] = 0.0
@@ -435,10 +444,38 @@ def coupled_closed_loop(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
         held[j] = -h
         fm = system.rhs(0.0, x0)[:N]
         B[:, j] = (fp - fm) / (2 * h)
-    held[:] = 0.0
-    T = 1.0 / rate_hz
-    E = scipy.linalg.expm(np.block([[A, B], [np.zeros((6, N + 6))]]) * T)
-    return np.linalg.eigvals(E[:N, :N] + E[:N, N:] @ K)
+    return A, B, K
+
+
+def sampled_loop(A: np.ndarray, B: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Phi, Gamma) of the plant (A, B) under a zero-order hold of period T = 1/rate_hz:
+    Phi = e^{A T}, Gamma = int_0^T e^{A s} ds B, from one matrix exponential of the augmented
+    matrix [[A, B], [0, 0]] T (Franklin, Powell & Workman, *Digital Control of Dynamic
+    Systems*, 3rd ed., sec. 4.3)."""
+    N, m = B.shape
+    E = scipy.linalg.expm(np.block([[A, B], [np.zeros((m, N + m))]]) / rate_hz)
+    return E[:N, :N], E[:N, N:]
+
+
+def coupled_closed_loop(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
+                        rate_hz: float | None = None, h: float = 1e-7) -> np.ndarray:
+    """Eigenvalues of the coupled closed loop linearised at the configuration q0 at rest.
+
+    Finite differences (central, step ``h``) of the :class:`AssemblySystem` vector field in the
+    redundant coordinates x = (q, v) (2 nv). ``rate_hz`` None: the whole law continuous
+    (eigenvalues s, 1/s). Else the sampled-data loop of the study: the slow part held over
+    T = 1/rate_hz (zero-order hold), the fast part continuous inside the plant; returns the
+    multipliers mu of x_{k+1} = (Phi + Gamma K) x_k, Phi = e^{A T}, Gamma = int_0^T e^{A s} ds B
+    (Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, 3rd ed., sec. 4.3).
+    Constraint-drift directions of the redundant coordinates give s = 0 / mu = 1 (marginal, not
+    physical); elastic modes are the pairs with |Im s| > 0 (or |arg mu| > 0).
+    Linearised at q0 whether or not it is an equilibrium of the law (the Jacobian of the vector
+    field); use a gravity-free assembly for a true equilibrium."""
+    A, B, K = coupled_loop_matrices(asm, beam, q0, law, sampled=rate_hz is not None, h=h)
+    if rate_hz is None:
+        return np.linalg.eigvals(A)
+    Phi, Gamma = sampled_loop(A, B, rate_hz)
+    return np.linalg.eigvals(Phi + Gamma @ K)
 
 
 def elastic_modes(eig: np.ndarray, rate_hz: float | None = None, min_hz: float = 10.0

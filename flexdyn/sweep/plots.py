@@ -38,6 +38,14 @@ def read_sweep(folder: str | Path) -> tuple[Any, dict[str, Any]]:
     return rows_frame(read_rows(folder), doc.get("points")), doc
 
 
+def _scalar(column: Any) -> bool:
+    """Whether every non-null value of ``column`` is a real number (bool excluded)."""
+    values = [v for v in column if v is not None and v == v]
+    return bool(values) and all(isinstance(v, int | float) and not isinstance(v, bool)
+                                or hasattr(v, "dtype") and getattr(v, "ndim", 1) == 0
+                                for v in values)
+
+
 def _log_axis(values: Any) -> bool:
     import numpy as np
 
@@ -71,7 +79,9 @@ def plot_metric(folder: str | Path, metric: str, out: str | Path | None = None) 
     import numpy as np
 
     df, doc = read_sweep(folder)
-    columns = [c for c in doc["columns"] if c in df]
+    # parameters drawn on an axis: the scalar numeric ones (a list-valued key path, e.g. an
+    # initial state, is a parameter of the rows but has no axis)
+    columns = [c for c in doc["columns"] if c in df and _scalar(df[c])]
     if metric not in df:
         known = [c for c in df.columns if c not in (*columns, "point_id", "status", "reason",
                                                     "error", "worker", "pid", "started_at",
@@ -79,7 +89,8 @@ def plot_metric(folder: str | Path, metric: str, out: str | Path | None = None) 
         raise UsageError(f"--plot: expected one of the sweep's metrics ({', '.join(known)}), got "
                          f"{metric!r}", name="--plot", expected=known, got=metric)
     if not columns:
-        raise UsageError(f"--plot {metric}: the sweep in {folder} has no parameter columns",
+        raise UsageError(f"--plot {metric}: the sweep in {folder} has no numeric parameter "
+                         f"columns",
                          name="--plot", expected="a parameter", got=None)
     y = np.array([np.nan if v is None else float(v) for v in df[metric]], dtype=float)
     bad = ~np.isfinite(y)

@@ -273,31 +273,34 @@ def _submit_all(run: SweepRun, store: RowStore, tasks: list[dict[str, Any]], ses
             announce(f"scheduler {run.scheduler}; dashboard "
                      + (run.dashboard or "disabled (bokeh is not installed)"))
         n_workers = max(1, len(c.scheduler_info().get("workers", {})))
-        futures = []
+        futures = {}
         for task in tasks:
             f = c.submit(run_point, task, key=f"flexdyn-point-{task['point_id']}-s{session}",
                          pure=False)
             by_key[f.key] = task
-            futures.append(f)
-        bar = _progress_bar(len(futures), progress)
+            futures[f.key] = f
+        total = len(futures)
+        bar = _progress_bar(total, progress)
         failed = 0
         try:
-            for f in as_completed(futures):
+            for f in as_completed(list(futures.values())):
                 task = by_key[f.key]
                 try:
                     row = f.result()
                 except Exception as exc:  # noqa: BLE001 - KilledWorker and the like
                     row = _lost_row(task, exc)
+                # the row is on its way to disk: the cluster need not keep (or recompute) it
+                futures.pop(f.key).release()
                 row["session"] = session
                 store.append(row)
                 run.ran.append(task["point_id"])
                 failed += row["status"] != "ok"
-                left = len(futures) - len(run.ran)
+                left = total - len(run.ran)
                 bar.set_postfix_str(f"done {len(run.ran) - failed}, failed {failed}, "
                                     f"running {min(n_workers, left)}", refresh=False)
                 bar.update(1)
         except KeyboardInterrupt:
-            for f in futures:
+            for f in futures.values():
                 if not f.done():
                     f.cancel()
             raise
