@@ -39,11 +39,15 @@ def read_sweep(folder: str | Path) -> tuple[Any, dict[str, Any]]:
 
 
 def _scalar(column: Any) -> bool:
-    """Whether every non-null value of ``column`` is a real number (bool excluded)."""
-    values = [v for v in column if v is not None and v == v]
-    return bool(values) and all(isinstance(v, int | float) and not isinstance(v, bool)
-                                or hasattr(v, "dtype") and getattr(v, "ndim", 1) == 0
-                                for v in values)
+    """Whether every non-null value of ``column`` is a real number (bool excluded; a list or
+    array value, as parquet gives back a list-valued key path, is not)."""
+    import numpy as np
+
+    values = [v for v in column if v is not None]
+    if not values or not all(isinstance(v, int | float | np.integer | np.floating)
+                             and not isinstance(v, bool | np.bool_) for v in values):
+        return False
+    return bool(np.isfinite(np.asarray(values, dtype=float)).any())
 
 
 def _log_axis(values: Any) -> bool:
