@@ -390,3 +390,10 @@ def test_sweep_help_stays_light(tmp_path: Path) -> None:
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_progress_bar_counts_done_failed_running(client, tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    path = swing(tmp_path, OK_POINTS + DIVERGING, duration=0.05)
+    run_sweep(path, tmp_path / "out", client=client, warm=False, progress=True)
+    err = capsys.readouterr().err
+    assert "3/3" in err and "done 2, failed 1, running 0" in err
