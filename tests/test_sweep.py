@@ -172,10 +172,17 @@ def test_killed_worker_loses_no_finished_row_and_its_point_is_retried(
     def busy() -> dict[str, list[str]]:
         return {w: list(keys) for w, keys in client.processing().items() if keys}
 
-    def kill(worker: str) -> None:
-        pid = client.run(os.getpid, workers=[worker])[worker]
+    dead: set[str] = set()
+
+    def kill(worker: str) -> bool:
+        try:
+            pid = client.run(os.getpid, workers=[worker])[worker]
+        except (OSError, KeyError):  # the worker is gone already (CommClosedError is OSError)
+            return False
         os.kill(pid, signal.SIGKILL)
+        dead.add(worker)
         seen["kills"].append(pid)
+        return True
 
     def killer() -> None:
         deadline = time.monotonic() + 300
@@ -185,16 +192,15 @@ def test_killed_worker_loses_no_finished_row_and_its_point_is_retried(
             if rows and now:
                 seen["rows"] = rows
                 worker, keys = next(iter(now.items()))
-                seen["key"] = keys[0]
-                kill(worker)
+                if kill(worker):
+                    seen["key"] = keys[0]
             time.sleep(0.02)
         pid = str(seen.get("key", "")).split("-")[2:3]
         while time.monotonic() < deadline:  # the point's second run: kill it too if caught
             if pid and pid[0] in {r["point_id"] for r in read_rows(out)}:
                 return
-            again = [w for w, keys in busy().items() if seen["key"] in keys]
-            if again:
-                kill(again[0])
+            again = [w for w, keys in busy().items() if seen["key"] in keys and w not in dead]
+            if again and kill(again[0]):
                 return
             time.sleep(0.02)
 
@@ -203,6 +209,7 @@ def test_killed_worker_loses_no_finished_row_and_its_point_is_retried(
     run = run_sweep(path, out, client=client, warm=False, progress=False)
     th.join()
     assert seen["kills"], "no worker was killed mid-sweep"
+    print(f"worker kills: {len(seen['kills'])}")
     df = run.frame
     assert len(df) == 3 and set(df["status"]) <= {"ok", "lost"}
     killed = df[df["point_id"] == str(seen["key"]).split("-")[2]].iloc[0]
