@@ -404,3 +404,14 @@ def test_progress_bar_counts_done_failed_running(client, tmp_path: Path, capsys)
     run_sweep(path, tmp_path / "out", client=client, warm=False, progress=True)
     err = capsys.readouterr().err
     assert "3/3" in err and "done 2, failed 1, running 0" in err
+
+
+def test_keep_outputs_writes_each_points_run_folder(client, tmp_path: Path) -> None:  # noqa: ANN001
+    path = swing(tmp_path, OK_POINTS, duration=0.05)
+    run = run_sweep(path, tmp_path / "out", client=client, warm=False, progress=False,
+                    keep_outputs=True)
+    for pid, torque in zip(run.frame["point_id"], run.frame["main.max_joint_torque_nm"],
+                           strict=True):
+        doc = json.loads((tmp_path / "out" / "points" / pid / "metrics.json").read_text())
+        assert doc["cases"]["main"]["max_joint_torque_nm"] == torque
+        assert (tmp_path / "out" / "points" / pid / "scenario.toml").is_file()
