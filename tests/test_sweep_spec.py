@@ -231,7 +231,7 @@ def test_arm_model_pickles_into_an_equal_model() -> None:
 
 
 def test_beam_and_assembly_models_pickle() -> None:
-    from flexdyn.scenario.assembly_runner import build_assembly
+    from flexdyn.runners.assembly import build_assembly
     from flexdyn.scenario.loader import load_scenario
 
     sc = load_scenario("s0-passive")
