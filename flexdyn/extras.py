@@ -15,7 +15,8 @@ from flexdyn.errors import MissingExtraError
 EXTRAS: dict[str, tuple[str, ...]] = {
     "sweep": ("dask", "distributed", "pandas", "pyarrow"),
     "docs": ("sphinx", "myst_nb", "numpydoc"),
-    "peers": ("mujoco",),
+    "browser": ("PIL",),
+    "peers": ("mujoco", "exudyn"),
 }
 
 
