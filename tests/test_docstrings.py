@@ -37,14 +37,13 @@ SKIP_PARAMS = {"self", "cls"}
 
 #: Public names whose docstrings are not yet in numpydoc form, with the reason. Each is an
 #: expected failure that must fail (strict): once its docstring is fixed, remove it here.
+MOVING_S0 = "control/s0.py moves to the S0 study package, where its docstrings are fixed"
+MOVING_S1 = "control/s1.py moves to the S1 study package, where its docstrings are fixed"
 PENDING: dict[str, str] = {
-    "flexdyn.BoundaryRateFeedback": "control/s0.py is being moved to the S0 study package; its docstrings are fixed there",
-    "flexdyn.CompositeS0": "control/s0.py is being moved to the S0 study package; its docstrings are fixed there",
-    "flexdyn.ModalVelocityFeedback": "control/s0.py is being moved to the S0 study package; its docstrings are fixed there",
-    "flexdyn.ObjectComputedTorque": "control/s0.py is being moved to the S0 study package; its docstrings are fixed there",
-    "flexdyn.CompositeS1": "control/s1.py is being moved to the S1 study package; its docstrings are fixed there",
-    "flexdyn.DynamicSurfaceControl": "control/s1.py is being moved to the S1 study package; its docstrings are fixed there",
-    "flexdyn.FastLQR": "control/s1.py is being moved to the S1 study package; its docstrings are fixed there",
+    **dict.fromkeys(["flexdyn.BoundaryRateFeedback", "flexdyn.CompositeS0",
+                     "flexdyn.ModalVelocityFeedback", "flexdyn.ObjectComputedTorque"], MOVING_S0),
+    **dict.fromkeys(["flexdyn.CompositeS1", "flexdyn.DynamicSurfaceControl", "flexdyn.FastLQR"],
+                    MOVING_S1),
 }
 
 
