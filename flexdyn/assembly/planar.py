@@ -79,21 +79,92 @@ class Body:
     name: str
     nv: int
 
-    def mass(self, q: np.ndarray) -> np.ndarray: ...  # (nv, nv)
+    def mass(self, q: np.ndarray) -> np.ndarray:
+        """Mass matrix M(q), shape (nv, nv) [kg, kg m, kg m^2].
 
-    def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray: ...  # (nv,) M a + bias = Q
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        """
 
-    def point_pose(self, q: np.ndarray, point: object) -> np.ndarray: ...  # (x, y, angle)
+    def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Bias forces h(q, v), shape (nv,) [N, N m], with M a + h = Q (Coriolis, centrifugal,
+        gravity, elastic and damping forces).
 
-    def point_jacobian(self, q: np.ndarray, point: object) -> np.ndarray: ...  # (3, nv)
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        v : ndarray, shape (nv,)
+            The body's velocities [m/s, rad/s].
+        """
 
-    def point_bias(self, q: np.ndarray, v: np.ndarray, point: object) -> np.ndarray: ...  # (3,)
+    def point_pose(self, q: np.ndarray, point: object) -> np.ndarray:
+        """Planar pose (x [m], y [m], angle [rad]) of ``point`` in the world, shape (3,).
 
-    def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float: ...
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        point : object
+            A point of the body in its own form (a frame name, an arc length x [m], ...).
+        """
 
-    def potential_energy(self, q: np.ndarray) -> float: ...
+    def point_jacobian(self, q: np.ndarray, point: object) -> np.ndarray:
+        """Planar Jacobian of ``point``, shape (3, nv): rows (x, y, angle) in world axes.
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        point : object
+            A point of the body in its own form (a frame name, an arc length x [m], ...).
+        """
+
+    def point_bias(self, q: np.ndarray, v: np.ndarray, point: object) -> np.ndarray:
+        """Velocity-product acceleration Jdot v of ``point``, shape (3,) [m/s^2, rad/s^2].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        v : ndarray, shape (nv,)
+            The body's velocities [m/s, rad/s].
+        point : object
+            A point of the body in its own form (a frame name, an arc length x [m], ...).
+        """
+
+    def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Kinetic energy 1/2 v^T M(q) v [J].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        v : ndarray, shape (nv,)
+            The body's velocities [m/s, rad/s].
+        """
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """Potential energy (gravity and elastic strain) [J].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        """
 
     def dissipation_power(self, q: np.ndarray, v: np.ndarray) -> float:
+        """Power dissipated by the body's own damping [W] (>= 0; zero by default).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        v : ndarray, shape (nv,)
+            The body's velocities [m/s, rad/s].
+        """
         return 0.0
 
     def linear_forces(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -105,19 +176,49 @@ class Body:
     def terms(self, q: np.ndarray, v: np.ndarray, points: Sequence[object]
               ) -> tuple[np.ndarray, np.ndarray, list[tuple]]:
         """(M, bias, [(pose, J, Jdot v) per point]) in one call; bodies override it with a
-        fused evaluation (the assembly's hot path calls only this)."""
+        fused evaluation (the assembly's hot path calls only this).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            The body's coordinates [m, rad].
+        v : ndarray, shape (nv,)
+            The body's velocities [m/s, rad/s].
+        points : sequence of object
+            Points in the form :meth:`resolve_point` returns.
+
+        Returns
+        -------
+        tuple
+            M (nv, nv), bias (nv,) and per point its pose (3,), Jacobian (3, nv) and Jdot v
+            (3,), as in :meth:`mass`, :meth:`bias`, :meth:`point_pose`,
+            :meth:`point_jacobian` and :meth:`point_bias`.
+        """
         return (self.mass(q), self.bias(q, v),
                 [(self.point_pose(q, p), self.point_jacobian(q, p), self.point_bias(q, v, p))
                  for p in points])
 
     def resolve_point(self, point: object) -> object:
-        """The form of ``point`` that :meth:`terms` takes (e.g. a frame index)."""
+        """The form of ``point`` that :meth:`terms` takes (e.g. a frame index).
+
+        Parameters
+        ----------
+        point : object
+            A point of the body in the user's form (a frame name, an arc length x [m], ...).
+        """
         return point
 
 
 class ArmBody(Body):
     """A planar Pinocchio arm (all joints revolute about world z); points are frame names.
-    Joint viscous damping ``damping`` [N m s/rad] enters the bias as D v."""
+
+    Parameters
+    ----------
+    arm : ArmModel
+        A planar arm (:attr:`ArmModel.is_planar`); its coordinates are the body's.
+    damping : float or sequence of float, shape (nv,)
+        Joint viscous damping D [N m s/rad]; it enters the bias as D v.
+    """
 
     def __init__(self, arm: ArmModel, damping: float | Sequence[float] = 0.0) -> None:
         if not arm.is_planar:
@@ -131,6 +232,14 @@ class ArmBody(Body):
         self._damped = bool(np.any(self.damping))
 
     def check_point(self, point: object) -> None:
+        """Raise :class:`~flexdyn.errors.UnknownFrameError` unless ``point`` is a frame of
+        the arm.
+
+        Parameters
+        ----------
+        point : str
+            A frame name of the arm.
+        """
         self.arm.frame_id(point)  # raises UnknownFrameError
 
     def mass(self, q):
@@ -179,6 +288,17 @@ class RigidBody2D(Body):
     M = diag(m, m, I) (I the centroidal inertia [kg m^2]); bias = -m g (gravity only: a planar
     rigid body about its centre of mass has no velocity terms). Points are local offsets
     (px, py[, angle]) [m, m, rad] in the body frame.
+
+    Parameters
+    ----------
+    name : str
+        Label of the body.
+    m : float
+        Mass [kg] (> 0).
+    inertia : float
+        Centroidal moment of inertia about z [kg m^2] (> 0).
+    gravity : tuple of float
+        World gravity (gx, gy) [m/s^2].
     """
 
     name: str
@@ -192,6 +312,14 @@ class RigidBody2D(Body):
         check_positive("inertia", self.inertia)
 
     def check_point(self, point: object) -> None:
+        """Raise :class:`~flexdyn.errors.ShapeError` unless ``point`` is an offset (px, py[,
+        angle]) [m, m, rad].
+
+        Parameters
+        ----------
+        point : array_like, shape (2,) or (3,)
+            Offset in the body frame.
+        """
         p = np.asarray(point, float)
         if p.shape not in ((2,), (3,)):
             raise ShapeError(f"{self.name}: point offset: expected (px, py[, angle]), got "
@@ -234,7 +362,16 @@ class RigidBody2D(Body):
 
 class FlexBody(Body):
     """A planar floating-frame flexible body (:class:`flexdyn.beam.floating.FloatingBeam`) in an
-    assembly; points are stations s [m] or names registered on the body (precomputed)."""
+    assembly; points are stations s [m] or names registered on the body (precomputed).
+
+    Parameters
+    ----------
+    name : str
+        Label of the body.
+    body : FloatingBeam
+        The planar floating-frame beam; its coordinates (frame pose, then modal coordinates)
+        are the body's.
+    """
 
     def __init__(self, name: str, body) -> None:  # noqa: ANN001 - FloatingBeam
         self.name = name
@@ -243,6 +380,14 @@ class FlexBody(Body):
         self.data = body.create_data()
 
     def check_point(self, point: object) -> None:
+        """Raise :class:`~flexdyn.errors.UnknownFrameError` or
+        :class:`~flexdyn.errors.NonPhysicalError` unless ``point`` is a station of the beam.
+
+        Parameters
+        ----------
+        point : float or str
+            Arc length s [m] in [0, L] or a name registered on the body.
+        """
         self.body.station(point)  # raises UnknownFrameError / NonPhysicalError
 
     def mass(self, q):
@@ -293,9 +438,22 @@ class FlexBody(Body):
 
 @dataclass(frozen=True)
 class Attachment:
-    """``kind`` "weld" (x, y, angle) or "pin" (x, y) between point ``point1`` of body ``body1``
-    and point ``point2`` of body ``body2``; ``angle_offset`` [rad]: weld holds
-    angle_1 - angle_2 = angle_offset."""
+    """A weld (x, y and angle held) or a pin (x, y held) between two points of two bodies.
+
+    Attributes
+    ----------
+    name : str
+        Label of the attachment (its multipliers' channel names).
+    kind : str
+        ``"weld"`` (rows x, y, angle) or ``"pin"`` (rows x, y).
+    body1, body2 : str
+        Names of the two bodies; body 1 is the arm or holder (the wrench of body 1 on body 2
+        is -lam).
+    point1, point2 : object
+        The attached point of each body, in that body's form (frame name, arc length x [m]).
+    angle_offset : float
+        Weld only: the held angle difference angle_1 - angle_2 [rad].
+    """
 
     name: str
     kind: str
@@ -307,12 +465,25 @@ class Attachment:
 
     @property
     def rows(self) -> int:
+        """Number of constraint rows: 3 for a weld, 2 for a pin."""
         return 3 if self.kind == "weld" else 2
 
 
 class Assembly:
     """Immutable description: bodies (ordered) and attachments. Coordinates are the bodies'
-    coordinates stacked in order; ``slices[name]`` gives each body's range."""
+    coordinates stacked in order; ``slices[name]`` gives each body's range.
+
+    Parameters
+    ----------
+    bodies : sequence of Body
+        The bodies (:class:`ArmBody`, :class:`RigidBody2D`, :class:`FlexBody`, ...), names
+        unique; their order sets the order of the stacked coordinates.
+    attachments : sequence of Attachment
+        The welds and pins between them; their order sets the order of the multipliers.
+    backend : str, optional
+        ``"numba"`` (compiled kernels) or ``"numpy"`` (the reference path); default
+        :data:`DEFAULT_BACKEND`.
+    """
 
     def __init__(self, bodies: Sequence[Body], attachments: Sequence[Attachment],
                  backend: str | None = None) -> None:
@@ -470,6 +641,15 @@ class Assembly:
         return (ctab, *packed, np.array(grav, dtype=np.float64))
 
     def split(self, x: np.ndarray, name: str) -> np.ndarray:
+        """The part of a stacked vector that belongs to one body (a view).
+
+        Parameters
+        ----------
+        x : ndarray, shape (nv,)
+            Stacked coordinates, velocities or forces of the assembly.
+        name : str
+            Name of the body.
+        """
         return x[self.slices[name]]
 
 
@@ -645,6 +825,20 @@ class AssemblySystem:
     (after every step) keeps the constraint residual at round-off when ``projection`` is on.
     Recorded channels: q, v, tau, lam (the multipliers; boundary wrench = -lam), energies,
     ``residual_m`` / ``residual_rad`` (largest position / angle residual).
+
+    Parameters
+    ----------
+    asm : Assembly
+        The bodies and attachments.
+    torque : callable, optional
+        ``torque(t, q, v) -> (nv,)`` generalised input [N m, N]; None: no input.
+    projection : bool
+        Project the state onto the attachments after every step.
+    baumgarte : tuple of float
+        Baumgarte gains (w_b [rad/s], zeta) of the acceleration-level constraint; (0, 0) off.
+    loads : sequence of tuple
+        External wrenches ``(body name, point, wrench)`` with ``wrench(t) -> (fx, fy, mz)``
+        in world axes [N, N, N m].
     """
 
     def __init__(self, asm: Assembly, torque=None, projection: bool = True,  # noqa: ANN001
@@ -671,6 +865,13 @@ class AssemblySystem:
         self._q_mark: np.ndarray | None = None
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Views (q (nv,), v (nv,)) of the state ``x``.
+
+        Parameters
+        ----------
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         n = self.asm.nv
         return x[:n], x[n:2 * n]
 
@@ -685,7 +886,15 @@ class AssemblySystem:
         it has one (tau ~ G_q q + G_v v), and P = M^-1 - M^-1 A^T (A M^-1 A^T)^-1 A M^-1 the
         constrained inverse mass at q (the map from generalised forces to accelerations under
         the attachments). Everything else (inertia, gravity, the rest of the input) stays in
-        N = f - L x, so L only decides accuracy, never the model."""
+        N = f - L x, so L only decides accuracy, never the model.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss) at which P is evaluated.
+        """
         n = self.asm.nv
         q, v = self.split(x)
         M, _, _, Amat, _ = evaluate(self.asm, q, v)
@@ -732,7 +941,28 @@ class AssemblySystem:
         callback is affine over the step: ``torque.affine_gains(t) -> (tau_0 (nv,), G_v
         (nv, nv))`` with tau = tau_0 + G_v v (a held command plus linear velocity feedback;
         None when it is not). The returned state is already projected; :meth:`project` and
-        :meth:`outputs` recognise it (same object) and return the kernel's results."""
+        :meth:`outputs` recognise it (same object) and return the kernel's results.
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        x : ndarray, shape (2 nv + 2,)
+            State at the start of the step.
+        h : float
+            Step size [s].
+        L : ndarray, shape (n, n)
+            The linear operator of :meth:`linear_part` on the stepped states.
+        E : ndarray, shape (n, n)
+            exp(h L).
+        P1 : ndarray, shape (n, n)
+            The first ETD2 phi-function matrix h phi_1(h L)
+            (:mod:`flexdyn.sim.exponential`).
+        P2 : ndarray, shape (n, n)
+            The second ETD2 phi-function matrix h phi_2(h L).
+        idx : ndarray of int
+            Indices into x of the states L acts on.
+        """
         asm = self.asm
         tables = asm._chains
         if (tables is None or self.loads or any(self.baumgarte) or not self.projection
@@ -770,7 +1000,15 @@ class AssemblySystem:
         When the torque callback states its held part (``affine_gains(t) -> (tau_0, G_v)``),
         the input work of that part over the step is booked exactly as tau_0 . (q_end - q)
         in :meth:`project` (a constant generalised force does work tau_0 . dq whatever the
-        motion within the step), and W_in' integrates only the rest, (tau - tau_0) . v."""
+        motion within the step), and W_in' integrates only the rest, (tau - tau_0) . v.
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        x : ndarray, shape (2 nv + 2,)
+            State at the start of the step.
+        """
         latch = getattr(self.torque, "latch", None)
         if latch is not None:
             q, v = self.split(x)
@@ -781,6 +1019,16 @@ class AssemblySystem:
         self._q_mark = None if aff is None else x[:self.asm.nv].copy()
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+        """State derivative dx/dt = (v, a, tau . v, dissipation power): the constrained
+        accelerations of the bodies under the input, the loads and the attachments.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         q, v = self.split(x)
         tau = self._tau(t, q, v)
         a, _ = constrained_dynamics(self.asm, q, v, tau, self.baumgarte)
@@ -791,7 +1039,15 @@ class AssemblySystem:
 
     def project(self, t: float, x: np.ndarray) -> np.ndarray:
         """Projection onto the attachments (when on) and the held input's work of the step
-        (:meth:`begin_step`); a fused step's state has both already."""
+        (:meth:`begin_step`); a fused step's state has both already.
+
+        Parameters
+        ----------
+        t : float
+            Time at the end of the step [s].
+        x : ndarray, shape (2 nv + 2,)
+            State after the step.
+        """
         if x is self._fused_x:
             return x
         n = self.asm.nv
@@ -806,6 +1062,15 @@ class AssemblySystem:
         return x
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Recorded channels at one state (see the class docstring; units in ``units``).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         q, v = self.split(x)
         n = 2 * self.asm.nv
         if x is self._fused_x:
@@ -826,5 +1091,13 @@ class AssemblySystem:
                 "residual_rad": np.array(np.max(np.abs(phi[~self._lin]), initial=0.0))}
 
     def metrics(self, channels: dict[str, np.ndarray]) -> dict[str, float | None]:
+        """Run metrics from the recorded channels: energy balance and the largest constraint
+        residuals.
+
+        Parameters
+        ----------
+        channels : mapping of str to ndarray
+            Recorded time series by channel name (rows = time samples).
+        """
         return {"max_constraint_residual_m": float(np.max(channels["residual_m"])),
                 "max_constraint_residual_rad": float(np.max(channels["residual_rad"]))}
