@@ -139,7 +139,13 @@ def _reference(reference: str | pin.ReferenceFrame) -> pin.ReferenceFrame:
 
 def as_se3(base: BaseLike | None) -> pin.SE3:
     """``None`` -> identity; ``pin.SE3`` -> a copy; ``(xyz, rpy)`` -> SE3 with
-    R = Rz(yaw) Ry(pitch) Rx(roll) (``pin.rpy.rpyToMatrix``) and translation xyz (m)."""
+    R = Rz(yaw) Ry(pitch) Rx(roll) (``pin.rpy.rpyToMatrix``) and translation xyz (m).
+
+    Parameters
+    ----------
+    base : pinocchio.SE3 or tuple or None
+        A placement, an ``(xyz [m] (3,), rpy [rad] (3,))`` pair, or None.
+    """
     if base is None:
         return pin.SE3.Identity()
     if isinstance(base, pin.SE3):
@@ -171,29 +177,35 @@ class ArmModel:
 
     Parameters
     ----------
-    model:
+    model : pinocchio.Model
         A Pinocchio model of the arm in its own root coordinates (as parsed from a URDF). It is
         COPIED; the copy gets the base placement and the gravity. Do not mutate :attr:`model`.
-    name:
+    name : str
         Label of the arm.
-    ee_frame:
+    ee_frame : str, optional
         End-effector frame name; default: the last BODY frame of the model (URDF order).
-    base:
+    base : pinocchio.SE3 or tuple, optional
         Root placement in the world (see :func:`as_se3`): premultiplies the placements of the
         joints whose parent is the universe and of the frames (and visual geometries) attached
         to the universe, so all Pinocchio results are in WORLD coordinates.
-    gravity:
+    gravity : array_like, shape (3,)
         World gravity (3,), m/s^2.
-    visual_model:
+    visual_model : pinocchio.GeometryModel, optional
         Optional ``pin.GeometryModel`` of the visuals (copied, placed with the same base).
-    locked_joints:
+    locked_joints : sequence of str
         Names of the joints of the original (URDF) model that ``model`` has frozen
         (``pin.buildReducedModel``, see :func:`flexdyn.rigid.robots.load_arm`); informative.
-    full_nq, kept_q, q_lock:
+    full_nq, kept_q, q_lock : int, sequence of int, ndarray, optional
         Size of the original configuration vector, the indices (into it) of the coordinates
         ``model`` keeps, and the original configuration (full_nq,) the locked joints are frozen
         at. Defaults: nothing locked. :func:`reduce_configuration` uses them.
+    urdf_path : Path, optional
+        The URDF file the model was parsed from (for viewers and messages).
+    package_dirs : tuple of str
+        Folders that resolve ``package://`` mesh paths of ``urdf_path``.
 
+    Notes
+    -----
     The model is checked on construction (:func:`flexdyn.rigid.urdf_check.check_model`):
     body inertias finite, symmetric and positive semi-definite, some moving mass, and M(q)
     positive definite at the neutral configuration.
@@ -342,7 +354,13 @@ class ArmModel:
         return pin.SE3(self._base)
 
     def frame_id(self, name: str) -> int:
-        """Index of frame ``name`` in ``model.frames``; :class:`UnknownFrameError` if absent."""
+        """Index of frame ``name`` in ``model.frames``; :class:`UnknownFrameError` if absent.
+
+        Parameters
+        ----------
+        name : str
+            Frame name.
+        """
         try:
             return self._fids[name]
         except (KeyError, TypeError):
@@ -357,7 +375,13 @@ class ArmModel:
 
     def random_configuration(self, rng: np.random.Generator) -> np.ndarray:
         """Uniform sample inside the position limits (unlimited coordinates in [-pi, pi]),
-        normalised on the configuration manifold (continuous joints). Shape (nq,)."""
+        normalised on the configuration manifold (continuous joints). Shape (nq,).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            Source of random numbers (seeded by the caller).
+        """
         lo = np.where(np.isfinite(self.lower), self.lower, -np.pi)
         hi = np.where(np.isfinite(self.upper), self.upper, np.pi)
         return pin.normalize(self.model, rng.uniform(lo, hi))
@@ -368,6 +392,11 @@ class ArmData:
 
     Attributes: ``data`` (pin.Data), ``nq``, ``nv``, ``a_zero`` (nv,) zeros (read-only) used
     for bias accelerations.
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm whose work data this is (sizes nq, nv).
     """
 
     __slots__ = ("data", "nq", "nv", "a_zero")
@@ -396,7 +425,17 @@ def _fid(arm: ArmModel, frame: str | int) -> int:
 # --------------------------------------------------------------------------------------------
 def mass_matrix(arm: ArmModel, data: ArmData, q: np.ndarray) -> np.ndarray:
     """Joint-space inertia matrix M(q), (nv, nv), FULL symmetric, kg m^2 (CRBA, Featherstone
-    2008 sec. 6.2; ``pin.crba``, whose Python binding already mirrors the upper triangle)."""
+    2008 sec. 6.2; ``pin.crba``, whose Python binding already mirrors the upper triangle).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    """
     q = _as_vector(q, arm.nq, "q")
     return _crba(arm.model, _check_data(arm, data), q)
 
@@ -404,7 +443,19 @@ def mass_matrix(arm: ArmModel, data: ArmData, q: np.ndarray) -> np.ndarray:
 def coriolis_matrix(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Coriolis/centrifugal matrix C(q, v), (nv, nv), with Mdot - 2 C skew-symmetric (the
     Christoffel-symbol factorisation; Siciliano et al. 2009 eq. 7.49;
-    ``pin.computeCoriolisMatrix``). C(q, v) v is the velocity-product part of the torques."""
+    ``pin.computeCoriolisMatrix``). C(q, v) v is the velocity-product part of the torques.
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    v : ndarray, shape (nv,)
+        Joint velocities [rad/s, m/s].
+    """
     q = _as_vector(q, arm.nq, "q")
     v = _as_vector(v, arm.nv, "v")
     return _coriolis(arm.model, _check_data(arm, data), q, v)
@@ -412,14 +463,36 @@ def coriolis_matrix(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray) 
 
 def gravity(arm: ArmModel, data: ArmData, q: np.ndarray) -> np.ndarray:
     """Generalised gravity G(q) = dU/dq, (nv,), N m (``pin.computeGeneralizedGravity``, with the
-    arm's world gravity vector)."""
+    arm's world gravity vector).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    """
     q = _as_vector(q, arm.nq, "q")
     return _gravity(arm.model, _check_data(arm, data), q)
 
 
 def nle(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Non-linear effects C(q, v) v + G(q), (nv,), N m (RNEA with zero acceleration;
-    ``pin.nonLinearEffects``)."""
+    ``pin.nonLinearEffects``).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    v : ndarray, shape (nv,)
+        Joint velocities [rad/s, m/s].
+    """
     q = _as_vector(q, arm.nq, "q")
     v = _as_vector(v, arm.nv, "v")
     return _nle(arm.model, _check_data(arm, data), q, v)
@@ -428,7 +501,21 @@ def nle(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray) -> np.ndarra
 def forward_dynamics(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
                      tau: np.ndarray) -> np.ndarray:
     """Joint accelerations qdd = M^-1 (tau - C v - G), (nv,), rad/s^2 (ABA, Featherstone 2008
-    sec. 7.3; ``pin.aba``)."""
+    sec. 7.3; ``pin.aba``).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    v : ndarray, shape (nv,)
+        Joint velocities [rad/s, m/s].
+    tau : ndarray, shape (nv,)
+        Joint torques [N m] (forces [N] on prismatic joints).
+    """
     q = _as_vector(q, arm.nq, "q")
     v = _as_vector(v, arm.nv, "v")
     tau = _as_vector(tau, arm.nv, "tau")
@@ -438,7 +525,21 @@ def forward_dynamics(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
 def inverse_dynamics(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
                      a: np.ndarray) -> np.ndarray:
     """Torques tau = M a + C v + G, (nv,), N m (RNEA, Featherstone 2008 sec. 5.3;
-    ``pin.rnea``)."""
+    ``pin.rnea``).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    v : ndarray, shape (nv,)
+        Joint velocities [rad/s, m/s].
+    a : ndarray, shape (nv,)
+        Joint accelerations [rad/s^2, m/s^2].
+    """
     q = _as_vector(q, arm.nq, "q")
     v = _as_vector(v, arm.nv, "v")
     a = _as_vector(a, arm.nv, "a")
@@ -446,7 +547,19 @@ def inverse_dynamics(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
 
 
 def kinetic_energy(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray) -> float:
-    """T = 1/2 v^T M(q) v, J (``pin.computeKineticEnergy``)."""
+    """T = 1/2 v^T M(q) v, J (``pin.computeKineticEnergy``).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    v : ndarray, shape (nv,)
+        Joint velocities [rad/s, m/s].
+    """
     q = _as_vector(q, arm.nq, "q")
     v = _as_vector(v, arm.nv, "v")
     return float(pin.computeKineticEnergy(arm.model, _check_data(arm, data), q, v))
@@ -455,7 +568,17 @@ def kinetic_energy(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray) -
 def potential_energy(arm: ArmModel, data: ArmData, q: np.ndarray) -> float:
     """U = -sum_k m_k g . c_k (c_k the world centre of mass of body k), J, with the arm's
     gravity; zero at the world origin (``pin.computePotentialEnergy``). Bodies welded to the
-    universe do not move and are not counted. G(q) = dU/dq."""
+    universe do not move and are not counted. G(q) = dU/dq.
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    """
     q = _as_vector(q, arm.nq, "q")
     return float(pin.computePotentialEnergy(arm.model, _check_data(arm, data), q))
 
@@ -464,7 +587,19 @@ def potential_energy(arm: ArmModel, data: ArmData, q: np.ndarray) -> float:
 # frames
 # --------------------------------------------------------------------------------------------
 def frame_placement(arm: ArmModel, data: ArmData, q: np.ndarray, frame: str | int) -> pin.SE3:
-    """World placement oMf of ``frame`` (a name or an index), a new ``pin.SE3`` (m, rad)."""
+    """World placement oMf of ``frame`` (a name or an index), a new ``pin.SE3`` (m, rad).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    frame : str or int
+        Frame name or index in ``arm.model.frames``.
+    """
     q = _as_vector(q, arm.nq, "q")
     fid = _fid(arm, frame)
     d = _check_data(arm, data)
@@ -485,6 +620,20 @@ def frame_jacobian(arm: ArmModel, data: ArmData, q: np.ndarray, frame: str | int
     * ``"local"``: body velocity in the frame's own axes.
 
     (Featherstone 2008 sec. 2.9; ``pin.computeFrameJacobian``.)
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    frame : str or int
+        Frame name or index in ``arm.model.frames``.
+    reference : str or pinocchio.ReferenceFrame
+        ``"local_world_aligned"`` (default), ``"world"`` or ``"local"`` (or the Pinocchio
+        enum).
     """
     q = _as_vector(q, arm.nq, "q")
     return _frame_jacobian(arm.model, _check_data(arm, data), q, _fid(arm, frame),
@@ -506,6 +655,22 @@ def frame_bias_acceleration(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.n
       ``pin.getFrameAcceleration``.
 
     (Featherstone 2008 sec. 2.11 on spatial vs classical acceleration.)
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    v : ndarray, shape (nv,)
+        Joint velocities [rad/s, m/s].
+    frame : str or int
+        Frame name or index in ``arm.model.frames``.
+    reference : str or pinocchio.ReferenceFrame
+        ``"local_world_aligned"`` (default), ``"world"`` or ``"local"`` (or the Pinocchio
+        enum).
     """
     q = _as_vector(q, arm.nq, "q")
     v = _as_vector(v, arm.nv, "v")
@@ -532,6 +697,17 @@ def planar_pose(arm: ArmModel, data: ArmData, q: np.ndarray, frame: str | int) -
 
     Raises :class:`~flexdyn.errors.NotPlanarError` for an arm that is not planar (a pose in
     the x-y plane does not describe it; use :func:`frame_placement`).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    frame : str or int
+        Frame name or index in ``arm.model.frames``.
     """
     if not arm.is_planar:
         raise NotPlanarError(f"planar_pose: expected a planar arm (every joint about world z), "
@@ -550,7 +726,19 @@ def planar_jacobian(arm: ArmModel, data: ArmData, q: np.ndarray, frame: str | in
                     ) -> np.ndarray:
     """Planar Jacobian (3, nv), rows (x, y, theta_z): rows (0, 1, 5) of the
     ``local_world_aligned`` frame Jacobian (S0 "arm model": the orientation row of a planar
-    arm is all ones when every axis is +z)."""
+    arm is all ones when every axis is +z).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    frame : str or int
+        Frame name or index in ``arm.model.frames``.
+    """
     q = _as_vector(q, arm.nq, "q")
     J = _frame_jacobian(arm.model, _check_data(arm, data), q, _fid(arm, frame), _LWA)
     return J[_PLANAR_ROWS]
@@ -559,7 +747,21 @@ def planar_jacobian(arm: ArmModel, data: ArmData, q: np.ndarray, frame: str | in
 def planar_bias(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
                 frame: str | int) -> np.ndarray:
     """Planar bias acceleration Jdot v, (3,) rows (x, y, theta_z) (m/s^2, m/s^2, rad/s^2):
-    rows (0, 1, 5) of the classical frame acceleration at zero joint acceleration."""
+    rows (0, 1, 5) of the classical frame acceleration at zero joint acceleration.
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm`` (:meth:`ArmModel.create_data`); overwritten.
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    v : ndarray, shape (nv,)
+        Joint velocities [rad/s, m/s].
+    frame : str or int
+        Frame name or index in ``arm.model.frames``.
+    """
     q = _as_vector(q, arm.nq, "q")
     v = _as_vector(v, arm.nv, "v")
     fid = _fid(arm, frame)
@@ -662,14 +864,30 @@ def spatial_terms(arm: ArmModel, data: ArmData, q: np.ndarray, v: np.ndarray,
 # actuator limits
 # --------------------------------------------------------------------------------------------
 def saturate(arm: ArmModel, tau: np.ndarray) -> np.ndarray:
-    """tau clipped to [-effort_limit, effort_limit] (a new (nv,) array; N m or N)."""
+    """tau clipped to [-effort_limit, effort_limit] (a new (nv,) array; N m or N).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    tau : ndarray, shape (nv,)
+        Joint torques [N m] (forces [N] on prismatic joints).
+    """
     tau = _as_vector(tau, arm.nv, "tau")
     return np.clip(tau, -arm.effort_limit, arm.effort_limit)
 
 
 def torque_ratio(arm: ArmModel, tau: np.ndarray) -> float:
     """max_k |tau_k| / effort_limit_k (> 1 means a limit is exceeded; joints without a limit
-    contribute 0)."""
+    contribute 0).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    tau : ndarray, shape (nv,)
+        Joint torques [N m] (forces [N] on prismatic joints).
+    """
     tau = _as_vector(tau, arm.nv, "tau")
     return float(np.max(np.abs(tau) / arm.effort_limit)) if arm.nv else 0.0
 
