@@ -120,6 +120,15 @@ def signature_names(func: Callable) -> list[str]:
     return [p for p in sig.parameters if p not in SKIP_PARAMS and not p.startswith("_")]
 
 
+def has_var_keyword(func: Callable) -> bool:
+    """True when ``func`` takes ``**kwargs`` (whose keys its Parameters section may list)."""
+    try:
+        params = inspect.signature(func).parameters.values()
+    except (TypeError, ValueError):
+        return False
+    return any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params)
+
+
 def own_methods(cls: type) -> Iterator[tuple[str, object]]:
     """Public methods and properties that ``cls`` defines itself (``module.Class.name``)."""
     for name, raw in vars(cls).items():
@@ -156,8 +165,9 @@ def check_function(func: Callable, where: str, problems: list[str],
     names = signature_names(func)
     problems.extend(f"{where}: parameter {p!r} not in Parameters" for p in names
                     if p not in listed)
-    problems.extend(f"{where}: Parameters lists {p!r}, not in the signature"
-                    for p in section_names(doc, "Parameters") if p not in names)
+    if not has_var_keyword(func):  # otherwise extra entries document keyword arguments
+        problems.extend(f"{where}: Parameters lists {p!r}, not in the signature"
+                        for p in section_names(doc, "Parameters") if p not in names)
 
 
 def check_class(cls: type, where: str, problems: list[str]) -> None:
@@ -183,8 +193,9 @@ def check_class(cls: type, where: str, problems: list[str]) -> None:
         names = []
     problems.extend(f"{where}: __init__ parameter {p!r} not in Parameters" for p in names
                     if p not in listed)
-    problems.extend(f"{where}: Parameters lists {p!r}, not in the signature"
-                    for p in section_names(doc, "Parameters") if names and p not in names)
+    if init is None or not has_var_keyword(init):
+        problems.extend(f"{where}: Parameters lists {p!r}, not in the signature"
+                        for p in section_names(doc, "Parameters") if names and p not in names)
     for klass in OWNERS[where]:
         for qual, meth in own_methods(klass):
             check_function(meth, qual, problems)

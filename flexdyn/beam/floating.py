@@ -353,13 +353,35 @@ class _FloatingBase:
 
     # -- dynamics shared by both bodies (subclasses give _kin, _M via _mass_at, _b) -------------
     def bias(self, data: Any, q: ArrayLike, v: ArrayLike) -> Array:
-        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q."""
+        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q.
+
+        Parameters
+        ----------
+        data : object
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates of the body.
+        v : array_like, shape (nv,)
+            Velocities of the body.
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         return self._b(data, q, v, self._kin(data, q))
 
     def forward_dynamics(self, data: Any, q: ArrayLike, v: ArrayLike, Q: ArrayLike) -> Array:
-        """a = M^-1 (Q - bias), (nv,)."""
+        """a = M^-1 (Q - bias), (nv,).
+
+        Parameters
+        ----------
+        data : object
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates of the body.
+        v : array_like, shape (nv,)
+            Velocities of the body.
+        Q : array_like, shape (nv,)
+            Generalised force.
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         Q = _as_vector("Q", Q, self.nv)
@@ -372,6 +394,13 @@ class _FloatingBase:
         """Register the material point ``s`` [m] under ``name`` (shapes precomputed once).
 
         Registering does not change the dynamics; returns ``name``.
+
+        Parameters
+        ----------
+        name : str
+            Name of the point.
+        s : float
+            Station [m] in [0, L].
         """
         s = _check_s(f"point {name!r}", s, self.length)
         self._points[str(name)] = _stations(self.basis, np.array([s]), self.s_ref,
@@ -385,7 +414,13 @@ class _FloatingBase:
         return tuple(self._points)
 
     def station(self, s: float | str) -> _Stations:
-        """Shape tables of a registered point name or a station s [m] (cached)."""
+        """Shape tables of a registered point name or a station s [m] (cached).
+
+        Parameters
+        ----------
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        """
         if isinstance(s, str):
             try:
                 return self._points[s]
@@ -437,28 +472,49 @@ class FloatingBeam(_FloatingBase):
 
     Parameters
     ----------
-    basis: modal basis (its ``"v"`` component is used), n modes.
-    s_ref: station [m] whose axial position is fixed in F (root 0 for a cantilever, L/2 for the
+    basis : ModalBasis
+        Modal basis (its ``"v"`` component is used), n modes.
+    s_ref : float
+        Station [m] whose axial position is fixed in F (root 0 for a cantilever, L/2 for the
         chord frame).
-    s_origin: station [m] at the frame origin (0: root frame, L/2: chord/mid-span frame).
-    tip_mass: rigid tip mass [kg] at s = L.
-    tip_inertia: rotary inertia [kg m^2] of the tip body about z at s = L; its angle is
-        theta + v'(L).
-    damping: (n, n) modal damping matrix D [N m s per unit eta], force -D etadot; None = 0.
-    gravity: (2,) world gravity [m/s^2], default (0, -9.81).
-    points: {name: s} material points to precompute (attachments).
-    quad_order: Gauss points per breakpoint interval (default max(6, ceil((2 n + 12) / n_int))).
-    foreshortening: keep the axial foreshortening u_f = eta^T S eta / 2 (default). False sets
-        S = 0 (r = (s - s_origin, v)): the centrifugal stiffening disappears while the
-        rotating-frame softening (-thetadot^2 r) stays. This flag exists only to demonstrate why
-        the stiffening matters (the hub-spinup scenario); the model without it is wrong for
+    s_origin : float
+        Station [m] at the frame origin (0: root frame, L/2: chord/mid-span frame).
+    tip_mass : float
+        Rigid tip mass [kg] at s = L.
+    tip_inertia : float
+        Rotary inertia [kg m^2] of the tip body about z at s = L; its angle is theta +
+        v'(L).
+    damping : ndarray, shape (n, n), optional
+        (n, n) modal damping matrix D [N m s per unit eta], force -D etadot; None = 0.
+    gravity : array_like, shape (2,)
+        (2,) world gravity [m/s^2], default (0, -9.81).
+    points : dict of str to float, optional
+        {name: s} material points to precompute (attachments).
+    quad_order : int, optional
+        Gauss points per breakpoint interval (default max(6, ceil((2 n + 12) / n_int))).
+    foreshortening : bool
+        Keep the axial foreshortening u_f = eta^T S eta / 2 (default). False sets S = 0 (r =
+        (s - s_origin, v)): the centrifugal stiffening disappears while the rotating-frame
+        softening (-thetadot^2 r) stays. This flag exists only to demonstrate why the
+        stiffening matters (the hub-spinup scenario); the model without it is wrong for
         rotating beams.
-    terms: how the sums over the mass points are evaluated (:data:`TERMS`; None:
+    terms : str, optional
+        How the sums over the mass points are evaluated (:data:`TERMS`; None:
         :data:`DEFAULT_TERMS`): ``"invariants"`` from the modal inertia invariants computed
         once (:mod:`flexdyn.beam.invariants`: polynomial in eta, O(n^4) per evaluation),
-        ``"points"`` by summing over the mass points at every call (O(P n^2), the reference).
-        The same model either way (equal to round-off); the point functions are not affected.
+        ``"points"`` by summing over the mass points at every call (O(P n^2), the
+        reference). The same model either way (equal to round-off); the point functions are
+        not affected.
 
+    backend : str, optional
+        ``"numba"`` (compiled kernels) or ``"numpy"`` (the reference path); None: the
+        package default.
+    **kwargs
+        ``s_ref``, ``s_origin``, ``tip_mass``, ``tip_inertia``, ``damping``, ``gravity``,
+        ``points`` and ``quad_order`` above (shared with :class:`FloatingBeam3D`).
+
+    Notes
+    -----
     Coordinates: q = (x, y, theta, eta), v = qdot (translational velocity in world axes);
     ``nq = nv = 3 + n``. Equations: module docstring.
     """
@@ -498,11 +554,27 @@ class FloatingBeam(_FloatingBase):
         return np.zeros(self.nq)
 
     def integrate(self, q: ArrayLike, dv: ArrayLike) -> Array:
-        """q + dv (the planar configuration space is a vector space), (nq,)."""
+        """q + dv (the planar configuration space is a vector space), (nq,).
+
+        Parameters
+        ----------
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        dv : array_like, shape (nv,)
+            Increment of the coordinates.
+        """
         return _as_vector("q", q, self.nq) + _as_vector("dv", dv, self.nv)
 
     def difference(self, q0: ArrayLike, q1: ArrayLike) -> Array:
-        """q1 - q0, (nv,)."""
+        """q1 - q0, (nv,).
+
+        Parameters
+        ----------
+        q0 : array_like, shape (nq,)
+            Start configuration.
+        q1 : array_like, shape (nq,)
+            End configuration.
+        """
         return _as_vector("q1", q1, self.nq) - _as_vector("q0", q0, self.nq)
 
     # -- kernels ----------------------------------------------------------------------------
@@ -560,7 +632,15 @@ class FloatingBeam(_FloatingBase):
     def kernel_constants(self, Madd: Array | None = None, badd: Array | None = None) -> Array:
         """The body's constants packed for the compiled kernels
         (:func:`flexdyn.beam.floating_kernels.pack_body`); ``Madd`` (nv, nv) and ``badd``
-        (nv,) are constant terms added to M and bias (e.g. a rigid hub on the frame)."""
+        (nv,) are constant terms added to M and bias (e.g. a rigid hub on the frame).
+
+        Parameters
+        ----------
+        Madd : ndarray, shape (nv, nv), optional
+            Constant mass added to M [kg, kg m, kg m^2].
+        badd : ndarray, shape (nv,), optional
+            Constant force added to the bias [N, N m].
+        """
         if self.invariants is not None:
             return _fk.pack_invariants(self.invariants, self.K, self.D, self.gravity, Madd,
                                        badd)
@@ -584,7 +664,13 @@ class FloatingBeam(_FloatingBase):
 
     def point_tables(self, points: tuple[str | float, ...]) -> Array:
         """Kernel table of the points (stations or registered names), cached per tuple
-        (:func:`flexdyn.beam.floating_kernels.pack_points`)."""
+        (:func:`flexdyn.beam.floating_kernels.pack_points`).
+
+        Parameters
+        ----------
+        points : tuple of float or str
+            Stations s [m] or registered point names.
+        """
         key = tuple(points)
         tab = self._point_tables.get(key)
         if tab is None:
@@ -604,7 +690,31 @@ class FloatingBeam(_FloatingBase):
         equations of :meth:`planar_terms`): the body's coordinates are q[off:off + nv],
         v[off:off + nv] (float64, C-contiguous, writable, not validated: hot path);
         M[off:, off:] block, b[off:] and for point k of ``table`` (:meth:`point_tables`)
-        pose[kp + k] (3,), PJ[kp + k, :, off:off + nv], pbias[kp + k] (3,)."""
+        pose[kp + k] (3,), PJ[kp + k, :, off:off + nv], pbias[kp + k] (3,).
+
+        Parameters
+        ----------
+        q : ndarray
+            Stacked coordinates of the assembly; the body's are q[off:off + nv].
+        v : ndarray
+            Stacked velocities of the assembly.
+        off : int
+            Offset of the body's coordinates in q, v, M and b.
+        M : ndarray, shape (N, N)
+            Stacked mass matrix; the body's block is written.
+        b : ndarray, shape (N,)
+            Stacked bias; the body's rows are written.
+        kp : int
+            Index of the body's first point in pose, PJ and pbias.
+        pose : ndarray, shape (K, 3)
+            Point poses (x, y, angle), written.
+        PJ : ndarray, shape (K, 3, N)
+            Point Jacobians, written in the body's columns.
+        pbias : ndarray, shape (K, 3)
+            Point Jdot v, written.
+        table : ndarray
+            Point table of :meth:`point_tables`.
+        """
         _fk.beam_terms(q, v, self._kc, table, off, kp, M, b, pose, PJ, pbias)
 
     def _kernel(self, data: FloatingBeamData, q: Array, v: Array) -> None:
@@ -612,7 +722,17 @@ class FloatingBeam(_FloatingBase):
                        data.pose0, data.PJ0, data.pbias0)
 
     def bias(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike) -> Array:
-        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q."""
+        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q.
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        v : array_like, shape (nv,)
+            Velocities (xdot, ydot [m/s] world axes, thetadot [rad/s], etadot).
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         if self.backend == "numpy":
@@ -622,7 +742,19 @@ class FloatingBeam(_FloatingBase):
 
     def forward_dynamics(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike,
                          Q: ArrayLike) -> Array:
-        """a = M^-1 (Q - bias), (nv,)."""
+        """a = M^-1 (Q - bias), (nv,).
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        v : array_like, shape (nv,)
+            Velocities (xdot, ydot [m/s] world axes, thetadot [rad/s], etadot).
+        Q : array_like, shape (nv,)
+            Generalised force [N, N, N m, per unit eta].
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         Q = _as_vector("Q", Q, self.nv)
@@ -633,6 +765,16 @@ class FloatingBeam(_FloatingBase):
         return _solve(data.M, Q - data.b)
 
     def mass_matrix(self, data: FloatingBeamData, q: ArrayLike) -> Array:
+        """Mass matrix M(q), shape (nv, nv), symmetric positive definite (owned by
+        ``data``).
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        """
         q = _as_vector("q", q, self.nq)
         if self.backend == "numpy":
             return self._numpy_M(data, q)
@@ -643,10 +785,31 @@ class FloatingBeam(_FloatingBase):
         return self._M(data, kin)
 
     def kinetic_energy(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike) -> float:
+        """Kinetic energy T = v^T M(q) v / 2 [J].
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        v : array_like, shape (nv,)
+            Velocities (xdot, ydot [m/s] world axes, thetadot [rad/s], etadot).
+        """
         v = _as_vector("v", v, self.nv)
         return 0.5 * float(v @ self.mass_matrix(data, q) @ v)
 
     def potential_energy(self, data: FloatingBeamData, q: ArrayLike) -> float:
+        """Potential energy V = -sum m_g gravity . p_g + eta^T K eta / 2 [J] (gravity zero
+        at the world origin).
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        """
         q = _as_vector("q", q, self.nq)
         if self.invariants is not None:
             return _inv.potential_energy(self.invariants, q, self.gravity, self.K)
@@ -659,6 +822,18 @@ class FloatingBeam(_FloatingBase):
         return float(-(self.gravity[0] * px + self.gravity[1] * py) + 0.5 * eta @ self.K @ eta)
 
     def momentum(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike) -> tuple[Array, float]:
+        """Linear momentum (2,) [kg m/s] in world axes and angular momentum about the world
+        origin (z) [kg m^2/s].
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        v : array_like, shape (nv,)
+            Velocities (xdot, ydot [m/s] world axes, thetadot [rad/s], etadot).
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         mp, m = self._mass_points, self.m
@@ -684,6 +859,17 @@ class FloatingBeam(_FloatingBase):
         return Se, rx, ry, np.array([[c, -s], [s, c]])
 
     def point_pose(self, data: FloatingBeamData, q: ArrayLike, s: float | str) -> Array:
+        """Pose (x [m], y [m], theta + v'(s) [rad]) of the material point s, shape (3,).
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        """
         q = _as_vector("q", q, self.nq)
         st = self.station(s)
         _, rx, ry, R = self._point_kin(st, q)
@@ -693,6 +879,18 @@ class FloatingBeam(_FloatingBase):
         return out
 
     def point_jacobian(self, data: FloatingBeamData, q: ArrayLike, s: float | str) -> Array:
+        """Jacobian of the material point s, shape (3, nv): rows (xdot, ydot, angle rate) in
+        world axes.
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        """
         q = _as_vector("q", q, self.nq)
         st = self.station(s)
         Se, rx, ry, R = self._point_kin(st, q)
@@ -706,6 +904,20 @@ class FloatingBeam(_FloatingBase):
 
     def point_bias(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike,
                    s: float | str) -> Array:
+        """Jdot v of the material point s, shape (3,) [m/s^2, m/s^2, rad/s^2] (rows as
+        :meth:`point_jacobian`).
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        v : array_like, shape (nv,)
+            Velocities (xdot, ydot [m/s] world axes, thetadot [rad/s], etadot).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         st = self.station(s)
@@ -720,6 +932,20 @@ class FloatingBeam(_FloatingBase):
 
     def point_force(self, data: FloatingBeamData, q: ArrayLike, s: float | str,
                     wrench: ArrayLike) -> Array:
+        """Generalised force J(s)^T wrench, shape (nv,), of a wrench applied at the material
+        point s.
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        wrench : array_like, shape (3,)
+            (fx [N], fy [N], mz [N m]) in world axes.
+        """
         w = _as_vector("wrench", wrench, 3)
         return self.point_jacobian(data, q, s).T @ w
 
@@ -729,7 +955,19 @@ class FloatingBeam(_FloatingBase):
         sharing one evaluation of the kinematics and vectorised over the points: the
         assembly's hot path. Same values as the separate methods (tested); q, v of shapes
         (nq,), (nv,) are not re-validated here. Backend "numba": one compiled pass
-        (:meth:`fill_terms`); "numpy": the reference below."""
+        (:meth:`fill_terms`); "numpy": the reference below.
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : ndarray, shape (nq,)
+            Coordinates (x, y, theta, eta).
+        v : ndarray, shape (nv,)
+            Velocities.
+        points : tuple of float or str
+            Stations s [m] or registered point names.
+        """
         if self.backend != "numpy":
             tables = self.point_tables(points)
             P = len(self._point_tables[tuple(points)][0])
@@ -866,7 +1104,13 @@ class FloatingBeam3D(_FloatingBase):
         return q
 
     def rotation(self, q: ArrayLike) -> Array:
-        """Frame rotation R (3, 3) of the (normalised) quaternion q[3:7] (x, y, z, w)."""
+        """Frame rotation R (3, 3) of the (normalised) quaternion q[3:7] (x, y, z, w).
+
+        Parameters
+        ----------
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        """
         quat = np.asarray(q, dtype=float)[3:7]
         nrm = float(np.sqrt(quat @ quat))
         if not (nrm > 1e-12 and np.isfinite(nrm)):
@@ -875,7 +1119,15 @@ class FloatingBeam3D(_FloatingBase):
         return pin.Quaternion(quat / nrm).toRotationMatrix()
 
     def integrate(self, q: ArrayLike, dv: ArrayLike) -> Array:
-        """q (+) dv: p + dp (world), R exp3(domega) (local), eta + deta; shape (nq,)."""
+        """q (+) dv: p + dp (world), R exp3(domega) (local), eta + deta; shape (nq,).
+
+        Parameters
+        ----------
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        dv : array_like, shape (nv,)
+            Tangent increment (dp world, domega frame axes, deta).
+        """
         q = _as_vector("q", q, self.nq)
         dv = _as_vector("dv", dv, self.nv)
         out = np.empty(self.nq)
@@ -888,7 +1140,15 @@ class FloatingBeam3D(_FloatingBase):
         return out
 
     def difference(self, q0: ArrayLike, q1: ArrayLike) -> Array:
-        """dv with integrate(q0, dv) = q1: (p1 - p0, log3(R0^T R1), eta1 - eta0); (nv,)."""
+        """dv with integrate(q0, dv) = q1: (p1 - p0, log3(R0^T R1), eta1 - eta0); (nv,).
+
+        Parameters
+        ----------
+        q0 : array_like, shape (nq,)
+            Start configuration.
+        q1 : array_like, shape (nq,)
+            End configuration.
+        """
         q0 = _as_vector("q0", q0, self.nq)
         q1 = _as_vector("q1", q1, self.nq)
         out = np.empty(self.nv)
@@ -982,6 +1242,16 @@ class FloatingBeam3D(_FloatingBase):
         return b
 
     def mass_matrix(self, data: FloatingBeam3DData, q: ArrayLike) -> Array:
+        """Mass matrix M(q), shape (nv, nv), symmetric (positive definite unless the beam
+        has no rotary inertia about its axis).
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        """
         q = _as_vector("q", q, self.nq)
         return self._M(data, q, self._kin(data, q))
 
@@ -989,10 +1259,30 @@ class FloatingBeam3D(_FloatingBase):
         return self._M(data, q, kin)
 
     def kinetic_energy(self, data: FloatingBeam3DData, q: ArrayLike, v: ArrayLike) -> float:
+        """Kinetic energy T = v^T M(q) v / 2 [J].
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        v : array_like, shape (nv,)
+            Velocities (pdot [m/s] world, omega [rad/s] frame axes, etadot).
+        """
         v = _as_vector("v", v, self.nv)
         return 0.5 * float(v @ self.mass_matrix(data, q) @ v)
 
     def potential_energy(self, data: FloatingBeam3DData, q: ArrayLike) -> float:
+        """Potential energy V = -sum m_g gravity . p_g + eta^T K eta / 2 [J].
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        """
         q = _as_vector("q", q, self.nq)
         _, r, R = self._kin(data, q)
         pw = R @ (r @ self.m) + self.mass_total * q[:3]
@@ -1001,6 +1291,18 @@ class FloatingBeam3D(_FloatingBase):
 
     def momentum(self, data: FloatingBeam3DData, q: ArrayLike,
                  v: ArrayLike) -> tuple[Array, Array]:
+        """Linear momentum (3,) [kg m/s] in world axes and angular momentum (3,) about the
+        world origin [kg m^2/s].
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        v : array_like, shape (nv,)
+            Velocities (pdot [m/s] world, omega [rad/s] frame axes, etadot).
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         m = self.m
@@ -1026,11 +1328,35 @@ class FloatingBeam3D(_FloatingBase):
         return Se, r, Psi, Psi @ eta, self.rotation(q)
 
     def point_pose(self, data: FloatingBeam3DData, q: ArrayLike, s: float | str) -> pin.SE3:
+        """Pose of the material point s: ``pin.SE3`` with rotation R_F R_local(phi, -w', v')
+        and translation p + R_F r(s) [m].
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        """
         q = _as_vector("q", q, self.nq)
         _, r, _, th, R = self._point_kin(self.station(s), q)
         return pin.SE3(R @ pin.rpy.rpyToMatrix(th), q[:3] + R @ r)
 
     def point_jacobian(self, data: FloatingBeam3DData, q: ArrayLike, s: float | str) -> Array:
+        """Jacobian of the material point s, shape (6, nv): linear rows first, world axes
+        (the LOCAL_WORLD_ALIGNED frame Jacobian counterpart).
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        """
         q = _as_vector("q", q, self.nq)
         st = self.station(s)
         Se, r, Psi, th, R = self._point_kin(st, q)
@@ -1044,6 +1370,20 @@ class FloatingBeam3D(_FloatingBase):
 
     def point_bias(self, data: FloatingBeam3DData, q: ArrayLike, v: ArrayLike,
                    s: float | str) -> Array:
+        """Classical Jdot v of the material point s, shape (6,) [m/s^2, rad/s^2] (rows as
+        :meth:`point_jacobian`).
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        v : array_like, shape (nv,)
+            Velocities (pdot [m/s] world, omega [rad/s] frame axes, etadot).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         st = self.station(s)
@@ -1063,6 +1403,20 @@ class FloatingBeam3D(_FloatingBase):
 
     def point_force(self, data: FloatingBeam3DData, q: ArrayLike, s: float | str,
                     wrench: ArrayLike) -> Array:
+        """Generalised force J(s)^T wrench, shape (nv,), of a wrench applied at the material
+        point s.
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        s : float or str
+            Station s [m] in [0, L] or a registered point name (:meth:`add_point`).
+        wrench : array_like, shape (6,)
+            (force [N], moment [N m]) in world axes at the point.
+        """
         w = _as_vector("wrench", wrench, 6)
         return self.point_jacobian(data, q, s).T @ w
 
