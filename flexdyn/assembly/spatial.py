@@ -47,6 +47,15 @@ class ArmBody3D:
     serial-chain kernel (:mod:`flexdyn.rigid.chain`, constants read from the Pinocchio model);
     ``"pinocchio"`` makes the same Pinocchio calls from Python (the reference the kernel is
     tested against: tests/test_chain_kernels.py, tests/test_spatial_constraint_dynamics.py).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm (nq == nv); its joint coordinates are the body's.
+    damping : float or sequence of float, shape (nv,)
+        Joint viscous damping D [N m s/rad]; it enters the bias as D v.
+    backend : str
+        ``"compiled"`` or ``"pinocchio"`` (see above).
     """
 
     def __init__(self, arm: ArmModel, damping: float | Sequence[float] = 0.0,
@@ -67,9 +76,30 @@ class ArmBody3D:
         self._chain: dict[tuple, tuple] = {}  # frames -> (spec, work), built once per list
 
     def resolve_point(self, point: object) -> int:
+        """Frame index of the frame name ``point``
+        (:class:`~flexdyn.errors.UnknownFrameError` if absent).
+
+        Parameters
+        ----------
+        point : str
+            Frame name of the arm.
+        """
         return self.arm.frame_id(point)
 
     def terms(self, q, v, points):  # noqa: ANN001, ANN201
+        """(M (nv, nv), bias (nv,), [(pose, J (6, nv), Jdot v (6,)) per point]) in one call:
+        poses with ``rotation`` (3, 3) and ``translation`` (3,) [m], Jacobians
+        LOCAL_WORLD_ALIGNED with linear rows first, classical Jdot v [m/s^2, rad/s^2].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            Joint configuration [rad, m].
+        v : ndarray, shape (nv,)
+            Joint velocities [rad/s, m/s].
+        points : sequence of int
+            Frame indices (:meth:`resolve_point`).
+        """
         if self.backend == "pinocchio":
             M, h, pts = A.spatial_terms(self.arm, self.data, q, v, points)
             return M, h + self.damping * v, pts
@@ -85,20 +115,62 @@ class ArmBody3D:
         return work.M, work.nle + self.damping * v, pts
 
     def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """q + dv (joint space is a vector space), shape (nq,).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        dv : ndarray, shape (nv,)
+            Tangent increment (velocity-space coordinates).
+        """
         return q + dv
 
     def kinetic_energy(self, q, v) -> float:  # noqa: ANN001
+        """Kinetic energy of the arm [J].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        v : ndarray, shape (nv,)
+            The body's velocities.
+        """
         return A.kinetic_energy(self.arm, self.data, q, v)
 
     def potential_energy(self, q) -> float:  # noqa: ANN001
+        """Gravity potential energy of the arm [J].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        """
         return A.potential_energy(self.arm, self.data, q)
 
     def dissipation_power(self, q, v) -> float:  # noqa: ANN001
+        """Power dissipated by the joint damping, v^T D v [W].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        v : ndarray, shape (nv,)
+            The body's velocities.
+        """
         return float(v @ (self.damping * v))
 
 
 class FlexBody3D:
-    """A spatial floating-frame beam; points are registered point names or stations s [m]."""
+    """A spatial floating-frame beam; points are registered point names or stations s [m].
+
+    Parameters
+    ----------
+    name : str
+        Label of the body.
+    body : FloatingBeam3D
+        The spatial floating-frame beam; its coordinates are the body's.
+    """
 
     def __init__(self, name: str, body) -> None:  # noqa: ANN001 - FloatingBeam3D
         self.name = name
@@ -107,10 +179,31 @@ class FlexBody3D:
         self.data = body.create_data()
 
     def resolve_point(self, point: object) -> object:
+        """``point`` itself, after checking that it is a station or a registered name of the
+        beam.
+
+        Parameters
+        ----------
+        point : float or str
+            Station s [m] or a registered point name.
+        """
         self.body.station(point)
         return point
 
     def terms(self, q, v, points):  # noqa: ANN001, ANN201
+        """(M (nv, nv), bias (nv,), [(pose, J (6, nv), Jdot v (6,)) per point]) in one call:
+        poses with ``rotation`` (3, 3) and ``translation`` (3,) [m], Jacobians
+        LOCAL_WORLD_ALIGNED with linear rows first, classical Jdot v [m/s^2, rad/s^2].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            Coordinates (p, quaternion xyzw, eta).
+        v : ndarray, shape (nv,)
+            Velocities (pdot world, omega frame axes, etadot).
+        points : sequence of object
+            Stations s [m] or registered point names.
+        """
         b, d = self.body, self.data
         M = b.mass_matrix(d, q).copy()
         h = b.bias(d, q, v).copy()
@@ -119,15 +212,49 @@ class FlexBody3D:
         return M, h, pts
 
     def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """q (+) dv on the beam's configuration manifold (:meth:`FloatingBeam3D.integrate`).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        dv : ndarray, shape (nv,)
+            Tangent increment (velocity-space coordinates).
+        """
         return self.body.integrate(q, dv)
 
     def kinetic_energy(self, q, v) -> float:  # noqa: ANN001
+        """Kinetic energy of the beam [J].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        v : ndarray, shape (nv,)
+            The body's velocities.
+        """
         return self.body.kinetic_energy(self.data, q, v)
 
     def potential_energy(self, q) -> float:  # noqa: ANN001
+        """Gravity and strain energy of the beam [J].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        """
         return self.body.potential_energy(self.data, q)
 
     def dissipation_power(self, q, v) -> float:  # noqa: ANN001
+        """Power dissipated by the modal damping, etadot^T D etadot [W].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            The body's coordinates.
+        v : ndarray, shape (nv,)
+            The body's velocities.
+        """
         D = self.body.D
         return 0.0 if D is None else float(v[6:] @ D @ v[6:])
 
@@ -135,7 +262,21 @@ class FlexBody3D:
 @dataclass(frozen=True)
 class Weld3D:
     """Weld (``kind`` "weld", 6 rows) or pin ("pin", 3 rows) between ``point1`` of ``body1``
-    and ``point2`` of ``body2``; ``rotation`` R_off (3, 3): R1 = R2 R_off when closed."""
+    and ``point2`` of ``body2``; ``rotation`` R_off (3, 3): R1 = R2 R_off when closed.
+
+    Attributes
+    ----------
+    name : str
+        Label of the weld (its multipliers' channel names).
+    kind : str
+        ``"weld"`` (position and orientation held, 6 rows) or ``"pin"`` (position, 3 rows).
+    body1, body2 : str
+        Names of the two bodies; body 1 is the arm (the wrench of body 1 on body 2 is -lam).
+    point1, point2 : object
+        The welded point of each body (frame name, station s [m] or registered name).
+    rotation : ndarray, shape (3, 3)
+        R_off, the held relative orientation (default identity).
+    """
 
     name: str
     kind: str
@@ -147,11 +288,21 @@ class Weld3D:
 
     @property
     def rows(self) -> int:
+        """Number of constraint rows: 6 for a weld, 3 for a pin."""
         return 6 if self.kind == "weld" else 3
 
 
 class Assembly3D:
-    """Immutable description: bodies and welds. ``qslices``/``vslices`` locate each body."""
+    """Immutable description: bodies and welds. ``qslices``/``vslices`` locate each body.
+
+    Parameters
+    ----------
+    bodies : sequence
+        Bodies (:class:`ArmBody3D`, :class:`FlexBody3D`), names unique; their order sets the
+        stacking of q and v.
+    welds : sequence of Weld3D
+        The welds and pins between them.
+    """
 
     def __init__(self, bodies: Sequence, welds: Sequence[Weld3D]) -> None:  # noqa: ANN001
         self.bodies = list(bodies)
@@ -187,7 +338,15 @@ class Assembly3D:
                                    ) if self.welds else np.zeros(0, bool)
 
     def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
-        """q (+) dv body by body, (nq,)."""
+        """q (+) dv body by body, (nq,).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            Stacked coordinates.
+        dv : ndarray, shape (nv,)
+            Stacked tangent increment.
+        """
         out = np.empty(self.nq)
         for b in self.bodies:
             out[self.qslices[b.name]] = b.integrate(q[self.qslices[b.name]],
@@ -261,7 +420,20 @@ def project(asm: Assembly3D, q: np.ndarray, v: np.ndarray, tol: float = 1e-13,
 class AssemblySystem3D:
     """A spatial assembly under generalised forces ``torque(t, q, v)`` for the RK4/Euler/Heun
     integrators (state x = (q, v, W_in, W_diss), tangent dx = (dq in velocity space, dv, ...);
-    ``retract`` moves q on the bodies' manifolds). Channels as in the planar AssemblySystem."""
+    ``retract`` moves q on the bodies' manifolds). Channels as in the planar AssemblySystem.
+
+    Parameters
+    ----------
+    asm : Assembly3D
+        The bodies and welds.
+    torque : callable, optional
+        ``torque(t, q, v) -> (nv,)`` generalised input [N m, N]; None: no input.
+    projection : bool
+        Project the state onto the welds after every step.
+    loads : sequence of tuple
+        External wrenches ``(body name, point, wrench)`` with ``wrench(t) -> (6,)`` (force
+        [N], moment [N m]) in world axes.
+    """
 
     def __init__(self, asm: Assembly3D, torque=None, projection: bool = True,  # noqa: ANN001
                  loads=()) -> None:  # noqa: ANN001
@@ -276,6 +448,13 @@ class AssemblySystem3D:
                       "work_diss": "J", "residual_m": "m", "residual_rad": "rad"}
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Views (q (nq,), v (nv,)) of the state ``x``.
+
+        Parameters
+        ----------
+        x : ndarray, shape (nq + nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         nq, nv = self.asm.nq, self.asm.nv
         return x[:nq], x[nq:nq + nv]
 
@@ -290,13 +469,31 @@ class AssemblySystem3D:
         return tau
 
     def begin_step(self, t: float, x: np.ndarray) -> None:
-        """Zero-order hold: sampled controllers inside ``torque`` latch their command here."""
+        """Zero-order hold: sampled controllers inside ``torque`` latch their command here.
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        x : ndarray, shape (nq + nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         latch = getattr(self.torque, "latch", None)
         if latch is not None:
             q, v = self.split(x)
             latch(t, q, v)
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+        """State derivative in tangent coordinates: (v, a, tau . v, dissipation power), the
+        constrained accelerations under the input and the loads.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (nq + nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         q, v = self.split(x)
         tau = self._tau(t, q, v)
         a, _ = constrained_dynamics(self.asm, q, v, tau)
@@ -305,10 +502,30 @@ class AssemblySystem3D:
         return np.concatenate([v, a, [tau @ v, pd]])
 
     def retract(self, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        """x (+) dx: q moved on the bodies' manifolds (:meth:`Assembly3D.integrate`), the
+        other states added.
+
+        Parameters
+        ----------
+        x : ndarray, shape (nq + nv + 2,)
+            State (q, v, W_in, W_diss).
+        dx : ndarray, shape (2 nv + 2,)
+            Tangent increment (dq in velocity space, dv, dW_in, dW_diss).
+        """
         nq, nv = self.asm.nq, self.asm.nv
         return np.concatenate([self.asm.integrate(x[:nq], dx[:nv]), x[nq:] + dx[nv:]])
 
     def project(self, t: float, x: np.ndarray) -> np.ndarray:
+        """The state projected onto the welds (positions and velocities) when ``projection``
+        is on; else ``x``.
+
+        Parameters
+        ----------
+        t : float
+            Time at the end of the step [s].
+        x : ndarray, shape (nq + nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         if not self.projection:
             return x
         q, v = self.split(x)
@@ -316,6 +533,16 @@ class AssemblySystem3D:
         return np.concatenate([q, v, x[self.asm.nq + self.asm.nv:]])
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Recorded channels at one state (as the planar AssemblySystem; units in
+        ``units``).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (nq + nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         q, v = self.split(x)
         tau = self._tau(t, q, v)
         _, lam = constrained_dynamics(self.asm, q, v, tau)
@@ -334,5 +561,13 @@ class AssemblySystem3D:
                 "residual_rad": np.array(np.max(np.abs(phi[~lin]), initial=0.0))}
 
     def metrics(self, channels: dict[str, np.ndarray]) -> dict[str, float | None]:
+        """Run metrics from the recorded channels: energy balance and the largest weld
+        residuals.
+
+        Parameters
+        ----------
+        channels : dict of str to ndarray
+            Recorded time series by channel name.
+        """
         return {"max_constraint_residual_m": float(np.max(channels["residual_m"])),
                 "max_constraint_residual_rad": float(np.max(channels["residual_rad"]))}
