@@ -68,11 +68,22 @@ def rgb_hex(color: Sequence[float]) -> int:
 class SceneStyle:
     """Drawing options.
 
-    beam_color: RGB in [0, 1] of every beam (default magenta, a hue no shipped robot uses).
-    robot_color: RGBA overriding the URDF materials of all robots, or None (URDF colours).
-    segments: segments per beam (>= 2); exaggeration: factor c on the modal coordinates (>= 0).
-    frame_scale: length [m] of the drawn frame axes (0: no frames).
-    trace_color / desired_color: RGB of the actual and desired traces; background: RGB.
+    Attributes
+    ----------
+    beam_color : tuple of float
+        RGB in [0, 1] of every beam (default magenta, a hue no shipped robot uses).
+    robot_color : tuple of float, optional
+        RGBA overriding the URDF materials of all robots, or None (URDF colours).
+    segments : int
+        Segments per beam (>= 2).
+    exaggeration : float
+        Factor c on the modal coordinates (>= 0).
+    frame_scale : float
+        Length [m] of the drawn frame axes (0: no frames).
+    trace_color, desired_color : tuple of float
+        RGB of the actual and desired traces.
+    background : tuple of float
+        RGB of the background.
     """
 
     beam_color: tuple[float, float, float] = (0.80, 0.15, 0.80)
@@ -97,8 +108,21 @@ class SceneStyle:
 @dataclass(frozen=True)
 class Obstacle:
     """A static primitive: ``shape`` "box" (size = (lx, ly, lz)), "sphere" (size = (radius,))
-    or "cylinder" (size = (length, radius), axis along local z); ``pose`` a 4x4 homogeneous
-    transform or pin.SE3 in world coordinates [m]; ``color`` RGB(A) in [0, 1]."""
+    or "cylinder" (size = (length, radius), axis along local z).
+
+    Attributes
+    ----------
+    name : str
+        Label (the meshcat node name).
+    shape : str
+        ``"box"``, ``"sphere"`` or ``"cylinder"``.
+    size : tuple of float
+        (lx, ly, lz), (radius,) or (length, radius) [m].
+    pose : ndarray, shape (4, 4), or pinocchio.SE3
+        Placement in world coordinates [m].
+    color : tuple of float
+        RGB(A) in [0, 1].
+    """
 
     name: str
     shape: str
@@ -107,6 +131,8 @@ class Obstacle:
     color: tuple[float, ...] = (0.55, 0.55, 0.55, 0.6)
 
     def geometry(self) -> mg.Geometry:
+        """The meshcat geometry of the primitive; a named error when ``shape`` or ``size``
+        is invalid."""
         sizes = {"box": 3, "sphere": 1, "cylinder": 2}
         if self.shape not in sizes:
             raise NonPhysicalError(f"obstacle {self.name}: expected shape box, sphere or "
@@ -123,6 +149,8 @@ class Obstacle:
         return mg.Cylinder(self.size[0], self.size[1])
 
     def matrix(self) -> np.ndarray:
+        """The 4x4 world transform of the primitive (cylinders turned so that their axis is
+        local z)."""
         T = self.pose.homogeneous if isinstance(self.pose, pin.SE3) else np.asarray(self.pose)
         if T.shape != (4, 4):
             raise ShapeError(f"obstacle {self.name}: pose: expected a 4x4 transform or SE3, got "
@@ -139,6 +167,17 @@ class BeamDrawing:
 
     ``section``: the scenario's section string ("rect:BxH", "circle:D", "tube:DOxDI") or None
     (a 20 mm x 10 mm box); it sets the drawn cross-section (B along local z, H along local y).
+
+    Parameters
+    ----------
+    body : FloatingBeam or FloatingBeam3D
+        The beam to draw.
+    segments : int
+        Number of drawn segments (>= 2).
+    exaggeration : float
+        Factor on the modal coordinates (>= 0; 1: true scale).
+    section : str, optional
+        Section string (see above).
     """
 
     def __init__(self, body: Any, segments: int = 24, exaggeration: float = 1.0,
@@ -195,7 +234,13 @@ class BeamDrawing:
         return p, R, self.exaggeration * eta
 
     def points(self, q: np.ndarray) -> np.ndarray:
-        """World positions (N + 1, 3) [m] of the stations s_k at beam coordinates q."""
+        """World positions (N + 1, 3) [m] of the stations s_k at beam coordinates q.
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            Coordinates of the beam body (frame pose, then modal coordinates).
+        """
         p, R, eta = self._split(q)
         r = np.empty((self.s.size, 3))
         r[:, 0] = self.a - 0.5 * np.einsum("kij,i,j->k", self.S, eta, eta)
@@ -204,7 +249,13 @@ class BeamDrawing:
         return p + r @ R.T
 
     def segment_transforms(self, q: np.ndarray) -> np.ndarray:
-        """(N, 4, 4) homogeneous transforms of the segments (world), box/cylinder centred."""
+        """(N, 4, 4) homogeneous transforms of the segments (world), box/cylinder centred.
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            Coordinates of the beam body (frame pose, then modal coordinates).
+        """
         P = self.points(q)
         d = P[1:] - P[:-1]
         ex = d / np.linalg.norm(d, axis=1, keepdims=True)
@@ -226,13 +277,23 @@ class BeamDrawing:
         return T
 
     def geometry(self) -> mg.Geometry:
+        """The meshcat geometry of one segment (a box, or a cylinder for round sections), 2
+        % longer than a segment so that joints show no gaps."""
         if self.round:
             return mg.Cylinder(self.seg_length * 1.02, self.dims[0] / 2)
         return mg.Box([self.seg_length * 1.02, self.dims[1], self.dims[0]])
 
 
 def load_run(out_dir: str | Path, case: str = "main") -> tuple[Scenario, SimulationResult]:
-    """(resolved scenario, result of ``case``) of a saved ``flexdyn run`` directory."""
+    """(resolved scenario, result of ``case``) of a saved ``flexdyn run`` directory.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        A ``flexdyn run`` output directory (``scenario.toml`` and ``timeseries.npz``).
+    case : str
+        Case whose result is returned.
+    """
     out = Path(out_dir)
     for f in ("scenario.toml", "timeseries.npz"):
         if not (out / f).is_file():
@@ -270,6 +331,13 @@ class AssemblyScene:
     closed initial configuration) and reloads each robot with its visuals (same URDF and base).
     Paths of the moving nodes, relative to the visualizer root, are the keys of
     :meth:`transforms`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A scenario of kind ``assembly`` (planar or spatial).
+    style : SceneStyle, optional
+        Drawing options; default ``SceneStyle()``.
     """
 
     def __init__(self, scenario: Scenario, style: SceneStyle | None = None) -> None:
@@ -318,7 +386,15 @@ class AssemblyScene:
         return q
 
     def beam_points(self, name: str, q: np.ndarray) -> np.ndarray:
-        """Drawn station positions (N + 1, 3) of beam ``name`` at assembly coordinates q."""
+        """Drawn station positions (N + 1, 3) of beam ``name`` at assembly coordinates q.
+
+        Parameters
+        ----------
+        name : str
+            Name of the beam body.
+        q : ndarray, shape (nq,)
+            Assembly coordinates.
+        """
         if name not in self.beams:
             raise UnknownFrameError(f"beam: expected one of {sorted(self.beams)}, got {name!r}",
                                     frame=name, valid=sorted(self.beams))
@@ -330,7 +406,13 @@ class AssemblyScene:
         return np.mean(np.vstack(pts), axis=0) if pts else np.zeros(3)
 
     def ee_positions(self, Q: np.ndarray) -> dict[str, np.ndarray]:
-        """End-effector paths {robot: (N, 3)} [m, world] for configurations Q (N, nq)."""
+        """End-effector paths {robot: (N, 3)} [m, world] for configurations Q (N, nq).
+
+        Parameters
+        ----------
+        Q : ndarray, shape (N, nq)
+            Assembly coordinates, one row per sample.
+        """
         out = {}
         for rb in self.robots:
             P = np.empty((len(Q), 3))
@@ -341,7 +423,13 @@ class AssemblyScene:
         return out
 
     def transforms(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """{node path: 4x4 world transform} of every moving node at coordinates q."""
+        """{node path: 4x4 world transform} of every moving node at coordinates q.
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+            Assembly coordinates.
+        """
         q = self._check_q(q)
         out: dict[str, np.ndarray] = {}
         for rb in self.robots:
@@ -373,7 +461,13 @@ class AssemblyScene:
         return out
 
     def add_obstacle(self, obstacle: Obstacle) -> None:
-        """Register a static obstacle (drawn by :meth:`draw`; call before it, or draw again)."""
+        """Register a static obstacle (drawn by :meth:`draw`; call before it, or draw again).
+
+        Parameters
+        ----------
+        obstacle : Obstacle
+            The obstacle (validated here).
+        """
         obstacle.geometry()  # validates
         obstacle.matrix()
         self.obstacles[obstacle.name] = obstacle
@@ -382,7 +476,15 @@ class AssemblyScene:
     def draw(self, vis: meshcat.Visualizer, result: SimulationResult | None = None) -> None:
         """Create every object under ``vis["flexdyn"]`` (robots, beams, frames, obstacles,
         traces of ``result`` when given), place it at ``q0`` (or the result's first sample)
-        and set the camera."""
+        and set the camera.
+
+        Parameters
+        ----------
+        vis : meshcat.Visualizer
+            The viewer; objects live under ``vis["flexdyn"]``.
+        result : SimulationResult, optional
+            A run whose traces are drawn and whose first sample places the scene.
+        """
         from pinocchio.visualize import MeshcatVisualizer
 
         st = self.style
@@ -426,7 +528,15 @@ class AssemblyScene:
         self.set_camera(vis)
 
     def draw_traces(self, vis: meshcat.Visualizer, result: SimulationResult) -> None:
-        """Static lines: actual end-effector and beam mid-point paths, ``*_desired`` channels."""
+        """Static lines: actual end-effector and beam mid-point paths, ``*_desired`` channels.
+
+        Parameters
+        ----------
+        vis : meshcat.Visualizer
+            The viewer; objects live under ``vis["flexdyn"]``.
+        result : SimulationResult
+            A run of the scenario (channel ``q`` (N, nq)).
+        """
         st = self.style
         Q = np.asarray(result["q"], float)
         paths = {f"{k}_ee": P for k, P in self.ee_positions(Q).items()}
@@ -446,7 +556,15 @@ class AssemblyScene:
                 mg.LineBasicMaterial(color=rgb_hex(color))))
 
     def display(self, vis: meshcat.Visualizer, q: np.ndarray) -> None:
-        """Place every moving node at coordinates q (live viewer)."""
+        """Place every moving node at coordinates q (live viewer).
+
+        Parameters
+        ----------
+        vis : meshcat.Visualizer
+            The viewer; objects live under ``vis["flexdyn"]``.
+        q : ndarray, shape (nq,)
+            Assembly coordinates.
+        """
         root = vis[ROOT]
         for path, T in self._scaled(self.transforms(q)).items():
             root[path].set_transform(T)
@@ -464,7 +582,13 @@ class AssemblyScene:
 
     def set_camera(self, vis: meshcat.Visualizer) -> None:
         """Camera at a distance that frames the initial configuration (display origin at the
-        scene centre): planar scenes face-on, spatial ones from the front, above."""
+        scene centre): planar scenes face-on, spatial ones from the front, above.
+
+        Parameters
+        ----------
+        vis : meshcat.Visualizer
+            The viewer; objects live under ``vis["flexdyn"]``.
+        """
         pts = [self.beam_points(n, self.q0) for n in self.beams]
         pts += [rb.arm.base.translation[None, :] for rb in self.robots]
         ext = float(np.max(np.ptp(np.vstack(pts), axis=0))) if pts else 1.0
@@ -477,7 +601,19 @@ class AssemblyScene:
     def frame_indices(self, t: np.ndarray, fps: float, time_scale: float = 1.0,
                       max_frames: int = 300) -> np.ndarray:
         """Indices of the samples shown at ``fps`` frames per second of playback, the result
-        time running ``time_scale`` times slower than real time (at most ``max_frames``)."""
+        time running ``time_scale`` times slower than real time (at most ``max_frames``).
+
+        Parameters
+        ----------
+        t : ndarray, shape (N,)
+            Sample times [s], ascending.
+        fps : float
+            Playback frames per second (> 0).
+        time_scale : float
+            Slow-motion factor: result time runs this many times slower (> 0).
+        max_frames : int
+            Largest number of frames (>= 1).
+        """
         t = np.asarray(t, float)
         if not (fps > 0 and time_scale > 0 and max_frames >= 1):
             raise NonPhysicalError(f"fps, time_scale, max_frames: expected positive values, got "
@@ -493,7 +629,19 @@ class AssemblyScene:
 
     def animation(self, result: SimulationResult, fps: float = 30.0, time_scale: float = 1.0,
                   max_frames: int = 300) -> tuple[Animation, np.ndarray]:
-        """(meshcat Animation of ``result``, indices of the samples used as frames)."""
+        """(meshcat Animation of ``result``, indices of the samples used as frames).
+
+        Parameters
+        ----------
+        result : SimulationResult
+            A run of the scenario (channel ``q`` (N, nq)).
+        fps : float
+            Playback frames per second (> 0).
+        time_scale : float
+            Slow-motion factor: result time runs this many times slower (> 0).
+        max_frames : int
+            Largest number of frames (>= 1).
+        """
         idx = self.frame_indices(result.t, fps, time_scale, max_frames)
         anim = Animation(default_framerate=fps)
         Q = np.asarray(result["q"], float)
