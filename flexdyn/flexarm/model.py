@@ -188,11 +188,19 @@ class MotorBody(Body):
 class FlexibleJoint:
     """Elastic, dissipative transmission of one joint (module docstring).
 
-    stiffness k [N m/rad] and damping c [N m s/rad] between the link-side motor angle and the
-    joint angle; motor_inertia J_m [kg m^2] at the motor shaft (None: the URDF hub's izz moves
-    to the motor side, read as the link-side equivalent inertia B_m, so J_m = izz / N^2);
-    gear_ratio N (> 0; B_m = N^2 J_m, motor-shaft angle = N q_m, motor-shaft torque = tau / N);
-    motor_damping b_m [N m s/rad] on the link side (S1's Beq).
+    Attributes
+    ----------
+    stiffness : float
+        k [N m/rad] between the link-side motor angle and the joint angle.
+    damping : float
+        c [N m s/rad] between the same two angles.
+    motor_inertia : float, optional
+        J_m [kg m^2] at the motor shaft (None: the URDF hub's izz moves to the motor side,
+        read as the link-side equivalent inertia B_m, so J_m = izz / N^2).
+    gear_ratio : float
+        N (> 0; B_m = N^2 J_m, motor-shaft angle = N q_m, motor-shaft torque = tau / N).
+    motor_damping : float
+        b_m [N m s/rad] on the link side (S1's Beq).
     """
 
     stiffness: float
@@ -224,21 +232,37 @@ class FlexArm:
 
     Parameters
     ----------
-    skeleton: a :class:`Skeleton` or a URDF source (:func:`read_skeleton`).
-    flexible: indices (0-based) of the links replaced by beams (default: every link with beam
-        data in the URDF).
-    method: "amm" (assumed modes, AnalyticBasis) or "fem" (FEM modes, fem_basis) for the beams.
-    n_modes: modes per flexible link (int or per link); n_elements: FEM elements per link.
-    carried: "mass+inertia" | "mass" | "none": the clamped-mass boundary condition of the bases.
-    stiffness_scale: multiplies every beam's EI (rigid-limit studies).
-    gravity: (2,) world gravity [m/s^2] in the plane, or None for a horizontal plane (no
+    skeleton : Skeleton or str or Path
+        A :class:`Skeleton` or a URDF source (:func:`read_skeleton`).
+    flexible : sequence of int, optional
+        Indices (0-based) of the links replaced by beams (default: every link with beam data
+        in the URDF).
+    method : str
+        "amm" (assumed modes, AnalyticBasis) or "fem" (FEM modes, fem_basis) for the beams.
+    n_modes : int or sequence of int
+        Modes per flexible link (int or per link).
+    n_elements : int
+        FEM elements per link (method "fem").
+    carried : str
+        "mass+inertia" | "mass" | "none": the clamped-mass boundary condition of the bases.
+    stiffness_scale : float
+        Multiplies every beam's EI (rigid-limit studies).
+    gravity : array_like, shape (2,), optional
+        (2,) world gravity [m/s^2] in the plane, or None for a horizontal plane (no
         gravity), default (0, -9.81).
-    modal_damping_ratio: zeta of each flexible link's modes (float or per link); D = 2 zeta
-        omega in the basis's modal coordinates (flexdyn.beam.damping.modal_damping).
-    joint_damping: viscous damping d_i [N m s/rad] of rigid joints (float or per joint).
-    joints: per joint None (rigid transmission) or a :class:`FlexibleJoint`.
-    coupling: "full" or "alternate" (S4's alternate model, used by the S1-form functions and
-        by :class:`FlexArmSystem`: see :mod:`flexdyn.flexarm.s1form`).
+    modal_damping_ratio : float or sequence of float
+        Zeta of each flexible link's modes (float or per link); D = 2 zeta omega in the
+        basis's modal coordinates (flexdyn.beam.damping.modal_damping).
+    joint_damping : float or sequence of float
+        Viscous damping d_i [N m s/rad] of rigid joints (float or per joint).
+    joints : sequence of FlexibleJoint or None, optional
+        Per joint None (rigid transmission) or a :class:`FlexibleJoint`.
+    coupling : str
+        "full" or "alternate" (S4's alternate model, used by the S1-form functions and by
+        :class:`FlexArmSystem`: see :mod:`flexdyn.flexarm.s1form`).
+    hub_rotors : str
+        ``"link"`` (default: a hub's rotary inertia izz turns with its link) or ``"joint"``
+        (it turns with the joint rate, a constant inertia in the minimal coordinates).
     """
 
     def __init__(self, skeleton: Skeleton | str | Path, flexible: Sequence[int] | None = None, *,
@@ -460,16 +484,34 @@ class FlexArm:
         return m_tot, J_tot
 
     def body(self, i: int) -> Body:
-        """The assembly body of link i (0-based)."""
+        """The assembly body of link i (0-based).
+
+        Parameters
+        ----------
+        i : int
+            Link index (0-based).
+        """
         return self.asm.by_name[self.link_names[i]]
 
     def split_nu(self, nu: ArrayLike) -> tuple[Array, Array, Array]:
-        """(theta (nj,), delta (nd,), q_m (nm,)) of nu (n_nu,)."""
+        """(theta (nj,), delta (nd,), q_m (nm,)) of nu (n_nu,).
+
+        Parameters
+        ----------
+        nu : array_like, shape (n_nu,)
+            Minimal coordinates (theta (nj,) [rad], delta (nd,), q_m (nm,) [rad]).
+        """
         nu = np.asarray(nu, float)
         return nu[:self.nj], nu[self.nj:self.nj + self.nd], nu[self.nj + self.nd:]
 
     def nu_of(self, q: ArrayLike) -> Array:
-        """Minimal coordinates nu = S q - (theta_off, 0, 0) of the assembly coordinates q."""
+        """Minimal coordinates nu = S q - (theta_off, 0, 0) of the assembly coordinates q.
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+        """
         nu = self.S @ np.asarray(q, float)
         nu[:self.nj] -= self.theta_off
         return nu
@@ -478,7 +520,15 @@ class FlexArm:
                   ) -> tuple[Array, Array]:
         """Assembly state (q, v) (nv,) with minimal coordinates nu (n_nu,) and rates nudot
         (default 0): the chain is placed root to tip (root_i = tip_{i-1}, angle_i = tip angle
-        of the previous body + theta_i), v = T(q) nudot (:mod:`flexdyn.flexarm.s1form`)."""
+        of the previous body + theta_i), v = T(q) nudot (:mod:`flexdyn.flexarm.s1form`).
+
+        Parameters
+        ----------
+        nu : array_like, shape (n_nu,)
+            Minimal coordinates (theta (nj,) [rad], delta (nd,), q_m (nm,) [rad]).
+        nudot : array_like, shape (n_nu,), optional
+            Rates of the minimal coordinates (default 0).
+        """
         nu = np.asarray(nu, float)
         if nu.shape != (self.n_nu,):
             raise ShapeError(f"nu: expected shape ({self.n_nu},), got {nu.shape}", name="nu",
@@ -512,7 +562,17 @@ class FlexArm:
 
     def joint_force(self, q: Array, v: Array, tau: Array) -> Array:
         """Generalised force Q (nv,) of the joint torques tau (nj,) [N m], the joint damping and
-        the flexible transmissions (module docstring)."""
+        the flexible transmissions (module docstring).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+        v : ndarray, shape (nv,)
+            Assembly velocities.
+        tau : ndarray, shape (nj,)
+            Link-side joint torques [N m].
+        """
         th = self.G @ q - self.theta_off
         thd = self.G @ v
         Q = np.zeros(self.nv)
@@ -529,7 +589,13 @@ class FlexArm:
         return Q
 
     def spring_energy(self, q: Array) -> float:
-        """Potential energy of the joint springs sum k (q_m - theta)^2 / 2 [J]."""
+        """Potential energy of the joint springs sum k (q_m - theta)^2 / 2 [J].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+        """
         if not self.nm:
             return 0.0
         th = self.G @ q - self.theta_off
@@ -538,7 +604,15 @@ class FlexArm:
 
     def joint_dissipation(self, q: Array, v: Array) -> float:
         """Power dissipated in the joints [W]: rigid joints d thetadot^2, transmissions
-        c (qdot_m - thetadot)^2 (motor damping is the motors body's)."""
+        c (qdot_m - thetadot)^2 (motor damping is the motors body's).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+        v : ndarray, shape (nv,)
+            Assembly velocities.
+        """
         thd = self.G @ v
         p = 0.0
         k = 0
@@ -551,7 +625,15 @@ class FlexArm:
         return float(p)
 
     def energies(self, q: Array, v: Array) -> tuple[float, float, float]:
-        """(kinetic, potential incl. joint springs, dissipation power) [J, J, W]."""
+        """(kinetic, potential incl. joint springs, dissipation power) [J, J, W].
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+        v : ndarray, shape (nv,)
+            Assembly velocities.
+        """
         T, V, P = planar.energies(self.asm, q, v)
         if self.has_rotors:
             thd = self.G @ np.asarray(v, float)
@@ -560,12 +642,28 @@ class FlexArm:
 
     def accelerations(self, q: Array, v: Array, tau: ArrayLike) -> tuple[Array, Array]:
         """(a (nv,), lam (nc,)) of the assembly under joint torques tau (nj,) [N m]
-        (coupling "full"; the alternate model lives in :mod:`flexdyn.flexarm.s1form`)."""
+        (coupling "full"; the alternate model lives in :mod:`flexdyn.flexarm.s1form`).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+        v : ndarray, shape (nv,)
+            Assembly velocities.
+        tau : array_like, shape (nj,)
+            Link-side joint torques [N m].
+        """
         tau = np.asarray(tau, float)
         return planar.constrained_dynamics(self.asm, q, v, self.joint_force(q, v, tau))
 
     def tip_deflections(self, q: Array) -> Array:
-        """Tip deflection v_i(L_i) [m] of each link in its root frame (0 for rigid links)."""
+        """Tip deflection v_i(L_i) [m] of each link in its root frame (0 for rigid links).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+        """
         out = np.zeros(self.nj)
         for i in self.flexible:
             fb = self.body(i).body
@@ -621,6 +719,15 @@ class FlexArmSystem:
     model (:func:`flexdyn.flexarm.s1form.alternate_accelerations`). ``project`` keeps the pin
     residuals at round-off (after every step). Channels: q, v, theta, thetadot, delta, tau,
     tip_deflection, kinetic_energy, potential_energy, work_in, work_diss, residual_m.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm.
+    torque : callable, optional
+        ``torque(t, q, v) -> (nj,)`` link-side joint torques [N m]; None: passive.
+    projection : bool
+        Project onto the pin constraints after every step.
     """
 
     def __init__(self, arm: FlexArm, torque: Callable | None = None,
@@ -635,10 +742,27 @@ class FlexArmSystem:
         self._zero = np.zeros(arm.nj)
 
     def initial_state(self, nu: ArrayLike, nudot: ArrayLike | None = None) -> Array:
+        """State x0 (2 nv + 2,) of the arm placed at the minimal coordinates nu with rates
+        nudot (:meth:`FlexArm.configure`), zero work.
+
+        Parameters
+        ----------
+        nu : array_like, shape (n_nu,)
+            Minimal coordinates (theta (nj,) [rad], delta (nd,), q_m (nm,) [rad]).
+        nudot : array_like, shape (n_nu,), optional
+            Rates of the minimal coordinates (default 0).
+        """
         q, v = self.arm.configure(nu, nudot)
         return np.concatenate([q, v, [0.0, 0.0]])
 
     def split(self, x: Array) -> tuple[Array, Array]:
+        """Views (q (nv,), v (nv,)) of the state ``x``.
+
+        Parameters
+        ----------
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         n = self.arm.nv
         return x[:n], x[n:2 * n]
 
@@ -646,11 +770,30 @@ class FlexArmSystem:
         return self._zero if self.torque is None else np.asarray(self.torque(t, q, v), float)
 
     def begin_step(self, t: float, x: Array) -> None:
+        """Zero-order hold: a sampled controller inside ``torque`` latches its command here.
+
+        Parameters
+        ----------
+        t : float
+            Time at the start of the step [s].
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         latch = getattr(self.torque, "latch", None)
         if latch is not None:
             latch(t, *self.split(x))
 
     def rhs(self, t: float, x: Array) -> Array:
+        """State derivative dx/dt (coupling "full": constrained assembly dynamics;
+        "alternate": the S1-form model).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         arm = self.arm
         q, v = self.split(x)
         tau = self._tau(t, q, v)
@@ -670,6 +813,15 @@ class FlexArmSystem:
         return np.concatenate([v, a, [p_in, p_diss]])
 
     def project(self, t: float, x: Array) -> Array:
+        """The state projected onto the pins (when ``projection`` is on; else ``x``).
+
+        Parameters
+        ----------
+        t : float
+            Time at the end of the step [s].
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         if not self.projection:
             return x
         q, v = self.split(x)
@@ -679,6 +831,15 @@ class FlexArmSystem:
         return np.concatenate([q2, v2, x[2 * self.arm.nv:]])
 
     def outputs(self, t: float, x: Array) -> dict[str, Array]:
+        """Recorded channels at one state (see the class docstring).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (2 nv + 2,)
+            State (q, v, W_in, W_diss).
+        """
         arm = self.arm
         q, v = self.split(x)
         T, V, _ = arm.energies(q, v)
