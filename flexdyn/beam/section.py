@@ -30,8 +30,16 @@ TORSION_BOUNDARY_CONDITIONS = ("clamped-free", "free-free", "clamped-clamped")
 class Material:
     """Linear elastic isotropic material.
 
-    Attributes: ``E`` Young's modulus [Pa], ``rho`` density [kg/m^3], ``G`` shear modulus [Pa]
-    (defaults to E / (2 (1 + nu)) with ``nu`` = 0.33 when not given).
+    Attributes
+    ----------
+    E : float
+        Young's modulus [Pa] (> 0).
+    rho : float
+        Density [kg/m^3] (> 0).
+    G : float, optional
+        Shear modulus [Pa]; None: E / (2 (1 + nu)).
+    nu : float
+        Poisson ratio in (-1, 0.5), used only when ``G`` is not given.
     """
 
     E: float
@@ -60,8 +68,21 @@ STEEL = Material(E=210e9, rho=7850.0, G=81e9)
 
 @dataclass(frozen=True)
 class Section:
-    """Cross-section geometry: area A [m^2], second moments Iy, Iz [m^4], torsion constant J
-    [m^4] and polar moment Ip = Iy + Iz [m^4] (used for the rotary inertia in torsion)."""
+    """Cross-section geometry; the polar moment Ip = Iy + Iz [m^4] gives the rotary inertia in
+    torsion.
+
+    Attributes
+    ----------
+    A : float
+        Area [m^2].
+    Iy, Iz : float
+        Second moments about local y and z [m^4] (bending in x-z and x-y).
+    J : float
+        Torsion constant [m^4].
+    kind : str
+        Label of the shape (``"rect:BxH"``, ``"circle:D"``, ``"tube:DOxDI"`` or
+        ``"explicit"``).
+    """
 
     A: float
     Iy: float
@@ -82,6 +103,16 @@ class Section:
     def rect(cls, B: float, H: float) -> Section:
         """Solid rectangle, width B along local z, height H along local y.
 
+        Parameters
+        ----------
+        B : float
+            Width along local z [m].
+        H : float
+            Height along local y [m].
+
+        Notes
+        -----
+
         Torsion constant from the series solution (Roark, Table 10.7):
         J = a b^3 [1/3 - 0.21 (b/a) (1 - (b/a)^4 / 12)], a = max(B, H), b = min(B, H).
         """
@@ -93,14 +124,28 @@ class Section:
 
     @classmethod
     def circle(cls, D: float) -> Section:
-        """Solid circle of diameter D: I = pi D^4 / 64, J = pi D^4 / 32."""
+        """Solid circle of diameter D: I = pi D^4 / 64, J = pi D^4 / 32.
+
+        Parameters
+        ----------
+        D : float
+            Diameter [m].
+        """
         check_positive("D", D)
         I = math.pi * D**4 / 64.0
         return cls(A=math.pi * D**2 / 4.0, Iy=I, Iz=I, J=2.0 * I, kind=f"circle:{D}")
 
     @classmethod
     def tube(cls, DO: float, DI: float) -> Section:
-        """Circular tube, outer diameter DO > inner diameter DI >= 0."""
+        """Circular tube, outer diameter DO > inner diameter DI >= 0.
+
+        Parameters
+        ----------
+        DO : float
+            Outer diameter [m].
+        DI : float
+            Inner diameter [m] (0: a solid circle).
+        """
         check_positive("DO", DO)
         if not (0.0 <= DI < DO):
             raise NonPhysicalError(f"tube: expected 0 <= DI < DO = {DO}, got DI = {DI}",
@@ -111,7 +156,13 @@ class Section:
 
     @classmethod
     def parse(cls, text: str) -> Section:
-        """Parse ``rect:BxH``, ``circle:D`` or ``tube:DOxDI`` (metres)."""
+        """Parse ``rect:BxH``, ``circle:D`` or ``tube:DOxDI`` (metres).
+
+        Parameters
+        ----------
+        text : str
+            The section string, e.g. ``"rect:0.02x0.005"``.
+        """
         try:
             kind, _, dims = text.partition(":")
             values = [float(s) for s in dims.lower().split("x")]
@@ -135,13 +186,20 @@ class BeamProperties:
 
     Attributes
     ----------
-    length: L [m]
-    EIz: bending stiffness in the x-y plane (displacement v) [N m^2]
-    EIy: bending stiffness in the x-z plane (displacement w) [N m^2]
-    EA: axial stiffness [N]
-    GJ: torsional stiffness [N m^2]
-    rhoA: mass per unit length [kg/m]
-    rhoIp: polar mass moment of inertia per unit length [kg m]
+    length : float
+        L [m].
+    EIz : float
+        Bending stiffness in the x-y plane (displacement v) [N m^2].
+    rhoA : float
+        Mass per unit length [kg/m].
+    EIy : float, optional
+        Bending stiffness in the x-z plane (displacement w) [N m^2]; None: planar beam.
+    EA : float, optional
+        Axial stiffness [N].
+    GJ : float, optional
+        Torsional stiffness [N m^2].
+    rhoIp : float, optional
+        Polar mass moment of inertia per unit length [kg m].
     """
 
     length: float
@@ -164,12 +222,35 @@ class BeamProperties:
     @classmethod
     def planar(cls, length: float, EI: float, rhoA: float,
                EA: float | None = None) -> BeamProperties:
-        """Planar beam given directly by EI [N m^2] and rho A [kg/m]."""
+        """Planar beam given directly by EI [N m^2] and rho A [kg/m].
+
+        Parameters
+        ----------
+        length : float
+            L [m].
+        EI : float
+            Bending stiffness in the x-y plane [N m^2].
+        rhoA : float
+            Mass per unit length [kg/m].
+        EA : float, optional
+            Axial stiffness [N].
+        """
         return cls(length=length, EIz=EI, rhoA=rhoA, EA=EA)
 
     @classmethod
     def from_material(cls, length: float, material: Material, section: Section) -> BeamProperties:
-        """Beam of a material and a cross-section."""
+        """Beam of a material and a cross-section: EI = E I, EA = E A, GJ = G J, rhoA = rho A,
+        rhoIp = rho Ip.
+
+        Parameters
+        ----------
+        length : float
+            L [m].
+        material : Material
+            The material.
+        section : Section
+            The cross-section.
+        """
         return cls(length=length, EIz=material.E * section.Iz, EIy=material.E * section.Iy,
                    EA=material.E * section.A, GJ=material.shear_modulus * section.J,
                    rhoA=material.rho * section.A, rhoIp=material.rho * section.Ip)
@@ -189,7 +270,13 @@ class BeamProperties:
         return "v" if self.EIy is None or self.EIz <= self.EIy else "w"
 
     def scaled(self, stiffness: float = 1.0) -> BeamProperties:
-        """A copy with all stiffnesses multiplied by ``stiffness`` (rigid-limit studies)."""
+        """A copy with all stiffnesses multiplied by ``stiffness`` (rigid-limit studies).
+
+        Parameters
+        ----------
+        stiffness : float
+            Factor (> 0) on EIz, EIy, EA and GJ.
+        """
         check_positive("stiffness", stiffness)
 
         def s(v: float | None) -> float | None:
@@ -199,7 +286,13 @@ class BeamProperties:
                        GJ=s(self.GJ))
 
     def bending(self, plane: str) -> float:
-        """EI of the plane 'v' (x-y) or 'w' (x-z)."""
+        """EI of the plane 'v' (x-y) or 'w' (x-z) [N m^2].
+
+        Parameters
+        ----------
+        plane : str
+            ``"v"`` or ``"w"``.
+        """
         if plane == "v":
             return self.EIz
         if plane == "w":
