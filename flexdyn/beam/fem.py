@@ -282,33 +282,47 @@ class FEMBeam:
 
     Parameters
     ----------
-    props: sectional properties of the beam (planar kind: EIz, rhoA, optional EA; frame kind:
-        also EIy and optional EA, GJ, rhoIp); its ``length`` is L, and it sets which optional
-        fields exist (EA, GJ, rhoIp ``None`` holds those dofs) and the natural eigen-solver
-        scale.
-    n_elements: number of elements; equal elements (nodes at x_k = k L / n_elements) unless
+    props : BeamProperties
+        Sectional properties of the beam (planar kind: EIz, rhoA, optional EA; frame kind:
+        also EIy and optional EA, GJ, rhoIp); its ``length`` is L, and it sets which
+        optional fields exist (EA, GJ, rhoIp ``None`` holds those dofs) and the natural
+        eigen-solver scale.
+    n_elements : int or None
+        Number of elements; equal elements (nodes at x_k = k L / n_elements) unless
         ``nodes`` is given, in which case it may be ``None`` or must equal len(nodes) - 1.
-    kind: ``"planar"`` (3 dofs per node: u, v, theta_z; alias "theta") or ``"frame"`` (6 dofs
+    kind : str
+        ``"planar"`` (3 dofs per node: u, v, theta_z; alias "theta") or ``"frame"`` (6 dofs
         per node: u, v, w, theta_x, theta_y, theta_z).
-    bc: optional boundary-condition name, applied with :meth:`apply_bc`.
-    sections: optional per-element sections, either a sequence of n_elements
+    bc : str, optional
+        Optional boundary-condition name, applied with :meth:`apply_bc`.
+    sections : sequence of BeamProperties or mapping, optional
+        Optional per-element sections, either a sequence of n_elements
         :class:`BeamProperties` (their ``length`` is not used) or a mapping from field names
-        ("EIz", "EIy", "EA", "GJ", "rhoA", "rhoIp") to (n_elements,) arrays that replace those
-        fields of ``props`` element by element [SI units of each field].
-    nodes: optional (n_elements + 1,) strictly increasing node positions [m] from 0 to L.
+        ("EIz", "EIy", "EA", "GJ", "rhoA", "rhoIp") to (n_elements,) arrays that replace
+        those fields of ``props`` element by element [SI units of each field].
+    nodes : array_like, shape (n_elements + 1,), optional
+        Optional (n_elements + 1,) strictly increasing node positions [m] from 0 to L.
 
     Attributes
     ----------
-    K, M: (ndof, ndof) dense assembled stiffness [N/m, N, N m] and mass [kg, kg m, kg m^2];
+    K, M : ndarray, shape (ndof, ndof)
+        (ndof, ndof) dense assembled stiffness [N/m, N, N m] and mass [kg, kg m, kg m^2];
         point masses added with :meth:`add_point_mass` go into M.
-    nodes: (n_elements + 1,) node positions x [m].
-    element_lengths: (n_elements,) [m].
-    sections: tuple of n_elements :class:`BeamProperties`, the section of each element.
-    uniform_mesh: True when all elements have the same length (then ``le`` is that length;
-        on an unequal mesh reading ``le`` raises :class:`NonPhysicalError`).
-    dof_names: the nodal dof names in order; ndof = len(nodes) * len(dof_names).
-    fixed: sorted tuple of fixed (zero) global dofs. Dofs of a missing property (EA, GJ or rhoIp
-        ``None``: inextensible or torsion-free model) are held as well, see ``inactive``.
+    nodes : ndarray, shape (n_elements + 1,)
+        Node positions x [m].
+    element_lengths : ndarray, shape (n_elements,)
+        Length of each element [m].
+    sections : tuple of BeamProperties
+        Tuple of n_elements :class:`BeamProperties`, the section of each element.
+    uniform_mesh : bool
+        True when all elements have the same length (then ``le`` is that length; on an
+        unequal mesh reading ``le`` raises :class:`NonPhysicalError`).
+    dof_names : tuple of str
+        The nodal dof names in order; ndof = len(nodes) * len(dof_names).
+    fixed : tuple of int
+        Sorted tuple of fixed (zero) global dofs. Dofs of a missing property (EA, GJ or
+        rhoIp ``None``: inextensible or torsion-free model) are held as well, see
+        ``inactive``.
     """
 
     def __init__(self, props: BeamProperties, n_elements: int | None, kind: str = "planar",
@@ -388,7 +402,13 @@ class FEMBeam:
 
     def element_at(self, x: ArrayLike) -> NDArray[np.int_]:
         """Index of the element holding each x [m] (an interior node belongs to the element on
-        its right, x = L to the last element)."""
+        its right, x = L to the last element).
+
+        Parameters
+        ----------
+        x : array_like
+            Positions along the beam [m], in [0, L].
+        """
         xa = np.asarray(x, dtype=float)
         e = np.searchsorted(self.nodes, xa, side="right") - 1
         return np.clip(e, 0, self.n_elements - 1)
@@ -411,17 +431,37 @@ class FEMBeam:
         return int(node) % n
 
     def dof_index(self, node: int, name: str) -> int:
-        """Global dof index of dof ``name`` at node ``node`` (negative counts from the tip)."""
+        """Global dof index of dof ``name`` at node ``node`` (negative counts from the tip).
+
+        Parameters
+        ----------
+        node : int
+            Node index (negative counts from the tip).
+        name : str
+            Dof name (one of :attr:`dof_names`, or an alias).
+        """
         return self._node(node) * self.ndn + self.dof_names.index(self._name(name))
 
     def dofs_named(self, names: Iterable[str]) -> NDArray[np.int_]:
-        """All global dof indices of the given dof names, sorted."""
+        """All global dof indices of the given dof names, sorted.
+
+        Parameters
+        ----------
+        names : iterable of str
+            Dof names.
+        """
         offs = sorted({self.dof_names.index(self._name(s)) for s in names})
         return np.sort((np.arange(len(self.nodes))[:, None] * self.ndn
                         + np.asarray(offs)[None, :]).ravel())
 
     def node_at(self, x: float) -> int:
-        """Index of the node at position x [m]; NonPhysicalError if x is not on a node."""
+        """Index of the node at position x [m]; NonPhysicalError if x is not on a node.
+
+        Parameters
+        ----------
+        x : float
+            Position along the beam [m].
+        """
         k = int(np.argmin(np.abs(self.nodes - x)))
         if abs(self.nodes[k] - x) > 1e-9 * self.length:
             raise NonPhysicalError(f"x: expected a node position, got {x!r}"
@@ -430,7 +470,13 @@ class FEMBeam:
 
     # --- assembly and supports --------------------------------------------------------------
     def assemble(self, element_matrices: FloatArray) -> FloatArray:
-        """Assemble (n_elements, 2 ndn, 2 ndn) element matrices into a dense (ndof, ndof)."""
+        """Assemble (n_elements, 2 ndn, 2 ndn) element matrices into a dense (ndof, ndof).
+
+        Parameters
+        ----------
+        element_matrices : ndarray, shape (n_elements, 2 ndn, 2 ndn)
+            One matrix per element, on the dofs of its two nodes.
+        """
         want = (self.n_elements, 2 * self.ndn, 2 * self.ndn)
         if element_matrices.shape != want:
             raise ShapeError(f"element matrices: expected shape {want}, got "
@@ -443,6 +489,7 @@ class FEMBeam:
 
     @property
     def fixed(self) -> tuple[int, ...]:
+        """Sorted global indices of the held (zero) dofs."""
         return tuple(sorted(self._fixed))
 
     @property
@@ -453,7 +500,15 @@ class FEMBeam:
         return np.flatnonzero(mask)
 
     def fix(self, node: int, names: str | Iterable[str]) -> None:
-        """Hold dof(s) ``names`` at node ``node`` at zero."""
+        """Hold dof(s) ``names`` at node ``node`` at zero.
+
+        Parameters
+        ----------
+        node : int
+            Node index (negative counts from the tip).
+        names : str or iterable of str
+            Dof name(s) held at zero.
+        """
         if isinstance(names, str):
             names = (names,)
         self._fixed.update(self.dof_index(node, s) for s in names)
@@ -475,6 +530,11 @@ class FEMBeam:
         free-free keeps all rigid-body modes (eigenvalues ~ 0, filtered by the helpers).
         Accepted: clamped-free, free-free, clamped-clamped, pinned-pinned, clamped-pinned and
         their mirrors (free-clamped, pinned-clamped), pinned-free.
+
+        Parameters
+        ----------
+        bc : str
+            One of :data:`flexdyn.beam.section.BOUNDARY_CONDITIONS`.
         """
         if bc not in BOUNDARY_CONDITIONS:
             raise NonPhysicalError(f"bc: expected one of {BOUNDARY_CONDITIONS}, got {bc!r}",
@@ -487,7 +547,19 @@ class FEMBeam:
     def add_point_mass(self, node: int, m: float, J: float = 0.0, Jx: float = 0.0) -> None:
         """Rigid point body at ``node``: mass m [kg] on the translations (u, v and w), rotary
         inertia J [kg m^2] on the bending rotations (theta_z; frame: theta_y and theta_z) and,
-        frame kind only, Jx [kg m^2] on the twist theta_x (body's centre of mass at the node)."""
+        frame kind only, Jx [kg m^2] on the twist theta_x (body's centre of mass at the node).
+
+        Parameters
+        ----------
+        node : int
+            Node index (negative counts from the tip).
+        m : float
+            Mass [kg] (>= 0).
+        J : float
+            Rotary inertia about the bending axes [kg m^2] (>= 0).
+        Jx : float
+            Rotary inertia about the beam axis [kg m^2] (frame kind; >= 0).
+        """
         check_nonnegative("m", m)
         check_nonnegative("J", J)
         check_nonnegative("Jx", Jx)
@@ -512,6 +584,11 @@ class FEMBeam:
 
         ``N_elem``: (n_elements,) [N] (a scalar is broadcast), tension positive. Returns
         (ndof, ndof): sum_e int N_e psi_i' psi_j' dx on the bending dofs.
+
+        Parameters
+        ----------
+        N_elem : array_like, shape (n_elements,) or float
+            Axial force of each element [N], tension positive.
         """
         N = np.asarray(N_elem, dtype=float)
         if N.ndim == 0:
@@ -529,6 +606,11 @@ class FEMBeam:
         Integrates N(x) psi_i'(x) psi_j'(x) over each element with 4-point Gauss-Legendre:
         exact when N is a polynomial of degree <= 3 (e.g. the centrifugal force, degree 2).
         ``N_of_x`` maps an array of x [m] to N [N] elementwise.
+
+        Parameters
+        ----------
+        N_of_x : callable
+            Maps an array of x [m] to N(x) [N] elementwise, tension positive.
         """
         le = self.element_lengths
         x = self.nodes[:-1, None] + le[:, None] * _G4_XI[None, :]  # (ne, 4)
@@ -552,7 +634,13 @@ class FEMBeam:
 
     # --- solutions --------------------------------------------------------------------------
     def active_dofs(self, dofs: Sequence[str] | None = None) -> NDArray[np.int_]:
-        """Free global dofs, restricted to the dof names ``dofs`` when given."""
+        """Free global dofs, restricted to the dof names ``dofs`` when given.
+
+        Parameters
+        ----------
+        dofs : sequence of str, optional
+            Dof names (e.g. ``("v", "theta_z")``); None: all.
+        """
         free = self.free
         if dofs is None:
             return free
@@ -572,6 +660,17 @@ class FEMBeam:
         Returns (freq_hz (n,), modes_full (ndof, n)): freq =
         sign(lambda) sqrt(|lambda|) / (2 pi) (negative = unstable, e.g. beyond buckling; rigid
         modes give ~0), modes mass-normalised (phi^T M phi = 1) with zeros at held dofs.
+
+        Parameters
+        ----------
+        n : int
+            Number of eigenpairs (the lowest).
+        K_extra : ndarray, shape (ndof, ndof), optional
+            Added stiffness, e.g. a geometric stiffness [N/m, N, N m].
+        dofs : sequence of str, optional
+            Dof names (e.g. ``("v", "theta_z")``); None: all.
+        M : ndarray, shape (ndof, ndof), optional
+            Mass matrix replacing :attr:`M`.
         """
         n = _check_count("n", n)
         act = self.active_dofs(dofs)
@@ -624,6 +723,11 @@ class FEMBeam:
 
         ``f_full``: (ndof,) nodal loads [N, N m]. SingularConfigurationError if the supports
         leave a rigid-body mode (e.g. free-free).
+
+        Parameters
+        ----------
+        f_full : array_like, shape (ndof,)
+            Nodal loads [N, N m].
         """
         f = np.asarray(f_full, dtype=float)
         if f.shape != (self.ndof,):
