@@ -82,7 +82,15 @@ _FD = 1e-6
 
 
 def velocity_map(arm: FlexArm, q: ArrayLike) -> Array:
-    """T(q) (nv, n_nu): v = T nudot (module docstring)."""
+    """T(q) (nv, n_nu): v = T nudot (module docstring).
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    q : array_like, shape (nv,)
+        Assembly coordinates.
+    """
     q = np.asarray(q, float)
     _, A, _ = planar.constraints(arm.asm, q)
     W = np.vstack([A, arm.S])
@@ -104,7 +112,35 @@ def _solve(W: Array, rhs: Array) -> Array:
 class S1Terms:
     """S1-form terms at one state (module docstring). Shapes: T (nv, n_nu), a0 (nv,),
     B (n_nu, n_nu), H (n_nu,), K, D (n_nu, n_nu), E (n_nu, nj); nj, nd, nm the sizes of the
-    theta, delta and motor blocks."""
+    theta, delta and motor blocks.
+
+    Parameters
+    ----------
+    T : ndarray
+        Velocity map, v = T nudot (nv, n_nu).
+    a0 : ndarray
+        Assembly acceleration at nuddot = 0 (nv,).
+    B : ndarray
+        Mass matrix in nu (n_nu, n_nu).
+    H : ndarray
+        Velocity and gravity terms (n_nu,).
+    K : ndarray
+        Stiffness in nu (n_nu, n_nu).
+    D : ndarray
+        Damping in nu (n_nu, n_nu).
+    E : ndarray
+        Input matrix of the joint torques (n_nu, nj).
+    nu : ndarray
+        Minimal coordinates (n_nu,).
+    nudot : ndarray
+        Their rates (n_nu,).
+    nj : int
+        Number of joints (theta block).
+    nd : int
+        Number of modal coordinates (delta block).
+    nm : int
+        Number of motor angles (flexible joints).
+    """
 
     T: Array
     a0: Array
@@ -134,7 +170,17 @@ class S1Terms:
 
 
 def s1_terms(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> S1Terms:
-    """S1-form terms (module docstring) at the assembly state (q, v) (nv,) each."""
+    """S1-form terms (module docstring) at the assembly state (q, v) (nv,) each.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    q : array_like, shape (nv,)
+        Assembly coordinates.
+    v : array_like, shape (nv,)
+        Assembly velocities.
+    """
     q = np.asarray(q, float)
     v = np.asarray(v, float)
     if q.shape != (arm.nv,) or v.shape != (arm.nv,):
@@ -168,7 +214,21 @@ def _alternate_B(t: S1Terms) -> Array:
 def nu_accelerations(arm: FlexArm, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
                      coupling: str | None = None) -> Array:
     """nuddot (n_nu,) from the S1 form: B nuddot = E tau - H - K nu - D nudot (coupling
-    "full") or with the alternate B (module docstring); default: the arm's coupling."""
+    "full") or with the alternate B (module docstring); default: the arm's coupling.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    q : array_like, shape (nv,)
+        Assembly coordinates.
+    v : array_like, shape (nv,)
+        Assembly velocities.
+    tau : array_like, shape (nj,)
+        Joint torques [N m].
+    coupling : str, optional
+        ``"full"`` or ``"alternate"``; None: ``arm.coupling``.
+    """
     t = s1_terms(arm, q, v)
     c = arm.coupling if coupling is None else coupling
     B = t.B if c == "full" else _alternate_B(t)
@@ -176,7 +236,19 @@ def nu_accelerations(arm: FlexArm, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
 
 
 def alternate_accelerations(arm: FlexArm, q: Array, v: Array, tau: Array) -> Array:
-    """Assembly accelerations a = T nuddot + a0 (nv,) of the alternate model."""
+    """Assembly accelerations a = T nuddot + a0 (nv,) of the alternate model.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    q : ndarray, shape (nv,)
+        Assembly coordinates.
+    v : ndarray, shape (nv,)
+        Assembly velocities.
+    tau : ndarray, shape (nj,)
+        Joint torques [N m].
+    """
     t = s1_terms(arm, q, v)
     nudd = np.linalg.solve(_alternate_B(t), t.E @ tau + t.rhs)
     return t.T @ nudd + t.a0
@@ -190,7 +262,25 @@ def alternate_accelerations(arm: FlexArm, q: Array, v: Array, tau: Array) -> Arr
 class SlowModel:
     """S1's slow model at theta (delta = 0 on the quasi-static manifold): B_r (nj, nj),
     H_r (nj,) (velocity + gravity terms at thetadot), D_r (nj, nj) joint damping, and the
-    quasi-static modal force Ks z_bar (nd,) for the torque tau_s."""
+    quasi-static modal force Ks z_bar (nd,) for the torque tau_s.
+
+    Parameters
+    ----------
+    theta : ndarray
+        Joint angles [rad] (nj,).
+    thetadot : ndarray
+        Joint rates [rad/s] (nj,).
+    B_r : ndarray
+        Reduced mass matrix (nj, nj) [kg m^2].
+    H_r : ndarray
+        Velocity and gravity terms (nj,) [N m].
+    D_r : ndarray
+        Joint damping (nj, nj) [N m s/rad].
+    Ks_zbar : ndarray
+        Quasi-static modal force Ks z_bar (nd,).
+    eps : float
+        Singular-perturbation parameter 1 / K_m.
+    """
 
     theta: Array
     thetadot: Array
@@ -201,7 +291,13 @@ class SlowModel:
     eps: float
 
     def accelerations(self, tau_s: ArrayLike) -> Array:
-        """thetaddot = B_r^-1 (tau_s - H_r - D_r thetadot) (nj,)."""
+        """thetaddot = B_r^-1 (tau_s - H_r - D_r thetadot) (nj,).
+
+        Parameters
+        ----------
+        tau_s : array_like, shape (nj,)
+            Slow joint torques [N m].
+        """
         return np.linalg.solve(self.B_r, np.asarray(tau_s, float) - self.H_r
                                - self.D_r @ self.thetadot)
 
@@ -224,7 +320,19 @@ def _eps(arm: FlexArm) -> float:
 def slow_model(arm: FlexArm, theta: ArrayLike, thetadot: ArrayLike | None = None,
                tau_s: ArrayLike | None = None) -> SlowModel:
     """Slow model (module docstring) at joint angles theta (nj,) and rates (default 0);
-    tau_s (nj,) only enters the quasi-static force Ks z_bar (default 0)."""
+    tau_s (nj,) only enters the quasi-static force Ks z_bar (default 0).
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    theta : array_like, shape (nj,)
+        Joint angles theta [rad].
+    thetadot : array_like, shape (nj,), optional
+        Joint rates [rad/s] (default 0).
+    tau_s : array_like, shape (nj,), optional
+        Slow torque [N m] (default 0).
+    """
     _link_only(arm)
     th = np.asarray(theta, float)
     thd = np.zeros(arm.nj) if thetadot is None else np.asarray(thetadot, float)
@@ -248,7 +356,25 @@ def slow_model(arm: FlexArm, theta: ArrayLike, thetadot: ArrayLike | None = None
 @dataclass(frozen=True)
 class FastModel:
     """S1's fast model at a frozen slow state (stretched time t / sqrt(eps)): A_f (2nd, 2nd),
-    B_f (2nd, nj), eps = 1/K_m [modal stiffness units^-1], K_s = eps K (nd, nd), B21, B22."""
+    B_f (2nd, nj), eps = 1/K_m [modal stiffness units^-1], K_s = eps K (nd, nd), B21, B22.
+
+    Parameters
+    ----------
+    theta : ndarray
+        Frozen joint angles [rad] (nj,).
+    eps : float
+        1 / K_m, the inverse of the smallest modal stiffness.
+    A_f : ndarray
+        Fast state matrix (2 nd, 2 nd) in stretched time.
+    B_f : ndarray
+        Fast input matrix (2 nd, nj).
+    K_s : ndarray
+        Scaled modal stiffness eps K (nd, nd).
+    B21 : ndarray
+        Block (delta, theta) of the inverse mass matrix (nd, nj).
+    B22 : ndarray
+        Block (delta, delta) of the inverse mass matrix (nd, nd).
+    """
 
     theta: Array
     eps: float
@@ -267,7 +393,15 @@ class FastModel:
 
 
 def fast_model(arm: FlexArm, theta: ArrayLike) -> FastModel:
-    """Fast model (module docstring) at joint angles theta (nj,), delta = 0, at rest."""
+    """Fast model (module docstring) at joint angles theta (nj,), delta = 0, at rest.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    theta : array_like, shape (nj,)
+        Joint angles theta [rad].
+    """
     _link_only(arm)
     th = np.asarray(theta, float)
     q, v = arm.configure(np.concatenate([th, np.zeros(arm.nd)]))
@@ -302,7 +436,19 @@ def static_deflection(arm: FlexArm, theta: ArrayLike, tol: float = 1e-12,
     """Equilibrium nu0 (n_nu,) with the actuated coordinates at theta (the motor angles of
     flexible joints set to make the link angle theta) and the holding torques tau0 (nj,):
     Newton on the unactuated rows of H(nu, 0) + K nu = E tau0 (central-difference Jacobian).
-    Without gravity the answer is delta = 0, tau0 = 0."""
+    Without gravity the answer is delta = 0, tau0 = 0.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    theta : array_like, shape (nj,)
+        Joint angles theta [rad].
+    tol : float
+        Newton stops when the residual force is below this [N m, modal units].
+    max_iter : int
+        Largest number of Newton iterations.
+    """
     th = np.asarray(theta, float)
     act = _actuated(arm)
     free = np.setdiff1d(np.arange(arm.n_nu), act)
@@ -337,7 +483,21 @@ def frequencies(arm: FlexArm, theta: ArrayLike, joints: str = "locked",
                 kp: ArrayLike | float = 0.0, n: int | None = 4) -> Array:
     """First ``n`` (None: all) natural frequencies [Hz] of the arm linearised about the
     equilibrium at joint angles theta (module docstring for ``joints``: "locked" | "free" |
-    "pd" with position gains kp [N m/rad]); unstable directions come out as -sqrt(|w^2|)/2pi."""
+    "pd" with position gains kp [N m/rad]); unstable directions come out as -sqrt(|w^2|)/2pi.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its S1-form matrices).
+    theta : array_like, shape (nj,)
+        Joint angles theta [rad].
+    joints : str
+        ``"locked"``, ``"free"`` or ``"pd"``.
+    kp : array_like, shape (nj,), or float
+        Position gains [N m/rad] (joints ``"pd"``).
+    n : int, optional
+        Number of frequencies (None: all).
+    """
     if joints not in ("locked", "free", "pd"):
         raise NonPhysicalError(f"joints: expected 'locked', 'free' or 'pd', got {joints!r}",
                                name="joints", expected=("locked", "free", "pd"), got=joints)
