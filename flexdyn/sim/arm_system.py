@@ -32,7 +32,24 @@ if TYPE_CHECKING:  # the simulation layer sits below control/: annotations only
 
 class ArmSystem:
     """Arm + inputs. ``torques`` and ``motions`` map joint index (0-based, velocity index) to a
-    :class:`~flexdyn.control.trajectories.Signal`; a joint cannot be in both."""
+    :class:`~flexdyn.control.trajectories.Signal`; a joint cannot be in both.
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    torques : mapping of int to Signal, optional
+        Joint index -> applied torque signal [N m] (its value's first component).
+    motions : mapping of int to Signal, optional
+        Joint index -> prescribed motion signal (position [rad], velocity, acceleration).
+    damping : float or ndarray, shape (nv,)
+        Joint viscous damping [N m s/rad].
+    saturate : bool
+        Clip the applied torques to the effort limits (:func:`flexdyn.rigid.arm.saturate`).
+    frames : tuple of str
+        Frames whose world position and rotation are recorded (channels ``FRAME/position``,
+        ``FRAME/rotation``).
+    """
 
     def __init__(self, arm: ArmModel, *, torques: Mapping[int, Signal] | None = None,
                  motions: Mapping[int, Signal] | None = None,
@@ -89,7 +106,15 @@ class ArmSystem:
 
     # -- state -------------------------------------------------------------------------------
     def initial_state(self, q0: np.ndarray, v0: np.ndarray) -> np.ndarray:
-        """x0 from full joint vectors; prescribed joints take their signal's value at t = 0."""
+        """x0 from full joint vectors; prescribed joints take their signal's value at t = 0.
+
+        Parameters
+        ----------
+        q0 : ndarray, shape (nq,)
+            Initial joint configuration [rad].
+        v0 : ndarray, shape (nv,)
+            Initial joint velocities [rad/s].
+        """
         q0 = np.asarray(q0, dtype=float)
         v0 = np.asarray(v0, dtype=float)
         for name, vec in (("q0", q0), ("v0", v0)):
@@ -102,7 +127,15 @@ class ArmSystem:
         return np.concatenate([q0[self.F], v0[self.F], [0.0, 0.0]])
 
     def full_state(self, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, v, a_P-filled a) at time t: prescribed joints from their signals."""
+        """(q, v, a_P-filled a) at time t: prescribed joints from their signals.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            State (q_F, v_F, W_in, W_diss) of the free joints F.
+        """
         nF = self.nF
         q, v, a = self._q, self._v, self._a
         q[self.F] = x[:nF]
@@ -113,6 +146,14 @@ class ArmSystem:
         return q, v, a
 
     def applied_torque(self, t: float) -> np.ndarray:
+        """Applied joint torques (nv,) [N m] at time t (saturated when ``saturate``; a work
+        array, copy to keep).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        """
         tau = self._tau
         tau[:] = 0.0
         for j, sig in zip(self._tau_idx, self._tau_sig, strict=True):
@@ -141,6 +182,16 @@ class ArmSystem:
         return q, v, a, tau_total
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
+        """State derivative: free-joint velocities and accelerations, input power and
+        dissipated power.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            State (q_F, v_F, W_in, W_diss) of the free joints F.
+        """
         q, v, a, tau_total = self._solve(t, x)
         nF = self.nF
         out = self._xdot
@@ -151,6 +202,15 @@ class ArmSystem:
         return out.copy()
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Recorded channels: q, v, tau, energies, work and the frames' poses.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            State (q_F, v_F, W_in, W_diss) of the free joints F.
+        """
         q, v, a, tau_total = self._solve(t, x)
         out = {"q": q.copy(), "v": v.copy(), "tau": np.array(tau_total, copy=True),
                "kinetic_energy": np.array(A.kinetic_energy(self.arm, self.data, q, v)),
@@ -164,7 +224,13 @@ class ArmSystem:
 
     def metrics(self, channels: Mapping[str, np.ndarray]) -> dict[str, float | None]:
         """``max_torque_ratio``: peak |tau| / effort limit over joints with a finite positive
-        limit (None when no joint has one)."""
+        limit (None when no joint has one).
+
+        Parameters
+        ----------
+        channels : mapping of str to ndarray
+            Recorded time series by channel name.
+        """
         lim = np.asarray(self.arm.effort_limit, dtype=float)
         ok = np.isfinite(lim) & (lim > 0)
         if not ok.any() or "tau" not in channels:

@@ -72,23 +72,47 @@ class System(Protocol):
 class IntegratorSettings:
     """How to integrate.
 
-    method: one of ``METHODS``; dt: fixed step [s] (for ``adaptive`` the output interval when
-    ``output_dt`` is not given); duration: final time [s] from t = 0; output_dt: recording interval
-    [s] (a multiple of dt for fixed steps; default dt); rtol, atol, solver: for ``adaptive``;
-    max_state: divergence threshold on |x|_inf.
+    Attributes
+    ----------
+    method : str
+        One of ``METHODS``: ``"euler"``, ``"heun"``, ``"rk4"``, ``"trapezoidal"``,
+        ``"etd2"``, ``"adaptive"``.
+    dt : float
+        Fixed step [s] (for ``adaptive`` the output interval when ``output_dt`` is not given).
+    duration : float
+        Final time [s] from the start time.
+    output_dt : float, optional
+        Recording interval [s] (a whole number of steps for fixed steps; default dt).
+    rtol, atol : float
+        Relative and absolute tolerances (``adaptive``; ``atol`` also in the ``trapezoidal``
+        Newton test).
+    solver : str
+        ``scipy.integrate.solve_ivp`` method for ``adaptive``.
+    max_state : float
+        Divergence threshold on the largest absolute state component.
+    newton_tol : float, optional
+        ``trapezoidal``: relative tolerance of the Newton test (None: ``rtol``).
+    newton_max_iter : int
+        ``trapezoidal``: Newton iterations per attempt.
+    jacobian_every : int
+        ``trapezoidal``: steps between Jacobian refreshes.
+    jacobian_theta : float
+        ``trapezoidal``: a step whose contraction factor exceeds this refreshes the Jacobian.
+    linearize_every : int
+        ``etd2``: steps between evaluations of the system's ``linear_part``.
+    max_steps : int
+        Largest number of steps ceil(duration / dt).
+    max_samples : int
+        Largest number of recorded samples.
 
-    ``trapezoidal`` only: the simplified Newton iteration stops when the increment satisfies
-    max_i |dx_i| / (atol + newton_tol max(|x0_i|, |x_i|)) <= 1 (``newton_tol`` None: ``rtol``);
-    at most ``newton_max_iter`` iterations per attempt; the Jacobian is refreshed every
-    ``jacobian_every`` steps and after a step whose contraction factor exceeded
-    ``jacobian_theta``.
-
-    ``etd2`` only: the system's ``linear_part`` is re-evaluated every ``linearize_every``
-    steps.
+    Notes
+    -----
+    ``trapezoidal``: the simplified Newton iteration stops when the increment satisfies
+    ``max_i abs(dx_i) / (atol + newton_tol max(abs(x0_i), abs(x_i))) <= 1``.
 
     Bounds checked here, before anything runs (:class:`flexdyn.errors.RunLimitError`): the
-    number of steps ceil(duration / dt) at most ``max_steps``, the number of recorded samples
-    at most ``max_samples``; for the fixed-step methods ``output_dt`` must be a whole number of
+    number of steps at most ``max_steps``, the number of recorded samples at most
+    ``max_samples``; for the fixed-step methods ``output_dt`` must be a whole number of
     steps (relative tolerance 1e-9), it is never rounded. dt, duration and output_dt must be
     real numbers (a string such as ``"1e-3"`` is refused) and are stored as floats.
     """
@@ -176,6 +200,7 @@ class IntegratorSettings:
 
     @property
     def n_steps(self) -> int:
+        """Number of fixed steps, ceil(duration / dt)."""
         return int(math.ceil(self.duration / self.dt - 1e-9))
 
     @property
@@ -450,6 +475,11 @@ class Trajectory:
     integrator counters (every method: ``steps``, ``rhs_calls``, ``rhs_calls_per_step``;
     ``trapezoidal`` adds ``jacobian_evals``, ``factorizations``, ``newton_iterations``,
     ``newton_iterations_mean``, ``newton_retries``), set also when the run stops early.
+
+    Parameters
+    ----------
+    store : ChunkStore, optional
+        Where rows stream to (see above); None: memory only.
     """
 
     def __init__(self, store: Any = None) -> None:
@@ -469,6 +499,7 @@ class Trajectory:
 
     @property
     def streamed(self) -> bool:
+        """True when rows have been handed to the store and left memory."""
         return self.store is not None and not self.store.keep and self.store.n_rows > 0
 
     def __len__(self) -> int:
@@ -479,6 +510,17 @@ class Trajectory:
         return {_T: t, _X: x, **out}
 
     def record(self, t: float, x: np.ndarray, out: dict[str, Any]) -> None:
+        """Append one sample.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray, shape (nx,)
+            State.
+        out : dict of str to array_like
+            Output channels of the sample (the same keys and shapes at every sample).
+        """
         row = self._row_arrays(t, x, out)
         if self._buf is None or self._n == _BLOCK_ROWS:
             self._seal()
@@ -493,7 +535,17 @@ class Trajectory:
 
     def record_rows(self, t: Any, x: np.ndarray, rows: dict[str, np.ndarray]) -> None:
         """Several samples at once: times t (k,), states x (k, nx), row j of every rows[key]
-        is sample j (as :meth:`record` would append them; the keys must be recorded ones)."""
+        is sample j (as :meth:`record` would append them; the keys must be recorded ones).
+
+        Parameters
+        ----------
+        t : array_like, shape (k,)
+            Times [s].
+        x : ndarray, shape (k, nx)
+            States.
+        rows : dict of str to ndarray
+            Channel rows, row j of each is sample j.
+        """
         t = np.asarray(t, dtype=float)
         if t.size == 0:
             return
@@ -554,14 +606,17 @@ class Trajectory:
 
     @property
     def t(self) -> np.ndarray:
+        """Sample times (N,) [s] held in memory."""
         return self._arrays().get(_T, np.zeros(0))
 
     @property
     def x(self) -> np.ndarray:
+        """States (N, nx) held in memory."""
         return self._arrays().get(_X, np.zeros((0, 0)))
 
     @property
     def channels(self) -> dict[str, np.ndarray]:
+        """Output channels {name: (N, ...)} held in memory."""
         return {k: v for k, v in self._arrays().items() if k not in (_T, _X)}
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
@@ -702,6 +757,20 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
     to the last good sample, and ``t`` the time of failure (for ``trapezoidal`` also when the
     Newton iteration fails twice in a step). ``trapezoidal`` does not support systems with
     ``retract`` (manifold states): :class:`UsageError`.
+
+    Parameters
+    ----------
+    system : object
+        A system with ``rhs(t, x)`` and ``outputs(t, x)``, optionally ``begin_step``,
+        ``project``, ``retract``, ``linear_part`` (see :mod:`flexdyn.sim.integrators`).
+    x0 : ndarray, shape (nx,)
+        Initial state.
+    settings : IntegratorSettings
+        Method, step, duration and limits.
+    progress : bool, optional
+        Show a progress bar (None: when the output is a terminal).
+    t0 : float
+        Start time [s].
     """
     if settings.method == "trapezoidal" and hasattr(system, "retract"):
         raise UsageError(f"integrator 'trapezoidal': systems with retract (states on a "
