@@ -272,15 +272,23 @@ class AnalyticBasis(ModalBasis):
 
     Parameters
     ----------
-    props: beam properties; EI = ``props.bending(plane)`` [N m^2], rhoA [kg/m], L [m].
-    bc: one of :data:`BOUNDARY_CONDITIONS`.
-    n: number of elastic modes (free-free: rigid modes excluded).
-    plane: ``"v"`` (x-y bending, EIz) or ``"w"`` (x-z bending, EIy); the other components
+    props : BeamProperties
+        Beam properties; EI = ``props.bending(plane)`` [N m^2], rhoA [kg/m], L [m].
+    bc : str
+        One of :data:`BOUNDARY_CONDITIONS`.
+    n : int
+        Number of elastic modes (free-free: rigid modes excluded).
+    plane : str
+        ``"v"`` (x-y bending, EIz) or ``"w"`` (x-z bending, EIy); the other components
         evaluate to zeros.
-    tip_mass: M_t [kg] at x = L (clamped-free only).
-    tip_inertia: J_t [kg m^2] of the tip body about the beam's end point, about the axis
-        normal to the bending plane (clamped-free only).
+    tip_mass : float
+        M_t [kg] at x = L (clamped-free only).
+    tip_inertia : float
+        J_t [kg m^2] of the tip body about the beam's end point, about the axis normal to
+        the bending plane (clamped-free only).
 
+    Notes
+    -----
     Attributes: ``beta_l`` (n,), ``omega`` (n,) [rad/s], ``frequencies_hz`` (n,),
     ``stiffness = diag(omega^2)``, ``mass = I``, ``breakpoints = [0, L]``.
     Equations and normalisation: module docstring (Meirovitch, Fundamentals of Vibrations, ch. 8).
@@ -338,7 +346,17 @@ class AnalyticBasis(ModalBasis):
 
     def shapes(self, x: ArrayLike, component: str = "v", deriv: int = 0) -> NDArray[np.float64]:
         """phi^(deriv)(x) for the plane's component, shape (len(x), n) [m^-deriv per unit eta];
-        zeros for the other components. x in [0, L] [m]."""
+        zeros for the other components. x in [0, L] [m].
+
+        Parameters
+        ----------
+        x : array_like, shape (m,)
+            Stations along the beam [m], in [0, L].
+        component : str
+            ``"v"``, ``"w"`` or ``"phi"``.
+        deriv : int
+            Order of the x-derivative, 0 to 3.
+        """
         check_component_deriv(component, deriv)
         xa = _check_x(x, self.props.length)
         if component != self.plane:
@@ -408,6 +426,17 @@ class AnalyticTorsionBasis(ModalBasis):
     int GJ theta_i' theta_j' dx = omega_i^2 delta_ij. Requires props.GJ and props.rhoIp.
     Attributes ``gamma_l`` (n,), ``omega`` [rad/s], ``frequencies_hz``.
     Source: Meirovitch, Fundamentals of Vibrations, sec. 8.3; S4 (torsional vibration).
+
+    Parameters
+    ----------
+    props : BeamProperties
+        Beam properties with GJ [N m^2] and rhoIp [kg m]; L [m].
+    bc : str
+        One of :data:`flexdyn.beam.section.TORSION_BOUNDARY_CONDITIONS`.
+    n : int
+        Number of elastic modes (free-free: the rigid twist excluded).
+    tip_polar_inertia : float
+        J_tip [kg m^2] of a tip body about the beam axis at x = L (clamped-free only).
     """
 
     def __init__(self, props: BeamProperties, bc: str, n: int,
@@ -441,7 +470,17 @@ class AnalyticTorsionBasis(ModalBasis):
             self._coef[m] = g**m * np.array([c_cos, c_sin])
 
     def shapes(self, x: ArrayLike, component: str = "phi", deriv: int = 0) -> NDArray[np.float64]:
-        """theta^(deriv)(x), shape (len(x), n) [rad m^-deriv per unit eta]; zeros for v, w."""
+        """theta^(deriv)(x), shape (len(x), n) [rad m^-deriv per unit eta]; zeros for v, w.
+
+        Parameters
+        ----------
+        x : array_like, shape (m,)
+            Stations along the beam [m], in [0, L].
+        component : str
+            ``"v"``, ``"w"`` or ``"phi"``.
+        deriv : int
+            Order of the x-derivative, 0 to 3.
+        """
         check_component_deriv(component, deriv)
         xa = _check_x(x, self.props.length)
         if component != "phi":

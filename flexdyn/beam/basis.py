@@ -64,15 +64,38 @@ class ModalBasis(ABC):
         Returns an array of shape (len(x), n); zeros for a component the basis does not carry.
         Units: [m] for v, w per unit eta (eta is then dimensionless for mass-normalised modes
         scaled by 1/sqrt(kg)), [rad] for phi; each derivative adds a factor 1/m.
+
+        Parameters
+        ----------
+        x : array_like, shape (m,)
+            Stations along the beam [m], in [0, L].
+        component : str
+            ``"v"``, ``"w"`` (bending displacements) or ``"phi"`` (twist).
+        deriv : int
+            Order of the x-derivative, 0 to 3.
         """
 
     def truncated(self, n: int) -> ModalBasis:
-        """The first ``n`` shape functions as a basis of its own."""
+        """The first ``n`` shape functions as a basis of its own.
+
+        Parameters
+        ----------
+        n : int
+            Number of columns kept (1 <= n <= self.n).
+        """
         return TruncatedBasis(self, n)
 
 
 class TruncatedBasis(ModalBasis):
-    """The first n columns of another basis (modal truncation)."""
+    """The first n columns of another basis (modal truncation).
+
+    Parameters
+    ----------
+    parent : ModalBasis
+        The basis whose first columns are kept.
+    n : int
+        Number of columns kept.
+    """
 
     def __init__(self, parent: ModalBasis, n: int) -> None:
         if not (1 <= n <= parent.n):

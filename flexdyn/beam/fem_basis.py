@@ -69,7 +69,17 @@ class _NodalBasis(ModalBasis):
             self._nodal["phi"] = (col("theta_x"), None)
 
     def shapes(self, x: ArrayLike, component: str = "v", deriv: int = 0) -> FloatArray:
-        """Shape functions (deriv-th x-derivative, 0..3) at x [m]: (len(x), n); see module doc."""
+        """Shape functions (deriv-th x-derivative, 0..3) at x [m]: (len(x), n); see module doc.
+
+        Parameters
+        ----------
+        x : array_like, shape (m,)
+            Stations along the beam [m], in [0, L].
+        component : str
+            ``"v"``, ``"w"`` or ``"phi"``.
+        deriv : int
+            Order of the x-derivative, 0 to 3.
+        """
         if component not in COMPONENTS:
             raise NonPhysicalError(f"component: expected one of {COMPONENTS}, got "
                                    f"{component!r}", name="component", expected=COMPONENTS,
@@ -116,6 +126,19 @@ class FEMBasis(_NodalBasis):
     rigid motion. Columns are mass-normalised: ``mass`` = Phi^T M Phi = I and ``stiffness`` =
     Phi^T K Phi = diag(omega^2) (the FEM matrices: the tip body is included when added).
     ``vectors`` (ndof, n) are the nodal modes; ``family`` (n,) names each column's family.
+
+    Parameters
+    ----------
+    beam : FEMBeam
+        The beam with its supports and point masses.
+    n : int
+        Number of modes kept (the lowest).
+    planes : sequence of str
+        Bending planes: ``"v"`` and/or ``"w"``.
+    include_torsion : bool
+        Also solve the twist family theta_x.
+    keep_rigid : bool
+        Keep the rigid-body modes.
     """
 
     def __init__(self, beam: FEMBeam, n: int, planes: Sequence[str] = ("v",),
@@ -188,15 +211,21 @@ class CraigBamptonBasis(_NodalBasis):
 
     Parameters
     ----------
-    props, n_elements, kind: the beam (:class:`FEMBeam`, no other supports).
-    fixed: list of (x [m] on a node, dof name): dofs held at zero in every column (e.g. the
-        chord-frame condition v(0) = v(L) = 0).
-    interface: list of (x, dof name): boundary dofs b. Column j < len(interface) is the static
-        constraint mode: unit value at interface dof j, zero at the other interface dofs and the
-        interior i statically condensed, Psi_i = -K_ii^-1 K_ib.
-    n_modes: number of fixed-interface normal modes appended (K_ii phi = omega^2 M_ii phi,
+    props, n_elements, kind : BeamProperties, int, str
+        The beam (:class:`FEMBeam` of these arguments, no other supports).
+    fixed : sequence of (float, str)
+        (x [m] on a node, dof name): dofs held at zero in every column (e.g. the chord-frame
+        condition v(0) = v(L) = 0).
+    interface : sequence of (float, str)
+        (x [m], dof name): boundary dofs b. Column j < len(interface) is the static
+        constraint mode: unit value at interface dof j, zero at the other interface dofs and
+        the interior i statically condensed, Psi_i = -K_ii^-1 K_ib.
+    n_modes : int
+        Number of fixed-interface normal modes appended (K_ii phi = omega^2 M_ii phi,
         interface also held), mass-normalised, ascending.
 
+    Notes
+    -----
     The active dofs are the bending dofs (planar: v, theta_z; frame: v, w, theta_x, theta_y,
     theta_z); axial u is excluded (inextensible axis). ``stiffness`` = T^T K T and ``mass`` =
     T^T M T are the reduced (non-diagonal) matrices, T the transformation (columns: interface
@@ -257,7 +286,13 @@ class CraigBamptonBasis(_NodalBasis):
         return beam.dof_index(beam.node_at(x), name)
 
     def reduced_frequencies_hz(self, n: int | None = None) -> FloatArray:
-        """Natural frequencies [Hz] of the reduced problem stiffness q = omega^2 mass q."""
+        """Natural frequencies [Hz] of the reduced problem stiffness q = omega^2 mass q.
+
+        Parameters
+        ----------
+        n : int, optional
+            Number of frequencies (the lowest; None: all).
+        """
         m = self.n if n is None else _check_count("n", n)
         lam = scipy.linalg.eigh(self.stiffness, self.mass, eigvals_only=True,
                                 subset_by_index=[0, m - 1])

@@ -24,8 +24,11 @@ class StackedBasis(ModalBasis):
 
     Parameters
     ----------
-    *bases: at least one :class:`ModalBasis`, all with equal ``props`` (the same beam).
+    *bases : ModalBasis
+        At least one basis, all with equal ``props`` (the same beam).
 
+    Notes
+    -----
     Attributes: ``parts`` (the bases), ``offsets`` (p + 1,) column offsets, ``n`` = sum of the
     parts' n, ``components`` = union (in COMPONENTS order), ``breakpoints`` = merged sorted
     union, ``stiffness``/``mass`` block diagonal (n, n), ``frequencies_hz`` concatenated in part
@@ -64,7 +67,17 @@ class StackedBasis(ModalBasis):
                                else np.concatenate([np.asarray(f, float) for f in freqs]))
 
     def shapes(self, x: ArrayLike, component: str = "v", deriv: int = 0) -> NDArray[np.float64]:
-        """Concatenated part shapes, shape (len(x), n); see :meth:`ModalBasis.shapes`."""
+        """Concatenated part shapes, shape (len(x), n); see :meth:`ModalBasis.shapes`.
+
+        Parameters
+        ----------
+        x : array_like, shape (m,)
+            Stations along the beam [m], in [0, L].
+        component : str
+            ``"v"``, ``"w"`` or ``"phi"``.
+        deriv : int
+            Order of the x-derivative, 0 to 3.
+        """
         check_component_deriv(component, deriv)
         # each part validates x and returns zeros for components it does not carry
         return np.concatenate([b.shapes(x, component, deriv) for b in self.parts], axis=1)
