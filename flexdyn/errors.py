@@ -16,9 +16,9 @@ class FlexdynError(Exception):
 
     Parameters
     ----------
-    message:
+    message : str
         Human-readable sentence naming the problem.
-    **fields:
+    **fields : object
         Structured context (for example ``key``, ``file``, ``expected``, ``got``); stored in
         :attr:`fields` and as attributes.
     """

@@ -212,30 +212,48 @@ def static_hold(asm: Assembly, beam: str, X: ArrayLike, *,
 
     Parameters
     ----------
-    asm: planar assembly of the flexible body ``beam`` and N >= 1 :class:`ArmBody` arms, each
+    asm : Assembly
+        Planar assembly of the flexible body ``beam`` and N >= 1 :class:`ArmBody` arms, each
         welded once to ``beam`` (no other bodies or attachments).
-    beam: name of the flexible body.
-    X: (3,) pose (x0, y0, theta) [m, m, rad] of the beam's floating frame (the chord frame
-        for a basis with v = 0 at both outer held stations, the root frame for a clamped one).
-    slopes: (N,) slopes v'(s_k) [rad] relative to the frame at the held stations in station
+    beam : str
+        Name of the flexible body.
+    X : array_like, shape (3,)
+        (3,) pose (x0, y0, theta) [m, m, rad] of the beam's floating frame (the chord frame
+        for a basis with v = 0 at both outer held stations, the root frame for a clamped
+        one).
+    slopes : array_like, shape (N,), optional
+        (N,) slopes v'(s_k) [rad] relative to the frame at the held stations in station
         order (default zeros: clamped along the frame axis); used where the slope is a beam
         coordinate, and must be 0 where the basis fixes it.
-    tension: axial force [N] (> 0 stretches) of each of the N - 1 segments between consecutive
-        holders, T_k = (sum_{j>k} W_j - sum_{j<=k} W_j) . e / 2 (the mid-span normal force for
-        N = 2); a scalar is used for every segment. Undetermined by the inextensible beam.
-    offsets: (N,) transverse displacements v(s_k) [m] of the held stations relative to the
-        frame axis (default zeros), used where v(s_k) is a beam coordinate (interior holders
-        of a chord-framed beam) and must be 0 where the basis fixes it.
-    q_seed: (asm.nv,) optional seed for the arms' IK (beam entries ignored).
-    elbows: (N,) elbow branches ("up"/"down") for the closed-form 3R seed when ``q_seed`` is
+    tension : float or array_like, shape (N - 1,)
+        Axial force [N] (> 0 stretches) of each of the N - 1 segments between consecutive
+        holders, T_k = (sum_{j>k} W_j - sum_{j<=k} W_j) . e / 2 (the mid-span normal force
+        for N = 2); a scalar is used for every segment. Undetermined by the inextensible
+        beam.
+    offsets : array_like, shape (N,), optional
+        (N,) transverse displacements v(s_k) [m] of the held stations relative to the frame
+        axis (default zeros), used where v(s_k) is a beam coordinate (interior holders of a
+        chord-framed beam) and must be 0 where the basis fixes it.
+    q_seed : array_like, shape (nv,), optional
+        (asm.nv,) optional seed for the arms' IK (beam entries ignored).
+    elbows : sequence of str, optional
+        (N,) elbow branches ("up"/"down") for the closed-form 3R seed when ``q_seed`` is
         None; default S0's ``S0_LAYOUT.elbows`` for N = 2, "up" for every arm otherwise.
-    tol: Newton / IK tolerance (beam equations scaled by the beam weight m |g|; IK residual
+    tol : float
+        Newton / IK tolerance (beam equations scaled by the beam weight m |g|; IK residual
         norm [m, rad]).
 
+    Returns
+    -------
+    StaticSolution
+        The equilibrium (equations in the module docstring).
+
+    Notes
+    -----
     Unknowns: eta (n) and the N wrenches W_k (3N). Equations: the 3 + n beam rows, one slope
     row per station whose slope is a coordinate, one transverse row per station whose v is a
     coordinate, and the N - 1 tensions; the counts must match (else NonPhysicalError naming
-    them). Returns :class:`StaticSolution` (equations in the module docstring).
+    them).
 
     Raises
     ------

@@ -119,7 +119,20 @@ def modal_damping(M: ArrayLike, K: ArrayLike, zeta: float | ArrayLike) -> NDArra
 
 
 def kelvin_voigt(K: ArrayLike, retardation_time: float) -> NDArray[np.float64]:
-    """Kelvin-Voigt material damping C = tau K (sigma = E (eps + tau eps_dot)); tau [s] >= 0."""
+    """Kelvin-Voigt material damping C = tau K (sigma = E (eps + tau eps_dot)); tau [s] >= 0.
+
+    Parameters
+    ----------
+    K : array_like, shape (n, n)
+        Stiffness matrix (FEM or modal).
+    retardation_time : float
+        tau [s] (>= 0).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The damping matrix C = tau K.
+    """
     Km = _square("K", K)
     return check_nonnegative("retardation_time", retardation_time) * Km
 

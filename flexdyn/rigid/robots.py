@@ -110,6 +110,12 @@ def _package_dirs(urdf_dir: Path) -> list[str]:
 def resolve_urdf(source: str | Path) -> tuple[Path, list[str]]:
     """Resolve a robot *source* (module docstring) to ``(urdf_path, package_dirs)``.
 
+    Parameters
+    ----------
+    source : str or Path
+        A path to a ``.urdf`` file, or the name of a known robot (project URDFs such as
+        ``"s0_arm"``, example-robot-data robots such as ``"ur5"``, ``"panda"``).
+
     ``package_dirs`` lists the URDF's own folder and, when installed, the example-robot-data share
     directory; it is what ``pin.buildModelsFromUrdf`` needs to find meshes.
 
@@ -179,30 +185,31 @@ def load_arm(source: str | Path, base: BaseLike | None = None, name: str | None 
 
     Parameters
     ----------
-    source:
+    source : str or Path
         See :func:`resolve_urdf`.
-    base:
+    base : pinocchio.SE3 or tuple, optional
         Pose of the arm's root in the world: a ``pin.SE3`` or a pair ``(xyz, rpy)`` (metres,
-        radians; R = Rz(yaw) Ry(pitch) Rx(roll)). ``None`` is the identity. It is applied to the
-        placements of the joints and frames whose parent is the universe, so every result of the
-        algorithms of :mod:`flexdyn.rigid.arm` is in WORLD coordinates.
-    name:
+        radians; R = Rz(yaw) Ry(pitch) Rx(roll)). ``None`` is the identity. It is applied to
+        the placements of the joints and frames whose parent is the universe, so every
+        result of the algorithms of :mod:`flexdyn.rigid.arm` is in WORLD coordinates.
+    name : str, optional
         Label of the arm (default: the registry name or the URDF file stem).
-    ee_frame:
-        End-effector frame. Default: the registry entry for example-robot-data robots whose last
-        body is a gripper finger, otherwise the LAST BODY frame of the model (the link at the end
-        of the chain in URDF order): ``"ee"`` for ``s0_arm``, ``"tool0"`` for the URs,
-        ``"panda_hand_tcp"`` for ``panda``.
-    gravity:
+    ee_frame : str, optional
+        End-effector frame. Default: the registry entry for example-robot-data robots whose
+        last body is a gripper finger, otherwise the LAST BODY frame of the model (the link
+        at the end of the chain in URDF order): ``"ee"`` for ``s0_arm``, ``"tool0"`` for the
+        URs, ``"panda_hand_tcp"`` for ``panda``.
+    gravity : array_like, shape (3,)
         Gravity vector in world coordinates, m/s^2 (S0 passes ``(0, -9.81, 0)``).
-    with_visuals:
+    with_visuals : bool
         Also build the visual ``pin.GeometryModel`` (meshes resolved through the package
         directories), placed with the same base.
-    locked_joints:
-        Names of joints frozen out of the model (``pin.buildReducedModel``): their links move
-        rigidly with their parents and the arm's q, v, tau no longer contain them. ``None``:
-        the robot's default (:data:`DEFAULT_LOCKED`: the panda's two fingers), ``[]``: none.
-    q_lock:
+    locked_joints : sequence of str, optional
+        Names of joints frozen out of the model (``pin.buildReducedModel``): their links
+        move rigidly with their parents and the arm's q, v, tau no longer contain them.
+        ``None``: the robot's default (:data:`DEFAULT_LOCKED`: the panda's two fingers),
+        ``[]``: none.
+    q_lock : array_like, optional
         Configuration of the FULL model (every URDF joint, ``pin.neutral`` order) the locked
         joints are frozen at; default the neutral configuration (fingers closed).
 

@@ -83,10 +83,18 @@ def main(argv: Sequence[str] | None = None) -> int:
 class LiveViewer:
     """A loopback meshcat server process plus a connected ``meshcat.Visualizer`` (``vis``).
 
-    ``port``: web port (None: first free one from 7000); ``lifetime``: seconds after which the
-    server stops by itself (None: never); ``detach``: keep the server running after this Python
-    process exits (``flexdyn view``); otherwise it is stopped at exit. Attributes: ``url`` (the
-    viewer page), ``zmq_url``, ``pid``, ``vis``.
+    Served on 127.0.0.1 only. Attributes: ``url`` (the viewer page), ``zmq_url``, ``pid``,
+    ``vis``.
+
+    Parameters
+    ----------
+    port : int, optional
+        Web port (None: the first free one from 7000).
+    lifetime : float, optional
+        Seconds after which the server stops by itself (None: never).
+    detach : bool
+        Keep the server running after this Python process exits (``flexdyn view``);
+        otherwise it is stopped at exit.
     """
 
     def __init__(self, port: int | None = None, lifetime: float | None = None,
