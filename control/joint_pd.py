@@ -21,7 +21,25 @@ from flexdyn.rigid.arm import ArmModel
 
 
 class JointPD:
-    """The law in the module docstring, for ``arm`` (gains scalar or per joint, >= 0)."""
+    """The law in the module docstring, for ``arm`` (gains scalar or per joint, >= 0).
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The controlled arm (nv joints).
+    q_center : sequence of float, shape (nv,)
+        Posture q_c [rad] the reference oscillates about.
+    kp : float or sequence of float
+        Position gains Kp [N m/rad].
+    kd : float or sequence of float
+        Velocity gains Kd [N m s/rad].
+    gravity_compensation : bool
+        Add G(q).
+    amplitude : float or sequence of float
+        Excursion a [rad] of the reference.
+    frequency : float
+        Frequency f [Hz] of the reference (>= 0).
+    """
 
     def __init__(self, arm: ArmModel, q_center: Sequence[float], kp: float | Sequence[float],
                  kd: float | Sequence[float], *, gravity_compensation: bool = True,
@@ -50,6 +68,13 @@ class JointPD:
         self.gravity_compensation = gravity_compensation
 
     def reference(self, t: float) -> np.ndarray:
+        """Reference posture q_ref(t) = q_c + a sin(2 pi f t), shape (nv,) [rad].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        """
         return self.q_center + self.amplitude * math.sin(2.0 * math.pi * self.frequency * t)
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -46,9 +46,17 @@ _EDGE_TOL = 1e-12  # |cos q2| up to 1 + this counts as the workspace boundary (r
 class IKResult:
     """Outcome of :func:`solve_ik`.
 
-    q: (nq,) joint configuration; residual: final error norm (SE(3): |log6| mixing metres and
-    radians; planar: |(dx, dy, dtheta)|); iterations: number of Jacobian evaluations;
-    converged: residual <= tol.
+    Attributes
+    ----------
+    q : ndarray, shape (nq,)
+        Joint configuration [rad, m].
+    residual : float
+        Final error norm (SE(3): the norm of log6, mixing metres and radians; planar: the
+        norm of (dx, dy, dtheta)).
+    iterations : int
+        Number of Jacobian evaluations.
+    converged : bool
+        residual <= tol.
     """
 
     q: np.ndarray
@@ -58,7 +66,13 @@ class IKResult:
 
 
 def wrap_angle(a: float | np.ndarray) -> float | np.ndarray:
-    """Angle(s) wrapped to [-pi, pi)."""
+    """Angle(s) wrapped to [-pi, pi).
+
+    Parameters
+    ----------
+    a : float or ndarray
+        Angle(s) [rad].
+    """
     return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi if isinstance(a, np.ndarray) else (
         (a + math.pi) % (2.0 * math.pi) - math.pi)
 
@@ -101,6 +115,31 @@ def solve_ik(arm: ArmModel, data: ArmData, frame: str | int, target: pin.SE3 | n
     The solver is LOCAL: start it near the solution (previous sample of a trajectory, or
     :func:`ik_planar_3r` for planar 3R arms); from an arbitrary start it may stop at a local
     minimum created by the joint limits, and then raises.
+
+    Parameters
+    ----------
+    arm : ArmModel
+        The arm.
+    data : ArmData
+        Work data of ``arm``; overwritten.
+    frame : str or int
+        The frame placed on the target (name or index).
+    target : pinocchio.SE3 or ndarray
+        SE(3) target in the world (``pin.SE3`` or (4, 4)), or with ``planar`` (x [m], y [m],
+        theta [rad]).
+    q0 : ndarray, shape (nq,)
+        Start configuration [rad, m].
+    planar : bool
+        Planar target and error (see above).
+    tol : float
+        Convergence threshold on the error norm [m, rad mixed].
+    max_iter : int
+        Largest number of Jacobian evaluations.
+    damping : float
+        Initial (and smallest) damping lambda.
+    raise_on_failure : bool
+        Raise :class:`~flexdyn.errors.UnreachablePoseError` when not converged (else return
+        the best configuration with ``converged`` False).
 
     Returns
     -------
@@ -203,9 +242,28 @@ def ik_planar_3r(lengths: np.ndarray | tuple[float, float, float],
     l_1 + l_2 cos q_2); q_3 = phi - q_1 - q_2. q_1 and q_3 are wrapped to [-pi, pi) (so the
     orientation phi is reproduced modulo 2 pi); q_2 lies in [-pi, pi].
 
-    Returns (3,) joint angles, rad. Raises :class:`UnreachablePoseError` (fields ``target`` the
-    pose, ``reach`` = (|l_1 - l_2|, l_1 + l_2) the admissible wrist distances, ``distance`` the
-    actual one) when the wrist point is out of reach.
+    Parameters
+    ----------
+    lengths : array_like, shape (3,)
+        Link lengths l_1, l_2, l_3 [m].
+    pose : array_like, shape (3,)
+        Target (x [m], y [m], phi [rad]) of the end of link 3.
+    elbow : str
+        ``"up"`` or ``"down"`` (see above).
+    base : array_like, shape (2,)
+        Base position (x_b, y_b) [m].
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Joint angles [rad].
+
+    Raises
+    ------
+    UnreachablePoseError
+        The wrist point is out of reach (fields ``target`` the pose, ``reach`` =
+        (abs(l_1 - l_2), l_1 + l_2) the admissible wrist distances, ``distance`` the actual
+        one).
     """
     lv = _as_vector(lengths, 3, "lengths")
     l1, l2, l3 = (check_positive(f"lengths[{k}]", lv[k]) for k in range(3))

@@ -110,14 +110,14 @@ def _package_dirs(urdf_dir: Path) -> list[str]:
 def resolve_urdf(source: str | Path) -> tuple[Path, list[str]]:
     """Resolve a robot *source* (module docstring) to ``(urdf_path, package_dirs)``.
 
+    ``package_dirs`` lists the URDF's own folder and, when installed, the example-robot-data share
+    directory; it is what ``pin.buildModelsFromUrdf`` needs to find meshes.
+
     Parameters
     ----------
     source : str or Path
         A path to a ``.urdf`` file, or the name of a known robot (project URDFs such as
         ``"s0_arm"``, example-robot-data robots such as ``"ur5"``, ``"panda"``).
-
-    ``package_dirs`` lists the URDF's own folder and, when installed, the example-robot-data share
-    directory; it is what ``pin.buildModelsFromUrdf`` needs to find meshes.
 
     Raises
     ------

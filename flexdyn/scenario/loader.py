@@ -87,7 +87,14 @@ class Scenario:
         return tomli_w.dumps(self.data)
 
     def get(self, path: str) -> Any:
-        """The value at key path ``path`` (:func:`flexdyn.scenario.keypath.get_path`)."""
+        """The value at key path ``path`` (:func:`flexdyn.scenario.keypath.get_path`).
+
+        Parameters
+        ----------
+        path : str
+            Key path such as ``"simulation.dt"``, ``"robots[name=left].q0"`` or
+            ``"beams[0].E"``.
+        """
         from flexdyn.scenario.keypath import get_path
 
         return get_path(self.data, path)
@@ -384,7 +391,15 @@ def _register_all() -> None:
 
 def loads_scenario(text: str, file: str = "<string>") -> Scenario:
     """Validate scenario TOML given as text (tests, notebooks); ``extends`` paths and relative
-    URDF paths are relative to the current directory."""
+    URDF paths are relative to the current directory.
+
+    Parameters
+    ----------
+    text : str
+        The TOML text.
+    file : str
+        Name used in error messages and as the scenario's path.
+    """
     _register_all()
     raw = _resolve(_parse(text, file), file, Path.cwd(), ())
     data = Validator(file).table(raw, TOP_LEVEL, "")

@@ -48,16 +48,23 @@ class SimulationResult:
 
     Attributes
     ----------
-    t: (N,) sample times [s].
-    channels: name -> (N, ...) arrays (``q``, ``v``, ``tau``, energies, ...).
-    units: name -> unit string for each channel.
-    metrics: name -> float | None | bool; names carry their unit suffix (``_m``, ``_rad``,
+    t : ndarray, shape (N,)
+        (N,) sample times [s].
+    channels : dict of str to ndarray
+        Name -> (N, ...) arrays (``q``, ``v``, ``tau``, energies, ...).
+    units : dict of str to str
+        Name -> unit string for each channel.
+    metrics : dict of str to object
+        Name -> float, None or bool; names carry their unit suffix (``_m``, ``_rad``,
         ``_s``...).
-    status: one of :data:`STATUSES` (``"ok"``, ``"diverged"``, ``"failed"``,
-        ``"interrupted"``); ``message`` says why.
-    stream: the :class:`ChunkStore` holding every sample when they were streamed to disk
-        without being kept in memory (then ``t`` and ``channels`` are an evenly thinned copy
-        for plotting, and the metrics were reduced over the chunks); None otherwise.
+    status : str
+        One of :data:`STATUSES` (``"ok"``, ``"diverged"``, ``"failed"``, ``"interrupted"``).
+    message : str
+        Why the status is not ``"ok"`` (empty otherwise).
+    stream : ChunkStore, optional
+        The :class:`ChunkStore` holding every sample when they were streamed to disk without
+        being kept in memory (then ``t`` and ``channels`` are an evenly thinned copy for
+        plotting, and the metrics were reduced over the chunks); None otherwise.
     """
 
     t: np.ndarray
@@ -80,7 +87,16 @@ class SimulationResult:
     def check(self, energy_tol: float | None = None,
               residual_tol: float | None = None) -> list[str]:
         """Problems found in this result (empty when sound): divergence, non-finite samples,
-        energy balance above ``energy_tol``, constraint residual above ``residual_tol``."""
+        energy balance above ``energy_tol``, constraint residual above ``residual_tol``.
+
+        Parameters
+        ----------
+        energy_tol : float, optional
+            Largest accepted relative energy-balance error (metric ``energy_balance_rel``);
+            None: not checked.
+        residual_tol : float, optional
+            Largest accepted constraint residual [m, rad]; None: not checked.
+        """
         problems = []
         if self.status != "ok":
             problems.append(f"status {self.status}: {self.message}")
