@@ -259,6 +259,7 @@ class _Sampled:
         self.reset()
 
     def reset(self) -> None:
+        """Back to the initial state: estimate theta0, no sample taken yet."""
         self.theta_hat = self.theta0.copy()
         self.t_last: float | None = None
 
@@ -275,10 +276,25 @@ class PositionOnlyAdaptive(_Sampled):
     """The position-only adaptive law of the module docstring (lead filter + desired-trajectory
     regressor), sampled at period ``dt``.
 
-    Parameters: ``reg`` (:class:`~flexdyn.assembly.regressor.ObjectRegressor`), ``trajectory``
-    (callable t -> (X_d, Xd_d, Xdd_d)), ``gains`` (:class:`Gains`), ``theta0`` (n_params,),
-    ``Gamma`` (scalar, (n,) or (n, n)), ``dt`` (s). Call ``(t, measurement) -> U`` (3,) at
-    t = t0, t0 + dt, ...; only ``measurement.X`` is read.
+    Call ``(t, measurement) -> U`` (3,) at t = t0, t0 + dt, ...; only ``measurement.X`` is
+    read.
+
+    Parameters
+    ----------
+    reg : ObjectRegressor
+        The object's regressor (:class:`~flexdyn.assembly.regressor.ObjectRegressor`).
+    trajectory : callable
+        ``t -> (X_d, Xd_d, Xdd_d)``, the desired object pose (x, y, theta) [m, m, rad] and
+        its first two derivatives.
+    gains : Gains
+        The law's gains.
+    theta0 : array_like, shape (n_params,)
+        Initial parameter estimate.
+    Gamma : float or array_like
+        Adaptation gain: a scalar, (n_params,) diagonal or (n_params, n_params) symmetric
+        positive semi-definite matrix.
+    dt : float
+        Sample period [s]; calls must come every ``dt``.
     """
 
     uses_velocity = False
@@ -298,7 +314,13 @@ class PositionOnlyAdaptive(_Sampled):
         self._b1 = (1.0 / pole - (1.0 - self._a) / (pole * pole * self.dt)) * B
 
     def desired_regressor(self, t: float) -> np.ndarray:
-        """Y_d(t) = Y(X_d, Xd_d, Xd_d, Xdd_d) (3, n_params)."""
+        """Y_d(t) = Y(X_d, Xd_d, Xd_d, Xdd_d) (3, n_params).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        """
         Xd_, Vd, Ad = self.trajectory(t)
         return self._rg.regressor(self.reg, self.rdata, Xd_, Vd, Vd, Ad)
 
@@ -353,7 +375,24 @@ class SlotineLiAdaptive(_Sampled):
 
 class ComputedTorque(SlotineLiAdaptive):
     """Computed torque with fixed parameters ``theta0`` (module docstring): the Slotine-Li law
-    without adaptation, U = Y(X, Xd, Xd_r, Xdd_r) theta0 + K_D s. ``Gamma`` is ignored."""
+    without adaptation, U = Y(X, Xd, Xd_r, Xdd_r) theta0 + K_D s.
+
+    Parameters
+    ----------
+    reg : ObjectRegressor
+        The object's regressor (:class:`~flexdyn.assembly.regressor.ObjectRegressor`).
+    trajectory : callable
+        ``t -> (X_d, Xd_d, Xdd_d)``, the desired object pose (x, y, theta) [m, m, rad] and
+        its first two derivatives.
+    gains : Gains
+        The law's gains.
+    theta0 : array_like, shape (n_params,)
+        Initial parameter estimate.
+    Gamma : object
+        Ignored (the signature of :class:`SlotineLiAdaptive`).
+    dt : float
+        Sample period [s]; calls must come every ``dt``.
+    """
 
     adaptive = False
 

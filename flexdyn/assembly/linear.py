@@ -193,11 +193,30 @@ def equilibrium(asm: Assembly, q_guess: Any, tau0: Any, *, h: float = _FD_STEP,
 class LinearModel:
     """Linearised constrained dynamics M_r z'' + C_r z' + K_r z = N^T du (module docstring).
 
-    Fields: q0 (nv,), tau0 (nv,), lam0 (nc,) the equilibrium; free (n_f,) indices of the free
-    coordinates; N (n_f, r) orthonormal tangent basis (dq_f = N z); rank of A_f; singular_values
-    of A_f; M, C, K (r, r) reduced mass [kg, kg m^2 ...], damping and stiffness; asymmetry the
-    relative antisymmetric part of K removed by symmetrisation; omega2 (r,) the generalised
-    eigenvalues of (K, M) ascending [rad^2/s^2]; modes_z (r, r) M-orthonormal eigenvectors.
+    Attributes
+    ----------
+    q0, tau0 : ndarray, shape (nv,)
+        The equilibrium configuration and holding generalised forces.
+    lam0 : ndarray, shape (nc,)
+        The equilibrium multipliers [N, N m].
+    nv : int
+        Number of assembly coordinates.
+    free : ndarray of int, shape (n_f,)
+        Indices of the free (not locked) coordinates.
+    N : ndarray, shape (n_f, r)
+        Orthonormal basis of the constraint tangent space (dq_f = N z).
+    rank : int
+        Rank of the free constraint Jacobian A_f.
+    singular_values : ndarray
+        Singular values of A_f.
+    M, C, K : ndarray, shape (r, r)
+        Reduced mass [kg, kg m^2 ...], damping and stiffness.
+    asymmetry : float
+        Relative antisymmetric part of K removed by symmetrisation.
+    omega2 : ndarray, shape (r,)
+        Generalised eigenvalues of (K, M), ascending [rad^2/s^2].
+    modes_z : ndarray, shape (r, r)
+        M-orthonormal eigenvectors.
     """
 
     q0: Array
@@ -228,7 +247,13 @@ class LinearModel:
 
     def embed(self, z: Array) -> Array:
         """Full-coordinate perturbations dq = E N z for z (r,) or (r, k): (nv,) or (nv, k)
-        (zeros in the locked coordinates)."""
+        (zeros in the locked coordinates).
+
+        Parameters
+        ----------
+        z : ndarray, shape (r,) or (r, k)
+            Reduced coordinates.
+        """
         z = np.asarray(z, dtype=float)
         out = np.zeros((self.nv,) + z.shape[1:])
         out[self.free] = self.N @ z
@@ -245,10 +270,15 @@ class LinearModel:
                     ) -> tuple[Array, Array, Array, Array]:
         """First-order arrays (A, B, C, D) of x' = A x + B u, y = C x + D u, x = (z, z') (2r).
 
-        inputs (nv, m): generalised-force directions in full coordinates (du = inputs u;
-        default: the identity on all coordinates, m = nv; locked rows are ignored);
-        outputs (p, nv): position outputs y = outputs dq (default: dq itself);
-        velocity_outputs (p2, nv): appended rows y = velocity_outputs dq'.
+        Parameters
+        ----------
+        inputs : ndarray, shape (nv, m), optional
+            Generalised-force directions in full coordinates (du = inputs u; default: the
+            identity on all coordinates, m = nv; locked rows are ignored).
+        outputs : ndarray, shape (p, nv), optional
+            Position outputs y = outputs dq (default: dq itself).
+        velocity_outputs : ndarray, shape (p2, nv), optional
+            Appended rows y = velocity_outputs dq'.
         """
         r = self.n
         Bq = np.eye(self.nv) if inputs is None else np.asarray(inputs, dtype=float)
@@ -280,7 +310,15 @@ class LinearModel:
         """Undamped (C ignored) response dq(t) (len(t), nv) from the initial displacement dq0
         (nv,) at rest, t (k,) [s], by modal superposition: z0 = N^T dq0_f (the orthogonal
         projection on the tangent space, N orthonormal), amplitudes c = Z^T M_r z0,
-        z(t) = sum_k c_k cos(omega_k t) Z_k (unstable or zero omega^2 treated as 0)."""
+        z(t) = sum_k c_k cos(omega_k t) Z_k (unstable or zero omega^2 treated as 0).
+
+        Parameters
+        ----------
+        dq0 : ndarray, shape (nv,)
+            Initial displacement from the equilibrium.
+        t : ndarray, shape (k,)
+            Times [s].
+        """
         dq0 = _vector("dq0", dq0, self.nv)
         t = np.asarray(t, dtype=float)
         z0 = self.N.T @ dq0[self.free]
@@ -296,13 +334,28 @@ def linearize(asm: Assembly, q0: Any, tau0: Any, lam0: Any = None, *,
     """Linearise the constrained dynamics of ``asm`` about the equilibrium (q0, v = 0, tau0)
     (module docstring for the equations, the rank handling and the finite differences).
 
-    q0, tau0 (nv,): configuration [rad | m | modal] and holding generalised forces [N m | N];
-    lam0 (nc,): multipliers [N | N m], default from :func:`planar.constrained_dynamics` at
-    (q0, 0, tau0) (the passive system's multipliers, also when bodies are locked); locked:
-    names of bodies whose coordinates are held fixed; h: difference step; rank_tol: relative
-    singular-value threshold of A_f; eq_tol: the equilibrium residual |h - tau0 - A^T lam0|_inf
-    must be below eq_tol max(1, |h|_inf) on the free coordinates, and |phi|_inf below eq_tol
-    [m, rad], else :class:`NonPhysicalError` (call :func:`equilibrium` first).
+    Parameters
+    ----------
+    asm : Assembly
+        The planar assembly.
+    q0 : array_like, shape (nv,)
+        Equilibrium configuration [rad, m, modal].
+    tau0 : array_like, shape (nv,)
+        Holding generalised forces [N m, N].
+    lam0 : array_like, shape (nc,), optional
+        Multipliers [N, N m]; default from :func:`flexdyn.assembly.planar.constrained_dynamics`
+        at (q0, 0, tau0) (the passive system's multipliers, also when bodies are locked).
+    locked : str or sequence of str
+        Names of bodies whose coordinates are held fixed.
+    h : float
+        Finite-difference step.
+    rank_tol : float
+        Relative singular-value threshold of A_f.
+    eq_tol : float
+        The equilibrium residual (largest absolute entry of h - tau0 - A^T lam0) must be below
+        eq_tol max(1, largest absolute entry of h) on the free coordinates, and the largest
+        constraint violation below eq_tol [m, rad], else :class:`NonPhysicalError` (call
+        :func:`equilibrium` first).
     """
     q0 = _vector("q0", q0, asm.nv)
     tau0 = _vector("tau0", tau0, asm.nv)

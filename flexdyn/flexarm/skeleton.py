@@ -45,7 +45,17 @@ _ROD_TOL = 1e-6  # relative: uniform-rod check of a link's own inertial
 @dataclass(frozen=True)
 class RigidPart:
     """A rigid body carried by a link: mass m [kg], izz [kg m^2] about its own centre of mass
-    (at the hub = joint origin, or at the tip)."""
+    (at the hub = joint origin, or at the tip).
+
+    Parameters
+    ----------
+    name : str
+        Link name in the URDF.
+    m : float
+        Mass [kg].
+    izz : float
+        Moment of inertia about z through its centre of mass [kg m^2].
+    """
 
     name: str
     m: float
@@ -56,7 +66,29 @@ class RigidPart:
 class LinkSpec:
     """Link i of the skeleton: length L [m], own mass m [kg] and izz [kg m^2] about its centre
     of mass com_x [m] (along the link axis), the hub at the root and the tip body (None if
-    absent), the beam properties (None if the URDF gives no beam data)."""
+    absent), the beam properties (None if the URDF gives no beam data).
+
+    Parameters
+    ----------
+    name : str
+        Link name.
+    joint : str
+        Name of the joint at its root.
+    length : float
+        L [m], joint to next joint (or tip).
+    m : float
+        Own mass [kg].
+    izz : float
+        Own izz [kg m^2] about its centre of mass.
+    com_x : float
+        Centre of mass along the link axis [m].
+    hub : RigidPart or None
+        Rigid hub at the root.
+    tip : RigidPart or None
+        Rigid tip body.
+    beam : BeamProperties or None
+        Beam properties (``<flexdyn_beam>`` data), None for a rigid link.
+    """
 
     name: str
     joint: str
@@ -79,7 +111,19 @@ class LinkSpec:
 @dataclass(frozen=True)
 class Skeleton:
     """The planar chain: base pose (x0, y0, yaw0) of joint 1 [m, m, rad], links in order, the
-    URDF path."""
+    URDF path.
+
+    Parameters
+    ----------
+    name : str
+        Robot name.
+    base : tuple of float
+        (x0 [m], y0 [m], yaw0 [rad]) of joint 1.
+    links : tuple of LinkSpec
+        The links, root to tip.
+    urdf_path : Path
+        The URDF file.
+    """
 
     name: str
     base: tuple[float, float, float]
@@ -88,6 +132,7 @@ class Skeleton:
 
     @property
     def n(self) -> int:
+        """Number of links (and joints)."""
         return len(self.links)
 
 
@@ -120,7 +165,15 @@ def _beam_data(root: ET.Element, link: str, length: float, mass: float) -> BeamP
 
 def read_skeleton(source: str | Path, tip_frame: str = "tip") -> Skeleton:
     """Read the skeleton of a planar serial arm (module docstring) from a URDF source
-    (:func:`flexdyn.rigid.robots.resolve_urdf`: a path or a name in ``urdf/``)."""
+    (:func:`flexdyn.rigid.robots.resolve_urdf`: a path or a name in ``urdf/``).
+
+    Parameters
+    ----------
+    source : str or Path
+        URDF path or name.
+    tip_frame : str
+        Name of the frame (link) at the end of the last link.
+    """
     path, _ = resolve_urdf(source)
     model = pin.buildModelFromUrdf(str(path))
     nj = model.njoints - 1

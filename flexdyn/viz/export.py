@@ -32,7 +32,21 @@ Source = str | Path | tuple[Scenario, SimulationResult]
 @dataclass(frozen=True)
 class ExportInfo:
     """What :func:`export_html` wrote: ``path``, ``bytes``, ``frames`` (sample indices used),
-    ``fps``, ``duration_s`` (playback time)."""
+    ``fps``, ``duration_s`` (playback time).
+
+    Parameters
+    ----------
+    path : Path
+        The written file.
+    bytes : int
+        Its size.
+    frames : ndarray of int
+        Sample indices used as frames.
+    fps : float
+        Playback frames per second.
+    duration_s : float
+        Playback time [s].
+    """
 
     path: Path
     bytes: int
@@ -79,7 +93,18 @@ def load_saved_run(out_dir: str | Path, case: str | None = None
 def scene_and_result(source: Source, style: SceneStyle | None = None, case: str | None = None
                      ) -> tuple[AssemblyScene, SimulationResult]:
     """The scene and result of a saved run directory (finished or partial; ``case`` None:
-    its main case, :func:`main_case`) or of a (scenario, result) pair."""
+    its main case, :func:`main_case`) or of a (scenario, result) pair.
+
+    Parameters
+    ----------
+    source : str or Path or tuple
+        A run directory of ``flexdyn run`` (finished or ``DIR.partial-PID``) or a
+        ``(Scenario, SimulationResult)`` pair.
+    style : SceneStyle, optional
+        Drawing options.
+    case : str, optional
+        Case of a run directory (None: its main case).
+    """
     if isinstance(source, tuple):
         if len(source) != 2 or not isinstance(source[1], SimulationResult):
             raise ShapeError("source: expected a run directory or (Scenario, SimulationResult), "
@@ -94,7 +119,23 @@ def scene_and_result(source: Source, style: SceneStyle | None = None, case: str 
 def play(vis: meshcat.Visualizer, scene: AssemblyScene, result: SimulationResult,
          fps: float = 30.0, time_scale: float = 1.0, max_frames: int = 300) -> np.ndarray:
     """Draw ``scene`` with the traces of ``result`` into ``vis`` and start its animation;
-    returns the sample indices used as frames."""
+    returns the sample indices used as frames.
+
+    Parameters
+    ----------
+    vis : meshcat.Visualizer
+        The viewer.
+    scene : AssemblyScene
+        The scene of the result's scenario.
+    result : SimulationResult
+        The run to animate.
+    fps : float
+        Playback frames per second.
+    time_scale : float
+        Slow-motion factor (result time runs this many times slower).
+    max_frames : int
+        Largest number of frames.
+    """
     scene.draw(vis, result)
     anim, idx = scene.animation(result, fps, time_scale, max_frames)
     vis.set_animation(anim, play=True, repetitions=1)
@@ -120,7 +161,26 @@ def export_html(source: Source, path: str | Path, fps: float = 30.0, time_scale:
                 max_frames: int = 150, style: SceneStyle | None = None,
                 case: str | None = None) -> ExportInfo:
     """Write the animation of a run (directory of ``flexdyn run`` or (scenario, result)) as a
-    standalone HTML file at ``path``."""
+    standalone HTML file at ``path``.
+
+    Parameters
+    ----------
+    source : str or Path or tuple
+        A run directory of ``flexdyn run`` (finished or ``DIR.partial-PID``) or a
+        ``(Scenario, SimulationResult)`` pair.
+    path : str or Path
+        Output file (folders created).
+    fps : float
+        Playback frames per second.
+    time_scale : float
+        Slow-motion factor (result time runs this many times slower).
+    max_frames : int
+        Largest number of frames.
+    style : SceneStyle, optional
+        Drawing options.
+    case : str, optional
+        Case of a run directory (None: its main case).
+    """
     text, idx = static_html(source, fps, time_scale, max_frames, style, case)
     out = Path(path)
     try:
@@ -135,7 +195,19 @@ def export_html(source: Source, path: str | Path, fps: float = 30.0, time_scale:
 
 def inline_html(source: Source, height: int = 420, **kwargs: object) -> str:
     """An ``<iframe srcdoc=...>`` of the standalone animation, for notebooks
-    (``IPython.display.HTML(inline_html(...))``): needs no server once rendered."""
+    (``IPython.display.HTML(inline_html(...))``): needs no server once rendered.
+
+    Parameters
+    ----------
+    source : str or Path or tuple
+        A run directory of ``flexdyn run`` (finished or ``DIR.partial-PID``) or a
+        ``(Scenario, SimulationResult)`` pair.
+    height : int
+        Height of the frame [px].
+    **kwargs
+        ``fps``, ``time_scale``, ``max_frames``, ``style``, ``case`` as for
+        :func:`export_html`.
+    """
     text, _ = static_html(source, **kwargs)  # type: ignore[arg-type]
     return (f'<div style="width: 100%; height: {int(height)}px"><iframe srcdoc="'
             f'{_html.escape(text, quote=True)}" style="width: 100%; height: 100%; border: none">'
