@@ -16,6 +16,7 @@ import importlib
 import inspect
 import os
 import pkgutil
+import re
 import shutil
 from pathlib import Path
 
@@ -55,6 +56,35 @@ autodoc_default_options = {"members": True, "undoc-members": False}
 numpydoc_show_class_members = False
 numpydoc_xref_param_type = False
 numpydoc_validation_checks: set[str] = set()
+
+
+_LITERAL = re.compile(r"(``.*?``|`[^`]*`)")
+
+
+def escape_bars(app: object, what: str, name: str, obj: object, options: object,
+                lines: list[str]) -> None:
+    """Escape ``|`` in docstrings (``autodoc-process-docstring``): the library writes norms and
+    absolute values as ``|x|`` in plain text, which reStructuredText would read as substitution
+    references. Inline literals, roles and literal blocks are left as they are."""
+    block_indent: int | None = None
+    for k, line in enumerate(lines):
+        indent = len(line) - len(line.lstrip())
+        if block_indent is not None:
+            if line.strip() and indent <= block_indent:
+                block_indent = None
+            else:
+                continue
+        if "|" in line:
+            parts = _LITERAL.split(line)
+            lines[k] = "".join(p if i % 2 else p.replace("|", "\\|")
+                               for i, p in enumerate(parts))
+        if line.rstrip().endswith("::"):
+            block_indent = indent
+
+
+def setup(app: object) -> None:
+    """Register :func:`escape_bars`."""
+    app.connect("autodoc-process-docstring", escape_bars)  # type: ignore[attr-defined]
 
 
 def public_packages() -> list[str]:

@@ -1041,12 +1041,31 @@ def _skew(x: Array) -> Array:
 class FloatingBeam3D(_FloatingBase):
     """Spatial floating-frame beam: bending v (x-y), w (x-z) and twist phi of the basis.
 
-    Parameters: as :class:`FloatingBeam`, with
-    tip_inertia: rotary inertia of the tip body about s = L in the tip section's axes: a float
-        (isotropic J I3), (3,) principal moments or a (3, 3) symmetric tensor [kg m^2]. The tip
-        section rotates by R_F R_local(phi, -w', v') (module docstring).
-    gravity: (3,) world gravity, default (0, 0, -9.81) m/s^2.
+    Parameters
+    ----------
+    basis : ModalBasis
+        Modal basis (components ``"v"``, ``"w"``, ``"phi"`` used when present), n modes.
+    s_ref : float
+        Station [m] whose axial position is fixed in F.
+    s_origin : float
+        Station [m] at the frame origin.
+    tip_mass : float
+        Rigid tip mass [kg] at s = L.
+    tip_inertia : float or array_like
+        Rotary inertia of the tip body about s = L in the tip section's axes: a float
+        (isotropic J I3), (3,) principal moments or a (3, 3) symmetric tensor [kg m^2]. The
+        tip section rotates by R_F R_local(phi, -w', v') (module docstring).
+    damping : ndarray, shape (n, n), optional
+        Modal damping matrix D; None = 0.
+    gravity : array_like, shape (3,), optional
+        World gravity [m/s^2], default (0, 0, -9.81).
+    points : dict of str to float, optional
+        {name: s} material points to precompute (attachments).
+    quad_order : int, optional
+        Gauss points per breakpoint interval.
 
+    Notes
+    -----
     The slices' polar inertia rhoIp w_g (``props.rhoIp``; 0 when the properties have none) acts
     about F's x axis with angular velocity omega_x + phi_dot; with no torsion and no rhoIp the
     mass matrix is singular about the beam axis (fine inside an assembly that fixes that spin).
