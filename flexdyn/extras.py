@@ -14,7 +14,7 @@ from flexdyn.errors import MissingExtraError
 #: Importable modules that each extra provides (the first missing one is named in the error).
 EXTRAS: dict[str, tuple[str, ...]] = {
     "sweep": ("dask", "distributed", "pandas", "pyarrow"),
-    "docs": ("sphinx", "myst_nb", "numpydoc"),
+    "docs": ("sphinx", "myst_nb", "numpydoc", "myst_parser", "pydata_sphinx_theme"),
     "peers": ("mujoco",),
 }
 
