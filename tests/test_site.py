@@ -97,7 +97,7 @@ class QuietHandler(SimpleHTTPRequestHandler):
 
 def search_result_names(dom: str) -> list[str]:
     """Link texts of the search results (``<ul class="search">``) in a dumped DOM."""
-    match = re.search(r'<ul class="search"[^>]*>(.*?)</ul>', dom, re.S)
+    match = re.search(r'<ul[^>]*\bclass="search"[^>]*>(.*?)</ul>', dom, re.S)
     if match is None:
         return []
     return [re.sub(r"<[^>]+>", "", a) for a in re.findall(r"<a [^>]*>(.*?)</a>", match[1],
