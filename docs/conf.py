@@ -88,12 +88,20 @@ def setup(app: object) -> None:
 
 
 def public_packages() -> list[str]:
-    """``flexdyn`` and the public packages below it that declare ``__all__``."""
+    """``flexdyn`` and the public packages below it that declare ``__all__``.
+
+    Returns
+    -------
+    list of str
+        Package names, ``flexdyn`` first.
+    """
+    found = {info.name for info in pkgutil.walk_packages(flexdyn.__path__, "flexdyn.")
+             if info.ispkg and not any(p.startswith("_") for p in info.name.split("."))}
+    # flexdyn.control is installed from the control/ folder: not below flexdyn/ in a checkout
     names = ["flexdyn"]
-    for info in pkgutil.walk_packages(flexdyn.__path__, "flexdyn."):
-        if info.ispkg and not any(p.startswith("_") for p in info.name.split(".")):
-            if hasattr(importlib.import_module(info.name), "__all__"):
-                names.append(info.name)
+    for name in sorted(found | {"flexdyn.control"}):
+        if hasattr(importlib.import_module(name), "__all__"):
+            names.append(name)
     return names
 
 
