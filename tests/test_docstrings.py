@@ -226,3 +226,30 @@ def test_documented(qualname):
     else:
         check_function(obj, qualname, problems)
     assert not problems, "\n".join(problems)
+
+
+def test_checker_flags_missing_stale_and_undocumented():
+    """The checks themselves: a missing parameter, a stale entry and a missing docstring are
+    each reported (so a passing walk means something)."""
+
+    def documented(a, b, c=1):
+        """Summary.
+
+        Parameters
+        ----------
+        a : int
+            First.
+        d : int
+            Not a parameter.
+        """
+
+    def bare(a):
+        pass
+
+    problems: list[str] = []
+    check_function(documented, "documented", problems)
+    check_function(bare, "bare", problems)
+    assert problems == ["documented: parameter 'b' not in Parameters",
+                        "documented: parameter 'c' not in Parameters",
+                        "documented: Parameters lists 'd', not in the signature",
+                        "bare: no docstring"]
