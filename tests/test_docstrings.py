@@ -37,13 +37,13 @@ SKIP_PARAMS = {"self", "cls"}
 
 #: Public names whose docstrings are not yet in numpydoc form, with the reason. Each is an
 #: expected failure that must fail (strict): once its docstring is fixed, remove it here.
-MOVING_S0 = "control/s0.py moves to the S0 study package, where its docstrings are fixed"
-MOVING_S1 = "control/s1.py moves to the S1 study package, where its docstrings are fixed"
+LAWS_S0 = "flexdyn/studies/s0/laws.py: parameters not yet in numpydoc Parameters sections"
+LAWS_S1 = "control/dynamic_surface.py: parameters not yet in numpydoc Parameters sections"
 PENDING: dict[str, str] = {
     **dict.fromkeys(["flexdyn.BoundaryRateFeedback", "flexdyn.CompositeS0",
-                     "flexdyn.ModalVelocityFeedback", "flexdyn.ObjectComputedTorque"], MOVING_S0),
+                     "flexdyn.ModalVelocityFeedback", "flexdyn.ObjectComputedTorque"], LAWS_S0),
     **dict.fromkeys(["flexdyn.CompositeS1", "flexdyn.DynamicSurfaceControl", "flexdyn.FastLQR"],
-                    MOVING_S1),
+                    LAWS_S1),
 }
 
 
