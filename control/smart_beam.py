@@ -188,7 +188,13 @@ class SmartBeamPlant:
         """Mechanical state (N,) at rest under the static tip force that gives the tip
         deflection ``tip`` [m] (relaxed internal fields: held long at that shape)."""
         q = np.linalg.solve(self.system.K_static, self.tip_row)
-        q *= tip / float(self.tip_row @ q)
+        flex = float(self.tip_row @ q)
+        if not flex > 0.0:
+            raise NonPhysicalError(f"tip: expected a beam whose tip can deflect (a free tip, "
+                                   f"static flexibility > 0), got a tip flexibility {flex:.3e} "
+                                   "m/N (a supported tip)", name="tip",
+                                   expected="tip flexibility > 0", got=flex)
+        q *= tip / flex
         return self.system.initial_state(q)[: self.N]
 
 

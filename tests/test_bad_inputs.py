@@ -220,6 +220,8 @@ SCENARIO_CASES = [
      "cases[2].controller", ["pff"]),
     ("smart_lqg_more_design_modes_than_modes", SMART, "n_design = 3", "n_design = 9",
      "controllers[2].n_design", ["at most smart_beam.modes"]),
+    ("smart_supported_tip", SMART, 'bc = "clamped-free"', 'bc = "clamped-clamped"',
+     "smart_beam.bc", ["clamped-free", "clamped-clamped"]),
     ("asm_active_damping_law", ASM, "[simulation]",
      '\n[[controllers]]\nname = "d"\nkind = "dvf"\ngain = 1.0\n\n[simulation]',
      "controllers[0].kind", ["joint-pd"]),

@@ -27,6 +27,7 @@ from flexdyn.control.vibration_feedback import (
     simulate_sampled,
     spectral_radius,
 )
+from flexdyn.errors import NonPhysicalError
 from flexdyn.sim.integrators import single_threaded_blas
 from tolerances import (
     HYBRID_ADDITIVITY_REL,
@@ -153,6 +154,13 @@ def test_zener_layer_under_ppf_closes_the_energy_books(layered) -> None:
         run = simulate_loop(plant, law, plant.static_state(1e-3), 1e-4, 0.2, 5)
     assert run.energy_balance_rel < LAYER_ENERGY_EXACT
     assert run.work_diss[-1] > 0.0 and abs(run.work_in[-1]) > 0.0
+
+
+def test_static_state_refuses_a_supported_tip() -> None:
+    plant = build_smart_plant(PROPS, H, PAIR, [0], [1], n_modes=2, elements=8,
+                              bc="clamped-clamped")
+    with pytest.raises(NonPhysicalError, match="tip flexibility"):
+        plant.static_state(1e-3)
 
 
 def test_compiled_loop_matches_numpy_reference(layered) -> None:

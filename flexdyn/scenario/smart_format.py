@@ -3,8 +3,9 @@ active-damping controllers, and the cases of ``kind = "smart-beam"``.
 
 ```toml
 [smart_beam]     name, length, E, rho, G, width, thickness (rectangular host, bending across its
-                 thickness), bc, elements, modes, damping_ratio (structural zeta_s of every
-                 mode), tip_deflection (initial static tip deflection [m])
+                 thickness), bc (only "clamped-free": the tip metrics need a free tip),
+                 elements, modes, damping_ratio (structural zeta_s of every mode),
+                 tip_deflection (initial static tip deflection [m])
 [[piezo]]        name, beam, kind = "collocated-pair" | "actuator" | "sensor", material =
                  "PZT-5H" | "PZT-5A" | "PVDF" | "user" (then E, d31, rho, eps33), x1, x2,
                  thickness, width, face ("+y" | "-y", single patches), poling (+1 | -1),
@@ -70,8 +71,8 @@ SMART_BEAM = {
     "width": Field("float", required=True, check=positive, doc="b, m"),
     "thickness": Field("float", required=True, check=positive,
                        doc="h, m (bending across it; faces +y / -y at +/- h / 2)"),
-    "bc": Field("str", default="clamped-free",
-                choices=("clamped-free", "pinned-pinned", "clamped-clamped", "clamped-pinned")),
+    "bc": Field("str", default="clamped-free", choices=("clamped-free",),
+                doc="supports; the tip metrics (tip deflection, tip response) need a free tip"),
     "elements": Field("int", default=30, check=int_range(2, 400, "dense FEM matrices"),
                       doc="about this many FEM elements (nodes added at patch / layer edges)"),
     "modes": Field("int", default=6, check=int_range(1, 40), doc="bending modes kept"),
