@@ -54,6 +54,7 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from flexdyn.beam.damping import modal_damping
 from flexdyn.beam.electromechanical import PiezoBeamModel, closed_loop_matrix, zoh
 from flexdyn.beam.fem import FEMBeam, mesh_with_nodes_at
 from flexdyn.beam.fem_basis import FEMBasis
@@ -198,14 +199,6 @@ class SmartBeamPlant:
         return self.system.initial_state(q)[: self.N]
 
 
-def _modal_damping_matrix(M: FloatArray, K: FloatArray, zeta: float) -> FloatArray:
-    """C = M Phi diag(2 zeta omega) Phi^T M on the real modes of (K, M)."""
-    lam, Phi = scipy.linalg.eigh(K, M)
-    MP = M @ Phi
-    C = MP @ np.diag(2.0 * zeta * np.sqrt(np.maximum(lam, 0.0))) @ MP.T
-    return 0.5 * (C + C.T)
-
-
 def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Patch],
                       actuators: Sequence[int], sensors: Sequence[int], *,
                       layers: Sequence[Layer] = (), n_modes: int = 6, elements: int = 20,
@@ -248,14 +241,14 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
         V = basis.vectors
         M = np.eye(basis.n)
         K = np.asarray(basis.stiffness, dtype=float)
-        sysm = ViscoelasticSystem(M, K, [], damping=_modal_damping_matrix(M, K, zeta_s))
+        sysm = ViscoelasticSystem(M, K, [], damping=modal_damping(M, K, zeta_s))
         plant = SmartBeamPlant(sysm, V.T @ f_a, (V.T @ f_s).T, V[tip_dof], cap)
     else:
         lb = LayeredBeam(beam, list(layers), base_thickness=depth)
         red = lb.reduce(n_modes)
         Ks = ViscoelasticSystem(red.M, red.K0, red.terms).K_static
         sysm = ViscoelasticSystem(red.M, red.K0, red.terms,
-                                  damping=_modal_damping_matrix(red.M, Ks, zeta_s))
+                                  damping=modal_damping(red.M, Ks, zeta_s))
         b = np.stack([red.row(lb.beam_vector(f_a[:, j])) for j in range(f_a.shape[1])],
                      axis=1)
         c = np.stack([red.row(lb.beam_vector(f_s[:, j])) for j in range(f_s.shape[1])],
