@@ -178,6 +178,8 @@ def test_compiled_loop_matches_numpy_reference(layered) -> None:
             assert np.max(np.abs(a.x - b.x)) <= KERNEL_EQUIV_REL * np.max(np.abs(b.x))
             assert np.max(np.abs(a.work_diss - b.work_diss)) <= (
                 KERNEL_EQUIV_REL * np.max(np.abs(b.work_diss)))
+            work = max(np.max(np.abs(b.work_in)), np.max(np.abs(b.work_diss)))
+            assert np.max(np.abs(a.work_in - b.work_in)) <= KERNEL_EQUIV_REL * work
             np.testing.assert_array_equal(a.voltage.shape, b.voltage.shape)
             assert a.voltage_peak == pytest.approx(b.voltage_peak, rel=KERNEL_EQUIV_REL)
 
