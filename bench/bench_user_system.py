@@ -7,7 +7,7 @@ metrics.json reports it (simulated time over the wall time of the integration lo
 excluded), the CPU-time ratio of the loop (simulated time over the process CPU time of the whole
 ``Scenario.run``, setup included: less sensitive to the other processes on the machine), the
 ``path`` taken (``compiled`` or ``reference``), the weld residual. The median of the repeats is
-compared with the issue's floor (5x real time). The load average is recorded at start and end.
+compared with the floor (5x real time). The load average is recorded at start and end.
 Writes bench/results/user_system.json.
 
 Run: .venv/bin/python bench/bench_user_system.py [--duration 0.25] [--repeats 3]
@@ -30,7 +30,7 @@ import flexdyn
 
 ROOT = Path(__file__).resolve().parents[1]
 NAME = "dual-panda-tube"
-FLOOR = 5.0  # realtime factor (issue 13 acceptance)
+FLOOR = 5.0  # realtime factor (acceptance floor)
 TARGET = 20.0
 
 

@@ -199,7 +199,8 @@ def test_cli_run_writes_three_cases(tmp_path) -> None:
     assert n == 1  # the three cases only (the noisy and flexible-plant ones are not run)
     path = tmp_path / "s3_short.toml"
     path.write_text(text)
-    # the lead registers flexdyn.studies.s3.runner in runner.py; import it explicitly here
+    # the child process runs the CLI with the s3 runner imported up front (kinds.load_kinds
+    # registers it on demand as well)
     code = ("import sys, flexdyn.studies.s3.runner; from flexdyn.cli import main; "
             "sys.exit(main(sys.argv[1:]))")
     out = tmp_path / "out"

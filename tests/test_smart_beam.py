@@ -1,4 +1,4 @@
-"""Smart-beam plant and scenario (issue 14): the shipped smart-cantilever through the CLI (its
+"""Smart-beam plant and scenario: the shipped smart-cantilever through the CLI (its
 metrics, plots and the settle-time ordering), the hybrid check (a constrained layer plus DVF on
 spans that do not overlap: the damping added by DVF equals its first-order increment on the
 layered beam), the exact sampled loop against the law called as a controller, and its energy

@@ -3,34 +3,34 @@
 Append new entries at the end (one writer at a time); never loosen one to make a test pass.
 """
 
-# --- rigid arms (issue 2) ---------------------------------------------------------------------
+# --- rigid arms ---------------------------------------------------------------------
 RIGID_CLOSED_FORM = 1e-10  # Pinocchio vs hand-written planar 3R terms: double precision, O(10) flops
 MDOT_FD = 1e-6  # central difference of M with h = 1e-6 rad: truncation O(h^2) ~ 1e-12, round-off ~1e-10/h
 JDOT_FD = 1e-6  # same central difference on J v
 NLE_IDENTITY = 1e-10  # C v + G = nle: two Pinocchio algorithms, round-off only
 IK_ROUNDTRIP = 1e-12  # closed-form 3R IK -> FK: a handful of trig calls
-ENERGY_BALANCE_SWING = 1e-6  # issue 2 acceptance: RK4 at 1 ms over 10 s
+ENERGY_BALANCE_SWING = 1e-6  # acceptance: RK4 at 1 ms over 10 s
 RK4_ORDER_RATIO = (10.0, 25.0)  # halving h divides the error by 2^4 = 16 (+- pre-asymptotic spread)
 
-# --- beam layer (issue 3) ---------------------------------------------------------------------
-BETA_L_TABLE = 1e-8  # issue 3 acceptance: first five beta L vs standard tables
-MODE_ORTHONORMAL = 1e-8  # issue 3 acceptance: mass-normalised modes 1..20
-FEM_8_ELEMENTS_REL = 1e-4  # 0.01 %: modes 1-2 with 8 elements (issue 3)
-FEM_32_ELEMENTS_REL = 1e-4  # 0.01 %: modes 1-4 with 32 elements (issue 3)
+# --- beam layer ---------------------------------------------------------------------
+BETA_L_TABLE = 1e-8  # acceptance: first five beta L vs standard tables
+MODE_ORTHONORMAL = 1e-8  # acceptance: mass-normalised modes 1..20
+FEM_8_ELEMENTS_REL = 1e-4  # 0.01 %: modes 1-2 with 8 elements
+FEM_32_ELEMENTS_REL = 1e-4  # 0.01 %: modes 1-4 with 32 elements
 FEM_STATIC_REL = 1e-10  # Hermite cubics are exact for point loads at nodes
 AMM_VS_FEM_REL = 1e-3  # 0.1 %: first four frequencies, clamped-free with tip mass
-FLOATING_ENERGY = 1e-8  # issue 3: free-floating body energy balance, RK4, 1000 steps
-STIFF_RIGID_LIMIT = 1e-6  # issue 3/4/6: EI x 1e6 vs rigid body, adaptive rtol 1e-10
-SPINNING_REL = 1e-2  # issue 3: spinning beam frequencies vs FEM K + K_G - Omega^2 M_t
+FLOATING_ENERGY = 1e-8  # free-floating body energy balance, RK4, 1000 steps
+STIFF_RIGID_LIMIT = 1e-6  # EI x 1e6 vs rigid body, adaptive rtol 1e-10
+SPINNING_REL = 1e-2  # spinning beam frequencies vs FEM K + K_G - Omega^2 M_t
 POINT_JACOBIAN_FD = 1e-6  # central differences, h = 1e-6
 
-# --- analytic modes, damping (issue 3, analytic.py / damping.py) -----------------------------
+# --- analytic modes, damping (analytic.py / damping.py) -----------------------------
 SHAPE_DERIV_FD = 1e-7  # central diff. h = 1e-5 L, modes 1..10: truncation (beta h)^2/6 <= 2e-8
 BC_RESIDUAL = 1e-10  # BC residuals / (beta^m max|phi|), modes 1..25: SVD null vector, ~1e-14 beta L
 DAMPING_RATIO = 1e-9  # zeta from eig of the 2n first-order matrix, omega spread <= 1e2: ~1e-12
 TORSION_RAYLEIGH_NEXT = 0.02  # bound on the r^-3 coefficient after -r^-2/90 (z tan z series; ~0.0063)
 
-# --- FEM beams and bases (issue 3, fem.py / fem_basis.py) -------------------------------------
+# --- FEM beams and bases (fem.py / fem_basis.py) -------------------------------------
 FEM_CONVERGENCE_ORDER = (3.7, 4.3)  # Hermite cubic + consistent mass: omega error O(h^4); 4..32 el.
 FEM_ROUNDOFF = 1e-9  # identities between FEM results (same matrices, eigh): ~1e-13 x conditioning
 FEM_QUADRATURE = 1e-10  # Gauss sums of EI phi'' phi'' vs Phi^T K Phi: exact rule, round-off only
@@ -44,44 +44,44 @@ OBJECT_SPACE_KKT = 1e-9
 # relative to the largest |T| + |V - V0|; local errors 1e-9 accumulate over ~1e3 steps
 OBJECT_SPACE_ENERGY = 1e-7
 
-# --- statics of a held flexible beam (issue 4, statics.py) -----------------------------------
-STATIC_ACCEL = 1e-9  # issue 4: |a| of the KKT at the static solution (all coordinates); round-off ~1e-13
-STATIC_WELD = 1e-12  # issue 4: weld residual |phi| [m, rad]; IK polished to a residual norm of 1e-12
-STATIC_BALANCE_REL = 1e-9  # issue 4: sum of vertical end forces vs m g; exact (translational rows), Newton stops at 1e-12 m g
+# --- statics of a held flexible beam (statics.py) -----------------------------------
+STATIC_ACCEL = 1e-9  # |a| of the KKT at the static solution (all coordinates); round-off ~1e-13
+STATIC_WELD = 1e-12  # weld residual |phi| [m, rad]; IK polished to a residual norm of 1e-12
+STATIC_BALANCE_REL = 1e-9  # sum of vertical end forces vs m g; exact (translational rows), Newton stops at 1e-12 m g
 STATIC_EXACT_REL = 1e-10  # CB end moments/forces vs closed form where the model is exactly linear (theta = 0, tension 0); Newton floor 1e-11 m g / (w L^2/12) ~ 3e-11
 STATIC_NONLINEAR_REL = 1e-4  # tilted chord / end slopes / tension: P-delta and foreshortening terms ~ |N| v_max / (w L^2/12) ~ 1e-5 (measured <= 1e-6)
 CB_VS_MODAL_SERIES_REL = 1e-6  # sag: CB (16 Hermite elements) vs truncated analytic clamped-clamped modal series; FEM mode errors (measured 3e-8)
-LOCKED_FREQ_REL = 1e-3  # issue 4: S0 beam in the assembly, arms locked, vs analytic clamped-clamped beta L (modes 1-4); 16 Hermite elements give <= 4.2e-4 (12 elements: 1.3e-3)
+LOCKED_FREQ_REL = 1e-3  # S0 beam in the assembly, arms locked, vs analytic clamped-clamped beta L (modes 1-4); 16 Hermite elements give <= 4.2e-4 (12 elements: 1.3e-3)
 LINEAR_SIM_REL = 1e-3  # linearisation vs RK4 nonlinear run, 2e-5 modal displacement, 5 periods: modal amplitude error O(eps) measured 1.1e-4; dropping gravity stiffness gives 7e-3
 LINEAR_SIM_FULL_REL = 5e-3  # same run, all coordinates / max|dq0|: other modes excited at second order by projecting dq0 onto phi = 0; measured 9e-4
 
 # --- S0 open loop, kind "object-space" (object_space_runner.py) ----------------------------
 EXIT_MARGIN_M = 1e-8  # workspace margin at the stop vs stop_margin: brentq 1e-12 s x ~3 m/s, plus exit-search dense output vs recorded run (rtol 1e-10 x 0.4 m)
 
-# --- object-space regressor (issue 7 item 2, regressor.py) -----------------------------------
-REGRESSOR_IDENTITY = 1e-10  # issue 7 acceptance: Y theta vs object_space terms, relative to the largest term; round-off ~1e-15 measured
+# --- object-space regressor (regressor.py) -----------------------------------
+REGRESSOR_IDENTITY = 1e-10  # acceptance: Y theta vs object_space terms, relative to the largest term; round-off ~1e-15 measured
 REGRESSOR_NULL = 1e-12  # |Y N| / |Y| and relative singular values of exact null directions: pure round-off (~1e-16 measured)
 REGRESSOR_RANK_COND = 1e3  # condition number of stacked regressors on their identifiable subspace (unit columns): measured 18.5 (closed chain), far from rank loss
 
-# --- visualisation (issue 8, flexdyn/viz) ----------------------------------------------------
+# --- visualisation (flexdyn/viz) ----------------------------------------------------
 VIZ_GEOMETRY_M = 1e-12  # drawn beam stations / segment centres vs FloatingBeam(3D).point_pose: same kinematics, vectorised; round-off on ~1 m coordinates (measured <= 1e-15)
 VIZ_MIN_PIXELS = 300  # browser test: a body counts as visible when its colour mask gains >= 300 px (1024x768) over the empty-scene render; the S0 beam covers ~1500 px, each arm colour >= 1800 px
 
-# --- S0 study (issue 5, control/s0.py, s0_runner.py) -----------------------------------------
-S0_CTC_CLOSED_FORM = 1e-6  # issue 5: slow_ctc error vs closed form of e'' + Kv e' + Kp e = 0, adaptive DOP853 rtol 1e-10 (measured ~1e-9)
-S0_CTC_HEUN_LINEAR = 1e-9  # issue 5: Heun 1 ms on the slow model vs Heun on the linear closed loop; differ by round-off of M^-1 (M a) only
+# --- S0 study (control/s0.py, s0_runner.py) -----------------------------------------
+S0_CTC_CLOSED_FORM = 1e-6  # slow_ctc error vs closed form of e'' + Kv e' + Kp e = 0, adaptive DOP853 rtol 1e-10 (measured ~1e-9)
+S0_CTC_HEUN_LINEAR = 1e-9  # Heun 1 ms on the slow model vs Heun on the linear closed loop; differ by round-off of M^-1 (M a) only
 
-# --- hub spin-up (issue 6 item 9, hub_runner.py) ---------------------------------------------
+# --- hub spin-up (hub_runner.py) ---------------------------------------------
 HUB_GROWTH_RATE_REL = 1e-4  # fitted d ln|v(L)|/dt (t >= 2 s) vs sqrt(Omega^2 - omega_1^2): stable-mode ripple e^(-sigma t)/(sigma dt_fit) ~ 1e-5, RK4 (sigma h)^4/120 ~ 1e-9; measured 4e-6
 HUB_LINEAR_EXACT = 1e-8  # no-stiffening model is exactly linear: central differences give its eigenvalues to round-off eps/h ~ 1e-9 (measured 1e-15)
 HUB_ENERGY_REL = 1e-8  # |T + V - E0 - W_in| / max V_elastic, RK4 5 ms over 30 s, 5 modes: truncation of the excited low modes ~1e-11 (measured 1.0e-11)
 HUB_JACOBI_REL = 1e-6  # Jacobi integral T2 - T0 + V after the ramp (exactly conserved, autonomous rotating frame) / its elastic part: RK4 truncation (measured 1.7e-8)
 HUB_TRAPEZOID_REL = 1e-5  # trapezoid integral of the recorded hub power tau thetadot (10 ms samples) vs the integrated W_in state: error h^2/12 |P''| over 30 s (measured 4.4e-7)
 
-# --- S1 reference generator, Lyapunov spectrum, S1 controllers (issue 6, control/chaotic.py, lyapunov.py, s1.py) ---
+# --- S1 reference generator, Lyapunov spectrum, S1 controllers (control/chaotic.py, lyapunov.py, s1.py) ---
 JERK_RK4_SHADOW = 1e-8  # jerk reference (DOP853 rtol 1e-12) vs hand RK4 h = 1 ms over 20 s: h^4 x growth exp(0.1 t) ~ 1e-10 (measured 2.9e-11)
 JERK_DENSE_FD = 1e-6  # central difference h = 1e-4 on the dense output: truncation h^2/6 |y^(4)| <= ~1e-8 (measured 3.8e-8)
-LYAPUNOV_JERK = 0.02  # issue 6 acceptance: jerk spectrum vs S1's (0.105, 0, -0.545)
+LYAPUNOV_JERK = 0.02  # acceptance: jerk spectrum vs S1's (0.105, 0, -0.545)
 LYAPUNOV_SUM = 1e-3  # sum of exponents vs mean divergence (constant for jerk/Lorenz/linear): exact up to RK4 truncation (measured 1.5e-9)
 LYAPUNOV_LORENZ = 0.05  # Lorenz (0.906, 0, -14.57), 500 time units: statistical O(1/sqrt(T)) spread ~0.01 (measured max dev 3e-3)
 LYAPUNOV_LINEAR = 1e-3  # linear x' = A x, T = 1000: finite-time bias ~ log cond(V) / T ~ 1e-3 (measured 2.1e-4)
@@ -93,13 +93,13 @@ TAU1_LINEAR_RATIO = (1.7, 2.3)  # DSC - CTC difference when tau1 halves: O(tau1)
 SP_EIG_SQRT_EPS_RATIO = (6.0, 16.0)  # closed-loop vs slow/fast design eigenvalues when eps drops 100x: O(sqrt(eps)) -> 10 (measured 8.9..13.5)
 JERK_HERMITE = 1e-11  # jerk reference: cubic Hermite on the 1 ms table (exact derivatives) vs DOP853 dense output: h^4/384 max|y^(4)| ~ 1e-13 (measured 1.3e-13)
 
-# --- flexible-link / flexible-joint arms (issue 6, flexdyn/flexarm) --------------------------
-FLEXARM_AMM_FEM_REL = 5e-3  # issue 6 acceptance: first four configuration-dependent frequencies, AMM (3 modes/link) vs FEM (8 el., 3 modes); measured 6.5e-5
+# --- flexible-link / flexible-joint arms (flexdyn/flexarm) --------------------------
+FLEXARM_AMM_FEM_REL = 5e-3  # acceptance: first four configuration-dependent frequencies, AMM (3 modes/link) vs FEM (8 el., 3 modes); measured 6.5e-5
 FLEXARM_S1_IDENTITY = 1e-9  # B nuddot + H + K nu + D nudot = E tau vs the KKT accelerations, relative to max(1, |a|): two linear solves, round-off (measured ~1e-12)
-FLEXARM_ENERGY = 1e-6  # issue 6 acceptance: passive arm, RK4 1 ms, 10 s (undamped) / 2 s (damped); measured 1.3e-7 undamped and 1.7e-7 damped over 10 s
+FLEXARM_ENERGY = 1e-6  # acceptance: passive arm, RK4 1 ms, 10 s (undamped) / 2 s (damped); measured 1.3e-7 undamped and 1.7e-7 damped over 10 s
 FLEXARM_FD_FREQ_REL = 1e-6  # frequencies from central-difference stiffness (h = 1e-6) vs exact fast model / assembly linearize: truncation ~1e-12, round-off ~1e-10 / h^2 relative to K ~1e-8
 
-# --- S1 study (issue 6 item 8, flexdyn/scenario/s1_runner.py) ---------------------------------
+# --- S1 study (flexdyn/scenario/s1_runner.py) ---------------------------------
 S1_IDEAL_SETTLE_ABS = 2e-3  # s: ideal slow-loop settle time (RK4 5 ms on the manifold model, linear interpolation of 5 ms samples) vs the closed-form root of e0 (k1 e^-k2 t - k2 e^-k1 t)/(k1 - k2) = 2 % e0; interpolation error ~ h^2 |e''| / 8 / |e'| ~ 1e-4 s
 S1_ADAPTER_IDENTITY = 1e-9  # flexible-joint S1-form accelerations (P^T B P, P^T H) vs the arm's own nu accelerations: a change of variables, round-off of two solves
 S0_CHORD_EXACT = 1e-10  # R^T J^-T J_X^T U = U on the rigid chain: 6x6 solves at cond(J) <= ~1e2, round-off ~1e-13 (measured)
@@ -107,7 +107,7 @@ S0_KV_GROWTH_RATIO = 0.05  # weighted CTC: elastic growth rates at Kv 60 vs 20 s
 S0_SAMPLED_MU = 1e-6  # |mu| of the 1 kHz sampled coupled loop above 1 counts as unstable beyond FD round-off (drift multipliers measured 1 + 2e-9)
 KERNEL_EQUIV_REL = 1e-12  # compiled (numba) vs numpy reference paths, max |diff| / max |ref| per array: same equations, other summation order; round-off ~1e-15 x KKT conditioning (measured in tests/test_kernels.py)
 S0_GROWTH_FLOOR = 1e-2  # 1/s: a continuous closed-loop growth rate above this is an instability, not FD noise (drift directions measured <= 3e-5)
-CLOSED_FORM_ARM_TERMS = 1e-10  # issue 6: closed-form (De Luca-Siciliano) B, H, T, V vs the assembly null-space route, relative: the same Lagrangian and quadrature, round-off of O(100) flops (measured 4.6e-14)
+CLOSED_FORM_ARM_TERMS = 1e-10  # closed-form (De Luca-Siciliano) B, H, T, V vs the assembly null-space route, relative: the same Lagrangian and quadrature, round-off of O(100) flops (measured 4.6e-14)
 CLOSED_FORM_ARM_TRAJ = 1e-8  # rad: closed-form vs assembly RK4 1 ms over 2 s under the same torques: the same ODE in two coordinate sets, RK4 truncation differs (measured 1.6e-11)
 ENERGY_RK4_CLOSED_FORM = 1e-9  # closed-form held-torque RK4 (0.25 ms, 2 s, zeta 2 %): |T + V - E0 - W_in + W_diss| / energy scale, RK4 truncation (measured 7e-14)
 
@@ -137,64 +137,64 @@ CHAIN_PINOCCHIO_REL = 1e-12  # kernels vs Pinocchio (crba, nonLinearEffects, gra
 # --- public API, scenario grammar (flexdyn/__init__.py, flexdyn/sim/simulate.py) ---------------
 PYTHON_VS_SCENARIO_REL = 1e-12  # the same assembly built in Python vs by the scenario runner: the same objects and operations; only the base rotation may be built by another route (rpy pair vs pin.rpy.rpyToMatrix), round-off ~1e-16 carried through 250 RK4 steps
 
-# --- run status, streaming, robust tests (issue 20 part 2) -------------------------------------
+# --- run status, streaming, robust tests ----------------------------------------------------
 S1_MODE_MAC_MIN = 0.8  # mass-weighted MAC between a locked-arm elastic mode shape and the elastic part of the closed-loop eigenvector selected for it; the joint and filter states carry the rest (measured 0.939-0.9995 for the 2nd and 3rd modes, both readings, LQR and DSC)
 S1_MODE_MAC_OTHER_MAX = 0.5  # the runner-up candidate's MAC must stay below this, so the selection is unambiguous (measured <= 0.24, the spurious eigenvalue near -3.6e4 + 245j 1/s)
-MEMORY_GROWTH_MB = 50.0  # issue 20 acceptance: peak RSS of a 100 s s0-arm-swing run at most 50 MB above a 10 s one (samples streamed to disk, thinned copy for the plots)
+MEMORY_GROWTH_MB = 50.0  # acceptance: peak RSS of a 100 s s0-arm-swing run at most 50 MB above a 10 s one (samples streamed to disk, thinned copy for the plots)
 
-# --- piezoelectric patches and active damping (issue 14, flexdyn/beam/piezo.py, electromechanical.py, control/vibration_feedback.py, control/lqg.py) ---
-PIEZO_STATIC_REL = 1e-6  # issue 14: FEM tip deflection per volt vs g_a l_p (L - x_c) / EI, PVDF bimorph w(x) vs 3 d31 V x^2 / (2 t^2), single patch vs Timoshenko's bimetal curvature: Hermite elements are nodally exact for end moments; round-off of the static solve, which grows like n_elements^4 eps (measured 1.4e-11 at 21 elements, 2e-10 bimetal at 51, 7e-13 bimorph)
-PIEZO_CURVATURE_OUTSIDE = 1e-10  # issue 14: |w''| outside the patch / |w''| inside on the FEM static solution (exactly zero in exact arithmetic; solve round-off ~ n^4 eps: measured 8e-12 at 21 elements, 2e-10 at 51, hence the tests use 21)
-PIEZO_AMM_STATIC_REL = 1e-3  # issue 14: assumed-modes tip deflection per volt at 10 clamped-free modes vs the closed form (modal truncation, patch [0.02, 0.12] m; measured 6.2e-5, 7.9e-4 for [0.02, 0.07] m)
+# --- piezoelectric patches and active damping (flexdyn/beam/piezo.py, electromechanical.py, control/vibration_feedback.py, control/lqg.py) ---
+PIEZO_STATIC_REL = 1e-6  # FEM tip deflection per volt vs g_a l_p (L - x_c) / EI, PVDF bimorph w(x) vs 3 d31 V x^2 / (2 t^2), single patch vs Timoshenko's bimetal curvature: Hermite elements are nodally exact for end moments; round-off of the static solve, which grows like n_elements^4 eps (measured 1.4e-11 at 21 elements, 2e-10 bimetal at 51, 7e-13 bimorph)
+PIEZO_CURVATURE_OUTSIDE = 1e-10  # |w''| outside the patch / |w''| inside on the FEM static solution (exactly zero in exact arithmetic; solve round-off ~ n^4 eps: measured 8e-12 at 21 elements, 2e-10 at 51, hence the tests use 21)
+PIEZO_AMM_STATIC_REL = 1e-3  # assumed-modes tip deflection per volt at 10 clamped-free modes vs the closed form (modal truncation, patch [0.02, 0.12] m; measured 6.2e-5, 7.9e-4 for [0.02, 0.07] m)
 PIEZO_NODAL_EXACT = 1e-12  # modal input vectors from the shapes vs Phi^T (nodal moment pair) on FEM / Craig-Bampton bases: the same Hermite slopes, round-off (measured 2e-16)
-PIEZO_CANCELLATION = 1e-6  # issue 14: |r_k| < 1e-6 max |r| counts as a pole-zero cancellation in the interlacing check
+PIEZO_CANCELLATION = 1e-6  # |r_k| < 1e-6 max |r| counts as a pole-zero cancellation in the interlacing check
 PIEZO_RECIPROCITY_REL = 1e-12  # G_jk(j w) vs G_kj(j w): the model is symmetric by construction (sensor constant = actuator constant), round-off of the resolvent (measured 8e-17)
-DVF_CRITICAL_GAIN_REL = 0.10  # issue 14: non-collocated DVF critical gain vs 2 zeta_s omega_k / |r_k| (first-order perturbation; measured 6e-4 with 5 modes, 9e-4 with 10)
-DVF_FIRST_ORDER_REL = 0.01  # issue 14: DVF damping of modes 1-3 vs g r_i / (2 omega_i) at zeta_1 = 1e-3 (second-order coupling through heavily damped high modes; measured 3.1e-3 on mode 3 with 10 modes, patch [0.02, 0.12] m)
-PPF_LIMIT_REL = 0.01  # issue 14: PPF stability limit found by the gain sweep vs 1 / G(0) (bisection to 1e-4, measured 4e-5)
+DVF_CRITICAL_GAIN_REL = 0.10  # non-collocated DVF critical gain vs 2 zeta_s omega_k / |r_k| (first-order perturbation; measured 6e-4 with 5 modes, 9e-4 with 10)
+DVF_FIRST_ORDER_REL = 0.01  # DVF damping of modes 1-3 vs g r_i / (2 omega_i) at zeta_1 = 1e-3 (second-order coupling through heavily damped high modes; measured 3.1e-3 on mode 3 with 10 modes, patch [0.02, 0.12] m)
+PPF_LIMIT_REL = 0.01  # PPF stability limit found by the gain sweep vs 1 / G(0) (bisection to 1e-4, measured 4e-5)
 PD_DVF_EQUAL = 1e-10  # PD's derivative part vs DVF with g = K_v / C_p: the same closed-loop matrix, eigenvalue round-off relative to |lambda|
-LQG_RICCATI_RESIDUAL = 1e-10  # issue 14: relative CARE residual of the regulator and observer (scipy, measured 7e-14 / 3e-14)
-LQG_SEPARATION_REL = 1e-8  # issue 14: closed-loop eigenvalues vs eig(A - B K) and eig(A - L C) after matching, relative to |lambda| (eigenvalue round-off of a 12 x 12 non-normal matrix, measured 3e-14)
-LQG_TARGET_ZETA_REL = 0.03  # issue 14: regulator damping of the controllable design modes vs the target (tuning converges to 1e-4)
+LQG_RICCATI_RESIDUAL = 1e-10  # relative CARE residual of the regulator and observer (scipy, measured 7e-14 / 3e-14)
+LQG_SEPARATION_REL = 1e-8  # closed-loop eigenvalues vs eig(A - B K) and eig(A - L C) after matching, relative to |lambda| (eigenvalue round-off of a 12 x 12 non-normal matrix, measured 3e-14)
+LQG_TARGET_ZETA_REL = 0.03  # regulator damping of the controllable design modes vs the target (tuning converges to 1e-4)
 SAMPLED_LIMIT_REL = 1e-2  # bracket of the sampled-loop largest stable gain: spectral radius < 1 at (1 - 1e-2) g, > 1 at (1 + 1e-2) g (bisection to 1e-3)
 
-# --- viscoelastic layers (issue 14 item 2, flexdyn/beam/viscoelastic.py, layers.py) -----------
-ZENER_HARMONIC_REL = 1e-3  # issue 14 acceptance: RK4 (200 steps/period) steady state of the Zener internal variable vs E*(omega); RK4 phase error (w h)^4 / 120 ~ 1e-7, transient after 40 tau e^-40
+# --- viscoelastic layers (flexdyn/beam/viscoelastic.py, layers.py) -----------
+ZENER_HARMONIC_REL = 1e-3  # acceptance: RK4 (200 steps/period) steady state of the Zener internal variable vs E*(omega); RK4 phase error (w h)^4 / 120 ~ 1e-7, transient after 40 tau e^-40
 ZENER_FIT_ROUNDOFF = 1e-12  # Zener.fit closed form: the fitted modulus, peak frequency and peak loss factor at the data point, a few flops of round-off
-OBERST_LOSS_REL = 1e-2  # issue 14 acceptance: free layer, full coverage, FEM complex eigenvalue vs Oberst's full formula (first order in eta2); measured 1.6e-4 (eta2 0.1), 3.5e-3 (eta2 0.5: the O(eta2^2) Oberst drops)
-OBERST_FREQ_RATIO_REL = 5e-3  # issue 14 acceptance: layered / bare frequency vs sqrt((EI_c/EI_b)/(rhoA_c/rhoA_b)); measured 6e-5 (eta2 0.1), 1.6e-3 (eta2 0.5)
+OBERST_LOSS_REL = 1e-2  # acceptance: free layer, full coverage, FEM complex eigenvalue vs Oberst's full formula (first order in eta2); measured 1.6e-4 (eta2 0.1), 3.5e-3 (eta2 0.5: the O(eta2^2) Oberst drops)
+OBERST_FREQ_RATIO_REL = 5e-3  # acceptance: layered / bare frequency vs sqrt((EI_c/EI_b)/(rhoA_c/rhoA_b)); measured 6e-5 (eta2 0.1), 1.6e-3 (eta2 0.5)
 FREE_LAYER_COMPLEX_REL = 2e-4  # free layer vs the exact composite section with complex E2: the FEM adds only axial inertia, (omega / omega_axial)^2 ~ 1e-5 (measured 2.5e-5)
-RKU_LOSS_REL = 2e-2  # issue 14 acceptance: constrained layer, simply supported, modes 1-3 vs Ross-Kerwin-Ungar; measured 3e-4 (20 elements; axial inertia, which RKU neglects)
+RKU_LOSS_REL = 2e-2  # acceptance: constrained layer, simply supported, modes 1-3 vs Ross-Kerwin-Ungar; measured 3e-4 (20 elements; axial inertia, which RKU neglects)
 RKU_FREQ_REL = 1e-3  # the same frequencies vs RKU's: measured 1.2e-5
-LAYER_MSE_REL = 5e-2  # issue 14 acceptance: modal strain energy vs complex eigenvalue, partial coverage, core eta <= 0.3; measured 2.6e-3 / 1.1e-2 / 2.4e-2 (eta 0.1 / 0.2 / 0.3; 6.5e-2 at 0.5, 0.25 at 1.0)
+LAYER_MSE_REL = 5e-2  # acceptance: modal strain energy vs complex eigenvalue, partial coverage, core eta <= 0.3; measured 2.6e-3 / 1.1e-2 / 2.4e-2 (eta 0.1 / 0.2 / 0.3; 6.5e-2 at 0.5, 0.25 at 1.0)
 LAYER_REDUCED_REL = 1e-2  # reduced (3 modes + Ritz vectors of the core forces) vs full FEM loss factors and frequencies, modes 1-3, Zener core eta 0.6; measured 1.5e-3 (loss, mode 3), 1.2e-5 (frequency); without the Ritz vectors 9 % .. 83 %
-LAYER_LOGDEC_REL = 3e-2  # issue 14 acceptance: free-decay log decrement (exact stepping) vs the complex-eigenvalue loss factor, mode 1, Zener core eta 0.3; the two differ by the modulus at s = -sigma + i w_d vs at i w (measured 1.5e-2)
+LAYER_LOGDEC_REL = 3e-2  # acceptance: free-decay log decrement (exact stepping) vs the complex-eigenvalue loss factor, mode 1, Zener core eta 0.3; the two differ by the modulus at s = -sigma + i w_d vs at i w (measured 1.5e-2)
 LAYER_ENERGY_EXACT = 1e-8  # exact stepping (expm + Van Loan books, scaled and squared): |E - E0 - W_in + W_diss| / scale, round-off of 3e3 steps and the squarings (measured 5.7e-10)
-LAYER_ENERGY_REL = 1e-4  # issue 14 acceptance: the same system under RK4 (T1/2000, stable for the core's Ritz modes) over 2 periods; RK4 truncation (measured 2e-13)
+LAYER_ENERGY_REL = 1e-4  # acceptance: the same system under RK4 (T1/2000, stable for the core's Ritz modes) over 2 periods; RK4 truncation (measured 2e-13)
 LAYER_STATIC_EXACT = 1e-9  # free layer, elastic, tip load: FEM tip deflection vs P L^3 / (3 EI_c); the element is exact for it, round-off of one solve (measured 9e-13)
 LAYER_SOLVER_REL = 1e-7  # one model assembled twice (frame beam plane vs planar beam): the complex eigenvalues come from ARPACK shift-invert on models of other sizes (frequency error ~1e-9, divided by eta ~ 0.06 in Im/Re); measured 3.2e-8 (loss), 1.5e-9 (frequency)
 
-# --- validation at the door: URDF checks, locked joints (issue 20) -----------------------------
+# --- validation at the door: URDF checks, locked joints -----------------------------
 LOCKED_MODEL_REL = 1e-12  # reduced model (fingers locked by pin.buildReducedModel) vs the full model's M, G restricted to the arm joints, / max |entry|: the same rigid bodies merged into the hand, round-off of the merged inertias
 # --- planar floating-frame terms from modal inertia invariants (flexdyn/beam/invariants.py) ---
 INVARIANT_EQUIV_REL = 1e-12  # invariant terms vs the point sums they reorder (M, bias, T, V, point terms), max |diff| / max |ref|, eta up to 0.3 L: same sums, other order; round-off ~1e-15 (measured 8.9e-14 worst, Craig-Bampton through the kernel; 4e-16 typical)
 INVARIANT_ENERGY_RATE_REL = 1e-9  # fourth-order central difference of T + V along (q + t v, v + t a), h = 1e-5 s, vs v.Q - P_diss, / (|v.Q| + |v.b|): truncation O(h^4) (the second-order difference gives 3e-4 here: the stiff modes' rates), round-off eps E / (h scale) ~ 1e-12 (measured 1.2e-12 .. 5.0e-12)
 INVARIANT_SHAPE_INTEGRAL_REL = 1e-12  # invariants (the body's Gauss rule, 2 n + 12 points) vs a 400-point rule on the analytic modes: both rules converged to round-off for these smooth integrands (measured 2.6e-15)
 INVARIANT_ASSEMBLY_REL = 1e-10  # S0 fused etd2, 100 steps of 1 ms, invariant vs point-sum beam (state, tau, lam, energies), / max |ref|: round-off ~1e-15 per evaluation amplified by the KKT solves (cond ~1e4) and the stable closed loop (measured 9.3e-13 state, 1.1e-12 multipliers)
-# -- flexarm scenario kind, closed-form arm as a body (issue 16 items 1, 2, 5, 6; issue 13 item 8) --
+# -- flexarm scenario kind, closed-form arm as a body ---------------------
 FLEXARM_POINT_FD = 1e-7  # ClosedFormBody point Jacobian / Jdot v vs central differences (h = 1e-6): truncation h^2 ~1e-12, round-off eps / h ~1e-10 relative; measured ~1e-9
-FLEXARM_SAG_REL = 1e-3  # issue 16 acceptance: static sag of a horizontal flexible link with payload vs the cantilever closed form; 4 clamped-mass modes, foreshortening second order in w/L = 0.02
-FLEXARM_MAP_AMM_FEM_REL = 5e-3  # issue 16 acceptance: frequency map AMM (4 modes/link) vs FEM (16 el., 4 modes), first four, joints locked
-FLEXARM_EXACT_TIP_BODY_REL = 1e-4  # issue 16 acceptance: flexible link carrying a rigid link vs the exact tip-body frequency equation (first three; measured 5e-6 AMM/FEM with 4 modes)
+FLEXARM_SAG_REL = 1e-3  # acceptance: static sag of a horizontal flexible link with payload vs the cantilever closed form; 4 clamped-mass modes, foreshortening second order in w/L = 0.02
+FLEXARM_MAP_AMM_FEM_REL = 5e-3  # acceptance: frequency map AMM (4 modes/link) vs FEM (16 el., 4 modes), first four, joints locked
+FLEXARM_EXACT_TIP_BODY_REL = 1e-4  # acceptance: flexible link carrying a rigid link vs the exact tip-body frequency equation (first three; measured 5e-6 AMM/FEM with 4 modes)
 FLEXARM_SCENARIO_ENERGY = 1e-4  # energy_balance_rel of short flexarm runs, RK4 at 0.5 ms with held torques: the held torque's work is exact per step, RK4 truncation of the kHz modes remains (measured 2e-5..4e-5 on the shipped bang-bang run)
 FLEXARM_STATIC_REST = 1e-8  # rad, rad/s: a run started in the static equilibrium with its holding torques stays there: Newton residual 1e-12 relative times the stiffness, RK4 round-off
 FLEXARM_COMPILED_PY = 1e-11  # compiled RK4 loop vs ClosedFormSystem under integrate (rk4), same held torques, 200 steps: the same arithmetic in a different order (round-off)
 FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.5 ms over 0.1 s, the same ODE in two coordinate sets (the assembly projects onto its pins): RK4 truncation differs
 SEGMENTS_UNSPLIT_ABS = 1e-12  # SI: ClosedFormArm with segments = 1 against the default, B and H at a random state: the same kernel on the same tables (round-off of the O(1..10) entries)
-ELASTICA_SEGMENTED_REL = 1e-2  # issue 16 acceptance: tip displacement of a segmented cantilever (<= 8 segments, tip rotation ~0.5 rad) vs the elastica, relative to the elastica's tip displacement
-SEGMENTS_SMALL_DEFLECTION_REL = 1e-3  # issue 16 acceptance: max |dq| / max |q| of the joint angles over 1 s, segmented vs single-segment arm at |w|/L < 1 %
-# -- smart-beam plant and scenario (issue 14: control/smart_beam.py, kind smart-beam) ----------
-HYBRID_ADDITIVITY_REL = 1e-1  # issue 14 acceptance: layer + DVF, zeta_hybrid - zeta_layer vs the first-order DVF increment g |r_1| / (2 omega_1) on the layered beam, increment = zeta_layer / 2
+ELASTICA_SEGMENTED_REL = 1e-2  # acceptance: tip displacement of a segmented cantilever (<= 8 segments, tip rotation ~0.5 rad) vs the elastica, relative to the elastica's tip displacement
+SEGMENTS_SMALL_DEFLECTION_REL = 1e-3  # acceptance: max |dq| / max |q| of the joint angles over 1 s, segmented vs single-segment arm at |w|/L < 1 %
+# -- smart-beam plant and scenario (control/smart_beam.py, kind smart-beam) ----------
+HYBRID_ADDITIVITY_REL = 1e-1  # acceptance: layer + DVF, zeta_hybrid - zeta_layer vs the first-order DVF increment g |r_1| / (2 omega_1) on the layered beam, increment = zeta_layer / 2
 SMART_LOOP_EQUAL_REL = 1e-9  # smart_beam.simulate_loop vs vibration_feedback.simulate_sampled with the law called, same FEM modes, 500 saturated DVF steps: two exact ZOH maps (expm of different block matrices), round-off
-USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (issue 13 acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
+USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5

@@ -51,9 +51,8 @@ RUNNERS: dict[str, Runner] = {}
 PLOTTERS: dict[str, Callable] = {}
 
 
-# Names that lived here before the general kinds' runners moved above the file format: still
-# importable from this module, resolved on first access (importing them eagerly would make the
-# file-format layer import a runner).
+# Re-exports of the arm kind's runner names for existing callers of this module, resolved on
+# first access (importing them eagerly would make the file-format layer import a runner).
 _MOVED = {"build_arm_system": "flexdyn.runners.arm", "run_arm": "flexdyn.runners.arm"}
 
 
