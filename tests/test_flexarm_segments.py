@@ -20,14 +20,19 @@ import scipy.optimize
 from flexdyn.errors import NonPhysicalError, ScenarioError
 from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
+from flexdyn.flexarm.minimal_form import s1_terms
 from flexdyn.flexarm.skeleton import RigidPart, Skeleton
 from flexdyn.runners.flexarm import linearised_eigenvalues, stable_step
 from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario
 from tolerances import (
+    CLOSED_FORM_ARM_TERMS,
+    DAMPING_RATIO,
     ELASTICA_SEGMENTED_REL,
     SEGMENTS_SMALL_DEFLECTION_REL,
-    SEGMENTS_UNSPLIT_ABS,
+    SEGMENTS_TIP_DEFLECTION_REL,
+    SEGMENTS_TIP_JACOBIAN_FD,
+    SEGMENTS_UNSPLIT_DAMPING,
 )
 
 G = 9.81
@@ -71,22 +76,24 @@ def _static_tip(segments: int, modes: int) -> np.ndarray:
 
 
 def test_one_segment_is_the_unsegmented_model() -> None:
+    """One segment per link: B, H, K, D equal the minimal-form terms of the assembly route
+    (null-space projection of the constrained multibody model, an independent derivation)."""
     arm = FlexArm("two_link_flexible", n_modes=3, gravity=(0.0, -G), modal_damping_ratio=0.01)
-    a, b = ClosedFormArm(arm), ClosedFormArm(arm, [1, 1])
+    b = ClosedFormArm(arm, [1, 1])
     rng = np.random.default_rng(3)
-    nu, nud = rng.normal(size=a.n_nu) * 0.1, rng.normal(size=a.n_nu)
-    Ba, Ha = (x.copy() for x in a.terms(nu, nud))
-    Bb, Hb = b.terms(nu, nud)
-    assert np.max(np.abs(Ba - Bb)) <= SEGMENTS_UNSPLIT_ABS
-    assert np.max(np.abs(Ha - Hb)) <= SEGMENTS_UNSPLIT_ABS
-    assert np.array_equal(a.K, b.K) and np.array_equal(a.D, b.D)
+    nu, nud = rng.normal(size=b.n_nu) * 0.1, rng.normal(size=b.n_nu)
+    t = s1_terms(arm, *arm.configure(nu, nud))
+    Bb, Hb = (x.copy() for x in b.terms(nu, nud))
+    assert np.max(np.abs(Bb - t.B)) <= CLOSED_FORM_ARM_TERMS * np.max(np.abs(t.B))
+    assert np.max(np.abs(Hb - t.H)) <= CLOSED_FORM_ARM_TERMS * max(1.0, np.max(np.abs(t.H)))
+    assert np.max(np.abs(b.K - t.K)) <= CLOSED_FORM_ARM_TERMS * np.max(np.abs(t.K))
+    assert np.max(np.abs(b.D - t.D)) <= CLOSED_FORM_ARM_TERMS * np.max(np.abs(t.D))
 
 
 def test_segmented_arm_layout_and_energy_identity() -> None:
-    """nu = (theta, delta per segment, q_m); B symmetric positive definite; the kinetic
-    energy from B equals the sum over mass points of m |J nud|^2 / 2 through the tip
-    Jacobians of the bodies (checked on the link tips: |tip velocity| from J nud against a
-    central difference of the tip position)."""
+    """nu = (theta, delta per segment, q_m); B symmetric positive definite; the tip Jacobian
+    J of :meth:`ClosedFormArm.tip_kinematics` gives the tip velocity J nud of a central
+    difference of the tip position along nud."""
     arm = FlexArm("two_link_flexible", n_modes=2, gravity=(0.0, -G))
     cf = ClosedFormArm(arm, 3)
     assert cf.segments == (3, 3) and cf.nd == 12 and cf.n_nu == 14
@@ -99,7 +106,7 @@ def test_segmented_arm_layout_and_energy_identity() -> None:
     Pp = cf.tip_kinematics(nu + h * nud, nud)[0].copy()
     Pm = cf.tip_kinematics(nu - h * nud, nud)[0].copy()
     fd = (Pp - Pm) / (2 * h)
-    assert np.max(np.abs(fd - J @ nud)) <= 1e-7 * max(1.0, np.max(np.abs(fd)))
+    assert np.max(np.abs(fd - J @ nud)) <= SEGMENTS_TIP_JACOBIAN_FD * max(1.0, np.max(np.abs(fd)))
 
 
 def test_cantilever_matches_the_elastica_and_converges() -> None:
@@ -177,24 +184,25 @@ def test_small_deflection_segmented_equals_single_segment() -> None:
     assert rel <= SEGMENTS_SMALL_DEFLECTION_REL
     # the tip deflections in the link root frames agree too
     d = np.max(np.abs(seg["tip_deflection"] - single["tip_deflection"]))
-    assert d <= 0.02 * np.max(np.abs(single["tip_deflection"]))
+    assert d <= SEGMENTS_TIP_DEFLECTION_REL * np.max(np.abs(single["tip_deflection"]))
 
 
 def test_segmented_link_damping_is_modal_on_the_whole_link() -> None:
     """The segmented link's damping gives every mode of the link (segment coordinates,
-    clamped at the root, outboard arm locked straight) the ratio zeta; the same construction
-    on an unsegmented link reproduces the arm's modal damping up to the carried body's static
-    moment (the clamped-mass basis keeps its mass and inertia only)."""
-    import scipy.linalg
+    clamped at the root, outboard arm locked straight) the ratio zeta, read from the damped
+    eigenvalues of the first-order system; the same construction on an unsegmented link
+    reproduces the arm's modal damping up to the carried body's static moment (the
+    clamped-mass basis keeps its mass and inertia only)."""
+    from flexdyn.beam.damping import equivalent_damping_ratios
 
     zeta = 0.02
     arm = FlexArm("two_link_flexible", n_modes=2, gravity=None, modal_damping_ratio=zeta)
     cf = ClosedFormArm(arm, 3)
     r = np.arange(2, 8)  # link 1: 3 segments x 2 modes
     B0 = cf.mass(np.zeros(cf.n_nu))[np.ix_(r, r)].copy()
-    w2, V = scipy.linalg.eigh(cf.K[np.ix_(r, r)], B0)
-    Dm = V.T @ cf.D[np.ix_(r, r)] @ V
-    assert np.allclose(Dm, np.diag(2 * zeta * np.sqrt(w2)), rtol=0, atol=1e-9 * np.max(Dm))
+    ratios = equivalent_damping_ratios(B0, cf.K[np.ix_(r, r)], cf.D[np.ix_(r, r)])
+    assert ratios.shape == (6,)
+    assert np.max(np.abs(ratios - zeta)) <= DAMPING_RATIO * zeta
     # link 2 carries nothing outboard (its payload is its own tip body): the construction on
     # the unsegmented arm reproduces the arm's modal damping of link 2
     from flexdyn.beam.damping import modal_damping
@@ -203,7 +211,8 @@ def test_segmented_link_damping_is_modal_on_the_whole_link() -> None:
     r2 = np.array([4, 5])
     B2 = one.mass(np.zeros(one.n_nu))[np.ix_(r2, r2)].copy()
     D2 = modal_damping(B2, one.K[np.ix_(r2, r2)], zeta)
-    assert np.max(np.abs(D2 - one.D[np.ix_(r2, r2)])) <= 1e-9 * np.max(np.abs(D2))
+    assert np.max(np.abs(D2 - one.D[np.ix_(r2, r2)])) <= SEGMENTS_UNSPLIT_DAMPING * np.max(
+        np.abs(D2))
 
 
 def test_segments_key_validity_and_errors() -> None:

@@ -30,11 +30,15 @@ from flexdyn.control.vibration_feedback import (
 from flexdyn.errors import NonPhysicalError
 from flexdyn.sim.integrators import single_threaded_blas
 from tolerances import (
+    FEM_BASIS_NODAL_ABS,
+    FEM_BASIS_SLOPE_ABS,
     HYBRID_ADDITIVITY_REL,
     KERNEL_EQUIV_REL,
     LAYER_ENERGY_EXACT,
     PD_DVF_EQUAL,
     SMART_LOOP_EQUAL_REL,
+    SMART_SETTLE_CLOSED_FORM_REL,
+    SMART_VOLTAGE_LIMIT_SLACK,
 )
 
 L, B, H, TP = 0.3, 0.03, 2e-3, 0.25e-3
@@ -76,7 +80,8 @@ def test_smart_cantilever_writes_every_metric_and_plot(cantilever_run) -> None:
         assert cases[name]["zeta_mode1"] > cases["open_loop"]["zeta_mode1"]
     assert cases["open_loop"]["piezo_voltage_peak_v"] == 0.0
     for name in ACTIVE:
-        assert 0.0 < cases[name]["piezo_voltage_peak_v"] <= 150.0 * (1 + 1e-12), name
+        peak = cases[name]["piezo_voltage_peak_v"]
+        assert 0.0 < peak <= 150.0 * (1 + SMART_VOLTAGE_LIMIT_SLACK), name
     assert cases["dvf"]["largest_stable_sampled_gain"] > cases["dvf"]["gain"]
     for png in ("bode_collocated.png", "dvf_root_locus.png", "tip_response.png"):
         assert (out / png).stat().st_size > 1000, png
@@ -88,7 +93,8 @@ def test_every_active_case_settles_before_the_open_loop(cantilever_run) -> None:
     assert t_open is not None
     # the open loop decays as exp(-zeta_s omega_1 t): 2 % after ln(50) / (zeta_s omega_1)
     z, f1 = cases["open_loop"]["zeta_mode1"], cases["open_loop"]["frequency_mode1_hz"]
-    assert t_open == pytest.approx(math.log(50.0) / (z * 2 * math.pi * f1), rel=0.05)
+    assert t_open == pytest.approx(math.log(50.0) / (z * 2 * math.pi * f1),
+                                   rel=SMART_SETTLE_CLOSED_FORM_REL)
     for name in ACTIVE:
         assert cases[name]["settle_time_s"] < t_open, name
     # the hybrid adds DVF's damping to the layer's
@@ -261,10 +267,13 @@ def test_fem_basis_shapes_on_an_unequal_mesh_interpolate_the_nodal_modes() -> No
     it = [beam.dof_index(k, "theta_z") for k in range(len(nodes))]
     full = np.zeros((beam.ndof, 3))
     full[:] = basis.vectors
-    np.testing.assert_allclose(basis.shapes(nodes, "v", 0), full[iv], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(basis.shapes(nodes, "v", 1), full[it], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(basis.shapes(nodes, "v", 0), full[iv], rtol=0,
+                               atol=FEM_BASIS_NODAL_ABS)
+    np.testing.assert_allclose(basis.shapes(nodes, "v", 1), full[it], rtol=0,
+                               atol=FEM_BASIS_SLOPE_ABS)
     # inside an element: the Hermite cubic of its own length
     x = 0.5 * (nodes[1] + nodes[2])
     le = nodes[2] - nodes[1]
     mid = 0.5 * (full[iv[1]] + full[iv[2]]) + le / 8 * (full[it[1]] - full[it[2]])
-    np.testing.assert_allclose(basis.shapes([x], "v", 0)[0], mid, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(basis.shapes([x], "v", 0)[0], mid, rtol=0,
+                               atol=FEM_BASIS_NODAL_ABS)

@@ -39,6 +39,7 @@ from tolerances import (
     STATIC_ACCEL,
     STATIC_BALANCE_REL,
     STATIC_EXACT_REL,
+    STATIC_HELD_MIDSPAN_M,
     STATIC_NONLINEAR_REL,
     STATIC_WELD,
 )
@@ -355,7 +356,7 @@ def test_three_holders_two_clamped_spans(n_modes: int) -> None:
     assert W["left"][2] == pytest.approx(m_fe, rel=STATIC_EXACT_REL)
     assert W["right"][2] == pytest.approx(-m_fe, rel=STATIC_EXACT_REL)
     assert abs(W["mid"][2]) < STATIC_EXACT_REL * m_fe
-    assert abs(sol.metrics["midspan_deflection_m"]) < 1e-15  # held there
+    assert abs(sol.metrics["midspan_deflection_m"]) < STATIC_HELD_MIDSPAN_M  # held there
 
     d = 1e-4
     lifted = static_hold(asm, "beam", X_LEVEL, offsets=(0.0, d, 0.0), elbows=elbows)

@@ -54,6 +54,7 @@ CB_VS_MODAL_SERIES_REL = 1e-6  # sag: CB (16 Hermite elements) vs truncated anal
 LOCKED_FREQ_REL = 1e-3  # S0 beam in the assembly, arms locked, vs analytic clamped-clamped beta L (modes 1-4); 16 Hermite elements give <= 4.2e-4 (12 elements: 1.3e-3)
 LINEAR_SIM_REL = 1e-3  # linearisation vs RK4 nonlinear run, 2e-5 modal displacement, 5 periods: modal amplitude error O(eps) measured 1.1e-4; dropping gravity stiffness gives 7e-3
 LINEAR_SIM_FULL_REL = 5e-3  # same run, all coordinates / max|dq0|: other modes excited at second order by projecting dq0 onto phi = 0; measured 9e-4
+STATIC_HELD_MIDSPAN_M = 1e-15  # m: mid-span deflection of the beam held level at mid-span by the third arm: the weld fixes it, Newton residual ~1e-12 times the span flexibility (measured 2e-21)
 
 # --- S0 open loop, kind "object-space" (object_space_runner.py) ----------------------------
 EXIT_MARGIN_M = 1e-8  # workspace margin at the stop vs stop_margin: brentq 1e-12 s x ~3 m/s, plus exit-search dense output vs recorded run (rtol 1e-10 x 0.4 m)
@@ -193,8 +194,15 @@ FLEXARM_CF_ASSEMBLY_TRAJ = 1e-7  # rad, m: closed-form vs assembly model, RK4 0.
 SEGMENTS_UNSPLIT_ABS = 1e-12  # SI: ClosedFormArm with segments = 1 against the default, B and H at a random state: the same kernel on the same tables (round-off of the O(1..10) entries)
 ELASTICA_SEGMENTED_REL = 1e-2  # acceptance: tip displacement of a segmented cantilever (<= 8 segments, tip rotation ~0.5 rad) vs the elastica, relative to the elastica's tip displacement
 SEGMENTS_SMALL_DEFLECTION_REL = 1e-3  # acceptance: max |dq| / max |q| of the joint angles over 1 s, segmented vs single-segment arm at |w|/L < 1 %
+SEGMENTS_TIP_JACOBIAN_FD = 1e-7  # tip velocity J nud vs a central difference (h = 1e-6) of the tip position, 3 segments per link: truncation h^2 ~1e-12, round-off eps / h ~1e-10 (measured 5.7e-11)
+SEGMENTS_TIP_DEFLECTION_REL = 0.02  # tip deflections in the link root frames, segmented vs single-segment arm, same run as SEGMENTS_SMALL_DEFLECTION_REL, relative to the largest: modal truncation and the damping model (measured 1.1e-2)
+SEGMENTS_UNSPLIT_DAMPING = 1e-9  # modal_damping on an unsegmented link (clamped at nu = 0) vs the arm's modal damping of link 2: the same matrices by two routes, round-off (measured 6.2e-16)
 # -- smart-beam plant and scenario (control/smart_beam.py, kind smart-beam) ----------
 HYBRID_ADDITIVITY_REL = 1e-1  # acceptance: layer + DVF, zeta_hybrid - zeta_layer vs the first-order DVF increment g |r_1| / (2 omega_1) on the layered beam, increment = zeta_layer / 2
 SMART_LOOP_EQUAL_REL = 1e-9  # smart_beam.simulate_loop vs vibration_feedback.simulate_sampled with the law called, same FEM modes, 500 saturated DVF steps: two exact ZOH maps (expm of different block matrices), round-off
+SMART_SETTLE_CLOSED_FORM_REL = 0.05  # open-loop 2 % settle time vs ln(50) / (zeta_1 omega_1): the detector sees the envelope of a sampled multi-mode decay (higher modes, half-period quantisation of the peaks, ~1/(2 f_1 t_s) relative; measured 1.2e-2)
+SMART_VOLTAGE_LIMIT_SLACK = 1e-12  # relative slack on |V| <= voltage_limit: saturated samples equal the limit up to the round-off of the clip and the output product (ppf, lqg saturate: measured peak 150.0 exactly)
+FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nodal vector and the Hermite cubic, |v| <= 9: the same Hermite evaluation, round-off (measured 0 at nodes, 1.1e-16 mid-element)
+FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
