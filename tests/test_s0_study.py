@@ -336,7 +336,7 @@ def test_chord_distribution_is_exact_on_rigid_chain(model: osm.ObjectSpaceModel,
     for _ in range(5):
         X = X0 + rng.uniform(-0.05, 0.05, 3)
         q = osm.joint_configuration(model, data, X)
-        osm._evaluate(model, data, q, None, None, np.zeros(6), chord=True)
+        osm.evaluate_state(model, data, q, None, None, np.zeros(6), chord=True)
         assert np.allclose(data.X, X, atol=1e-12)
         U = rng.standard_normal(3) * (100.0, 100.0, 10.0)
         U_cr = osm.generalized_force(model, data, q, data.JX.T @ U)
@@ -347,7 +347,7 @@ def test_chord_jacobian_matches_finite_differences(model: osm.ObjectSpaceModel,
                                                    rng: np.random.Generator) -> None:
     data = model.create_data()
     q = osm.joint_configuration(model, data, X0) + 0.02 * rng.standard_normal(6)
-    osm._evaluate(model, data, q, None, None, np.zeros(6), chord=True)
+    osm.evaluate_state(model, data, q, None, None, np.zeros(6), chord=True)
     JX = data.JX.copy()
     X, _, _ = chord_jacobian(model, data, q)
     assert np.allclose(X, data.X, atol=1e-14)

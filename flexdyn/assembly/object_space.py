@@ -602,7 +602,7 @@ def closure_residual(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarr
 def _chord(model: ObjectSpaceModel, data: ObjectSpaceData) -> np.ndarray:
     """Chord pose X (3,) through the two grasp points and its Jacobian ``data.JX`` (3, 6), from
     the end-effector placements and planar Jacobians already in ``data`` (the first loop of
-    :func:`_evaluate`). With g_i the world grasp points, d = g_2 - g_1, the object-frame
+    :func:`evaluate_state`). With g_i the world grasp points, d = g_2 - g_1, the object-frame
     offsets p_i, dp = p_2 - p_1 and p_m = (p_1 + p_2)/2: theta = atan2(d) - atan2(dp),
     (x0, y0) = (g_1 + g_2)/2 - Rot(theta) p_m (for S0, p_m = 0: the chord midpoint; the chord
     length may differ from |dp| by the beam's foreshortening, which this splits evenly);
@@ -633,14 +633,33 @@ def _chord(model: ObjectSpaceModel, data: ObjectSpaceData) -> np.ndarray:
     return X
 
 
-def _evaluate(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
+def evaluate_state(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
               X: np.ndarray | None, Xd: np.ndarray | None, qd: np.ndarray | None,
               chord: bool = False) -> None:
     """Fill ``data`` at the state (q, X, Xd) [Xd given, qd = A Xd] or (q, qd) [X, Xd from arm 1,
     or with ``chord`` from the CHORD through the two grasp points: the object pose that puts
     both grasp points (object-frame offsets p_1, p_2) where the end-effectors are, whatever the
-    end-effector angles; Xd = J_X qd, ``data.JX`` = dX/dq (3, 6)]. Inputs are validated float64
-    vectors."""
+    end-effector angles; Xd = J_X qd, ``data.JX`` = dX/dq (3, 6)].
+
+    Parameters
+    ----------
+    model : ObjectSpaceModel
+        The two-arm closed chain.
+    data : ObjectSpaceData
+        Work space, filled in place (J, Mx, R, Mcr, cg, A, ... at the state).
+    q : ndarray, shape (6,)
+        Joint angles of both arms [rad], validated float64.
+    X, Xd : ndarray, shape (3,), or None
+        Object pose (x [m], y [m], angle [rad]) and its rate; given together, or both None.
+    qd : ndarray, shape (6,), or None
+        Joint rates [rad/s] when X, Xd are None.
+    chord : bool
+        Take X from the chord through the two grasp points instead of arm 1.
+
+    Returns
+    -------
+    None
+    """
     J, Mx, R = data.J, data.Mx, data.R
     arms = model.arms
     pd = data.pdata
@@ -730,7 +749,7 @@ def terms(model: ObjectSpaceModel, data: ObjectSpaceData, X: np.ndarray, Xd: np.
     Raises :class:`SingularConfigurationError` when |det J_i| < ``model.det_tol``.
     """
     X, Xd, q = _state_X(model, data, X, Xd, q)
-    _evaluate(model, data, q, X, Xd, None)
+    evaluate_state(model, data, q, X, Xd, None)
     # data.Mcr is a fresh array per evaluation (never written in place): safe to hand out
     return data.Mcr, data.cg - data.Garm, data.Garm + model.G_o
 
@@ -741,7 +760,7 @@ def coriolis_matrix(model: ObjectSpaceModel, data: ObjectSpaceData, X: np.ndarra
     + C_m A) (S0 eq. 13), with C_m Pinocchio's Christoffel Coriolis matrix and Jd from
     ``computeJointJacobiansTimeVariation``; C_cr Xd = c_cr and d/dt M_cr - 2 C_cr is skew."""
     X, Xd, q = _state_X(model, data, X, Xd, q)
-    _evaluate(model, data, q, X, Xd, None)
+    evaluate_state(model, data, q, X, Xd, None)
     A, qd = data.A, data.qd
     Jd = np.zeros((6, 6))
     Cm = np.zeros((6, 6))
@@ -772,7 +791,21 @@ def generalized_force(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndar
     return grasp_map(model, X).T @ np.linalg.solve(J.T, tau)
 
 
-def _solve_spd(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+def solve_spd(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x = M^-1 b by Cholesky (LAPACK dposv) for a symmetric positive definite M.
+
+    Parameters
+    ----------
+    M : ndarray, shape (n, n)
+        Symmetric positive definite matrix (the object-space mass matrix M_cr).
+    b : ndarray, shape (n,) or (n, k)
+        Right-hand side(s).
+
+    Returns
+    -------
+    ndarray, shape of b
+        The solution; raises SingularConfigurationError when M is not positive definite.
+    """
     _, x, info = _dposv(M, b)
     if info != 0:
         raise SingularConfigurationError(f"M_cr: expected a positive definite matrix, got LAPACK"
@@ -788,8 +821,8 @@ def accelerations(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
     q = _as_vector(q, 6, "q")
     qd = _as_vector(qd, 6, "qd")
     tau = _as_vector(tau, 6, "tau")
-    _evaluate(model, data, q, None, None, qd)
-    return _solve_spd(data.Mcr, data.A.T.dot(tau) - data.cg - model.G_o)
+    evaluate_state(model, data, q, None, None, qd)
+    return solve_spd(data.Mcr, data.A.T.dot(tau) - data.cg - model.G_o)
 
 
 def object_accelerations(model: ObjectSpaceModel, data: ObjectSpaceData, X: np.ndarray,
@@ -799,15 +832,15 @@ def object_accelerations(model: ObjectSpaceModel, data: ObjectSpaceData, X: np.n
     S0 driven directly by U_cr); ``q`` as in :func:`terms`."""
     X, Xd, q = _state_X(model, data, X, Xd, q)
     U = _as_vector(U, 3, "U")
-    _evaluate(model, data, q, X, Xd, None)
-    return _solve_spd(data.Mcr, U - data.cg - model.G_o)
+    evaluate_state(model, data, q, X, Xd, None)
+    return solve_spd(data.Mcr, U - data.cg - model.G_o)
 
 
 def joint_velocity(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray,
                    X: np.ndarray, Xd: np.ndarray) -> np.ndarray:
     """qd = J^-1 R(X) Xd (6,) rad/s."""
     X, Xd, q = _state_X(model, data, X, Xd, q)
-    _evaluate(model, data, q, X, Xd, None)
+    evaluate_state(model, data, q, X, Xd, None)
     return data.qd.copy()
 
 
@@ -829,7 +862,7 @@ def joint_accelerations(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.nd
     q = _as_vector(q, 6, "q")
     qd = _as_vector(qd, 6, "qd")
     Xdd = _as_vector(Xdd, 3, "Xdd")
-    _evaluate(model, data, q, None, None, qd)
+    evaluate_state(model, data, q, None, None, qd)
     return data.A.dot(Xdd) + data.a0
 
 
@@ -858,14 +891,14 @@ def distribute(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.ndarray, qd
     q = _as_vector(q, 6, "q")
     qd = _as_vector(qd, 6, "qd")
     U = _as_vector(U, 3, "U")
-    _evaluate(model, data, q, None, None, qd)
-    Xdd = _solve_spd(data.Mcr, U - data.cg - model.G_o)
+    evaluate_state(model, data, q, None, None, qd)
+    Xdd = solve_spd(data.Mcr, U - data.cg - model.G_o)
     qdd = data.A.dot(Xdd) + data.a0
     Uo = model.M_o.dot(Xdd) + model.G_o
     R = data.R
     qw = model._q_weight
     QiR = qw[:, None] * R
-    f_o = QiR.dot(_solve_spd(R.T.dot(QiR), Uo))
+    f_o = QiR.dot(solve_spd(R.T.dot(QiR), Uo))
     if internal is not None:
         t = _as_vector(internal, 3, "internal")
         f_o += internal_basis(model, data.X).dot(t)

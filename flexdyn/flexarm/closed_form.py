@@ -59,9 +59,36 @@ __all__ = ["ClosedFormArm"]
 
 
 @njit
-def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
-           Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h):  # pragma: no cover - compiled
-    """Fill M (nv, nv), h (nv,) (module docstring); returns the gravity potential [J]."""
+def closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h,
+                      want_h):  # pragma: no cover - compiled
+    """Mass matrix and velocity + gravity terms of the closed-form chain (compiled kernel).
+
+    B(nu) = sum_g m_g J_g^T J_g + sum_b I_b J_w,b^T J_w,b + constant inertias and
+    H(nu, nud) = sum_g m_g J_g^T (a_g - g) (module docstring; De Luca & Siciliano 1991).
+
+    Parameters
+    ----------
+    nu, nud : ndarray, shape (nv,)
+        Minimal coordinates (theta [rad], delta, q_m [rad]) and their rates.
+    base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip, Mconst
+        The arm's packed tables in the order of ``ClosedFormArm`` (base pose (3,) [m, rad],
+        gravity (2,) [m/s^2], per-link mode counts and offsets, mass-point stations, masses
+        [kg], shapes, foreshortening matrices, tip values, rigid link data).
+    jidx, ncol
+        Jacobian column tables of the same.
+    M : ndarray, shape (nv, nv)
+        Output: B(nu) (SI), overwritten.
+    h : ndarray, shape (nv,)
+        Output: H(nu, nud) [N m, N], overwritten when ``want_h``.
+    want_h : bool
+        Also compute H (False: only M and the potential).
+
+    Returns
+    -------
+    float
+        The gravity potential energy [J] at nu.
+    """
     return _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL,
                          slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h,
                          np.empty((0, 3)), np.empty((0, 3, 0)), np.empty((0, 3)))
@@ -71,7 +98,7 @@ def _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slo
 def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
                   Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
                   tipA):  # pragma: no cover - compiled
-    """:func:`_terms` that also fills, when tipP has nl rows, each body's tip pose
+    """:func:`closed_form_terms` that also fills, when tipP has nl rows, each body's tip pose
     tipP (nl, 3) = (x, y, angle incl. the end slope) [m, rad], its Jacobian tipJ (nl, 3, nv)
     and velocity-product acceleration tipA (nl, 3) (angle row 0: the angle is linear in nu)."""
     nv = nu.size
@@ -210,7 +237,7 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
 def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
      Mconst, jidx, ncol) = pars
-    _terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
+    closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
            Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
     rhs = E @ tau - h - Kt @ nu - Dt @ nud
     return np.linalg.solve(M, rhs)
@@ -406,7 +433,7 @@ class ClosedFormArm:
         # compile (or load from numba's cache) outside any timed loop
         x = np.zeros(2 * nv + 2)
         _rk4(x, 1e-6, np.zeros(nj), 1, self._pars, self.K, self.D, self.E, self.M, self.h)
-        _terms(x[:nv], x[:nv], *self._pars, self.M, self.h, True)
+        closed_form_terms(x[:nv], x[:nv], *self._pars, self.M, self.h, True)
         _rk4_table(x, 1e-6, np.zeros((1, nj)), self._pars, self.K, self.D, self.E, self.M,
                    self.h)
         self.tip_kinematics(x[:nv], x[:nv])
@@ -443,14 +470,14 @@ class ClosedFormArm:
     def terms(self, nu: ArrayLike, nud: ArrayLike) -> tuple[Array, Array]:
         """(B (n_nu, n_nu), H (n_nu,)) at (nu, nud) [SI]; arrays owned by the model."""
         n = self.n_nu
-        _terms(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars, self.M,
+        closed_form_terms(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars, self.M,
                self.h, True)
         return self.M, self.h
 
     def mass(self, nu: ArrayLike) -> Array:
         """B(nu) (n_nu, n_nu) (owned work array)."""
         n = self.n_nu
-        _terms(self._check("nu", nu, n), np.zeros(n), *self._pars, self.M, self.h, False)
+        closed_form_terms(self._check("nu", nu, n), np.zeros(n), *self._pars, self.M, self.h, False)
         return self.M
 
     def accelerations(self, nu: ArrayLike, nud: ArrayLike, tau: ArrayLike) -> Array:
@@ -546,7 +573,7 @@ class ClosedFormArm:
         """(T, V) [J]: kinetic, and elastic + joint-spring + gravity potential."""
         n = self.n_nu
         nu, nud = self._check("nu", nu, n), self._check("nud", nud, n)
-        Vg = _terms(nu, nud, *self._pars, self.M, self.h, False)
+        Vg = closed_form_terms(nu, nud, *self._pars, self.M, self.h, False)
         return 0.5 * float(nud @ self.M @ nud), 0.5 * float(nu @ self.K @ nu) + float(Vg)
 
     def tip_deflections(self, nu: ArrayLike) -> Array:

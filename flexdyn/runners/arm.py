@@ -10,9 +10,9 @@ from flexdyn.rigid.arm import reduce_configuration
 from flexdyn.scenario.format import build_signal
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
-    _rewrap,
     load_robot,
     register_runner,
+    rewrap_error,
     settings_from,
     simulate_system,
 )
@@ -63,11 +63,11 @@ def build_arm_system(scenario: Scenario) -> tuple[ArmSystem, np.ndarray]:
         try:
             arm.frame_id(f)
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"outputs.frames[{k}]") from exc
+            raise rewrap_error(exc, scenario, f"outputs.frames[{k}]") from exc
     try:  # q0 of the unlocked joints or of every joint (locked ones where they are locked)
         q0 = reduce_configuration(arm, r["q0"], "q0") if "q0" in r else np.zeros(arm.nq)
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "robots[0].q0") from exc
+        raise rewrap_error(exc, scenario, "robots[0].q0") from exc
     v0 = np.asarray(r.get("v0", np.zeros(arm.nv)), float)
     for key, vec, n in (("q0", q0, arm.nq), ("v0", v0, arm.nv)):
         if vec.shape != (n,):
@@ -77,7 +77,7 @@ def build_arm_system(scenario: Scenario) -> tuple[ArmSystem, np.ndarray]:
         system = ArmSystem(arm, torques=torques, motions=motions, damping=r["damping"],
                            saturate=r["saturate_torques"], frames=frames)
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "robots[0].damping") from exc
+        raise rewrap_error(exc, scenario, "robots[0].damping") from exc
     return system, system.initial_state(q0, v0)
 
 

@@ -40,8 +40,8 @@ from flexdyn.rigid.urdf_check import check_model
 from flexdyn.scenario.format import build_signal
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
-    _rewrap,
     register_runner,
+    rewrap_error,
     settings_from,
     simulate_system,
 )
@@ -73,7 +73,7 @@ def _check_attachment(scenario: Scenario, i: int, a: dict[str, Any], bodies: lis
         try:
             check(a["point" + k])
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"attachments[{i}].point{k}") from exc
+            raise rewrap_error(exc, scenario, f"attachments[{i}].point{k}") from exc
 
 
 def beam_properties(spec: dict[str, Any], scenario: Scenario, key: str) -> BeamProperties:
@@ -91,7 +91,7 @@ def beam_properties(spec: dict[str, Any], scenario: Scenario, key: str) -> BeamP
         else:
             props = BeamProperties.planar(spec["length"], spec["EI"], spec["rhoA"])
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, key) from exc
+        raise rewrap_error(exc, scenario, key) from exc
     return props.scaled(spec["stiffness_scale"])
 
 
@@ -132,7 +132,7 @@ def _load_robot(scenario: Scenario, i: int) -> tuple[Any, dict[str, Any]]:
             name = type(exc).__name__.lower()
             key = ("ee_frame" if "frame" in name else "locked_joints" if "joint" in name
                    else "urdf")
-            raise _rewrap(exc, scenario, f"robots[{i}].{key}") from exc
+            raise rewrap_error(exc, scenario, f"robots[{i}].{key}") from exc
 
     arm = load()
     if "q0" in r:
@@ -142,12 +142,12 @@ def _load_robot(scenario: Scenario, i: int) -> tuple[Any, dict[str, Any]]:
         try:
             r["q0"] = reduce_configuration(arm, q0, "q0").tolist()
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"robots[{i}].q0") from exc
+            raise rewrap_error(exc, scenario, f"robots[{i}].q0") from exc
     try:
         check_model(arm.model, np.asarray(r.get("q0", arm.q_neutral), dtype=float),
                     str(arm.urdf_path), "q0")
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, f"robots[{i}].q0") from exc
+        raise rewrap_error(exc, scenario, f"robots[{i}].q0") from exc
     return arm, r
 
 
@@ -177,7 +177,7 @@ def _held(build: Any, props: BeamProperties, spec: dict[str, Any], gravity: tupl
                         f"at most {most} fixed-interface modes (the interior bending dofs "
                         f"{spec['elements']} elements leave once both ends are held; raise "
                         f"beams[{i}].elements for more)", spec["modes"]) from exc
-        raise _rewrap(exc, scenario, f"beams[{i}]") from exc
+        raise rewrap_error(exc, scenario, f"beams[{i}]") from exc
 
 
 def _arm_bodies(scenario: Scenario, body_cls: type) -> tuple[list, dict[str, Any]]:
@@ -191,7 +191,7 @@ def _arm_bodies(scenario: Scenario, body_cls: type) -> tuple[list, dict[str, Any
         try:
             bodies.append(body_cls(arm, damping=r["damping"]))
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"robots[{i}].urdf") from exc
+            raise rewrap_error(exc, scenario, f"robots[{i}].urdf") from exc
         arms[r["name"]] = (arm, r)
     return bodies, arms
 
@@ -218,7 +218,7 @@ def build_assembly(scenario: Scenario) -> tuple[Assembly, np.ndarray, dict[str, 
     try:
         asm = Assembly(bodies, atts)
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "attachments") from exc
+        raise rewrap_error(exc, scenario, "attachments") from exc
     q0 = initial_configuration(scenario, asm, arms, beams)
     return asm, q0, {"arms": arms, "beams": beams}
 
@@ -264,7 +264,7 @@ def build_assembly3d(scenario: Scenario) -> tuple[Assembly3D, np.ndarray, dict[s
     try:
         asm = Assembly3D(bodies, welds)
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "attachments") from exc
+        raise rewrap_error(exc, scenario, "attachments") from exc
     init = d.get("initial")
     if init is None or init["body"] not in beams or len(init["pose"]) != 6:
         raise _fail(scenario, "initial", "body = a beam and pose = [x, y, z, roll, pitch, yaw]",
@@ -288,7 +288,7 @@ def build_assembly3d(scenario: Scenario) -> tuple[Assembly3D, np.ndarray, dict[s
             res = solve_ik(arm, asm.by_name[w.body1].data, w.point1, target, q[sl],
                            tol=1e-13, max_iter=500)
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"attachments[{i}] (initial pose)") from exc
+            raise rewrap_error(exc, scenario, f"attachments[{i}] (initial pose)") from exc
         q[sl] = res.q
     phi = evaluate3d(asm, q, np.zeros(asm.nv))[2]
     if phi.size and np.max(np.abs(phi)) > 1e-9:
@@ -346,7 +346,7 @@ def _controllers(scenario: Scenario, vslices: dict, arms: dict, q0: np.ndarray,
                           gravity_compensation=c["gravity_compensation"],
                           amplitude=c["amplitude"], frequency=c["frequency"])
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"controllers[{i}]") from exc
+            raise rewrap_error(exc, scenario, f"controllers[{i}]") from exc
         out.append((qslices[c["robot"]], vslices[c["robot"]], law))
     return out
 
@@ -459,7 +459,7 @@ def initial_configuration(scenario: Scenario, asm: Assembly, arms: dict, beams: 
             res = solve_ik(arm, asm.by_name[att.body1].data, att.point1, target, q[sl],
                            planar=True, tol=1e-13, max_iter=500)
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, f"attachments[{i}] (initial pose)") from exc
+            raise rewrap_error(exc, scenario, f"attachments[{i}] (initial pose)") from exc
         q[sl] = res.q
     phi = constraints(asm, q)[0]
     if phi.size and np.max(np.abs(phi)) > 1e-9:
@@ -533,10 +533,26 @@ def _torque_function(scenario: Scenario, asm: Assembly, arms: dict):  # noqa: AN
     return torque, sigs
 
 
-def _max_internal_force(res: SimulationResult, asm: Any, beams: dict) -> float | None:
-    """Largest internal (squeeze/shear) force of a planar beam held by two 3R arms, by the
-    object-space model's definition (:func:`flexdyn.assembly.object_space.internal_wrench`:
-    the null-space part of the end wrenches, moments weighted by 1/L^2); None otherwise."""
+def max_internal_force(res: SimulationResult, asm: Any, beams: dict) -> float | None:
+    """Largest internal (squeeze/shear) force of a planar beam held by two 3R arms.
+
+    By the object-space model's definition (:func:`flexdyn.assembly.object_space.internal_wrench`:
+    the null-space part of the end wrenches, moments weighted by 1/L^2).
+
+    Parameters
+    ----------
+    res : SimulationResult
+        The run; its recorded attachment multipliers give the end wrenches.
+    asm : Assembly
+        The planar assembly that was simulated.
+    beams : dict
+        Beam name -> its floating beam; exactly one beam welded to two arm tips qualifies.
+
+    Returns
+    -------
+    float or None
+        max over the samples of the internal force [N]; None for any other layout.
+    """
     from flexdyn.assembly import object_space as osm
 
     if hasattr(asm, "welds") or len(beams) != 1 or len(asm.attachments) != 2:
@@ -572,7 +588,7 @@ def _assembly_metrics(res: SimulationResult, asm: Any, beams: dict) -> None:
         res.metrics["max_boundary_force_n"] = float(np.max(f))
     if "tau" in res.channels:
         res.metrics["max_joint_torque_nm"] = float(np.max(np.abs(res["tau"])))
-    res.metrics["max_internal_force_n"] = _max_internal_force(res, asm, beams)
+    res.metrics["max_internal_force_n"] = max_internal_force(res, asm, beams)
     defl = []
     for name, fb in beams.items():
         qs = asm.qslices[name] if hasattr(asm, "qslices") else asm.slices[name]
@@ -623,7 +639,7 @@ def run_assembly(scenario: Scenario, progress: bool | None = None) -> dict[str, 
         try:
             sol = static_hold(asm, beam, d["initial"]["pose"], q_seed=q0)
         except FlexdynError as exc:
-            raise _rewrap(exc, scenario, "analysis (static solve)") from exc
+            raise rewrap_error(exc, scenario, "analysis (static solve)") from exc
         q0 = sol.q
         hold = sol.tau.copy()
         static_metrics = dict(sol.metrics)

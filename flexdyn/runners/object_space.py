@@ -46,9 +46,9 @@ from flexdyn.errors import FlexdynError, ScenarioError
 from flexdyn.rigid.arm import potential_energy
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
-    _rewrap,
     load_robot,
     register_runner,
+    rewrap_error,
     settings_from,
     simulate_system,
 )
@@ -317,7 +317,7 @@ def build_object_space(scenario: Scenario) -> tuple[ObjectSpaceSystem, np.ndarra
         model = osm.ObjectSpaceModel(arms, grasps, ob["mass"], inertia,
                                      elbows=tuple(ws["elbows"]))
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "robots") from exc
+        raise rewrap_error(exc, scenario, "robots") from exc
     inp = d["object_input"]
     system = ObjectSpaceSystem(model, inp["force"], frame=inp["frame"],
                                add_gravity=inp["add_gravity"], stop_margin=ws["stop_margin"],
@@ -326,7 +326,7 @@ def build_object_space(scenario: Scenario) -> tuple[ObjectSpaceSystem, np.ndarra
     try:
         x0 = system.initial_state(init["pose"], init["rate"])
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "object_initial.pose") from exc
+        raise rewrap_error(exc, scenario, "object_initial.pose") from exc
     if system.exit_function(x0) <= 0.0:
         raise ScenarioError(f"{file}: object_initial.pose: expected a pose inside the allowed "
                             f"workspace (margin > stop_margin, |det J| > stop_det), got "

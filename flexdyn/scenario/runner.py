@@ -73,7 +73,24 @@ def register_runner(kind: str, runner: Runner, plotter: Callable | None = None) 
         PLOTTERS[kind] = plotter
 
 
-def _rewrap(exc: FlexdynError, scenario: Scenario, key: str) -> ScenarioError:
+def rewrap_error(exc: FlexdynError, scenario: Scenario, key: str) -> ScenarioError:
+    """A library error raised while building a scenario, as a :class:`ScenarioError` that
+    names the scenario file and key.
+
+    Parameters
+    ----------
+    exc : FlexdynError
+        The error raised by the library call (its ``expected`` / ``got`` are carried over).
+    scenario : Scenario
+        The scenario being run (its ``path`` is named in the message).
+    key : str
+        The dotted key whose value caused the error, e.g. ``"robots[0].q0"``.
+
+    Returns
+    -------
+    ScenarioError
+        ``"<file>: <key>: <message>"``; raise it ``from exc``.
+    """
     return ScenarioError(f"{scenario.path}: {key}: {exc}", file=str(scenario.path), key=key,
                          expected=getattr(exc, "expected", None), got=getattr(exc, "got", None))
 
@@ -90,7 +107,7 @@ def load_robot(scenario: Scenario, i: int) -> ArmModel:
                         locked_joints=r.get("locked_joints"))
     except FlexdynError as exc:
         field = "ee_frame" if "frame" in type(exc).__name__.lower() else "urdf"
-        raise _rewrap(exc, scenario, f"robots[{i}].{field}") from exc
+        raise rewrap_error(exc, scenario, f"robots[{i}].{field}") from exc
 
 
 def _whole_at_least_one(v: Any) -> str | None:
@@ -121,7 +138,7 @@ def settings_from(sim: dict[str, Any], scenario: Scenario | None = None,
     except FlexdynError as exc:
         if scenario is None:
             raise
-        raise _rewrap(exc, scenario, f"{table}.{getattr(exc, 'name', '')}") from exc
+        raise rewrap_error(exc, scenario, f"{table}.{getattr(exc, 'name', '')}") from exc
 
 
 def check_control_period(scenario: Scenario, table: str, control_dt: float,

@@ -224,13 +224,13 @@ class ObjectComputedTorque:
         ``X``, ``Xd`` (3,) override the pose used in the error (e.g. :func:`chord_pose` on a
         flexible beam, where arm 1's end angle includes the beam's end slope)."""
         model, d = self.model, self.data
-        osm._evaluate(model, d, q, None, None, qd)
+        osm.evaluate_state(model, d, q, None, None, qd)
         a = self.acceleration(t, d.X if X is None else X, d.Xd if Xd is None else Xd)
         qdd = d.A.dot(a) + d.a0
         Uo = model.M_o.dot(a) + model.G_o
         R = d.R
         QiR = self._qw[:, None] * R
-        f_o = QiR.dot(osm._solve_spd(R.T.dot(QiR), Uo))
+        f_o = QiR.dot(osm.solve_spd(R.T.dot(QiR), Uo))
         Mx = d.Mx
         return Mx[:, 0:6].dot(qdd) + Mx[:, 6] + d.J.T.dot(f_o)
 
@@ -616,7 +616,7 @@ class CompositeS0:
             return self._compiled_chord(t, m.q, m.qd, 0.0)
         if self.distribution == "chord":
             model, d = self.ctc.model, self._data
-            osm._evaluate(model, d, m.q, None, None, m.qd, chord=True)
+            osm.evaluate_state(model, d, m.q, None, None, m.qd, chord=True)
             a = self.ctc.acceleration(t, d.X, d.Xd)
             return d.JX.T.dot(d.Mcr.dot(a) + d.cg + model.G_o)
         if self.use_chord:

@@ -75,10 +75,10 @@ from flexdyn.errors import (
     SimulationDivergedError,
     SingularConfigurationError,
 )
-from flexdyn.runners.assembly import _max_internal_force, build_assembly
+from flexdyn.runners.assembly import build_assembly, max_internal_force
 from flexdyn.runners.object_space import ObjectSpaceSystem
 from flexdyn.scenario.loader import Scenario
-from flexdyn.scenario.runner import _rewrap, register_runner, run_cases, simulate_system
+from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, simulate_system
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.exponential import ExponentialStepper
 from flexdyn.sim.integrators import (
@@ -675,7 +675,7 @@ def simulate_coupled(asm: Any, beam: str, fb: Any, q0: np.ndarray, law: Composit
     res.channels["boundary_wrench"] = -res["lam"]
     res.units["boundary_wrench"] = "N|N m (wrench of arm on beam, world axes)"
     res.metrics["max_joint_torque_nm"] = float(np.max(np.abs(res["tau"][:, :6])))
-    res.metrics["max_internal_force_n"] = _max_internal_force(res, asm, {beam: fb})
+    res.metrics["max_internal_force_n"] = max_internal_force(res, asm, {beam: fb})
     amp = _vibration_coupled(res, asm, beam, fb)
     res.metrics["vibration_peak_m"] = float(amp.max())
     res.metrics["vibration_suppressed_time_s"] = suppressed_time(res.t, amp)
@@ -719,7 +719,7 @@ def build_s0(scenario: Scenario) -> dict[str, Any]:
     try:
         hold = static_hold(asm, beam, st["pose0"], q_seed=q_ik)
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "s0_study.pose0 (static hold)") from exc
+        raise rewrap_error(exc, scenario, "s0_study.pose0 (static hold)") from exc
     fast = linear.fast_model(asm, beam, hold.q)
     vfc = ModalVelocityFeedback.from_fast_model(fast, fb.mass_total, theta=st["pose0"][2],
                                                 lam=st["vfc_lambda"], k=st["vfc_k"],
@@ -774,7 +774,7 @@ def check_s0_settings(scenario: Scenario, duration: float) -> None:
         except FlexdynError as exc:
             name = getattr(exc, "name", "")
             key = dt_key if name == "dt" else name
-            raise _rewrap(exc, scenario, f"s0_study.{key}") from exc
+            raise rewrap_error(exc, scenario, f"s0_study.{key}") from exc
 
 
 def _run_case(case: str, st: dict, parts: dict, T: float, progress: bool | None

@@ -29,8 +29,7 @@ from flexdyn.control.dynamic_surface import (
 from flexdyn.control.sampled import SampleClock
 from flexdyn.errors import NonPhysicalError
 from flexdyn.flexarm import FlexArm, FlexArmSystem
-from flexdyn.flexarm.closed_form import ClosedFormArm
-from flexdyn.flexarm.closed_form import _terms as _cf_terms
+from flexdyn.flexarm.closed_form import ClosedFormArm, closed_form_terms
 from flexdyn.jit import njit
 from flexdyn.studies.s1.plant import FlexJointS1, FlexLinkS1
 
@@ -456,7 +455,7 @@ class CompiledS1Tick:
         n, z, zd = self.n, self._z, self._zd
         z[:n] = (self._Pi @ nu)[:n]
         zd[:n] = (self._Pi @ nud)[:n]
-        _cf_terms(self.P @ z, self.P @ zd, *self._pars, self._M, self._h, True)
+        closed_form_terms(self.P @ z, self.P @ zd, *self._pars, self._M, self._h, True)
 
     def update(self, t: float, nu: Array, nud: Array) -> None:
         x, xd, _ = self.ref(t)

@@ -267,9 +267,9 @@ from flexdyn.flexarm import FlexArm
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
-    _rewrap,
     check_control_period,
     register_runner,
+    rewrap_error,
     run_cases,
     settings_from,
     simulate_system,
@@ -752,7 +752,7 @@ def run_s1(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
         except FlexdynError as exc:
             if isinstance(exc, SimulationDivergedError):
                 raise
-            raise _rewrap(exc, scenario, "s1") from exc
+            raise rewrap_error(exc, scenario, "s1") from exc
 
     return run_cases(cfg["cases"], one)
 

@@ -56,10 +56,10 @@ from flexdyn.control.sampled import SampleClock
 from flexdyn.errors import FlexdynError, ScenarioError, SimulationDivergedError
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
-    _rewrap,
     check_control_period,
     load_robot,
     register_runner,
+    rewrap_error,
     run_cases,
     settings_from,
     simulate_system,
@@ -275,7 +275,7 @@ def build_s3(scenario: Scenario) -> tuple[osm.ObjectSpaceModel, rg.ObjectRegress
                                      mass, inertia)
         reg = rg.ObjectRegressor(model)
     except FlexdynError as exc:
-        raise _rewrap(exc, scenario, "robots") from exc
+        raise rewrap_error(exc, scenario, "robots") from exc
     cfg = dict(d["s3"])
     cfg["flexible_beam"] = d["beams"][0] if d.get("beams") else None
     if "adaptive_position_only_flexible" in cfg["cases"] and cfg["flexible_beam"] is None:
