@@ -70,7 +70,8 @@ from flexdyn.flexarm.skeleton import LinkSpec, Skeleton, read_skeleton
 
 Array = NDArray[np.float64]
 
-__all__ = ["Ground", "HubBeamBody", "MotorBody", "FlexibleJoint", "FlexArm", "FlexArmSystem"]
+__all__ = ["Ground", "HubBeamBody", "MotorBody", "FlexibleJoint", "FlexArm", "FlexArmSystem",
+           "carried_parts"]
 
 
 class Ground(Body):
@@ -217,6 +218,34 @@ def _per_link(name: str, value: Any, n: int) -> list:
                              name=name, expected=n, got=len(value))
         return list(value)
     return [value] * n
+
+
+def carried_parts(arm: FlexArm, i: int) -> list[tuple[float, float, float]]:
+    """Rigid-body parts outboard of link i (0-based), the chain stretched straight.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (only its skeleton's links are read).
+    i : int
+        Link index, 0-based.
+
+    Returns
+    -------
+    list of (m, izz, d)
+        Mass [kg], inertia about the part's own centre [kg m^2] and distance [m] of its centre
+        from link i's tip along the chain, for the outboard links' rods, hubs and tip bodies.
+    """
+    parts = []
+    x = 0.0  # distance of the current joint from link i's tip
+    for lk in arm.skeleton.links[i + 1:]:
+        parts.append((lk.m, lk.izz, x + lk.com_x))
+        if lk.hub:
+            parts.append((lk.hub.m, lk.hub.izz, x))
+        if lk.tip:
+            parts.append((lk.tip.m, lk.tip.izz, x + lk.length))
+        x += lk.length
+    return parts
 
 
 class FlexArm:
@@ -448,19 +477,8 @@ class FlexArm:
         """Mass [kg] and inertia about joint i+2 (link i's tip) [kg m^2] of everything outboard
         of link i (index 0-based), the chain stretched straight; the rotary inertia of a hub
         that moved to a flexible joint's motor still counts (the rotor sits there)."""
-        m_tot = J_tot = 0.0
-        x = 0.0  # distance of the current joint from link i's tip
-        for lk in self.skeleton.links[i + 1:]:
-            parts = [(lk.m, lk.izz, x + lk.com_x)]
-            if lk.hub:
-                parts.append((lk.hub.m, lk.hub.izz, x))
-            if lk.tip:
-                parts.append((lk.tip.m, lk.tip.izz, x + lk.length))
-            for m, Ic, d in parts:
-                m_tot += m
-                J_tot += Ic + m * d * d
-            x += lk.length
-        return m_tot, J_tot
+        parts = carried_parts(self, i)
+        return (sum(m for m, _, _ in parts), sum(Ic + m * d * d for m, Ic, d in parts))
 
     def body(self, i: int) -> Body:
         """The assembly body of link i (0-based)."""

@@ -51,7 +51,7 @@ from flexdyn.beam.basis import ModalBasis, gauss_points
 from flexdyn.beam.fem_basis import fem_basis
 from flexdyn.beam.floating import FloatingBeam, foreshortening_matrices
 from flexdyn.errors import NonPhysicalError, ShapeError
-from flexdyn.flexarm.model import FlexArm, HubBeamBody
+from flexdyn.flexarm.model import FlexArm, HubBeamBody, carried_parts
 
 Array = NDArray[np.float64]
 
@@ -121,22 +121,6 @@ def segment_counts(arm: FlexArm, segments: int | Sequence[int]) -> tuple[int, ..
             raise NonPhysicalError(f"segments: expected an integer in 1..64, got {k}",
                                    name="segments", expected="1..64", got=k)
     return tuple(vals)
-
-
-def carried_parts(arm: FlexArm, i: int) -> list[tuple[float, float, float]]:
-    """Rigid-body parts (m [kg], izz about their own centre [kg m^2], distance d [m] of their
-    centre from link i's tip along the stretched chain) of everything outboard of link i
-    (0-based): the outboard links' rods, hubs and tip bodies."""
-    parts = []
-    x = 0.0
-    for lk in arm.skeleton.links[i + 1:]:
-        parts.append((lk.m, lk.izz, x + lk.com_x))
-        if lk.hub:
-            parts.append((lk.hub.m, lk.hub.izz, x))
-        if lk.tip:
-            parts.append((lk.tip.m, lk.tip.izz, x + lk.length))
-        x += lk.length
-    return parts
 
 
 def _segment_boundary(arm: FlexArm, i: int, j: int, k: int, ls: float) -> tuple[float, float]:
