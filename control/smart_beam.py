@@ -37,7 +37,8 @@ The dynamics are exact for any step: the step only samples the law.
 
 Damping ratios by mode identity: the eigenvalues of the continuous closed loop are matched to
 the open-loop real modes by the mass-weighted MAC of their displacement parts
-|phi^T M v_q|^2 / ((phi^T M phi) (v_q^H M v_q)) (an optimal assignment,
+|phi^T M v_q|^2 / ((phi^T M phi) (v_q^H M v_q)) (Allemang & Brown, "A correlation coefficient
+for modal vector analysis", Proc. 1st IMAC, 1982; an optimal assignment,
 scipy.optimize.linear_sum_assignment); zeta = -Re lambda / |lambda|.
 
 Units: SI (m, s, V, C, A, J).

@@ -483,9 +483,9 @@ def beams_terms(q, v, kc, pt, tab, M, b, pose, PJ, pbias):
                pbias)
 
 # --------------------------------------------------------------------------------------------
-# planar assembly (flexdyn.assembly.planar, backend "numba"). In this module with the beam
-# kernel on purpose: numba's on-disk cache is keyed on the defining file only, so a kernel that
-# calls another file's kernel would keep stale machine code when only that other file changes.
+# planar assembly (flexdyn.assembly.planar, backend "numba"), next to the beam kernel it calls.
+# numba's on-disk cache is keyed on the defining file, but flexdyn.jit stamps every entry
+# with one hash over all the package's kernel sources: an edit to any of them invalidates all.
 #
 # Equations (``planar`` module docstring; Featherstone 2008 ch. 8): for attachment j between
 # the stacked points i1 and i2 with ``rows`` r (3 weld, 2 pin)

@@ -237,8 +237,8 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
 def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
      Mconst, jidx, ncol) = pars
-    closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
-           Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
+    closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
     rhs = E @ tau - h - Kt @ nu - Dt @ nud
     return np.linalg.solve(M, rhs)
 
@@ -450,13 +450,13 @@ class ClosedFormArm:
 
         nv, nj = self.n_nu, self.nj
         D = self.D.copy()
+        B0 = self.mass(np.zeros(nv)).copy()
         for i in range(nj):
             zeta = self.arm.modal_damping_ratio[i]
             if self.segments[i] == 1 or not zeta:
                 continue
             r = nj + np.concatenate([np.arange(self.nd)[self.delta_slices[b]]
                                      for b, cb in enumerate(self.bodies) if cb.link == i])
-            B0 = self.mass(np.zeros(nv))
             D[np.ix_(r, r)] = modal_damping(B0[np.ix_(r, r)], self.K[np.ix_(r, r)], zeta)
         self.D = np.ascontiguousarray(D)
 
@@ -470,14 +470,15 @@ class ClosedFormArm:
     def terms(self, nu: ArrayLike, nud: ArrayLike) -> tuple[Array, Array]:
         """(B (n_nu, n_nu), H (n_nu,)) at (nu, nud) [SI]; arrays owned by the model."""
         n = self.n_nu
-        closed_form_terms(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars, self.M,
-               self.h, True)
+        closed_form_terms(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars,
+                          self.M, self.h, True)
         return self.M, self.h
 
     def mass(self, nu: ArrayLike) -> Array:
         """B(nu) (n_nu, n_nu) (owned work array)."""
         n = self.n_nu
-        closed_form_terms(self._check("nu", nu, n), np.zeros(n), *self._pars, self.M, self.h, False)
+        closed_form_terms(self._check("nu", nu, n), np.zeros(n), *self._pars, self.M, self.h,
+                          False)
         return self.M
 
     def accelerations(self, nu: ArrayLike, nud: ArrayLike, tau: ArrayLike) -> Array:

@@ -20,7 +20,10 @@ control of elastic joint robots", 1987) built from ``[flexarm]`` (tables and key
   ``initial = "static"`` starts from the static sag at theta0 with the holding torques added as
   a constant feed-forward (case ``static`` is written before the dynamic case ``main``).
 * ``static``: the equilibrium under gravity at theta0 (:func:`flexdyn.flexarm.static_deflection`:
-  Newton on the unactuated rows), tip deflections and holding torques.
+  Newton on the unactuated rows), tip deflections and holding torques. With segmented links
+  (``flexarm.segments``, :mod:`flexdyn.flexarm.segments`) the equilibrium is solved on the
+  segment chain itself (:meth:`~flexdyn.flexarm.closed_form.ClosedFormArm.static_deflection`,
+  hybrid Powell from the undeflected arm).
 * ``frequencies``: the arm linearised about each of ``flexarm.frequencies.configurations``
   (:func:`flexdyn.flexarm.frequencies`), joints locked (actuated coordinates held) or free (the
   hubs' inertia on free joints); table ``frequencies.csv`` and a plot of the first four.
@@ -39,7 +42,9 @@ Validity monitor: for every flexible link the largest |w(s, t)| / L and |w'(s, t
 ``max_deflection_ratio`` / ``max_slope_rad`` (one flexible link) or ``<link>_max_...``
 (several). Beyond ``validity.max_deflection_ratio`` (0.05) or ``validity.max_slope_rad`` (0.1)
 a :class:`RuntimeWarning` names the link and suggests segments (docs/flexarm.md gives the
-measured comparison that sets the defaults).
+measured comparison that sets the defaults). A segmented link is checked per segment, each in
+its own root frame against the same bounds (the worst segment reported, ``<link>_segments``
+the count).
 """
 
 from __future__ import annotations
@@ -599,6 +604,8 @@ def _simulate_compiled(cf: ClosedFormArm, x: Array, held: _HeldTorque,
         r, done = cf.simulate(x, dt, taus, rec, X, 1, 0, MAX_STATE)
         rows += r
     else:
+        # the PD is held for `every` steps: check_control_period has made period / dt an
+        # integer, so the blocks fall on the sample times t_k = k period
         every = 1 if held.period is None else max(1, int(round(held.period / dt)))
         done = 0
         while done < n_steps:

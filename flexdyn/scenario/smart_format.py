@@ -7,7 +7,7 @@ active-damping controllers, and the cases of ``kind = "smart-beam"``.
                  elements, modes, damping_ratio (structural zeta_s of every mode),
                  tip_deflection (initial static tip deflection [m])
 [[piezo]]        name, beam, kind = "collocated-pair" | "actuator" | "sensor", material =
-                 "PZT-5H" | "PZT-5A" | "PVDF" | "user" (then E, d31, rho, eps33), x1, x2,
+                 "PZT-5H" | "PZT-5A" | "PVDF" | "user" (then E, d31, density, eps33), x1, x2,
                  thickness, width, face ("+y" | "-y", single patches), poling (+1 | -1),
                  voltage_limit [V] (> 0)
 [[layers]]       name, beam, kind = "free" | "constrained", x1, x2, face = "top" | "bottom",
