@@ -37,7 +37,8 @@ The dynamics are exact for any step: the step only samples the law.
 
 Damping ratios by mode identity: the eigenvalues of the continuous closed loop are matched to
 the open-loop real modes by the mass-weighted MAC of their displacement parts
-|phi^T M v_q|^2 / ((phi^T M phi) (v_q^H M v_q)) (an optimal assignment,
+|phi^T M v_q|^2 / ((phi^T M phi) (v_q^H M v_q)) (Allemang & Brown, "A correlation coefficient
+for modal vector analysis", Proc. 1st IMAC, 1982; an optimal assignment,
 scipy.optimize.linear_sum_assignment); zeta = -Re lambda / |lambda|.
 
 Units: SI (m, s, V, C, A, J).
@@ -54,6 +55,7 @@ import scipy.linalg
 import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
+from flexdyn.beam.damping import modal_damping
 from flexdyn.beam.electromechanical import PiezoBeamModel, closed_loop_matrix, zoh
 from flexdyn.beam.fem import FEMBeam, mesh_with_nodes_at
 from flexdyn.beam.fem_basis import FEMBasis
@@ -188,16 +190,14 @@ class SmartBeamPlant:
         """Mechanical state (N,) at rest under the static tip force that gives the tip
         deflection ``tip`` [m] (relaxed internal fields: held long at that shape)."""
         q = np.linalg.solve(self.system.K_static, self.tip_row)
-        q *= tip / float(self.tip_row @ q)
+        flex = float(self.tip_row @ q)
+        if not flex > 0.0:
+            raise NonPhysicalError(f"tip: expected a beam whose tip can deflect (a free tip, "
+                                   f"static flexibility > 0), got a tip flexibility {flex:.3e} "
+                                   "m/N (a supported tip)", name="tip",
+                                   expected="tip flexibility > 0", got=flex)
+        q *= tip / flex
         return self.system.initial_state(q)[: self.N]
-
-
-def _modal_damping_matrix(M: FloatArray, K: FloatArray, zeta: float) -> FloatArray:
-    """C = M Phi diag(2 zeta omega) Phi^T M on the real modes of (K, M)."""
-    lam, Phi = scipy.linalg.eigh(K, M)
-    MP = M @ Phi
-    C = MP @ np.diag(2.0 * zeta * np.sqrt(np.maximum(lam, 0.0))) @ MP.T
-    return 0.5 * (C + C.T)
 
 
 def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Patch],
@@ -242,14 +242,14 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
         V = basis.vectors
         M = np.eye(basis.n)
         K = np.asarray(basis.stiffness, dtype=float)
-        sysm = ViscoelasticSystem(M, K, [], damping=_modal_damping_matrix(M, K, zeta_s))
+        sysm = ViscoelasticSystem(M, K, [], damping=modal_damping(M, K, zeta_s))
         plant = SmartBeamPlant(sysm, V.T @ f_a, (V.T @ f_s).T, V[tip_dof], cap)
     else:
         lb = LayeredBeam(beam, list(layers), base_thickness=depth)
         red = lb.reduce(n_modes)
         Ks = ViscoelasticSystem(red.M, red.K0, red.terms).K_static
         sysm = ViscoelasticSystem(red.M, red.K0, red.terms,
-                                  damping=_modal_damping_matrix(red.M, Ks, zeta_s))
+                                  damping=modal_damping(red.M, Ks, zeta_s))
         b = np.stack([red.row(lb.beam_vector(f_a[:, j])) for j in range(f_a.shape[1])],
                      axis=1)
         c = np.stack([red.row(lb.beam_vector(f_s[:, j])) for j in range(f_s.shape[1])],
