@@ -636,7 +636,21 @@ class AssemblySystem3D:
     def fused_steps(self, method: str):  # noqa: ANN201
         """The compiled RK4 loop (``flexdyn.sim.integrators.integrate`` protocol) when the
         path is compiled, the torques are joint laws given as data and no external load acts;
-        None otherwise."""
+        None otherwise.
+
+        Parameters
+        ----------
+        method : str
+            Integration method name of ``integrate``; only ``"rk4"`` has a fused loop.
+
+        Returns
+        -------
+        callable or None
+            ``run(t0, k0, x, h, m, t_end) -> (x, n_rhs)``: ``m`` whole RK4 steps from step
+            index ``k0`` (step j from t0 + j h [s], clipped at ``t_end``) of the state ``x``
+            (nq + nv + 2,), and the number of right-hand-side evaluations (the protocol of
+            :mod:`flexdyn.sim.integrators`); None when no fused loop applies.
+        """
         if method != "rk4" or self._laws is None or self.loads:
             return None
         k = self.asm.compiled()

@@ -1073,19 +1073,23 @@ class FloatingBeam3D(_FloatingBase):
         {name: s} material points to precompute (attachments).
     quad_order : int, optional
         Gauss points per breakpoint interval.
+    backend : {"numba", "numpy"} or None, optional
+        ``"numba"``: ``mass_matrix``, ``bias``, ``forward_dynamics`` and the
+        assembly's terms from the compiled kernel :func:`flexdyn.beam.spatial_kernels.evaluate`
+        (invariants); ``"numpy"`` the reference. None: :data:`DEFAULT_BACKEND`.
+    terms : {"invariants", "points"} or None, optional
+        The mass-point sums of the numpy reference path from the modal inertia invariants
+        (``"invariants"``, :mod:`flexdyn.beam.spatial_invariants`) or summed over the points
+        (``"points"``); the same model to round-off. None: :data:`DEFAULT_TERMS`.
+    **kwargs
+        ``s_ref``, ``s_origin``, ``tip_mass``, ``tip_inertia``, ``damping``, ``gravity``,
+        ``points``, ``quad_order`` above, passed to the shared floating-beam constructor.
 
     Notes
     -----
     The slices' polar inertia rhoIp w_g (``props.rhoIp``; 0 when the properties have none) acts
     about F's x axis with angular velocity omega_x + phi_dot; with no torsion and no rhoIp the
     mass matrix is singular about the beam axis (fine inside an assembly that fixes that spin).
-
-    terms: the mass-point sums of the numpy reference path from the modal inertia invariants
-        (``"invariants"``, :mod:`flexdyn.beam.spatial_invariants`) or summed over the points
-        (``"points"``); the same model to round-off.
-    backend: ``"numba"`` (default): ``mass_matrix``, ``bias``, ``forward_dynamics`` and the
-        assembly's terms from the compiled kernel :func:`flexdyn.beam.spatial_kernels.evaluate`
-        (invariants); ``"numpy"`` the reference.
 
     Coordinates: q = (p, quaternion xyzw, eta) (nq = 7 + n), v = (pdot world, omega local,
     etadot) (nv = 6 + n).
@@ -1107,7 +1111,14 @@ class FloatingBeam3D(_FloatingBase):
 
     def kernel_spec(self, points: tuple[str | float, ...] = ()) -> _sk.Beam3DSpec:
         """The packed constants of the compiled kernel with the attachment ``points``
-        (registered names or stations s [m]), cached per tuple."""
+        (registered names or stations s [m]), cached per tuple.
+
+        Parameters
+        ----------
+        points : tuple of str or float, optional
+            Attachment points: names registered in ``points`` at construction or stations
+            s [m] along the beam; their poses and Jacobians are evaluated by the kernel.
+        """
         key = tuple(points)
         spec = self._kspecs.get(key)
         if spec is not None:
@@ -1348,7 +1359,17 @@ class FloatingBeam3D(_FloatingBase):
         return self._M(data, q, self._kin(data, q))
 
     def bias(self, data: FloatingBeam3DData, q: ArrayLike, v: ArrayLike) -> Array:
-        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q."""
+        """Velocity terms + K eta + D etadot - gravity force, (nv,): M a + bias = Q.
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        v : array_like, shape (nv,)
+            Velocities (pdot [m/s] world axes, omega [rad/s] frame axes, etadot).
+        """
         q = _as_vector("q", q, self.nq)
         v = _as_vector("v", v, self.nv)
         if self.backend == "numba":
@@ -1358,7 +1379,20 @@ class FloatingBeam3D(_FloatingBase):
 
     def forward_dynamics(self, data: FloatingBeam3DData, q: ArrayLike, v: ArrayLike,
                          Q: ArrayLike) -> Array:
-        """a = M^-1 (Q - bias), (nv,)."""
+        """a = M^-1 (Q - bias), (nv,).
+
+        Parameters
+        ----------
+        data : FloatingBeam3DData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (p [m] world, quaternion xyzw of the frame, eta).
+        v : array_like, shape (nv,)
+            Velocities (pdot [m/s] world axes, omega [rad/s] frame axes, etadot).
+        Q : array_like, shape (nv,)
+            Generalised force (force [N] world axes, moment [N m] frame axes, modal forces
+            conjugate to eta).
+        """
         if self.backend != "numba":
             return super().forward_dynamics(data, q, v, Q)
         q = _as_vector("q", q, self.nq)
