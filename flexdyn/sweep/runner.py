@@ -52,7 +52,27 @@ NOT_OK = ("invalid", "diverged", "failed", "timeout", "lost")
 
 @dataclass
 class SweepRun:
-    """What :func:`run_sweep` returns: the table, where it is, how it went."""
+    """What :func:`run_sweep` returns: the table, where it is, how it went.
+
+    Attributes
+    ----------
+    frame : pandas.DataFrame
+        Every row of the output folder (this call's and earlier sessions'), in sweep order.
+    out : pathlib.Path
+        The output folder (rows.jsonl, results.parquet, manifest).
+    spec : SweepSpec
+        The sweep that ran.
+    ran : list of str
+        Point ids this call ran (its rows; resumed points not included).
+    interrupted : bool
+        True when the run was stopped by KeyboardInterrupt (the rows so far are kept).
+    dashboard : str or None
+        Address of the Dask dashboard; None when disabled or nothing was submitted.
+    scheduler : str or None
+        Address of the Dask scheduler used; None when nothing was submitted.
+    warm_s : float
+        Wall time [s] of the client's warm-up run of the first point (0: none).
+    """
 
     frame: pd.DataFrame
     out: Path
@@ -65,6 +85,8 @@ class SweepRun:
 
     @property
     def all_ok(self) -> bool:
+        """True when the run was not interrupted and every point of the sweep has a row with
+        status ``"ok"``."""
         return (not self.interrupted and len(self.frame) == len(self.spec.points)
                 and bool((self.frame["status"] == "ok").all()))
 
@@ -317,7 +339,28 @@ def _has_dashboard(c: Any) -> bool:
 
 def to_dataset(frame: pd.DataFrame, spec: SweepSpec) -> Any:
     """The rows of a grid sweep as an xarray Dataset over the parameter columns (and ``seed``
-    with repetitions). Needs xarray (not part of the ``sweep`` extra)."""
+    with repetitions). Needs xarray (not part of the ``sweep`` extra).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        Rows of the sweep (:attr:`SweepRun.frame`), one per point.
+    spec : SweepSpec
+        The grid sweep the rows belong to (its columns become the dimensions).
+
+    Returns
+    -------
+    xarray.Dataset
+        One variable per remaining column (status, metrics, ...), indexed by the parameter
+        columns (and ``seed``).
+
+    Raises
+    ------
+    UsageError
+        ``spec`` is not a grid sweep.
+    MissingExtraError
+        xarray is not installed.
+    """
     if spec.space != "grid":
         raise UsageError(f"to_dataset: expected a grid sweep, got space.kind {spec.space!r}",
                          name="space.kind", expected="grid", got=spec.space)

@@ -131,6 +131,8 @@ class SweepSpec:
     parameters : tuple of Parameter
     points : tuple of Point
         Every run, repetitions included, in sweep order.
+    repetitions : int
+        Runs per parameter point, each with its own ``seed`` (1: no seeds).
     text : str
         The file's text (its SHA-256 is :attr:`digest`).
     """
@@ -203,6 +205,13 @@ def resolve_sweep_path(name_or_path: str | Path) -> Path:
 def load_sweep(name_or_path: str | Path) -> SweepSpec:
     """Read and validate a sweep file (a path or a shipped sweep name).
 
+    Parameters
+    ----------
+    name_or_path : str or pathlib.Path
+        Path of a sweep TOML file, or the name of a sweep shipped in ``flexdyn/sweeps/``
+        (:func:`shipped_sweeps`); a relative scenario path in it is resolved against the
+        file's folder.
+
     Returns
     -------
     SweepSpec
@@ -226,7 +235,28 @@ def load_sweep(name_or_path: str | Path) -> SweepSpec:
 
 def loads_sweep(text: str, file: str = "<string>", base_dir: Path | None = None) -> SweepSpec:
     """Validate sweep TOML given as text; a relative scenario path is resolved against
-    ``base_dir`` (default: the current directory)."""
+    ``base_dir`` (default: the current directory).
+
+    Parameters
+    ----------
+    text : str
+        The sweep file's TOML text.
+    file : str, optional
+        Label of the text in error messages and :attr:`SweepSpec.path`.
+    base_dir : pathlib.Path or None, optional
+        Folder a relative ``scenario`` path is resolved against; None: the current directory.
+
+    Returns
+    -------
+    SweepSpec
+
+    Raises
+    ------
+    SweepFileError
+        Not TOML, unknown or ill-typed key (the message names ``file`` and the key).
+    NothingRandomError
+        ``repetitions > 1`` on a scenario that draws no random numbers.
+    """
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
