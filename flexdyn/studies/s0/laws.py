@@ -190,13 +190,23 @@ def _gain(name: str, value: Any) -> Array:
 class ObjectComputedTorque:
     """S0 eq. (26) on the slow model (module docstring).
 
-    Parameters: ``model`` (:class:`~flexdyn.assembly.object_space.ObjectSpaceModel`, e.g.
-    :func:`~flexdyn.studies.s0.model.s0_model`), ``reference`` (t -> (X_d, Xd_d, Xdd_d),
-    default :class:`S0Reference`), ``Kp`` [1/s^2] and ``Kv`` [1/s] diagonal (scalar, (3,) or
-    diag (3, 3); S0: 900 and 60).
-
+    U_s = M_cr (Xdd_d + Kv e' + Kp e) + C_cr Xd + G_cr with e = X_d - X.
     ``ctc(t, ObjectMeasurement) -> U_s`` (3,) [N, N, N m];
     :meth:`joint_torques` ``(t, q, qd) -> tau`` (6,) [N m] through the load distribution.
+
+    Parameters
+    ----------
+    model : ObjectSpaceModel
+        Slow (rigid-beam) object-space model of the two arms and the beam
+        (:class:`~flexdyn.assembly.object_space.ObjectSpaceModel`, e.g.
+        :func:`~flexdyn.studies.s0.model.s0_model`).
+    reference : callable or None, optional
+        ``t -> (X_d, Xd_d, Xdd_d)``, each (3,) [m, m, rad] and their first and second time
+        derivatives, of the beam's chord frame in world axes; None: :class:`S0Reference`.
+    Kp : float or array_like, optional
+        Position gain [1/s^2], positive diagonal: scalar, (3,) or diagonal (3, 3) (S0: 900).
+    Kv : float or array_like, optional
+        Velocity gain [1/s], positive diagonal: scalar, (3,) or diagonal (3, 3) (S0: 60).
     """
 
     def __init__(self, model: osm.ObjectSpaceModel,
@@ -210,7 +220,22 @@ class ObjectComputedTorque:
         self._qw = model._q_weight
 
     def acceleration(self, t: float, X: Array, Xd: Array) -> Array:
-        """Commanded object acceleration a = Xdd_d + Kv (Xd_d - Xd) + Kp (X_d - X) (3,)."""
+        """Commanded object acceleration a = Xdd_d + Kv (Xd_d - Xd) + Kp (X_d - X) (3,).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] at which the reference is evaluated.
+        X : (3,) array_like
+            Measured pose (x0, y0, theta) [m, m, rad] of the beam frame, world axes.
+        Xd : (3,) array_like
+            Measured rate of ``X`` [m/s, m/s, rad/s].
+
+        Returns
+        -------
+        (3,) ndarray
+            Commanded acceleration [m/s^2, m/s^2, rad/s^2].
+        """
         Xr, Xdr, Xddr = self.reference(t)
         return Xddr + self.Kv * (Xdr - Xd) + self.Kp * (Xr - X)
 
@@ -222,7 +247,27 @@ class ObjectComputedTorque:
                       Xd: Array | None = None) -> Array:
         """tau (6,) = distribute(q, qd, U_s) with X, Xd from arm 1 at (q, qd), one evaluation;
         ``X``, ``Xd`` (3,) override the pose used in the error (e.g. :func:`chord_pose` on a
-        flexible beam, where arm 1's end angle includes the beam's end slope)."""
+        flexible beam, where arm 1's end angle includes the beam's end slope).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] at which the reference is evaluated.
+        q : (6,) array_like
+            Joint angles [rad], arm 1 then arm 2.
+        qd : (6,) array_like
+            Joint rates [rad/s], same order as ``q``.
+        X : (3,) array_like or None, optional
+            Pose (x0, y0, theta) [m, m, rad] used in the error e = X_d - X, world axes;
+            None: the object pose from arm 1's forward kinematics at ``q``.
+        Xd : (3,) array_like or None, optional
+            Rate of ``X`` [m/s, m/s, rad/s]; None: from arm 1 at (q, qd).
+
+        Returns
+        -------
+        (6,) ndarray
+            Joint torques tau [N m], arm 1 then arm 2.
+        """
         model, d = self.model, self.data
         osm._evaluate(model, d, q, None, None, qd)
         a = self.acceleration(t, d.X if X is None else X, d.Xd if Xd is None else Xd)
@@ -258,15 +303,31 @@ class FastClosedLoop:
 class ModalVelocityFeedback:
     """S0 eq. (32) realised through the single F_ff channel (module docstring).
 
-    Parameters: ``M_mm``, ``K_mm`` (n, n) modal mass and stiffness of the beam's fixed-interface
-    modes; ``b`` (n,) = int rhoA psi_j ds, the generalised force of a unit uniform transverse
-    acceleration on the basis columns [kg]; ``mass`` m [kg]; ``lam`` (lambda), ``k``, ``beta``
-    (only -1/2 is implemented: Pi = k lambda A^(1/2)); ``reach_tol`` relative |b_i| below
-    which a mode counts as unreachable. :meth:`from_fast_model` builds it from a
+    f_f = -Pi F_ff^+ v_f', Pi = k lambda A^(1/2), projected on the one channel:
+    u = -g . eta_dot, f_f = (m u / 2)(n, 0, n, 0). :meth:`from_fast_model` builds it from a
     :class:`~flexdyn.assembly.linear.FastModel`.
-
     ``vfc(t, ModalMeasurement) -> f_f`` (6,) = (F1x, F1y, M1, F2x, F2y, M2) [N, N m], the loads
     of the arms ON the beam ends; :meth:`channel` gives the scalar u [m/s^2].
+
+    Parameters
+    ----------
+    M_mm : (n, n) array_like
+        Modal mass matrix of the beam's fixed-interface modes (symmetric positive definite).
+    K_mm : (n, n) array_like
+        Modal stiffness matrix of the same modes (symmetric positive definite).
+    b : (n,) array_like
+        b_j = int rhoA psi_j ds [kg], the generalised force of a unit uniform transverse
+        acceleration on the basis columns psi_j.
+    mass : float
+        Beam mass m [kg], > 0.
+    lam : float, optional
+        lambda of Q = lambda A^beta [dimensionless], > 0 (S0: 80; the study uses 2).
+    k : float, optional
+        Feedback gain k of Pi = k Q A [dimensionless], > 0.
+    beta : float, optional
+        Exponent of Q = lambda A^beta; only -1/2 (Pi = k lambda A^(1/2)) is implemented.
+    reach_tol : float, optional
+        Relative |b_i| / max |b| below which a mode counts as unreachable by the channel.
     """
 
     def __init__(self, M_mm: Any, K_mm: Any, b: Any, mass: float, *, lam: float = 2.0,
@@ -306,17 +367,58 @@ class ModalVelocityFeedback:
     def from_fast_model(cls, fast: Any, mass: float, theta: float = 0.0,
                         **kw: Any) -> ModalVelocityFeedback:
         """From a :class:`~flexdyn.assembly.linear.FastModel` (its F_map is
-        b n^T-structured: b = F_map @ (m/2)(n, 0, n, 0), n the chord normal at ``theta``)."""
+        b n^T-structured: b = F_map @ (m/2)(n, 0, n, 0), n the chord normal at ``theta``).
+
+        Parameters
+        ----------
+        fast : FastModel
+            Fast model whose ``M_mm``, ``K_mm`` (n, n) and end-load map ``F_map`` (n, 6) are used.
+        mass : float
+            Beam mass m [kg], > 0.
+        theta : float, optional
+            Chord angle [rad] at which the chord normal n = (-sin theta, cos theta) is taken.
+        **kw
+            ``lam``, ``k``, ``beta``, ``reach_tol`` of the constructor.
+
+        Returns
+        -------
+        ModalVelocityFeedback
+        """
         n = (-math.sin(theta), math.cos(theta))
         f_unit = 0.5 * mass * np.array((n[0], n[1], 0.0, n[0], n[1], 0.0))
         return cls(fast.M_mm, fast.K_mm, np.asarray(fast.F_map) @ f_unit, mass, **kw)
 
     def channel(self, eta_dot: Array) -> float:
-        """u = -g . eta_dot [m/s^2], the uniform transverse acceleration commanded."""
+        """u = -g . eta_dot [m/s^2], the uniform transverse acceleration commanded.
+
+        Parameters
+        ----------
+        eta_dot : (n,) array_like
+            Fixed-interface modal rates of the beam [modal/s] (FastModel coordinates).
+
+        Returns
+        -------
+        float
+            u [m/s^2].
+        """
         return -float(self.gain.dot(eta_dot))
 
     def end_forces(self, theta: float, u: float) -> Array:
-        """f_f = F_ff^+ u = (m u / 2)(n, 0, n, 0) (6,), n = (-sin theta, cos theta)."""
+        """f_f = F_ff^+ u = (m u / 2)(n, 0, n, 0) (6,), n = (-sin theta, cos theta).
+
+        Parameters
+        ----------
+        theta : float
+            Chord angle [rad], world axes.
+        u : float
+            Commanded uniform transverse acceleration [m/s^2] (:meth:`channel`).
+
+        Returns
+        -------
+        (6,) ndarray
+            End loads (F1x, F1y, M1, F2x, F2y, M2) [N, N, N m, N, N, N m] of the arms on the
+            beam ends, world axes.
+        """
         h = 0.5 * self.mass * u
         f = self._f
         f[0] = f[3] = -h * math.sin(theta)
@@ -445,7 +547,17 @@ class BoundaryRateFeedback:
     collocated with the fixed-interface modal rates once the arms' inertia sits between the
     actuators and the beam: with S0's sign it destabilises the coupled model (growth 1.8e3 1/s),
     with the opposite sign the undamped chain still grows (0.43 1/s) (tests/test_s0_study.py).
-    ``law(t, measurement)`` / ``torques(q, qd)`` -> tau_f (6,) [N m]."""
+    ``law(t, measurement)`` / ``torques(q, qd)`` -> tau_f (6,) [N m].
+
+    Parameters
+    ----------
+    model : ObjectSpaceModel
+        Object-space model of the two arms
+        (:class:`~flexdyn.assembly.object_space.ObjectSpaceModel`); its arms' Jacobians map
+        the end moments to joint torques.
+    c : float
+        Damping gain c [N m s/rad], > 0.
+    """
 
     def __init__(self, model: osm.ObjectSpaceModel, c: float) -> None:
         self.model = model
@@ -460,7 +572,18 @@ class BoundaryRateFeedback:
         """tau_f (6,) [N m] from the measured end-slope rates (2,) [rad/s] (strain or
         inclination sensors at the beam ends): on the weld constraints w_i - theta' equals the
         end-slope rate exactly, so this is the same law as :meth:`torques` without the
-        kinematics (tests/test_s0_study.py). Planar arms only (constant orientation rows)."""
+        kinematics (tests/test_s0_study.py). Planar arms only (constant orientation rows).
+
+        Parameters
+        ----------
+        slope_rate : (2,) array_like
+            End-slope rates of the beam [rad/s] relative to its chord (left, right end).
+
+        Returns
+        -------
+        (6,) ndarray
+            tau_f [N m], arm 1 then arm 2.
+        """
         if self._Jw is None:
             raise UsageError("BoundaryRateFeedback.torques_from_slopes: expected planar arms "
                              "(constant orientation rows), got a non-planar arm")
@@ -495,19 +618,61 @@ class BoundaryRateFeedback:
         """:meth:`torques` from an object-space evaluation already at q (``J`` the (6, 6)
         block-diagonal planar Jacobian with orientation rows 2 and 5, ``JX`` the chord
         Jacobian: :class:`~flexdyn.assembly.object_space.ObjectSpaceData` after a chord
-        evaluation)."""
+        evaluation).
+
+        Parameters
+        ----------
+        J : (6, 6) ndarray
+            Block-diagonal planar Jacobian of the two end-effectors (rows x, y, phi per arm;
+            world axes) at q.
+        JX : (3, 6) ndarray
+            Chord Jacobian dX/dq at q (:func:`chord_jacobian`).
+        qd : (6,) array_like
+            Joint rates [rad/s], arm 1 then arm 2.
+
+        Returns
+        -------
+        (6,) ndarray
+            tau_f [N m].
+        """
         thd = JX[2].dot(qd)
         M1 = -self.c * (J[2, 0:3].dot(qd[0:3]) - thd)
         M2 = -self.c * (J[5, 3:6].dot(qd[3:6]) - thd)
         return np.concatenate((J[2, 0:3] * M1, J[5, 3:6] * M2))
 
     def moments(self, q: Array, qd: Array) -> Array:
-        """(M_1, M_2) [N m] at the joint state (q, qd) (6,) each."""
+        """(M_1, M_2) [N m] at the joint state (q, qd) (6,) each.
+
+        Parameters
+        ----------
+        q : (6,) array_like
+            Joint angles [rad], arm 1 then arm 2.
+        qd : (6,) array_like
+            Joint rates [rad/s].
+
+        Returns
+        -------
+        (2,) ndarray
+            End moments M_i = -c (w_i - theta') [N m] of arm 1 and arm 2 on the beam.
+        """
         return self._eval(q, qd)[0]
 
     def torques(self, q: Array, qd: Array) -> Array:
         """tau_f = J^T (0, 0, M_1, 0, 0, M_2) = (Jw_1 M_1, Jw_2 M_2) (6,) [N m], Jw_i the
-        orientation row of arm i's planar Jacobian (all ones for the S0 arms)."""
+        orientation row of arm i's planar Jacobian (all ones for the S0 arms).
+
+        Parameters
+        ----------
+        q : (6,) array_like
+            Joint angles [rad], arm 1 then arm 2.
+        qd : (6,) array_like
+            Joint rates [rad/s].
+
+        Returns
+        -------
+        (6,) ndarray
+            tau_f [N m].
+        """
         M, Jw = self._eval(q, qd)
         return np.concatenate((Jw[0] * M[0], Jw[1] * M[1]))
 
@@ -538,6 +703,21 @@ class CompositeS0:
 
     Fast part, ``vfc``: :class:`ModalVelocityFeedback` (S0's F_ff channel, tau_f = J^T f_f) or
     :class:`BoundaryRateFeedback` (collocated end moments on the end-slope rates) or None.
+
+    Parameters
+    ----------
+    ctc : ObjectComputedTorque
+        Slow law U_s (S0 eq. 26) with its model, reference and gains.
+    vfc : ModalVelocityFeedback or BoundaryRateFeedback or None, optional
+        Fast law; None: no fast part (tau_f = 0).
+    use_chord : bool, optional
+        With ``"weighted"``: error on :func:`chord_pose` (True) or on arm 1's end-effector
+        pose (False). ``"chord"`` always uses the chord pose.
+    distribution : {"chord", "weighted"}, optional
+        Realisation of U_s as joint torques (above).
+    compiled : bool, optional
+        With ``"chord"``: evaluate through the compiled kernels of
+        :mod:`flexdyn.studies.s0.kernels` (same equations) instead of the numpy path.
     """
 
     ctc: ObjectComputedTorque
@@ -611,7 +791,20 @@ class CompositeS0:
         return tau.copy()
 
     def slow(self, t: float, m: CompositeMeasurement) -> Array:
-        """Slow part tau_s (6,) [N m] (class docstring)."""
+        """Slow part tau_s (6,) [N m] (class docstring).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        m : CompositeMeasurement
+            Joint encoders q, qd (6,) [rad, rad/s] (the only fields used).
+
+        Returns
+        -------
+        (6,) ndarray
+            tau_s [N m], arm 1 then arm 2.
+        """
         if self.distribution == "chord" and self.compiled:
             return self._compiled_chord(t, m.q, m.qd, 0.0)
         if self.distribution == "chord":
@@ -625,7 +818,21 @@ class CompositeS0:
         return self.ctc.joint_torques(t, m.q, m.qd)
 
     def fast(self, t: float, m: CompositeMeasurement) -> Array:
-        """Fast part tau_f (6,) [N m]."""
+        """Fast part tau_f (6,) [N m].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        m : CompositeMeasurement
+            Joint encoders q, qd (6,) [rad, rad/s], chord angle theta [rad], modal rates
+            eta_dot (n,) and optional end-slope rates slope_rate (2,) [rad/s].
+
+        Returns
+        -------
+        (6,) ndarray
+            tau_f [N m]; zeros without ``vfc``.
+        """
         if self.vfc is None:
             return np.zeros(6)
         if isinstance(self.vfc, BoundaryRateFeedback):
