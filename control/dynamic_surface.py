@@ -348,13 +348,25 @@ def _vec(name: str, x: Any, n: int) -> Array:
 class DynamicSurfaceControl:
     """S1's dynamic surface control of the slow model (module docstring).
 
-    Parameters: ``model`` (:class:`S1Model`; m may be 0 for a rigid arm), ``reference``
-    t -> (x1d, x1d', x1d'') (n,) or scalars (e.g. :class:`~flexdyn.control.chaotic.JerkReference`;
-    only x1d and x1d' are used), ``k1``, ``k2`` [1/s] (scalar, (n,) or diagonal; S1: 10 and 7),
-    ``tau1`` [s] filter constant (default 0.02 s, see module docstring).
-
+    S1 = x1 - x1d, x2_bar = x1d' - k1 S1, tau1 x2d' + x2d = x2_bar, S2 = x2 - x2d,
+    tau_s = Br (x2d' - k2 S2) + Hr + Dr x2.
     ``dsc(t, JointMeasurement | FlexibleMeasurement) -> tau_s`` (n,) [N m] (stateful filter);
     :meth:`law` the pure form; :attr:`last` holds (S1, S2, x2d, x2d', x2_bar) of the last call.
+
+    Parameters
+    ----------
+    model : S1Model
+        Model in S1 form (:class:`S1Model`) with n joints; m may be 0 for a rigid arm.
+    reference : callable
+        ``t -> (x1d, x1d', x1d'')`` joint reference [rad, rad/s, rad/s^2], (n,) arrays or
+        scalars for all joints (e.g. :class:`~flexdyn.control.chaotic.JerkReference`); only
+        x1d and x1d' are used.
+    k1 : float or array_like, optional
+        Surface gain of S1 [1/s], positive: scalar, (n,) or diagonal (n, n) (S1: 10).
+    k2 : float or array_like, optional
+        Surface gain of S2 [1/s], positive: scalar, (n,) or diagonal (n, n) (S1: 7).
+    tau1 : float, optional
+        Time constant of the first-order filter [s], > 0 (module docstring).
     """
 
     def __init__(self, model: S1Model, reference: Reference, k1: Any = 10.0, k2: Any = 7.0,
@@ -376,7 +388,17 @@ class DynamicSurfaceControl:
     def set_filter_state(self, t: float, x2d: Array, x2_bar: Array) -> None:
         """Commit the filter state x2d (n,) and the virtual control x2_bar (n,) at time t [s]
         (the next call at a later time advances from it): linearisations of the sampled loop
-        (:func:`flexdyn.studies.s1.runner.closed_loop_eigenvalues`)."""
+        (:func:`flexdyn.studies.s1.runner.closed_loop_eigenvalues`).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] of the committed state.
+        x2d : (n,) array_like
+            Filter output x2d [rad/s].
+        x2_bar : (n,) array_like
+            Virtual control x2_bar at ``t`` [rad/s].
+        """
         n = self.model.n
         self._committed = (float(t), _vec("x2d", x2d, n).copy(), _vec("x2_bar", x2_bar, n).copy())
         self._tentative = None
@@ -387,17 +409,65 @@ class DynamicSurfaceControl:
         return None if s is None else (s[0], s[1].copy(), s[2].copy())
 
     def virtual(self, t: float, theta: Array) -> Array:
-        """x2_bar = x1d' - k1 (theta - x1d) (n,)."""
+        """x2_bar = x1d' - k1 (theta - x1d) (n,).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] at which the reference is evaluated.
+        theta : (n,) array_like
+            Joint angles [rad].
+
+        Returns
+        -------
+        (n,) ndarray
+            Virtual control x2_bar [rad/s].
+        """
         x1d, x1dd, _ = _ref(self.reference, t, self.model.n)
         return x1dd - self.k1 * (theta - x1d)
 
     def filter_initial(self, t0: float, theta0: Array) -> Array:
-        """x2d(t0) = x2_bar(t0) (n,)."""
+        """x2d(t0) = x2_bar(t0) (n,).
+
+        Parameters
+        ----------
+        t0 : float
+            Initial time [s].
+        theta0 : (n,) array_like
+            Joint angles at ``t0`` [rad].
+
+        Returns
+        -------
+        (n,) ndarray
+            Initial filter state x2d(t0) [rad/s].
+        """
         return self.virtual(t0, np.asarray(theta0, float)).copy()
 
     def law(self, t: float, theta: Array, thetad: Array, x2d: Array,
             terms: ManifoldTerms | None = None) -> tuple[Array, Array]:
-        """(tau_s (n,), x2d' (n,)) for a given filter state x2d (pure)."""
+        """(tau_s (n,), x2d' (n,)) for a given filter state x2d (pure).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        theta : (n,) array_like
+            Joint angles x1 [rad].
+        thetad : (n,) array_like
+            Joint rates x2 [rad/s].
+        x2d : (n,) array_like
+            Filter state [rad/s], integrated by the caller from :meth:`filter_initial`.
+        terms : ManifoldTerms or None, optional
+            Model terms B(theta, 0), H(theta, thetad, 0, 0) already evaluated at
+            (theta, thetad) (:func:`manifold_terms`); None: evaluated here.
+
+        Returns
+        -------
+        tau_s : (n,) ndarray
+            Slow joint torques [N m].
+        x2dd : (n,) ndarray
+            Filter rate x2d' = (x2_bar - x2d) / tau1 [rad/s^2].
+        """
         xbar = self.virtual(t, theta)
         x2dd = (xbar - x2d) / self.tau1
         Br, hr = slow_terms(self.model, theta, thetad, terms)
@@ -593,16 +663,26 @@ class FastLQR:
     against k1b = 10): 55 N m peaks. The LQR spends torque only where it buys damping, and the
     sampled design accounts for the 1 kHz hold (the 1993 rad/s mode is 0.63 x Nyquist).
 
-    Parameters: ``model`` (:class:`S1Model`, m >= 1), ``dt`` [s] the control period, ``r``
-    [J / (N m)^2] the torque weight (a torque |tau| held costs as much as an elastic energy
-    r |tau|^2 / 2 kept as long),
-    ``q`` the weight on twice the elastic energy, ``n_grid``: the gain is scheduled on a uniform
-    grid of n_grid intervals of theta_2 over [-pi, pi] (linear interpolation) when the inertia
-    on the manifold depends on theta_2 only (a planar 2-joint arm in a horizontal plane; checked
-    at construction: B(theta, 0) invariant under theta_1), else (or ``n_grid = 0``) designed at
-    every call (tables are cached by their inputs and read-only).
     ``tau_f = lqr(t, FlexibleMeasurement, tau_s, x2dd, terms=None)`` (n,) [N m];
     :attr:`last` = (zeta1, zeta2, G) of the last call.
+
+    Parameters
+    ----------
+    model : S1Model
+        Model in S1 form (:class:`S1Model`) with m >= 1 elastic coordinates.
+    dt : float
+        Control period [s] of the zero-order hold, > 0.
+    r : float, optional
+        Torque weight [J / (N m)^2], > 0: a torque |tau| held costs as much as an elastic
+        energy r |tau|^2 / 2 kept as long.
+    q : float, optional
+        Weight on twice the elastic energy [dimensionless], > 0.
+    n_grid : int, optional
+        The gain is scheduled on a uniform grid of ``n_grid`` intervals of theta_2 over
+        [-pi, pi] (linear interpolation) when the inertia on the manifold depends on theta_2
+        only (a planar 2-joint arm in a horizontal plane; checked at construction: B(theta, 0)
+        invariant under theta_1); otherwise, or with ``n_grid = 0``, designed at every call.
+        Tables are cached by their inputs and read-only.
     """
 
     def __init__(self, model: S1Model, dt: float, r: float = 0.03, q: float = 1.0,
@@ -649,7 +729,16 @@ class FastLQR:
         self._tentative: tuple[float, Array] | None = None
 
     def set_state(self, t: float, dbar_s: Array) -> None:
-        """Commit delta_bar_s (m,) at time t [s] (linearisations of the sampled loop)."""
+        """Commit delta_bar_s (m,) at time t [s] (linearisations of the sampled loop).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] of the committed state.
+        dbar_s : (m,) array_like
+            delta_bar_s, the quasi-static deflection of the slow law's own acceleration
+            (elastic coordinates' units).
+        """
         self._committed = (float(t), _vec("dbar_s", dbar_s, self.model.m).copy())
         self._tentative = None
 
@@ -659,7 +748,21 @@ class FastLQR:
         return None if s is None else (s[0], s[1].copy())
 
     def gain(self, theta: Array, B0: Array | None = None) -> Array:
-        """G(theta) (n, 2m): interpolated in the theta_2 table, or designed at B0 = B(theta, 0)."""
+        """G(theta) (n, 2m): interpolated in the theta_2 table, or designed at B0 = B(theta, 0).
+
+        Parameters
+        ----------
+        theta : (n,) array_like
+            Joint angles [rad] (the table is read at theta[1]).
+        B0 : (n+m, n+m) array_like or None, optional
+            Inertia B(theta, 0) when already evaluated (used without a table); None: evaluated
+            here.
+
+        Returns
+        -------
+        (n, 2m) ndarray
+            Gain G with tau_f = -G (zeta1, zeta2).
+        """
         tab = self.table
         if tab is None:
             if B0 is None:
@@ -672,7 +775,20 @@ class FastLQR:
 
     def manifold_rate(self, t: float, dbar_s: Array) -> Array:
         """delta_bar_s' (m,) by the backward difference to the committed state (class
-        docstring); advances the state."""
+        docstring); advances the state.
+
+        Parameters
+        ----------
+        t : float
+            Call time [s], not before the committed time.
+        dbar_s : (m,) ndarray
+            delta_bar_s at ``t``.
+
+        Returns
+        -------
+        (m,) ndarray
+            delta_bar_s' (per second); zeros at the first call or at the committed time.
+        """
         t = float(t)
         if self._committed is None:
             self._committed = (t, dbar_s.copy())
@@ -718,7 +834,15 @@ class CompositeS1:
     slow law with the same call), ``fast`` a :class:`BacksteppingFast` (S1) or a
     :class:`FastLQR` (needs the DSC's x2d', read from ``slow.last``) on the same model.
 
-    ``comp(t, FlexibleMeasurement) -> tau`` (n,) [N m]; :attr:`last` = (tau_s, tau_f)."""
+    ``comp(t, FlexibleMeasurement) -> tau`` (n,) [N m]; :attr:`last` = (tau_s, tau_f).
+
+    Parameters
+    ----------
+    slow : DynamicSurfaceControl or JointComputedTorque
+        Slow law tau_s, called as ``slow(t, m, terms)``.
+    fast : BacksteppingFast or FastLQR
+        Fast law tau_f on the same model object as ``slow``.
+    """
 
     def __init__(self, slow: DynamicSurfaceControl | JointComputedTorque,
                  fast: BacksteppingFast | FastLQR) -> None:
@@ -733,7 +857,25 @@ class CompositeS1:
 
     def law(self, t: float, m: FlexibleMeasurement, x2d: Array) -> tuple[Array, Array]:
         """Pure form for a :class:`DynamicSurfaceControl` slow part: (tau (n,), x2d' (n,)) with
-        the filter state x2d supplied by the caller (integrated with the plant)."""
+        the filter state x2d supplied by the caller (integrated with the plant).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        m : FlexibleMeasurement
+            Joint angles and rates theta, thetad (n,) [rad, rad/s] and elastic coordinates
+            delta, deltad (m,).
+        x2d : (n,) array_like
+            DSC filter state [rad/s].
+
+        Returns
+        -------
+        tau : (n,) ndarray
+            tau_s + tau_f [N m].
+        x2dd : (n,) ndarray
+            Filter rate x2d' [rad/s^2].
+        """
         if not isinstance(self.slow, DynamicSurfaceControl):
             raise NonPhysicalError("composite law(): expected a DynamicSurfaceControl slow part, "
                                    f"got {type(self.slow).__name__}", name="slow",

@@ -37,14 +37,7 @@ SKIP_PARAMS = {"self", "cls"}
 
 #: Public names whose docstrings are not yet in numpydoc form, with the reason. Each is an
 #: expected failure that must fail (strict): once its docstring is fixed, remove it here.
-LAWS_S0 = "flexdyn/studies/s0/laws.py: parameters not yet in numpydoc Parameters sections"
-LAWS_S1 = "control/dynamic_surface.py: parameters not yet in numpydoc Parameters sections"
-PENDING: dict[str, str] = {
-    **dict.fromkeys(["flexdyn.BoundaryRateFeedback", "flexdyn.CompositeS0",
-                     "flexdyn.ModalVelocityFeedback", "flexdyn.ObjectComputedTorque"], LAWS_S0),
-    **dict.fromkeys(["flexdyn.CompositeS1", "flexdyn.DynamicSurfaceControl", "flexdyn.FastLQR"],
-                    LAWS_S1),
-}
+PENDING: dict[str, str] = {}
 
 
 def public_packages() -> list[str]:
