@@ -125,7 +125,10 @@ def write_api_pages(out: Path) -> None:
         pkg = importlib.import_module(pkg_name)
         summary = (inspect.getdoc(pkg) or "").split("\n\n")[0].replace("\n", " ")
         lines = [pkg_name, "=" * len(pkg_name), "", f".. py:module:: {pkg_name}",
-                 "   :no-index:" if pkg_name == "flexdyn" else "", "", summary, ""]
+                 # flexdyn itself, and a package whose name is already an object's (the
+                 # function flexdyn.sweep beside the package flexdyn.sweep), are not indexed
+                 "   :no-index:" if pkg_name == "flexdyn" or pkg_name in documented.values()
+                 else "", "", summary, ""]
         for name in sorted(pkg.__all__, key=str.lower):
             obj = getattr(pkg, name)
             first = documented.get(id(obj)) if not isinstance(obj, (str, int, float)) else None
@@ -154,5 +157,31 @@ def copy_notebooks(out: Path) -> None:
         shutil.copy2(nb, out / nb.name)
 
 
+def write_scenario_and_python(out: Path) -> None:
+    """A page with the shipped ``s0-passive`` scenario (and the base file it extends) beside
+    the same system written in Python (``flexdyn.studies.s0.python_form``), read from the
+    installed package, so that the page always shows the files the tests run."""
+    pkg = Path(flexdyn.__file__).resolve().parent
+    scenario = (pkg / "scenarios" / "s0-passive.toml").read_text(encoding="utf-8")
+    base = (pkg / "scenarios" / "_s0-system.toml").read_text(encoding="utf-8")
+    python = (pkg / "studies" / "s0" / "python_form.py").read_text(encoding="utf-8")
+    fence = "`" * 3
+    page = [
+        "# A scenario file and the same system in Python", "",
+        "`flexdyn run s0-passive` and the Python code below build the same system: two S0 "
+        "arms welded to the flexible S0 beam, released under gravity. "
+        "`tests/test_public_api.py` runs both and compares their metrics to round-off.", "",
+        "## The scenario file (`s0-passive.toml`)", "",
+        f"{fence}toml", scenario.rstrip(), fence, "", "It extends the base file "
+        "`_s0-system.toml`, which holds the arms, their layout and the beam once:", "",
+        f"{fence}toml", base.rstrip(), fence, "",
+        "## The same system in Python (`flexdyn.studies.s0.python_form`)", "",
+        f"{fence}python", python.rstrip(), fence, "", "Run it with "
+        "`flexdyn.simulate(system, 10.0, q0=q0, dt=2e-4, output_dt=1e-3, integrator='rk4')`.",
+        ""]
+    out.write_text("\n".join(page), encoding="utf-8")
+
+
 write_api_pages(HERE / "api")
 copy_notebooks(HERE / "notebooks")
+write_scenario_and_python(HERE / "scenario_and_python.md")

@@ -19,12 +19,13 @@ import pytest
 import flexdyn as fd
 from flexdyn.cli import main
 from flexdyn.sim.result import read_timeseries
+from flexdyn.studies.s0.python_form import s0_passive_in_python
 from tolerances import PYTHON_VS_SCENARIO_REL
 
 HEAVY = ("numba", "scipy", "pinocchio", "matplotlib", "meshcat")
 # metrics that measure the machine, not the physics
 TIMING = {"wall_time_s", "realtime_factor", "compile_time_s"}
-RECORD = {"status", "reason", "t_end_s"}  # metrics.json's case record beside the metrics
+RECORD = {"status", "reason", "t_end_s", "path"}  # metrics.json's case record beside the metrics
 SHORT = 0.05  # s of simulated time: 250 RK4 steps of s0-passive
 
 
@@ -78,36 +79,6 @@ def test_parameters_documented(obj: object) -> None:
 
 # --- S0 passive in Python only ----------------------------------------------------------------
 
-def _s0_passive_in_python() -> tuple[fd.AssemblySystem, np.ndarray, fd.FloatingBeam]:
-    """s0-passive written with the public objects (the numbers of _s0-system.toml)."""
-    g = (0.0, -9.81, 0.0)
-    L = 0.45
-    arms = {name: fd.load_arm("s0_arm", base=(xyz, (0.0, 0.0, yaw)), name=name, ee_frame="ee",
-                              gravity=g)
-            for name, xyz, yaw in (("left", (-0.5, -0.26, 0.0), 0.0),
-                                   ("right", (0.5, -0.26, 0.0), np.pi))}
-    seeds = {"left": [1.956, -1.612, -0.345], "right": [-1.956, 1.612, 0.345]}
-    props = fd.BeamProperties.from_material(L, fd.Material(E=71e9, rho=2700.0),
-                                            fd.Section.parse("rect:0.056x0.01"))
-    basis = fd.CraigBamptonBasis(props, 16, fixed=[(0.0, "v"), (L, "v")],
-                                 interface=[(0.0, "theta"), (L, "theta")], n_modes=2)
-    beam = fd.FloatingBeam(basis, s_ref=L / 2, s_origin=L / 2, gravity=g[:2],
-                           points={"left": 0.0, "mid": L / 2, "right": L})
-    grips = [fd.Attachment("left_grip", "weld", "left", "ee", "beam", "left", 0.0),
-             fd.Attachment("right_grip", "weld", "right", "ee", "beam", "right", np.pi)]
-    asm = fd.Assembly([fd.ArmBody(arms["left"]), fd.ArmBody(arms["right"]),
-                       fd.FlexBody("beam", beam)], grips)
-    q = np.zeros(asm.nv)
-    q[asm.slices["beam"]][:3] = [0.0, 0.1, 0.0]  # beam horizontal, undeformed
-    for att in grips:  # close the chain: planar IK of each grip, seeded on its elbow branch
-        target = asm.by_name["beam"].point_pose(q[asm.slices["beam"]], att.point2).copy()
-        target[2] += att.angle_offset
-        sl = asm.slices[att.body1]
-        q[sl] = fd.solve_ik(arms[att.body1], asm.by_name[att.body1].data, "ee", target,
-                            np.array(seeds[att.body1]), planar=True, tol=1e-13, max_iter=500).q
-    return fd.AssemblySystem(asm, projection=True), q, beam
-
-
 def _physics_metrics(res: fd.SimulationResult, asm: fd.Assembly, beam: fd.FloatingBeam
                      ) -> dict[str, float]:
     """The runner's metrics of a planar two-arm held beam, from the result's channels."""
@@ -137,7 +108,7 @@ def _close(a: float | None, b: float | None) -> bool:
 
 
 def test_s0_passive_in_python_matches_flexdyn_run(tmp_path: Path) -> None:
-    system, q0, beam = _s0_passive_in_python()
+    system, q0, beam = s0_passive_in_python()
     res = fd.simulate(system, SHORT, q0=q0, dt=2e-4, output_dt=1e-3, integrator="rk4")
     mine = _physics_metrics(res, system.asm, beam)
 
@@ -171,7 +142,7 @@ def test_simulate_controller_matches_scenario_controllers() -> None:
         "controllers": [{"robot": "left", "kp": kp, "kd": kd, "amplitude": 0.05,
                          "frequency": 2.0}]})
     ref = sc.run().cases["main"]
-    system, q0, _ = _s0_passive_in_python()
+    system, q0, _ = s0_passive_in_python()
     sl = system.asm.slices["left"]
     law = fd.JointPD(system.asm.by_name["left"].arm, q0[sl], kp, kd, gravity_compensation=True,
                      amplitude=0.05, frequency=2.0)
@@ -184,7 +155,7 @@ def test_simulate_controller_matches_scenario_controllers() -> None:
 
 
 def test_simulate_errors() -> None:
-    system, q0, _ = _s0_passive_in_python()
+    system, q0, _ = s0_passive_in_python()
     with pytest.raises(fd.FlexdynError, match="expected x0 or q0"):
         fd.simulate(system, 0.01)
     with pytest.raises(fd.FlexdynError, match="expected shapes"):
@@ -220,7 +191,7 @@ def test_override_run_writes_a_scenario_that_reruns_alone(tmp_path: Path) -> Non
     assert strip == {c: {k: v for k, v in m.items() if k not in TIMING} for c, m in m2.items()}
     assert m1["main"]["status"] == "ok"
     assert ({k: v for k, v in strip["main"].items() if k not in RECORD}
-            == {k: v for k, v in first.metrics["main"].items() if k not in TIMING})
+            == {k: v for k, v in first.metrics["main"].items() if k not in TIMING | RECORD})
     a = read_timeseries(tmp_path / "first" / "timeseries.npz")["main"]
     b = read_timeseries(tmp_path / "second" / "timeseries.npz")["main"]
     assert set(a.channels) == set(b.channels)

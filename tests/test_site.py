@@ -55,12 +55,15 @@ def site(tmp_path_factory) -> Path:
 
 def test_build_has_every_page(site):
     """Guide pages, every notebook (with its outputs) and the API reference are in the site."""
-    for page in ("index", "architecture", "howto", "references", "api/index", "api/flexdyn"):
+    for page in ("index", "architecture", "howto", "scenario_and_python", "references", "api/index",
+                 "api/flexdyn"):
         assert (site / f"{page}.html").is_file(), page
     for nb in NOTEBOOKS:
         page = site / "notebooks" / f"{nb.stem}.html"
         assert page.is_file(), nb.name
         assert "cell_output" in page.read_text(), f"{nb.name}: rendered without outputs"
+    side = (site / "scenario_and_python.html").read_text()
+    assert "s0_passive_in_python" in side and "_s0-system" in side  # both forms shown
     api = (site / "api" / "flexdyn.html").read_text()
     assert 'id="flexdyn.Assembly"' in api and 'id="flexdyn.load_scenario"' in api
 
