@@ -34,7 +34,8 @@ def test_layers_contract_holds(tmp_path: Path) -> None:
     cfg = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["importlinter"]
     assert cfg["contracts"][0]["type"] == "layers"
     assert cfg["contracts"][0]["layers"] == [
-        "flexdyn.cli", "flexdyn.viz", "flexdyn.studies", "flexdyn.runners", "flexdyn.scenario",
+        "flexdyn.cli", "flexdyn.sweep", "flexdyn.viz", "flexdyn.studies", "flexdyn.runners",
+        "flexdyn.scenario",
         "flexdyn.control", "flexdyn.sim", "flexdyn.flexarm", "flexdyn.assembly",
         "flexdyn.rigid | flexdyn.beam", "flexdyn.jit | flexdyn.errors"]
     shutil.copy(REPO / "pyproject.toml", tmp_path / "pyproject.toml")

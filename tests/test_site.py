@@ -46,9 +46,12 @@ def site(tmp_path_factory) -> Path:
     shutil.copytree(REPO / "docs", src,
                     ignore=shutil.ignore_patterns("_build", "api", "notebooks", ".gitignore"))
     env = {**os.environ, "FLEXDYN_DOCS_NOTEBOOKS": str(executed[0].parent)}
-    proc = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going",
-                           "-q", "-d", str(root / "doctrees"), str(src), str(html)],
-                          capture_output=True, text=True, env=env, timeout=BUILD_TIMEOUT_S)
+    # -P and a cwd outside the checkout: conf.py imports the installed flexdyn, never the
+    # source tree (whose flexdyn/ has no control/ subpackage: it installs from control/)
+    proc = subprocess.run([sys.executable, "-P", "-m", "sphinx", "-b", "html", "-W",
+                           "--keep-going", "-q", "-d", str(root / "doctrees"), str(src),
+                           str(html)], cwd=root, capture_output=True, text=True, env=env,
+                          timeout=BUILD_TIMEOUT_S)
     assert proc.returncode == 0, proc.stderr[-6000:]
     return html
 
