@@ -7,7 +7,8 @@ callee inlined or linked in, so after an edit of the callee the caller's cached 
 numba still loads it. flexdyn's kernels therefore use :func:`njit` from this
 module: its cache locator stamps every kernel's cache entry with one hash over the sources of
 all the package's kernel files (the ``.py`` files under the flexdyn package, ``flexdyn.control``
-included, that use numba or this module). Any edit of any kernel file recompiles every kernel
+included, that import numba or this module at module level; a lazy import inside a
+function does not make a kernel file). Any edit of any kernel file recompiles every kernel
 once; an edit of a file without kernels recompiles nothing; the cache stays where numba puts it
 (``__pycache__`` beside the sources, or ``NUMBA_CACHE_DIR``).
 
@@ -32,8 +33,9 @@ from numba.core import caching
 __all__ = ["njit", "kernel_roots", "kernel_source_stamp"]
 
 _MARK = "_flexdyn_kernel"
-# a kernel file imports numba or this module (an import statement, not a word in a docstring)
-_KERNEL_IMPORT = re.compile(rb"^\s*(import numba|from numba|from flexdyn\.jit import|"
+# a kernel file imports numba or this module at module level (an unindented import statement:
+# not a word in a docstring, not a lazy import inside a function such as the compile clock's)
+_KERNEL_IMPORT = re.compile(rb"^(import numba|from numba|from flexdyn\.jit import|"
                             rb"from flexdyn import jit|import flexdyn\.jit)", re.M)
 
 

@@ -84,3 +84,15 @@ def test_cached_kernels_reload_and_cross_file_edits_recompile(package_copy: Path
     caller, plain, misses, _ = _probe(package_copy)
     assert caller == 6.0 and misses == 1  # the caller recompiled against the edited callee
     assert plain == 4.0  # numba's file-keyed cache loaded the stale caller
+
+
+def test_only_module_level_numba_imports_make_a_kernel_file() -> None:
+    # sim/integrators.py imports numba lazily inside its compile clock: an edit there must not
+    # recompile every kernel, so it is not a kernel file; the compiled chain kernels are one
+    from flexdyn.jit import _kernel_files, kernel_roots
+
+    root = Path(flexdyn.__file__).resolve().parent
+    files = {p.relative_to(root).as_posix() for p in _kernel_files(kernel_roots())
+             if p.is_relative_to(root)}
+    assert "sim/integrators.py" not in files
+    assert "rigid/_chain_kernels.py" in files
