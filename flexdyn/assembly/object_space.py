@@ -915,3 +915,43 @@ def jacobian_determinants(model: ObjectSpaceModel, data: ObjectSpaceData, q: np.
         out[i] = np.linalg.det(_jac(model.arms[i].model, data.pdata[i], q[s], model._fids[i],
                                     _LWA)[_ROWS])
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# compiled model
+# --------------------------------------------------------------------------------------------
+def compiled_model(model: ObjectSpaceModel) -> tuple[Any, Any] | None:
+    """The packed constants and work arrays of ``model`` for the compiled kernels of
+    :mod:`flexdyn.assembly.object_space_kernels` (``(ObjectSpaceSpec, ObjectSpaceWork)``), or
+    None when an arm is not a standard planar 3R chain (:attr:`ObjectSpaceModel.ik`: the
+    kernels use the closed-form inverse kinematics). Arm terms come from the compiled chain
+    kernels (:func:`flexdyn.rigid.chain.chain_spec` with the end-effector frame).
+
+    Parameters
+    ----------
+    model : ObjectSpaceModel
+        The two-arm closed chain.
+
+    Returns
+    -------
+    tuple or None
+        ``(spec, work)``; ``work`` is overwritten by every kernel call (one per simulation).
+    """
+    if any(cf is None for cf in model.ik):
+        return None
+    from flexdyn.assembly import object_space_kernels as osk
+    from flexdyn.rigid.chain import chain_spec, chain_work
+
+    chains = [chain_spec(a, frames=[a.ee_frame]) for a in model.arms]
+    ik = np.array([[*cf[0], cf[1], cf[2], cf[3], -1.0 if e == "up" else 1.0]
+                   for cf, e in zip(model.ik, model.elbows, strict=True)])
+    grasp = np.array([[g.offset[0], g.offset[1], g.angle] for g in model.grasps])
+    body = np.array([model.mass, model.inertia, model.G_o[0], model.G_o[1], model.det_tol])
+    spec = osk.ObjectSpaceSpec(chains[0], chains[1], _readonly(grasp), _readonly(ik),
+                               _readonly(body), _readonly(model._q_weight))
+    work = osk.ObjectSpaceWork(
+        chain_work(chains[0]), chain_work(chains[1]), q=np.zeros(6), qd=np.zeros(6),
+        lu=np.zeros((6, 3)), piv=np.zeros(6, dtype=np.int64), A=np.zeros((6, 3)),
+        a0=np.zeros(6), Mcr=np.zeros((3, 3)), cg=np.zeros(3), Garm=np.zeros(3),
+        dets=np.zeros(2), r=np.zeros(4), margin=np.zeros(1))
+    return spec, work

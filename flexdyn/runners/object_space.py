@@ -42,7 +42,13 @@ from scipy.integrate import DOP853, RK23, RK45
 from scipy.optimize import brentq
 
 from flexdyn.assembly import object_space as osm
-from flexdyn.errors import FlexdynError, ScenarioError
+from flexdyn.errors import (
+    FlexdynError,
+    ScenarioError,
+    SimulationDivergedError,
+    SingularConfigurationError,
+    UnreachablePoseError,
+)
 from flexdyn.rigid.arm import potential_energy
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import (
@@ -53,11 +59,17 @@ from flexdyn.scenario.runner import (
     simulate_system,
 )
 from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
-from flexdyn.sim.integrators import IntegratorSettings
+from flexdyn.sim.integrators import (
+    IntegratorSettings,
+    Trajectory,
+    compile_seconds,
+    integrate,
+    new_trajectory,
+)
 from flexdyn.sim.result import SimulationResult
 
-__all__ = ["ObjectSpaceSystem", "build_object_space", "find_exit_time", "plot_object_pose",
-           "pose_ranges", "run_object_space", "simulate_object_space"]
+__all__ = ["ObjectSpaceSystem", "build_object_space", "compiled_ctc_integrator", "find_exit_time",
+           "plot_object_pose", "pose_ranges", "run_object_space", "simulate_object_space"]
 
 _SOLVERS = {"DOP853": DOP853, "RK45": RK45, "RK23": RK23}
 
@@ -342,6 +354,126 @@ def run_object_space(scenario: Scenario, progress: bool | None = None
     return {"main": res}
 
 
+
+
+_FIXED_STEP = {"euler": 0, "heun": 1, "rk4": 2}
+_CHUNK_STEPS = 2000  # steps per compiled call: the recorder flushes and the clock runs between
+
+
+def compiled_ctc_integrator(model: osm.ObjectSpaceModel, amplitude: float, omega: float,
+                            center: tuple[float, float], theta: float, Kp: Any, Kv: Any
+                            ) -> Any:
+    """A replacement for :func:`flexdyn.sim.integrators.integrate` (same signature and
+    contract) for the object-space model x = (X, Xd, W_in) (7,) under the computed-torque law
+    following a circle, U = M_cr (Xdd_d + K_v (Xd_d - Xd) + K_p (X_d - X)) + c_cr + G_cr with
+    X_d = (a sin(w t) + x_c, a cos(w t) + y_c, theta_d) (S0 eq. 26 and 33; Siciliano et al.,
+    *Robotics: Modelling, Planning and Control*, 2009, sec. 8.5.2): every step, the law at
+    every stage and every recorded row in compiled code
+    (:func:`flexdyn.assembly.object_space_kernels.ctc_loop`).
+
+    The system integrated must be that closed loop (e.g. the S0 study's ``SlowCTCSystem``);
+    its channels are X, Xd, U, q, v, kinetic_energy, potential_energy, work_in, work_diss,
+    workspace_margin, det_J, X_ref, tau (load distribution with zero internal wrench), f_o
+    (grasp wrenches on the object), closure (|closure residual|, m and rad). Fixed-step
+    methods (euler, heun, rk4) only: other settings fall through to ``integrate``.
+
+    Parameters
+    ----------
+    model : ObjectSpaceModel
+        Two standard planar 3R arms and the rigid object.
+    amplitude, omega : float
+        Circle radius a [m] and angular rate w [rad/s].
+    center : (float, float)
+        Circle centre (x_c, y_c) [m].
+    theta : float
+        Desired object angle theta_d [rad].
+    Kp, Kv : array_like, shape (3,)
+        Diagonal gains [1/s^2], [1/s].
+
+    Returns
+    -------
+    callable or None
+        ``integrator(system, x0, settings, progress=None) -> Trajectory``; None when an arm is
+        not a standard planar 3R chain (no closed-form inverse kinematics).
+    """
+    packed = osm.compiled_model(model)
+    if packed is None:
+        return None
+    spec, work = packed
+    law = np.concatenate([[amplitude, omega, center[0], center[1], theta],
+                          np.broadcast_to(np.asarray(Kp, dtype=float), 3),
+                          np.broadcast_to(np.asarray(Kv, dtype=float), 3)])
+    from flexdyn.assembly import object_space_kernels as osk
+
+    row = osk.ROW
+
+    def run(system: Any, x0: np.ndarray, settings: IntegratorSettings,
+            progress: bool | None = None) -> Trajectory:
+        method = _FIXED_STEP.get(settings.method)
+        if method is None:
+            return integrate(system, x0, settings, progress=progress)
+        traj = new_trajectory()
+        if traj.store is not None:
+            traj.store.set_units(dict(system.units))
+        x = np.array(x0, dtype=float)
+        h, N, every = settings.dt, settings.n_steps, settings.record_every
+        clock = np.array([0.0, h, settings.duration, settings.max_state])
+        chunk = max(1, _CHUNK_STEPS // every) * every  # chunks end on recorded steps
+        compiled0 = compile_seconds()
+        start = time.perf_counter()
+        k = 0
+        status = osk.OK
+        try:
+            while True:
+                nk = min(chunk, N - k)
+                rows = np.empty((nk // every + 2, osk.ROW_WIDTH))
+                done, nrow, status = osk.ctc_loop(spec, work, law, x, clock,
+                                                  np.array([k, nk, N]), every, method, rows)
+                ends = np.arange(k + 1, k + done + 1)
+                ends = ends[(ends % every == 0) | (ends == N)]
+                times = ([0.0] if k == 0 else []) + [j * h if j < N else settings.duration
+                                                     for j in ends]
+                r = rows[:nrow]
+                chans = {name: (r[:, a:b] if b - a > 1 else r[:, a]).copy()
+                         for name, (a, b) in row.items()}
+                chans["work_diss"] = np.zeros(nrow)
+                traj.record_rows(times[:nrow], np.concatenate([r[:, 0:6], r[:, 23:24]], axis=1),
+                                 chans)
+                k += done
+                if status != osk.OK or k >= N:
+                    break
+            if status == osk.DIVERGED:
+                tf = (k + 1) * h if k + 1 < N else settings.duration
+                raise SimulationDivergedError(
+                    f"simulation diverged at t = {tf:.6g} s: state non-finite or |x|_inf above "
+                    f"the divergence limit {settings.max_state:.3g}", t=tf, trajectory=traj)
+            if status == osk.SINGULAR:
+                raise SingularConfigurationError(
+                    f"object-space model: expected |det J_i| >= {model.det_tol:g} for both "
+                    f"arms, got |det J| = {np.abs(work.dets).tolist()} at t = {k * h:.6g} s",
+                    expected=model.det_tol, got=np.abs(work.dets).tolist())
+            if status == osk.UNREACHABLE:
+                raise UnreachablePoseError(
+                    f"object-space model: a grasp left its arm's reach at t = {k * h:.6g} s "
+                    f"(workspace margin {float(work.margin[0]):.3g} m)",
+                    expected="inside the workspace", got=float(work.margin[0]))
+        except FlexdynError as exc:
+            if isinstance(exc, SimulationDivergedError) or traj.n_total == 0:
+                raise
+            raise SimulationDivergedError(f"simulation stopped at t = {k * h:.6g} s: "
+                                          f"{type(exc).__name__}: {exc}", t=k * h,
+                                          trajectory=traj, status="failed") from exc
+        finally:
+            traj.compile_time_s = compile_seconds(install=False) - compiled0
+            traj.wall_time_s = time.perf_counter() - start - traj.compile_time_s
+            traj.flush()
+            n_rhs = {0: 1, 1: 2, 2: 4}[method] * k
+            traj.n_rhs = n_rhs
+            traj.stats = {"steps": k, "rhs_calls": n_rhs,
+                          "rhs_calls_per_step": n_rhs / max(k, 1), "compiled_loop": 1}
+        return traj
+
+    return run
 
 
 def plot_object_pose(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult],

@@ -76,7 +76,7 @@ from flexdyn.errors import (
     SingularConfigurationError,
 )
 from flexdyn.runners.assembly import build_assembly, max_internal_force
-from flexdyn.runners.object_space import ObjectSpaceSystem
+from flexdyn.runners.object_space import ObjectSpaceSystem, compiled_ctc_integrator
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, simulate_system
 from flexdyn.scenario.schema import Field, positive, register_table
@@ -209,12 +209,21 @@ class SlowCTCSystem(ObjectSpaceSystem):
 
 
 def simulate_slow(model: osm.ObjectSpaceModel, ctc: ObjectComputedTorque, X0: Any,
-                  settings: IntegratorSettings, progress: bool | None = None
-                  ) -> SimulationResult:
-    """Run ``slow_ctc`` (any integrator settings: the tests use Heun and adaptive)."""
+                  settings: IntegratorSettings, progress: bool | None = None,
+                  compiled: bool = True) -> SimulationResult:
+    """Run ``slow_ctc`` (any integrator settings: the tests use Heun and adaptive). With
+    ``compiled`` (default) and the law following :class:`S0Reference`, fixed-step runs take
+    the compiled loop (:func:`~flexdyn.runners.object_space.compiled_ctc_integrator`: the same
+    trajectory and channels to round-off); else, or with ``compiled=False``, the Python
+    system :class:`SlowCTCSystem` through :func:`flexdyn.sim.integrators.integrate`."""
     system = SlowCTCSystem(model, ctc)
     x0 = system.initial_state(X0, np.zeros(3))
-    res = simulate_system(system, x0, settings, progress)
+    integrator = None
+    ref = ctc.reference
+    if compiled and type(ref) is S0Reference:
+        integrator = compiled_ctc_integrator(model, ref.amplitude, ref.omega,
+                                             (0.0, ref.offset_y), ref.theta, ctc.Kp, ctc.Kv)
+    res = simulate_system(system, x0, settings, progress, integrator=integrator)
     res.metrics.update(tracking_metrics(res.t, res["X"], res["X_ref"]))
     res.metrics["max_joint_torque_nm"] = float(np.max(np.abs(res["tau"])))
     res.metrics["max_internal_force_n"] = osm.max_internal_force_n(model, res["X"], res["f_o"])
