@@ -951,7 +951,7 @@ def compiled_model(model: ObjectSpaceModel) -> tuple[Any, Any] | None:
                                _readonly(body), _readonly(model._q_weight))
     work = osk.ObjectSpaceWork(
         chain_work(chains[0]), chain_work(chains[1]), q=np.zeros(6), qd=np.zeros(6),
-        lu=np.zeros((6, 3)), piv=np.zeros(6, dtype=np.int64), A=np.zeros((6, 3)),
-        a0=np.zeros(6), Mcr=np.zeros((3, 3)), cg=np.zeros(3), Garm=np.zeros(3),
+        J=np.zeros((6, 3)), lu=np.zeros((6, 3)), piv=np.zeros(6, dtype=np.int64),
+        A=np.zeros((6, 3)), a0=np.zeros(6), Mcr=np.zeros((3, 3)), cg=np.zeros(3), Garm=np.zeros(3),
         dets=np.zeros(2), r=np.zeros(4), margin=np.zeros(1))
     return spec, work

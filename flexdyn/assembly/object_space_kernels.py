@@ -11,8 +11,9 @@ object state (X, Xd), X = (x0, y0, theta)::
     q = IK(X),  J_i A_i = R_i,  qd = A Xd,  J_i a0_i = (-thetad^2 r_i - Jd_i qd_i),
     M_cr = A^T M_m A + M_o,   c_cr + G_cr = A^T (M_m a0 + n_m) + G_o,   G_cr = A^T G_m + G_o,
 
-with J_i the planar (x, y, theta_z) rows of arm i's LOCAL_WORLD_ALIGNED end-effector Jacobian,
-R_i the grasp map, n_m = C_m qd + G_m. The 3 x 3 blocks are solved by LU with partial
+with J_i the planar (x, y, theta_z) end-effector Jacobian of arm i (from the joint origins of
+the closed-form kinematics: column j = (-(e - p_j)_y, (e - p_j)_x, 1)), R_i the grasp map,
+n_m = C_m qd + G_m. The 3 x 3 blocks are solved by LU with partial
 pivoting, whose diagonal gives det J_i as LAPACK's ``dgesv`` does for the reference.
 
 The computed-torque law (S0 eq. 26 on the slow model; Siciliano et al. 2009 sec. 8.5.2 in
@@ -48,9 +49,8 @@ __all__ = ["LAW", "OK", "ROW", "ROW_WIDTH", "SINGULAR", "UNREACHABLE", "DIVERGED
            "ObjectSpaceSpec", "ObjectSpaceWork", "ctc_loop", "evaluate", "ctc_force"]
 
 _chain_evaluate = KERNELS["evaluate"]
-_POSITION = WHAT["mass_matrix"] | WHAT["jacobian"]  # M, g, placements, J
-_VELOCITY = WHAT["nle"] | WHAT["frame_bias"] | WHAT["energy"]  # nle, Jdot qd, (T, U)
-_PLANAR = (0, 1, 5)  # rows x, y, theta_z of a LOCAL_WORLD_ALIGNED Jacobian
+_DYNAMICS = WHAT["mass_matrix"] | WHAT["nle"] | WHAT["frame_bias"]  # M, g, nle, Jdot qd at qd
+_ENERGY = WHAT["energy"]  # (T, U)
 _EDGE_TOL = 1e-12  # |cos q2| up to 1 + this is the workspace boundary (as flexdyn.rigid.ik)
 
 OK = 0
@@ -108,6 +108,8 @@ class ObjectSpaceWork(NamedTuple):
         The arms' kernel outputs (M, nle, g, J, Jdv, energy at q, qd).
     q, qd : (6,)
         Joint angles (rad) and rates (rad/s) of both arms.
+    J : (6, 3)
+        Planar Jacobians J_1 (rows 0-2) and J_2 (rows 3-5), rows x, y, theta_z.
     lu : (6, 3)
         LU factors of J_1 (rows 0-2) and J_2 (rows 3-5).
     piv : int64 (6,)
@@ -134,6 +136,7 @@ class ObjectSpaceWork(NamedTuple):
     arm2: ChainWork
     q: np.ndarray
     qd: np.ndarray
+    J: np.ndarray
     lu: np.ndarray
     piv: np.ndarray
     A: np.ndarray
@@ -274,32 +277,40 @@ def _inverse_kinematics(spec, work, X):
         c2 = min(1.0, max(-1.0, c2))
         q2 = elbow * math.acos(c2)
         q1 = _wrap(math.atan2(wy, wx) - math.atan2(l2 * math.sin(q2), l1 + l2 * c2))
+        q3 = _wrap(lphi - q1 - q2)
         work.q[3 * i] = q1
         work.q[3 * i + 1] = q2
-        work.q[3 * i + 2] = _wrap(lphi - q1 - q2)
+        work.q[3 * i + 2] = q3
+        # planar Jacobian, rows (x, y, theta_z): column j = (-(e - p_j)_y, (e - p_j)_x, 1)
+        # with p_j the world origin of joint j and e the end-effector point
+        a1 = yaw + q1
+        a2 = a1 + q2
+        a3 = a2 + q3
+        p2x, p2y = bx + l1 * math.cos(a1), by + l1 * math.sin(a1)
+        p3x, p3y = p2x + l2 * math.cos(a2), p2y + l2 * math.sin(a2)
+        ex, ey = p3x + l3 * math.cos(a3), p3y + l3 * math.sin(a3)
+        k = 3 * i
+        work.J[k, 0], work.J[k + 1, 0] = -(ey - by), ex - bx
+        work.J[k, 1], work.J[k + 1, 1] = -(ey - p2y), ex - p2x
+        work.J[k, 2], work.J[k + 1, 2] = -(ey - p3y), ex - p3x
+        work.J[k + 2, 0] = work.J[k + 2, 1] = work.J[k + 2, 2] = 1.0
     work.margin[0] = margin
     return OK
 
 
 @njit(nogil=True)
-def evaluate(spec, work, X, Xd):
+def evaluate(spec, work, X, Xd, energy):
     """Fill ``work`` at the object state (X, Xd) (3,) each (module docstring): q by inverse
-    kinematics, qd = A Xd, M_cr, cg = c_cr + G_cr - G_o, Garm = A^T G_m, det J_i, the arms'
-    energies. Returns OK, UNREACHABLE or SINGULAR (|det J_i| < det_tol)."""
+    kinematics, qd = A Xd, M_cr, cg = c_cr + G_cr - G_o, Garm = A^T G_m, det J_i, and with
+    ``energy`` (bool) the arms' energies (work.arm1.energy, work.arm2.energy). Returns OK,
+    UNREACHABLE or SINGULAR (|det J_i| < det_tol)."""
     status = _inverse_kinematics(spec, work, X)
     if status != OK:
         return status
-    J = np.empty((3, 3))
     rcol = np.empty(3)
     col = np.empty(3)
     for i in range(2):
-        cs = spec.arm1 if i == 0 else spec.arm2
-        cw = work.arm1 if i == 0 else work.arm2
-        _chain_evaluate(cs, cw, work.q[3 * i:3 * i + 3], work.qd[3 * i:3 * i + 3], _POSITION)
-        for a in range(3):
-            for b in range(3):
-                J[a, b] = cw.J[0, _PLANAR[a], b]
-        d = _lu3(J, work.lu, work.piv, 3 * i)
+        d = _lu3(work.J[3 * i:3 * i + 3], work.lu, work.piv, 3 * i)
         work.dets[i] = d
         if not abs(d) >= spec.body[4]:
             return SINGULAR
@@ -325,7 +336,8 @@ def evaluate(spec, work, X, Xd):
     for i in range(2):
         cs = spec.arm1 if i == 0 else spec.arm2
         cw = work.arm1 if i == 0 else work.arm2
-        _chain_evaluate(cs, cw, work.q[3 * i:3 * i + 3], work.qd[3 * i:3 * i + 3], _VELOCITY)
+        _chain_evaluate(cs, cw, work.q[3 * i:3 * i + 3], work.qd[3 * i:3 * i + 3],
+                        _DYNAMICS | _ENERGY if energy else _DYNAMICS)
         b = cw.Jdv[0]
         rcol[0] = -w2 * work.r[2 * i] - b[0]
         rcol[1] = -w2 * work.r[2 * i + 1] - b[1]
@@ -391,11 +403,13 @@ def _object_acceleration(spec, work, U):
 
 
 @njit(nogil=True)
-def _rhs(spec, work, law, t, x, dx):
-    """dx/dt of x = (X, Xd, W_in) under the law; returns the status of the evaluation."""
-    status = evaluate(spec, work, x[0:3], x[3:6])
-    if status != OK:
-        return status
+def _rhs(spec, work, law, t, x, dx, fresh):
+    """dx/dt of x = (X, Xd, W_in) under the law (``fresh``: ``work`` is already evaluated at
+    x); returns the status of the evaluation."""
+    if not fresh:
+        status = evaluate(spec, work, x[0:3], x[3:6], False)
+        if status != OK:
+            return status
     U = ctc_force(spec, work, law, t, x[0:3], x[3:6])
     Xdd = _object_acceleration(spec, work, U)
     for k in range(3):
@@ -444,7 +458,7 @@ def _distribute(spec, work, U, tau, f_o):
         for a in range(3):
             s = cw.M[a, 0] * qdd[0] + cw.M[a, 1] * qdd[1] + cw.M[a, 2] * qdd[2] + cw.nle[a]
             for m in range(3):
-                s += cw.J[0, _PLANAR[m], a] * f[3 * i + m]
+                s += work.J[3 * i + m, a] * f[3 * i + m]
             tau[3 * i + a] = s
     # the wrenches of the motion tau produces: Xdd = M_cr^-1 (A^T tau - cg - G_o),
     # f_o = J^-T (tau - M_m qdd - n_m)
@@ -472,7 +486,7 @@ def _distribute(spec, work, U, tau, f_o):
 def _record(spec, work, law, t, x, row):
     """One output row (:data:`ROW`) at (t, x); returns the status of the evaluation."""
     X, Xd = x[0:3], x[3:6]
-    status = evaluate(spec, work, X, Xd)
+    status = evaluate(spec, work, X, Xd, True)
     if status != OK:
         return status
     U = ctc_force(spec, work, law, t, X, Xd)
@@ -529,11 +543,13 @@ def ctc_loop(spec, work, law, x, clock, steps, every, method, rows):
     n = x.size
     nrow = 0
     t = t_origin + k0 * h
+    fresh = False  # work evaluated at (t, x) by the last row: the next first stage reuses it
     if k0 == 0:
         status = _record(spec, work, law, t, x, rows[0])
         if status != OK:
             return 0, 0, status
         nrow = 1
+        fresh = True
     k1 = np.empty(n)
     k2 = np.empty(n)
     k3 = np.empty(n)
@@ -542,7 +558,8 @@ def ctc_loop(spec, work, law, x, clock, steps, every, method, rows):
     for j in range(n_here):
         K = k0 + j
         hk = min(h, t_end - t)
-        status = _rhs(spec, work, law, t, x, k1)
+        status = _rhs(spec, work, law, t, x, k1, fresh)
+        fresh = False
         if status != OK:
             return j, nrow, status
         if method == 0:
@@ -551,7 +568,7 @@ def ctc_loop(spec, work, law, x, clock, steps, every, method, rows):
         elif method == 1:
             for a in range(n):
                 xs[a] = x[a] + hk * k1[a]
-            status = _rhs(spec, work, law, t + hk, xs, k2)
+            status = _rhs(spec, work, law, t + hk, xs, k2, False)
             if status != OK:
                 return j, nrow, status
             for a in range(n):
@@ -559,17 +576,17 @@ def ctc_loop(spec, work, law, x, clock, steps, every, method, rows):
         else:
             for a in range(n):
                 xs[a] = x[a] + 0.5 * hk * k1[a]
-            status = _rhs(spec, work, law, t + 0.5 * hk, xs, k2)
+            status = _rhs(spec, work, law, t + 0.5 * hk, xs, k2, False)
             if status != OK:
                 return j, nrow, status
             for a in range(n):
                 xs[a] = x[a] + 0.5 * hk * k2[a]
-            status = _rhs(spec, work, law, t + 0.5 * hk, xs, k3)
+            status = _rhs(spec, work, law, t + 0.5 * hk, xs, k3, False)
             if status != OK:
                 return j, nrow, status
             for a in range(n):
                 xs[a] = x[a] + hk * k3[a]
-            status = _rhs(spec, work, law, t + hk, xs, k4)
+            status = _rhs(spec, work, law, t + hk, xs, k4, False)
             if status != OK:
                 return j, nrow, status
             for a in range(n):
@@ -585,4 +602,5 @@ def ctc_loop(spec, work, law, x, clock, steps, every, method, rows):
             if status != OK:
                 return j + 1, nrow, status
             nrow += 1
+            fresh = True
     return n_here, nrow, OK
