@@ -185,18 +185,23 @@ def _lu3(J, lu, piv, k):
 def _solve3(lu, piv, k, b, x):
     """x (3,) = J^-1 b from the factors in rows k..k+2."""
     y0, y1, y2 = b[0], b[1], b[2]
-    y = np.array((y0, y1, y2))
     for c in range(3):
         p = piv[k + c]
-        if p != c:
-            tmp = y[c]
-            y[c] = y[p]
-            y[p] = tmp
-    y[1] -= lu[k + 1, 0] * y[0]
-    y[2] -= lu[k + 2, 0] * y[0] + lu[k + 2, 1] * y[1]
-    x[2] = y[2] / lu[k + 2, 2]
-    x[1] = (y[1] - lu[k + 1, 2] * x[2]) / lu[k + 1, 1]
-    x[0] = (y[0] - lu[k, 1] * x[1] - lu[k, 2] * x[2]) / lu[k, 0]
+        if p != c:  # c = 0 swaps with 1 or 2, c = 1 with 2
+            if c == 0:
+                if p == 1:
+                    y0, y1 = y1, y0
+                else:
+                    y0, y2 = y2, y0
+            else:
+                y1, y2 = y2, y1
+    y1 -= lu[k + 1, 0] * y0
+    y2 -= lu[k + 2, 0] * y0 + lu[k + 2, 1] * y1
+    x2 = y2 / lu[k + 2, 2]
+    x1 = (y1 - lu[k + 1, 2] * x2) / lu[k + 1, 1]
+    x[0] = (y0 - lu[k, 1] * x1 - lu[k, 2] * x2) / lu[k, 0]
+    x[1] = x1
+    x[2] = x2
 
 
 @njit(nogil=True)
@@ -245,19 +250,20 @@ def _wrap(a):
 # model
 # --------------------------------------------------------------------------------------------
 @njit(nogil=True)
-def _inverse_kinematics(spec, work, X):
-    """Both arms' joint angles at object pose X into work.q (closed-form planar 3R, as
-    :func:`flexdyn.rigid.ik.ik_planar_3r` in each arm's base frame), work.r and work.margin;
-    returns OK or UNREACHABLE."""
+def _inverse_kinematics(grasp, ik, X, q, J, r, margin_out):
+    """Both arms' joint angles at object pose X into q (6,) (closed-form planar 3R, as
+    :func:`flexdyn.rigid.ik.ik_planar_3r` in each arm's base frame), their planar Jacobians J
+    (6, 3), the world grasp offsets r (4,) and the workspace margin (1,) (arrays of
+    :class:`ObjectSpaceSpec` / :class:`ObjectSpaceWork`); returns OK or UNREACHABLE."""
     c, s = math.cos(X[2]), math.sin(X[2])
     margin = math.inf
     for i in range(2):
-        px, py, phi_i = spec.grasp[i, 0], spec.grasp[i, 1], spec.grasp[i, 2]
+        px, py, phi_i = grasp[i, 0], grasp[i, 1], grasp[i, 2]
         rx, ry = c * px - s * py, s * px + c * py
-        work.r[2 * i] = rx
-        work.r[2 * i + 1] = ry
-        l1, l2, l3 = spec.ik[i, 0], spec.ik[i, 1], spec.ik[i, 2]
-        bx, by, yaw, elbow = spec.ik[i, 3], spec.ik[i, 4], spec.ik[i, 5], spec.ik[i, 6]
+        r[2 * i] = rx
+        r[2 * i + 1] = ry
+        l1, l2, l3 = ik[i, 0], ik[i, 1], ik[i, 2]
+        bx, by, yaw, elbow = ik[i, 3], ik[i, 4], ik[i, 5], ik[i, 6]
         x, y, phi = X[0] + rx, X[1] + ry, X[2] + phi_i
         # reach margin of the wrist point, world frame
         wxw = x - l3 * math.cos(phi) - bx
@@ -272,15 +278,15 @@ def _inverse_kinematics(spec, work, X):
         r2 = wx * wx + wy * wy
         c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
         if abs(c2) > 1.0 + _EDGE_TOL:
-            work.margin[0] = margin
+            margin_out[0] = margin
             return UNREACHABLE
         c2 = min(1.0, max(-1.0, c2))
         q2 = elbow * math.acos(c2)
         q1 = _wrap(math.atan2(wy, wx) - math.atan2(l2 * math.sin(q2), l1 + l2 * c2))
         q3 = _wrap(lphi - q1 - q2)
-        work.q[3 * i] = q1
-        work.q[3 * i + 1] = q2
-        work.q[3 * i + 2] = q3
+        q[3 * i] = q1
+        q[3 * i + 1] = q2
+        q[3 * i + 2] = q3
         # planar Jacobian, rows (x, y, theta_z): column j = (-(e - p_j)_y, (e - p_j)_x, 1)
         # with p_j the world origin of joint j and e the end-effector point
         a1 = yaw + q1
@@ -290,11 +296,11 @@ def _inverse_kinematics(spec, work, X):
         p3x, p3y = p2x + l2 * math.cos(a2), p2y + l2 * math.sin(a2)
         ex, ey = p3x + l3 * math.cos(a3), p3y + l3 * math.sin(a3)
         k = 3 * i
-        work.J[k, 0], work.J[k + 1, 0] = -(ey - by), ex - bx
-        work.J[k, 1], work.J[k + 1, 1] = -(ey - p2y), ex - p2x
-        work.J[k, 2], work.J[k + 1, 2] = -(ey - p3y), ex - p3x
-        work.J[k + 2, 0] = work.J[k + 2, 1] = work.J[k + 2, 2] = 1.0
-    work.margin[0] = margin
+        J[k, 0], J[k + 1, 0] = -(ey - by), ex - bx
+        J[k, 1], J[k + 1, 1] = -(ey - p2y), ex - p2x
+        J[k, 2], J[k + 1, 2] = -(ey - p3y), ex - p3x
+        J[k + 2, 0] = J[k + 2, 1] = J[k + 2, 2] = 1.0
+    margin_out[0] = margin
     return OK
 
 
@@ -304,7 +310,7 @@ def evaluate(spec, work, X, Xd, energy):
     kinematics, qd = A Xd, M_cr, cg = c_cr + G_cr - G_o, Garm = A^T G_m, det J_i, and with
     ``energy`` (bool) the arms' energies (work.arm1.energy, work.arm2.energy). Returns OK,
     UNREACHABLE or SINGULAR (|det J_i| < det_tol)."""
-    status = _inverse_kinematics(spec, work, X)
+    status = _inverse_kinematics(spec.grasp, spec.ik, X, work.q, work.J, work.r, work.margin)
     if status != OK:
         return status
     rcol = np.empty(3)
@@ -377,29 +383,30 @@ def _reference(law, t):
 
 
 @njit(nogil=True)
-def ctc_force(spec, work, law, t, X, Xd):
-    """U (3,) of the computed-torque law (module docstring) at time t, ``work`` evaluated at
-    (X, Xd); ``law`` the parameters (:data:`LAW`)."""
+def ctc_force(law, t, X, Xd, Mcr, cg, Garm, body):
+    """U (3,) of the computed-torque law (module docstring) at time t and state (X, Xd), with
+    M_cr, cg, Garm of :class:`ObjectSpaceWork` evaluated there and ``body`` of
+    :class:`ObjectSpaceSpec`; ``law`` the parameters (:data:`LAW`)."""
     Xr, Xdr, Xddr = _reference(law, t)
     U = np.empty(3)
     acc = np.empty(3)
     for k in range(3):
         acc[k] = Xddr[k] + law[8 + k] * (Xdr[k] - Xd[k]) + law[5 + k] * (Xr[k] - X[k])
     for k in range(3):
-        G = work.Garm[k] + (spec.body[2 + k] if k < 2 else 0.0)
-        U[k] = (work.Mcr[k, 0] * acc[0] + work.Mcr[k, 1] * acc[1] + work.Mcr[k, 2] * acc[2]
-                + (work.cg[k] - work.Garm[k]) + G)
+        G = Garm[k] + (body[2 + k] if k < 2 else 0.0)
+        U[k] = (Mcr[k, 0] * acc[0] + Mcr[k, 1] * acc[1] + Mcr[k, 2] * acc[2]
+                + (cg[k] - Garm[k]) + G)
     return U
 
 
 @njit(nogil=True)
-def _object_acceleration(spec, work, U):
+def _object_acceleration(body, Mcr, cg, Garm, U):
     """Xdd = M_cr^-1 (U - c_cr - G_cr) (3,)."""
     b = np.empty(3)
     for k in range(3):
-        G = work.Garm[k] + (spec.body[2 + k] if k < 2 else 0.0)
-        b[k] = (U[k] - (work.cg[k] - work.Garm[k])) - G
-    return _solve_spd3(work.Mcr, b)
+        G = Garm[k] + (body[2 + k] if k < 2 else 0.0)
+        b[k] = (U[k] - (cg[k] - Garm[k])) - G
+    return _solve_spd3(Mcr, b)
 
 
 @njit(nogil=True)
@@ -410,8 +417,8 @@ def _rhs(spec, work, law, t, x, dx, fresh):
         status = evaluate(spec, work, x[0:3], x[3:6], False)
         if status != OK:
             return status
-    U = ctc_force(spec, work, law, t, x[0:3], x[3:6])
-    Xdd = _object_acceleration(spec, work, U)
+    U = ctc_force(law, t, x[0:3], x[3:6], work.Mcr, work.cg, work.Garm, spec.body)
+    Xdd = _object_acceleration(spec.body, work.Mcr, work.cg, work.Garm, U)
     for k in range(3):
         dx[k] = x[3 + k]
         dx[3 + k] = Xdd[k]
@@ -447,7 +454,9 @@ def _distribute(spec, work, U, tau, f_o):
             G[1, a] += QiR[3 * i + 1, a]
             G[2, a] += -ry * QiR[3 * i, a] + rx * QiR[3 * i + 1, a] + QiR[3 * i + 2, a]
     y = _solve_spd3(G, Uo)
-    f = QiR @ y
+    f = np.empty(6)
+    for a in range(6):
+        f[a] = QiR[a, 0] * y[0] + QiR[a, 1] * y[1] + QiR[a, 2] * y[2]
     qdd = np.empty(3)
     col = np.empty(3)
     for i in range(2):
@@ -489,7 +498,7 @@ def _record(spec, work, law, t, x, row):
     status = evaluate(spec, work, X, Xd, True)
     if status != OK:
         return status
-    U = ctc_force(spec, work, law, t, X, Xd)
+    U = ctc_force(law, t, X, Xd, work.Mcr, work.cg, work.Garm, spec.body)
     for k in range(3):
         row[k] = X[k]
         row[3 + k] = Xd[k]
