@@ -382,3 +382,37 @@ def test_zoh_damping_inverse_is_exact_for_the_motor():
             assert dv == pytest.approx(a * dt, rel=1e-9)
         else:
             assert abs(dv - a * dt) > 0.1 * abs(a * dt)
+
+
+def test_flexjoint_dsc_compiled_tick_equals_its_numpy_reference(rng):
+    """FlexJointDSC samples through the compiled tick and through dsc4_tick_reference (numpy)
+    give the same torques, slow split and filter states at 300 samples of a perturbed state
+    (joint_nominal, shipped gains)."""
+    import copy
+
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+    from flexdyn.studies.s1.actuation import dsc4_tick_reference
+    from tolerances import FLEXJOINT_DSC_TICK_REL
+
+    cfg, _ = _shipped()
+    arm = s1r.build_arm(cfg, "joint_nominal")
+    cf = ClosedFormArm(arm)
+    _, _, _, act = s1r._closed_loop(cfg, arm, cf, 1.0)
+    assert isinstance(act, s1r.FlexJointDSC)
+    ref = copy.deepcopy(act)
+    ref._tick = dsc4_tick_reference
+    nu0 = s1r._initial_nu(cfg, arm)
+    worst = 0.0
+    for k in range(300):
+        nu = nu0 + 0.05 * np.sin(0.02 * k + np.arange(nu0.size)) + 1e-3 * rng.standard_normal(
+            nu0.size)
+        nud = 0.5 * np.cos(0.03 * k + np.arange(nu0.size))
+        t = k * act.dt
+        act.update(t, act.measure_nu(nu, nud))
+        ref.update(t, ref.measure_nu(nu, nud))
+        scale = max(1.0, float(np.max(np.abs(ref.tau))))
+        worst = max(worst, float(np.max(np.abs(act.tau - ref.tau))) / scale,
+                    float(np.max(np.abs(act.tau_s - ref.tau_s))) / scale,
+                    float(np.max(np.abs(act._fstate - ref._fstate))) / max(
+                        1.0, float(np.max(np.abs(ref._fstate)))))
+    assert worst < FLEXJOINT_DSC_TICK_REL, worst

@@ -210,3 +210,4 @@ FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotatio
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
 OBJECT_SPACE_COMPILED_REL = 1e-12  # compiled object-space kernels vs the Pinocchio/LAPACK path (terms, torques, wrenches, a slow_ctc run's channels), relative to each channel's largest value: the same equations in another summation order, round-off only (measured <= 3e-15; closure residuals are compared in absolute terms, both ~4e-16)
+FLEXJOINT_DSC_TICK_REL = 1e-12  # FlexJointDSC: compiled tick vs its numpy reference over 300 samples, relative to max |tau|: the same arithmetic (a 2x2 solve, filters), round-off only

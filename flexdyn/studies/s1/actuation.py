@@ -157,14 +157,17 @@ class FlexJointDSC(S1Actuation):
     Reported split: tau_s = Br(theta_l) (x2d' - k2 S2) +
     h_r + B q_m' (the rigid slow law, Br = M_ll + M_lm + M_ml + M_mm and h_r = h_l + h_m at the
     measured state), tau_f = tau - tau_s.
-    The model terms come from the closed-form model ``cf``."""
+    The model terms come from the closed-form model ``cf``. ``compiled`` (default) runs the
+    sample through the compiled tick :func:`_dsc4_tick`, else through its numpy reference
+    :func:`dsc4_tick_reference` (the same arithmetic; tests/test_s1_study.py compares them)."""
 
     _compilable = False
 
     def __init__(self, arm: FlexArm, adapter: FlexJointS1, composite: CompositeS1,
                  cf: ClosedFormArm, dt: float, k3: float, k4: float, tau3: float,
-                 zoh_damping: bool = True) -> None:
+                 zoh_damping: bool = True, compiled: bool = True) -> None:
         super().__init__(arm, adapter, composite, dt, "none")
+        self._tick = _dsc4_tick if compiled else dsc4_tick_reference
         self.cf = cf
         n = arm.nj
         self.n = n
@@ -207,7 +210,7 @@ class FlexJointDSC(S1Actuation):
         self._nud[n:] = qmd
         M, h = self.cf.terms(self._nu, self._nud)
         x1d, x1dd, _ = self.reference.joints(t)
-        _dsc4_tick(qm, qmd, de, ded, np.asarray(x1d, float), np.asarray(x1dd, float), M, h,
+        self._tick(qm, qmd, de, ded, np.asarray(x1d, float), np.asarray(x1dd, float), M, h,
                    self._fstate, self._started, self._coef, self.k1, self.k2, self.k3,
                    self.k4, self.K, self.K_inv, self.B, self._g, self._out)
         self._started = True
@@ -245,6 +248,69 @@ def _dsc4_tick(qm, qmd, de, ded, x1d, x1dd, M, h, fst, started, coef, k1, k2, k3
                             + lin * (xbar - fst[2 * lev + 1]))
         else:
             fst[2 * lev] = xbar
+        fst[2 * lev + 1] = xbar
+        dx[lev] = (xbar - fst[2 * lev]) / tau
+    acc = dx[0] - k2 * (thld - fst[0])
+    a_d = dx[2] - k4 * (ded - fst[4])
+    Kd = K @ de
+    thl_acc = np.linalg.solve(Mll + Mlm, -hl - Kd + Mlm @ a_d)
+    qm_acc = thl_acc - a_d
+    out[0] = Mml @ thl_acc + Mmm @ (g * qm_acc) + hm - Kd + B * qmd
+    out[1] = (Mll + Mlm + Mml + Mmm) @ acc + hl + hm + B * qmd
+
+
+def dsc4_tick_reference(qm: Array, qmd: Array, de: Array, ded: Array, x1d: Array, x1dd: Array,
+                        M: Array, h: Array, fst: Array, started: bool, coef: Array, k1: Array,
+                        k2: Array, k3: float, k4: float, K: Array, K_inv: Array, B: Array,
+                        g: Array, out: Array) -> None:
+    """One sample of :class:`FlexJointDSC` in numpy: the reference of the compiled
+    :func:`_dsc4_tick` (the same equations, class docstring; Spong 1987 flexible-joint model,
+    dynamic surface control after Swaroop et al., 2000, "Dynamic surface control for a class
+    of nonlinear systems").
+
+    Parameters
+    ----------
+    qm, qmd, de, ded : ndarray, shape (n,)
+        Motor angles [rad], their rates [rad/s], joint deflections delta = theta_l - q_m [rad]
+        and their rates [rad/s].
+    x1d, x1dd : ndarray, shape (n,)
+        Reference link angles [rad] and rates [rad/s] at the sample.
+    M : ndarray, shape (2n, 2n)
+        Mass matrix of nu = (theta_l, q_m) [kg m^2].
+    h : ndarray, shape (2n,)
+        Velocity and gravity terms of nu [N m].
+    fst : ndarray, shape (6, n)
+        Filter states (x_d, x_bar of the previous sample) of the three levels; updated.
+    started : bool
+        False at the first sample (filters start at x_bar).
+    coef : ndarray, shape (3, 3)
+        Per level (exp(-dt/tau), first-order-hold weight, tau [s]).
+    k1, k2 : ndarray, shape (n,)
+        Surface gains [1/s]; k3, k4 (float) likewise for the deflection levels.
+    K, K_inv : ndarray, shape (n, n)
+        Joint stiffness [N m/rad] and its inverse.
+    B : ndarray, shape (n,)
+        Motor viscous damping [N m s/rad].
+    g : ndarray, shape (n,)
+        Zero-order-hold damping factors.
+    out : ndarray, shape (2, n)
+        Written: (tau, tau_s) [N m].
+    """
+    n = qm.shape[0]
+    thl = qm + de
+    thld = qmd + ded
+    Mll, Mlm, Mml, Mmm = M[:n, :n], M[:n, n:], M[n:, :n], M[n:, n:]
+    hl, hm = h[:n], h[n:]
+    xbar = x1dd - k1 * (thl - x1d)
+    dx = np.zeros((3, n))
+    for lev in range(3):
+        if lev == 1:
+            xbar = -(K_inv @ (Mll @ (dx[0] - k2 * (thld - fst[0])) + hl))
+        elif lev == 2:
+            xbar = dx[1] - k3 * (de - fst[2])
+        e, lin, tau = coef[lev]
+        fst[2 * lev] = (e * fst[2 * lev] + (1.0 - e) * fst[2 * lev + 1]
+                        + lin * (xbar - fst[2 * lev + 1])) if started else xbar
         fst[2 * lev + 1] = xbar
         dx[lev] = (xbar - fst[2 * lev]) / tau
     acc = dx[0] - k2 * (thld - fst[0])
