@@ -5,7 +5,7 @@
 Every controller has ONE call signature ``controller(t, measurement) -> command`` (t [s]; the
 measurements are the small dataclasses below; commands are joint torques [N m], shape (n,)).
 
-S1-form model (:class:`S1Model`)
+S1-form model (:class:`SingularPerturbationModel`)
 --------------------------------
 n joint angles theta, m elastic coordinates delta; inertia B(theta, delta) (n+m, n+m) SPD,
 velocity terms H = (Hr, Hf), stiffness K and damping D (m, m), joint damping Dr (n, n)::
@@ -93,10 +93,11 @@ projector on range B2) is assigned, d(P e2)/ds = -k2b P e2 exactly for a scalar 
 with k2b I); the rest of the deflection is governed by the plant. In real time the designed
 rates are k1b / sqrt(eps), k2b / sqrt(eps).
 
-Composite (:class:`CompositeS1`; S1 sec. 3-4, Kokotovic, Khalil & O'Reilly, *Singular
-Perturbation Methods in Control*, 1986, ch. 7): tau = tau_s + tau_f with tau_s from the DSC on the
-measured (theta, thetad) and tau_f from the backstepping on z1 = (delta - delta_bar(theta,
-thetad, tau_s)) / eps, z2 = deltad / sqrt(eps), B evaluated ONCE per call at (theta, 0).
+Composite (:class:`SingularPerturbationComposite`; S1 sec. 3-4, Kokotovic, Khalil & O'Reilly,
+*Singular Perturbation Methods in Control*, 1986, ch. 7): tau = tau_s + tau_f with tau_s from
+the DSC on the measured (theta, thetad) and tau_f from the backstepping on
+z1 = (delta - delta_bar(theta, thetad, tau_s)) / eps, z2 = deltad / sqrt(eps), B evaluated ONCE
+per call at (theta, 0).
 
 Fast LQR (:class:`FastLQR`; Siciliano & Book, Int. J. Robot. Res. 7(4), 1988, composite
 control): tau_f = -G(theta) (zeta1, zeta2), a state feedback of the fast variables measured from
@@ -129,9 +130,10 @@ from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationEr
 Array = NDArray[np.float64]
 Reference = Callable[[float], Any]
 
-__all__ = ["BacksteppingFast", "CompositeS1", "DynamicSurfaceControl", "FastLQR", "FastModel",
+__all__ = ["BacksteppingFast", "SingularPerturbationComposite", "DynamicSurfaceControl", "FastLQR",
+           "FastModel",
            "FlexibleMeasurement", "InverseBlocks", "JointComputedTorque", "JointMeasurement",
-           "JointPD", "ManifoldTerms", "S1Model", "fast_lqr_gain", "fast_model",
+           "JointPD", "ManifoldTerms", "SingularPerturbationModel", "fast_lqr_gain", "fast_model",
            "inverse_blocks", "manifold_terms", "perturbation_parameter",
            "quasi_static_deflection", "slow_inertia", "slow_terms"]
 
@@ -140,7 +142,7 @@ __all__ = ["BacksteppingFast", "CompositeS1", "DynamicSurfaceControl", "FastLQR"
 # model interface and derived terms
 # --------------------------------------------------------------------------------------------
 @runtime_checkable
-class S1Model(Protocol):
+class SingularPerturbationModel(Protocol):
     """A manipulator in S1 form (module docstring). ``n`` joints, ``m`` elastic coordinates;
     ``K``, ``D`` (m, m) [N m/rad-like modal units], ``Dr`` (n, n) [N m s/rad];
     ``B(theta, delta)`` (n+m, n+m) SPD [kg m^2]; ``H(theta, thetad, delta, deltad)`` (n+m,)
@@ -196,7 +198,7 @@ def _inv_spd(M: Array) -> Array:
     return np.linalg.inv(M)
 
 
-def inverse_blocks(model: S1Model, theta: Array, delta: Array | None = None, *,
+def inverse_blocks(model: SingularPerturbationModel, theta: Array, delta: Array | None = None, *,
                    B: Array | None = None) -> InverseBlocks:
     """Blocks of B(theta, delta)^-1 (delta = 0 by default: the quasi-static manifold); ``B``
     an already evaluated inertia (then theta, delta are not used)."""
@@ -216,13 +218,13 @@ class ManifoldTerms:
     H0: Array
 
 
-def manifold_terms(model: S1Model, theta: Array, thetad: Array) -> ManifoldTerms:
+def manifold_terms(model: SingularPerturbationModel, theta: Array, thetad: Array) -> ManifoldTerms:
     """:class:`ManifoldTerms` at (theta, thetad)."""
     z = np.zeros(model.m)
     return ManifoldTerms(model.B(theta, z), model.H(theta, thetad, z, z))
 
 
-def perturbation_parameter(model: S1Model) -> float:
+def perturbation_parameter(model: SingularPerturbationModel) -> float:
     """eps = 1 / Km, Km the smallest eigenvalue of the (symmetric) stiffness K (S1 sec. 3)."""
     if model.m == 0:
         raise NonPhysicalError("perturbation parameter: expected m >= 1 elastic coordinates, "
@@ -231,14 +233,14 @@ def perturbation_parameter(model: S1Model) -> float:
     return 1.0 / check_positive("smallest stiffness Km", km)
 
 
-def slow_inertia(model: S1Model, theta: Array) -> Array:
+def slow_inertia(model: SingularPerturbationModel, theta: Array) -> Array:
     """Br(theta) = (B11 - B12 B22^-1 B21)^-1 on the manifold delta = 0, computed as the equal
     rigid block B[:n, :n](theta, 0) (block-inverse identity; module docstring). (n, n)."""
     n = model.n
     return model.B(theta, np.zeros(model.m))[:n, :n]
 
 
-def slow_terms(model: S1Model, theta: Array, thetad: Array,
+def slow_terms(model: SingularPerturbationModel, theta: Array, thetad: Array,
                terms: ManifoldTerms | None = None) -> tuple[Array, Array]:
     """(Br (n, n), h_r (n,)) with h_r = Hr(theta, thetad, 0, 0) + Dr thetad, so that the slow
     model reads Br thetadd + h_r = tau_s."""
@@ -247,7 +249,8 @@ def slow_terms(model: S1Model, theta: Array, thetad: Array,
     return mt.B0[:n, :n], mt.H0[:n] + model.Dr @ thetad
 
 
-def quasi_static_deflection(model: S1Model, theta: Array, thetad: Array, tau_s: Array,
+def quasi_static_deflection(model: SingularPerturbationModel, theta: Array, thetad: Array,
+                            tau_s: Array,
                             terms: ManifoldTerms | None = None,
                             K_inv: Array | None = None) -> Array:
     """delta_bar (m,) solving K delta_bar = B22^-1 B21 (tau_s - Hr - Dr thetad) - Hf, terms at
@@ -264,7 +267,8 @@ def quasi_static_deflection(model: S1Model, theta: Array, thetad: Array, tau_s: 
     return K_inv @ rhs if K_inv is not None else np.linalg.solve(model.K, rhs)
 
 
-def fast_model(model: S1Model, theta: Array, blocks: InverseBlocks | None = None) -> FastModel:
+def fast_model(model: SingularPerturbationModel, theta: Array,
+               blocks: InverseBlocks | None = None) -> FastModel:
     """The fast subsystem (A3 = B22 Ks, B2 = B21) at theta (module docstring)."""
     eps = perturbation_parameter(model)
     bl = inverse_blocks(model, theta) if blocks is None else blocks
@@ -355,8 +359,9 @@ class DynamicSurfaceControl:
 
     Parameters
     ----------
-    model : S1Model
-        Model in S1 form (:class:`S1Model`) with n joints; m may be 0 for a rigid arm.
+    model : SingularPerturbationModel
+        Model in S1 form (:class:`SingularPerturbationModel`) with n joints; m may be 0 for a
+        rigid arm.
     reference : callable
         ``t -> (x1d, x1d', x1d'')`` joint reference [rad, rad/s, rad/s^2], (n,) arrays or
         scalars for all joints (e.g. :class:`~flexdyn.control.chaotic.JerkReference`); only
@@ -369,7 +374,8 @@ class DynamicSurfaceControl:
         Time constant of the first-order filter [s], > 0 (module docstring).
     """
 
-    def __init__(self, model: S1Model, reference: Reference, k1: Any = 10.0, k2: Any = 7.0,
+    def __init__(self, model: SingularPerturbationModel, reference: Reference, k1: Any = 10.0,
+                 k2: Any = 7.0,
                  tau1: float = 0.02) -> None:
         self.model = model
         self.reference = reference
@@ -517,9 +523,9 @@ class DynamicSurfaceControl:
 class BacksteppingFast:
     """S1's backstepping law for the fast subsystem (module docstring).
 
-    Parameters: ``model`` (:class:`S1Model`, m >= 1), ``k1b``, ``k2b`` (scalar, (m,) or diagonal
-    (m, m); stretched-time rates, S1: 10 and 5), ``cross_term`` (add e1 to the bracket: Krstic's
-    form).
+    Parameters: ``model`` (:class:`SingularPerturbationModel`, m >= 1), ``k1b``, ``k2b`` (scalar,
+    (m,) or diagonal (m, m); stretched-time rates, S1: 10 and 5), ``cross_term`` (add e1 to the
+    bracket: Krstic's form).
 
     :meth:`law` ``(z1, z2, A3, B2, zd=None) -> tau_f`` the linear-plant law (zd = (z_d, z_d',
     z_d'') (m,) each in stretched time, default 0); ``bs(t, FlexibleMeasurement, tau_s=None) ->
@@ -527,7 +533,7 @@ class BacksteppingFast:
     deflection of tau_s (default 0).
     """
 
-    def __init__(self, model: S1Model, k1b: Any = 10.0, k2b: Any = 5.0, *,
+    def __init__(self, model: SingularPerturbationModel, k1b: Any = 10.0, k2b: Any = 5.0, *,
                  cross_term: bool = False) -> None:
         self.model = model
         m = model.m
@@ -595,7 +601,8 @@ class BacksteppingFast:
 # --------------------------------------------------------------------------------------------
 # fast law: discrete LQR on the sampled fast model (composite control of Siciliano & Book)
 # --------------------------------------------------------------------------------------------
-def fast_lqr_gain(model: S1Model, B0: Array, dt: float, r: float, q: float = 1.0) -> Array:
+def fast_lqr_gain(model: SingularPerturbationModel, B0: Array, dt: float, r: float,
+                  q: float = 1.0) -> Array:
     """G (n, 2m): the discrete LQR gain of the fast model at a frozen slow state, sampled with a
     zero-order hold of period ``dt`` [s] (:class:`FastLQR` docstring), from B0 = B(theta, 0)
     (n+m, n+m). State zeta = (delta - delta_bar, deltad - delta_bar') (2m,), tau_f = -G zeta."""
@@ -668,8 +675,8 @@ class FastLQR:
 
     Parameters
     ----------
-    model : S1Model
-        Model in S1 form (:class:`S1Model`) with m >= 1 elastic coordinates.
+    model : SingularPerturbationModel
+        Model in S1 form (:class:`SingularPerturbationModel`) with m >= 1 elastic coordinates.
     dt : float
         Control period [s] of the zero-order hold, > 0.
     r : float, optional
@@ -685,7 +692,7 @@ class FastLQR:
         Tables are cached by their inputs and read-only.
     """
 
-    def __init__(self, model: S1Model, dt: float, r: float = 0.03, q: float = 1.0,
+    def __init__(self, model: SingularPerturbationModel, dt: float, r: float = 0.03, q: float = 1.0,
                  n_grid: int = 180) -> None:
         self.model = model
         if model.m < 1:
@@ -829,7 +836,7 @@ class FastLQR:
 # --------------------------------------------------------------------------------------------
 # composite
 # --------------------------------------------------------------------------------------------
-class CompositeS1:
+class SingularPerturbationComposite:
     """tau = tau_s + tau_f (module docstring): ``slow`` a :class:`DynamicSurfaceControl` (or any
     slow law with the same call), ``fast`` a :class:`BacksteppingFast` (S1) or a
     :class:`FastLQR` (needs the DSC's x2d', read from ``slow.last``) on the same model.
@@ -921,7 +928,7 @@ class JointComputedTorque:
     closed loop e'' + Kv e' + Kp e = 0 (module docstring). ``Kp`` [1/s^2], ``Kv`` [1/s] (scalar,
     (n,) or diagonal). ``ctc(t, JointMeasurement | FlexibleMeasurement) -> tau`` (n,)."""
 
-    def __init__(self, model: S1Model, reference: Reference, Kp: Any = 70.0,
+    def __init__(self, model: SingularPerturbationModel, reference: Reference, Kp: Any = 70.0,
                  Kv: Any = 17.0) -> None:
         self.model = model
         self.reference = reference

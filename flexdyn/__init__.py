@@ -84,7 +84,7 @@ _EXPORTS: dict[str, str] = {
     "ComputedTorque": "flexdyn.control.adaptive",
     "DynamicSurfaceControl": "flexdyn.control.dynamic_surface",
     "FastLQR": "flexdyn.control.dynamic_surface",
-    "CompositeS1": "flexdyn.control.dynamic_surface",
+    "SingularPerturbationComposite": "flexdyn.control.dynamic_surface",
     # scenarios
     "load_scenario": "flexdyn.scenario.loader",
     "loads_scenario": "flexdyn.scenario.loader",

@@ -15,10 +15,10 @@ from flexdyn.flexarm import (
     FlexArmSystem,
     FlexibleJoint,
     fast_model,
+    flexible_arm_terms,
     frequencies,
     nu_accelerations,
     read_skeleton,
-    s1_terms,
     slow_model,
 )
 from flexdyn.rigid import forward_dynamics, load_arm, mass_matrix
@@ -68,7 +68,7 @@ def test_s1_identities(rng, joints):
     for _ in range(5):
         q, v = _random_state(arm, rng)
         tau = rng.normal(size=arm.nj)
-        t = s1_terms(arm, q, v)
+        t = flexible_arm_terms(arm, q, v)
         assert np.allclose(t.B, t.B.T, rtol=0, atol=1e-14 * np.abs(t.B).max())
         assert np.linalg.eigvalsh(t.B).min() > 0
         a, _ = arm.accelerations(q, v, tau)
@@ -84,7 +84,7 @@ def test_slow_fast_models_and_alternate(rng):
     th = np.array([0.3, 1.1])
     sm = slow_model(arm, th)
     q, v = arm.configure(np.concatenate([th, np.zeros(arm.nd)]))
-    B = s1_terms(arm, q, v).B
+    B = flexible_arm_terms(arm, q, v).B
     # block-inversion identity: (B11 - B12 B22^-1 B21)^-1 = B_theta,theta
     assert np.abs(sm.B_r - B[:2, :2]).max() < 1e-10 * np.abs(B[:2, :2]).max()
     # fast model frequencies = joints-free frequencies (FD linearisation of the S1 form) and
@@ -100,7 +100,7 @@ def test_slow_fast_models_and_alternate(rng):
     alt = FlexArm(TWO, n_modes=3, gravity=None, coupling="alternate")
     q, v = _random_state(arm, rng)
     tau = rng.normal(size=2)
-    t = s1_terms(arm, q, v)
+    t = flexible_arm_terms(arm, q, v)
     Balt = t.B.copy()
     Balt[:2, 2:] = 0.0
     Balt[2:, :2] = 0.0

@@ -10,7 +10,7 @@ import pytest
 
 import flexdyn.studies.s1.runner as s1r
 from flexdyn.errors import NonPhysicalError, ShapeError
-from flexdyn.flexarm import FlexArm, FlexArmSystem, s1_terms
+from flexdyn.flexarm import FlexArm, FlexArmSystem, flexible_arm_terms
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.scenario.schema import Validator
 from flexdyn.sim.integrators import IntegratorSettings, integrate
@@ -46,7 +46,7 @@ def test_terms_equal_the_assembly_route(name):
     for _ in range(4):
         nu, nud = _random_state(arm, rng)
         q, v = arm.configure(nu, nud)
-        t = s1_terms(arm, q, v)
+        t = flexible_arm_terms(arm, q, v)
         B, H = (a.copy() for a in cf.terms(nu, nud))
         assert np.max(np.abs(B - t.B)) <= CLOSED_FORM_ARM_TERMS * np.max(np.abs(t.B))
         assert np.max(np.abs(H - t.H)) <= CLOSED_FORM_ARM_TERMS * max(1.0, np.max(np.abs(t.H)))

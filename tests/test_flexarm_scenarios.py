@@ -26,7 +26,7 @@ from flexdyn.errors import (
 from flexdyn.flexarm import FlexArm, FlexibleJoint, frequencies, read_skeleton
 from flexdyn.flexarm.body import ClosedFormBody
 from flexdyn.flexarm.closed_form import ClosedFormArm
-from flexdyn.flexarm.minimal_form import s1_terms, velocity_map
+from flexdyn.flexarm.minimal_form import flexible_arm_terms, velocity_map
 from flexdyn.runners.flexarm import ClosedFormSystem, stable_step
 from flexdyn.scenario.loader import load_scenario, loads_scenario, shipped_dir
 from flexdyn.scenario.runner import run_scenario
@@ -76,7 +76,7 @@ def test_tip_kinematics_equal_the_assembly(joints) -> None:
         nud = rng.normal(size=arm.n_nu)
         q, v = arm.configure(nu, nud)
         T = velocity_map(arm, q)
-        a0 = s1_terms(arm, q, v).a0
+        a0 = flexible_arm_terms(arm, q, v).a0
         P, J, A = cf.tip_kinematics(nu, nud)
         for i in range(arm.nj):
             b = arm.body(i)

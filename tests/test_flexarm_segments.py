@@ -20,7 +20,7 @@ import scipy.optimize
 from flexdyn.errors import NonPhysicalError, ScenarioError
 from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
-from flexdyn.flexarm.minimal_form import s1_terms
+from flexdyn.flexarm.minimal_form import flexible_arm_terms
 from flexdyn.flexarm.skeleton import RigidPart, Skeleton
 from flexdyn.runners.flexarm import linearised_eigenvalues, stable_step
 from flexdyn.scenario.loader import load_scenario, loads_scenario
@@ -82,7 +82,7 @@ def test_one_segment_is_the_unsegmented_model() -> None:
     b = ClosedFormArm(arm, [1, 1])
     rng = np.random.default_rng(3)
     nu, nud = rng.normal(size=b.n_nu) * 0.1, rng.normal(size=b.n_nu)
-    t = s1_terms(arm, *arm.configure(nu, nud))
+    t = flexible_arm_terms(arm, *arm.configure(nu, nud))
     Bb, Hb = (x.copy() for x in b.terms(nu, nud))
     assert np.max(np.abs(Bb - t.B)) <= CLOSED_FORM_ARM_TERMS * np.max(np.abs(t.B))
     assert np.max(np.abs(Hb - t.H)) <= CLOSED_FORM_ARM_TERMS * max(1.0, np.max(np.abs(t.H)))

@@ -15,14 +15,14 @@ from scipy.integrate import cumulative_trapezoid, solve_ivp
 from flexdyn.control.chaotic import JerkReference
 from flexdyn.control.dynamic_surface import (
     BacksteppingFast,
-    CompositeS1,
     DynamicSurfaceControl,
     FastLQR,
     FlexibleMeasurement,
     JointComputedTorque,
     JointMeasurement,
     JointPD,
-    S1Model,
+    SingularPerturbationComposite,
+    SingularPerturbationModel,
     fast_lqr_gain,
     fast_model,
     inverse_blocks,
@@ -137,7 +137,7 @@ def _run_dsc(rig, ref, tau1, T, rtol=1e-10):
 # ---------------------------------------------------------------------------------------------
 def test_model_terms_identities(rng):
     mod = flex(100.0)
-    assert isinstance(mod, S1Model)
+    assert isinstance(mod, SingularPerturbationModel)
     for _ in range(5):
         th, thd = rng.uniform(-np.pi, np.pi, 2), rng.standard_normal(2)
         bl = inverse_blocks(mod, th)
@@ -256,7 +256,7 @@ def test_dsc_stateful_filter_matches_augmented_integration(ref):
 # backstepping on linear fast plants
 # ---------------------------------------------------------------------------------------------
 class _Dummy:
-    """Minimal S1Model to host the fast law's gains (its K sets eps only)."""
+    """Minimal SingularPerturbationModel to host the fast law's gains (its K sets eps only)."""
 
     def __init__(self, n, m):
         self.n, self.m = n, m
@@ -356,7 +356,7 @@ def test_composite_singular_perturbation_limit():
     errs = []
     for ks in (1e4, 1e6, 1e8):
         mod = flex(ks, coriolis=False)
-        comp = CompositeS1(DynamicSurfaceControl(mod, zero, K1, K2, TAU1),
+        comp = SingularPerturbationComposite(DynamicSurfaceControl(mod, zero, K1, K2, TAU1),
                            BacksteppingFast(mod, K1B, K2B))
 
         def f(x, mod=mod, comp=comp):
@@ -388,7 +388,7 @@ def test_composite_tracks_and_suppresses_vibration(ref):
     mod = flex(100.0)
     T, h = 4.0, 1e-3
     laws = {"dsc": DynamicSurfaceControl(mod, ref, K1, K2, TAU1)}
-    laws["comp"] = CompositeS1(DynamicSurfaceControl(mod, ref, K1, K2, TAU1),
+    laws["comp"] = SingularPerturbationComposite(DynamicSurfaceControl(mod, ref, K1, K2, TAU1),
                                BacksteppingFast(mod, K1B, K2B))
     out = {}
     for name, law in laws.items():
@@ -447,7 +447,7 @@ def test_fast_lqr_vanishes_on_the_slow_manifold(ref):
     dsc = DynamicSurfaceControl(mod, ref, K1, K2, TAU1)
     lqr = FastLQR(mod, dt, r=0.03)  # TwoLink inertia depends on theta_2 only: scheduled
     assert lqr.table is not None
-    comp = CompositeS1(dsc, lqr)
+    comp = SingularPerturbationComposite(dsc, lqr)
     th, thd = np.array([0.1, 0.1]), np.array([0.3, -0.2])
     dbs = []
     for k, t in enumerate((0.0, dt)):
@@ -519,7 +519,7 @@ def test_input_errors(ref):
     with pytest.raises(ShapeError, match="reference: expected scalars or"):
         bad_ref(0.0, JointMeasurement(np.zeros(2), np.zeros(2)))
     with pytest.raises(NonPhysicalError, match="same model"):
-        CompositeS1(DynamicSurfaceControl(mod, ref), BacksteppingFast(other))
+        SingularPerturbationComposite(DynamicSurfaceControl(mod, ref), BacksteppingFast(other))
     with pytest.raises(NonPhysicalError, match="m >= 1"):
         FastLQR(rig, 1e-3)
     with pytest.raises(NonPhysicalError, match="r"):

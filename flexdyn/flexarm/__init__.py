@@ -9,13 +9,13 @@ configuration-dependent natural frequencies.
 
 from flexdyn.flexarm.minimal_form import (
     FastModel,
-    S1Terms,
+    FlexibleArmTerms,
     SlowModel,
     alternate_accelerations,
     fast_model,
+    flexible_arm_terms,
     frequencies,
     nu_accelerations,
-    s1_terms,
     slow_model,
     static_deflection,
     velocity_map,
@@ -23,7 +23,8 @@ from flexdyn.flexarm.minimal_form import (
 from flexdyn.flexarm.model import FlexArm, FlexArmSystem, FlexibleJoint
 from flexdyn.flexarm.skeleton import LinkSpec, RigidPart, Skeleton, read_skeleton
 
-__all__ = ["FlexArm", "FlexArmSystem", "FlexibleJoint", "FastModel", "S1Terms", "SlowModel",
+__all__ = ["FlexArm", "FlexArmSystem", "FlexibleJoint", "FastModel", "FlexibleArmTerms",
+           "SlowModel",
            "alternate_accelerations", "fast_model", "frequencies", "nu_accelerations",
-           "s1_terms", "slow_model", "static_deflection", "velocity_map", "LinkSpec",
+           "flexible_arm_terms", "slow_model", "static_deflection", "velocity_map", "LinkSpec",
            "RigidPart", "Skeleton", "read_skeleton"]

@@ -74,7 +74,7 @@ from flexdyn.flexarm.model import FlexArm
 
 Array = NDArray[np.float64]
 
-__all__ = ["S1Terms", "SlowModel", "FastModel", "velocity_map", "s1_terms",
+__all__ = ["FlexibleArmTerms", "SlowModel", "FastModel", "velocity_map", "flexible_arm_terms",
            "alternate_accelerations", "nu_accelerations", "slow_model", "fast_model",
            "static_deflection", "frequencies"]
 
@@ -109,7 +109,7 @@ def _solve(W: Array, rhs: Array) -> Array:
 
 
 @dataclass(frozen=True)
-class S1Terms:
+class FlexibleArmTerms:
     """S1-form terms at one state (module docstring). Shapes: T (nv, n_nu), a0 (nv,),
     B (n_nu, n_nu), H (n_nu,), K, D (n_nu, n_nu), E (n_nu, nj); nj, nd, nm the sizes of the
     theta, delta and motor blocks.
@@ -169,7 +169,7 @@ class S1Terms:
         return Bi[:n, :n], Bi[:n, n:], Bi[n:, :n], Bi[n:, n:]
 
 
-def s1_terms(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> S1Terms:
+def flexible_arm_terms(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> FlexibleArmTerms:
     """S1-form terms (module docstring) at the assembly state (q, v) (nv,) each.
 
     Parameters
@@ -198,12 +198,12 @@ def s1_terms(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> S1Terms:
     B = 0.5 * (B + B.T)
     nu, nud = arm.nu_of(q), arm.S @ v
     H = T.T @ (M @ a0 + h) - arm.K_body @ nu - arm.D_body @ nud
-    return S1Terms(T=T, a0=a0, B=B, H=H, K=arm.K_body + arm.K_joint,
+    return FlexibleArmTerms(T=T, a0=a0, B=B, H=H, K=arm.K_body + arm.K_joint,
                    D=arm.D_body + arm.D_joint, E=np.asarray(arm.E), nu=nu, nudot=nud,
                    nj=arm.nj, nd=arm.nd, nm=arm.nm)
 
 
-def _alternate_B(t: S1Terms) -> Array:
+def _alternate_B(t: FlexibleArmTerms) -> Array:
     B = t.B.copy()
     n, d = t.nj, t.nd
     B[:n, n:n + d] = 0.0
@@ -229,7 +229,7 @@ def nu_accelerations(arm: FlexArm, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
     coupling : str, optional
         ``"full"`` or ``"alternate"``; None: ``arm.coupling``.
     """
-    t = s1_terms(arm, q, v)
+    t = flexible_arm_terms(arm, q, v)
     c = arm.coupling if coupling is None else coupling
     B = t.B if c == "full" else _alternate_B(t)
     return np.linalg.solve(B, t.E @ np.asarray(tau, float) + t.rhs)
@@ -249,7 +249,7 @@ def alternate_accelerations(arm: FlexArm, q: Array, v: Array, tau: Array) -> Arr
     tau : ndarray, shape (nj,)
         Joint torques [N m].
     """
-    t = s1_terms(arm, q, v)
+    t = flexible_arm_terms(arm, q, v)
     nudd = np.linalg.solve(_alternate_B(t), t.E @ tau + t.rhs)
     return t.T @ nudd + t.a0
 
@@ -339,7 +339,7 @@ def slow_model(arm: FlexArm, theta: ArrayLike, thetadot: ArrayLike | None = None
     nu = np.concatenate([th, np.zeros(arm.nd)])
     nud = np.concatenate([thd, np.zeros(arm.nd)])
     q, v = arm.configure(nu, nud)
-    t = s1_terms(arm, q, v)
+    t = flexible_arm_terms(arm, q, v)
     B11, B12, B21, B22 = t.blocks()
     Br = np.linalg.inv(B11 - B12 @ np.linalg.solve(B22, B21))
     Br = 0.5 * (Br + Br.T)
@@ -405,7 +405,7 @@ def fast_model(arm: FlexArm, theta: ArrayLike) -> FastModel:
     _link_only(arm)
     th = np.asarray(theta, float)
     q, v = arm.configure(np.concatenate([th, np.zeros(arm.nd)]))
-    t = s1_terms(arm, q, v)
+    t = flexible_arm_terms(arm, q, v)
     _, _, B21, B22 = t.blocks()
     n, d = arm.nj, arm.nd
     eps = _eps(arm)
@@ -423,7 +423,7 @@ def fast_model(arm: FlexArm, theta: ArrayLike) -> FastModel:
 
 def _static_force(arm: FlexArm, nu: Array) -> Array:
     q, v = arm.configure(nu)
-    t = s1_terms(arm, q, v)
+    t = flexible_arm_terms(arm, q, v)
     return t.H + t.K @ nu
 
 
@@ -503,7 +503,7 @@ def frequencies(arm: FlexArm, theta: ArrayLike, joints: str = "locked",
                                name="joints", expected=("locked", "free", "pd"), got=joints)
     nu0, _ = static_deflection(arm, theta)
     q, v = arm.configure(nu0)
-    t = s1_terms(arm, q, v)
+    t = flexible_arm_terms(arm, q, v)
     Kr = np.empty((arm.n_nu, arm.n_nu))
     for c in range(arm.n_nu):
         p, m = nu0.copy(), nu0.copy()

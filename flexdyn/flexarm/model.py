@@ -45,7 +45,7 @@ rigid motion, centrifugal stiffening through the foreshortening). Gravity on or 
 
 Coordinates of the user: nu = (theta (nj), delta (modal coordinates, link order), q_m
 (flexible joints, joint order)); :meth:`FlexArm.configure` maps (nu, nudot) to (q, v);
-:func:`flexdyn.flexarm.minimal_form.s1_terms` gives the S1-form terms.
+:func:`flexdyn.flexarm.minimal_form.flexible_arm_terms` gives the S1-form terms.
 """
 
 from __future__ import annotations
@@ -821,9 +821,9 @@ class FlexArmSystem:
         if arm.coupling == "full" and not arm.has_rotors:
             a, _ = planar.constrained_dynamics(arm.asm, q, v, arm.joint_force(q, v, tau))
         elif arm.coupling == "full":  # joint-rate rotors: the null-space form (minimal_form)
-            from flexdyn.flexarm.minimal_form import s1_terms
+            from flexdyn.flexarm.minimal_form import flexible_arm_terms
 
-            st = s1_terms(arm, q, v)
+            st = flexible_arm_terms(arm, q, v)
             a = st.T @ np.linalg.solve(st.B, st.E @ tau + st.rhs) + st.a0
         else:
             from flexdyn.flexarm.minimal_form import alternate_accelerations

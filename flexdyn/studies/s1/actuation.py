@@ -20,9 +20,9 @@ from numpy.typing import NDArray
 from flexdyn.control.chaotic import JerkReference
 from flexdyn.control.dynamic_surface import (
     BacksteppingFast,
-    CompositeS1,
     FastLQR,
     FlexibleMeasurement,
+    SingularPerturbationComposite,
     inverse_blocks,
     manifold_terms,
 )
@@ -58,7 +58,8 @@ class S1Actuation:
     _compilable = True  # simulate_closed_form may sample it through CompiledS1Tick
 
     def __init__(self, arm: FlexArm, adapter: FlexLinkS1 | FlexJointS1,
-                 composite: CompositeS1, dt: float, fast_modes: str = "all") -> None:
+                 composite: SingularPerturbationComposite, dt: float,
+                 fast_modes: str = "all") -> None:
         self.arm, self.adapter, self.composite = arm, adapter, composite
         self.dt = float(dt)
         if fast_modes not in ("lowest", "all", "none"):
@@ -163,7 +164,7 @@ class FlexJointDSC(S1Actuation):
 
     _compilable = False
 
-    def __init__(self, arm: FlexArm, adapter: FlexJointS1, composite: CompositeS1,
+    def __init__(self, arm: FlexArm, adapter: FlexJointS1, composite: SingularPerturbationComposite,
                  cf: ClosedFormArm, dt: float, k3: float, k4: float, tau3: float,
                  zoh_damping: bool = True, compiled: bool = True) -> None:
         super().__init__(arm, adapter, composite, dt, "none")

@@ -1,8 +1,8 @@
 """The S1 study's plants and their S1-form adapters (kind ``"s1-study"``, SEEDS.md S1):
 the two readings of Table 4 as :class:`~flexdyn.flexarm.FlexArm` models (:func:`build_arm`,
 :func:`with_payload`) and the adapters that present them to the controllers of
-:mod:`flexdyn.control.dynamic_surface` through the ``S1Model`` protocol (:class:`FlexLinkS1`,
-:class:`FlexJointS1`). The readings and every choice are documented in
+:mod:`flexdyn.control.dynamic_surface` through the ``SingularPerturbationModel`` protocol
+(:class:`FlexLinkS1`, :class:`FlexJointS1`). The readings and every choice are documented in
 :mod:`flexdyn.studies.s1.runner` (module docstring) and flexdyn/scenarios/s1.toml."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from flexdyn.errors import NonPhysicalError
-from flexdyn.flexarm import FlexArm, FlexibleJoint, read_skeleton, s1_terms
+from flexdyn.flexarm import FlexArm, FlexibleJoint, flexible_arm_terms, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.skeleton import Skeleton
 
@@ -22,7 +22,7 @@ Array = NDArray[np.float64]
 
 
 # --------------------------------------------------------------------------------------------
-# model adapters to the S1Model protocol of flexdyn.control.dynamic_surface
+# model adapters to the SingularPerturbationModel protocol of flexdyn.control.dynamic_surface
 # --------------------------------------------------------------------------------------------
 class _Adapter:
     """Shared cache: ``prime(theta, thetad)`` evaluates the S1-form terms ONCE on the manifold
@@ -70,7 +70,8 @@ class _Adapter:
 
 
 class FlexLinkS1(_Adapter):
-    """S1Model of a flexible-LINK :class:`FlexArm` with rigid joints (module docstring):
+    """SingularPerturbationModel of a flexible-LINK :class:`FlexArm` with rigid joints (module
+    docstring):
     theta (nj,) joint angles, delta (nd,) modal amplitudes (S1 coordinates = the arm's nu)."""
 
     def __init__(self, arm: FlexArm, cf: ClosedFormArm | None = None) -> None:
@@ -93,12 +94,13 @@ class FlexLinkS1(_Adapter):
             B, H = self.cf.terms(nu, nud)
             return B.copy(), H.copy()
         q, v = self.arm.configure(nu, nud)
-        t = s1_terms(self.arm, q, v)
+        t = flexible_arm_terms(self.arm, q, v)
         return t.B, t.H
 
 
 class FlexJointS1(_Adapter):
-    """S1Model of a flexible-JOINT :class:`FlexArm` with rigid links (module docstring):
+    """SingularPerturbationModel of a flexible-JOINT :class:`FlexArm` with rigid links (module
+    docstring):
     theta = motor angles q_m (nj,), delta = theta_link - q_m (nj,); B = P^T B_arm P,
     H = P^T H_arm, K = diag(k), D = diag(c), Dr = diag(b_m)."""
 
@@ -127,7 +129,7 @@ class FlexJointS1(_Adapter):
             B, H = self.cf.terms(nu, nud)
             return P.T @ B @ P, P.T @ H
         q, v = self.arm.configure(nu, nud)
-        t = s1_terms(self.arm, q, v)
+        t = flexible_arm_terms(self.arm, q, v)
         return P.T @ t.B @ P, P.T @ t.H
 
     def s1_state(self, nu: Array, nud: Array) -> tuple[Array, Array, Array, Array]:

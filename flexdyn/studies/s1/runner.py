@@ -49,12 +49,13 @@ physical rates k / sqrt(eps); ``fast_modes = "lowest"`` (shipped): the law on th
 fast modes (modal truncation, square input matrix W B21, W the left modal vectors of B22 Ks);
 ``"all"``: S1's B21^+ least-squares law on all m modes; ``"none"``: DSC alone). The controller
 sees the model through a small adapter to the
-:class:`~flexdyn.control.dynamic_surface.S1Model` protocol:
+:class:`~flexdyn.control.dynamic_surface.SingularPerturbationModel` protocol:
 
 * :class:`FlexLinkS1` (link reading): S1's coordinates are the arm's own nu = (theta, delta)
   (joint angles, modal amplitudes); B, H from the closed-form model (or
-  :func:`~flexdyn.flexarm.s1_terms` without one), evaluated once per sample on the manifold
-  delta = 0 and cached, K, D the modal blocks, Dr = diag(Beq) (0 unless link_joint_damping).
+  :func:`~flexdyn.flexarm.flexible_arm_terms` without one), evaluated once per sample on the
+  manifold delta = 0 and cached, K, D the modal blocks, Dr = diag(Beq) (0 unless
+  link_joint_damping).
 * :class:`FlexJointS1` (joint reading; Spong, "Modeling and control of elastic joint robots",
   J. Dyn. Sys. Meas. Control 109, 1987, and the singular-perturbation composite of Spong,
   Khorasani & Kokotovic, IEEE J. Robot. Autom. 3(4), 1987): S1's "theta" is the actuated MOTOR
@@ -256,11 +257,11 @@ from flexdyn.beam.analytic import amm_max_modes
 from flexdyn.control.chaotic import JerkReference
 from flexdyn.control.dynamic_surface import (
     BacksteppingFast,
-    CompositeS1,
     DynamicSurfaceControl,
     FastLQR,
     JointComputedTorque,
     JointMeasurement,
+    SingularPerturbationComposite,
 )
 from flexdyn.errors import FlexdynError, NonPhysicalError, ScenarioError, SimulationDivergedError
 from flexdyn.flexarm import FlexArm
@@ -534,11 +535,11 @@ def _closed_loop(cfg: dict[str, Any], arm: FlexArm, cf: ClosedFormArm, duration:
         fast = FastLQR(adapter, cfg["control_dt"], r=cfg["lqr_r"], q=cfg["lqr_q"],
                        n_grid=cfg["lqr_grid"])
     if not link and cfg.get("joint_law", "s1") == "dsc4":
-        act: S1Actuation = FlexJointDSC(arm, adapter, CompositeS1(dsc, fast), cf,  # type: ignore[arg-type]
+        act: S1Actuation = FlexJointDSC(arm, adapter, SingularPerturbationComposite(dsc, fast), cf,  # type: ignore[arg-type]
                                         cfg["control_dt"], cfg["k3"], cfg["k4"], cfg["tau3"],
                                         cfg["zoh_damping_compensation"])
     else:
-        act = S1Actuation(arm, adapter, CompositeS1(dsc, fast), cfg["control_dt"],
+        act = S1Actuation(arm, adapter, SingularPerturbationComposite(dsc, fast), cfg["control_dt"],
                           cfg["fast_modes"])
     return adapter, ref, fast, act
 
