@@ -1,4 +1,4 @@
-"""Benchmark: building analytic (assumed-modes) and FEM modal bases (issue 3).
+"""Benchmark: building analytic (assumed-modes) and FEM modal bases.
 
 Times, with ``time.perf_counter`` and the median of repeats,
 - ``AnalyticBasis(props, "clamped-free", n)`` for n = 1..20 modes,

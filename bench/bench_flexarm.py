@@ -1,16 +1,16 @@
-"""Benchmark and convergence study of flexdyn.flexarm (issue 6): frequency error versus run
+"""Benchmark and convergence study of flexdyn.flexarm: frequency error versus run
 time for assumed modes (modes per link) and FEM (elements per link, min(6, 2 x elements) modes),
 the first four joints-locked frequencies versus theta2 (plot), rhs cost and the passive
 energy balance.
 
-Issue 16: ``speed`` (the shipped ``two-link-bang-bang`` scenario: two flexible links, 4 modes
+``speed`` (the shipped ``two-link-bang-bang`` scenario: two flexible links, 4 modes
 each, open-loop torques, RK4 at 0.5 ms on the compiled closed-form model, 1 kHz outputs;
 realtime_factor of metrics.json, post-processing included, compilation excluded, median of 3
 warm runs, load average recorded) and ``validity`` (the single floating-frame link against the
 elastica at growing load: the comparison behind the validity monitor's default bounds).
 
 Run: .venv/bin/python bench/bench_flexarm.py [speed|validity|all]  ->  bench/results/
-flexarm.json (issue 6 study, ``all``), flexarm_speed.json, flexarm_validity.json and
+flexarm.json, flexarm_speed.json, flexarm_validity.json and
 bench/results/flexarm_frequencies.png. Reference frequencies: FEM with 64 elements and 8 modes
 per link (Hermite cubics converge as h^4: its error is far below the smallest one studied).
 """

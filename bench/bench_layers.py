@@ -1,5 +1,5 @@
 """Benchmark: cost per simulated second of a beam with a Zener constrained layer against the bare
-beam with the same bending modes (issue 14, speed item).
+beam with the same bending modes .
 
 Beam: aluminium cantilever 500 x 20 x 3 mm, 16 planar elements; layer: 0.25 mm polymer core
 (Zener fitted to G' = 1 MPa, loss factor 0.3 at 11 Hz, peak there) under a 0.5 mm aluminium
@@ -101,7 +101,7 @@ def main() -> None:
         rows[str(n_modes)] = entry
         print(n_modes, json.dumps(entry))
     doc = {
-        "benchmark": "viscoelastic layer time domain vs bare beam (issue 14)",
+        "benchmark": "viscoelastic layer time domain vs bare beam",
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "machine": {"platform": platform.platform(), "python": platform.python_version(),
                     "processor": platform.processor(), "cpu_count": os.cpu_count(),

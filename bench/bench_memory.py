@@ -1,4 +1,4 @@
-"""Peak resident memory of long ``s0-arm-swing`` runs (issue 20 acceptance: a 1000 s simulated
+"""Peak resident memory of long ``s0-arm-swing`` runs (a 1000 s simulated
 run at most 50 MB above a 10 s run; the test command checks the same bound at 100 s,
 tests/test_partial_outputs.py).
 

@@ -1,4 +1,4 @@
-"""Repeatability of the tests that were flaky or platform-dependent (issue 20 item 7), outside
+"""Repeatability of the tests that were flaky or platform-dependent, outside
 the test command: each is run ``--repeat`` times (default 10) in a fresh pytest process, and
 the passes, failures and durations are recorded.
 

@@ -10,7 +10,7 @@ loaded from numba's cache, as in the study where coupled_composite follows coupl
 writes ``bench/results/s0.json``: simulated / wall time (the study's own ``realtime_factor``
 metric of that run), the run's tracking and vibration metrics (so a fast but wrong run
 shows), and the median wall time of one composite tick (``CompositeS0.__call__``: chord CTC +
-boundary fast law, compiled kernel) over 3000 calls at varying states. Issue 5 targets:
+boundary fast law, compiled kernel) over 3000 calls at varying states. Targets:
 coupled_composite >= 50x real time (must >= 10x); tick <= 20 us (must <= 50 us).
 """
 

@@ -1,5 +1,5 @@
-"""Speed of the S1 composite closed loop (issue 6 acceptance "Speed": target >= 100x real time,
-must be >= 10x): every case of the ``s1`` study, 20 s simulated (``--quick``: 2 s), RK4 1 ms,
+"""Speed of the S1 composite closed loop (target >= 100x real time, must be >= 10x): every case
+of the ``s1`` study, 20 s simulated (``--quick``: 2 s), RK4 1 ms,
 the study's composite sampled at 1 kHz (link reading: S1's DSC + the fast LQR, ``fast_law``;
 joint reading: FlexJointDSC), on
 

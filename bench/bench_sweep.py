@@ -9,7 +9,7 @@ count the wall time of the sweep (first submission to last row), points per seco
 run time of one point (``wall_time_s`` of the rows) and the median per-task overhead of Dask:
 on the one-worker cluster, where tasks run back to back, the gap between one task's end and the
 next task's start on the worker (scheduling, serialisation of the task and its row, the row's
-trip to the client). Issue 18 targets (quiet machine): 2 workers >= 1.7x the single-worker
+trip to the client). Targets (quiet machine): 2 workers >= 1.7x the single-worker
 throughput; median overhead <= 50 ms and <= 10 % of one run. The load average is recorded:
 on a shared 2-core machine the ratio measures the other load as much as the sweep.
 """

@@ -1,4 +1,4 @@
-"""Rigid limit of the flexible-beam assembly (issue 4 acceptance): with EI scaled by 1e6 the S0
+"""Rigid limit of the flexible-beam assembly: with EI scaled by 1e6 the S0
 assembly's object trajectory over 2 s of the same controlled motion matches the rigid-beam
 assembly (inertia m L^2 / 12, the Euler-Bernoulli value) to 1e-6 m and 1e-6 rad, both integrated
 adaptively at rtol 1e-10 (the stiff one with Radau: its beam modes are ~1000x faster).

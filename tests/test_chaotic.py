@@ -1,5 +1,5 @@
 """S1's chaotic reference generator (control/chaotic.py) and the Benettin/QR Lyapunov spectrum
-(control/lyapunov.py): issue 6 acceptance "(0.105, 0, -0.545) within 0.02 each"."""
+(control/lyapunov.py): "(0.105, 0, -0.545) within 0.02 each"."""
 
 from __future__ import annotations
 
@@ -109,7 +109,7 @@ def test_lyapunov_lorenz_independent_check():
 
 
 def test_lyapunov_jerk_spectrum_acceptance():
-    """Issue 6 acceptance: RK4 at dt = 0.02 on the augmented system, QR every 0.2 time units,
+    """RK4 at dt = 0.02 on the augmented system, QR every 0.2 time units,
     transient 100 discarded, averaged over 4000 time units."""
     res = lyapunov_spectrum(jerk_rhs, jerk_jacobian, np.zeros(3), 100.0, 4100.0, 0.02,
                             renorm_every=10, record_every=10)

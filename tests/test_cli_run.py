@@ -1,5 +1,5 @@
 """``flexdyn list`` / ``flexdyn run`` contract on the shipped ``s0-arm-swing`` scenario, and the
-energy balance falling at RK4's order as the step is halved (issue 2 acceptance)."""
+energy balance falling at RK4's order as the step is halved."""
 
 from __future__ import annotations
 
@@ -192,7 +192,7 @@ plots = false
 
 
 def test_run_writes_html_animation(tmp_path: Path) -> None:
-    """``flexdyn run NAME --out DIR --html DIR/animation.html`` (issue 8 CLI contract)."""
+    """``flexdyn run NAME --out DIR --html DIR/animation.html``."""
     import tomli_w
 
     from flexdyn.scenario.loader import load_scenario

@@ -1,4 +1,4 @@
-"""``dual-arm-3d-beam`` (issue 4 acceptance): two UR5 holding a flexible aluminium tube in 3-D
+"""``dual-arm-3d-beam``: two UR5 holding a flexible aluminium tube in 3-D
 under joint-space PD: weld residuals < 1e-9 and energy balance < 1e-5 over the 5 s run."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""FEM beam elements and assembled beams vs closed forms (issue 3).
+"""FEM beam elements and assembled beams vs closed forms.
 
 Every analytic reference is computed here (brentq on the frequency equations, closed forms),
 independently of flexdyn.beam.analytic.

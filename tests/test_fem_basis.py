@@ -1,4 +1,4 @@
-"""FEM modal bases and Craig-Bampton reductions (issue 3)."""
+"""FEM modal bases and Craig-Bampton reductions."""
 
 from __future__ import annotations
 
@@ -120,7 +120,7 @@ def test_fem_basis_frequencies_equal_beam_frequencies() -> None:
 
 
 def test_amm_vs_fem_tip_body() -> None:
-    """Issue 3 acceptance: clamped-free with tip mass and inertia, first four frequencies."""
+    """Clamped-free with tip mass and inertia, first four frequencies."""
     amm = AnalyticBasis(PROPS, "clamped-free", 4, tip_mass=TIP_M, tip_inertia=TIP_J)
     f = fem.beam_frequencies(PROPS, "clamped-free", 32, 4, tip_mass=TIP_M, tip_inertia=TIP_J)
     np.testing.assert_allclose(f, amm.frequencies_hz, rtol=AMM_VS_FEM_REL)

@@ -1,4 +1,4 @@
-"""Flexible-link / flexible-joint serial arms (issue 6 items 1-4, 7): rigid limit vs Pinocchio,
+"""Flexible-link / flexible-joint serial arms: rigid limit vs Pinocchio,
 AMM vs FEM frequencies, passive energy balance, S1-form identities, alternate model."""
 
 from __future__ import annotations

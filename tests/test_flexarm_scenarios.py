@@ -1,5 +1,5 @@
-"""Scenario kind ``flexarm`` (issue 16 items 1, 2, 6) and the closed-form arm as a body
-(issue 13 item 8): shipped files through ``flexdyn run``, named errors, the cantilever sag
+"""Scenario kind ``flexarm`` and the closed-form arm as a body:
+shipped files through ``flexdyn run``, named errors, the cantilever sag
 closed form, the frequency map against FEM and against the exact clamped-free beam with a tip
 body, step-size safety, the compiled path against the Python integrator and the assembly."""
 

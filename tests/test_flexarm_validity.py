@@ -1,4 +1,4 @@
-"""Validity monitor of the flexible links (issue 16 item 5): every flexible body reports its
+"""Validity monitor of the flexible links: every flexible body reports its
 largest |w|/L and slope over the run; beyond ``[validity]`` bounds a warning names the link and
 suggests segments. Fires on a hard-driven two-link arm, stays silent on the S1 study's cases
 (shipped parameters, short duration)."""

@@ -1,4 +1,4 @@
-"""Scenario ``hub-spinup`` (issue 6 item 9 and its acceptance): a beam clamped to a hub spun up by
+"""Scenario ``hub-spinup``: a beam clamped to a hub spun up by
 a cycloidal ramp to Omega = 6 rad/s > omega_1 = 3.80 rad/s (Kane, Ryan & Banerjee 1987).
 
 Checks, all against independent references:

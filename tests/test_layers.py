@@ -1,4 +1,4 @@
-"""Viscoelastic layers on FEM beams (flexdyn.beam.layers), issue 14 item 2.
+"""Viscoelastic layers on FEM beams (flexdyn.beam.layers).
 
 Independent references: Oberst's full formula (free layer, full coverage) and the exact
 composite section with the complex modulus; Ross-Kerwin-Ungar (constrained layer, simply

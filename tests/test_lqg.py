@@ -1,4 +1,4 @@
-"""LQG vibration control of a patched cantilever (issue 14): Riccati residuals, separation,
+"""LQG vibration control of a patched cantilever: Riccati residuals, separation,
 target damping on the design model, spillover of a 3-mode design on the full FEM model."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Packaging: flexdyn's controllers live in ``flexdyn.control`` and python-control keeps the
-top-level name ``control`` (issue 2 acceptance; python-control is a test dependency)."""
+top-level name ``control`` (python-control is a test dependency)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,5 @@
 """Nothing lost: a run streams into DIR.partial-PID and survives SIGKILL and Ctrl-C; an earlier
-good DIR stays whole until a run finishes; memory stays bounded on long runs (issue 20 items 2,
-4 and its acceptance)."""
+good DIR stays whole until a run finishes; memory stays bounded on long runs."""
 
 from __future__ import annotations
 

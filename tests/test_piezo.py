@@ -1,4 +1,4 @@
-"""Piezoelectric patches on beams (issue 14): per-element FEM sections, static actuation
+"""Piezoelectric patches on beams: per-element FEM sections, static actuation
 against closed forms (moment pair, composite neutral axis, PVDF bimorph), assumed-modes
 convergence, modal input vectors on every basis kind, twist pairs, sign convention, errors."""
 

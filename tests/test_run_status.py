@@ -1,5 +1,5 @@
 """Run status vocabulary, exit codes, settings refused before a run, BLAS threads, compile time
-and the command line's checks (issue 20 items 1, 4, 5; issue 13 items 2 and 3)."""
+and the command line's checks."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Shipped assembly scenarios (issue 4): ``s0-passive`` (residuals, energy balance and its order)
+"""Shipped assembly scenarios: ``s0-passive`` (residuals, energy balance and its order)
 and ``s0-static`` (boundary forces and the clamped-clamped fixed-end moments)."""
 
 from __future__ import annotations

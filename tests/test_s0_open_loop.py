@@ -1,5 +1,5 @@
-"""S0 open-loop check on the slow (rigid-object) model: the shipped ``s0-open-loop`` scenario
-(issue 4), its runner ``kind = "object-space"`` and the stop on leaving the workspace."""
+"""S0 open-loop check on the slow (rigid-object) model: the shipped ``s0-open-loop`` scenario,
+its runner ``kind = "object-space"`` and the stop on leaving the workspace."""
 
 from __future__ import annotations
 

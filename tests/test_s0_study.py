@@ -1,4 +1,4 @@
-"""S0 study (issue 5): CTC exactness on the slow model, VFC damping from the closed loop, the
+"""S0 study: CTC exactness on the slow model, VFC damping from the closed loop, the
 fused CTC torque path, and ``flexdyn run s0`` writing the four cases."""
 
 from __future__ import annotations
@@ -152,7 +152,7 @@ def test_cli_writes_four_cases(cli_run: Path) -> None:
 
 
 def test_coupled_cases_settle_and_suppress(cli_run: Path) -> None:
-    """Issue 5 acceptance: every CTC case settles within 0.5 s, coupled_composite suppresses the
+    """Every CTC case settles within 0.5 s, coupled_composite suppresses the
     vibration within 0.8 s, and the fast law buys a faster suppression than coupled_ctc."""
     doc = json.loads((cli_run / "metrics.json").read_text())["cases"]
     for c in ("coupled_ctc", "coupled_composite"):

@@ -1,4 +1,4 @@
-"""S1 study (issue 6 item 8): the runner's adapters, metrics and a shortened CLI run.
+"""S1 study: the runner's adapters, metrics and a shortened CLI run.
 
 The full 20 s study (``flexdyn run s1``, ~80 s: it re-runs every case on the assembly model,
 ~1x real time) is too long for the suite; the CLI test runs a 0.3 s copy of the shipped
@@ -206,7 +206,7 @@ def link_study():
 
 @pytest.mark.parametrize("case", ["link_nominal", "link_heavy"])
 def test_link_composite_meets_the_settling_acceptance(link_study, case):
-    """Issue 6 acceptance, link reading (ei_scale = 5, s1_runner docstring "Link fast law"):
+    """Link reading (ei_scale = 5, s1_runner docstring "Link fast law"):
     S1's DSC + the sampled fast LQR settles within 1.0 s and within 15 % of
     settle_time_ideal_s (measured 0.692 / 0.705 s vs 0.719 s), with a fast torque below 0.5 N m
     (0.16 / 0.40). The DSC alone (slow_only_*) also meets it (0.723 / 0.726 s); S1's composite

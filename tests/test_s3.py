@@ -1,4 +1,4 @@
-"""S3 study: position-only adaptive control of two arms carrying a rigid beam (issue 7).
+"""S3 study: position-only adaptive control of two arms carrying a rigid beam.
 
 Checks: the position-only law never reads a velocity (type without velocity fields, and a
 measurement that raises on any other attribute); its lead filter against the analytic transfer

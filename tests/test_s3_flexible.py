@@ -1,4 +1,4 @@
-"""Issue 7 item 5: the position-only adaptive law on S0's flexible-beam assembly instead of the
+"""The position-only adaptive law on S0's flexible-beam assembly instead of the
 rigid object (same controller, same 1 kHz zero-order hold; the plant integrated at 0.2 ms). Short
 runs: the closed loop stays bounded, the welds hold, the tracking error falls from its initial
 offset, and the tracking result is converged in the integration step (the torque steps of the

@@ -1,5 +1,5 @@
 """Bad scenario files: each gives exit status 2 and a one-line error that names the key or the
-file (issue 2 acceptance: at least 15 cases, one test each)."""
+file (at least 15 cases, one test each)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Material, section and beam properties: closed-form section constants and named errors for
-non-physical input (issue 3, item 1)."""
+non-physical input."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Electromechanical models and active damping laws (issue 14): residue signs, pole/zero
+"""Electromechanical models and active damping laws: residue signs, pole/zero
 interlacing, reciprocity, DVF (unconditional stability when collocated, non-collocated
 critical gain, first-order damping), PPF stability limit, PD vs DVF, IFF, sampled loops and
 the controller protocol."""

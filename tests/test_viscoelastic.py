@@ -1,7 +1,7 @@
 """Viscoelastic material models: complex modulus, Kelvin-Voigt, Zener (flexdyn.beam.viscoelastic).
 
 The Zener's internal-variable law is integrated in time under a harmonic strain and its steady
-state compared with the closed-form complex modulus (issue 14 acceptance); the fit, the limits
+state compared with the closed-form complex modulus; the fit, the limits
 and the bad values are checked against their definitions."""
 
 from __future__ import annotations

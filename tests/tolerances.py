@@ -123,7 +123,7 @@ S0_SLOPE_ENCODER = 1e-10  # boundary law from end-slope rates vs from encoders a
 FAST_LQR_DLQR_REL = 1e-10  # FastLQR gain (Van Loan ZOH + scipy DARE) vs python-control c2d + dlqr on the same fast model: two Riccati solvers, round-off x cond (measured 5.2e-14)
 FAST_LQR_SCHEDULE_REL = 1e-3  # FastLQR theta_2 table (2-degree grid, linear interpolation) vs the exact design at mid-interval, max |dG| / max |G|: h^2 / 8 max|G''| / max|G| (measured 2.5e-4; 9.7e-4 at 4 deg, 6.2e-5 at 1 deg)
 FAST_LQR_SCHEDULE_RATIO = (3.5, 4.5)  # the same error when the grid interval halves: O(h^2) -> 4 (measured 3.93, 3.98)
-# -- etd2 (flexdyn.sim.exponential), S0 coupled integration (session 3) --
+# -- etd2 (flexdyn.sim.exponential), S0 coupled integration --
 ETD_LINEAR_EXACT = 1e-11  # etd2 on x' = A x + b + c t (exact in exact arithmetic), 200 steps at omega h = 18: expm round-off of a balanced 12 x 12, measured 2.9e-14
 ETD_ORDER_RATIO = (3.9, 4.1)  # error ratio when h halves, stiff mode at omega h = 18 / 9 / 4.6, weak slow coupling: second order, measured 3.97-4.03 (h = 1 ms .. 62.5 us)
 ETD_FUSED_REL = 1e-8  # fused S0 kernel vs the stepper's Python path, 0.3 s: the kernel's velocity projection uses the second stage's mass metric (O(h |v|) away) and full-rank solves instead of lstsq; measured 8.9e-10 (state), 1.2e-9 (multipliers)
