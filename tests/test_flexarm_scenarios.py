@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 
+from exact_beams import carried_tip_body, tip_body_frequencies
 from flexdyn.cli import main as cli_main
 from flexdyn.cli.modes import run_arm_modes
 from flexdyn.errors import (
@@ -171,45 +171,18 @@ def test_frequency_map_table_and_amm_vs_fem(shipped_runs) -> None:
         assert np.max(np.abs(row[2:] / f_fem - 1)) <= FLEXARM_MAP_AMM_FEM_REL
 
 
-def _tip_body_frequencies(EI: float, rhoA: float, L: float, m: float, S: float, J: float,
-                          nf: int) -> np.ndarray:
-    """First nf roots of the clamped-free Euler-Bernoulli beam with a rigid tip body of mass m,
-    static moment S (about the beam end, along the beam axis) and inertia J about the end:
-    W = A (cosh - cos) + B (sinh - sin), EI W''' = -w^2 (m W + S W'), EI W'' = w^2 (S W +
-    J W') at x = L, w^2 = EI beta^4 / rhoA (Meirovitch, Fundamentals of Vibrations, ch. 8)."""
-    def det(b: float) -> float:
-        bl = b * L
-        ch, c, sh, s = math.cosh(bl), math.cos(bl), math.sinh(bl), math.sin(bl)
-        W, W1 = np.array([ch - c, sh - s]), b * np.array([sh + s, ch - c])
-        W2, W3 = b ** 2 * np.array([ch + c, sh + s]), b ** 3 * np.array([sh - s, ch + c])
-        w2 = EI * b ** 4 / rhoA
-        r1 = EI * W3 + w2 * (m * W + S * W1)
-        r2 = EI * W2 - w2 * (S * W + J * W1)
-        return (r1[0] * r2[1] - r1[1] * r2[0]) / ch ** 2
-
-    grid = np.linspace(1e-3, 14.0 / L, 4000)
-    vals = [det(b) for b in grid]
-    roots = [brentq(det, a, b, xtol=1e-14) for a, b, fa, fb in
-             zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=True) if fa * fb < 0][:nf]
-    return np.array([r * r * math.sqrt(EI / rhoA) / (2 * math.pi) for r in roots])
-
-
 @pytest.mark.parametrize("method", ["fem", "amm"])
 def test_flexible_link_carrying_a_rigid_link_is_the_exact_tip_body_beam(method) -> None:
     """Link 1 flexible, link 2 rigid, joints locked at theta2: link 1 is a clamped-free beam
     whose tip body (link 2 + hub 2 + payload) has mass m, static moment m c cos(theta2) and
     inertia J about link 1's tip."""
     sk = read_skeleton("two_link_flexible")
-    l1, l2 = sk.links
-    parts = [(l2.m, l2.izz, l2.com_x), (l2.hub.m, l2.hub.izz, 0.0),
-             (l2.tip.m, l2.tip.izz, l2.length)]
-    m = sum(p[0] for p in parts)
-    c = sum(p[0] * p[2] for p in parts) / m
-    J = sum(p[1] + p[0] * p[2] ** 2 for p in parts)
+    l1 = sk.links[0]
+    m, c, J = carried_tip_body(sk)
     kw = {"n_elements": 24} if method == "fem" else {}
     arm = FlexArm(sk, [0], method=method, n_modes=4, gravity=None, **kw)
     for th2 in (0.0, 1.0, 2.5):
-        exact = _tip_body_frequencies(l1.beam.EIz, l1.beam.rhoA, l1.length, m,
+        exact = tip_body_frequencies(l1.beam.EIz, l1.beam.rhoA, l1.length, m,
                                       m * c * math.cos(th2), J, 3)
         f = frequencies(arm, [0.3, th2], n=3)
         assert np.max(np.abs(f / exact - 1)) <= FLEXARM_EXACT_TIP_BODY_REL

@@ -209,3 +209,5 @@ FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nod
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
+S4_PAYLOAD_MODE1_REL = 1e-6  # acceptance: S4 payload table (4 assumed modes of link 2, clamped, with the payload's mass and inertia) vs a 32-element FEM beam, mode 1 (measured 4.9e-10: the basis functions are the exact clamped-with-tip-body eigenfunctions, the residue is the FEM's)
+S4_PAYLOAD_MODE2_REL = 1e-5  # acceptance: the same, mode 2 (measured 1.5e-7, the 32-element FEM's discretisation error of mode 2)

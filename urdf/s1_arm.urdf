@@ -15,7 +15,7 @@
   (efficiencies, back-emf and torque constants, resistances: motor electrics, not used by the
   mechanical model; torques are output-shaft torques.)
 
-  Mapping chosen by this project (issue 6 item 7):
+  Mapping chosen by this project:
     * link i = a uniform slender rod of mass m_i and length L_i: izz = m_i L_i^2 / 12 about its
       centre. Its inertia about the joint is m_i L_i^2 / 3 = 2.0562e-3 and 7.2049e-4 kg m^2,
       i.e. Jarm_i of Table 4 within 1.0 % and 0.01 %: Jarm is read as the link's own inertia

@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   two_link_flexible: a planar two-link arm with two flexible aluminium links, for AMM/FEM
-  comparisons and the rigid-limit test (flexdyn.flexarm, issue 6). Data chosen by this project.
+  comparisons and the rigid-limit test (flexdyn.flexarm). Data chosen by this project.
 
   Beams (Euler-Bernoulli, bending in the x-y plane, the plane of motion), aluminium
   E = 71 GPa, rho = 2700 kg/m^3, solid rectangle 20 mm wide (z) x 3 mm thick (y, the bending

@@ -29,6 +29,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--html", type=Path, default=None, metavar="FILE",
                    help="also write the animation as a standalone HTML file (scenario kinds "
                         "with a scene: assembly, s0-study)")
+    p.add_argument("--case", action="append", default=[], metavar="NAME",
+                   help="run only this case (repeatable; kinds with named cases, e.g. s4's "
+                        "GROUP/VARIANT)")
+    p.add_argument("--group", action="append", default=[], metavar="NAME",
+                   help="run only the cases of this group (repeatable)")
     p.set_defaults(func=cmd_run)
 
 
@@ -68,6 +73,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     compile0 = compile_seconds()  # the clock is installed before any kernel compiles
     scenario = load_scenario(args.scenario)
+    if args.case or args.group:
+        from flexdyn.scenario.runner import select_cases
+
+        scenario = select_cases(scenario, args.case, args.group)
     out = args.out if args.out is not None else Path("flexdyn-out") / scenario.name
     if args.html is not None:
         _check_html(scenario, args.html)

@@ -24,7 +24,13 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from flexdyn.errors import FlexdynError, OutputError, ScenarioError, SimulationDivergedError
+from flexdyn.errors import (
+    FlexdynError,
+    OutputError,
+    ScenarioError,
+    SimulationDivergedError,
+    UsageError,
+)
 from flexdyn.rigid.arm import ArmModel
 from flexdyn.rigid.robots import load_arm
 from flexdyn.scenario.format import SIMULATION
@@ -49,6 +55,7 @@ from flexdyn.sim.run import PLOT_SAMPLES, simulate_system  # noqa: F401  (re-exp
 Runner = Callable[[Scenario, bool | None], dict[str, SimulationResult]]
 RUNNERS: dict[str, Runner] = {}
 PLOTTERS: dict[str, Callable] = {}
+CASE_NAMES: dict[str, tuple[tuple[str, ...], str]] = {}
 
 
 # Re-exports of the arm kind's runner names for existing callers of this module, resolved on
@@ -65,12 +72,60 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def register_runner(kind: str, runner: Runner, plotter: Callable | None = None) -> None:
-    """Register the runner of ``scenario.kind`` (and optionally extra plots of its results,
-    ``plotter(out_dir, scenario, results)``, written beside the generic ones)."""
+def register_runner(kind: str, runner: Runner, plotter: Callable | None = None,
+                    cases: tuple[tuple[str, ...], str] | None = None) -> None:
+    """Register the runner of ``scenario.kind``.
+
+    Parameters
+    ----------
+    kind : str
+        The ``scenario.kind`` it runs.
+    runner : callable
+        ``runner(scenario, progress) -> {case: SimulationResult}``.
+    plotter : callable, optional
+        Extra plots of its results, ``plotter(out_dir, scenario, results)``, written beside
+        the generic ones.
+    cases : (tuple of str, str), optional
+        The kind's case names (``GROUP/VARIANT`` where it groups them) and the key path of the
+        list of cases it runs (e.g. ``"s4.cases"``): ``flexdyn run --case/--group`` select
+        through it (:func:`select_cases`).
+    """
     RUNNERS[kind] = runner
     if plotter is not None:
         PLOTTERS[kind] = plotter
+    if cases is not None:
+        CASE_NAMES[kind] = cases
+
+
+def select_cases(scenario: Scenario, cases: list[str], groups: list[str]) -> Scenario:
+    """The scenario restricted to the named cases and to every case of the named groups
+    (``GROUP/...``), through the kind's case key (:func:`register_runner`).
+
+    Raises
+    ------
+    UsageError
+        The kind has no named cases, or a name is not one of its cases or groups (the message
+        lists them).
+    """
+    load_kinds()
+    kind = scenario.data["scenario"]["kind"]
+    opt = "--case" if cases else "--group"
+    if kind not in CASE_NAMES:
+        raise UsageError(f"{opt}: expected a scenario kind with named cases "
+                         f"({', '.join(sorted(CASE_NAMES))}), got {scenario.name!r} of kind "
+                         f"{kind!r}", name=opt, expected=tuple(sorted(CASE_NAMES)), got=kind)
+    names, key = CASE_NAMES[kind]
+    known_groups = sorted({n.split("/")[0] for n in names if "/" in n})
+    for c in cases:
+        if c not in names:
+            raise UsageError(f"--case {c}: expected one of {', '.join(names)}", name="--case",
+                             expected=names, got=c)
+    for g in groups:
+        if g not in known_groups:
+            raise UsageError(f"--group {g}: expected one of {', '.join(known_groups)}",
+                             name="--group", expected=tuple(known_groups), got=g)
+    chosen = [n for n in names if n in cases or n.split("/")[0] in groups]
+    return scenario.with_overrides({key: chosen})
 
 
 def rewrap_error(exc: FlexdynError, scenario: Scenario, key: str) -> ScenarioError:

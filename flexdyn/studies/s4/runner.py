@@ -1,0 +1,187 @@
+"""Study S4 (kind ``"s4-study"``): the two-link flexible arm of ``urdf/two_link_flexible.urdf``
+studied as the S4 thesis lists (SEEDS.md S4; the thesis's parameter tables are not in the
+seed, so the project's documented arm stands in for its rig).
+
+Cases are named ``GROUP/VARIANT`` and run by group (``s4.groups``) or one by one
+(``s4.cases``; ``flexdyn run s4 --group NAME`` / ``--case NAME`` select them).
+
+Group ``frequency_map`` (:mod:`flexdyn.studies.s4.frequency_map`), gravity off, theta1 = 0,
+theta2 on [0, 360) deg every ``s4.theta2_step_deg``; assumed modes (``s4.amm_modes`` per link,
+clamped-free bases carrying what each link holds) against FEM (``s4.fem_elements`` elements per
+link, the same number of modes):
+
+* ``frequency_map/locked``: both links flexible, joints locked (actuated coordinates held);
+* ``frequency_map/free``: both links flexible, joints free (zero joint torque, rigid-body roots
+  dropped);
+* ``frequency_map/flexible_rigid``: link 1 flexible, link 2 rigid, joints locked (link 1 is then
+  a clamped-free beam carrying link 2, hub 2 and the payload as a tip body whose static moment
+  changes with theta2);
+* ``frequency_map/payload``: link 2 clamped at joint 2 (link 1 rigid, joints locked) carrying
+  each payload mass of ``s4.payloads`` [kg] at the URDF payload's radius of gyration.
+
+Time series (one row per configuration or payload; ``t`` is theta2 [rad], or the payload mass
+[kg] for ``payload``): ``f1_hz`` .. ``f4_hz`` (assumed modes; ``payload``: ``f1_hz``,
+``f2_hz``) and ``f1_fem_hz`` .. (FEM). Metrics: ``amm_fem_max_rel`` (max |f_amm / f_fem - 1|),
+``f1_min_hz``, ``f1_max_hz``, ``configurations``, ``wall_time_s``. Tables
+``frequency_map_<variant>.csv`` and a plot ``frequency_map.png``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexdyn.errors import ScenarioError
+from flexdyn.flexarm import FlexArm, read_skeleton
+from flexdyn.scenario.loader import Scenario
+from flexdyn.scenario.runner import register_runner, run_cases
+from flexdyn.scenario.schema import Field, positive, register_table
+from flexdyn.sim.result import SimulationResult
+from flexdyn.studies.s4.frequency_map import frequency_map, payload_table
+
+__all__ = ["CASES", "GROUPS", "run_s4", "selected_cases"]
+
+GROUPS: dict[str, tuple[str, ...]] = {
+    "frequency_map": ("locked", "free", "flexible_rigid", "payload"),
+}
+"""The groups and their variants; a case is ``GROUP/VARIANT``."""
+
+CASES: tuple[str, ...] = tuple(f"{g}/{v}" for g, vs in GROUPS.items() for v in vs)
+
+
+def _groups(v: Any) -> str | None:
+    bad = [g for g in v if g not in GROUPS]
+    return f"groups among {', '.join(GROUPS)}" if bad or not v else None
+
+
+def _cases(v: Any) -> str | None:
+    bad = [c for c in v if c not in CASES]
+    return f"cases among {', '.join(CASES)}" if bad else None
+
+
+def _whole_degrees(v: Any) -> str | None:
+    return None if v > 0 and abs(360.0 / v - round(360.0 / v)) < 1e-9 else \
+        "a step > 0 that divides 360 deg"
+
+
+S4 = {
+    "urdf": Field("str", default="two_link_flexible", doc="the arm (a URDF name or path)"),
+    "groups": Field("list_str", default=list(GROUPS), check=_groups,
+                    doc="groups to run (every case of each)"),
+    "cases": Field("list_str", default=[], check=_cases,
+                   doc="cases to run (GROUP/VARIANT); when given, instead of groups"),
+    "amm_modes": Field("int", default=4, check=positive, doc="assumed modes per link"),
+    "fem_elements": Field("int", default=16, check=positive, doc="FEM elements per link"),
+    "theta2_step_deg": Field("float", default=15.0, check=_whole_degrees,
+                             doc="step of the theta2 grid on [0, 360) deg"),
+    "frequencies": Field("int", default=4, check=positive, doc="frequencies per configuration"),
+    "payloads": Field("vector", default=[0.05, 0.1, 0.2, 0.5, 1.0], check=positive,
+                      doc="payload masses of the payload table, kg"),
+}
+register_table("s4", Field("table", default={}, table=S4))
+
+
+def selected_cases(scenario: Scenario) -> list[str]:
+    """The cases to run, in :data:`CASES` order: ``s4.cases`` when given, else every case of
+    ``s4.groups``."""
+    cfg = scenario.data["s4"]
+    if cfg["cases"]:
+        return [c for c in CASES if c in cfg["cases"]]
+    return [c for c in CASES if c.split("/")[0] in cfg["groups"]]
+
+
+def _map_result(th: np.ndarray, fa: np.ndarray, ff: np.ndarray, t_unit: str
+                ) -> SimulationResult:
+    ch: dict[str, np.ndarray] = {}
+    units: dict[str, str] = {}
+    for k in range(fa.shape[1]):
+        ch[f"f{k + 1}_hz"], ch[f"f{k + 1}_fem_hz"] = fa[:, k], ff[:, k]
+        units[f"f{k + 1}_hz"] = units[f"f{k + 1}_fem_hz"] = "Hz"
+    res = SimulationResult(t=np.asarray(th, float), channels=ch, units=units)
+    res.metrics["amm_fem_max_rel"] = float(np.max(np.abs(fa / ff - 1.0)))
+    res.metrics["f1_min_hz"] = float(np.min(fa[:, 0]))
+    res.metrics["f1_max_hz"] = float(np.max(fa[:, 0]))
+    res.metrics["configurations"] = int(len(th))
+    res.metrics["time_unit"] = t_unit
+    return res
+
+
+def _frequency_case(scenario: Scenario, variant: str) -> SimulationResult:
+    cfg = scenario.data["s4"]
+    try:
+        sk = read_skeleton(cfg["urdf"])
+    except Exception as exc:  # noqa: BLE001 - any load failure, named with the key
+        raise ScenarioError(f"{scenario.path}: s4.urdf: expected a planar two-link URDF with "
+                            f"beam data, got {cfg['urdf']!r} ({exc})", file=str(scenario.path),
+                            key="s4.urdf", expected="a URDF", got=cfg["urdf"]) from exc
+    n, modes, ne = cfg["frequencies"], cfg["amm_modes"], cfg["fem_elements"]
+    t0 = time.perf_counter()
+    if variant == "payload":
+        masses = np.asarray(cfg["payloads"], float)
+        fa = payload_table(sk, masses, n_modes=modes, n=2)
+        ff = payload_table(sk, masses, n_modes=modes, n=2, method="fem", n_elements=ne)
+        res = _map_result(masses, fa, ff, "kg")
+    else:
+        flexible = [0] if variant == "flexible_rigid" else [0, 1]
+        joints = "free" if variant == "free" else "locked"
+        kw = {"n_modes": modes, "gravity": None}
+        amm = FlexArm(sk, flexible, method="amm", **kw)
+        fem = FlexArm(sk, flexible, method="fem", n_elements=ne, **kw)
+        step = math.radians(cfg["theta2_step_deg"])
+        th = np.arange(int(round(2 * math.pi / step))) * step
+        m = frequency_map(amm, fem, th, joints=joints, n=n)
+        res = _map_result(m.theta2, m.f_amm_hz, m.f_fem_hz, "rad")
+    res.metrics["wall_time_s"] = time.perf_counter() - t0
+    return res
+
+
+def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
+    """Run the selected cases of a ``kind = "s4-study"`` scenario (module docstring)."""
+    def one(case: str) -> SimulationResult:
+        group, variant = case.split("/")
+        if group == "frequency_map":
+            return _frequency_case(scenario, variant)
+        raise AssertionError(case)  # CASES lists only implemented groups
+
+    return run_cases(selected_cases(scenario), one)
+
+
+def plot_s4(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult]) -> None:
+    """``frequency_map_<variant>.csv`` per frequency case and ``frequency_map.png``."""
+    fmap = {c: r for c, r in results.items() if c.startswith("frequency_map/")}
+    for case, r in fmap.items():
+        names = sorted(r.channels, key=lambda s: (s.endswith("_fem_hz"), s))
+        head = ("payload_kg" if case.endswith("/payload") else "theta2_rad") + "," + \
+            ",".join(names)
+        tab = np.column_stack([r.t] + [r.channels[k] for k in names])
+        np.savetxt(out_dir / f"frequency_map_{case.split('/')[1]}.csv", tab, delimiter=",",
+                   header=head, comments="")
+    maps = [(c, r) for c, r in fmap.items() if not c.endswith("/payload")]
+    if not maps:
+        return
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(maps), figsize=(4.5 * len(maps), 3.6), squeeze=False)
+    for ax, (case, r) in zip(axes[0], maps, strict=True):
+        deg = np.degrees(r.t)
+        for k in range(4):
+            if f"f{k + 1}_hz" in r.channels:
+                ax.semilogy(deg, r.channels[f"f{k + 1}_hz"], "-", label=f"f{k + 1} AMM")
+                ax.semilogy(deg, r.channels[f"f{k + 1}_fem_hz"], "k.", ms=3)
+        ax.set_xlabel("theta2 [deg]")
+        ax.set_title(case)
+    axes[0][0].set_ylabel("frequency [Hz] (dots: FEM)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out_dir / "frequency_map.png", dpi=110)
+    plt.close(fig)
+
+
+register_runner("s4-study", run_s4, plotter=plot_s4, cases=(CASES, "s4.cases"))

@@ -1,0 +1,123 @@
+"""Study S4, group ``frequency_map``: the two-link flexible arm's frequencies over theta2,
+assumed modes against FEM, the flexible-rigid combination against the exact tip-body beam, the
+payload table against an independent FEM beam; case selection from the command line."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from exact_beams import carried_tip_body, tip_body_frequencies
+from flexdyn.beam import fem
+from flexdyn.cli import main as cli_main
+from flexdyn.errors import ScenarioError, UsageError
+from flexdyn.flexarm import read_skeleton
+from flexdyn.scenario.loader import load_scenario
+from flexdyn.scenario.runner import run_scenario, select_cases
+from flexdyn.studies.s4.runner import CASES
+from tolerances import (
+    FLEXARM_EXACT_TIP_BODY_REL,
+    FLEXARM_MAP_AMM_FEM_REL,
+    S4_PAYLOAD_MODE1_REL,
+    S4_PAYLOAD_MODE2_REL,
+)
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict:
+    return run_scenario(load_scenario("s4"))
+
+
+def test_every_frequency_case_runs_on_the_full_grid(runs) -> None:
+    assert list(runs) == [c for c in CASES if c.startswith("frequency_map/")]
+    th = runs["frequency_map/locked"].t
+    np.testing.assert_allclose(th, np.radians(np.arange(0.0, 360.0, 15.0)), atol=1e-15)
+    for case in ("frequency_map/locked", "frequency_map/free", "frequency_map/flexible_rigid"):
+        r = runs[case]
+        F = np.column_stack([r.channels[f"f{k}_hz"] for k in range(1, 5)])
+        assert F.shape == (24, 4) and np.all(F > 0) and np.all(np.diff(F, axis=1) > 0)
+
+
+@pytest.mark.parametrize("case", ["frequency_map/locked", "frequency_map/free"])
+def test_amm_against_fem(runs, case) -> None:
+    """Four assumed modes per link against 16 FEM elements per link: first four frequencies
+    within 0.5 % at every configuration, joints locked and free."""
+    r = runs[case]
+    worst = max(float(np.max(np.abs(r.channels[f"f{k}_hz"] / r.channels[f"f{k}_fem_hz"] - 1)))
+                for k in range(1, 5))
+    assert worst <= FLEXARM_MAP_AMM_FEM_REL
+    assert r.metrics["amm_fem_max_rel"] == pytest.approx(worst, rel=1e-12)
+
+
+def test_locked_map_is_symmetric_and_periodic(runs) -> None:
+    """Joints locked in a horizontal plane: the arm at theta2 and at -theta2 are mirror images,
+    so f(theta2) = f(360 deg - theta2) (a check of the grid and of the linearisation)."""
+    r = runs["frequency_map/locked"]
+    f1 = r.channels["f1_hz"]
+    np.testing.assert_allclose(f1[1:], f1[1:][::-1], rtol=1e-9)
+
+
+def test_flexible_rigid_map_is_the_exact_tip_body_beam(runs) -> None:
+    """Link 1 flexible, link 2 rigid, joints locked: at each theta2 link 1 is a clamped-free
+    beam carrying a tip body of mass m, static moment m c cos(theta2) and inertia J about its
+    tip (the frequency equation solved in tests/exact_beams.py)."""
+    sk = read_skeleton("two_link_flexible")
+    l1 = sk.links[0]
+    m, c, J = carried_tip_body(sk)
+    r = runs["frequency_map/flexible_rigid"]
+    for k in range(0, 24, 3):
+        exact = tip_body_frequencies(l1.beam.EIz, l1.beam.rhoA, l1.length, m,
+                                     m * c * math.cos(r.t[k]), J, 3)
+        got = np.array([r.channels[f"f{i}_hz"][k] for i in (1, 2, 3)])
+        assert np.max(np.abs(got / exact - 1)) <= FLEXARM_EXACT_TIP_BODY_REL
+
+
+def test_payload_table_against_a_32_element_beam(runs) -> None:
+    """Link 2 clamped at joint 2 with the payload (mass m_p, rotary inertia scaled with it at
+    the URDF payload's radius of gyration) against flexdyn.beam.fem with 32 elements."""
+    sk = read_skeleton("two_link_flexible")
+    l2 = sk.links[1]
+    r = runs["frequency_map/payload"]
+    assert r.metrics["configurations"] == 5
+    for k, mp in enumerate(r.t):
+        ref = fem.beam_frequencies(l2.beam, "clamped-free", 32, 2, tip_mass=mp,
+                                   tip_inertia=l2.tip.izz * mp / l2.tip.m)
+        assert abs(r.channels["f1_hz"][k] / ref[0] - 1) <= S4_PAYLOAD_MODE1_REL
+        assert abs(r.channels["f2_hz"][k] / ref[1] - 1) <= S4_PAYLOAD_MODE2_REL
+    assert np.all(np.diff(r.channels["f1_hz"]) < 0)  # heavier payload, lower frequency
+
+
+def test_case_and_group_selection(tmp_path: Path) -> None:
+    s = load_scenario("s4")
+    assert select_cases(s, ["frequency_map/payload"], []).data["s4"]["cases"] == [
+        "frequency_map/payload"]
+    assert select_cases(s, [], ["frequency_map"]).data["s4"]["cases"] == [
+        c for c in CASES if c.startswith("frequency_map/")]
+    with pytest.raises(UsageError, match="frequency_map/locked"):
+        select_cases(s, ["frequency_map/nothing"], [])
+    with pytest.raises(UsageError, match="--group"):
+        select_cases(s, [], ["nothing"])
+    with pytest.raises(UsageError, match="named cases"):
+        select_cases(load_scenario("two-link-sag"), ["main"], [])
+    out = tmp_path / "o"
+    assert cli_main(["run", "s4", "--case", "frequency_map/payload", "--out", str(out),
+                     "--no-progress"]) == 0
+    cases = json.loads((out / "metrics.json").read_text())["cases"]
+    assert list(cases) == ["frequency_map/payload"]
+    assert (out / "frequency_map_payload.csv").is_file()
+    assert cli_main(["run", "s4", "--group", "nothing", "--out", str(tmp_path / "p")]) == 2
+    assert not (tmp_path / "p").exists()
+
+
+@pytest.mark.parametrize("key, value", [("s4.groups", ["nothing"]),
+                                        ("s4.theta2_step_deg", 7.0),
+                                        ("s4.payloads", [0.1, -0.1]),
+                                        ("s4.amm_modes", 0)])
+def test_bad_values_are_named(key, value) -> None:
+    with pytest.raises(ScenarioError) as e:
+        load_scenario("s4").with_overrides({key: value})
+    assert e.value.key == key
