@@ -22,6 +22,8 @@ from flexdyn.studies.s4.runner import CASES
 from tolerances import (
     FLEXARM_EXACT_TIP_BODY_REL,
     FLEXARM_MAP_AMM_FEM_REL,
+    S4_AMM_FEM_TIP_REL,
+    S4_MESH_RATE_MIN,
     S4_PAYLOAD_MODE1_REL,
     S4_PAYLOAD_MODE2_REL,
 )
@@ -33,7 +35,7 @@ def runs() -> dict:
 
 
 def test_every_frequency_case_runs_on_the_full_grid(runs) -> None:
-    assert list(runs) == [c for c in CASES if c.startswith("frequency_map/")]
+    assert list(runs) == list(CASES)
     th = runs["frequency_map/locked"].t
     np.testing.assert_allclose(th, np.radians(np.arange(0.0, 360.0, 15.0)), atol=1e-15)
     for case in ("frequency_map/locked", "frequency_map/free", "frequency_map/flexible_rigid"):
@@ -91,6 +93,22 @@ def test_payload_table_against_a_32_element_beam(runs) -> None:
     assert np.all(np.diff(r.channels["f1_hz"]) < 0)  # heavier payload, lower frequency
 
 
+def test_amm_against_fem_on_a_manoeuvre(runs) -> None:
+    """The bang-bang manoeuvre with 4 modes per link: AMM and FEM (16 elements) tip deflections
+    differ by at most 1 % of the peak; the error against the 32-element run falls monotonically
+    (at the order of cubic elements) as the mesh is refined."""
+    r = {c.split("/")[1]: v for c, v in runs.items() if c.startswith("amm_vs_fem/")}
+    assert r["fem16"].metrics["amm_fem_tip_diff_rel"] <= S4_AMM_FEM_TIP_REL
+    w16, wa = r["fem16"].channels["tip_deflection"], r["amm"].channels["tip_deflection"]
+    assert np.max(np.abs(w16 - wa)) <= S4_AMM_FEM_TIP_REL * np.max(np.abs(wa))
+    err = [r[f"fem{n}"].metrics["tip_diff_rms_m"] for n in (2, 4, 8, 16)]
+    assert all(a / b >= S4_MESH_RATE_MIN for a, b in zip(err[:-1], err[1:], strict=True))
+    d = r["fem8"].channels["tip_deflection"] - r["fem32"].channels["tip_deflection"]
+    assert r["fem8"].metrics["tip_diff_rms_m"] == pytest.approx(float(np.sqrt(np.mean(d * d))))
+    for v in r.values():
+        assert v.metrics["retained_modes_per_link"] == 4 and v.status == "ok"
+
+
 def test_case_and_group_selection(tmp_path: Path) -> None:
     s = load_scenario("s4")
     assert select_cases(s, ["frequency_map/payload"], []).data["s4"]["cases"] == [
@@ -116,8 +134,20 @@ def test_case_and_group_selection(tmp_path: Path) -> None:
 @pytest.mark.parametrize("key, value", [("s4.groups", ["nothing"]),
                                         ("s4.theta2_step_deg", 7.0),
                                         ("s4.payloads", [0.1, -0.1]),
-                                        ("s4.amm_modes", 0)])
+                                        ("s4.amm_modes", 0),
+                                        ("s4.cases", ["amm_vs_fem/fem3"])])
 def test_bad_values_are_named(key, value) -> None:
     with pytest.raises(ScenarioError) as e:
         load_scenario("s4").with_overrides({key: value})
+    assert e.value.key == key
+
+
+@pytest.mark.parametrize("over, key", [
+    ({"s4.cases": ["amm_vs_fem/fem2"], "s4.amm_modes": 5}, "s4.amm_modes"),
+    ({"s4.cases": ["amm_vs_fem/amm"], "s4.manoeuvre": "two-link-sag"}, "s4.manoeuvre"),
+    ({"s4.cases": ["amm_vs_fem/amm"], "s4.manoeuvre": "no-such-scenario"}, "s4.manoeuvre"),
+])
+def test_bad_combinations_are_named_before_running(over, key) -> None:
+    with pytest.raises(ScenarioError) as e:
+        run_scenario(load_scenario("s4").with_overrides(over))
     assert e.value.key == key

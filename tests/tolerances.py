@@ -211,3 +211,5 @@ USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acce
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
 S4_PAYLOAD_MODE1_REL = 1e-6  # acceptance: S4 payload table (4 assumed modes of link 2, clamped, with the payload's mass and inertia) vs a 32-element FEM beam, mode 1 (measured 4.9e-10: the basis functions are the exact clamped-with-tip-body eigenfunctions, the residue is the FEM's)
 S4_PAYLOAD_MODE2_REL = 1e-5  # acceptance: the same, mode 2 (measured 1.5e-7, the 32-element FEM's discretisation error of mode 2)
+S4_AMM_FEM_TIP_REL = 1e-2  # acceptance: S4 amm_vs_fem, AMM (4 modes) vs FEM (16 elements) tip deflections, fraction of the peak (measured 4.2e-7)
+S4_MESH_RATE_MIN = 8.0  # S4 amm_vs_fem: rms tip-deflection error against 32 elements falls at least 8x per halving of h (Hermite cubics: frequencies converge as h^4, i.e. 16x; measured 14.7x, 15.6x, 16.9x over 2-4-8-16)

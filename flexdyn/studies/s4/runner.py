@@ -24,6 +24,16 @@ Time series (one row per configuration or payload; ``t`` is theta2 [rad], or the
 ``f2_hz``) and ``f1_fem_hz`` .. (FEM). Metrics: ``amm_fem_max_rel`` (max |f_amm / f_fem - 1|),
 ``f1_min_hz``, ``f1_max_hz``, ``configurations``, ``wall_time_s``. Tables
 ``frequency_map_<variant>.csv`` and a plot ``frequency_map.png``.
+
+Group ``amm_vs_fem``: the torque-driven manoeuvre ``s4.manoeuvre`` (default the shipped
+``two-link-bang-bang``: bang-bang joint torques, horizontal plane, 1 % modal damping, RK4 at
+0.5 ms) with both links flexible and ``s4.amm_modes`` modes per link, from assumed modes
+(``amm_vs_fem/amm``) and from FEM with 2, 4, 8, 16, 32 elements per link (``amm_vs_fem/femN``),
+each through the general ``flexarm`` kind. Metrics beside the flexarm ones:
+``tip_deflection_max_m`` (both links' tips, root frames), ``tip_diff_rms_m`` and
+``tip_diff_max_m`` against the finest mesh run, ``amm_fem_tip_diff_rel`` (FEM cases: max |w_fem
+- w_amm| / max |w_amm|), ``retained_modes_per_link``; ``wall_time_s`` and ``realtime_factor``
+per case give the run times.
 """
 
 from __future__ import annotations
@@ -35,10 +45,10 @@ from typing import Any
 
 import numpy as np
 
-from flexdyn.errors import ScenarioError
+from flexdyn.errors import FlexdynError, ScenarioError
 from flexdyn.flexarm import FlexArm, read_skeleton
-from flexdyn.scenario.loader import Scenario
-from flexdyn.scenario.runner import register_runner, run_cases
+from flexdyn.scenario.loader import Scenario, load_scenario
+from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, run_scenario
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
 from flexdyn.studies.s4.frequency_map import frequency_map, payload_table
@@ -47,6 +57,7 @@ __all__ = ["CASES", "GROUPS", "run_s4", "selected_cases"]
 
 GROUPS: dict[str, tuple[str, ...]] = {
     "frequency_map": ("locked", "free", "flexible_rigid", "payload"),
+    "amm_vs_fem": ("amm", "fem2", "fem4", "fem8", "fem16", "fem32"),
 }
 """The groups and their variants; a case is ``GROUP/VARIANT``."""
 
@@ -81,6 +92,8 @@ S4 = {
     "frequencies": Field("int", default=4, check=positive, doc="frequencies per configuration"),
     "payloads": Field("vector", default=[0.05, 0.1, 0.2, 0.5, 1.0], check=positive,
                       doc="payload masses of the payload table, kg"),
+    "manoeuvre": Field("str", default="two-link-bang-bang",
+                       doc="the torque-driven manoeuvre (a flexarm scenario name or path)"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
@@ -139,15 +152,77 @@ def _frequency_case(scenario: Scenario, variant: str) -> SimulationResult:
     return res
 
 
+def _manoeuvre(scenario: Scenario) -> Scenario:
+    cfg = scenario.data["s4"]
+    try:
+        base = load_scenario(cfg["manoeuvre"])
+    except FlexdynError as exc:
+        raise rewrap_error(exc, scenario, "s4.manoeuvre") from exc
+    kind = base.data["scenario"]["kind"]
+    if kind != "flexarm" or base.data["flexarm"]["analysis"] != "dynamic":
+        raise ScenarioError(f"{scenario.path}: s4.manoeuvre: expected a flexarm scenario with "
+                            f"analysis 'dynamic', got {cfg['manoeuvre']!r} (kind {kind!r})",
+                            file=str(scenario.path), key="s4.manoeuvre",
+                            expected="a dynamic flexarm scenario", got=cfg["manoeuvre"])
+    return base
+
+
+def _amm_vs_fem_case(scenario: Scenario, variant: str) -> SimulationResult:
+    """The manoeuvre with both links flexible, ``s4.amm_modes`` modes per link from assumed
+    modes (``amm``) or from FEM with 2 .. 32 elements per link (``femN``)."""
+    base = _manoeuvre(scenario)
+    modes = scenario.data["s4"]["amm_modes"]
+    over: dict[str, Any] = {"flexarm.modes": modes, "flexarm.flexible": [0, 1],
+                            "flexarm.segments": 1}
+    if variant == "amm":
+        over["flexarm.method"] = "amm"
+    else:
+        ne = int(variant[3:])
+        if 2 * ne < modes:  # a clamped-free mesh of ne elements has 2 ne degrees of freedom
+            raise ScenarioError(f"{scenario.path}: s4.amm_modes: expected at most {2 * ne} "
+                                f"modes for {ne} elements per link, got {modes}",
+                                file=str(scenario.path), key="s4.amm_modes",
+                                expected=f"<= {2 * ne}", got=modes)
+        over.update({"flexarm.method": "fem", "flexarm.elements": ne})
+    res = run_scenario(base.with_overrides(over))["main"]
+    res.metrics["tip_deflection_max_m"] = float(np.max(np.abs(res.channels["tip_deflection"])))
+    res.metrics["retained_modes_per_link"] = int(modes)
+    return res
+
+
+def _compare_meshes(results: dict[str, SimulationResult]) -> None:
+    """Tip-deflection differences of the ``amm_vs_fem`` cases: against the finest FEM mesh run
+    (``tip_diff_rms_m``, ``tip_diff_max_m``) and, for the FEM cases, against the assumed modes
+    as a fraction of the peak (``amm_fem_tip_diff_rel``: max |w_fem - w_amm| / max |w_amm|)."""
+    runs = {c.split("/")[1]: r for c, r in results.items() if c.startswith("amm_vs_fem/")}
+    fem = sorted((int(v[3:]), v) for v in runs if v.startswith("fem"))
+    finest = runs[fem[-1][1]] if fem else None
+    amm = runs.get("amm")
+    for v, r in runs.items():
+        w = r.channels["tip_deflection"]
+        if finest is not None and r is not finest:
+            d = w - finest.channels["tip_deflection"]
+            r.metrics["tip_diff_rms_m"] = float(np.sqrt(np.mean(d * d)))
+            r.metrics["tip_diff_max_m"] = float(np.max(np.abs(d)))
+            r.metrics["reference_elements"] = fem[-1][0]
+        if amm is not None and v != "amm":
+            wa = amm.channels["tip_deflection"]
+            r.metrics["amm_fem_tip_diff_rel"] = float(np.max(np.abs(w - wa)) / np.max(np.abs(wa)))
+
+
 def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     """Run the selected cases of a ``kind = "s4-study"`` scenario (module docstring)."""
     def one(case: str) -> SimulationResult:
         group, variant = case.split("/")
         if group == "frequency_map":
             return _frequency_case(scenario, variant)
+        if group == "amm_vs_fem":
+            return _amm_vs_fem_case(scenario, variant)
         raise AssertionError(case)  # CASES lists only implemented groups
 
-    return run_cases(selected_cases(scenario), one)
+    results = run_cases(selected_cases(scenario), one)
+    _compare_meshes(results)
+    return results
 
 
 def plot_s4(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult]) -> None:
