@@ -23,6 +23,8 @@ from tolerances import (
     FLEXARM_EXACT_TIP_BODY_REL,
     FLEXARM_MAP_AMM_FEM_REL,
     S4_AMM_FEM_TIP_REL,
+    S4_ENERGY_BALANCE,
+    S4_GREENHILL_REL,
     S4_MESH_RATE_MIN,
     S4_PAYLOAD_MODE1_REL,
     S4_PAYLOAD_MODE2_REL,
@@ -151,3 +153,74 @@ def test_bad_combinations_are_named_before_running(over, key) -> None:
     with pytest.raises(ScenarioError) as e:
         run_scenario(load_scenario("s4").with_overrides(over))
     assert e.value.key == key
+
+
+def _heavy_column_frequency(EI: float, rhoA: float, L: float, q: float, standing: bool) -> float:
+    """First frequency [Hz] of a clamped-free heavy column (Greenhill): EI w'''' - (N w')' +
+    rhoA w_tt = 0 with axial force N(x) = -+ q (L - x) (standing: compression), w = w' = 0 at
+    the clamp, w'' = 0 and EI w''' - N w' = 0 at the free end; shooting from the clamp with the
+    two free initial values (w'', w''') and a root of the 2 x 2 end determinant in omega."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    sgn = -1.0 if standing else 1.0
+
+    def det(w: float) -> float:
+        def f(x, y):  # y = (w, w', w'', w''')
+            N, dN = sgn * q * (L - x), -sgn * q
+            return [y[1], y[2], y[3], (N * y[2] + dN * y[1] + rhoA * w * w * y[0]) / EI]
+        ends = []
+        for y0 in ([0, 0, 1, 0], [0, 0, 0, 1]):
+            y = solve_ivp(f, (0, L), y0, rtol=1e-11, atol=1e-13).y[:, -1]
+            ends.append([y[2], EI * y[3] - 0.0 * y[1]])  # N(L) = 0 at the free end
+        return ends[0][0] * ends[1][1] - ends[0][1] * ends[1][0]
+
+    w0 = 3.516 / L ** 2 * math.sqrt(EI / rhoA)
+    grid = np.linspace(0.5 * w0, 1.5 * w0, 11)
+    vals = [det(w) for w in grid]
+    k = next(i for i in range(len(grid) - 1) if vals[i] * vals[i + 1] < 0)
+    return brentq(det, grid[k], grid[k + 1], xtol=1e-12) / (2 * math.pi)
+
+
+def test_combinations_energy_and_positional_accuracy(runs) -> None:
+    """Every link combination, horizontal and vertical: the energy balance closes, the run
+    stays in the small-deflection range, and a flexible link 1 costs more tip accuracy than a
+    flexible link 2 alone."""
+    c = {k.split("/")[1]: v for k, v in runs.items() if k.startswith("combinations/")}
+    for v in ("rigid_flexible", "flexible_flexible", "flexible_rigid"):
+        for name in (v, f"{v}_gravity"):
+            m = c[name].metrics
+            assert m["energy_balance_rel"] <= S4_ENERGY_BALANCE and m["validity_ok"]
+    # link 1 rigid: the tip's distance from the rigid chain's is link 2's tip deflection (its
+    # foreshortening, of order w^2 / L, is below 1 % of it here)
+    for name in ("rigid_flexible", "rigid_flexible_gravity"):
+        m = c[name].metrics
+        assert m["tip_position_error_max_m"] == pytest.approx(m["tip_deflection_max_m"],
+                                                              rel=1e-2)
+    assert (c["flexible_rigid"].metrics["tip_position_error_max_m"]
+            > 5 * c["rigid_flexible"].metrics["tip_position_error_max_m"])
+
+
+def test_static_sag_is_the_cantilever_closed_form(runs) -> None:
+    """Horizontal flexible link 2 under its weight and the payload: w(L) = q L^4 / (8 EI) +
+    P L^3 / (3 EI)."""
+    lk = read_skeleton("two_link_flexible").links[1]
+    q, P, L, EI = lk.beam.rhoA * 9.81, lk.tip.m * 9.81, lk.length, lk.beam.EIz
+    w = q * L ** 4 / (8 * EI) + P * L ** 3 / (3 * EI)
+    assert abs(runs["combinations/static_sag"].metrics["static_sag_m"] / w - 1) <= 1e-3
+
+
+@pytest.mark.parametrize("variant", ["greenhill_standing", "greenhill_hanging"])
+def test_heavy_column_frequency_shift(runs, variant) -> None:
+    """A standing / hanging bare link at q L^3 / EI = 2: its first frequency against the heavy
+    column's boundary-value problem (standing lowers it, hanging raises it)."""
+    m = runs[f"combinations/{variant}"].metrics
+    lk = read_skeleton("two_link_flexible").links[0]
+    EI = lk.beam.EIz * m["stiffness_scale"]
+    q = lk.beam.rhoA * 9.81
+    assert q * lk.length ** 3 / EI == pytest.approx(2.0, rel=1e-12)
+    ref = _heavy_column_frequency(EI, lk.beam.rhoA, lk.length, q, variant.endswith("standing"))
+    assert abs(m["f1_hz"] / ref - 1) <= S4_GREENHILL_REL
+    f0 = 3.516015 / lk.length ** 2 * math.sqrt(EI / lk.beam.rhoA) / (2 * math.pi)
+    assert m["f1_no_gravity_hz"] == pytest.approx(f0, rel=1e-5)
+    assert (m["frequency_ratio"] < 1) == variant.endswith("standing")

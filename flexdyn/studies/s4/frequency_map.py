@@ -17,13 +17,15 @@ its basis: Przemieniecki, 1968, *Theory of Matrix Structural Analysis*, ch. 11).
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 
 import numpy as np
 
 from flexdyn.flexarm import FlexArm, Skeleton, frequencies
 
-__all__ = ["FrequencyMap", "frequency_map", "payload_table", "with_payload"]
+__all__ = ["FrequencyMap", "frequency_map", "payload_table", "self_weight_frequency",
+           "with_payload"]
 
 Array = np.ndarray
 
@@ -108,3 +110,32 @@ def payload_table(sk: Skeleton, masses: Sequence[float], n_modes: int = 4, n: in
                       n_elements=n_elements, gravity=None)
         rows.append(_elastic(arm, np.zeros(len(sk.links)), "locked", n))
     return np.array(rows)
+
+
+def self_weight_frequency(sk: Skeleton, link: int, load_parameter: float, n_modes: int = 4
+                          ) -> tuple[float, float, float]:
+    """First frequency [Hz] of one bare link of ``sk`` (no hub, no tip body), clamped at its
+    joint and vertical under gravity g = 9.81 m/s^2, with its EI scaled so that the self-weight
+    parameter q L^3 / EI (q = rho A g) equals ``|load_parameter|``: standing (pointing up,
+    compressed by its weight) for a positive value, hanging for a negative one.
+
+    The weight enters through the floating-frame model's foreshortening (geometric stiffness
+    -+ q integral (L - x) phi_i' phi_j' dx): the heavy column of Greenhill (1881), buckling at
+    q L^3 / EI = 7.837 (Timoshenko & Gere, 1961, *Theory of Elastic Stability*, sec. 2.13).
+
+    Returns
+    -------
+    (f_gravity_hz, f_no_gravity_hz, stiffness_scale)
+    """
+    lk = sk.links[link]
+    if lk.beam is None:
+        raise ValueError(f"self-weight frequency: link {link} has no beam data")
+    bare = dataclasses.replace(lk, hub=None, tip=None)
+    one = dataclasses.replace(sk, links=(bare,))
+    g = 9.81
+    scale = lk.beam.rhoA * g * lk.length ** 3 / (abs(load_parameter) * lk.beam.EIz)
+    theta = np.array([math.pi / 2 if load_parameter > 0 else -math.pi / 2])
+    kw = {"method": "amm", "n_modes": n_modes, "stiffness_scale": scale}
+    f_g = _elastic(FlexArm(one, [0], gravity=(0.0, -g), **kw), theta, "locked", 1)[0]
+    f_0 = _elastic(FlexArm(one, [0], gravity=None, **kw), theta, "locked", 1)[0]
+    return float(f_g), float(f_0), scale

@@ -34,6 +34,25 @@ each through the general ``flexarm`` kind. Metrics beside the flexarm ones:
 ``tip_diff_max_m`` against the finest mesh run, ``amm_fem_tip_diff_rel`` (FEM cases: max |w_fem
 - w_amm| / max |w_amm|), ``retained_modes_per_link``; ``wall_time_s`` and ``realtime_factor``
 per case give the run times.
+
+Group ``combinations``: the manoeuvre with the links rigid-flexible, flexible-flexible and
+flexible-rigid (``s4.amm_modes`` assumed modes per flexible link), in the horizontal plane and
+(``*_gravity``) in a vertical plane starting from the static sag at the manoeuvre's theta0 with
+the holding torques added. In a vertical plane the project's arm (a horizontal-plane design)
+sags beyond the small-deflection range (link 1: |w|/L = 0.17 static, 0.20 during the
+manoeuvre, against the validity bound 0.05), so those cases stiffen every link by
+``s4.gravity_ei_scale`` (default 10: |w|/L = 0.017 static, 0.020 moving) and step at
+``s4.gravity_dt`` (the stiffened modes need RK4 below 0.32 ms). Metrics beside the flexarm
+ones: ``tip_deflection_max_m`` and ``tip_position_error_max_m`` (max distance between the
+deformed arm's tip and the rigid chain's tip at the same joint angles: the positional accuracy
+lost to deflection).
+
+``static_sag``: the scenario ``s4.sag`` (default ``two-link-sag``: link 2 flexible, horizontal,
+with the payload), ``static_sag_m`` its tip deflection (positive down). ``greenhill_standing``
+and ``greenhill_hanging``: link 1 alone (no hub, no tip body), clamped, vertical, its EI scaled
+so that q L^3 / EI = ``s4.self_weight_parameter``
+(:func:`~flexdyn.studies.s4.frequency_map.self_weight_frequency`): ``f1_hz`` with gravity,
+``f1_no_gravity_hz``, ``frequency_ratio``.
 """
 
 from __future__ import annotations
@@ -51,13 +70,17 @@ from flexdyn.scenario.loader import Scenario, load_scenario
 from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, run_scenario
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
-from flexdyn.studies.s4.frequency_map import frequency_map, payload_table
+from flexdyn.studies.s4.frequency_map import frequency_map, payload_table, self_weight_frequency
 
-__all__ = ["CASES", "GROUPS", "run_s4", "selected_cases"]
+__all__ = ["CASES", "GROUPS", "rigid_tip", "run_s4", "selected_cases"]
 
 GROUPS: dict[str, tuple[str, ...]] = {
     "frequency_map": ("locked", "free", "flexible_rigid", "payload"),
     "amm_vs_fem": ("amm", "fem2", "fem4", "fem8", "fem16", "fem32"),
+    "combinations": ("rigid_flexible", "flexible_flexible", "flexible_rigid",
+                     "rigid_flexible_gravity", "flexible_flexible_gravity",
+                     "flexible_rigid_gravity", "static_sag", "greenhill_standing",
+                     "greenhill_hanging"),
 }
 """The groups and their variants; a case is ``GROUP/VARIANT``."""
 
@@ -94,6 +117,14 @@ S4 = {
                       doc="payload masses of the payload table, kg"),
     "manoeuvre": Field("str", default="two-link-bang-bang",
                        doc="the torque-driven manoeuvre (a flexarm scenario name or path)"),
+    "sag": Field("str", default="two-link-sag",
+                 doc="the static sag case (a flexarm scenario with analysis 'static')"),
+    "self_weight_parameter": Field("float", default=2.0, check=positive,
+                                   doc="|q L^3 / EI| of the Greenhill cases"),
+    "gravity_ei_scale": Field("float", default=10.0, check=positive,
+                              doc="EI factor of the vertical-plane combinations"),
+    "gravity_dt": Field("float", default=2.5e-4, check=positive,
+                        doc="RK4 step of the vertical-plane combinations, s"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
@@ -152,19 +183,69 @@ def _frequency_case(scenario: Scenario, variant: str) -> SimulationResult:
     return res
 
 
-def _manoeuvre(scenario: Scenario) -> Scenario:
+def _manoeuvre(scenario: Scenario, key: str = "manoeuvre", analysis: str = "dynamic"
+               ) -> Scenario:
+    """The flexarm scenario named by ``s4.<key>``, checked to be of ``analysis``."""
     cfg = scenario.data["s4"]
     try:
-        base = load_scenario(cfg["manoeuvre"])
+        base = load_scenario(cfg[key])
     except FlexdynError as exc:
-        raise rewrap_error(exc, scenario, "s4.manoeuvre") from exc
+        raise rewrap_error(exc, scenario, f"s4.{key}") from exc
     kind = base.data["scenario"]["kind"]
-    if kind != "flexarm" or base.data["flexarm"]["analysis"] != "dynamic":
-        raise ScenarioError(f"{scenario.path}: s4.manoeuvre: expected a flexarm scenario with "
-                            f"analysis 'dynamic', got {cfg['manoeuvre']!r} (kind {kind!r})",
-                            file=str(scenario.path), key="s4.manoeuvre",
-                            expected="a dynamic flexarm scenario", got=cfg["manoeuvre"])
+    if kind != "flexarm" or base.data["flexarm"]["analysis"] != analysis:
+        raise ScenarioError(f"{scenario.path}: s4.{key}: expected a flexarm scenario with "
+                            f"analysis {analysis!r}, got {cfg[key]!r} (kind {kind!r})",
+                            file=str(scenario.path), key=f"s4.{key}",
+                            expected=f"a flexarm scenario, analysis {analysis!r}", got=cfg[key])
     return base
+
+
+def rigid_tip(sk: Any, theta: np.ndarray) -> np.ndarray:
+    """Tip positions [m] of the undeformed chain at joint angles theta (k, nj): (k, 2)."""
+    x0, y0, yaw = sk.base
+    phi = yaw + np.cumsum(theta, axis=1)
+    L = np.array([lk.length for lk in sk.links])
+    return np.column_stack([x0 + np.cos(phi) @ L, y0 + np.sin(phi) @ L])
+
+
+def _combination_case(scenario: Scenario, variant: str) -> SimulationResult:
+    """One case of group ``combinations`` (module docstring)."""
+    cfg = scenario.data["s4"]
+    if variant.startswith("greenhill_"):
+        sk = read_skeleton(cfg["urdf"])
+        p = cfg["self_weight_parameter"] * (1.0 if variant.endswith("standing") else -1.0)
+        t0 = time.perf_counter()
+        f_g, f_0, scale = self_weight_frequency(sk, 0, p, cfg["amm_modes"])
+        res = SimulationResult(t=np.zeros(1), channels={}, units={})
+        res.metrics.update({"f1_hz": f_g, "f1_no_gravity_hz": f_0, "self_weight_parameter": p,
+                            "stiffness_scale": scale, "frequency_ratio": f_g / f_0,
+                            "wall_time_s": time.perf_counter() - t0})
+        return res
+    if variant == "static_sag":
+        base = _manoeuvre(scenario, "sag", "static")
+        res = run_scenario(base)["main"]
+        flex = base.data["flexarm"].get("flexible") or [1]
+        res.metrics["static_sag_m"] = float(-res.metrics[f"link{int(flex[-1]) + 1}"
+                                                          "_tip_deflection_m"])
+        return res
+    base = _manoeuvre(scenario)
+    name = variant.removesuffix("_gravity")
+    flexible = {"rigid_flexible": [1], "flexible_flexible": [0, 1], "flexible_rigid": [0]}[name]
+    over: dict[str, Any] = {"flexarm.flexible": flexible, "flexarm.modes": cfg["amm_modes"],
+                            "flexarm.method": "amm", "flexarm.segments": 1}
+    if variant.endswith("_gravity"):  # the arm in a vertical plane, from its static sag
+        over.update({"world.gravity": [0.0, -9.81, 0.0], "flexarm.initial": "static",
+                     "flexarm.ei_scale": cfg["gravity_ei_scale"],
+                     "simulation.dt": cfg["gravity_dt"]})
+    else:
+        over["world.gravity"] = [0.0, 0.0, -9.81]
+    res = run_scenario(base.with_overrides(over))["main"]
+    sk = read_skeleton(base.data["flexarm"]["urdf"])
+    tip = np.column_stack([res.channels["tip_x"], res.channels["tip_y"]])
+    err = np.linalg.norm(tip - rigid_tip(sk, res.channels["theta"]), axis=1)
+    res.metrics["tip_position_error_max_m"] = float(np.max(err))
+    res.metrics["tip_deflection_max_m"] = float(np.max(np.abs(res.channels["tip_deflection"])))
+    return res
 
 
 def _amm_vs_fem_case(scenario: Scenario, variant: str) -> SimulationResult:
@@ -218,6 +299,8 @@ def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
             return _frequency_case(scenario, variant)
         if group == "amm_vs_fem":
             return _amm_vs_fem_case(scenario, variant)
+        if group == "combinations":
+            return _combination_case(scenario, variant)
         raise AssertionError(case)  # CASES lists only implemented groups
 
     results = run_cases(selected_cases(scenario), one)
