@@ -215,3 +215,5 @@ S4_AMM_FEM_TIP_REL = 1e-2  # acceptance: S4 amm_vs_fem, AMM (4 modes) vs FEM (16
 S4_MESH_RATE_MIN = 8.0  # S4 amm_vs_fem: rms tip-deflection error against 32 elements falls at least 8x per halving of h (Hermite cubics: frequencies converge as h^4, i.e. 16x; measured 14.7x, 15.6x, 16.9x over 2-4-8-16)
 S4_ENERGY_BALANCE = 1e-4  # acceptance: S4 combinations, full-model energy_balance_rel (measured 7e-6..4e-5 horizontal, 1e-5 vertical: RK4 truncation of the kHz modes)
 S4_GREENHILL_REL = 1e-2  # acceptance: first frequency of a standing / hanging heavy link at q L^3 / EI = 2 vs the self-weight column boundary-value problem solved by shooting (measured 4.9e-6 standing, 3.0e-6 hanging, 4 assumed modes)
+FRAME_CLOSED_FORM_REL = 5e-3  # acceptance (S4 spatial): 8-element frame strip vs the clamped-free closed forms, bending in both planes and torsion (measured 2.1e-6 bending, 1.6e-3 torsion: linear twist elements converge as h^2)
+FRAME_DYNAMIC_STIFFNESS_REL = 5e-3  # acceptance (S4 spatial): bent two-member frame, 8 elements per member, first six frequencies vs the exact dynamic-stiffness roots (measured 1.0e-4 at 45 deg, 8e-5 at 90, 7e-5 at 135)
