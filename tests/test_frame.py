@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 
+from exact_beams import exact_frame_frequency
 from flexdyn.beam import fem
 from flexdyn.beam.frame import FrameMember, SpaceFrame, member_axes
 from flexdyn.errors import NonPhysicalError, ShapeError
@@ -16,74 +16,6 @@ from flexdyn.flexarm import read_skeleton
 from tolerances import FEM_ROUNDOFF, FRAME_CLOSED_FORM_REL, FRAME_DYNAMIC_STIFFNESS_REL
 
 BEAM = read_skeleton("two_link_flexible").links[0].beam  # 20 x 3 mm aluminium strip
-
-
-# ---- exact dynamic stiffness of a straight member (Euler-Bernoulli, axial, torsion) ----------
-def _bending(EI: float, rhoA: float, le: float, w: float) -> np.ndarray:
-    """(4, 4) exact dynamic stiffness on (v_a, v'_a, v_b, v'_b): the general solution
-    C1 cos bx + C2 sin bx + C3 cosh bx + C4 sinh bx, b^4 = rhoA w^2 / EI; end forces EI v''',
-    -EI v'' at a and -EI v''', EI v'' at b (the signs of the Hermite element's K)."""
-    b = (rhoA * w * w / EI) ** 0.25
-
-    def d(x: float, k: int) -> np.ndarray:  # k-th derivative of the four basis functions
-        c, s, ch, sh = math.cos(b * x), math.sin(b * x), math.cosh(b * x), math.sinh(b * x)
-        trig = [(c, s), (-s, c), (-c, -s), (s, -c)][k]
-        hyp = [(ch, sh), (sh, ch)][k % 2]
-        return b ** k * np.array([trig[0], trig[1], hyp[0], hyp[1]])
-
-    A = np.array([d(0, 0), d(0, 1), d(le, 0), d(le, 1)])
-    B = EI * np.array([d(0, 3), -d(0, 2), -d(le, 3), d(le, 2)])
-    return B @ np.linalg.inv(A)
-
-
-def _bar(EA: float, rhoA: float, le: float, w: float) -> np.ndarray:
-    """(2, 2) exact dynamic stiffness of an axial (or torsion) bar: u = C1 cos kx + C2 sin kx,
-    k^2 = rhoA w^2 / EA; end forces -EA u'(0), EA u'(l)."""
-    k = w * math.sqrt(rhoA / EA)
-    A = np.array([[1.0, 0.0], [math.cos(k * le), math.sin(k * le)]])
-    B = EA * k * np.array([[0.0, -1.0], [-math.sin(k * le), math.cos(k * le)]])
-    return B @ np.linalg.inv(A)
-
-
-def _member(p, a: np.ndarray, b: np.ndarray, w: float) -> np.ndarray:
-    """(12, 12) exact member dynamic stiffness in global axes (x along the member, z = global
-    Z, y = z x x; theta_y = -w' in the x-z plane)."""
-    le = float(np.linalg.norm(b - a))
-    x = (b - a) / le
-    z = np.array([0.0, 0.0, 1.0])
-    R = np.vstack([x, np.cross(z, x), z])
-    D = np.zeros((12, 12))
-    D[np.ix_([0, 6], [0, 6])] = _bar(p.EA, p.rhoA, le, w)
-    D[np.ix_([3, 9], [3, 9])] = _bar(p.GJ, p.rhoIp, le, w)
-    D[np.ix_([1, 5, 7, 11], [1, 5, 7, 11])] = _bending(p.EIz, p.rhoA, le, w)
-    S = np.diag([1.0, -1.0, 1.0, -1.0])
-    D[np.ix_([2, 4, 8, 10], [2, 4, 8, 10])] = S @ _bending(p.EIy, p.rhoA, le, w) @ S
-    T = np.kron(np.eye(4), R)
-    return T.T @ D @ T
-
-
-def _exact_frequency(nodes: np.ndarray, p, f_guess: float) -> float:
-    """A root of det D(omega) of the two-member frame clamped at node 0, within 0.5 % of
-    ``f_guess``; the smallest singular value there confirms a root (not a pole)."""
-    def D(f: float) -> np.ndarray:
-        w = 2 * math.pi * f
-        G = np.zeros((18, 18))
-        for i, j in ((0, 1), (1, 2)):
-            idx = np.r_[6 * i:6 * i + 6, 6 * j:6 * j + 6]
-            G[np.ix_(idx, idx)] += _member(p, nodes[i], nodes[j], w)
-        return G[6:, 6:]
-
-    def det(f: float) -> float:
-        s = np.linalg.svd(D(f), compute_uv=False)
-        sign = np.sign(np.linalg.det(D(f)))
-        return sign * float(np.exp(np.mean(np.log(s))))  # scaled determinant, same roots
-
-    tol = FRAME_DYNAMIC_STIFFNESS_REL
-    lo, hi = f_guess * (1 - tol), f_guess * (1 + tol)
-    f0 = brentq(det, lo, hi, xtol=1e-12 * f_guess)
-    s = np.linalg.svd(D(f0), compute_uv=False)
-    assert s[-1] < 1e-8 * s[0]  # a root of the dynamic stiffness, not a pole
-    return f0
 
 
 def test_straight_member_is_the_fem_beam() -> None:
@@ -124,7 +56,7 @@ def test_bent_frame_against_exact_dynamic_stiffness(deg: float) -> None:
     nodes = np.array([[0, 0, 0], [0.5, 0, 0], [0.5 + 0.4 * math.cos(th), 0.4 * math.sin(th), 0]])
     fr = SpaceFrame(nodes, [FrameMember(0, 1, BEAM, 8), FrameMember(1, 2, BEAM, 8)])
     for f in fr.frequencies_hz(6):
-        exact = _exact_frequency(nodes, BEAM, f)
+        exact = exact_frame_frequency(nodes, BEAM, f, FRAME_DYNAMIC_STIFFNESS_REL)
         assert abs(f / exact - 1) <= FRAME_DYNAMIC_STIFFNESS_REL
 
 

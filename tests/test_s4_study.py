@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from exact_beams import carried_tip_body, tip_body_frequencies
+from exact_beams import carried_tip_body, exact_frame_frequency, tip_body_frequencies
 from flexdyn.beam import fem
 from flexdyn.cli import main as cli_main
 from flexdyn.errors import ScenarioError, UsageError
@@ -22,6 +22,8 @@ from flexdyn.studies.s4.runner import CASES
 from tolerances import (
     FLEXARM_EXACT_TIP_BODY_REL,
     FLEXARM_MAP_AMM_FEM_REL,
+    FRAME_CLOSED_FORM_REL,
+    FRAME_DYNAMIC_STIFFNESS_REL,
     S4_AMM_FEM_TIP_REL,
     S4_ENERGY_BALANCE,
     S4_GREENHILL_REL,
@@ -224,3 +226,35 @@ def test_heavy_column_frequency_shift(runs, variant) -> None:
     f0 = 3.516015 / lk.length ** 2 * math.sqrt(EI / lk.beam.rhoA) / (2 * math.pi)
     assert m["f1_no_gravity_hz"] == pytest.approx(f0, rel=1e-5)
     assert (m["frequency_ratio"] < 1) == variant.endswith("standing")
+
+
+def test_spatial_straight_against_closed_forms(runs) -> None:
+    """Bare strips, joint 2 straight: one clamped-free strip of 0.9 m; its first in-plane and
+    out-of-plane bending and torsion frequencies."""
+    m = runs["spatial/straight"].metrics
+    b = read_skeleton("two_link_flexible").links[0].beam
+    L = 0.9
+    c = 1.8751040687 ** 2 / (2 * math.pi * L * L)
+    for key, ref in (("f_in_plane_min_hz", c * math.sqrt(b.EIz / b.rhoA)),
+                     ("f_out_of_plane_min_hz", c * math.sqrt(b.EIy / b.rhoA)),
+                     ("f_torsion_min_hz", math.sqrt(b.GJ / b.rhoIp) / (4 * L))):
+        assert abs(m[key] / ref - 1) <= FRAME_CLOSED_FORM_REL
+
+
+def test_spatial_map_against_exact_dynamic_stiffness(runs) -> None:
+    """The map at theta2 = 45, 90, 135 deg: the six lowest frequencies against the exact
+    dynamic-stiffness roots of the bent frame."""
+    r = runs["spatial/map"]
+    b = read_skeleton("two_link_flexible").links[0].beam
+    for deg in (45, 90, 135):
+        k = int(np.argmin(np.abs(np.degrees(r.t) - deg)))
+        th = r.t[k]
+        nodes = np.array([[0, 0, 0], [0.5, 0, 0],
+                          [0.5 + 0.4 * math.cos(th), 0.4 * math.sin(th), 0]])
+        for i in range(1, 7):
+            f = r.channels[f"f{i}_hz"][k]
+            exact = exact_frame_frequency(nodes, b, f, FRAME_DYNAMIC_STIFFNESS_REL)
+            assert abs(f / exact - 1) <= FRAME_DYNAMIC_STIFFNESS_REL
+    # out of the plane the arm softens as it folds (the bending lever shortens, torsion enters)
+    assert r.metrics["f_out_of_plane_min_hz"] < runs["spatial/straight"].metrics[
+        "f_out_of_plane_min_hz"]

@@ -53,6 +53,13 @@ and ``greenhill_hanging``: link 1 alone (no hub, no tip body), clamped, vertical
 so that q L^3 / EI = ``s4.self_weight_parameter``
 (:func:`~flexdyn.studies.s4.frequency_map.self_weight_frequency`): ``f1_hz`` with gravity,
 ``f1_no_gravity_hz``, ``frequency_ratio``.
+
+Group ``spatial`` (:mod:`flexdyn.studies.s4.spatial`): the arm as a space frame of bare strips
+(no hubs or payload), clamped at joint 1, joint 2 locked, ``s4.frame_elements`` elements per
+link; ``spatial/straight`` at theta2 = 0 and ``spatial/map`` over the theta2 grid. Time series
+``f1_hz`` .. ``f6_hz`` (the six lowest) and the lowest mode of each kind, ``f_in_plane_hz``,
+``f_out_of_plane_hz``, ``f_torsion_hz`` (NaN when none of the twelve lowest is of that kind);
+metrics ``f_<kind>_min_hz``.
 """
 
 from __future__ import annotations
@@ -71,6 +78,7 @@ from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, ru
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
 from flexdyn.studies.s4.frequency_map import frequency_map, payload_table, self_weight_frequency
+from flexdyn.studies.s4.spatial import classify_modes, two_link_frame
 
 __all__ = ["CASES", "GROUPS", "rigid_tip", "run_s4", "selected_cases"]
 
@@ -81,6 +89,7 @@ GROUPS: dict[str, tuple[str, ...]] = {
                      "rigid_flexible_gravity", "flexible_flexible_gravity",
                      "flexible_rigid_gravity", "static_sag", "greenhill_standing",
                      "greenhill_hanging"),
+    "spatial": ("straight", "map"),
 }
 """The groups and their variants; a case is ``GROUP/VARIANT``."""
 
@@ -125,6 +134,8 @@ S4 = {
                               doc="EI factor of the vertical-plane combinations"),
     "gravity_dt": Field("float", default=2.5e-4, check=positive,
                         doc="RK4 step of the vertical-plane combinations, s"),
+    "frame_elements": Field("int", default=8, check=positive,
+                            doc="space-frame elements per link (group spatial)"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
@@ -291,6 +302,36 @@ def _compare_meshes(results: dict[str, SimulationResult]) -> None:
             r.metrics["amm_fem_tip_diff_rel"] = float(np.max(np.abs(w - wa)) / np.max(np.abs(wa)))
 
 
+def _spatial_case(scenario: Scenario, variant: str) -> SimulationResult:
+    """One case of group ``spatial`` (module docstring)."""
+    cfg = scenario.data["s4"]
+    sk = read_skeleton(cfg["urdf"])
+    t0 = time.perf_counter()
+    if variant == "straight":
+        th = np.zeros(1)
+    else:
+        step = math.radians(cfg["theta2_step_deg"])
+        th = np.arange(int(round(2 * math.pi / step))) * step
+    n = 12
+    first = {k: np.full(len(th), np.nan) for k in ("in_plane", "out_of_plane", "torsion")}
+    F = np.zeros((len(th), n))
+    for i, t in enumerate(th):
+        fr = two_link_frame(sk, float(t), cfg["frame_elements"])
+        w2, V = fr.modes(n)
+        F[i] = np.sqrt(w2) / (2 * math.pi)
+        for f, label in zip(F[i], classify_modes(fr, V), strict=True):
+            if np.isnan(first[label][i]):
+                first[label][i] = f
+    ch = {f"f{k + 1}_hz": F[:, k] for k in range(6)}
+    ch.update({f"f_{k}_hz": v for k, v in first.items()})
+    res = SimulationResult(t=th, channels=ch, units=dict.fromkeys(ch, "Hz"))
+    for k, v in first.items():
+        res.metrics[f"f_{k}_min_hz"] = float(np.nanmin(v)) if np.any(np.isfinite(v)) else None
+    res.metrics["configurations"] = int(len(th))
+    res.metrics["wall_time_s"] = time.perf_counter() - t0
+    return res
+
+
 def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     """Run the selected cases of a ``kind = "s4-study"`` scenario (module docstring)."""
     def one(case: str) -> SimulationResult:
@@ -301,6 +342,8 @@ def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
             return _amm_vs_fem_case(scenario, variant)
         if group == "combinations":
             return _combination_case(scenario, variant)
+        if group == "spatial":
+            return _spatial_case(scenario, variant)
         raise AssertionError(case)  # CASES lists only implemented groups
 
     results = run_cases(selected_cases(scenario), one)
