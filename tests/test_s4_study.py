@@ -25,7 +25,9 @@ from tolerances import (
     FRAME_CLOSED_FORM_REL,
     FRAME_DYNAMIC_STIFFNESS_REL,
     S4_AMM_FEM_TIP_REL,
+    S4_CT_EXACT_RAD,
     S4_ENERGY_BALANCE,
+    S4_FIXED_POINT,
     S4_GREENHILL_REL,
     S4_MESH_RATE_MIN,
     S4_PAYLOAD_MODE1_REL,
@@ -35,7 +37,12 @@ from tolerances import (
 
 @pytest.fixture(scope="module")
 def runs() -> dict:
-    return run_scenario(load_scenario("s4"))
+    """Every case; the control runs shortened (the checks hold over any span that covers the
+    transients: computed torque's error is checked sample by sample; the mismatch cases keep
+    their own durations)."""
+    return run_scenario(load_scenario("s4").with_overrides({"s4.control_duration": 2.0,
+                                                            "s4.move_time": 1.5,
+                                                            "s4.circle_period": 2.0}))
 
 
 def test_every_frequency_case_runs_on_the_full_grid(runs) -> None:
@@ -258,3 +265,73 @@ def test_spatial_map_against_exact_dynamic_stiffness(runs) -> None:
     # out of the plane the arm softens as it folds (the bending lever shortens, torsion enters)
     assert r.metrics["f_out_of_plane_min_hz"] < runs["spatial/straight"].metrics[
         "f_out_of_plane_min_hz"]
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_computed_torque_on_the_exact_model(runs, k) -> None:
+    """The thesis's critically damped gain sets on the rigid model, law at every stage: each
+    joint's error is e0 (1 + w t) exp(-w t) while the quintic move runs."""
+    r = runs[f"control/ct_gains{k}"]
+    w = np.sqrt(np.array(r.metrics["kp"]))
+    assert np.allclose(np.array(r.metrics["kv"]), 2 * w)
+    e0 = -np.array([0.05, -0.05])  # the plant starts at q_start + initial_error
+    t = r.t[:, None]
+    err = r.channels["joint_error"] - e0 * (1 + w * t) * np.exp(-w * t)
+    assert np.max(np.abs(err)) <= S4_CT_EXACT_RAD
+
+
+def test_payload_mismatch_rest_error_pid_and_robust(runs) -> None:
+    """Vertical plane, the design model 0.02 kg short of the payload, holding q_goal: computed
+    torque rests where K_p e = M_hat^-1 (g - g_hat) (models rebuilt here with Pinocchio); the
+    integral action removes that error; the robust term stays in its boundary layer and
+    shrinks the error."""
+    import pinocchio as pin
+
+    from flexdyn.rigid.robots import load_arm
+
+    ct = runs["control/mismatch_ct"]
+    plant = load_arm("two_link_flexible", gravity=(0.0, -9.81, 0.0)).model
+    design = plant.copy()
+    design.inertias[2] = design.inertias[2] + pin.Inertia(-0.02, np.array([0.4, 0.0, 0.0]),
+                                                          np.zeros((3, 3)))
+    qd = np.array([math.pi / 2, math.pi / 3])
+    e = ct.channels["joint_error"][-1]
+    q = qd - e
+    g = pin.computeGeneralizedGravity(plant, plant.createData(), q)
+    dd = design.createData()
+    gh = pin.computeGeneralizedGravity(design, dd, q)
+    Mh = pin.crba(design, dd, q)
+    Mh = np.triu(Mh) + np.triu(Mh, 1).T
+    kp = np.array(ct.metrics["kp"])
+    assert np.max(np.abs(kp * e - np.linalg.solve(Mh, g - gh))) <= S4_FIXED_POINT
+    assert np.linalg.norm(e) > 0.05  # the mismatch matters
+    pid = runs["control/mismatch_pid"]
+    assert pid.metrics["joint_error_final_rad"] <= 1e-3 * np.linalg.norm(e)
+    rob = runs["control/mismatch_robust"]
+    z = rob.channels["robust_z"]
+    eps = load_scenario("s4").data["s4"]["robust_eps"]
+    inside = np.argmax(z <= eps)
+    assert np.all(z[inside:] <= eps)
+    assert rob.metrics["joint_error_final_rad"] < 0.5 * np.linalg.norm(e)
+
+
+def test_circle_tracking_on_the_rigid_model(runs) -> None:
+    """The tip starts on the circle at rest while the reference already moves: the joint
+    error is the critically damped response to that rate step, e'(0) t exp(-w t) (gain set 1:
+    w = 10 and 7 1/s), below 1e-4 m of the path after 1.5 s (measured 1.3e-5 m)."""
+    r = runs["control/circle"]
+    assert r.status == "ok" and r.metrics["stable"]
+    d = r.channels["path_error"]
+    assert np.max(d[r.t >= 1.5]) < 1e-4 < r.metrics["path_error_max_m"]
+
+
+def test_flexible_plant_findings(runs) -> None:
+    """On the flexible arm every law is stable in continuous time (linearised, law at every
+    instant) but not sampled at 1 kHz: the derivative loop closes through the elbow's fast
+    pole (about 3e4 1/s, the small rotary inertia at link 1's tip), and the hold needs
+    |lambda| T < 2; the runs diverge, as the study reports."""
+    for v in ("ct_gains1", "ct_gains2", "ct_gains3", "ct_gains4", "circle", "pd"):
+        m = runs[f"control/{v}_flexible"].metrics
+        assert m["continuous_max_real_part"] < 0
+        assert m["sampled_loop_spectral_radius"] > 1 and not m["stable"]
+        assert m["fastest_pole_1_per_s"] * 1e-3 > 2

@@ -217,3 +217,5 @@ S4_ENERGY_BALANCE = 1e-4  # acceptance: S4 combinations, full-model energy_balan
 S4_GREENHILL_REL = 1e-2  # acceptance: first frequency of a standing / hanging heavy link at q L^3 / EI = 2 vs the self-weight column boundary-value problem solved by shooting (measured 4.9e-6 standing, 3.0e-6 hanging, 4 assumed modes)
 FRAME_CLOSED_FORM_REL = 5e-3  # acceptance (S4 spatial): 8-element frame strip vs the clamped-free closed forms, bending in both planes and torsion (measured 2.1e-6 bending, 1.6e-3 torsion: linear twist elements converge as h^2)
 FRAME_DYNAMIC_STIFFNESS_REL = 5e-3  # acceptance (S4 spatial): bent two-member frame, 8 elements per member, first six frequencies vs the exact dynamic-stiffness roots (measured 1.0e-4 at 45 deg, 8e-5 at 90, 7e-5 at 135)
+S4_CT_EXACT_RAD = 1e-8  # acceptance: computed torque on the exact rigid model, law at every RK4 stage (1 ms), joint error vs e0 (1 + w t) exp(-w t) (measured 7e-12 at w = 10, 5.5e-11 at w = 18: RK4 truncation)
+S4_FIXED_POINT = 1e-6  # acceptance: payload mismatch, rest error vs K_p e = M_hat(q)^-1 (g(q) - g_hat(q)) (rad/s^2 residual; measured 6.3e-10 after 4 s: the transient decays as exp(-5.7 t))

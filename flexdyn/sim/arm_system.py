@@ -17,7 +17,7 @@ dissipated energy W_diss' = v^T D v are integrated as states of their own (energ
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -49,12 +49,18 @@ class ArmSystem:
     frames : tuple of str
         Frames whose world position and rotation are recorded (channels ``FRAME/position``,
         ``FRAME/rotation``).
+    law : callable, optional
+        Feedback ``law(t, q, v) -> (nv,)`` [N m] added to the torque profiles, evaluated at
+        every integrator stage; a law with a ``latch(t, q, v)`` method (a sampled law such as
+        :class:`flexdyn.control.sampled.ZeroOrderHold`) is latched at the start of every step.
     """
 
     def __init__(self, arm: ArmModel, *, torques: Mapping[int, Signal] | None = None,
                  motions: Mapping[int, Signal] | None = None,
                  damping: float | np.ndarray = 0.0, saturate: bool = False,
-                 frames: tuple[str, ...] = ()) -> None:
+                 frames: tuple[str, ...] = (),
+                 law: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None
+                 ) -> None:
         if arm.nq != arm.nv:
             raise NonPhysicalError(f"ArmSystem: expected nq == nv (revolute/prismatic joints), "
                                    f"got nq={arm.nq}, nv={arm.nv}", name="arm", expected="nq == nv",
@@ -83,6 +89,13 @@ class ArmSystem:
                                    name="damping", expected=">= 0", got=d.tolist())
         self.damping = d
         self.saturate = saturate
+        if law is not None and not callable(law):
+            raise NonPhysicalError(f"law: expected a callable law(t, q, v), got "
+                                   f"{type(law).__name__}", name="law", expected="callable",
+                                   got=type(law).__name__)
+        self.law = law
+        if callable(getattr(law, "latch", None)):
+            self.begin_step = self._latch_law
         self.frames = tuple(frames)
         for f in self.frames:
             arm.frame_id(f)
@@ -162,10 +175,28 @@ class ArmSystem:
             tau[:] = A.saturate(self.arm, tau)
         return tau
 
+    def _latch_law(self, t: float, x: np.ndarray) -> None:
+        """``begin_step`` of an arm under a sampled law: latch it at the start of a step (the
+        attribute exists only then, so continuous runs keep the integrator's derivative reuse).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : ndarray
+            State (q_F, v_F, W_in, W_diss) of the free joints F.
+        """
+        q, v, _ = self.full_state(t, x)
+        self.law.latch(t, q.copy(), v.copy())
+
     def _solve(self, t: float, x: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         q, v, a = self.full_state(t, x)
         tau = self.applied_torque(t)
+        if self.law is not None:
+            tau = tau + np.asarray(self.law(t, q.copy(), v.copy()), float)
+            if self.saturate:
+                tau = A.saturate(self.arm, tau)
         rhs = tau - self.damping * v
         if len(self.P) == 0:
             a[:] = A.forward_dynamics(self.arm, self.data, q, v, rhs)

@@ -71,12 +71,13 @@ from typing import Any
 
 import numpy as np
 
-from flexdyn.errors import FlexdynError, ScenarioError
+from flexdyn.errors import FlexdynError, ScenarioError, SimulationDivergedError
 from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.scenario.loader import Scenario, load_scenario
 from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, run_scenario
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
+from flexdyn.studies.s4 import tracking
 from flexdyn.studies.s4.frequency_map import frequency_map, payload_table, self_weight_frequency
 from flexdyn.studies.s4.spatial import classify_modes, two_link_frame
 
@@ -90,6 +91,10 @@ GROUPS: dict[str, tuple[str, ...]] = {
                      "flexible_rigid_gravity", "static_sag", "greenhill_standing",
                      "greenhill_hanging"),
     "spatial": ("straight", "map"),
+    "control": ("ct_gains1", "ct_gains2", "ct_gains3", "ct_gains4", "ct_gains1_flexible",
+                "ct_gains2_flexible", "ct_gains3_flexible", "ct_gains4_flexible", "circle",
+                "circle_flexible", "pd_flexible", "mismatch_ct", "mismatch_pid",
+                "mismatch_robust"),
 }
 """The groups and their variants; a case is ``GROUP/VARIANT``."""
 
@@ -136,6 +141,29 @@ S4 = {
                         doc="RK4 step of the vertical-plane combinations, s"),
     "frame_elements": Field("int", default=8, check=positive,
                             doc="space-frame elements per link (group spatial)"),
+    "gain_sets": Field("tables", default=[], table={
+        "kp": Field("vector", length=2, required=True, check=positive, doc="1/s^2"),
+        "kv": Field("vector", length=2, required=True, check=positive, doc="1/s"),
+    }, doc="computed-torque gain sets (group control)"),
+    "ki": Field("vector", length=2, default=[256.0, 75.0], check=positive,
+                doc="integral gains of mismatch_pid, 1/s^3"),
+    "q_start": Field("vector", length=2, default=[0.0, 0.0], doc="rad"),
+    "q_goal": Field("vector", length=2, default=[1.5707963267948966, 1.0471975511965976],
+                    doc="rad"),
+    "move_time": Field("float", default=2.0, check=positive, doc="quintic move, s"),
+    "initial_error": Field("vector", length=2, default=[0.05, -0.05], doc="rad"),
+    "control_duration": Field("float", default=3.0, check=positive, doc="s"),
+    "pid_duration": Field("float", default=6.0, check=positive,
+                          doc="mismatch_pid: the integral needs longer, s"),
+    "mismatch_duration": Field("float", default=4.0, check=positive,
+                               doc="mismatch_ct, mismatch_robust: until at rest, s"),
+    "circle_center": Field("vector", length=2, default=[0.55, 0.3], doc="m"),
+    "circle_radius": Field("float", default=0.15, check=positive, doc="m"),
+    "circle_period": Field("float", default=4.0, check=positive, doc="s"),
+    "payload_error": Field("float", default=-0.02,
+                           doc="payload mass of the design model minus the plant's, kg"),
+    "robust_rho": Field("float", default=10.0, check=positive, doc="rad/s^2"),
+    "robust_eps": Field("float", default=1e-3, check=positive, doc="boundary layer"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
@@ -332,6 +360,172 @@ def _spatial_case(scenario: Scenario, variant: str) -> SimulationResult:
     return res
 
 
+def _gain_sets(scenario: Scenario) -> list[tuple[np.ndarray, np.ndarray]]:
+    sets = scenario.data["s4"]["gain_sets"]
+    if len(sets) != 4:
+        raise ScenarioError(f"{scenario.path}: s4.gain_sets: expected 4 gain sets "
+                            f"(cases ct_gains1..4), got {len(sets)}", file=str(scenario.path),
+                            key="s4.gain_sets", expected=4, got=len(sets))
+    return [(np.array(g["kp"], float), np.array(g["kv"], float)) for g in sets]
+
+
+def sampled_spectral_radius(cf: Any, law: Any, theta: np.ndarray, period: float, dt: float
+                            ) -> float:
+    """Spectral radius of the flexible arm's sampled closed loop linearised at rest at joint
+    angles theta (gravity off): the one-period map x_k -> x_{k+1} of (nu, nud) under the law
+    sampled at t_k and held (RK4 steps of dt inside the period), by central differences of
+    size 1e-7 on every state. Above 1: the sampled loop is unstable at that pose.
+    """
+    n = cf.n_nu
+    x0 = np.zeros(2 * n + 2)
+    x0[:cf.nj] = theta
+    steps = int(round(period / dt))
+
+    def step(x: np.ndarray) -> np.ndarray:
+        xx = x.copy()
+        tau = np.asarray(law(0.0, xx[:cf.nj].copy(), xx[n:n + cf.nj].copy()), float)
+        cf.rk4_step(xx, dt, tau, steps)
+        return xx[:2 * n]
+
+    h = 1e-7
+    Phi = np.empty((2 * n, 2 * n))
+    for j in range(2 * n):
+        xp, xm = x0.copy(), x0.copy()
+        xp[j] += h
+        xm[j] -= h
+        Phi[:, j] = (step(xp) - step(xm)) / (2 * h)
+    return float(np.max(np.abs(np.linalg.eigvals(Phi))))
+
+
+def continuous_poles(loop: Any, theta: np.ndarray) -> np.ndarray:
+    """Eigenvalues [1/s] of the flexible arm's closed loop with the law evaluated continuously,
+    linearised at rest at joint angles theta (gravity off), by central differences (1e-7) of
+    ``loop.rhs``."""
+    x = loop.initial_state(theta)
+    n = 2 * loop.n
+    A = np.empty((n, n))
+    for j in range(n):
+        xp, xm = x.copy(), x.copy()
+        xp[j] += 1e-7
+        xm[j] -= 1e-7
+        A[:, j] = (loop.rhs(0.0, xp)[:n] - loop.rhs(0.0, xm)[:n]) / 2e-7
+    return np.linalg.eigvals(A)
+
+
+def _control_case(scenario: Scenario, variant: str) -> SimulationResult:
+    """One case of group ``control`` (module docstring)."""
+    from flexdyn.control import inverse_dynamics as invd
+    from flexdyn.control.sampled import ZeroOrderHold
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+    from flexdyn.flexarm.closed_loop import ClosedFormLoop
+    from flexdyn.rigid.robots import load_arm
+    from flexdyn.sim.arm_system import ArmSystem
+    from flexdyn.sim.integrators import IntegratorSettings
+    from flexdyn.sim.metrics import rms, settle_time
+    from flexdyn.sim.run import simulate_system
+
+    cfg = scenario.data["s4"]
+    sk = read_skeleton(cfg["urdf"])
+    l1, l2 = (lk.length for lk in sk.links)
+    flexible = variant.endswith("_flexible")
+    name = variant.removesuffix("_flexible")
+    mismatch = name.startswith("mismatch_")
+    g = (0.0, -9.81, 0.0) if mismatch else (0.0, 0.0, -9.81)
+    plant_rigid = load_arm(cfg["urdf"], gravity=g)
+    q0 = np.array(cfg["q_start"], float)
+    T = cfg["control_duration"]
+    if name.startswith("ct_gains"):
+        kp, kv = _gain_sets(scenario)[int(name[-1]) - 1]
+        ref = tracking.joint_reference(q0, np.array(cfg["q_goal"]), 0.0, cfg["move_time"])
+        law = invd.ComputedTorque(plant_rigid, ref, kp, kv)
+        start = q0 + np.array(cfg["initial_error"], float)
+    elif name == "pd":  # decentralised PD on the hub angles, no model (collocated)
+        kp, kv = _gain_sets(scenario)[0]
+        ref = tracking.joint_reference(q0, np.array(cfg["q_goal"]), 0.0, cfg["move_time"])
+        law = tracking.DecentralisedPD(plant_rigid, ref, kp, kv, q0)
+        start = q0 + np.array(cfg["initial_error"], float)
+    elif name == "circle":
+        kp, kv = _gain_sets(scenario)[0]
+        ref = tracking.circle_reference(l1, l2, np.array(cfg["circle_center"]),
+                                        cfg["circle_radius"], cfg["circle_period"])
+        law = invd.ComputedTorque(plant_rigid, ref, kp, kv)
+        start = ref(0.0)[0]
+        T = cfg["circle_period"]
+    else:
+        kp, kv = _gain_sets(scenario)[0]
+        qd = np.array(cfg["q_goal"], float)
+        ref = invd.hold_reference(qd)
+        design = tracking.with_payload_error(plant_rigid, cfg["payload_error"], l2)
+        if name == "mismatch_ct":
+            law = invd.ComputedTorque(design, ref, kp, kv)
+        elif name == "mismatch_pid":
+            law = ZeroOrderHold(invd.IntegralComputedTorque(design, ref, kp, kv, cfg["ki"],
+                                                            1e-3), 1e-3)
+            T = cfg["pid_duration"]
+        else:
+            law = invd.RobustInverseDynamics(design, ref, kp, kv, cfg["robust_rho"],
+                                             cfg["robust_eps"])
+        start = qd.copy()
+        if name != "mismatch_pid":
+            T = cfg["mismatch_duration"]
+    dt = 5e-4 if flexible else 1e-3
+    st = IntegratorSettings(method="rk4", dt=dt, duration=T, output_dt=1e-3)
+    if flexible:
+        arm = FlexArm(sk, [0, 1], method="amm", n_modes=cfg["amm_modes"], gravity=None,
+                      modal_damping_ratio=0.01)
+        held = law if isinstance(law, ZeroOrderHold) else ZeroOrderHold(law, 1e-3)
+        cf = ClosedFormArm(arm)
+        sysm = ClosedFormLoop(cf, held)
+        hold_law = (tracking.DecentralisedPD(plant_rigid, invd.hold_reference(start), kp, kv, q0)
+                    if name == "pd" else
+                    invd.ComputedTorque(plant_rigid, invd.hold_reference(start), kp, kv))
+        res_rho = sampled_spectral_radius(cf, hold_law, start, 1e-3, dt)
+        res_rho_fast = sampled_spectral_radius(cf, hold_law, start, 1e-4, 1e-4)
+        poles = continuous_poles(ClosedFormLoop(cf, hold_law), start)
+        try:
+            res = simulate_system(sysm, sysm.initial_state(start), st)
+        except SimulationDivergedError as exc:  # a finding of the study, kept as a result
+            res = exc.result
+            res.metrics["diverged_at_s"] = float(exc.t)
+        q = res.channels["theta"]
+        tip = np.column_stack([res.channels["tip_x"], res.channels["tip_y"]])
+        w = np.abs(res.channels["tip_deflection"]).max(axis=1)
+        res.metrics["sampled_loop_spectral_radius"] = res_rho
+        res.metrics["sampled_loop_spectral_radius_10khz"] = res_rho_fast
+        res.metrics["continuous_max_real_part"] = float(np.max(poles.real))
+        res.metrics["fastest_pole_1_per_s"] = float(np.max(np.abs(poles)))
+        res.metrics["tip_deflection_max_m"] = float(np.max(w))
+        res.metrics["tip_settle_time_s"] = settle_time(res.t, w)
+    else:
+        sysm = ArmSystem(plant_rigid, law=law)
+        res = simulate_system(sysm, sysm.initial_state(start, np.zeros(2)), st)
+        q = res.channels["q"]
+        tip = np.array([tracking.two_link_fk(l1, l2, qi) for qi in q])
+    ed = np.array([ref(float(t))[0] for t in res.t]) - q
+    en = np.linalg.norm(ed, axis=1)
+    res.channels["joint_error"] = ed
+    res.units["joint_error"] = "rad"
+    res.metrics.update({
+        "joint_error_max_rad": float(np.max(en)), "joint_error_rms_rad": float(rms(en)),
+        "joint_error_final_rad": float(en[-1]), "track_settle_time_s": settle_time(res.t, en),
+        "joint_torque_peak_nm": float(np.max(np.abs(res.channels["tau"]))),
+        "kp": kp.tolist(), "kv": kv.tolist(), "plant": "flexible" if flexible else "rigid",
+        "stable": bool(res.status == "ok" and np.isfinite(en[-1]) and en[-1] < 0.1)})
+    if name == "circle":
+        xd = np.array([tracking.two_link_fk(l1, l2, ref(float(t))[0]) for t in res.t])
+        d = np.linalg.norm(tip - xd, axis=1)
+        res.channels["path_error"] = d
+        res.units["path_error"] = "m"
+        res.metrics["path_error_rms_m"] = float(rms(d))
+        res.metrics["path_error_max_m"] = float(np.max(d))
+    if name == "mismatch_robust":
+        zz = np.linalg.norm([law.BtP @ np.concatenate([e, -v]) for e, v in
+                             zip(ed, res.channels["v"], strict=True)], axis=1)
+        res.channels["robust_z"] = zz
+        res.metrics["robust_z_final"] = float(zz[-1])
+    return res
+
+
 def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     """Run the selected cases of a ``kind = "s4-study"`` scenario (module docstring)."""
     def one(case: str) -> SimulationResult:
@@ -344,6 +538,8 @@ def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
             return _combination_case(scenario, variant)
         if group == "spatial":
             return _spatial_case(scenario, variant)
+        if group == "control":
+            return _control_case(scenario, variant)
         raise AssertionError(case)  # CASES lists only implemented groups
 
     results = run_cases(selected_cases(scenario), one)
