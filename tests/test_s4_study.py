@@ -42,7 +42,8 @@ def runs() -> dict:
     their own durations)."""
     return run_scenario(load_scenario("s4").with_overrides({"s4.control_duration": 2.0,
                                                             "s4.move_time": 1.5,
-                                                            "s4.circle_period": 2.0}))
+                                                            "s4.circle_period": 2.0,
+                                                            "s4.continuous_duration": 0.3}))
 
 
 def test_every_frequency_case_runs_on_the_full_grid(runs) -> None:
@@ -335,3 +336,8 @@ def test_flexible_plant_findings(runs) -> None:
         assert m["continuous_max_real_part"] < 0
         assert m["sampled_loop_spectral_radius"] > 1 and not m["stable"]
         assert m["fastest_pole_1_per_s"] * 1e-3 > 2
+    # the same law evaluated at every stage (RK4 below the fast pole's limit) stays stable
+    c = runs["control/ct_gains1_flexible_continuous"]
+    assert c.status == "ok" and c.metrics["energy_balance_rel"] <= S4_ENERGY_BALANCE
+    e = np.linalg.norm(c.channels["joint_error"], axis=1)
+    assert e[-1] < 0.5 * e[0]

@@ -60,6 +60,29 @@ link; ``spatial/straight`` at theta2 = 0 and ``spatial/map`` over the theta2 gri
 ``f1_hz`` .. ``f6_hz`` (the six lowest) and the lowest mode of each kind, ``f_in_plane_hz``,
 ``f_out_of_plane_hz``, ``f_torsion_hz`` (NaN when none of the twelve lowest is of that kind);
 metrics ``f_<kind>_min_hz``.
+
+Group ``control`` (:mod:`flexdyn.studies.s4.tracking`, laws from
+:mod:`flexdyn.control.inverse_dynamics` designed on the arm's rigid model, Pinocchio): computed
+torque with the thesis's four critically damped gain sets (``s4.gain_sets``) along a quintic
+move from ``s4.q_start`` to ``s4.q_goal`` in ``s4.move_time``, the plant started
+``s4.initial_error`` off, on the rigid model with the law at every RK4 stage (``ct_gainsK``)
+and on the flexible arm (``ct_gainsK_flexible``: the law sampled at 1 kHz and held, RK4 at
+0.5 ms; ``ct_gains1_flexible_continuous``: at every stage, RK4 at ``s4.continuous_dt``);
+decentralised PD on the flexible arm (``pd_flexible``); a circle of the tip (``circle``,
+``circle_flexible``); in a vertical plane with a design model ``s4.payload_error`` off the
+payload, holding ``s4.q_goal``: computed torque (``mismatch_ct``), with integral action sampled
+at 1 kHz (``mismatch_pid``, ``s4.ki``) and the robust law (``mismatch_robust``, ``s4.robust_rho``,
+``s4.robust_eps``). The thesis's "coupled-error dynamics" law is not in the seed and is not
+built. Metrics: ``joint_error_max_rad``, ``joint_error_rms_rad``, ``joint_error_final_rad``,
+``track_settle_time_s``, ``joint_torque_peak_nm``, ``stable``; flexible plants
+``tip_deflection_max_m``, ``tip_settle_time_s``, ``sampled_loop_spectral_radius`` (1 kHz) and
+``..._10khz``, ``continuous_max_real_part``, ``fastest_pole_1_per_s`` (the loop linearised at
+the start); circles ``path_error_rms_m``, ``path_error_max_m``; ``robust_z_final``. A
+diverging flexible run is kept as a result (status ``diverged``, ``diverged_at_s``): every law
+designed on the rigid model is stable on the flexible arm in continuous time but its sampled
+loop is not, because the derivative loop closes through a real pole near -3.1e4 1/s (the
+small rotary inertia at link 1's tip that the elbow torque acts on) and a hold needs
+|lambda| T < 2.
 """
 
 from __future__ import annotations
@@ -92,7 +115,8 @@ GROUPS: dict[str, tuple[str, ...]] = {
                      "greenhill_hanging"),
     "spatial": ("straight", "map"),
     "control": ("ct_gains1", "ct_gains2", "ct_gains3", "ct_gains4", "ct_gains1_flexible",
-                "ct_gains2_flexible", "ct_gains3_flexible", "ct_gains4_flexible", "circle",
+                "ct_gains2_flexible", "ct_gains3_flexible", "ct_gains4_flexible",
+                "ct_gains1_flexible_continuous", "circle",
                 "circle_flexible", "pd_flexible", "mismatch_ct", "mismatch_pid",
                 "mismatch_robust"),
 }
@@ -155,6 +179,10 @@ S4 = {
     "control_duration": Field("float", default=3.0, check=positive, doc="s"),
     "pid_duration": Field("float", default=6.0, check=positive,
                           doc="mismatch_pid: the integral needs longer, s"),
+    "continuous_dt": Field("float", default=5e-5, check=positive,
+                           doc="RK4 step of the *_continuous case (law at every stage), s"),
+    "continuous_duration": Field("float", default=1.0, check=positive,
+                                 doc="*_continuous: simulated span (20 000 steps per s), s"),
     "mismatch_duration": Field("float", default=4.0, check=positive,
                                doc="mismatch_ct, mismatch_robust: until at rest, s"),
     "circle_center": Field("vector", length=2, default=[0.55, 0.3], doc="m"),
@@ -427,8 +455,9 @@ def _control_case(scenario: Scenario, variant: str) -> SimulationResult:
     cfg = scenario.data["s4"]
     sk = read_skeleton(cfg["urdf"])
     l1, l2 = (lk.length for lk in sk.links)
-    flexible = variant.endswith("_flexible")
-    name = variant.removesuffix("_flexible")
+    continuous = variant.endswith("_continuous")
+    flexible = variant.endswith("_flexible") or continuous
+    name = variant.removesuffix("_continuous").removesuffix("_flexible")
     mismatch = name.startswith("mismatch_")
     g = (0.0, -9.81, 0.0) if mismatch else (0.0, 0.0, -9.81)
     plant_rigid = load_arm(cfg["urdf"], gravity=g)
@@ -468,12 +497,16 @@ def _control_case(scenario: Scenario, variant: str) -> SimulationResult:
         start = qd.copy()
         if name != "mismatch_pid":
             T = cfg["mismatch_duration"]
-    dt = 5e-4 if flexible else 1e-3
+    # the flexible loop with the law at every stage has a real pole near -3.1e4 1/s: RK4 needs
+    # dt < 2.79 / 3.1e4 = 90 us there
+    dt = cfg["continuous_dt"] if continuous else 5e-4 if flexible else 1e-3
+    if continuous:
+        T = min(T, cfg["continuous_duration"])
     st = IntegratorSettings(method="rk4", dt=dt, duration=T, output_dt=1e-3)
     if flexible:
         arm = FlexArm(sk, [0, 1], method="amm", n_modes=cfg["amm_modes"], gravity=None,
                       modal_damping_ratio=0.01)
-        held = law if isinstance(law, ZeroOrderHold) else ZeroOrderHold(law, 1e-3)
+        held = law if continuous or isinstance(law, ZeroOrderHold) else ZeroOrderHold(law, 1e-3)
         cf = ClosedFormArm(arm)
         sysm = ClosedFormLoop(cf, held)
         hold_law = (tracking.DecentralisedPD(plant_rigid, invd.hold_reference(start), kp, kv, q0)
