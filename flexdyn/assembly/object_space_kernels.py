@@ -339,25 +339,27 @@ def evaluate(spec, work, X, Xd, energy):
         work.cg[k] = 0.0
         work.Garm[k] = 0.0
     Ma = np.empty(3)
+    what = _DYNAMICS | _ENERGY if energy else _DYNAMICS
     for i in range(2):
-        cs = spec.arm1 if i == 0 else spec.arm2
-        cw = work.arm1 if i == 0 else work.arm2
-        _chain_evaluate(cs, cw, work.q[3 * i:3 * i + 3], work.qd[3 * i:3 * i + 3],
-                        _DYNAMICS | _ENERGY if energy else _DYNAMICS)
-        b = cw.Jdv[0]
+        # each arm's kernel call names its own spec and work (no copy of the packed tuples)
+        if i == 0:
+            _chain_evaluate(spec.arm1, work.arm1, work.q[0:3], work.qd[0:3], what)
+            b, M, nle, g = work.arm1.Jdv[0], work.arm1.M, work.arm1.nle, work.arm1.g
+        else:
+            _chain_evaluate(spec.arm2, work.arm2, work.q[3:6], work.qd[3:6], what)
+            b, M, nle, g = work.arm2.Jdv[0], work.arm2.M, work.arm2.nle, work.arm2.g
         rcol[0] = -w2 * work.r[2 * i] - b[0]
         rcol[1] = -w2 * work.r[2 * i + 1] - b[1]
         rcol[2] = -b[5]
         _solve3(work.lu, work.piv, 3 * i, rcol, col)
         for a in range(3):
             work.a0[3 * i + a] = col[a]
-        M = cw.M
         for a in range(3):
-            Ma[a] = M[a, 0] * col[0] + M[a, 1] * col[1] + M[a, 2] * col[2] + cw.nle[a]
+            Ma[a] = M[a, 0] * col[0] + M[a, 1] * col[1] + M[a, 2] * col[2] + nle[a]
         for j in range(3):
             aj = work.A[3 * i:3 * i + 3, j]
             work.cg[j] += aj[0] * Ma[0] + aj[1] * Ma[1] + aj[2] * Ma[2]
-            work.Garm[j] += aj[0] * cw.g[0] + aj[1] * cw.g[1] + aj[2] * cw.g[2]
+            work.Garm[j] += aj[0] * g[0] + aj[1] * g[1] + aj[2] * g[2]
             for m in range(3):
                 MA = (M[0, 0] * work.A[3 * i, m] + M[0, 1] * work.A[3 * i + 1, m]
                       + M[0, 2] * work.A[3 * i + 2, m]) * aj[0]
