@@ -59,3 +59,13 @@ def renamed_model(model, prefix: str):  # noqa: ANN001, ANN201 - test helper on 
         f.name = prefix + f.name
         m.frames[k] = f
     return m
+
+
+def two_joint_torques(a: str | float, b: str | float, profile: str = "bang-bang",
+                      shape: str = "width = 0.3") -> str:
+    """The two ``[[flexarm.torques]]`` tables of a two-joint flexarm scenario (TOML text):
+    joint 1 with amplitude ``a`` [N m], joint 2 with ``b``, both the same ``profile`` and shape
+    line (``"width = 0.3"``, ``"frequency = 1.0"``). Placeholders such as ``"{a}"`` pass
+    through for a later ``str.format``."""
+    return "".join(f'[[flexarm.torques]]\njoint = {j}\nprofile = "{profile}"\n'
+                   f"amplitude = {amp}\n{shape}\n" for j, amp in ((1, a), (2, b)))

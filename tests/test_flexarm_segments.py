@@ -25,6 +25,7 @@ from flexdyn.flexarm.skeleton import RigidPart, Skeleton
 from flexdyn.runners.flexarm import linearised_eigenvalues, stable_step
 from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario
+from helpers import two_joint_torques
 from tolerances import (
     CLOSED_FORM_ARM_TERMS,
     DAMPING_RATIO,
@@ -142,28 +143,15 @@ urdf = "two_link_flexible"
 modes = {modes}
 {seg}
 modal_damping_ratio = 0.01
-[[flexarm.torques]]
-joint = 1
-profile = "bang-bang"
-amplitude = {a}
-width = 0.3
-[[flexarm.torques]]
-joint = 2
-profile = "bang-bang"
-amplitude = {b}
-width = 0.3
-[simulation]
+{torques}[simulation]
 integrator = "rk4"
 dt = {dt}
 duration = {T}
 output_dt = 1e-3
 """
-
-
-SMOOTH = HARD.replace('profile = "bang-bang"\namplitude = {a}\nwidth = 0.3',
-                      'profile = "sinusoid"\namplitude = {a}\nfrequency = 1.0').replace(
-    'profile = "bang-bang"\namplitude = {b}\nwidth = 0.3',
-    'profile = "sinusoid"\namplitude = {b}\nfrequency = 1.0')
+SMOOTH = HARD.replace("{torques}", two_joint_torques("{a}", "{b}", "sinusoid",
+                                                     "frequency = 1.0"))
+HARD = HARD.replace("{torques}", two_joint_torques("{a}", "{b}"))
 
 
 def test_small_deflection_segmented_equals_single_segment() -> None:

@@ -17,6 +17,7 @@ from flexdyn.runners.flexarm import validity_metrics
 from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario, settings_from
 from flexdyn.studies.s1.plant import build_arm
+from helpers import two_joint_torques
 
 HARD = """
 [scenario]
@@ -27,22 +28,13 @@ gravity = [0.0, 0.0, -9.81]
 [flexarm]
 urdf = "two_link_flexible"
 modes = 3
-[[flexarm.torques]]
-joint = 1
-profile = "bang-bang"
-amplitude = {a}
-width = 0.2
-[[flexarm.torques]]
-joint = 2
-profile = "bang-bang"
-amplitude = 0.1
-width = 0.2
-{validity}
+{torques}{validity}
 [simulation]
 dt = 5e-4
 duration = 0.5
 output_dt = 1e-3
 """
+HARD = HARD.replace("{torques}", two_joint_torques("{a}", 0.1, shape="width = 0.2"))
 
 
 def test_monitor_fires_on_a_hard_driven_two_link_arm() -> None:
