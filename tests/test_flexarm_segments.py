@@ -28,6 +28,8 @@ from flexdyn.scenario.runner import run_scenario
 from helpers import two_joint_torques
 from tolerances import (
     CLOSED_FORM_ARM_TERMS,
+    CLOSED_FORM_FUSED_RK4,
+    CLOSED_FORM_REDUCED_KERNEL,
     DAMPING_RATIO,
     ELASTICA_SEGMENTED_REL,
     SEGMENTS_SMALL_DEFLECTION_REL,
@@ -285,3 +287,28 @@ duration = 1.0
     with pytest.raises(ScenarioError, match=r"flexarm\.segments") as e:
         run_scenario(load_scenario(bad))
     assert e.value.key == "flexarm.segments" and str(bad) in str(e.value)
+
+
+@pytest.mark.parametrize("segments", [1, 4])
+def test_compiled_terms_and_rk4_equal_the_reference(segments: int) -> None:
+    """The reduced kernel (point sums in each body's frame, U^T Q U) and the fused RK4 with
+    preallocated work arrays and a Cholesky solve equal the point-by-point kernel with LAPACK's
+    solve: B, H at random states, and 200 steps of a hard-driven arm."""
+    arm = FlexArm("two_link_flexible", n_modes=2, gravity=(0.0, -9.81),
+                  modal_damping_ratio=0.01)
+    cf = ClosedFormArm(arm, segments)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        nu, nud = rng.normal(size=cf.n_nu) * 0.3, rng.normal(size=cf.n_nu) * 3.0
+        B, H = (a.copy() for a in cf.terms(nu, nud))
+        Br, Hr = cf.terms_reference(nu, nud)
+        assert np.max(np.abs(B - Br)) <= CLOSED_FORM_REDUCED_KERNEL * np.max(np.abs(Br))
+        assert np.max(np.abs(H - Hr)) <= CLOSED_FORM_REDUCED_KERNEL * np.max(np.abs(Hr))
+    x = np.zeros(2 * cf.n_nu + 2)
+    x[:2] = (0.3, -0.5)
+    xr = x.copy()
+    tau = np.array([2.0, 0.7])
+    cf.rk4_step(x, 1e-4, tau, 200)
+    cf.rk4_step_reference(xr, 1e-4, tau, 200)
+    assert np.max(np.abs(x[:2 * cf.n_nu])) > 0.5  # moved
+    assert np.max(np.abs(x - xr)) <= CLOSED_FORM_FUSED_RK4 * np.max(np.abs(xr))

@@ -209,3 +209,5 @@ FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nod
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
+CLOSED_FORM_REDUCED_KERNEL = 1e-13  # closed-form chain B, H: reduced kernel (U^T Q U per body) vs the point-by-point kernel, relative: the same sums regrouped, round-off (measured 6.0e-16)
+CLOSED_FORM_FUSED_RK4 = 1e-11  # closed-form chain: fused RK4 (work arrays, Cholesky) vs the reference RK4 (point kernel, LAPACK solve), 200 steps of 0.1 ms under 2 N m, relative: round-off grown over the steps (measured 2.7e-13 with 4 segments, 3.6e-14 with 1)

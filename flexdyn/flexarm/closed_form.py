@@ -95,12 +95,12 @@ def closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, ph
 
 
 @njit
-def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
-                  Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
-                  tipA):  # pragma: no cover - compiled
-    """:func:`closed_form_terms` that also fills, when tipP has nl rows, each body's tip pose
-    tipP (nl, 3) = (x, y, angle incl. the end slope) [m, rad], its Jacobian tipJ (nl, 3, nv)
-    and velocity-product acceleration tipA (nl, 3) (angle row 0: the angle is linear in nu)."""
+def _terms_pointwise(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                     Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
+                     tipA):  # pragma: no cover - compiled
+    """The reference form of :func:`_terms_points`: every mass point's world Jacobian J_g
+    (2, nv) formed and m_g J_g^T J_g, m_g J_g^T (a_g - g) added into B and H point by point
+    (O(points nv^2) per body). Same arguments and outputs."""
     nv = nu.size
     want_pts = tipP.shape[0] > 0
     nl = nmode.size
@@ -234,6 +234,206 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
 
 
 @njit
+def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
+                  Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
+                  tipA):  # pragma: no cover - compiled
+    """:func:`closed_form_terms` that also fills, when tipP has nl rows, each body's tip pose
+    tipP (nl, 3) = (x, y, angle incl. the end slope) [m, rad], its Jacobian tipJ (nl, 3, nv)
+    and velocity-product acceleration tipA (nl, 3) (angle row 0: the angle is linear in nu).
+
+    Reduced form: in body i's frame F a point's Jacobian factors as R^T J_g = C_g U with
+    C_g = [I_2 | E r_g | D_g] (2, 3 + n), D_g = (-S_g eta; phi_g^T) its deformation columns,
+    and U = [R^T J_o; J_alpha; the body's modal selector] (3 + n, nc) common to all its points,
+    so B_i = U^T (sum_g m_g C_g^T C_g) U and H_i = U^T sum_g m_g C_g^T (R^T (a_o - g) + b_g)
+    with b_g the point's acceleration relative to the frame origin in F (module docstring).
+    The point sums are (3 + n)^2 per point instead of nc^2 (nc: the body's Jacobian columns,
+    which grow along the chain), the same sums as :func:`_terms_pointwise` regrouped (equal
+    to round-off)."""
+    nv = nu.size
+    want_pts = tipP.shape[0] > 0
+    nl = nmode.size
+    for a in range(nv):
+        h[a] = 0.0
+        for b in range(nv):
+            M[a, b] = Mconst[a, b]
+    Ja = np.zeros(nv)
+    Jo = np.zeros((2, nv))
+    JF = np.zeros((2, nv))
+    ao = np.zeros(2)
+    o = np.zeros(2)
+    o[0] = base[0]
+    o[1] = base[1]
+    alpha = base[2]
+    Vg = 0.0
+    Se = np.zeros(8)
+    Q = np.zeros((11, 11))
+    qv = np.zeros(11)
+    C0 = np.zeros(11)
+    C1 = np.zeros(11)
+    U = np.zeros((3, nv))
+    W = np.zeros((11, nv))
+    for i in range(nl):
+        j = jidx[i]
+        if j >= 0:  # a joint; j < 0: a rigid clamp to the previous body's tip
+            alpha += nu[j]
+            Ja[j] += 1.0
+        nc = ncol[i]  # columns 0..nc-1 hold every nonzero of this body's Jacobians
+        ad = 0.0
+        for a in range(nc):
+            ad += Ja[a] * nud[a]
+        c = np.cos(alpha)
+        s = np.sin(alpha)
+        n = nmode[i]
+        off = doff[i]
+        nq = 3 + n
+        jf = Jframe[i]
+        if jf != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jf * Ja[a] * Ja[b]
+        for a in range(nq):
+            qv[a] = 0.0
+            for b in range(nq):
+                Q[a, b] = 0.0
+        # U's dense rows at the frame origin (before the tip point moves J_o to the next one)
+        for a in range(nc):
+            U[0, a] = c * Jo[0, a] + s * Jo[1, a]
+            U[1, a] = -s * Jo[0, a] + c * Jo[1, a]
+            U[2, a] = Ja[a]
+        # R^T (a_o - g): the frame origin's acceleration less gravity, in F
+        gx = c * (ao[0] - grav[0]) + s * (ao[1] - grav[1])
+        gy = -s * (ao[0] - grav[0]) + c * (ao[1] - grav[1])
+        C0[0] = 1.0
+        C0[1] = 0.0
+        C1[0] = 0.0
+        C1[1] = 1.0
+        for p in range(npts[i]):
+            m = sm[i, p]
+            if m == 0.0:
+                continue
+            rx = sa[i, p]
+            ry = 0.0
+            rdx = 0.0
+            rdy = 0.0
+            sdd = 0.0
+            for k in range(n):
+                acc = 0.0
+                accd = 0.0
+                for l in range(n):
+                    skl = S[i, p, k, l]
+                    acc += skl * nu[off + l]
+                    accd += skl * nud[off + l]
+                Se[k] = acc
+                ph = phi[i, p, k]
+                rx -= 0.5 * acc * nu[off + k]
+                ry += ph * nu[off + k]
+                rdx -= acc * nud[off + k]
+                rdy += ph * nud[off + k]
+                sdd += accd * nud[off + k]
+            bx = -ad * ad * rx - 2.0 * ad * rdy - sdd
+            by = -ad * ad * ry + 2.0 * ad * rdx
+            px = o[0] + c * rx - s * ry
+            py = o[1] + s * rx + c * ry
+            Vg -= m * (grav[0] * px + grav[1] * py)
+            C0[2] = -ry
+            C1[2] = rx
+            for k in range(n):
+                C0[3 + k] = -Se[k]
+                C1[3 + k] = phi[i, p, k]
+            fx = gx + bx
+            fy = gy + by
+            for a in range(nq):
+                ma0 = m * C0[a]
+                ma1 = m * C1[a]
+                for b in range(a, nq):
+                    Q[a, b] += ma0 * C0[b] + ma1 * C1[b]
+                qv[a] += ma0 * fx + ma1 * fy
+        # the tip point: the next body's frame origin, its Jacobian and acceleration
+        rx = Lr[i]
+        ry = 0.0
+        rdx = 0.0
+        rdy = 0.0
+        sdd = 0.0
+        for k in range(n):
+            acc = 0.0
+            accd = 0.0
+            for l in range(n):
+                acc += SL[i, k, l] * nu[off + l]
+                accd += SL[i, k, l] * nud[off + l]
+            Se[k] = acc
+            rx -= 0.5 * acc * nu[off + k]
+            ry += phiL[i, k] * nu[off + k]
+            rdx -= acc * nud[off + k]
+            rdy += phiL[i, k] * nud[off + k]
+            sdd += accd * nud[off + k]
+        bx = -ad * ad * rx - 2.0 * ad * rdy - sdd
+        by = -ad * ad * ry + 2.0 * ad * rdx
+        for a in range(nc):
+            JF[0, a] = -ry * Ja[a]
+            JF[1, a] = rx * Ja[a]
+        for k in range(n):
+            JF[0, off + k] -= Se[k]
+            JF[1, off + k] += phiL[i, k]
+        o[0] += c * rx - s * ry
+        o[1] += s * rx + c * ry
+        for a in range(nc):
+            Jo[0, a] += c * JF[0, a] - s * JF[1, a]
+            Jo[1, a] += s * JF[0, a] + c * JF[1, a]
+        ao[0] += c * bx - s * by
+        ao[1] += s * bx + c * by
+        # B_i = U^T Q U on columns 0..nc-1 (upper triangle), H_i = U^T qv. Rows 0..2 of U
+        # are dense (R^T J_o, J_alpha at the frame), rows 3.. select the body's modes
+        for a in range(nq):
+            for b in range(a):
+                Q[a, b] = Q[b, a]
+        for r in range(nq):  # W = Q U
+            for b in range(nc):
+                W[r, b] = Q[r, 0] * U[0, b] + Q[r, 1] * U[1, b] + Q[r, 2] * U[2, b]
+            for k in range(n):
+                W[r, off + k] += Q[r, 3 + k]
+        for a in range(nc):
+            u0 = U[0, a]
+            u1 = U[1, a]
+            u2 = U[2, a]
+            for b in range(a, nc):
+                M[a, b] += u0 * W[0, b] + u1 * W[1, b] + u2 * W[2, b]
+            if want_h:
+                h[a] += u0 * qv[0] + u1 * qv[1] + u2 * qv[2]
+        for k in range(n):
+            a = off + k
+            for b in range(a, nc):
+                M[a, b] += W[3 + k, b]
+            if want_h:
+                h[a] += qv[3 + k]
+        # tip body rotary inertia: angle alpha + phi'(L) eta; next frame angle row
+        for k in range(n):
+            alpha += slopeL[i, k] * nu[off + k]
+            Ja[off + k] += slopeL[i, k]
+        jt = Jtip[i]
+        if jt != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jt * Ja[a] * Ja[b]
+        if want_pts:
+            tipP[i, 0] = o[0]
+            tipP[i, 1] = o[1]
+            tipP[i, 2] = alpha
+            for a in range(nv):
+                tipJ[i, 0, a] = Jo[0, a]
+                tipJ[i, 1, a] = Jo[1, a]
+                tipJ[i, 2, a] = Ja[a]
+            tipA[i, 0] = ao[0]
+            tipA[i, 1] = ao[1]
+            tipA[i, 2] = 0.0
+    for a in range(nv):
+        for b in range(a + 1, nv):
+            M[b, a] = M[a, b]
+    return Vg
+
+
+@njit
 def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
      Mconst, jidx, ncol) = pars
@@ -244,28 +444,90 @@ def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
 
 
 @njit
-def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
-    """n_steps RK4 steps of x = (nu, nud, W_in, W_diss) under the held tau; in place. Returns
-    max |(nu, nud)| after the steps (NaN if non-finite), a cheap divergence monitor."""
+def _cholesky_solve(M, b, Lw, out):  # pragma: no cover - compiled
+    """out = M^-1 b for a symmetric positive definite M (nv, nv) by its Cholesky factor
+    M = L L^T built in the work array Lw (M untouched). Returns False if M is not positive
+    definite (a pivot <= 0 or not finite)."""
+    nv = b.size
+    for j in range(nv):
+        d = M[j, j]
+        for k in range(j):
+            d -= Lw[j, k] * Lw[j, k]
+        if not d > 0.0:
+            return False
+        d = np.sqrt(d)
+        Lw[j, j] = d
+        for i in range(j + 1, nv):
+            v = M[i, j]
+            for k in range(j):
+                v -= Lw[i, k] * Lw[j, k]
+            Lw[i, j] = v / d
+    for i in range(nv):  # L y = b
+        v = b[i]
+        for k in range(i):
+            v -= Lw[i, k] * out[k]
+        out[i] = v / Lw[i, i]
+    for i in range(nv - 1, -1, -1):  # L^T z = y
+        v = out[i]
+        for k in range(i + 1, nv):
+            v -= Lw[k, i] * out[k]
+        out[i] = v / Lw[i, i]
+    return True
+
+
+@njit
+def _accel_work(nu, nud, Etau, pars, Kt, Dt, M, h, Lw, rhs, Dnud,
+                out):  # pragma: no cover - compiled
+    """nudd into out (nv,) of B nudd + H + K nu + D nud = E tau (E tau given), all work arrays
+    preallocated: B, H into M, h, D nud into Dnud (for the dissipated power), the Cholesky
+    factor into Lw. Returns False when B is not positive definite (out then NaN)."""
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst, jidx, ncol) = pars
+    closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
+    nv = nu.size
+    for a in range(nv):
+        kv = 0.0
+        dv = 0.0
+        for b in range(nv):
+            kv += Kt[a, b] * nu[b]
+            dv += Dt[a, b] * nud[b]
+        Dnud[a] = dv
+        rhs[a] = Etau[a] - h[a] - kv - dv
+    ok = _cholesky_solve(M, rhs, Lw, out)
+    if not ok:
+        for a in range(nv):
+            out[a] = np.nan
+    return ok
+
+
+@njit
+def _rk4_work(x, dt, Etau, n_steps, pars, Kt, Dt, M, h, k, xs, Lw, rhs,
+              Dnud):  # pragma: no cover - compiled
+    """n_steps RK4 steps of x = (nu, nud, W_in, W_diss) under the held input E tau; in place,
+    every work array preallocated (k (4, x.size), xs (x.size,), Lw (nv, nv), rhs, Dnud (nv,)).
+    Returns max |(nu, nud)| after the steps (NaN if non-finite), a cheap divergence monitor."""
     nv = (x.size - 2) // 2
-    Etau = E @ tau
-    k = np.zeros((4, x.size))
-    xs = np.empty(x.size)
     for _ in range(n_steps):
         for st in range(4):
             if st == 0:
-                xs[:] = x
+                for a in range(x.size):
+                    xs[a] = x[a]
             else:
                 fac = 0.5 * dt if st < 3 else dt
                 for a in range(x.size):
                     xs[a] = x[a] + fac * k[st - 1, a]
             nu = xs[:nv]
             nud = xs[nv:2 * nv]
-            acc = _accel(nu, nud, tau, pars, Kt, Dt, E, M, h)
-            k[st, :nv] = nud
-            k[st, nv:2 * nv] = acc
-            k[st, 2 * nv] = Etau @ nud
-            k[st, 2 * nv + 1] = nud @ (Dt @ nud)
+            _accel_work(nu, nud, Etau, pars, Kt, Dt, M, h, Lw, rhs, Dnud, k[st, nv:2 * nv])
+            pin = 0.0
+            pd = 0.0
+            for a in range(nv):
+                k[st, a] = nud[a]
+                pin += Etau[a] * nud[a]
+                pd += nud[a] * Dnud[a]
+            k[st, 2 * nv] = pin
+            k[st, 2 * nv + 1] = pd
         for a in range(x.size):
             x[a] += dt / 6.0 * (k[0, a] + 2.0 * k[1, a] + 2.0 * k[2, a] + k[3, a])
     big = 0.0
@@ -277,13 +539,62 @@ def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - comp
 
 
 @njit
+def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
+    """n_steps RK4 steps of x = (nu, nud, W_in, W_diss) under the held tau; in place. Returns
+    max |(nu, nud)| after the steps (NaN if non-finite), a cheap divergence monitor."""
+    nv = (x.size - 2) // 2
+    return _rk4_work(x, dt, E @ tau, n_steps, pars, Kt, Dt, M, h, np.zeros((4, x.size)),
+                     np.empty(x.size), np.zeros((nv, nv)), np.empty(nv), np.empty(nv))
+
+
+@njit
+def _rk4_reference(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
+    """:func:`_rk4` on the reference terms (:func:`_terms_pointwise`) and LAPACK's solve, the
+    plain form of the same step (tests: equal to round-off)."""
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst, jidx, ncol) = pars
+    nv = (x.size - 2) // 2
+    Etau = E @ tau
+    k = np.zeros((4, x.size))
+    xs = np.empty(x.size)
+    for _ in range(n_steps):
+        for st in range(4):
+            xs[:] = x if st == 0 else x + (0.5 * dt if st < 3 else dt) * k[st - 1]
+            nu = xs[:nv]
+            nud = xs[nv:2 * nv]
+            _terms_pointwise(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL,
+                             slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, True,
+                             np.empty((0, 3)), np.empty((0, 3, 0)), np.empty((0, 3)))
+            k[st, :nv] = nud
+            k[st, nv:2 * nv] = np.linalg.solve(M, Etau - h - Kt @ nu - Dt @ nud)
+            k[st, 2 * nv] = Etau @ nud
+            k[st, 2 * nv + 1] = nud @ (Dt @ nud)
+        x += dt / 6.0 * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
+    return np.max(np.abs(x[:2 * nv]))
+
+
+@njit
+def _input(E, tau, out):  # pragma: no cover - compiled
+    """out = E tau (nv,) without allocating."""
+    for a in range(E.shape[0]):
+        v = 0.0
+        for b in range(E.shape[1]):
+            v += E[a, b] * tau[b]
+        out[a] = v
+
+
+@njit
 def _rk4_table(x, dt, taus, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     """taus.shape[0] RK4 steps of x = (nu, nud, W_in, W_diss), the torque held at row k of
     taus (nsteps, nj) over step k (zero-order hold at the step); in place. Returns max
     |(nu, nud)| after the steps (NaN if non-finite)."""
+    nv = (x.size - 2) // 2
+    kw, xs, Lw = np.zeros((4, x.size)), np.empty(x.size), np.zeros((nv, nv))
+    rhs, Dnud, Etau = np.empty(nv), np.empty(nv), np.empty(nv)
     big = 0.0
     for k in range(taus.shape[0]):
-        big = _rk4(x, dt, taus[k], 1, pars, Kt, Dt, E, M, h)
+        _input(E, taus[k], Etau)
+        big = _rk4_work(x, dt, Etau, 1, pars, Kt, Dt, M, h, kw, xs, Lw, rhs, Dnud)
         if not big <= 1e300:
             return big
     return big
@@ -298,8 +609,12 @@ def _rk4_record(x, dt, taus, rec, k0, X, row0, limit, pars, Kt, Dt, E, M,
     (then the loop stops). Returns (rows written, steps done)."""
     nrow = 0
     n = taus.shape[0]
+    nv = (x.size - 2) // 2
+    kw, xs, Lw = np.zeros((4, x.size)), np.empty(x.size), np.zeros((nv, nv))
+    rhs, Dnud, Etau = np.empty(nv), np.empty(nv), np.empty(nv)
     for k in range(n):
-        big = _rk4(x, dt, taus[k], 1, pars, Kt, Dt, E, M, h)
+        _input(E, taus[k], Etau)
+        big = _rk4_work(x, dt, Etau, 1, pars, Kt, Dt, M, h, kw, xs, Lw, rhs, Dnud)
         bad = not big < limit
         if (k0 + k + 1) % rec == 0 or bad:
             X[row0 + nrow, :] = x
@@ -569,6 +884,25 @@ class ClosedFormArm:
                              name="x", expected=(2 * self.n_nu + 2,), got=x.shape)
         return float(_rk4(x, float(dt), self._check("tau", tau, self.nj), int(n), self._pars,
                           self.K, self.D, self.E, self.M, self.h))
+
+    def terms_reference(self, nu: ArrayLike, nud: ArrayLike) -> tuple[Array, Array]:
+        """(B, H) as :meth:`terms` from the point-by-point reference kernel (every mass point's
+        world Jacobian formed and summed, O(points n_nu^2) per body): the plain form that the
+        reduced kernel of :meth:`terms` regroups (copies)."""
+        n = self.n_nu
+        M, h = np.zeros((n, n)), np.zeros(n)
+        _terms_pointwise(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars, M,
+                         h, True, np.empty((0, 3)), np.empty((0, 3, 0)), np.empty((0, 3)))
+        return M, h
+
+    def rk4_step_reference(self, x: Array, dt: float, tau: ArrayLike, n: int = 1) -> float:
+        """:meth:`rk4_step` on :meth:`terms_reference` and LAPACK's solve (array operations,
+        no preallocated work arrays): the reference of the fused compiled step."""
+        if x.shape != (2 * self.n_nu + 2,) or x.dtype != np.float64:
+            raise ShapeError(f"x: expected float shape ({2 * self.n_nu + 2},), got {x.shape}",
+                             name="x", expected=(2 * self.n_nu + 2,), got=x.shape)
+        return float(_rk4_reference(x, float(dt), self._check("tau", tau, self.nj), int(n),
+                                    self._pars, self.K, self.D, self.E, self.M, self.h))
 
     def energies(self, nu: ArrayLike, nud: ArrayLike) -> tuple[float, float]:
         """(T, V) [J]: kinetic, and elastic + joint-spring + gravity potential."""
