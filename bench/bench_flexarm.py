@@ -142,6 +142,7 @@ def speed(repeats: int = 3, duration: float = 5.0) -> dict:
         rows.append(run_scenario(sc)["main"].metrics)
         cpu.append(duration / (time.process_time() - c0))
     rf = sorted(r["realtime_factor"] for r in rows)
+    kern = kernel_cpu(sc)
     out = {"scenario": "two-link-bang-bang", "modes_per_link": 4, "integrator": "rk4",
            "dt_s": data["simulation"]["dt"], "output_dt_s": data["simulation"]["output_dt"],
            "duration_s": duration, "realtime_factors": rf,
@@ -150,9 +151,36 @@ def speed(repeats: int = 3, duration: float = 5.0) -> dict:
            "cpu_realtime_factors": sorted(cpu),
            "cpu_note": "simulated time / process CPU time of the whole run_scenario call "
                        "(model build included): the speed without waiting for a core",
-           "machine": _machine()}
+           **kern, "machine": _machine()}
     (OUT / "flexarm_speed.json").write_text(json.dumps(out, indent=1))
     return out
+
+
+def kernel_cpu(sc, segments: int = 1, dt: float | None = None, repeats: int = 3,
+               steps: int = 2000) -> dict:
+    """CPU time per RK4 step of the scenario's closed-form chain: the fused compiled step
+    (``ClosedFormArm.rk4_step``: reduced kernel, work arrays, Cholesky) and the reference step
+    (``rk4_step_reference``: point-by-point kernel, LAPACK solve), interleaved, medians of
+    ``repeats``; their ratio is the load-independent figure of the kernel's speed-up, and
+    dt / (fused step CPU) the integration-only CPU realtime factor."""
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+    from flexdyn.runners.flexarm import build_flexarm
+
+    cf = ClosedFormArm(build_flexarm(sc), segments)
+    dt = float(sc.data["simulation"]["dt"]) if dt is None else float(dt)
+    tau = np.array([0.3, 0.1])
+    fused, ref = [], []
+    for _ in range(repeats):
+        for fn, acc in ((cf.rk4_step, fused), (cf.rk4_step_reference, ref)):
+            x = np.zeros(2 * cf.n_nu + 2)
+            c0 = time.process_time()
+            fn(x, dt, tau, steps)
+            acc.append((time.process_time() - c0) / steps)
+    f, r = sorted(fused)[repeats // 2], sorted(ref)[repeats // 2]
+    return {"step_cpu_us_fused": f * 1e6, "step_cpu_us_reference": r * 1e6,
+            "kernel_speedup_cpu": r / f, "integration_cpu_realtime_factor": dt / f,
+            "kernel_note": "CPU per RK4 step at the scenario's dt, fused compiled step vs the "
+                           "reference step (point-by-point kernel + LAPACK), interleaved"}
 
 
 def _elastica_tip(EI: float, q: float, P: float, L: float) -> tuple[float, float]:

@@ -17,15 +17,26 @@ ends, joined by rotational springs EI/h at the element midpoints; large rotation
 inextensible, converging as h^2 to the Euler-Bernoulli elastica dynamics), built as a rigid
 serial chain in Pinocchio (ABA) and integrated by scipy's DOP853 (rtol 1e-9) piecewise between
 the torque switches; N = 8, 16, 32 per link and the Richardson extrapolation from 16 and 32 as
-the reference. (Exudyn's ANCF beams installed here, but the comparison is built on Pinocchio:
-rigid joints and torques without a cable-to-rigid clamp to validate.)
+the reference.
+
+``ancf``: the same undamped arm with Exudyn's ANCF cable elements (the ``peers`` extra; the
+part is skipped without exudyn), hubs and payload as 2D rigid bodies clamped to the cables,
+converged in elements per link and fixed generalized-alpha steps (the grid ``ANCF_GRID``, the
+last run the reference); the JSON records its difference to the Hencky reference and the
+segmented rows of ``exact`` against it (q1, q2 at 0.5 s and 1 s).
+
+``bases``: configurations with at most 4 modal coordinates per link (segments x modes 1x4,
+2x2, 4x1, 1x2, 2x1) with each segment basis (``carried``: clamped-free, clamped with the carried
+mass, with mass and inertia) against both references.
 
 ``speed``: realtime factor (wall clock and process CPU time, run_scenario with
 post-processing, compilation excluded, median of 3 warm runs) of the shipped bang-bang arm
 with 4 segments per link, 1 and 2 modes per segment, at the largest round step the RK4
-stability check allows; the unsegmented 4-mode figure is bench_flexarm.py's ``speed``.
+stability check allows, and the CPU per RK4 step of the fused compiled step against the
+reference step (bench_flexarm.kernel_cpu: ``integration_cpu_realtime_factor``,
+``kernel_speedup_cpu``); the unsegmented 4-mode figure is bench_flexarm.py's ``speed``.
 
-Run: .venv/bin/python bench/bench_segments.py [static|dynamic|speed|exact|all] ->
+Run: .venv/bin/python bench/bench_segments.py [static|dynamic|speed|exact|ancf|bases|all] ->
 bench/results/segments.json (each part updates its own entry).
 """
 
@@ -43,6 +54,7 @@ from pathlib import Path
 import numpy as np
 import scipy.integrate
 import scipy.optimize
+from bench_flexarm import kernel_cpu
 
 from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
@@ -101,10 +113,10 @@ def static() -> dict:
 
 
 def _bang_bang(segments: int, modes: int, amplitude: tuple[float, float], dt: float | None,
-               duration: float, zeta: float | None = None
+               duration: float, zeta: float | None = None, carried: str = "mass+inertia"
                ) -> tuple[dict, np.ndarray, np.ndarray, float, float]:
     sc = load_scenario("two-link-bang-bang")
-    fa = dict(sc.data["flexarm"], modes=modes, segments=segments)
+    fa = dict(sc.data["flexarm"], modes=modes, segments=segments, carried=carried)
     if zeta is not None:
         fa["modal_damping_ratio"] = zeta
     fa["torques"] = [dict(t, amplitude=a) for t, a in zip(fa["torques"], amplitude, strict=True)]
@@ -235,6 +247,170 @@ def exact() -> dict:
             "rows": rows}
 
 
+def _ancf(N: int, steps_per_s: int, amps: tuple[float, float] = HARD, T: float = 1.0,
+          rho_inf: float = 0.8) -> tuple[dict[float, list[float]], float]:
+    """Joint angles (q1, q2) [rad] at 0.5 s and 1 s, and CPU [s], of the two-link arm with
+    Exudyn's ANCF cable elements (ObjectANCFCable2D: Gerstmayr & Irschik 2008, cubic Hermite
+    position and slope nodes, nonlinear axial strain and curvature, geometrically exact; EA of
+    the strip, so practically inextensible): each link N elements, undamped, its hub a 2D rigid
+    body (mass, izz) at the link root clamped to the cable's first element (a generic joint on
+    x, y and the rotation), the payload a rigid body clamped to link 2's last element; joint 1 a
+    revolute joint hub 1 - ground, joint 2 a revolute joint link 1's tip - hub 2; the bang-bang
+    torques as torque loads (joint 2: +tau on hub 2, -tau on link 1's tip section). Generalized-
+    alpha (spectral radius rho_inf, full Newton), steps_per_s fixed steps per second (the
+    torque switches at 0.3 s and 0.6 s fall on steps). q2 = hub 2's angle - the slope angle of
+    link 1's tip."""
+    import exudyn as exu
+    from exudyn import itemInterface as ei
+    from exudyn.beams import GenerateStraightLineANCFCable2D
+
+    sk = read_skeleton("two_link_flexible")
+    l1, l2 = sk.links
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    ground = mbs.AddObject(ei.ObjectGround(referencePosition=[0, 0, 0]))
+
+    def rigid(x: float, part: RigidPart) -> tuple[int, int]:
+        n = mbs.AddNode(ei.NodeRigidBody2D(referenceCoordinates=[x, 0.0, 0.0]))
+        return n, mbs.AddObject(ei.RigidBody2D(physicsMass=part.m, inertia=part.izz,
+                                               nodeNumber=n))
+
+    def cable(x0: float, lk) -> tuple[list, list]:  # noqa: ANN001 - a LinkSpec
+        tmpl = ei.Cable2D(massPerLength=lk.beam.rhoA, bendingStiffness=lk.beam.EIz,
+                          axialStiffness=lk.beam.EA)
+        r = GenerateStraightLineANCFCable2D(mbs, [x0, 0, 0], [x0 + lk.length, 0, 0], N, tmpl,
+                                            fixedConstraintsNode0=None)
+        return r[0], r[1]
+
+    def rigid_marker(body: int, x: float = 0.0) -> int:
+        return mbs.AddMarker(ei.MarkerBodyRigid(bodyNumber=body, localPosition=[x, 0, 0]))
+
+    def clamp(body: int, element: int, x: float) -> None:
+        mbs.AddObject(ei.GenericJoint(markerNumbers=[rigid_marker(body),
+                                                     rigid_marker(element, x)],
+                                      constrainedAxes=[1, 1, 0, 0, 0, 1]))
+
+    def pin(b0: int, x0: float, b1: int) -> None:
+        m0 = mbs.AddMarker(ei.MarkerBodyPosition(bodyNumber=b0, localPosition=[x0, 0, 0]))
+        m1 = mbs.AddMarker(ei.MarkerBodyPosition(bodyNumber=b1, localPosition=[0, 0, 0]))
+        mbs.AddObject(ei.RevoluteJoint2D(markerNumbers=[m0, m1]))
+
+    n1, h1 = rigid(0.0, l1.hub)
+    pin(ground, 0.0, h1)
+    c1n, c1 = cable(0.0, l1)
+    clamp(h1, c1[0], 0.0)
+    n2, h2 = rigid(l1.length, l2.hub)
+    pin(c1[-1], l1.length / N, h2)
+    _, c2 = cable(l1.length, l2)
+    clamp(h2, c2[0], 0.0)
+    _, pl = rigid(l1.length + l2.length, l2.tip)
+    clamp(pl, c2[-1], l2.length / N)
+
+    def bang(a: float):  # noqa: ANN202 - an Exudyn load user function
+        return lambda mbs, t, load: [0.0, 0.0, a if t < 0.3 else (-a if t < 0.6 else 0.0)]
+
+    for marker, a in ((rigid_marker(h1), amps[0]), (rigid_marker(h2), amps[1]),
+                      (rigid_marker(c1[-1], l1.length / N), -amps[1])):
+        mbs.AddLoad(ei.LoadTorqueVector(markerNumber=marker, loadVector=[0, 0, 0],
+                                        loadVectorUserFunction=bang(a)))
+    coords = exu.OutputVariableType.Coordinates
+    sens = [mbs.AddSensor(ei.SensorNode(nodeNumber=n, storeInternal=True,
+                                        outputVariableType=coords)) for n in (n1, n2, c1n[-1])]
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.endTime = T
+    ss.timeIntegration.numberOfSteps = int(round(steps_per_s * T))
+    ss.timeIntegration.generalizedAlpha.spectralRadius = rho_inf
+    ss.timeIntegration.newton.useModifiedNewton = False
+    ss.timeIntegration.newton.relativeTolerance = 1e-8
+    ss.timeIntegration.newton.absoluteTolerance = 1e-10
+    ss.timeIntegration.verboseMode = 0
+    ss.solutionSettings.writeSolutionToFile = False
+    ss.solutionSettings.sensorsWritePeriod = 0.05
+    ss.displayStatistics = False
+    c0 = time.process_time()
+    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    cpu = time.process_time() - c0
+    d1, d2, dc = (mbs.GetSensorStoredData(k) for k in sens)
+    out = {}
+    for ts in (0.5, 1.0):
+        r = int(np.argmin(abs(d1[:, 0] - ts)))
+        slope = np.array([1.0, 0.0]) + dc[r, 3:5]  # reference slope (1, 0) + displacement
+        out[ts] = [float(d1[r, 3]), float(d2[r, 3] - np.arctan2(slope[1], slope[0]))]
+    return out, cpu
+
+
+def ancf() -> dict:
+    """The hard-driven arm undamped with Exudyn's ANCF cables (:func:`_ancf`), converged in
+    elements and step, against the Hencky chain's reference (``exact``) and flexdyn's
+    segmented rows there. Skipped (``{"skipped": ...}``) without exudyn."""
+    try:
+        import exudyn  # noqa: F401
+    except ImportError:
+        return {"skipped": "exudyn not installed (pip install '.[peers]')"}
+    path = OUT / "segments.json"
+    ex = json.loads(path.read_text()).get("exact", {}) if path.exists() else {}
+    runs = []
+    for N, S in ANCF_GRID:
+        o, c = _ancf(N, S)
+        runs.append({"elements_per_link": N, "steps_per_s": S, "cpu_s": c,
+                     "q_0.5s": o[0.5], "q_1s": o[1.0]})
+        print(runs[-1], flush=True)
+    best = runs[-1]
+    res = {"case": "two-link-bang-bang, amplitudes 2.0, 0.667 N m, undamped",
+           "model": "Exudyn ANCFCable2D, generalized-alpha rho_inf 0.8 (_ancf)",
+           "runs": runs, "reference": f"{best['elements_per_link']} elements per link, "
+                                      f"{best['steps_per_s']} steps/s",
+           "reference_q_0.5s": best["q_0.5s"], "reference_q_1s": best["q_1s"]}
+    for r in runs:
+        for key in ("q_0.5s", "q_1s"):
+            r[f"rel_diff_{key}"] = (np.abs(np.array(r[key]) - best[key])
+                                    / np.abs(best[key])).tolist()
+    if ex:
+        res["hencky_rel_diff"] = {key: (np.abs(np.array(ex[f"reference_{key}"]) - best[key])
+                                        / np.abs(best[key])).tolist()
+                                  for key in ("q_0.5s", "q_1s")}
+        res["segmented_rel_err"] = [
+            {"segments": r["segments"], "modes_per_segment": r["modes_per_segment"],
+             **{f"rel_err_{key}": (np.abs(np.array(r[key]) - best[key])
+                                   / np.abs(best[key])).tolist() for key in ("q_0.5s", "q_1s")}}
+            for r in ex.get("rows", [])]
+    return res
+
+
+def bases() -> dict:
+    """Few modal coordinates per link (at most 4: segments x modes 1x4, 2x2, 4x1, and 1x2,
+    2x1) with the three segment bases (``carried``: clamped-free "none", clamped with the
+    carried mass "mass", with mass and inertia "mass+inertia", the default), the hard-driven
+    arm undamped, against the Hencky reference (``exact``) and the ANCF reference (``ancf``)
+    when present. The smallest configurations within 2 % need more coordinates (``exact``)."""
+    prev = json.loads((OUT / "segments.json").read_text())
+    refs = {"hencky": {key: np.array(prev["exact"][f"reference_{key}"])
+                       for key in ("q_0.5s", "q_1s")}}
+    if "reference_q_1s" in prev.get("ancf", {}):
+        refs["ancf"] = {key: np.array(prev["ancf"][f"reference_{key}"])
+                        for key in ("q_0.5s", "q_1s")}
+    rows = []
+    for carried in ("none", "mass", "mass+inertia"):
+        for k, n in ((1, 4), (2, 2), (4, 1), (1, 2), (2, 1)):
+            m, t, th, cpu, dt = _bang_bang(k, n, HARD, None, 1.0, zeta=0.0, carried=carried)
+            i05, i1 = int(np.argmin(abs(t - 0.5))), int(np.argmin(abs(t - 1.0)))
+            r = {"segments": k, "modes_per_segment": n, "carried": carried, "dt_s": float(dt),
+                 "q_0.5s": th[i05].tolist(), "q_1s": th[i1].tolist()}
+            for name, ref in refs.items():
+                err = [float(np.max(np.abs(np.array(r[key]) - ref[key]) / np.abs(ref[key])))
+                       for key in ("q_0.5s", "q_1s")]
+                r[f"max_rel_err_{name}"] = max(err)
+            rows.append(r)
+            print(r, flush=True)
+    return {"case": "two-link-bang-bang, amplitudes 2.0, 0.667 N m, undamped; max over q1, q2 "
+                    "at 0.5 s and 1 s of the relative error", "rows": rows}
+
+
+#: (elements per link, steps per second) of the ANCF runs; the last is the reference
+ANCF_GRID = ((4, 2000), (8, 1000), (8, 2000), (8, 4000), (16, 2000), (16, 4000))
+
+
 def speed(repeats: int = 3, duration: float = 2.0) -> dict:
     rows = []
     for k, n in ((4, 1), (4, 2)):
@@ -244,10 +420,14 @@ def speed(repeats: int = 3, duration: float = 2.0) -> dict:
             m, _, _, c, dt = _bang_bang(k, n, (0.3, 0.1), None, duration)
             rf.append(m["realtime_factor"])
             cpu.append(duration / c)
+        sc = load_scenario("two-link-bang-bang")
+        sc = dataclasses.replace(sc, data=dict(sc.data, flexarm=dict(sc.data["flexarm"],
+                                                                     modes=n)))
         rows.append({"segments_per_link": k, "modes_per_segment": n,
-                     "dt_s": dt, "max_stable_dt_s": m["max_stable_dt_s"],
+                     "dt_s": float(dt), "max_stable_dt_s": m["max_stable_dt_s"],
                      "realtime_factors": sorted(rf), "realtime_factor_median": sorted(rf)[1],
-                     "cpu_realtime_factors": sorted(cpu)})
+                     "cpu_realtime_factors": sorted(cpu),
+                     **kernel_cpu(sc, k, dt, steps=max(200, int(0.2 / dt)))})
         print(rows[-1], flush=True)
     unseg = json.loads((OUT / "flexarm_speed.json").read_text())
     return {"scenario": "two-link-bang-bang (0.3 / 0.1 N m), RK4, 1 kHz outputs",
@@ -263,7 +443,7 @@ if __name__ == "__main__":
     path = OUT / "segments.json"
     res = json.loads(path.read_text()) if path.exists() else {}
     for name, fn in (("static", static), ("dynamic", dynamic), ("speed", speed),
-                     ("exact", exact)):
+                     ("exact", exact), ("ancf", ancf), ("bases", bases)):
         if what in (name, "all"):
             res[name] = fn()
             res[name]["machine"] = _machine()

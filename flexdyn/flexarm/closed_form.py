@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.beam.basis import ModalBasis
+from flexdyn.beam.invariants import planar_invariants
 from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationError
 from flexdyn.flexarm.model import FlexArm
 from flexdyn.flexarm.segments import chain_bodies, segment_counts
@@ -444,6 +445,281 @@ def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
 
 
 @njit
+def _terms_invariants(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL,
+                      slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, invs, iphi, imat,
+                      ifs, iff):  # pragma: no cover - compiled
+    """B into M and H into h as :func:`_terms_points`, each body's frame sums Q, qv from its
+    modal inertia invariants (:mod:`flexdyn.beam.invariants`: the point sums of m_g, a_g,
+    phi_g, S_g as polynomials of degree <= 4 in eta, computed once) instead of a loop over its
+    mass points; equal to the point sums to round-off. invs (nb, 3) = (mass, axial moment,
+    axial inertia); iphi (nb, 2, nmx) = (modal moment, axial modal); imat (nb, 3, nmx, nmx) =
+    (modal mass, fs mass, fs axial); ifs (nb, nmx, nmx, nmx) fs modal; iff (nb, nmx, nmx, nmx,
+    nmx) fs fs. Returns the gravity potential [J]."""
+    nv = nu.size
+    want_pts = False
+    want_h = True
+    tipP = np.empty((0, 3))
+    tipJ = np.empty((0, 3, 0))
+    tipA = np.empty((0, 3))
+    nl = nmode.size
+    for a in range(nv):
+        h[a] = 0.0
+        for b in range(nv):
+            M[a, b] = Mconst[a, b]
+    Ja = np.zeros(nv)
+    Jo = np.zeros((2, nv))
+    JF = np.zeros((2, nv))
+    ao = np.zeros(2)
+    o = np.zeros(2)
+    o[0] = base[0]
+    o[1] = base[1]
+    alpha = base[2]
+    Vg = 0.0
+    Se = np.zeros(8)
+    Q = np.zeros((11, 11))
+    qv = np.zeros(11)
+    C0 = np.zeros(11)
+    C1 = np.zeros(11)
+    U = np.zeros((3, nv))
+    W = np.zeros((11, nv))
+    X = np.zeros((8, 8))
+    Xd = np.zeros((8, 8))
+    A2 = np.zeros((8, 8))
+    Wm = np.zeros((8, 8))
+    se = np.zeros(8)
+    sd = np.zeros(8)
+    sae = np.zeros(8)
+    mpe = np.zeros(8)
+    a2e = np.zeros(8)
+    for i in range(nl):
+        j = jidx[i]
+        if j >= 0:  # a joint; j < 0: a rigid clamp to the previous body's tip
+            alpha += nu[j]
+            Ja[j] += 1.0
+        nc = ncol[i]  # columns 0..nc-1 hold every nonzero of this body's Jacobians
+        ad = 0.0
+        for a in range(nc):
+            ad += Ja[a] * nud[a]
+        c = np.cos(alpha)
+        s = np.sin(alpha)
+        n = nmode[i]
+        off = doff[i]
+        nq = 3 + n
+        jf = Jframe[i]
+        if jf != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jf * Ja[a] * Ja[b]
+        for a in range(nq):
+            qv[a] = 0.0
+            for b in range(nq):
+                Q[a, b] = 0.0
+        # U's dense rows at the frame origin (before the tip point moves J_o to the next one)
+        for a in range(nc):
+            U[0, a] = c * Jo[0, a] + s * Jo[1, a]
+            U[1, a] = -s * Jo[0, a] + c * Jo[1, a]
+            U[2, a] = Ja[a]
+        # R^T (a_o - g): the frame origin's acceleration less gravity, in F
+        gx = c * (ao[0] - grav[0]) + s * (ao[1] - grav[1])
+        gy = -s * (ao[0] - grav[0]) + c * (ao[1] - grav[1])
+        C0[0] = 1.0
+        C0[1] = 0.0
+        C1[0] = 0.0
+        C1[1] = 1.0
+        # frame sums from the invariants (flexdyn.beam.invariants.frame_sums, in place)
+        mass = invs[i, 0]
+        Gx = -gx  # R^T (g - a_o)
+        Gy = -gy
+        pe = 0.0
+        pd = 0.0
+        for k in range(n):
+            pe += iphi[i, 0, k] * nu[off + k]
+            pd += iphi[i, 0, k] * nud[off + k]
+            v1 = 0.0
+            v2 = 0.0
+            v3 = 0.0
+            v4 = 0.0
+            for l in range(n):
+                v1 += imat[i, 1, k, l] * nu[off + l]
+                v2 += imat[i, 1, k, l] * nud[off + l]
+                v3 += imat[i, 2, k, l] * nu[off + l]
+                v4 += imat[i, 0, k, l] * nu[off + l]
+            se[k] = v1
+            sd[k] = v2
+            sae[k] = v3
+            mpe[k] = v4
+            for j2 in range(n):
+                x1 = 0.0
+                x2 = 0.0
+                y1 = 0.0
+                y2 = 0.0
+                for l in range(n):
+                    x1 += ifs[i, k, j2, l] * nu[off + l]
+                    x2 += ifs[i, k, j2, l] * nud[off + l]
+                    for l2 in range(n):
+                        y1 += iff[i, k, l, j2, l2] * nu[off + l] * nu[off + l2]
+                        y2 += iff[i, k, j2, l, l2] * nud[off + l] * nud[off + l2]
+                X[k, j2] = x1
+                Xd[k, j2] = x2
+                A2[k, j2] = y1
+                Wm[k, j2] = y2
+        eta_se = 0.0
+        eta_sae = 0.0
+        eta_mpe = 0.0
+        etad_sd = 0.0
+        eta_sd = 0.0
+        etad_sae = 0.0
+        etad_mpe = 0.0
+        for k in range(n):
+            v = 0.0
+            for l in range(n):
+                v += A2[k, l] * nu[off + l]
+            a2e[k] = v
+        eta_a2e = 0.0
+        etad_a2e = 0.0
+        eXde = 0.0
+        for k in range(n):
+            e = nu[off + k]
+            ed = nud[off + k]
+            eta_se += e * se[k]
+            eta_sae += e * sae[k]
+            eta_mpe += e * mpe[k]
+            eta_a2e += e * a2e[k]
+            etad_sd += ed * sd[k]
+            eta_sd += e * sd[k]
+            etad_sae += ed * sae[k]
+            etad_mpe += ed * mpe[k]
+            etad_a2e += ed * a2e[k]
+            for l in range(n):
+                eXde += e * Xd[k, l] * nud[off + l]
+        m12 = invs[i, 1] - 0.5 * eta_se
+        Q[0, 0] = mass
+        Q[1, 1] = mass
+        Q[0, 1] = 0.0
+        Q[0, 2] = -pe
+        Q[1, 2] = m12
+        Q[2, 2] = invs[i, 2] - eta_sae + 0.25 * eta_a2e + eta_mpe
+        for k in range(n):
+            xte = 0.0
+            xe = 0.0
+            xted = 0.0
+            xed = 0.0
+            we = 0.0
+            for l in range(n):
+                xte += X[l, k] * nu[off + l]
+                xe += X[k, l] * nu[off + l]
+                xted += X[l, k] * nud[off + l]
+                xed += X[k, l] * nud[off + l]
+                we += Wm[k, l] * nu[off + l]
+                Q[3 + k, 3 + l] = imat[i, 0, k, l] + A2[k, l]
+            Q[0, 3 + k] = -se[k]
+            Q[1, 3 + k] = iphi[i, 0, k]
+            Q[2, 3 + k] = iphi[i, 1, k] + xte - 0.5 * xe
+            qv[3 + k] = (-2.0 * ad * xed + 2.0 * ad * xted - ad * ad * mpe[k]
+                         + ad * ad * (sae[k] - 0.5 * a2e[k]) + we + Gx * se[k]
+                         - Gy * iphi[i, 0, k])
+        qv[0] = -2.0 * ad * pd - ad * ad * m12 - etad_sd - mass * Gx
+        qv[1] = -2.0 * ad * eta_sd - ad * ad * pe - mass * Gy
+        qv[2] = (-2.0 * ad * (etad_sae - 0.5 * etad_a2e) + 2.0 * ad * etad_mpe + eXde
+                 - Gy * m12 + Gx * pe)
+        Vg -= (grav[0] * (mass * o[0] + c * m12 - s * pe)
+               + grav[1] * (mass * o[1] + s * m12 + c * pe))
+        # the tip point: the next body's frame origin, its Jacobian and acceleration
+        rx = Lr[i]
+        ry = 0.0
+        rdx = 0.0
+        rdy = 0.0
+        sdd = 0.0
+        for k in range(n):
+            acc = 0.0
+            accd = 0.0
+            for l in range(n):
+                acc += SL[i, k, l] * nu[off + l]
+                accd += SL[i, k, l] * nud[off + l]
+            Se[k] = acc
+            rx -= 0.5 * acc * nu[off + k]
+            ry += phiL[i, k] * nu[off + k]
+            rdx -= acc * nud[off + k]
+            rdy += phiL[i, k] * nud[off + k]
+            sdd += accd * nud[off + k]
+        bx = -ad * ad * rx - 2.0 * ad * rdy - sdd
+        by = -ad * ad * ry + 2.0 * ad * rdx
+        for a in range(nc):
+            JF[0, a] = -ry * Ja[a]
+            JF[1, a] = rx * Ja[a]
+        for k in range(n):
+            JF[0, off + k] -= Se[k]
+            JF[1, off + k] += phiL[i, k]
+        o[0] += c * rx - s * ry
+        o[1] += s * rx + c * ry
+        for a in range(nc):
+            Jo[0, a] += c * JF[0, a] - s * JF[1, a]
+            Jo[1, a] += s * JF[0, a] + c * JF[1, a]
+        ao[0] += c * bx - s * by
+        ao[1] += s * bx + c * by
+        # B_i = U^T Q U on columns 0..nc-1 (upper triangle), H_i = U^T qv. Rows 0..2 of U
+        # are dense (R^T J_o, J_alpha at the frame), rows 3.. select the body's modes
+        for a in range(nq):
+            for b in range(a):
+                Q[a, b] = Q[b, a]
+        for r in range(nq):  # W = Q U
+            for b in range(nc):
+                W[r, b] = Q[r, 0] * U[0, b] + Q[r, 1] * U[1, b] + Q[r, 2] * U[2, b]
+            for k in range(n):
+                W[r, off + k] += Q[r, 3 + k]
+        for a in range(nc):
+            u0 = U[0, a]
+            u1 = U[1, a]
+            u2 = U[2, a]
+            for b in range(a, nc):
+                M[a, b] += u0 * W[0, b] + u1 * W[1, b] + u2 * W[2, b]
+            if want_h:
+                h[a] += u0 * qv[0] + u1 * qv[1] + u2 * qv[2]
+        for k in range(n):
+            a = off + k
+            for b in range(a, nc):
+                M[a, b] += W[3 + k, b]
+            if want_h:
+                h[a] += qv[3 + k]
+        # tip body rotary inertia: angle alpha + phi'(L) eta; next frame angle row
+        for k in range(n):
+            alpha += slopeL[i, k] * nu[off + k]
+            Ja[off + k] += slopeL[i, k]
+        jt = Jtip[i]
+        if jt != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jt * Ja[a] * Ja[b]
+        if want_pts:
+            tipP[i, 0] = o[0]
+            tipP[i, 1] = o[1]
+            tipP[i, 2] = alpha
+            for a in range(nv):
+                tipJ[i, 0, a] = Jo[0, a]
+                tipJ[i, 1, a] = Jo[1, a]
+                tipJ[i, 2, a] = Ja[a]
+            tipA[i, 0] = ao[0]
+            tipA[i, 1] = ao[1]
+            tipA[i, 2] = 0.0
+    for a in range(nv):
+        for b in range(a + 1, nv):
+            M[b, a] = M[a, b]
+    return Vg
+
+
+@njit
+def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst, jidx, ncol) = pars
+    closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
+    rhs = E @ tau - h - Kt @ nu - Dt @ nud
+    return np.linalg.solve(M, rhs)
+
+
+@njit
 def _cholesky_solve(M, b, Lw, out):  # pragma: no cover - compiled
     """out = M^-1 b for a symmetric positive definite M (nv, nv) by its Cholesky factor
     M = L L^T built in the work array Lw (M untouched). Returns False if M is not positive
@@ -479,12 +755,14 @@ def _cholesky_solve(M, b, Lw, out):  # pragma: no cover - compiled
 def _accel_work(nu, nud, Etau, pars, Kt, Dt, M, h, Lw, rhs, Dnud,
                 out):  # pragma: no cover - compiled
     """nudd into out (nv,) of B nudd + H + K nu + D nud = E tau (E tau given), all work arrays
-    preallocated: B, H into M, h, D nud into Dnud (for the dissipated power), the Cholesky
-    factor into Lw. Returns False when B is not positive definite (out then NaN)."""
+    preallocated: B, H into M, h (:func:`_terms_invariants`; ``pars`` the chain's tables
+    followed by its invariants, ``ClosedFormArm._hot``), D nud into Dnud (for the dissipated
+    power), the Cholesky factor into Lw. Returns False when B is not positive definite (out
+    then NaN)."""
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
-     Mconst, jidx, ncol) = pars
-    closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
-                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
+     Mconst, jidx, ncol, invs, iphi, imat, ifs, iff) = pars
+    _terms_invariants(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, invs, iphi, imat, ifs, iff)
     nv = nu.size
     for a in range(nv):
         kv = 0.0
@@ -736,6 +1014,20 @@ class ClosedFormArm:
         self._pars = (base, np.asarray(arm.gravity, float).copy(), nmode, doff, npts, sa, sm,
                       phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol)
         self._phiL, self._doff, self._nmode = phiL, doff, nmode
+        # each body's modal inertia invariants (flexdyn.beam.invariants) for the RK4 kernel
+        invs, iphi = np.zeros((nb, 3)), np.zeros((nb, 2, nmx))
+        imat, ifs = np.zeros((nb, 3, nmx, nmx)), np.zeros((nb, nmx, nmx, nmx))
+        iff = np.zeros((nb, nmx, nmx, nmx, nmx))
+        for b, cb in enumerate(bodies):
+            n = cb.n
+            iv = planar_invariants(cb.m, cb.s, cb.phi, cb.S)
+            invs[b] = iv.mass, iv.axial_moment, iv.axial_inertia
+            if n:
+                iphi[b, 0, :n], iphi[b, 1, :n] = iv.modal_moment, iv.axial_modal
+                imat[b, 0, :n, :n], imat[b, 1, :n, :n] = iv.modal_mass, iv.fs_mass
+                imat[b, 2, :n, :n] = iv.fs_axial
+                ifs[b, :n, :n, :n], iff[b, :n, :n, :n, :n] = iv.fs_modal, iv.fs_fs
+        self._hot = self._pars + (invs, iphi, imat, ifs, iff)
         self.M = np.zeros((nv, nv))
         self.h = np.zeros(nv)
         self._pose = np.zeros((nb, 3))
@@ -747,9 +1039,9 @@ class ClosedFormArm:
         self._link_damping()
         # compile (or load from numba's cache) outside any timed loop
         x = np.zeros(2 * nv + 2)
-        _rk4(x, 1e-6, np.zeros(nj), 1, self._pars, self.K, self.D, self.E, self.M, self.h)
+        _rk4(x, 1e-6, np.zeros(nj), 1, self._hot, self.K, self.D, self.E, self.M, self.h)
         closed_form_terms(x[:nv], x[:nv], *self._pars, self.M, self.h, True)
-        _rk4_table(x, 1e-6, np.zeros((1, nj)), self._pars, self.K, self.D, self.E, self.M,
+        _rk4_table(x, 1e-6, np.zeros((1, nj)), self._hot, self.K, self.D, self.E, self.M,
                    self.h)
         self.tip_kinematics(x[:nv], x[:nv])
         self.simulate(x, 1e-6, np.zeros((1, nj)), 1, np.zeros((2, x.size)))
@@ -838,7 +1130,7 @@ class ClosedFormArm:
         if taus.ndim != 2 or taus.shape[1] != self.nj:
             raise ShapeError(f"taus: expected shape (nsteps, {self.nj}), got {taus.shape}",
                              name="taus", expected=("nsteps", self.nj), got=taus.shape)
-        return float(_rk4_table(x, float(dt), taus, self._pars, self.K, self.D, self.E, self.M,
+        return float(_rk4_table(x, float(dt), taus, self._hot, self.K, self.D, self.E, self.M,
                                 self.h))
 
     def simulate(self, x: Array, dt: float, taus: Array, rec: int, X: Array, row0: int = 0,
@@ -858,7 +1150,7 @@ class ClosedFormArm:
             raise ShapeError(f"X: expected shape (>= {need[0]}, {x.size}), got {X.shape}",
                              name="X", expected=need, got=X.shape)
         r, k = _rk4_record(x, float(dt), taus, rec, int(k0), X, int(row0), float(limit),
-                           self._pars, self.K, self.D, self.E, self.M, self.h)
+                           self._hot, self.K, self.D, self.E, self.M, self.h)
         return int(r), int(k)
 
     def outputs(self, X: Array) -> tuple[Array, Array, Array]:
@@ -882,7 +1174,7 @@ class ClosedFormArm:
         if x.shape != (2 * self.n_nu + 2,) or x.dtype != np.float64:
             raise ShapeError(f"x: expected float shape ({2 * self.n_nu + 2},), got {x.shape}",
                              name="x", expected=(2 * self.n_nu + 2,), got=x.shape)
-        return float(_rk4(x, float(dt), self._check("tau", tau, self.nj), int(n), self._pars,
+        return float(_rk4(x, float(dt), self._check("tau", tau, self.nj), int(n), self._hot,
                           self.K, self.D, self.E, self.M, self.h))
 
     def terms_reference(self, nu: ArrayLike, nud: ArrayLike) -> tuple[Array, Array]:
