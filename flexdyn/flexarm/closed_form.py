@@ -37,6 +37,14 @@ equations (:mod:`flexdyn.flexarm.minimal_form`: B = T^T M T), so B and H agree t
 Speed: one :func:`ClosedFormArm.terms` call is a compiled loop over the mass points
 (~2-4 us for the S1 arm against ~1 ms for the assembly + null-space route);
 :meth:`ClosedFormArm.rk4_step` is a whole RK4 step under a held torque (zero-order hold).
+Per body the point sums are taken in the body's frame, where a point's Jacobian factors as
+C_g U (U common to the body's points, :func:`_terms_points`), so B_i = U^T Q_i U with Q_i the
+(3 + n)^2 frame sums; the RK4 loop takes Q_i and the frame forces from the body's modal inertia
+invariants (:mod:`flexdyn.beam.invariants`, no loop over points: :func:`_terms_invariants`),
+works in preallocated arrays and solves by a Cholesky factor. The point-by-point kernel
+(:meth:`ClosedFormArm.terms_reference`) and the array-operation step with LAPACK's solve
+(:meth:`ClosedFormArm.rk4_step_reference`) are the reference, equal to round-off
+(tests/test_flexarm_segments.py).
 Only ``coupling="full"`` arms (the alternate model is not a Lagrangian chain).
 """
 
