@@ -408,8 +408,7 @@ def bases() -> dict:
 
 
 #: (elements per link, steps per second) of the ANCF runs; the last is the reference
-ANCF_GRID = ((4, 2000), (8, 1000), (8, 2000), (8, 4000), (16, 2000), (16, 4000), (16, 8000),
-             (32, 8000))
+ANCF_GRID = ((4, 2000), (8, 1000), (8, 2000), (8, 4000), (16, 2000), (16, 4000), (16, 8000))
 
 
 def speed(repeats: int = 3, duration: float = 2.0) -> dict:
