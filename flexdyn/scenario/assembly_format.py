@@ -30,7 +30,14 @@ locked ones are frozen at those values).
 from __future__ import annotations
 
 from flexdyn.beam.fem import MAX_FEM_ELEMENTS
-from flexdyn.scenario.schema import Field, int_range, nonnegative, positive, register_table
+from flexdyn.scenario.schema import (
+    ControllerKind,
+    Field,
+    int_range,
+    nonnegative,
+    positive,
+    register_table,
+)
 
 BEAM = {
     "name": Field("str", required=True),
@@ -81,15 +88,13 @@ ANALYSIS = {
                   doc="spatial: compiled kernels (RK4 under joint-pd laws in one compiled "
                       "loop) or the numpy reference; recorded in metrics.json as path"),
 }
-CONTROLLER = {
-    "robot": Field("str", required=True),
-    "kind": Field("str", default="joint-pd", choices=("joint-pd",)),
-    "kp": Field("number_or_vector", required=True, check=nonnegative, doc="N m/rad"),
-    "kd": Field("number_or_vector", required=True, check=nonnegative, doc="N m s/rad"),
-    "gravity_compensation": Field("bool", default=True),
-    "amplitude": Field("number_or_vector", default=0.0, doc="reference excursion [rad]"),
-    "frequency": Field("float", default=0.0, check=nonnegative,
-                       doc="reference frequency [Hz]"),
+JOINT_PD = {
+    "robot": Field("str"),
+    "kp": Field("number_or_vector", check=nonnegative, doc="N m/rad"),
+    "kd": Field("number_or_vector", check=nonnegative, doc="N m s/rad"),
+    "gravity_compensation": Field("bool"),
+    "amplitude": Field("number_or_vector", doc="reference excursion [rad]"),
+    "frequency": Field("float", check=nonnegative, doc="reference frequency [Hz]"),
     "rate_hz": Field("float", check=positive,
                      doc="sample rate (zero-order hold; 1/rate_hz a multiple of simulation.dt);"
                          " absent: evaluated at every stage"),
@@ -97,6 +102,17 @@ CONTROLLER = {
                      doc='"sum": this law adds to the other controllers of the same robot '
                          "(without it, two controllers on one robot are an error)"),
 }
+"""Keys of ``kind = "joint-pd"`` in ``[[controllers]]`` (required and defaulted per kind by
+:func:`controller_kinds`; the table is built by :mod:`flexdyn.scenario.controller_kinds`)."""
+
+
+def controller_kinds() -> list[ControllerKind]:
+    """The ``[[controllers]]`` kinds of this format: ``joint-pd``."""
+    return [ControllerKind("joint-pd", JOINT_PD, required=("robot", "kp", "kd"),
+                           defaults={"gravity_compensation": True, "amplitude": 0.0,
+                                     "frequency": 0.0})]
+
+
 WRENCH = {
     "body": Field("str", required=True),
     "point": Field("point", required=True, doc="frame, beam point or rigid-body offset"),
@@ -111,5 +127,4 @@ register_table("rigid_bodies", Field("tables", default=[], table=RIGID))
 register_table("attachments", Field("tables", default=[], table=ATTACHMENT))
 register_table("initial", Field("table", table=INITIAL))
 register_table("analysis", Field("table", default={}, table=ANALYSIS))
-register_table("controllers", Field("tables", default=[], table=CONTROLLER))
 register_table("wrenches", Field("tables", default=[], table=WRENCH))

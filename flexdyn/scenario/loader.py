@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import tomli_w
 
 import flexdyn.scenario.assembly_format  # noqa: F401  (registers the assembly tables)
+import flexdyn.scenario.controller_kinds  # noqa: F401  (registers the [[controllers]] table)
 import flexdyn.scenario.format  # noqa: F401  (registers the foundation tables)
 from flexdyn.errors import (
     ExtendsCycleError,

@@ -180,3 +180,21 @@ TOP_LEVEL: dict[str, Field] = {}
 def register_table(name: str, spec: Field) -> None:
     """Add a top-level table to the scenario schema (used by later layers)."""
     TOP_LEVEL[name] = spec
+
+
+@dataclass(frozen=True)
+class ControllerKind:
+    """One ``kind`` of the ``[[controllers]]`` table, declared by the format module that owns
+    it and collected by :mod:`flexdyn.scenario.controller_kinds`.
+
+    name: the ``kind`` value; fields: the keys this kind takes (besides ``kind``) and their
+    specs (a key several kinds take keeps the first kind's spec, its docs joined); required:
+    keys it needs; defaults: values filled in when absent; check: its own rules on a validated
+    item, returning (key, expected sentence) of the first problem or None.
+    """
+
+    name: str
+    fields: Mapping[str, Field]
+    required: tuple[str, ...] = ()
+    defaults: Mapping[str, Any] = field(default_factory=dict)
+    check: Callable[[dict[str, Any]], tuple[str, str] | None] | None = None

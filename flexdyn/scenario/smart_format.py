@@ -30,9 +30,9 @@ voltage limit <= 0, a loss factor < 0 are errors naming the file and the key); t
 :class:`~flexdyn.beam.piezo.Patch` and :class:`~flexdyn.beam.layers.FreeLayer` /
 ``ConstrainedLayer`` objects. ``[[piezo]]`` and ``[[layers]]`` name their beam (``beam``, default
 the ``[smart_beam]``), so a file with ``[[beams]]`` can carry them too; only the smart-beam kind
-reads them today. The active-damping kinds are added to the ``[[controllers]]`` table of the
-assembly format (``robot``, ``kp``, ``kd`` stay required for ``joint-pd``; the keys of one kind
-are refused on another).
+reads them today. The active-damping kinds of ``[[controllers]]`` are declared by
+:func:`controller_kinds`, which :mod:`flexdyn.scenario.controller_kinds` calls beside the
+assembly format's (the keys of one kind are refused on another).
 """
 
 from __future__ import annotations
@@ -45,9 +45,10 @@ from flexdyn.beam.piezo import MATERIALS, Patch, PiezoMaterial, collocated_pair
 from flexdyn.beam.section import Material
 from flexdyn.beam.viscoelastic import KelvinVoigt, Zener
 from flexdyn.errors import FlexdynError, ScenarioError
-from flexdyn.scenario import assembly_format
+from flexdyn.scenario import format as foundation  # noqa: F401  (the [scenario] table first)
 from flexdyn.scenario.schema import (
     TOP_LEVEL,
+    ControllerKind,
     Field,
     finite_range,
     int_range,
@@ -57,7 +58,7 @@ from flexdyn.scenario.schema import (
 )
 
 __all__ = ["ACTIVE_KINDS", "CONTROLLER_KEYS", "PIEZO", "LAYER", "SMART_BEAM", "CASE",
-           "piezo_patches", "viscoelastic_layers", "check_smart_tables"]
+           "controller_kinds", "piezo_patches", "viscoelastic_layers", "check_smart_tables"]
 
 ACTIVE_KINDS = ("dvf", "ppf", "voltage-pd", "lqg")
 PIEZO_KINDS = ("collocated-pair", "actuator", "sensor")
@@ -138,25 +139,14 @@ CASE = {
 
 # --- the active-damping kinds of [[controllers]] ---------------------------------------------
 CONTROLLER_KEYS: dict[str, tuple[str, ...]] = {
-    "joint-pd": ("robot", "kp", "kd", "gravity_compensation", "amplitude", "frequency",
-                 "rate_hz", "combine"),
     "dvf": ("gain", "added_zeta"),
     "ppf": ("gain", "gain_ratio", "filter_hz", "filter_zeta"),
     "voltage-pd": ("kp", "kd"),
     "lqg": ("n_design", "target_zeta", "observer_zeta"),
 }
-_COMMON = ("kind", "name", "patch", "voltage_limit")
-_CTRL = assembly_format.CONTROLLER
-for _key in ("robot", "kp", "kd", "gravity_compensation", "amplitude", "frequency"):
-    _f = _CTRL[_key]
-    # required / defaulted per kind below (a default would land on every kind's table)
-    _CTRL[_key] = Field(_f.kind, check=_f.check, choices=_f.choices, length=_f.length,
-                        table=_f.table, doc=_f.doc + (" (joint-pd; voltage-pd: V/V)"
-                                                      if _key == "kp" else
-                                                      " (joint-pd; voltage-pd: s)"
-                                                      if _key == "kd" else ""))
-_CTRL["kind"] = Field("str", default="joint-pd", choices=("joint-pd", *ACTIVE_KINDS))
-_CTRL.update({
+"""The keys of each active-damping kind beyond the common ``name``, ``patch``,
+``voltage_limit``."""
+ACTIVE_FIELDS = {
     "name": Field("str", doc="active damping: the name [[cases]] refer to"),
     "patch": Field("str", doc="active damping: the collocated [[piezo]] pair it drives "
                               "(default: every pair)"),
@@ -170,32 +160,21 @@ _CTRL.update({
     "filter_hz": Field("float", check=positive, doc="ppf: filter frequency (default mode 1)"),
     "filter_zeta": Field("float", default=None, check=finite_range(1e-3, 1.0),
                          doc="ppf: filter damping ratio (default 0.3)"),
+    "kp": Field("number_or_vector", check=nonnegative, doc="voltage-pd: V/V"),
+    "kd": Field("number_or_vector", check=nonnegative, doc="voltage-pd: s"),
     "n_design": Field("int", check=int_range(1, 40), doc="lqg: modes of the design model"),
     "target_zeta": Field("float", check=finite_range(1e-4, 0.9),
                          doc="lqg: closed-loop damping of the controllable design modes"),
     "observer_zeta": Field("float", check=finite_range(1e-4, 0.9),
                            doc="lqg: damping of the observer's error modes"),
-})
-JOINT_PD_DEFAULTS = {"gravity_compensation": True, "amplitude": 0.0, "frequency": 0.0}
-JOINT_PD_REQUIRED = ("robot", "kp", "kd")
+}
+_COMMON = ("name", "patch", "voltage_limit")
 
 
-def _controller_item(item: dict[str, Any]) -> tuple[str, str] | None:
-    """Per-kind keys of one [[controllers]] table: (key, expected) of the first problem."""
-    kind = item.get("kind", "joint-pd")
-    allowed = set(_COMMON) | set(CONTROLLER_KEYS[kind])
-    if kind == "joint-pd":
-        allowed -= {"name", "patch", "voltage_limit"}
-        for key in JOINT_PD_REQUIRED:
-            if key not in item:
-                return key, "a value (required by kind 'joint-pd')"
-        for key, value in JOINT_PD_DEFAULTS.items():
-            item.setdefault(key, value)
-    for key in item:
-        if key not in allowed:
-            return key, (f"no {key!r} for kind {kind!r} (its keys: "
-                         f"{', '.join(sorted(allowed))})")
-    if kind in ACTIVE_KINDS and "name" not in item:
+def _active_item(item: dict[str, Any]) -> tuple[str, str] | None:
+    """Rules of one active-damping [[controllers]] item: (key, expected) of the first problem."""
+    kind = item["kind"]
+    if "name" not in item:
         return "name", f"a name (required by kind {kind!r}: [[cases]] refer to it)"
     if kind == "dvf" and ("gain" in item) == ("added_zeta" in item):
         return "gain", "exactly one of gain, added_zeta (kind 'dvf')"
@@ -203,20 +182,20 @@ def _controller_item(item: dict[str, Any]) -> tuple[str, str] | None:
         return "gain", "exactly one of gain, gain_ratio (kind 'ppf')"
     if kind == "voltage-pd":
         for key in ("kp", "kd"):
-            if key not in item:
-                return key, "a value (required by kind 'voltage-pd')"
             if isinstance(item[key], list):
                 return key, "one number (kind 'voltage-pd')"
-    if kind == "lqg":
-        for key in ("n_design", "target_zeta"):
-            if key not in item:
-                return key, "a value (required by kind 'lqg')"
     return None
 
 
-_spec = TOP_LEVEL["controllers"]
-TOP_LEVEL["controllers"] = Field(_spec.kind, default=_spec.default, table=_CTRL,
-                                 doc=_spec.doc, item_check=_controller_item)
+def controller_kinds() -> list[ControllerKind]:
+    """The active-damping ``[[controllers]]`` kinds of this format (``dvf``, ``ppf``,
+    ``voltage-pd``, ``lqg``), collected by :mod:`flexdyn.scenario.controller_kinds`."""
+    required = {"dvf": (), "ppf": (), "voltage-pd": ("kp", "kd"),
+                "lqg": ("n_design", "target_zeta")}
+    return [ControllerKind(kind, {k: ACTIVE_FIELDS[k] for k in (*_COMMON, *keys)},
+                           required=required[kind], check=_active_item)
+            for kind, keys in CONTROLLER_KEYS.items()]
+
 
 register_table("smart_beam", Field("table", table=SMART_BEAM))
 register_table("piezo", Field("tables", default=[], table=PIEZO))
