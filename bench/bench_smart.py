@@ -42,11 +42,16 @@ from flexdyn.beam.electromechanical import PiezoBeamModel
 from flexdyn.beam.fem import FEMBeam
 from flexdyn.beam.fem_basis import FEMBasis
 from flexdyn.beam.floating import FloatingBeam
-from flexdyn.beam.layers import ConstrainedLayer, ViscoelasticSystem
+from flexdyn.beam.layers import ConstrainedLayer, FreeLayer, LayeredBeam, ViscoelasticSystem
 from flexdyn.beam.piezo import PZT_5H, PatchedBeam, collocated_pair
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
 from flexdyn.beam.viscoelastic import Zener
-from flexdyn.control.smart_beam import SmartBeamPlant, build_smart_plant, simulate_loop
+from flexdyn.control.smart_beam import (
+    SmartBeamPlant,
+    build_smart_plant,
+    modal_form,
+    simulate_loop,
+)
 from flexdyn.control.vibration_feedback import (
     DirectVelocityFeedback,
     PositivePositionFeedback,
@@ -76,6 +81,60 @@ def _cpu_median(fn, repeat: int) -> float:
     return statistics.median(times)
 
 
+def _logdec_loss_factor(t: np.ndarray, y: np.ndarray, t_skip: float) -> float:
+    """Loss factor 2 sigma w_d / (w_d^2 - sigma^2) of a decay read from the peaks of y after
+    t_skip (parabolic peak refinement, straight-line fit of log peak against time)."""
+    i = np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])) + 1
+    a, b, c = y[i - 1], y[i], y[i + 1]
+    d = 0.5 * (a - c) / (a - 2 * b + c)
+    tp = t[i] + d * (t[1] - t[0])
+    yp = b - 0.25 * (a - c) * d
+    sel = tp > t_skip
+    sigma = -np.polyfit(tp[sel], np.log(yp[sel]), 1)[0]
+    wd = 2 * np.pi * (sel.sum() - 1) / (tp[sel][-1] - tp[sel][0])
+    return float(2 * sigma * wd / (wd**2 - sigma**2))
+
+
+def _accuracy(plant: SmartBeamPlant, laws: dict, dt: float) -> dict:
+    """Accuracy of the modal-form loop of a layered plant (the stepping the timing uses):
+    the kept eigenvalues against the full-mesh Zener model's, the tip response against the
+    dense stepping of every state of the Ritz reduction, the energy books, and the loss factor
+    read from a free decay of mode 1 against the complex-eigenvalue one."""
+    lb = LayeredBeam(plant.beam, plant.layers, base_thickness=plant.depth)
+    full = ViscoelasticSystem(lb.M, lb.K0, lb.terms)
+    lam_f = np.linalg.eigvals(full.A)
+    lam_f = lam_f[lam_f.imag > 1e-9 * np.abs(lam_f).max()]
+    lam_f = lam_f[np.argsort(np.abs(lam_f))][: plant.n_modes]
+    form = modal_form(plant)
+    lam_k = form.lam[form.lam.imag > 0]
+    zeta = lambda lam: -lam.real / np.abs(lam)  # noqa: E731
+    out = {"states": form.T.shape[1], "dense_states": plant.N,
+           "relaxation_states": plant.relaxation_states,
+           "zeta_rel_err_vs_full_mesh": (zeta(lam_k) / zeta(lam_f) - 1.0).tolist(),
+           "frequency_rel_err_vs_full_mesh": (np.abs(lam_k) / np.abs(lam_f) - 1.0).tolist()}
+    for name, law in laws.items():
+        x0 = plant.static_state(2e-3)
+        ref = simulate_loop(plant, law, x0, dt, 0.5, 10, form="dense")
+        run = simulate_loop(plant, law, x0, dt, 0.5, 10)
+        out[name] = {"tip_rel_err_vs_dense": float(np.abs(run.tip - ref.tip).max()
+                                                   / np.abs(ref.tip).max()),
+                     "energy_balance_rel": run.energy_balance_rel,
+                     "energy_balance_rel_dense": ref.energy_balance_rel}
+    # free decay of the first kept pair: the loss factor seen by the stepping
+    xi0 = np.zeros(form.T.shape[1])
+    xi0[0] = 1.0
+    x0 = form.T @ xi0
+    x0 *= 1e-3 / abs(float(x0[: plant.n] @ plant.tip_row))
+    T1 = 2 * np.pi / abs(lam_k[0])
+    run = simulate_loop(plant, None, x0, T1 / 200, 30 * T1)
+    eta = _logdec_loss_factor(run.t, run.tip, 4 * T1)
+    out["logdec_loss_factor_mode1"] = eta
+    out["complex_eigenvalue_loss_factor_mode1"] = float(plant.loss.loss_factors[0])
+    out["logdec_rel_err"] = eta / float(plant.loss.loss_factors[0]) - 1.0
+    out["logdec_rel_target"] = 0.03
+    return out
+
+
 def smart_loop(repeat: int, T: float) -> dict:
     """CPU seconds per simulated second of simulate_loop for the bare, patched and layered
     cantilever of the shipped smart-cantilever scenario (module docstring)."""
@@ -88,8 +147,18 @@ def smart_loop(repeat: int, T: float) -> dict:
     f1 = float(patched.omega[0]) / (2 * np.pi)
     core = Zener.fit(1.0e6, 1.0, 2 * np.pi * f1)
     layer = ConstrainedLayer(0.08, Ls, Bs, 0.25e-3, core, 1000.0, 0.5e-3, ALUMINIUM)
+    # the shipped smart-cantilever's free layer: 3 mm of a stiff damping polymer
+    free = FreeLayer(0.08, Ls, 3.0e-3, Bs, Zener.fit(2.0e9, 0.6, 2 * np.pi * f1), 1100.0)
     layered = build_smart_plant(props, Hs, [act, sen], [0], [1], layers=[layer], n_modes=n,
                                 elements=30, zeta_s=0.01)
+    layered_free = build_smart_plant(props, Hs, [act, sen], [0], [1], layers=[free],
+                                     n_modes=n, elements=30, zeta_s=0.01)
+    # accuracy on the same layered beams without structural damping (the layer's own)
+    undamped = {key: build_smart_plant(props, Hs, [act, sen], [0], [1], layers=lays, n_modes=n,
+                                       elements=30)
+                for key, lays in (("constrained", [layer]), ("free", [free]))}
+    for key, lays in (("constrained", [layer]), ("free", [free])):
+        undamped[key].layers, undamped[key].depth = lays, Hs
     beam = FEMBeam(props, 30, bc="clamped-free")
     basis = FEMBasis(beam, n)
     K = np.asarray(basis.stiffness, dtype=float)
@@ -104,35 +173,58 @@ def smart_loop(repeat: int, T: float) -> dict:
     def dvf():
         return DirectVelocityFeedback(g, sgn, m=1, voltage_limit=150.0)
 
+    def ppf():
+        return PositivePositionFeedback(gp, patched.omega[0], 0.3, sgn, m=1,
+                                        voltage_limit=150.0)
+
     cases = {
         "bare_open_loop": (bare, None),
         "patched_dvf": (patched, dvf()),
-        "patched_ppf": (patched, PositivePositionFeedback(gp, patched.omega[0], 0.3, sgn, m=1,
-                                                          voltage_limit=150.0)),
+        "patched_ppf": (patched, ppf()),
         "layered_zener_open_loop": (layered, None),
         "layered_zener_dvf": (layered, dvf()),
+        "layered_zener_ppf": (layered, ppf()),
+        "free_layer_zener_open_loop": (layered_free, None),
+        "free_layer_zener_dvf": (layered_free, dvf()),
     }
     # compile once outside the timing
-    simulate_loop(patched, dvf(), patched.static_state(1e-3), dt, 10 * dt)
+    for form in ("modal", "dense"):
+        simulate_loop(patched, dvf(), patched.static_state(1e-3), dt, 10 * dt, form=form)
     out: dict = {"control_period_s": dt, "simulated_s": T, "modes": n,
+                 "stepping": "modal (real block-diagonal modal form, every plant; "
+                             "simulate_loop form='modal')",
                  "load_average_before": os.getloadavg()}
     for name, (plant, law) in cases.items():
         x0 = plant.static_state(2e-3)
-        cpu = _cpu_median(lambda p=plant, c=law, x=x0: simulate_loop(p, c, x, dt, T, 10),
-                          repeat) / T
-        out[name] = {"cpu_s_per_simulated_s": cpu, "mechanical_states": plant.N,
-                     "law_states": 0 if law is None else law.realisation()[0].shape[0]}
-    ref = out["bare_open_loop"]["cpu_s_per_simulated_s"]
-    ref_n = out["bare_open_loop"]["mechanical_states"] + 1
+        row = {}
+        for form in ("modal", "dense"):
+            row[f"cpu_s_per_simulated_s_{form}"] = _cpu_median(
+                lambda p=plant, c=law, x=x0, f=form: simulate_loop(p, c, x, dt, T, 10, form=f),
+                repeat) / T
+        row["cpu_s_per_simulated_s"] = row["cpu_s_per_simulated_s_modal"]
+        row["mechanical_states"] = plant.N
+        row["stepped_states"] = modal_form(plant).T.shape[1]
+        row["law_states"] = 0 if law is None else law.realisation()[0].shape[0]
+        out[name] = row
+    ref = out["bare_open_loop"]
     for name in cases:
-        out[name]["ratio_to_bare"] = out[name]["cpu_s_per_simulated_s"] / ref
-        # a step is a few dense products of size (states + inputs): cost ~ size^2
-        size = out[name]["mechanical_states"] + out[name]["law_states"] + 1
-        out[name]["ratio_to_bare_per_size_squared"] = (out[name]["ratio_to_bare"]
-                                                       * (ref_n / size) ** 2)
+        out[name]["ratio_to_bare"] = out[name]["cpu_s_per_simulated_s"] / ref[
+            "cpu_s_per_simulated_s"]
+        out[name]["ratio_to_bare_dense"] = (out[name]["cpu_s_per_simulated_s_dense"]
+                                            / ref["cpu_s_per_simulated_s_dense"])
     out["target_ratio"] = 1.5
     out["worst_ratio"] = max(out[k]["ratio_to_bare"] for k in cases)
+    out["worst_ratio_dense"] = max(out[k]["ratio_to_bare_dense"] for k in cases)
+    out["accuracy_constrained_layer"] = _accuracy(undamped["constrained"],
+                                                  {"open_loop": None, "dvf": dvf(),
+                                                   "ppf": ppf()}, dt)
+    out["accuracy_free_layer"] = _accuracy(undamped["free"], {"open_loop": None, "dvf": dvf(),
+                                                              "ppf": ppf()}, dt)
     out["load_average_after"] = os.getloadavg()
+    for name in cases:
+        print(f"{name:28s} modal {out[name]['cpu_s_per_simulated_s'] * 1e3:7.3f} ms/s  "
+              f"ratio {out[name]['ratio_to_bare']:5.2f}   dense ratio "
+              f"{out[name]['ratio_to_bare_dense']:5.2f}", file=sys.stderr)
     return out
 
 

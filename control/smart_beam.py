@@ -59,15 +59,21 @@ from flexdyn.beam.damping import modal_damping
 from flexdyn.beam.electromechanical import PiezoBeamModel, closed_loop_matrix, zoh
 from flexdyn.beam.fem import FEMBeam, mesh_with_nodes_at
 from flexdyn.beam.fem_basis import FEMBasis
-from flexdyn.beam.layers import Layer, LayeredBeam, ModalLossFactors, ViscoelasticSystem
+from flexdyn.beam.layers import (
+    Layer,
+    LayeredBeam,
+    ModalLossFactors,
+    ViscoelasticSystem,
+    van_loan_integral,
+)
 from flexdyn.beam.piezo import Patch, PatchedBeam
 from flexdyn.beam.section import BeamProperties
-from flexdyn.control.smart_kernels import sampled_loop_run
+from flexdyn.control.smart_kernels import modal_loop_run, sampled_loop_run
 from flexdyn.errors import NonPhysicalError, ShapeError, check_nonnegative, check_positive
 from flexdyn.sim.metrics import energy_balance_rel
 
-__all__ = ["LoopRun", "SmartBeamPlant", "build_smart_plant", "sampled_loop_matrix",
-           "simulate_loop"]
+__all__ = ["LoopRun", "ModalForm", "SmartBeamPlant", "build_smart_plant", "modal_form",
+           "sampled_loop_matrix", "simulate_loop"]
 
 FloatArray = NDArray[np.float64]
 OUTPUTS = ("charge", "current", "voltage", "tip", "tip_velocity")
@@ -204,7 +210,7 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
                       actuators: Sequence[int], sensors: Sequence[int], *,
                       layers: Sequence[Layer] = (), n_modes: int = 6, elements: int = 20,
                       bc: str = "clamped-free", zeta_s: float = 0.0,
-                      loss_modes: int = 3) -> SmartBeamPlant:
+                      loss_modes: int = 3, relaxation_states: int = 2) -> SmartBeamPlant:
     """The :class:`SmartBeamPlant` of a beam.
 
     Parameters
@@ -220,6 +226,9 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
     bc: supports of the FEM beam.
     zeta_s: structural damping ratio on every real mode of (K_s, M), >= 0.
     loss_modes: modes whose loss factors are computed when there are layers.
+    relaxation_states: with layers, the slowest real (relaxation) poles that the sampled loop
+        keeps beside the ``n_modes`` complex pairs (:func:`modal_form`; ``n_modes`` and
+        ``relaxation_states`` are set on the plant).
     """
     check_nonnegative("zeta_s", zeta_s)
     check_positive("depth", depth)
@@ -259,6 +268,8 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
         plant = SmartBeamPlant(sysm, b, c, red.row(lb.beam_vector(tip)), cap, layered=True)
         plant.loss = lb.loss_factors(loss_modes)
     plant.beam, plant.patched, plant.patched_model = beam, pb, bare
+    plant.n_modes = int(n_modes)
+    plant.relaxation_states = int(relaxation_states) if layers else 0
     return plant
 
 
@@ -282,23 +293,153 @@ class LoopRun:
     voltage_peak: float
 
 
-class _LoopMaps:
-    """The exact maps of one step h of plant + law (built once per plant, law and h)."""
+@dataclass
+class ModalForm:
+    """A plant's mechanical states in real modal coordinates, possibly truncated
+    (:func:`modal_form`): x ~ T xi, xi' = Lam xi + B_xi u.
 
-    def __init__(self, plant: SmartBeamPlant, law: Any | None, h: float) -> None:
+    T (N, r) a real basis of the A-invariant subspace of the kept eigenvalues ``lam`` (one
+    column pair (Re v, Im v) per complex pair, one column per real pole), Lam (r, r) real
+    block-diagonal (2 x 2 blocks [[sigma, omega], [-omega, sigma]], 1 x 1 blocks), B_xi (r, m_a)
+    the actuators' input in the energy inner product, E_xi = T^T E T and D_xi = T^T D T (r, r)
+    the energy and dissipation forms on xi, P (r, m_a) the voltages' power rows (q'(T xi) . b u
+    = xi^T P u); ``partner`` (r,) the other row of each row's block (itself for a real pole);
+    E (N, N) the energy form of the mechanical states.
+    """
+
+    T: FloatArray
+    lam: NDArray[np.complex128]
+    Lam: FloatArray
+    B_xi: FloatArray
+    E_xi: FloatArray
+    D_xi: FloatArray
+    P: FloatArray
+    partner: NDArray[np.int64]
+    E: FloatArray
+
+    def project(self, x: ArrayLike) -> FloatArray:
+        """xi (r,) of a mechanical state x (N,): its E-orthogonal projection on span T."""
+        return np.linalg.solve(self.E_xi, self.T.T @ (self.E @ np.asarray(x, dtype=float)))
+
+
+def modal_form(plant: SmartBeamPlant, n_pairs: int | None = None,
+               n_real: int | None = None) -> ModalForm:
+    """The :class:`ModalForm` of ``plant`` keeping its ``n_pairs`` lowest complex pairs (by
+    |lambda|) and the ``n_real`` real (relaxation) poles with the largest share of the static
+    tip flexibility (DC residue of tip force to tip deflection; a real pole of an internal
+    field in the null space of its core stiffness has none).
+    Defaults: the plant's ``n_modes`` pairs and its ``relaxation_states`` (0 for a bare
+    beam, whose 2 n states are then all kept).
+
+    The reduction is a Galerkin projection on span T in the energy inner product E (E the
+    stored plus kinetic energy form, :meth:`~flexdyn.beam.layers.ViscoelasticSystem.
+    energy_forms`): Lam = (T^T E T)^-1 T^T E A T is block-diagonal because span T is
+    invariant under A (the kept eigenvalues are exact), and B_xi = (T^T E T)^-1 T^T E B. Since
+    E A + A^T E = -2 D, the reduced model's energy x^T E x / 2 on x = T xi changes by exactly
+    the voltages' work minus xi^T D_xi xi: its energy books close to round-off (Antoulas,
+    *Approximation of Large-Scale Dynamical Systems*, SIAM, 2005, ch. 9: projection
+    preserves passivity when the test space is E span T)."""
+    A = plant.A
+    E, D = plant.system.energy_forms()
+    lam, V = np.linalg.eig(A)
+    scale = np.abs(lam).max()
+    cplx = np.flatnonzero(lam.imag > 1e-9 * scale)
+    real = np.flatnonzero(np.abs(lam.imag) <= 1e-9 * scale)
+    cplx = cplx[np.argsort(np.abs(lam[cplx]))]
+    # real poles ranked by their share of the static tip flexibility (the DC residue
+    # (c v_i)(w_i^T b) / |lambda_i| of tip force -> tip deflection, w_i the left eigenvector):
+    # the relaxation states a static load (the initial condition) and the slow creep need
+    tip_x = np.zeros(A.shape[0])
+    tip_x[: plant.n] = plant.tip_row
+    b_tip = plant.system.B @ plant.tip_row
+    W = np.linalg.inv(V)
+    dc = np.abs((tip_x @ V[:, real]) * (W[real] @ b_tip) / lam[real])
+    real = real[np.argsort(-dc)]
+    n_pairs = getattr(plant, "n_modes", len(cplx)) if n_pairs is None else int(n_pairs)
+    n_real = getattr(plant, "relaxation_states", 0) if n_real is None else int(n_real)
+    if not (0 < n_pairs <= len(cplx)) or not (0 <= n_real <= len(real)):
+        raise ShapeError(f"modal_form: expected 1 <= n_pairs <= {len(cplx)} and 0 <= n_real "
+                         f"<= {len(real)}, got {n_pairs}, {n_real}", name="n_pairs",
+                         expected=(len(cplx), len(real)), got=(n_pairs, n_real))
+    cols, lams, partner = [], [], []
+    r = 0
+    for i in cplx[:n_pairs]:
+        v = V[:, i]
+        v = v / v[np.argmax(np.abs(v))]  # a real-dominant phase: Re v and Im v independent
+        v = v / np.linalg.norm(v)  # one scale for both columns (Lam keeps its form)
+        cols += [v.real, v.imag]
+        lams.append(lam[i])
+        partner += [r + 1, r]
+        r += 2
+    for i in real[:n_real]:
+        cols.append(V[:, i].real / np.linalg.norm(V[:, i].real))
+        lams.append(lam[i])
+        partner.append(r)
+        r += 1
+    T = np.stack(cols, axis=1)
+    Lam = np.zeros((r, r))
+    k = 0
+    for lm in lams:
+        if lm.imag > 0.0:
+            # A (a + i b) = (s + i w)(a + i b): A a = s a - w b, A b = w a + s b
+            Lam[k:k + 2, k:k + 2] = [[lm.real, lm.imag], [-lm.imag, lm.real]]
+            k += 2
+        else:
+            Lam[k, k] = lm.real
+            k += 1
+    E_xi = T.T @ E @ T
+    E_xi = 0.5 * (E_xi + E_xi.T)
+    B_xi = np.linalg.solve(E_xi, T.T @ E @ plant.B)
+    n = plant.n
+    form = ModalForm(T=T, lam=np.asarray(lams), Lam=Lam, B_xi=B_xi, E_xi=E_xi,
+                     D_xi=0.5 * (T.T @ D @ T + (T.T @ D @ T).T), P=T[n:2 * n].T @ plant.b,
+                     partner=np.asarray(partner, dtype=np.int64), E=E)
+    return form
+
+
+class _LoopMaps:
+    """The exact maps of one step h of plant + law (built once per plant, law and h): on the
+    mechanical state x (``modal`` None) or on the coordinates xi of a :class:`ModalForm`."""
+
+    def __init__(self, plant: SmartBeamPlant, law: Any | None, h: float,
+                 modal: ModalForm | None = None) -> None:
         N = plant.N
         n = plant.n
-        Phi, Gw, Gd = plant.system.discretise(h)
         m = plant.b.shape[1]
-        T = np.zeros((N + n, N + m))  # (x, f) = T (x, u), f = b u
-        T[:N, :N] = np.eye(N)
-        T[N:, N:] = plant.b
-        self.F = Phi[:N] @ T  # x_{k+1} = F (x_k, u_k)
-        self.Gw = T.T @ Gw @ T
-        # the work of a held force f over a step is int q' . f dt: bilinear in (x_k, f) plus
+        self.modal = modal
+        if modal is None:
+            Phi, Gw, Gd = plant.system.discretise(h)
+            T = np.zeros((N + n, N + m))  # (x, f) = T (x, u), f = b u
+            T[:N, :N] = np.eye(N)
+            T[N:, N:] = plant.b
+            self.F = Phi[:N] @ T  # x_{k+1} = F (x_k, u_k)
+            self.Gw = T.T @ Gw @ T
+            self.Gd = T.T @ Gd @ T
+        else:
+            r = modal.T.shape[1]
+            Ay = np.zeros((r + m, r + m))
+            Ay[:r, :r] = modal.Lam
+            Ay[:r, r:] = modal.B_xi
+            Qd = np.zeros((r + m, r + m))
+            Qd[:r, :r] = modal.D_xi
+            Qw = np.zeros((r + m, r + m))  # input power xi^T P u
+            Qw[:r, r:] = 0.5 * modal.P
+            Qw[r:, :r] = 0.5 * modal.P.T
+            Phi, self.Gd = van_loan_integral(Ay, Qd, h)
+            _, self.Gw = van_loan_integral(Ay, Qw, h)
+            self.F = Phi[:r]
+            # e^{Lam h} is block-diagonal like Lam: its two entries per row, kept exactly so
+            idx = np.arange(r)
+            self.diag = self.F[idx, idx].copy()
+            self.off = np.where(modal.partner != idx, self.F[idx, modal.partner], 0.0)
+            self.F[:, :r] = 0.0
+            self.F[idx, idx] = self.diag
+            self.F[idx, modal.partner] += self.off
+            N = r
+        # the work of a held force over a step is int q' . f dt: bilinear in (x_k, f) plus
         # quadratic in f, never quadratic in x_k; the state-state block is round-off
         self.Gw[:N, :N] = 0.0
-        self.Gd = T.T @ Gd @ T
+        self.N = N
         self.m = m
         self.Cy = np.zeros((0, N))
         self.Pk = self.Gk = self.Ck = self.Dk = None
@@ -311,7 +452,7 @@ class _LoopMaps:
                                    "(no feedthrough)", name="feedthrough", expected=0.0,
                                    got=float(np.abs(Dy).max()))
         Ak, Bk, Ck, Dk = law.realisation()
-        self.Cy = Cy
+        self.Cy = Cy if modal is None else Cy @ modal.T
         if Ak.size:
             self.Pk, self.Gk = zoh(Ak, Bk, h)
             self.Ck = Ck
@@ -320,7 +461,7 @@ class _LoopMaps:
 
     def transition(self) -> FloatArray:
         """Transition matrix of the unsaturated sampled loop on (x, xk)."""
-        N = self.Cy.shape[1]
+        N = self.N
         Fx, Fu = self.F[:, :N], self.F[:, N:]
         if self.Dk is None:
             return Fx
@@ -330,19 +471,26 @@ class _LoopMaps:
         return np.block([[top, Fu @ self.Ck], [self.Gk @ self.Cy, self.Pk]])
 
 
-def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float) -> FloatArray:
+def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float,
+                        modal: ModalForm | None = None) -> FloatArray:
     """Transition matrix of the loop sampled at dt [s] (plant and law held over each period,
     the measurement taken at the period's start), state (x, xk); its spectral radius < 1 iff
     the sampled loop is stable (saturation aside)."""
-    return _LoopMaps(plant, law, check_positive("dt", dt)).transition()
+    return _LoopMaps(plant, law, check_positive("dt", dt), modal).transition()
 
 
 def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: float,
-                  duration: float, output_every: int = 1, backend: str = "numba") -> LoopRun:
+                  duration: float, output_every: int = 1, backend: str = "numba",
+                  form: str = "modal", modal: ModalForm | None = None) -> LoopRun:
     """Sampled closed loop of ``plant`` under ``law`` (None: open loop, V = 0) from the
     mechanical state x0 (N,), step (= control period) dt [s], over ``duration`` [s] (a whole
     number of steps, rounded); states recorded every ``output_every`` steps (module
     docstring). The law's command is saturated at its ``limits`` [V] when it has them.
+
+    ``form`` "modal" (default) steps the real modal coordinates xi of :func:`modal_form`
+    (``modal``, default ``modal_form(plant)``: every mode of a bare beam, the retained modes
+    and relaxation states of a layered one), starting from the projection of x0 and
+    recording x = T xi; "dense" steps the mechanical states x themselves (the reference).
     ``backend`` "numba" runs the step loop compiled (:mod:`flexdyn.control.smart_kernels`),
     "numpy" the reference loop."""
     h = check_positive("dt", dt)
@@ -351,12 +499,20 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
     if backend not in ("numba", "numpy"):
         raise NonPhysicalError(f"backend: expected 'numba' or 'numpy', got {backend!r}",
                                name="backend", expected="'numba' | 'numpy'", got=backend)
-    N = plant.N
+    if form not in ("modal", "dense"):
+        raise NonPhysicalError(f"form: expected 'modal' or 'dense', got {form!r}",
+                               name="form", expected="'modal' | 'dense'", got=form)
     x = np.array(x0, dtype=float).reshape(-1)
-    if x.shape != (N,):
-        raise ShapeError(f"x0: expected shape ({N},), got {x.shape}", name="x0",
-                         expected=(N,), got=x.shape)
-    maps = _LoopMaps(plant, law, h)
+    if x.shape != (plant.N,):
+        raise ShapeError(f"x0: expected shape ({plant.N},), got {x.shape}", name="x0",
+                         expected=(plant.N,), got=x.shape)
+    if form == "modal":
+        modal = modal_form(plant) if modal is None else modal
+        x = modal.project(x)
+    else:
+        modal = None
+    maps = _LoopMaps(plant, law, h, modal)
+    N = maps.N
     m = maps.m
     nk = 0 if maps.Pk is None else maps.Pk.shape[0]
     ny = maps.Cy.shape[0]
@@ -371,12 +527,16 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
     W = np.zeros((n_rec, 2))
     U = np.zeros((steps, m))
     xk = np.zeros(nk)
-    if backend == "numba":
-        peak = float(sampled_loop_run(np.ascontiguousarray(maps.F), maps.Gw, maps.Gd,
-                                      np.ascontiguousarray(maps.Cy), Z, lim, x, xk, every,
-                                      X, W, U))
+    Cy = np.ascontiguousarray(maps.Cy)
+    if backend == "numba" and modal is not None:
+        peak = float(modal_loop_run(maps.diag, maps.off, modal.partner,
+                                    np.ascontiguousarray(maps.F[:, N:]), maps.Gw, maps.Gd, Cy,
+                                    Z, lim, x, xk, every, X, W, U))
+    elif backend == "numba":
+        peak = float(sampled_loop_run(np.ascontiguousarray(maps.F), maps.Gw, maps.Gd, Cy, Z,
+                                      lim, x, xk, every, X, W, U))
     else:
-        F, Gw, Gd, Cy = maps.F, maps.Gw, maps.Gd, maps.Cy
+        F, Gw, Gd = maps.F, maps.Gw, maps.Gd
         z = np.zeros(N + m)
         X[0] = x
         w_in = w_d = 0.0
@@ -397,6 +557,8 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
                 X[r] = x
                 W[r] = w_in, w_d
         peak = float(np.max(np.abs(U))) if U.size else 0.0
+    if modal is not None:
+        X = X @ modal.T.T
     Urec = np.vstack([U[::every][:n_rec], U[-1:]])[:n_rec]
     t = h * every * np.arange(n_rec)
     ch = plant.system.channels(np.hstack([X, np.zeros((n_rec, 2))]))

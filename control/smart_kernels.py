@@ -82,3 +82,75 @@ def sampled_loop_run(F, Gw, Gd, Cy, Z, lim, x, xk, every, X, W, U):  # noqa: ANN
             W[r, 0] = w_in
             W[r, 1] = w_d
     return peak
+
+
+@njit
+def modal_loop_run(pd, po, partner, Gam, Gw, Gd, Cy, Z, lim, x, xk, every, X, W, U):  # noqa: ANN001, ANN202
+    """The loop of :func:`sampled_loop_run` on real modal coordinates: the state map is
+    x_i' = pd_i x_i + po_i x_{partner_i} + (Gam u)_i (e^{Lam h} block-diagonal: 2 x 2 blocks
+    of complex pairs, 1 x 1 of real poles), the rest as there (Gd, Gw on z = (x, u), dense;
+    the symmetric Gd read by its upper triangle).
+    Returns the largest |u|."""
+    N = x.shape[0]
+    m = U.shape[1]
+    steps = U.shape[0]
+    ny = Cy.shape[0]
+    nk = xk.shape[0]
+    Nz = N + m
+    z = np.zeros(Nz)
+    s = np.zeros(nk + ny)
+    w_in = 0.0
+    w_d = 0.0
+    peak = 0.0
+    X[0, :] = x
+    W[0, 0] = 0.0
+    W[0, 1] = 0.0
+    r = 0
+    for k in range(steps):
+        for i in range(N):
+            z[i] = x[i]
+        for i in range(nk):
+            s[i] = xk[i]
+        for i in range(ny):
+            acc = 0.0
+            for j in range(N):
+                acc += Cy[i, j] * x[j]
+            s[nk + i] = acc
+        for i in range(nk):
+            acc = 0.0
+            for j in range(nk + ny):
+                acc += Z[i, j] * s[j]
+            xk[i] = acc
+        for i in range(m):
+            acc = 0.0
+            for j in range(nk + ny):
+                acc += Z[nk + i, j] * s[j]
+            if acc > lim[i]:
+                acc = lim[i]
+            elif acc < -lim[i]:
+                acc = -lim[i]
+            z[N + i] = acc
+            U[k, i] = acc
+            if abs(acc) > peak:
+                peak = abs(acc)
+        for i in range(Nz):  # Gd symmetric: its upper triangle, off-diagonal terms twice
+            b = 0.0
+            for j in range(i + 1, Nz):
+                b += Gd[i, j] * z[j]
+            w_d += z[i] * (Gd[i, i] * z[i] + 2.0 * b)
+        for i in range(Nz):  # Gw has no state-state block (the work is q' . f, f held)
+            a = 0.0
+            for j in range(N, Nz):
+                a += Gw[i, j] * z[j]
+            w_in += (2.0 if i < N else 1.0) * z[i] * a
+        for i in range(N):
+            acc = pd[i] * z[i] + po[i] * z[partner[i]]
+            for j in range(m):
+                acc += Gam[i, j] * z[N + j]
+            x[i] = acc
+        if (k + 1) % every == 0:
+            r += 1
+            X[r, :] = x
+            W[r, 0] = w_in
+            W[r, 1] = w_d
+    return peak

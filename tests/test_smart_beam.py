@@ -20,7 +20,12 @@ from flexdyn.beam.piezo import PZT_5H, collocated_pair
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
 from flexdyn.beam.viscoelastic import Zener
 from flexdyn.cli import main
-from flexdyn.control.smart_beam import build_smart_plant, sampled_loop_matrix, simulate_loop
+from flexdyn.control.smart_beam import (
+    build_smart_plant,
+    modal_form,
+    sampled_loop_matrix,
+    simulate_loop,
+)
 from flexdyn.control.vibration_feedback import (
     DirectVelocityFeedback,
     PositivePositionFeedback,
@@ -35,8 +40,12 @@ from tolerances import (
     HYBRID_ADDITIVITY_REL,
     KERNEL_EQUIV_REL,
     LAYER_ENERGY_EXACT,
+    LAYER_LOGDEC_REL,
     PD_DVF_EQUAL,
     SMART_LOOP_EQUAL_REL,
+    SMART_MODAL_FULL_REL,
+    SMART_MODAL_INVARIANCE,
+    SMART_MODAL_TRUNCATED_TIP_REL,
     SMART_SETTLE_CLOSED_FORM_REL,
     SMART_VOLTAGE_LIMIT_SLACK,
 )
@@ -277,3 +286,62 @@ def test_fem_basis_shapes_on_an_unequal_mesh_interpolate_the_nodal_modes() -> No
     mid = 0.5 * (full[iv[1]] + full[iv[2]]) + le / 8 * (full[it[1]] - full[it[2]])
     np.testing.assert_allclose(basis.shapes([x], "v", 0)[0], mid, rtol=0,
                                atol=FEM_BASIS_NODAL_ABS)
+
+
+def _logdec_loss_factor(t: np.ndarray, y: np.ndarray, t_skip: float) -> float:
+    """Loss factor 2 sigma w_d / (w_d^2 - sigma^2) of a decay from the peaks of y after
+    t_skip (parabolic peak refinement, straight-line fit of log peak against time)."""
+    i = np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] >= y[2:])) + 1
+    a, b, c = y[i - 1], y[i], y[i + 1]
+    d = 0.5 * (a - c) / (a - 2 * b + c)
+    tp = t[i] + d * (t[1] - t[0])
+    yp = b - 0.25 * (a - c) * d
+    sel = tp > t_skip
+    sigma = -np.polyfit(tp[sel], np.log(yp[sel]), 1)[0]
+    wd = 2 * math.pi * (sel.sum() - 1) / (tp[sel][-1] - tp[sel][0])
+    return 2 * sigma * wd / (wd**2 - sigma**2)
+
+
+def test_modal_form_of_every_state_equals_the_dense_stepping(layered) -> None:
+    _, plant = layered
+    lam = np.linalg.eigvals(plant.A)
+    pairs = int(np.sum(lam.imag > 1e-9 * np.abs(lam).max()))
+    form = modal_form(plant, pairs, plant.N - 2 * pairs)
+    # span T is A-invariant and Lam its block-diagonal action
+    assert np.abs(plant.A @ form.T - form.T @ form.Lam).max() <= (
+        SMART_MODAL_INVARIANCE * np.abs(plant.A).max() * np.abs(form.T).max())
+    x0 = plant.static_state(1e-3)
+    law = DirectVelocityFeedback(plant.dvf_gain(0.02), plant.residue_sign(), m=1,
+                                 voltage_limit=10.0)
+    with single_threaded_blas():
+        dense = simulate_loop(plant, law, x0, 1e-4, 0.05, 5, form="dense")
+        modal = simulate_loop(plant, law, x0, 1e-4, 0.05, 5, modal=form)
+    assert np.max(np.abs(modal.tip - dense.tip)) <= SMART_MODAL_FULL_REL * np.max(
+        np.abs(dense.tip))
+    assert modal.voltage_peak == pytest.approx(dense.voltage_peak, rel=SMART_MODAL_FULL_REL)
+
+
+def test_truncated_modal_form_keeps_the_layer_damping_and_the_energy_books(layered) -> None:
+    _, plant = layered
+    form = modal_form(plant)  # n_modes pairs and the plant's relaxation states
+    assert form.T.shape[1] == 2 * plant.n_modes + plant.relaxation_states < plant.N
+    x0 = plant.static_state(1e-3)
+    law = DirectVelocityFeedback(plant.dvf_gain(0.02), plant.residue_sign(), m=1,
+                                 voltage_limit=10.0)
+    with single_threaded_blas():
+        dense = simulate_loop(plant, law, x0, 1e-4, 0.2, 5, form="dense")
+        run = simulate_loop(plant, law, x0, 1e-4, 0.2, 5)
+        assert np.max(np.abs(run.tip - dense.tip)) <= SMART_MODAL_TRUNCATED_TIP_REL * np.max(
+            np.abs(dense.tip))
+        assert run.energy_balance_rel < LAYER_ENERGY_EXACT
+        assert run.work_diss[-1] > 0.0 and abs(run.work_in[-1]) > 0.0
+        # free decay of the first kept pair, stepped: the layer's loss factor of mode 1
+        xi0 = np.zeros(form.T.shape[1])
+        xi0[0] = 1.0
+        x1 = form.T @ xi0
+        x1 *= 1e-3 / abs(float(x1[: plant.n] @ plant.tip_row))
+        T1 = 2 * math.pi / abs(form.lam[0])
+        decay = simulate_loop(plant, None, x1, T1 / 200, 30 * T1)
+    eta = _logdec_loss_factor(decay.t, decay.tip, 4 * T1)
+    assert abs(eta / plant.loss.loss_factors[0] - 1.0) < LAYER_LOGDEC_REL
+    assert decay.energy_balance_rel < LAYER_ENERGY_EXACT

@@ -209,3 +209,6 @@ FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nod
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
+SMART_MODAL_INVARIANCE = 1e-12  # |A T - T Lam| / (|A| |T|) of the real modal form (eigenvectors of a 24-state non-normal layered plant by LAPACK): round-off (measured 5.5e-18)
+SMART_MODAL_FULL_REL = 1e-8  # simulate_loop on the modal form keeping every state vs the dense stepping, layered plant under saturated DVF, 500 steps: the same exact dynamics in two bases (E-orthogonal projection, eigenvector conditioning), round-off (measured 7.7e-10)
+SMART_MODAL_TRUNCATED_TIP_REL = 1e-2  # tip history of the default modal form (4 complex pairs + 2 relaxation states of 24) vs the dense stepping, constrained Zener layer under DVF from a static deflection, relative to its peak: the dropped Ritz pairs and relaxation poles (measured 3.2e-3; 0.2 s at 10 kHz)

@@ -958,6 +958,24 @@ class ViscoelasticSystem:
             V += 0.5 * E1 * float(r @ K @ r)
         return T, V
 
+    def energy_forms(self) -> tuple[FloatArray, FloatArray]:
+        """(E, D) (N, N) on the mechanical states x = (q, q', z_j): the stored plus kinetic
+        energy is x^T E x / 2 [J] (M on q', K_s on q, E1_j K_j on each Maxwell arm's strain
+        q - z_j) and the dissipated power x^T D x [W] (C on q', E1_j / tau_j K_j on q - z_j);
+        E A + A^T E = -2 D, so d/dt (x^T E x / 2) = q' . f - x^T D x along x' = A x + B f."""
+        n, N = self.n, self.A.shape[0]
+        E = np.zeros((N, N))
+        D = np.zeros((N, N))
+        E[:n, :n] = self.K_static
+        E[n:2 * n, n:2 * n] = self.M
+        D[n:2 * n, n:2 * n] = self.C
+        for j, (E1, tau, K) in enumerate(self._zener):
+            idx = np.r_[0:n, (2 + j) * n:(3 + j) * n]
+            arm = np.block([[K, -K], [-K, K]])
+            E[np.ix_(idx, idx)] += E1 * arm
+            D[np.ix_(idx, idx)] += E1 / tau * arm
+        return E, D
+
     def outputs(self, t: float, x: FloatArray) -> dict[str, FloatArray | float]:
         n, N = self.n, self.A.shape[0]
         T, V = self.energies(x)
@@ -995,28 +1013,8 @@ class ViscoelasticSystem:
         Qw[n:2 * n, N:] = 0.5 * np.eye(n)
         Qw[N:, n:2 * n] = 0.5 * np.eye(n)
 
-        # Van Loan's block holds e^{-A^T h}, which overflows for heavily damped (stiff) modes:
-        # take it over h / 2^k with rho(A) h / 2^k <= 1 (rho the spectral radius), then double
-        # k times with G(2h) = G(h) + Phi(h)^T G(h) Phi(h), Phi(2h) = Phi(h)^2
-        rho = float(np.abs(np.linalg.eigvals(self.A)).max()) if N else 0.0
-        k_half = max(0, math.ceil(math.log2(max(rho * h, 1e-300))))
-        h0 = h / 2.0**k_half
-
-        def van_loan(Q: FloatArray) -> tuple[FloatArray, FloatArray]:
-            Z = np.zeros((2 * Ny, 2 * Ny))
-            Z[:Ny, :Ny] = -Ay.T
-            Z[:Ny, Ny:] = Q
-            Z[Ny:, Ny:] = Ay
-            E = scipy.linalg.expm(Z * h0)
-            Phi = E[Ny:, Ny:]
-            G = Phi.T @ E[:Ny, Ny:]
-            for _ in range(k_half):
-                G = G + Phi.T @ G @ Phi
-                Phi = Phi @ Phi
-            return Phi, 0.5 * (G + G.T)
-
-        Phi, Gd = van_loan(Qd)
-        _, Gw = van_loan(Qw)
+        Phi, Gd = van_loan_integral(Ay, Qd, h)
+        _, Gw = van_loan_integral(Ay, Qw, h)
         return Phi, Gw, Gd
 
     def simulate(self, x0: ArrayLike, dt: float, duration: float, output_every: int = 1,
@@ -1086,6 +1084,32 @@ class ViscoelasticSystem:
         for key, row in self.output_rows.items():
             out[key] = q @ row
         return out
+
+
+def van_loan_integral(Ay: ArrayLike, Q: ArrayLike, h: float) -> tuple[FloatArray, FloatArray]:
+    """(Phi, G) = (e^{A_y h}, int_0^h e^{A_y^T t} Q e^{A_y t} dt) (both (Ny, Ny), G symmetrised)
+    from Van Loan's block exponential (Van Loan, "Computing integrals involving the matrix
+    exponential", IEEE Trans. Autom. Control 23(3), 1978). The block holds e^{-A^T h}, which
+    overflows for heavily damped (stiff) modes: it is taken over h / 2^k with rho(A_y) h / 2^k
+    <= 1 (rho the spectral radius), then doubled k times with G(2h) = G(h) + Phi(h)^T G(h)
+    Phi(h), Phi(2h) = Phi(h)^2."""
+    Ay = np.asarray(Ay, dtype=float)
+    Q = np.asarray(Q, dtype=float)
+    Ny = Ay.shape[0]
+    rho = float(np.abs(np.linalg.eigvals(Ay)).max()) if Ny else 0.0
+    k_half = max(0, math.ceil(math.log2(max(rho * h, 1e-300))))
+    h0 = h / 2.0**k_half
+    Z = np.zeros((2 * Ny, 2 * Ny))
+    Z[:Ny, :Ny] = -Ay.T
+    Z[:Ny, Ny:] = Q
+    Z[Ny:, Ny:] = Ay
+    E = scipy.linalg.expm(Z * h0)
+    Phi = E[Ny:, Ny:]
+    G = Phi.T @ E[:Ny, Ny:]
+    for _ in range(k_half):
+        G = G + Phi.T @ G @ Phi
+        Phi = Phi @ Phi
+    return Phi, 0.5 * (G + G.T)
 
 
 def _sym_psd(name: str, A: ArrayLike, n: int) -> FloatArray:
