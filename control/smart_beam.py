@@ -28,12 +28,24 @@ with realisation (Ak, Bk, Ck, Dk) on its measured signal y = C_y x is sampled at
 u_k = sat(Ck xk_k + Dk y_k), held over [t_k, t_k + h); the plant and the controller state
 advance by their exact zero-order-hold maps (one matrix exponential each, built once), and the
 work of the voltages and the dissipated energy over each step are exact quadratic forms in
-(x_k, u_k) (:meth:`~flexdyn.beam.layers.ViscoelasticSystem.discretise`). A step is a few dense
-matrix-vector products of size N + m_a whatever the law (compiled:
-:mod:`flexdyn.control.smart_kernels`), so the bare and the patched beam cost the same per step
-and a layered beam costs ~ ((N + m_a) / (N_bare + m_a))^2 more (bench/bench_smart.py)
-(Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, 3rd ed., 1998, sec. 4.3.3).
-The dynamics are exact for any step: the step only samples the law.
+(x_k, u_k) (Van Loan's integrals, :func:`~flexdyn.beam.layers.van_loan_integral`).
+
+By default (``form="modal"``) the loop steps real modal coordinates xi of the plant
+(:func:`modal_form`): x = T xi with T a real basis of the eigenvectors kept (Re v, Im v per
+complex pair, v per real pole), e^{Lam h} block-diagonal (2 x 2 and 1 x 1 blocks), so the
+state map costs O(N) per step instead of O(N^2); every plant, bare or layered, is stepped by
+this one path (compiled: :func:`~flexdyn.control.smart_kernels.modal_loop_run`). A bare beam
+keeps all its 2 n states (the modal form equals the dense stepping to round-off); a layered
+beam keeps its ``n_modes`` lowest complex pairs and ``relaxation_states`` real poles (those
+with the largest share of the static tip flexibility) of the Ritz reduction's (2 + m) n
+states. The reduction is a Galerkin projection in the energy inner product on an A-invariant
+subspace, so the kept eigenvalues (the modal damping of the layers) are exact and the energy
+books of the reduced loop close to round-off; the dropped Ritz pairs and relaxation poles
+change the response to a static initial deflection and to the voltages by the amount
+bench/bench_smart.py reports (``accuracy_*``). ``form="dense"`` steps every mechanical state
+with dense products (the reference) (Franklin, Powell & Workman, *Digital Control of Dynamic
+Systems*, 3rd ed., 1998, sec. 4.3.3). The dynamics are exact for any step: the step only
+samples the law.
 
 Damping ratios by mode identity: the eigenvalues of the continuous closed loop are matched to
 the open-loop real modes by the mass-weighted MAC of their displacement parts
@@ -324,21 +336,30 @@ class ModalForm:
 
 def modal_form(plant: SmartBeamPlant, n_pairs: int | None = None,
                n_real: int | None = None) -> ModalForm:
-    """The :class:`ModalForm` of ``plant`` keeping its ``n_pairs`` lowest complex pairs (by
-    |lambda|) and the ``n_real`` real (relaxation) poles with the largest share of the static
-    tip flexibility (DC residue of tip force to tip deflection; a real pole of an internal
-    field in the null space of its core stiffness has none).
-    Defaults: the plant's ``n_modes`` pairs and its ``relaxation_states`` (0 for a bare
-    beam, whose 2 n states are then all kept).
+    """The :class:`ModalForm` of ``plant``: its real modal coordinates, truncated.
 
-    The reduction is a Galerkin projection on span T in the energy inner product E (E the
-    stored plus kinetic energy form, :meth:`~flexdyn.beam.layers.ViscoelasticSystem.
-    energy_forms`): Lam = (T^T E T)^-1 T^T E A T is block-diagonal because span T is
-    invariant under A (the kept eigenvalues are exact), and B_xi = (T^T E T)^-1 T^T E B. Since
-    E A + A^T E = -2 D, the reduced model's energy x^T E x / 2 on x = T xi changes by exactly
-    the voltages' work minus xi^T D_xi xi: its energy books close to round-off (Antoulas,
-    *Approximation of Large-Scale Dynamical Systems*, SIAM, 2005, ch. 9: projection
-    preserves passivity when the test space is E span T)."""
+    Parameters
+    ----------
+    plant: the plant (state x (N,), x' = A x + B u).
+    n_pairs: complex pairs kept, the lowest by |lambda| (default: the plant's ``n_modes``,
+        or all its pairs).
+    n_real: real (relaxation) poles kept, those with the largest share of the static tip
+        flexibility, the DC residue |(c v_i)(w_i^T b)| / |lambda_i| of tip force to tip
+        deflection (w_i the left eigenvector; a real pole of an internal field in the null
+        space of its core stiffness has none). Default: the plant's ``relaxation_states``
+        (0 for a bare beam).
+
+    Returns
+    -------
+    ModalForm with r = 2 n_pairs + n_real coordinates.
+
+    The reduction is a Galerkin projection on span T in the energy inner product E (the stored
+    plus kinetic energy form, :meth:`~flexdyn.beam.layers.ViscoelasticSystem.energy_forms`):
+    Lam = (T^T E T)^-1 T^T E A T is block-diagonal because span T is invariant under A (the
+    kept eigenvalues are exact), and B_xi = (T^T E T)^-1 T^T E B. Since E A + A^T E = -2 D,
+    d/dt (xi^T E_xi xi / 2) = xi^T P u - xi^T D_xi xi exactly: the reduced loop's energy
+    books close to round-off whatever is dropped.
+    """
     A = plant.A
     E, D = plant.system.energy_forms()
     lam, V = np.linalg.eig(A)
@@ -436,6 +457,7 @@ class _LoopMaps:
             self.F[idx, idx] = self.diag
             self.F[idx, modal.partner] += self.off
             N = r
+            self._telescope(modal, h)
         # the work of a held force over a step is int q' . f dt: bilinear in (x_k, f) plus
         # quadratic in f, never quadratic in x_k; the state-state block is round-off
         self.Gw[:N, :N] = 0.0
@@ -459,6 +481,35 @@ class _LoopMaps:
         self.Dk = Dk
         self.limits = getattr(law, "limits", None)
 
+    def _telescope(self, modal: ModalForm, h: float) -> None:
+        """The state-state block of the dissipation books as a difference of endpoint forms:
+        with S solving the Stein equation Phi^T S Phi - S + G_xx = 0 (Phi = e^{Lam h},
+        scipy.linalg.solve_discrete_lyapunov; every kept pole damped, |e^{lambda h}| < 1),
+        x_k^T G_xx x_k = x_k^T S x_k - x_{k+1}^T S x_{k+1} + 2 x_k^T Phi^T S Gam u_k
+        + u_k^T Gam^T S Gam u_k (x_{k+1} = Phi x_k + Gam u_k), so the sum over the steps is
+        x_0^T S x_0 - x_K^T S x_K plus terms linear in x_k: O(N) per step, the quadratic
+        forms only at the recorded steps, the same books exactly. An undamped kept pole
+        (the Stein equation singular) keeps the per-step form (``xx_books``)."""
+        r = self.F.shape[0]
+        Px, Gam = self.F[:, :r], self.F[:, r:]
+        Gxx = self.Gd[:r, :r]
+        self.S = np.zeros((r, r))
+        self.xx_books = True
+        if not np.any(modal.D_xi):
+            self.Gd[:r, :r] = 0.0
+            self.xx_books = False
+            return
+        if float(np.max(np.exp(modal.lam.real * h))) >= 1.0 - 1e-12:
+            return
+        S = scipy.linalg.solve_discrete_lyapunov(Px.T, Gxx)
+        S = 0.5 * (S + S.T)
+        G = self.Gd.copy()
+        G[:r, :r] = 0.0
+        G[:r, r:] += Px.T @ S @ Gam
+        G[r:, :r] = G[:r, r:].T
+        G[r:, r:] += Gam.T @ S @ Gam
+        self.Gd, self.S, self.xx_books = G, S, False
+
     def transition(self) -> FloatArray:
         """Transition matrix of the unsaturated sampled loop on (x, xk)."""
         N = self.N
@@ -474,8 +525,9 @@ class _LoopMaps:
 def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float,
                         modal: ModalForm | None = None) -> FloatArray:
     """Transition matrix of the loop sampled at dt [s] (plant and law held over each period,
-    the measurement taken at the period's start), state (x, xk); its spectral radius < 1 iff
-    the sampled loop is stable (saturation aside)."""
+    the measurement taken at the period's start), state (x, xk), or (xi, xk) on the
+    coordinates of ``modal`` (a :class:`ModalForm`); its spectral radius < 1 iff the sampled
+    loop is stable (saturation aside)."""
     return _LoopMaps(plant, law, check_positive("dt", dt), modal).transition()
 
 
@@ -528,10 +580,11 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
     U = np.zeros((steps, m))
     xk = np.zeros(nk)
     Cy = np.ascontiguousarray(maps.Cy)
+    S = maps.S if modal is not None else np.zeros((N, N))
     if backend == "numba" and modal is not None:
         peak = float(modal_loop_run(maps.diag, maps.off, modal.partner,
-                                    np.ascontiguousarray(maps.F[:, N:]), maps.Gw, maps.Gd, Cy,
-                                    Z, lim, x, xk, every, X, W, U))
+                                    np.ascontiguousarray(maps.F[:, N:]), maps.Gw, maps.Gd, S,
+                                    maps.xx_books, Cy, Z, lim, x, xk, every, X, W, U))
     elif backend == "numba":
         peak = float(sampled_loop_run(np.ascontiguousarray(maps.F), maps.Gw, maps.Gd, Cy, Z,
                                       lim, x, xk, every, X, W, U))
@@ -539,6 +592,7 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
         F, Gw, Gd = maps.F, maps.Gw, maps.Gd
         z = np.zeros(N + m)
         X[0] = x
+        s0 = float(x @ S @ x)
         w_in = w_d = 0.0
         r = 0
         for k in range(steps):
@@ -555,15 +609,24 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
             if (k + 1) % every == 0:
                 r += 1
                 X[r] = x
-                W[r] = w_in, w_d
+                W[r] = w_in, w_d + s0 - float(x @ S @ x)
         peak = float(np.max(np.abs(U))) if U.size else 0.0
-    if modal is not None:
-        X = X @ modal.T.T
     Urec = np.vstack([U[::every][:n_rec], U[-1:]])[:n_rec]
     t = h * every * np.arange(n_rec)
-    ch = plant.system.channels(np.hstack([X, np.zeros((n_rec, 2))]))
-    ebr = energy_balance_rel(ch["kinetic_energy"], ch["potential_energy"], W[:, 0], W[:, 1])
-    return LoopRun(t=t, x=X, tip=X[:, : plant.n] @ plant.tip_row, voltage=Urec,
-                   kinetic=ch["kinetic_energy"], potential=ch["potential_energy"],
+    if modal is not None:
+        # the energies as quadratic forms on xi (r, r): x^T E x / 2 on x = T xi
+        n = plant.n
+        Tv = modal.T[n:2 * n]
+        K_xi = Tv.T @ plant.M @ Tv
+        kinetic = 0.5 * np.sum((X @ K_xi) * X, axis=1)
+        potential = 0.5 * np.sum((X @ (modal.E_xi - K_xi)) * X, axis=1)
+        tip = X @ (plant.tip_row @ modal.T[:n])
+        X = X @ modal.T.T
+    else:
+        ch = plant.system.channels(np.hstack([X, np.zeros((n_rec, 2))]))
+        kinetic, potential = ch["kinetic_energy"], ch["potential_energy"]
+        tip = X[:, : plant.n] @ plant.tip_row
+    ebr = energy_balance_rel(kinetic, potential, W[:, 0], W[:, 1])
+    return LoopRun(t=t, x=X, tip=tip, voltage=Urec, kinetic=kinetic, potential=potential,
                    work_in=W[:, 0], work_diss=W[:, 1], energy_balance_rel=ebr,
                    voltage_peak=peak)

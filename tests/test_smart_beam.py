@@ -43,6 +43,7 @@ from tolerances import (
     LAYER_LOGDEC_REL,
     PD_DVF_EQUAL,
     SMART_LOOP_EQUAL_REL,
+    SMART_MODAL_BOOKS_REL,
     SMART_MODAL_FULL_REL,
     SMART_MODAL_INVARIANCE,
     SMART_MODAL_TRUNCATED_TIP_REL,
@@ -319,6 +320,11 @@ def test_modal_form_of_every_state_equals_the_dense_stepping(layered) -> None:
     assert np.max(np.abs(modal.tip - dense.tip)) <= SMART_MODAL_FULL_REL * np.max(
         np.abs(dense.tip))
     assert modal.voltage_peak == pytest.approx(dense.voltage_peak, rel=SMART_MODAL_FULL_REL)
+    # the modal loop books the dissipation's state-state part as endpoint forms (Stein
+    # equation), the dense loop step by step: the same energies
+    for a, b in ((modal.work_diss, dense.work_diss), (modal.work_in, dense.work_in),
+                 (modal.potential, dense.potential)):
+        assert np.max(np.abs(a - b)) <= SMART_MODAL_BOOKS_REL * np.max(np.abs(b))
 
 
 def test_truncated_modal_form_keeps_the_layer_damping_and_the_energy_books(layered) -> None:
