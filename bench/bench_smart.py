@@ -12,12 +12,20 @@ the patch's generalised force (body_force) added.
 Smart-beam loop (``smart_loop`` in the JSON; :func:`flexdyn.control.smart_beam.simulate_loop`,
 the stepping of the ``smart-beam`` scenario kind): CPU time per simulated second at the 10 kHz
 control period of the shipped smart-cantilever (L = 0.3 m, 4 bending modes) for the bare
-uniform beam (no patch, no layer, open loop), the patched beam under DVF and PPF, and the
-patched beam with a constrained layer (Zener core: 4 modes + 4 Ritz vectors + their internal
-field) open and under DVF (the hybrid case). Each step is exact (one zero-order-hold map), so
-the accuracy the tests require holds at any step and the cost differs only by the state size
-(reported) and the law's few operations. Ratios are against the bare beam; the load average is
-recorded beside them (CPU time is used: the machine is shared).
+uniform beam (no patch, no layer, open loop), the patched beam under DVF and PPF, the patched
+beam with a constrained layer (Zener core) open, under DVF (the hybrid case) and PPF, and with
+the scenario's free Zener layer open and under DVF. Every plant is stepped by the same path,
+its real modal form (``cpu_s_per_simulated_s``, ``ratio_to_bare``: form="modal", the marginal
+CPU time of a simulated second, i.e. a run of T less a run of T / 10, so that the set-up of
+each call, ``setup_cpu_s_*``, cancels; a layered
+beam keeps 4 complex pairs + 2 relaxation states of its 24 Ritz-reduction states), and for
+comparison by dense products on every mechanical state (``*_dense``). ``accuracy_*`` holds the
+accuracy of that same modal stepping on the layered beams (without structural damping): the
+kept eigenvalues' damping and frequency against the full-mesh Zener model, the tip history
+against the dense stepping of all 24 states, the energy books, and the loss factor read from a
+stepped free decay of mode 1 against the complex-eigenvalue loss factor (target 3 %). CPU time
+is used (the machine is shared); the load average is recorded beside it. The acceptance figure
+is ``smart_loop.worst_ratio`` (target 1.5).
 
 Writes bench/results/smart.json with the machine information.
 
@@ -198,9 +206,14 @@ def smart_loop(repeat: int, T: float) -> dict:
         x0 = plant.static_state(2e-3)
         row = {}
         for form in ("modal", "dense"):
-            row[f"cpu_s_per_simulated_s_{form}"] = _cpu_median(
-                lambda p=plant, c=law, x=x0, f=form: simulate_loop(p, c, x, dt, T, 10, form=f),
-                repeat) / T
+            # the marginal cost of a simulated second: a run of T minus a run of T / 10 (the
+            # set-up, maps and modal form built per call, cancels), and that set-up
+            full, short = (_cpu_median(lambda p=plant, c=law, x=x0, f=form, d=d:
+                                       simulate_loop(p, c, x, dt, d, 10, form=f), repeat)
+                           for d in (T, 0.1 * T))
+            row[f"cpu_s_per_simulated_s_{form}"] = (full - short) / (0.9 * T)
+            row[f"setup_cpu_s_{form}"] = short - 0.1 * (full - short) / 0.9
+            row[f"cpu_s_per_call_of_{T:g}_s_{form}"] = full
         row["cpu_s_per_simulated_s"] = row["cpu_s_per_simulated_s_modal"]
         row["mechanical_states"] = plant.N
         row["stepped_states"] = modal_form(plant).T.shape[1]
