@@ -455,7 +455,7 @@ def static_deflection(arm: FlexArm, theta: ArrayLike, tol: float = 1e-12,
     nu = np.zeros(arm.n_nu)
     nu[:arm.nj] = th
     if arm.nm:
-        nu[arm.nj + arm.nd:] = th[list(arm.flex_joints)]
+        nu[arm.nj + arm.nd:arm.nj + arm.nd + arm.nm] = th[list(arm.flex_joints)]
     # unknowns: the unactuated coordinates other than the joint angles we prescribe
     unk = np.array([k for k in free if k >= arm.nj], dtype=int)
     f = _static_force(arm, nu)

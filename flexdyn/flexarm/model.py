@@ -43,8 +43,18 @@ Equations (all bodies stacked; :mod:`flexdyn.assembly.planar`): M a + h = Q(q, v
 with Q the joint forces above; the floating beams carry the full nonlinear coupling (large
 rigid motion, centrifugal stiffening through the foreshortening). Gravity on or off.
 
+Moving base (``platform=``, a :class:`~flexdyn.assembly.platform.Platform2D`): the ``ground``
+body is replaced by the platform (first body, name "platform"), the skeleton's base pose becomes
+the mount point "base" in the platform's body axes, joint 1 is pinned there and theta_1 is
+measured from the platform's mount axis (G_1 gets -1 on the pitch column). The platform's
+coordinates (pitch, or x, y, pitch) are extra minimal coordinates at the END of nu; they are
+not actuated by the joint torques (E has zero rows there), a pitch control moment acts on the
+pitch (:class:`FlexArmSystem` ``base_moment``). The platform's inertia is coupled with the arm's
+through the pin like any other body of the assembly.
+
 Coordinates of the user: nu = (theta (nj), delta (modal coordinates, link order), q_m
-(flexible joints, joint order)); :meth:`FlexArm.configure` maps (nu, nudot) to (q, v);
+(flexible joints, joint order), base (nb: 0, 1 or 3)); :meth:`FlexArm.configure` maps
+(nu, nudot) to (q, v);
 :func:`flexdyn.flexarm.minimal_form.s1_terms` gives the S1-form terms.
 """
 
@@ -61,6 +71,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.assembly import planar
 from flexdyn.assembly.planar import Assembly, Attachment, Body, FlexBody, RigidBody2D
+from flexdyn.assembly.platform import Platform2D
 from flexdyn.beam.analytic import AnalyticBasis
 from flexdyn.beam.damping import modal_damping
 from flexdyn.beam.fem_basis import fem_basis
@@ -292,6 +303,9 @@ class FlexArm:
     hub_rotors : str
         ``"link"`` (default: a hub's rotary inertia izz turns with its link) or ``"joint"``
         (it turns with the joint rate, a constant inertia in the minimal coordinates).
+    platform : Platform2D, optional
+        A moving base (module docstring); None: the fixed ground. Pass ``gravity=None`` for
+        an arm in orbit or free-floating.
     """
 
     def __init__(self, skeleton: Skeleton | str | Path, flexible: Sequence[int] | None = None, *,
@@ -301,7 +315,8 @@ class FlexArm:
                  modal_damping_ratio: float | Sequence[float] = 0.0,
                  joint_damping: float | Sequence[float] = 0.0,
                  joints: Sequence[FlexibleJoint | None] | None = None,
-                 coupling: str = "full", hub_rotors: str = "link") -> None:
+                 coupling: str = "full", hub_rotors: str = "link",
+                 platform: Platform2D | None = None) -> None:
         sk = skeleton if isinstance(skeleton, Skeleton) else read_skeleton(skeleton)
         self.skeleton = sk
         nj = sk.n
@@ -357,7 +372,16 @@ class FlexArm:
 
         # ---- bodies -----------------------------------------------------------------------
         x0, y0, yaw0 = sk.base
-        bodies: list[Body] = [Ground("ground", {"base": (x0, y0, yaw0)})]
+        if platform is not None and not isinstance(platform, Platform2D):
+            raise NonPhysicalError(f"platform: expected a Platform2D or None, got "
+                                   f"{type(platform).__name__}", name="platform",
+                                   expected="Platform2D", got=type(platform).__name__)
+        self.platform = (None if platform is None
+                         else platform.with_points({"base": (x0, y0, yaw0)}))
+        self.nb = 0 if platform is None else self.platform.nv
+        base_name = "ground" if platform is None else self.platform.name
+        bodies: list[Body] = [Ground("ground", {"base": (x0, y0, yaw0)})
+                              if platform is None else self.platform]
         self.link_names = tuple(f"link{i + 1}" for i in range(nj))
         self.bases: list = [None] * nj
         motor_J, motor_b = [], []
@@ -409,7 +433,7 @@ class FlexArm:
         if self.nm:
             bodies.append(MotorBody("motors", motor_J, motor_b))
         atts = []
-        prev, prev_pt = "ground", "base"
+        prev, prev_pt = base_name, "base"
         for i in range(nj):
             atts.append(Attachment(f"joint{i + 1}", "pin", prev, prev_pt, self.link_names[i],
                                    "root"))
@@ -429,6 +453,9 @@ class FlexArm:
                 bp = asm.by_name[self.link_names[i - 1]]
                 sp = asm.slices[bp.name]
                 G[i, sp] -= bp.point_jacobian(q0[sp], "tip")[2]
+            elif self.nb:
+                sp = asm.slices[base_name]
+                G[i, sp] -= self.platform.point_jacobian(q0[sp], "base")[2]
         self.G = G
         self.theta_off = np.zeros(nj)
         self.theta_off[0] = yaw0
@@ -442,9 +469,12 @@ class FlexArm:
         self.nd = self.delta_idx.size
         self.motor_idx = (np.arange(asm.slices["motors"].start, asm.slices["motors"].stop)
                           if self.nm else np.zeros(0, dtype=int))
-        self.n_nu = nj + self.nd + self.nm
+        self.base_idx = (np.arange(asm.slices[base_name].start, asm.slices[base_name].stop)
+                         if self.nb else np.zeros(0, dtype=int))
+        self.n_nu = nj + self.nd + self.nm + self.nb
         S = np.zeros((self.n_nu, asm.nv))
         S[:nj] = G
+        S[nj + self.nd + self.nm + np.arange(self.nb), self.base_idx] = 1.0
         S[nj + np.arange(self.nd), self.delta_idx] = 1.0
         S[nj + self.nd + np.arange(self.nm), self.motor_idx] = 1.0
         self.S = S
@@ -515,15 +545,28 @@ class FlexArm:
         return self.asm.by_name[self.link_names[i]]
 
     def split_nu(self, nu: ArrayLike) -> tuple[Array, Array, Array]:
-        """(theta (nj,), delta (nd,), q_m (nm,)) of nu (n_nu,).
+        """(theta (nj,), delta (nd,), q_m (nm,)) of nu (n_nu,) (the base coordinates, if
+        any, by :meth:`base_of`).
 
         Parameters
         ----------
         nu : array_like, shape (n_nu,)
-            Minimal coordinates (theta (nj,) [rad], delta (nd,), q_m (nm,) [rad]).
+            Minimal coordinates (theta (nj,) [rad], delta (nd,), q_m (nm,) [rad], base (nb,)).
         """
         nu = np.asarray(nu, float)
-        return nu[:self.nj], nu[self.nj:self.nj + self.nd], nu[self.nj + self.nd:]
+        k = self.nj + self.nd
+        return nu[:self.nj], nu[self.nj:k], nu[k:k + self.nm]
+
+    def base_of(self, nu: ArrayLike) -> Array:
+        """The platform's coordinates (nb,) in nu (n_nu,): (pitch,) or (x, y, pitch)
+        [m, m, rad]; empty on a fixed base.
+
+        Parameters
+        ----------
+        nu : array_like, shape (n_nu,)
+            Minimal coordinates.
+        """
+        return np.asarray(nu, float)[self.n_nu - self.nb:]
 
     def nu_of(self, q: ArrayLike) -> Array:
         """Minimal coordinates nu = S q - (theta_off, 0, 0) of the assembly coordinates q.
@@ -556,8 +599,12 @@ class FlexArm:
                              expected=(self.n_nu,), got=nu.shape)
         th, de, qm = self.split_nu(nu)
         q = np.zeros(self.nv)
-        x0, y0, yaw0 = self.skeleton.base
-        pose = np.array([x0, y0, yaw0])
+        if self.nb:
+            qb = self.base_of(nu)
+            q[self.base_idx] = qb
+            pose = self.platform.point_pose(qb, "base")
+        else:
+            pose = np.array(self.skeleton.base, float)
         for i in range(self.nj):
             b = self.body(i)
             s = self.asm.slices[b.name]
@@ -741,6 +788,14 @@ class FlexArmSystem:
     residuals at round-off (after every step). Channels: q, v, theta, thetadot, delta, tau,
     tip_deflection, kinetic_energy, potential_energy, work_in, work_diss, residual_m.
 
+    On a moving base (``arm.platform``) ``base_moment(t, q, v) -> float`` is the pitch control
+    moment u [N m] on the platform (its power u pitchdot enters W_in), and the channels add
+    base (the platform's coordinates), pitch, pitch_rate, base_moment and momentum
+    (p_x, p_y [kg m/s], angular momentum about the system's centre of mass [kg m^2/s], world
+    axes; :func:`flexdyn.flexarm.moving_base.momentum`). In orbit the kinetic energy is relative
+    to the orbiting frame and the potential includes the gravity-gradient and centrifugal
+    terms: kinetic + potential is the Jacobi integral.
+
     Parameters
     ----------
     arm : FlexArm
@@ -749,17 +804,29 @@ class FlexArmSystem:
         ``torque(t, q, v) -> (nj,)`` link-side joint torques [N m]; None: passive.
     projection : bool
         Project onto the pin constraints after every step.
+    base_moment : callable, optional
+        ``base_moment(t, q, v) -> float`` pitch control moment on the platform [N m]; None:
+        none. Only with a platform.
     """
 
     def __init__(self, arm: FlexArm, torque: Callable | None = None,
-                 projection: bool = True) -> None:
+                 projection: bool = True, base_moment: Callable | None = None) -> None:
         self.arm = arm
         self.torque = torque
         self.projection = projection
+        if base_moment is not None and not arm.nb:
+            raise NonPhysicalError("base_moment: expected an arm on a platform, got a fixed "
+                                   "base", name="base_moment", expected="platform",
+                                   got="fixed base")
+        self.base_moment = base_moment
         self.units = {"q": "rad|m", "v": "rad/s|m/s", "theta": "rad", "thetadot": "rad/s",
                       "delta": "modal", "tau": "N m", "tip_deflection": "m",
                       "kinetic_energy": "J", "potential_energy": "J", "work_in": "J",
                       "work_diss": "J", "residual_m": "m"}
+        if arm.nb:
+            self._pitch = int(arm.base_idx[arm.platform.pitch_index])
+            self.units.update({"base": "m|rad", "pitch": "rad", "pitch_rate": "rad/s",
+                               "base_moment": "N m", "momentum": "kg m/s|kg m^2/s"})
         self._zero = np.zeros(arm.nj)
 
     def initial_state(self, nu: ArrayLike, nudot: ArrayLike | None = None) -> Array:
@@ -790,6 +857,9 @@ class FlexArmSystem:
     def _tau(self, t: float, q: Array, v: Array) -> Array:
         return self._zero if self.torque is None else np.asarray(self.torque(t, q, v), float)
 
+    def _u(self, t: float, q: Array, v: Array) -> float:
+        return 0.0 if self.base_moment is None else float(self.base_moment(t, q, v))
+
     def begin_step(self, t: float, x: Array) -> None:
         """Zero-order hold: a sampled controller inside ``torque`` latches its command here.
 
@@ -818,8 +888,17 @@ class FlexArmSystem:
         arm = self.arm
         q, v = self.split(x)
         tau = self._tau(t, q, v)
+        u = self._u(t, q, v) if arm.nb else 0.0
         if arm.coupling == "full" and not arm.has_rotors:
-            a, _ = planar.constrained_dynamics(arm.asm, q, v, arm.joint_force(q, v, tau))
+            Q = arm.joint_force(q, v, tau)
+            if u:
+                Q[self._pitch] += u
+            a, _ = planar.constrained_dynamics(arm.asm, q, v, Q)
+        elif u:
+            raise NonPhysicalError("base_moment: the minimal-form paths (joint-rate rotors, "
+                                   "alternate coupling) take joint torques only",
+                                   name="base_moment", expected="coupling 'full', no rotors",
+                                   got=(arm.coupling, arm.hub_rotors))
         elif arm.coupling == "full":  # joint-rate rotors: the null-space form (minimal_form)
             from flexdyn.flexarm.minimal_form import s1_terms
 
@@ -829,7 +908,7 @@ class FlexArmSystem:
             from flexdyn.flexarm.minimal_form import alternate_accelerations
 
             a = alternate_accelerations(arm, q, v, tau)
-        p_in = float(tau @ (arm.E.T @ (arm.S @ v)))
+        p_in = float(tau @ (arm.E.T @ (arm.S @ v))) + (u * float(v[self._pitch]) if u else 0.0)
         p_diss = planar.dissipation_power(arm.asm, q, v) + arm.joint_dissipation(q, v)
         return np.concatenate([v, a, [p_in, p_diss]])
 
@@ -867,9 +946,18 @@ class FlexArmSystem:
         phi, _, _ = planar.constraints(arm.asm, q)
         nu, nud = arm.nu_of(q), arm.S @ v
         n = 2 * arm.nv
-        return {"q": q.copy(), "v": v.copy(), "theta": nu[:arm.nj], "thetadot": nud[:arm.nj],
-                "delta": nu[arm.nj:arm.nj + arm.nd], "tau": self._tau(t, q, v).copy(),
-                "tip_deflection": arm.tip_deflections(q),
-                "kinetic_energy": np.array(T), "potential_energy": np.array(V),
-                "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
-                "residual_m": np.array(np.max(np.abs(phi), initial=0.0))}
+        out = {"q": q.copy(), "v": v.copy(), "theta": nu[:arm.nj], "thetadot": nud[:arm.nj],
+               "delta": nu[arm.nj:arm.nj + arm.nd], "tau": self._tau(t, q, v).copy(),
+               "tip_deflection": arm.tip_deflections(q),
+               "kinetic_energy": np.array(T), "potential_energy": np.array(V),
+               "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
+               "residual_m": np.array(np.max(np.abs(phi), initial=0.0))}
+        if arm.nb:
+            from flexdyn.flexarm.moving_base import momentum
+
+            mo = momentum(arm, q, v)
+            out.update({"base": q[arm.base_idx].copy(), "pitch": np.array(q[self._pitch]),
+                        "pitch_rate": np.array(v[self._pitch]),
+                        "base_moment": np.array(self._u(t, q, v)),
+                        "momentum": np.array([mo.linear[0], mo.linear[1], mo.angular_com])})
+        return out
