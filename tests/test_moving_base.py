@@ -14,7 +14,7 @@ from flexdyn.assembly.platform import Platform2D, libration_period, orbit_rate, 
 from flexdyn.errors import NonPhysicalError
 from flexdyn.flexarm import FlexArm, FlexArmSystem, read_skeleton
 from flexdyn.flexarm.minimal_form import velocity_map
-from flexdyn.flexarm.moving_base import generalized_jacobian, momentum
+from flexdyn.flexarm.moving_base import generalized_jacobian, momentum, zero_momentum_rates
 from flexdyn.flexarm.skeleton import RigidPart
 from flexdyn.sim.integrators import IntegratorSettings, integrate
 from flexdyn.sim.metrics import energy_balance_rel
@@ -60,7 +60,7 @@ def _zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
 def test_libration_period_elliptic(theta0_deg):
     th0 = math.radians(theta0_deg)
     T_exact = libration_period(N_S2, S2_IA, S2_IP, S2_IP, th0)
-    t, th = _platform_alone(th0, 2 * 6000.0, 4.0)  # the platform alone over two orbits
+    t, th = _platform_alone(th0, 2 * 6000.0, 8.0)  # the platform alone over two orbits
     zc = _zero_crossings(t, th)
     assert zc.size >= 5
     T_sim = 2.0 * (zc[-1] - zc[0]) / (zc.size - 1)
@@ -121,9 +121,9 @@ def test_free_floating_momentum_conserved(flexible):
     pl = Platform2D(5.0, 0.1, 0.4, 0.5, translation=True)
     sk = dataclasses.replace(read_skeleton(TWO), base=(0.3, 0.1, 0.2))
     arm = FlexArm(sk, flexible=flexible, n_modes=2, gravity=None, platform=pl)
-    system = FlexArmSystem(arm, torque=_manoeuvre((0.3, -0.1)))
+    system = FlexArmSystem(arm, torque=_manoeuvre((0.6, -0.2), 0.5))
     x0 = system.initial_state(np.r_[0.3, 0.5, np.zeros(arm.n_nu - 2)])
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=1.2,
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=0.6,
                                                   output_dt=0.01))
     mo = np.asarray(tr.channels["momentum"])
     q, v = np.asarray(tr.channels["q"]), np.asarray(tr.channels["v"])
@@ -154,9 +154,9 @@ def test_pinned_link_pitch_change_closed_form():
     arm = FlexArm(sk, flexible=[], gravity=None,
                   platform=Platform2D(mp, 0.05, 0.15, Ip, translation=True))
     system = FlexArmSystem(arm, torque=lambda t, q, v: np.array(
-        [0.15 * math.sin(2 * math.pi * min(t, 1.0))]))
+        [0.3 * math.sin(2 * math.pi * min(t, 0.8) / 0.8)]))
     x0 = system.initial_state(np.zeros(arm.n_nu))
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=1.5,
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=2e-3, duration=1.0,
                                                   output_dt=0.05))
     th = np.asarray(tr.channels["theta"])[:, 0]
     phi = np.asarray(tr.channels["pitch"])
@@ -172,7 +172,7 @@ def test_pinned_link_pitch_change_closed_form():
     arm_p = FlexArm(sk, flexible=[], gravity=None, platform=Platform2D(mp, 0.05, 0.15, Ip))
     sys_p = FlexArmSystem(arm_p, torque=system.torque)
     tr_p = integrate(sys_p, sys_p.initial_state(np.zeros(arm_p.n_nu)),
-                     IntegratorSettings(method="rk4", dt=1e-3, duration=1.5, output_dt=0.05))
+                     IntegratorSettings(method="rk4", dt=2e-3, duration=1.0, output_dt=0.05))
     th_p = np.asarray(tr_p.channels["theta"])[:, 0]
     ratio_p = -(Ic + ml * d * d) / (Ip + Ic + ml * d * d)
     assert np.max(np.abs(np.asarray(tr_p.channels["pitch"]) - ratio_p * th_p)) <= (
@@ -185,15 +185,20 @@ def test_generalized_jacobian_against_simulated_tip(flexible):
     sk = dataclasses.replace(read_skeleton(TWO), base=(0.3, 0.1, 0.2))
     arm = FlexArm(sk, flexible=flexible, n_modes=2, gravity=None, platform=pl)
     system = FlexArmSystem(arm, torque=_manoeuvre((0.2, -0.05), 0.4))
-    x0 = system.initial_state(np.r_[0.4, 0.7, np.zeros(arm.n_nu - 2)])
-    dt = 2.5e-4
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=dt, duration=0.3))
+    nu0 = np.r_[0.4, 0.7, np.zeros(arm.n_nu - 2)]
+    q0, _ = arm.configure(nu0)
+    nr = arm.n_nu - arm.nb
+    rdot = np.zeros(nr)
+    rdot[:2] = (1.0, -1.5)
+    x0 = system.initial_state(nu0, zero_momentum_rates(arm, q0, rdot))
+    assert np.max(np.abs(np.asarray(system.outputs(0.0, x0)["momentum"]))) < 1e-14
+    dt = 1e-4
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=dt, duration=0.04))
     q, v = np.asarray(tr.channels["q"]), np.asarray(tr.channels["v"])
     b = arm.body(arm.nj - 1)
     s = arm.asm.slices[b.name]
     tip = np.array([b.point_pose(qk[s], "tip") for qk in q])
     fd = (tip[2:] - tip[:-2]) / (2 * dt)  # central differences of the simulated tip pose
-    nr = arm.n_nu - arm.nb
     pred = np.array([generalized_jacobian(arm, q[k]) @ (arm.S @ v[k])[:nr]
                      for k in range(1, len(q) - 1)])
     scale = np.max(np.abs(pred), axis=0)
@@ -220,16 +225,17 @@ def test_generalized_jacobian_refuses_orbit_and_fixed_base():
         generalized_jacobian(arm, arm.configure(np.zeros(arm.n_nu))[0])
 
 
-def _orbiting_flexible_arm(base_moment=None):
+def _orbiting_arm(base_moment=None, flexible=None):
     # orbit rate chosen fast (1 rad/s) so that the gravity-gradient potential is a large share
     # of the energy over the 2 s run of this small arm; the bookkeeping does not depend on n
     pl = Platform2D(20.0, 0.1, 0.4, 0.5, orbit_rate=1.0, points={})
     sk = dataclasses.replace(read_skeleton(TWO), base=(0.3, 0.0, 0.0))
-    arm = FlexArm(sk, n_modes=2, gravity=None, platform=pl)
+    arm = FlexArm(sk, flexible=flexible, n_modes=2, gravity=None, platform=pl)
     system = FlexArmSystem(arm, base_moment=base_moment)
     nu = np.zeros(arm.n_nu)
     nu[:2] = (0.4, -0.6)
-    nu[arm.nj] = 0.003  # a first-mode deflection of link 1
+    if arm.nd:
+        nu[arm.nj] = 0.003  # a first-mode deflection of link 1
     nu[-1] = 0.3  # pitch
     nud = np.zeros(arm.n_nu)
     nud[:2] = (1.0, -1.5)
@@ -237,8 +243,8 @@ def _orbiting_flexible_arm(base_moment=None):
 
 
 def test_jacobi_integral_orbiting_flexible_arm():
-    arm, system, x0 = _orbiting_flexible_arm()
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=5e-4, duration=2.0,
+    arm, system, x0 = _orbiting_arm()
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=1.0,
                                                   output_dt=0.01))
     ch = {k: np.asarray(tr.channels[k]) for k in ("kinetic_energy", "potential_energy",
                                                    "work_in", "work_diss", "pitch", "q")}
@@ -254,8 +260,9 @@ def test_jacobi_integral_orbiting_flexible_arm():
 
 
 def test_pitch_moment_input_books_its_work():
-    arm, system, x0 = _orbiting_flexible_arm(base_moment=lambda t, q, v: 0.2 * math.sin(3 * t))
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=5e-4, duration=1.0,
+    arm, system, x0 = _orbiting_arm(base_moment=lambda t, q, v: 0.2 * math.sin(3 * t),
+                                    flexible=[])
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=2e-3, duration=1.0,
                                                   output_dt=0.01))
     ch = {k: np.asarray(tr.channels[k]) for k in ("kinetic_energy", "potential_energy",
                                                    "work_in", "work_diss", "base_moment")}

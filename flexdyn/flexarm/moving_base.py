@@ -48,7 +48,7 @@ from flexdyn.flexarm.model import FlexArm
 Array = NDArray[np.float64]
 
 __all__ = ["Momentum", "rigid_motion_basis", "system_mass_matrix", "momentum",
-           "generalized_jacobian"]
+           "zero_momentum_rates", "generalized_jacobian"]
 
 
 @dataclass(frozen=True)
@@ -144,6 +144,47 @@ def momentum(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> Momentum:
                     mass=m)
 
 
+def _free_base(arm: FlexArm, what: str) -> None:
+    if not arm.nb or arm.platform.orbit_rate is not None:
+        raise NonPhysicalError(f"{what}: expected a free-floating platform (no orbit), got "
+                               + ("a fixed base" if not arm.nb else "an orbit"),
+                               name="platform", expected="Platform2D(orbit_rate=None)",
+                               got="fixed" if not arm.nb else "orbit")
+
+
+def _base_map(arm: FlexArm, q: Array, T: Array) -> Array:
+    """-H_b^-1 H_r (nb, n_nu - nb): base rates per unit rdot at zero momentum."""
+    U = rigid_motion_basis(arm, q)
+    conserved = [0, 1, 2] if arm.platform.translation else [2]
+    H = U[:, conserved].T @ system_mass_matrix(arm, q) @ T
+    nr = arm.n_nu - arm.nb
+    try:
+        return -np.linalg.solve(H[:, nr:], H[:, :nr])
+    except np.linalg.LinAlgError:
+        raise SingularConfigurationError("the base block of the momentum map is singular",
+                                         expected="regular", got="singular") from None
+
+
+def zero_momentum_rates(arm: FlexArm, q: ArrayLike, rdot: ArrayLike) -> Array:
+    """Full minimal-coordinate rates nudot (n_nu,) with the given arm rates rdot (theta, delta,
+    q_m) and the base rates that make the conserved momentum zero (module docstring): the
+    initial condition of a free-floating system "at rest" in the inertial sense.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        An arm on a :class:`~flexdyn.assembly.platform.Platform2D` without orbit.
+    q : array_like, shape (nv,)
+        Assembly coordinates.
+    rdot : array_like, shape (n_nu - nb,)
+        Rates of theta [rad/s], delta and q_m [rad/s].
+    """
+    _free_base(arm, "zero_momentum_rates")
+    q = np.asarray(q, float)
+    r = np.asarray(rdot, float)
+    return np.concatenate([r, _base_map(arm, q, velocity_map(arm, q)) @ r])
+
+
 def generalized_jacobian(arm: FlexArm, q: ArrayLike, link: int | None = None,
                          point: object = "tip") -> Array:
     """Generalised Jacobian J* (3, n_nu - nb) of a point of the arm on a free base (module
@@ -166,27 +207,13 @@ def generalized_jacobian(arm: FlexArm, q: ArrayLike, link: int | None = None,
     ndarray, shape (3, n_nu - nb)
         Rows (x [m], y [m], angle [rad]) per unit rate of theta, delta, q_m, world axes.
     """
-    if not arm.nb or arm.platform.orbit_rate is not None:
-        raise NonPhysicalError("generalized_jacobian: expected a free-floating platform (no "
-                               "orbit), got " + ("a fixed base" if not arm.nb else "an orbit"),
-                               name="platform", expected="Platform2D(orbit_rate=None)",
-                               got="fixed" if not arm.nb else "orbit")
+    _free_base(arm, "generalized_jacobian")
     q = np.asarray(q, float)
     T = velocity_map(arm, q)
-    U = rigid_motion_basis(arm, q)
-    conserved = [0, 1, 2] if arm.platform.translation else [2]
-    H = U[:, conserved].T @ system_mass_matrix(arm, q) @ T
     nr = arm.n_nu - arm.nb
-    Hb, Hr = H[:, nr:], H[:, :nr]
-    try:
-        base_rates = -np.linalg.solve(Hb, Hr)
-    except np.linalg.LinAlgError:
-        raise SingularConfigurationError("generalized_jacobian: the base block of the momentum "
-                                         "map is singular", expected="regular",
-                                         got="singular") from None
     k = arm.nj - 1 if link is None else int(link)
     b = arm.body(k)
     s = arm.asm.slices[b.name]
     J = np.zeros((3, arm.nv))
     J[:, s] = b.point_jacobian(q[s], point)
-    return J @ T @ np.vstack([np.eye(nr), base_rates])
+    return J @ T @ np.vstack([np.eye(nr), _base_map(arm, q, T)])
