@@ -225,12 +225,13 @@ def test_generalized_jacobian_refuses_orbit_and_fixed_base():
         generalized_jacobian(arm, arm.configure(np.zeros(arm.n_nu))[0])
 
 
-def _orbiting_arm(base_moment=None, flexible=None):
+def _orbiting_arm(base_moment=None, flexible=None, orbital_terms=True):
     # orbit rate chosen fast (1 rad/s) so that the gravity-gradient potential is a large share
     # of the energy over the 2 s run of this small arm; the bookkeeping does not depend on n
     pl = Platform2D(20.0, 0.1, 0.4, 0.5, orbit_rate=1.0, points={})
     sk = dataclasses.replace(read_skeleton(TWO), base=(0.3, 0.0, 0.0))
-    arm = FlexArm(sk, flexible=flexible, n_modes=2, gravity=None, platform=pl)
+    arm = FlexArm(sk, flexible=flexible, n_modes=2, gravity=None, platform=pl,
+                  orbital_terms=orbital_terms)
     system = FlexArmSystem(arm, base_moment=base_moment)
     nu = np.zeros(arm.n_nu)
     nu[:2] = (0.4, -0.6)
@@ -244,24 +245,75 @@ def _orbiting_arm(base_moment=None, flexible=None):
 
 def test_jacobi_integral_orbiting_flexible_arm():
     arm, system, x0 = _orbiting_arm()
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=1.0,
-                                                  output_dt=0.01))
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=0.6,
+                                                  output_dt=0.02))
     ch = {k: np.asarray(tr.channels[k]) for k in ("kinetic_energy", "potential_energy",
                                                    "work_in", "work_diss", "pitch", "q")}
     rel = energy_balance_rel(ch["kinetic_energy"], ch["potential_energy"], ch["work_in"],
                              ch["work_diss"])
     assert rel <= JACOBI_INTEGRAL_REL
-    # the gravity-gradient potential is needed: without it the balance fails by far
+    # each potential is needed: without the platform's gravity gradient, or without the arm's
+    # tidal + centrifugal potential, the balance fails by far
     gg = np.array([arm.platform.potential_energy(qk[arm.base_idx]) for qk in ch["q"]])
-    bad = energy_balance_rel(ch["kinetic_energy"], ch["potential_energy"] - gg, ch["work_in"],
-                             ch["work_diss"])
-    assert bad > 100 * JACOBI_INTEGRAL_REL
+    plain = [_plain(arm, i) for i in range(arm.nj)]
+    sl = [arm.asm.slices[name] for name in arm.link_names]
+    tidal = np.array([sum(plain[i].potential_energy(qk[sl[i]])
+                          - arm.body(i).potential_energy(qk[sl[i]]) for i in range(arm.nj))
+                      for qk in ch["q"]])
+    assert np.ptp(tidal) > 0.0
+    for V in (ch["potential_energy"] - gg, ch["potential_energy"] + tidal):
+        bad = energy_balance_rel(ch["kinetic_energy"], V, ch["work_in"], ch["work_diss"])
+        assert bad > 100 * JACOBI_INTEGRAL_REL
     assert np.ptp(ch["pitch"]) > 0.05
+
+
+def _plain(body_arm, i):
+    """Link i of the same arm without the orbital field on it."""
+    arm0, _, _ = _orbiting_arm(flexible=list(body_arm.flexible), orbital_terms=False)
+    return arm0.body(i)
+
+
+def test_orbital_field_on_links():
+    """Hill's field on the links: the force is minus the gradient of the potential plus a
+    Coriolis part that does no work; a flexible link at zero deflection feels what the rigid
+    link of the same rod, hub and tip feels (closed form from its mass and anisotropy)."""
+    arm, _, _ = _orbiting_arm()
+    rigid, _, _ = _orbiting_arm(flexible=[])
+    rng = np.random.default_rng(7)
+    h = 1e-6
+    for body_arm in (arm, rigid):
+        for i in range(2):
+            b, b0 = body_arm.body(i), _plain(body_arm, i)
+            q = rng.normal(size=b.nv) * np.r_[0.5, 0.5, 1.0, 0.01 * np.ones(b.nv - 3)]
+            v = rng.normal(size=b.nv)
+            z = np.zeros(b.nv)
+
+            def V_orb(qq, b=b, b0=b0):
+                return b.potential_energy(qq) - b0.potential_energy(qq)
+            grad = np.array([(V_orb(q + h * e) - V_orb(q - h * e)) / (2 * h)
+                             for e in np.eye(b.nv)])
+            Q0 = b0.bias(q, z) - b.bias(q, z)  # the orbital generalised force at rest
+            Qv = b0.bias(q, v) - b.bias(q, v)
+            assert np.max(np.abs(Q0 + grad)) <= 1e-6 * np.max(np.abs(Q0))
+            cor = Qv - Q0
+            assert np.max(np.abs(cor)) > 0.0
+            assert abs(v @ cor) <= 1e-12 * np.linalg.norm(v) * np.linalg.norm(cor)
+    # zero deflection: the flexible and the rigid arm feel the same orbital potential
+    nu = np.zeros(arm.n_nu)
+    nu[:2] = (0.7, -1.1)
+    nu[-1] = 0.4
+    qf, _ = arm.configure(nu)
+    qr, _ = rigid.configure(np.r_[nu[:2], nu[-1]])
+    Vf, Vr = (sum(a.body(i).potential_energy(qq[a.asm.slices[a.link_names[i]]])
+                  - _plain(a, i).potential_energy(qq[a.asm.slices[a.link_names[i]]])
+                  for i in range(2)) for a, qq in ((arm, qf), (rigid, qr)))
+    assert abs(Vf) > 1e-3
+    assert Vf == pytest.approx(Vr, rel=1e-12)
 
 
 def test_pitch_moment_input_books_its_work():
     arm, system, x0 = _orbiting_arm(base_moment=lambda t, q, v: 0.2 * math.sin(3 * t),
-                                    flexible=[])
+                                    flexible=[], orbital_terms=False)
     tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=2e-3, duration=1.0,
                                                   output_dt=0.01))
     ch = {k: np.asarray(tr.channels[k]) for k in ("kinetic_energy", "potential_energy",

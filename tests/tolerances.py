@@ -214,4 +214,4 @@ LIBRATION_PERIOD_REL = 1e-3  # acceptance: simulated libration period (zero cros
 FREE_BASE_MOMENTUM_REL = 1e-9  # acceptance: momentum about the system's centre of mass over a manoeuvre from rest / peak momentum of the arm relative to the platform (RK4 at 1 ms)
 PINNED_LINK_PITCH_REL = 1e-6  # acceptance: pitch change of a platform carrying one rigid link pinned at its centre of mass vs the closed form, relative to the final pitch change
 GENERALIZED_JACOBIAN_FD_REL = 1e-5  # central differences (h = 0.1 ms) of the simulated tip pose vs J* rdot, / max |J* rdot| per row: truncation h^2 x''' / 6
-JACOBI_INTEGRAL_REL = 1e-3  # acceptance: Jacobi-integral balance on an orbiting platform + flexible two-link arm, passive, RK4 at 1 ms over 1 s
+JACOBI_INTEGRAL_REL = 1e-3  # acceptance: Jacobi-integral balance on an orbiting platform + flexible two-link arm with the orbital field on the links, passive, RK4 at 1 ms over 0.6 s

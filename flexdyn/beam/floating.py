@@ -1015,6 +1015,52 @@ class FloatingBeam(_FloatingBase):
         bias[:, 1] = s_ * bx + c * by
         return M, b, [(pose[k], J[k], bias[k]) for k in range(P)]
 
+    def orbital_terms(self, data: FloatingBeamData, q: ArrayLike, v: ArrayLike,
+                      n: float) -> tuple[Array, float]:
+        """Generalised force of Hill's (Clohessy-Wiltshire) field on the mass points and its
+        potential, in the orbiting frame of a circular orbit of rate n (x radial, y along-track;
+        :mod:`flexdyn.assembly.platform`): per unit mass f = (3 n^2 x + 2 n ydot, -2 n xdot)
+        (tidal + centrifugal, and Coriolis, which does no work), potential -3/2 n^2 x^2.
+
+            Q = sum_k m_k J_k^T f_k,   V = -3/2 n^2 sum_k m_k x_k^2
+
+        over the body's mass points (Gauss points and the tip mass; the tip body's rotary
+        inertia is taken as isotropic in the plane, so it feels no tidal moment).
+
+        Parameters
+        ----------
+        data : FloatingBeamData
+            Work arrays of this body (:meth:`create_data`); overwritten.
+        q : array_like, shape (nq,)
+            Coordinates (x [m], y [m], theta [rad], eta) in the orbiting frame.
+        v : array_like, shape (nv,)
+            Velocities relative to the orbiting frame.
+        n : float
+            Orbit rate [rad/s].
+
+        Returns
+        -------
+        Q : ndarray, shape (nv,)
+            Generalised force [N, N m, modal].
+        V : float
+            Potential [J].
+        """
+        q = _as_vector("q", q, self.nq)
+        v = _as_vector("v", v, self.nv)
+        _, rx, ry, c, s = self._kin(data, q)
+        R = np.array([[c, -s], [s, c]])
+        JF = data.J[:, :, 2:]  # F axes, columns theta, eta
+        P, k = JF.shape[1], JF.shape[2]
+        Jw = (R @ JF.reshape(2, P * k)).reshape(2, P, k)  # world axes
+        x = q[0] + c * rx - s * ry
+        vel = v[:2, None] + Jw @ v[2:]  # (2, P)
+        fx = self.m * (3.0 * n * n * x + 2.0 * n * vel[1])
+        fy = self.m * (-2.0 * n * vel[0])
+        Q = np.empty(self.nv)
+        Q[0], Q[1] = fx.sum(), fy.sum()
+        Q[2:] = fx @ Jw[0] + fy @ Jw[1]
+        return Q, float(-1.5 * n * n * (self.m @ (x * x)))
+
 
 # --------------------------------------------------------------------------------------------
 # spatial body

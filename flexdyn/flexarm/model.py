@@ -52,6 +52,14 @@ not actuated by the joint torques (E has zero rows there), a pitch control momen
 pitch (:class:`FlexArmSystem` ``base_moment``). The platform's inertia is coupled with the arm's
 through the pin like any other body of the assembly.
 
+Orbital terms on the arm (``orbital_terms=True``, a platform in orbit): every link feels Hill's
+field in the orbiting frame, per unit mass f = (3 n^2 x + 2 n ydot, -2 n xdot) with potential
+-3/2 n^2 x^2 (:mod:`flexdyn.assembly.platform`): a flexible link over its mass points
+(:meth:`flexdyn.beam.floating.FloatingBeam.orbital_terms`), a rigid link in closed form from its
+mass, centre of mass and in-plane anisotropy (rod slender along the link, hub and tip bodies
+isotropic in the plane). The potentials enter ``potential_energy``: kinetic energy relative to
+the orbiting frame plus potential is the Jacobi integral.
+
 Coordinates of the user: nu = (theta (nj), delta (modal coordinates, link order), q_m
 (flexible joints, joint order), base (nb: 0, 1 or 3)); :meth:`FlexArm.configure` maps
 (nu, nudot) to (q, v);
@@ -131,8 +139,9 @@ class HubBeamBody(FlexBody):
     (xdot, ydot) and its angular velocity thetadot)."""
 
     def __init__(self, name: str, body: FloatingBeam, hub_mass: float = 0.0,
-                 hub_inertia: float = 0.0) -> None:
+                 hub_inertia: float = 0.0, orbit_rate: float | None = None) -> None:
         super().__init__(name, body)
+        self.orbit_rate = orbit_rate
         self.hub_mass = check_nonnegative("hub_mass", hub_mass)
         self.hub_inertia = check_nonnegative("hub_inertia", hub_inertia)
         self._dM = np.zeros((self.nv, self.nv))
@@ -145,13 +154,28 @@ class HubBeamBody(FlexBody):
     def mass(self, q):
         return super().mass(q) + self._dM
 
+    def _orbital(self, q, v) -> tuple[Array, float]:
+        """Hill's field on the beam's mass points and on the hub (a point mass at the root
+        whose rotary inertia is isotropic in the plane): (Q (nv,), V)."""
+        n = self.orbit_rate
+        Q, V = self.body.orbital_terms(self.data, q, v, n)
+        m = self.hub_mass
+        Q[0] += m * (3.0 * n * n * q[0] + 2.0 * n * v[1])
+        Q[1] -= m * 2.0 * n * v[0]
+        return Q, V - 1.5 * n * n * m * q[0] ** 2
+
     def bias(self, q, v):
-        return super().bias(q, v) + self._db
+        b = super().bias(q, v) + self._db
+        if self.orbit_rate is not None:
+            b -= self._orbital(q, v)[0]
+        return b
 
     def terms(self, q, v, points):
         M, b, pts = super().terms(q, v, points)
         M += self._dM
         b += self._db
+        if self.orbit_rate is not None:
+            b -= self._orbital(q, v)[0]
         return M, b, pts
 
     def kinetic_energy(self, q, v):
@@ -159,7 +183,10 @@ class HubBeamBody(FlexBody):
             self.hub_mass * (v[0] ** 2 + v[1] ** 2) + self.hub_inertia * v[2] ** 2)
 
     def potential_energy(self, q):
-        return super().potential_energy(q) - self.hub_mass * float(self._g @ q[:2])
+        V = super().potential_energy(q) - self.hub_mass * float(self._g @ q[:2])
+        if self.orbit_rate is not None:
+            V += self._orbital(q, np.zeros(self.nv))[1]
+        return V
 
 
 class MotorBody(Body):
@@ -306,6 +333,10 @@ class FlexArm:
     platform : Platform2D, optional
         A moving base (module docstring); None: the fixed ground. Pass ``gravity=None`` for
         an arm in orbit or free-floating.
+    orbital_terms : bool
+        With a platform in orbit: Hill's (Clohessy-Wiltshire) field, tidal + centrifugal and
+        Coriolis, on every link's mass distribution (module docstring); off by default (the
+        arm then moves as in an inertial frame, only the platform feels the orbit).
     """
 
     def __init__(self, skeleton: Skeleton | str | Path, flexible: Sequence[int] | None = None, *,
@@ -316,7 +347,7 @@ class FlexArm:
                  joint_damping: float | Sequence[float] = 0.0,
                  joints: Sequence[FlexibleJoint | None] | None = None,
                  coupling: str = "full", hub_rotors: str = "link",
-                 platform: Platform2D | None = None) -> None:
+                 platform: Platform2D | None = None, orbital_terms: bool = False) -> None:
         sk = skeleton if isinstance(skeleton, Skeleton) else read_skeleton(skeleton)
         self.skeleton = sk
         nj = sk.n
@@ -379,6 +410,13 @@ class FlexArm:
         self.platform = (None if platform is None
                          else platform.with_points({"base": (x0, y0, yaw0)}))
         self.nb = 0 if platform is None else self.platform.nv
+        if orbital_terms and (platform is None or platform.orbit_rate is None):
+            raise NonPhysicalError("orbital_terms: expected a platform in orbit, got "
+                                   + ("a fixed base" if platform is None else "no orbit"),
+                                   name="orbital_terms", expected="Platform2D(orbit_rate=n)",
+                                   got=None if platform is None else platform.orbit_rate)
+        self.orbital_terms = bool(orbital_terms)
+        n_orb = self.platform.orbit_rate if orbital_terms else None
         base_name = "ground" if platform is None else self.platform.name
         bodies: list[Body] = [Ground("ground", {"base": (x0, y0, yaw0)})
                               if platform is None else self.platform]
@@ -425,10 +463,17 @@ class FlexArm:
                 fb = FloatingBeam(basis, s_ref=0.0, s_origin=0.0, tip_mass=tip_m,
                                   tip_inertia=tip_J, damping=D, gravity=g,
                                   points={"root": 0.0, "tip": lk.length})
-                bodies.append(HubBeamBody(self.link_names[i], fb, hub_m, hub_J))
+                bodies.append(HubBeamBody(self.link_names[i], fb, hub_m, hub_J, n_orb))
             else:
                 m, cx, Ic = _rigid_link(lk, hub_m, hub_J, tip_m, tip_J)
-                bodies.append(_RigidLink(self.link_names[i], m, Ic, tuple(g), cx, lk.length))
+                link = _RigidLink(self.link_names[i], m, Ic, tuple(g), cx, lk.length)
+                if n_orb is not None:
+                    # in-plane anisotropy J_aa - J_tt about the centre of mass: the rod is
+                    # slender along the link axis, hub and tip bodies isotropic in the plane
+                    dJ = (lk.izz + lk.m * (lk.com_x - cx) ** 2 + hub_m * cx ** 2
+                          + tip_m * (lk.length - cx) ** 2)
+                    link.set_orbit(n_orb, dJ)
+                bodies.append(link)
         self.nm = len(motor_J)
         if self.nm:
             bodies.append(MotorBody("motors", motor_J, motor_b))
@@ -748,6 +793,41 @@ class _RigidLink(RigidBody2D):
         super().__init__(name, m, inertia, gravity)
         object.__setattr__(self, "com_x", com_x)
         object.__setattr__(self, "_named", {"root": (-com_x, 0.0), "tip": (length - com_x, 0.0)})
+        object.__setattr__(self, "orbit_rate", None)
+        object.__setattr__(self, "axial_excess", 0.0)
+
+    def set_orbit(self, n: float, axial_excess: float) -> None:
+        """Switch on Hill's field (orbit rate n [rad/s]) with the in-plane second-moment
+        excess J_aa - J_tt [kg m^2] about the centre of mass (a along the link): force
+        m (3 n^2 x + 2 n ydot, -2 n xdot), moment -3 n^2 (J_aa - J_tt) sin(theta) cos(theta),
+        potential -3/2 n^2 (m x^2 + (J_aa - J_tt) cos^2(theta)).
+
+        Parameters
+        ----------
+        n : float
+            Orbit rate [rad/s].
+        axial_excess : float
+            J_aa - J_tt [kg m^2].
+        """
+        object.__setattr__(self, "orbit_rate", float(n))
+        object.__setattr__(self, "axial_excess", float(axial_excess))
+
+    def bias(self, q, v):
+        b = super().bias(q, v)
+        n = self.orbit_rate
+        if n is not None:
+            m = self.m
+            b[0] -= m * (3.0 * n * n * q[0] + 2.0 * n * v[1])
+            b[1] += m * 2.0 * n * v[0]
+            b[2] += 3.0 * n * n * self.axial_excess * math.sin(q[2]) * math.cos(q[2])
+        return b
+
+    def potential_energy(self, q):
+        V = super().potential_energy(q)
+        n = self.orbit_rate
+        if n is not None:
+            V -= 1.5 * n * n * (self.m * q[0] ** 2 + self.axial_excess * math.cos(q[2]) ** 2)
+        return V
 
     def resolve_point(self, point):
         return self._named.get(point, point) if isinstance(point, str) else point
