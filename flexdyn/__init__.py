@@ -63,6 +63,7 @@ _EXPORTS: dict[str, str] = {
     "static_hold": "flexdyn.assembly.statics",
     "linearize": "flexdyn.assembly.linear",
     "LinearModel": "flexdyn.assembly.linear",
+    "Platform2D": "flexdyn.assembly.platform",
     # flexible-link arms
     "FlexArm": "flexdyn.flexarm.model",
     "FlexArmSystem": "flexdyn.flexarm.model",

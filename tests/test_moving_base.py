@@ -127,12 +127,12 @@ def test_free_floating_momentum_conserved(flexible):
                                                   output_dt=0.01))
     mo = np.asarray(tr.channels["momentum"])
     q, v = np.asarray(tr.channels["q"]), np.asarray(tr.channels["v"])
-    L_rel = max(abs(_relative_angular_momentum(arm, qk, vk)) for qk, vk in zip(q, v))
+    L_rel = max(abs(_relative_angular_momentum(arm, qk, vk)) for qk, vk in zip(q, v, strict=True))
     assert L_rel > 0.05  # the arm really moves relative to the platform
     assert np.max(np.abs(mo[:, 2])) <= FREE_BASE_MOMENTUM_REL * L_rel
     # linear momentum, against the arm's linear momentum relative to the platform
     p_rel = 0.0
-    for qk, vk in zip(q, v):
+    for qk, vk in zip(q, v, strict=True):
         nud = arm.S @ vk
         nud[arm.n_nu - arm.nb:] = 0.0
         p_rel = max(p_rel, float(np.linalg.norm(momentum(arm, qk, velocity_map(arm, qk) @ nud)

@@ -4,7 +4,9 @@
 from a URDF through Pinocchio; :mod:`~flexdyn.flexarm.model` builds the arm on the planar
 assembly (:class:`FlexArm`, :class:`FlexArmSystem`); :mod:`~flexdyn.flexarm.minimal_form` gives the
 S1-form terms, the singular-perturbation slow and fast models, the alternate model and the
-configuration-dependent natural frequencies.
+configuration-dependent natural frequencies; :mod:`~flexdyn.flexarm.moving_base` the momentum
+and the generalised Jacobian of an arm on a moving base
+(:class:`~flexdyn.assembly.platform.Platform2D`).
 """
 
 from flexdyn.flexarm.minimal_form import (
@@ -21,9 +23,16 @@ from flexdyn.flexarm.minimal_form import (
     velocity_map,
 )
 from flexdyn.flexarm.model import FlexArm, FlexArmSystem, FlexibleJoint
+from flexdyn.flexarm.moving_base import (
+    Momentum,
+    generalized_jacobian,
+    momentum,
+    zero_momentum_rates,
+)
 from flexdyn.flexarm.skeleton import LinkSpec, RigidPart, Skeleton, read_skeleton
 
 __all__ = ["FlexArm", "FlexArmSystem", "FlexibleJoint", "FastModel", "S1Terms", "SlowModel",
            "alternate_accelerations", "fast_model", "frequencies", "nu_accelerations",
            "s1_terms", "slow_model", "static_deflection", "velocity_map", "LinkSpec",
-           "RigidPart", "Skeleton", "read_skeleton"]
+           "RigidPart", "Skeleton", "read_skeleton", "Momentum", "generalized_jacobian",
+           "momentum", "zero_momentum_rates"]
