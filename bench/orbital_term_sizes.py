@@ -32,7 +32,6 @@ from pathlib import Path
 
 import numpy as np
 
-from flexdyn.assembly import planar
 from flexdyn.assembly.platform import Platform2D, orbit_rate, pitch_stiffness
 from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.flexarm.minimal_form import s1_terms

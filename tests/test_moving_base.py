@@ -343,3 +343,72 @@ def test_fixed_base_unchanged_by_the_platform_option():
     a_big = nu_accelerations(big, qb, vb, tau)
     assert np.allclose(a_big[:fixed.n_nu], a_fixed, rtol=1e-8, atol=1e-9)
     assert np.max(np.abs(a_big[fixed.n_nu:])) < 1e-9
+
+
+_BASE_SCENARIO = """
+[scenario]
+name = "orbiting-arm"
+kind = "flexarm"
+
+[world]
+gravity = [0.0, 0.0, 0.0]
+
+[flexarm]
+urdf = "two_link_flexible"
+modes = 2
+model = "assembly"
+thetadot0 = [1.0, -1.5]
+
+[base]
+{base}
+
+[simulation]
+integrator = "rk4"
+dt = 1e-3
+duration = 0.2
+output_dt = 0.01
+"""
+
+
+def test_base_table_runs_orbit_and_free():
+    from flexdyn.scenario.loader import loads_scenario
+
+    orbit = loads_scenario(_BASE_SCENARIO.format(base="""kind = "orbit"
+mass = 20.0
+inertia_axial = 0.1
+inertia_transverse = 0.4
+inertia_pitch = 0.5
+orbit_rate = 1.0
+orbital_terms = true
+pitch0 = 0.3"""))
+    res = orbit.run()["main"]
+    assert res.metrics["energy_balance_rel"] <= JACOBI_INTEGRAL_REL
+    assert res["pitch"][0] == pytest.approx(0.3)
+    assert abs(res.metrics["pitch_final_rad"] - 0.3) > 1e-3
+    free = loads_scenario(_BASE_SCENARIO.format(base="""kind = "free"
+mass = 5.0
+inertia_axial = 0.1
+inertia_transverse = 0.4
+inertia_pitch = 0.5"""))
+    res = free.run()["main"]
+    assert res.metrics["momentum_com_max"] <= 1e-12
+    assert res.metrics["pitch_max_rad"] > 1e-3
+
+
+@pytest.mark.parametrize("base, key", [
+    ('kind = "orbit"\nmass = 1.0\ninertia_axial = 0.1\ninertia_transverse = 0.2\n'
+     'inertia_pitch = 0.3', "base.orbit_period"),
+    ('kind = "free"\nmass = 1.0\ninertia_axial = 0.1\ninertia_transverse = 0.2',
+     "base.inertia_pitch"),
+    ('kind = "free"\nmass = 1.0\ninertia_axial = 0.1\ninertia_transverse = 0.2\n'
+     'inertia_pitch = 0.3\norbit_rate = 0.001', "base.orbit_rate"),
+    ('kind = "fixed"\nmass = 1.0', "base.mass"),
+    ('kind = "orbit"\nmass = -1.0', "base.mass"),
+])
+def test_base_table_errors_name_the_key(base, key):
+    from flexdyn.errors import ScenarioError
+    from flexdyn.scenario.loader import loads_scenario
+
+    with pytest.raises(ScenarioError) as info:
+        loads_scenario(_BASE_SCENARIO.format(base=base)).run()
+    assert info.value.key == key

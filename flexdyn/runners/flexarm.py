@@ -37,6 +37,16 @@ imaginary axis: |lambda| h <= 2.83, on the negative real axis 2.79). Otherwise
 :class:`~flexdyn.errors.StepSizeError` (exit 2) names the fastest mode and the largest stable
 step, unless ``simulation.allow_unstable_step = true``.
 
+Moving base (``[base]``, :mod:`flexdyn.assembly.platform`): ``kind = "orbit"`` (a platform in a
+circular orbit: gravity-gradient pitch, optionally translating under Hill's equations and with
+Hill's field on the links, ``orbital_terms``) or ``"free"`` (free-floating, translating; started
+with the base rates that make the momentum zero). The URDF's base pose is the mount point in the
+platform's body axes. Dynamic analysis on the assembly model only (``model = "assembly"``; the
+step-size check linearises the arm on a fixed base) and the frequency analysis; channels add
+the platform's coordinates, pitch, momentum; metrics ``pitch_max_rad``, ``pitch_final_rad``
+(and, free-floating, ``momentum_com_max``, the largest |angular momentum about the centre of
+mass| [kg m^2/s]).
+
 Validity monitor: for every flexible link the largest |w(s, t)| / L and |w'(s, t)| over the run
 (41 stations, every recorded sample; w in the link's root frame), metrics
 ``max_deflection_ratio`` / ``max_slope_rad`` (one flexible link) or ``<link>_max_...``
@@ -61,6 +71,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import flexdyn.scenario.flexarm_format  # noqa: F401  (registers the tables)
+from flexdyn.assembly.platform import Platform2D, orbit_rate
 from flexdyn.control.sampled import ZeroOrderHold
 from flexdyn.errors import (
     FlexdynError,
@@ -71,6 +82,7 @@ from flexdyn.errors import (
 from flexdyn.flexarm import FlexArm, FlexArmSystem, FlexibleJoint, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.minimal_form import frequencies, static_deflection
+from flexdyn.flexarm.moving_base import zero_momentum_rates
 from flexdyn.flexarm.skeleton import RigidPart, Skeleton
 from flexdyn.scenario.flexarm_format import TORQUE_KEYS, TORQUE_REQUIRED
 from flexdyn.scenario.loader import Scenario
@@ -80,8 +92,9 @@ from flexdyn.sim.result import SimulationResult
 
 Array = NDArray[np.float64]
 
-__all__ = ["build_flexarm", "torque_table", "ClosedFormSystem", "linearised_eigenvalues",
-           "stable_step", "check_step", "validity_metrics", "run_flexarm", "plot_flexarm"]
+__all__ = ["build_flexarm", "build_platform", "torque_table", "ClosedFormSystem",
+           "linearised_eigenvalues", "stable_step", "check_step", "validity_metrics",
+           "run_flexarm", "plot_flexarm"]
 
 EXPLICIT = ("euler", "heun", "rk4")
 FD_STEP = 1e-6  # relative central-difference step of the linearisation (state units)
@@ -135,10 +148,73 @@ def _skeleton(scenario: Scenario, cfg: dict[str, Any]) -> Skeleton:
     return sk
 
 
-def build_flexarm(scenario: Scenario) -> FlexArm:
+_PLATFORM_KEYS = ("mass", "inertia_axial", "inertia_transverse", "inertia_pitch")
+
+
+def build_platform(scenario: Scenario) -> tuple[Platform2D | None, bool]:
+    """(platform or None, orbital_terms) of the ``[base]`` table (module docstring); every bad
+    combination a :class:`ScenarioError` naming the key and the file.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated ``kind = "flexarm"`` scenario.
+    """
+    base = scenario.data.get("base") or {}
+    kind = base.get("kind", "fixed")
+    orbit_keys = [k for k in ("orbit_period", "orbit_rate") if k in base]
+    if kind == "fixed":
+        extra = [k for k in (*_PLATFORM_KEYS, *orbit_keys, "translation") if k in base]
+        extra += [k for k in ("orbital_terms", "pitch0", "pitch_rate0") if base.get(k)]
+        if extra:
+            raise _err(scenario, f"base.{extra[0]}", "no platform keys with kind = 'fixed'",
+                       base[extra[0]])
+        return None, False
+    for k in _PLATFORM_KEYS:
+        if k not in base:
+            raise _err(scenario, f"base.{k}", f"a value for kind = {kind!r}", None)
+    if kind == "orbit":
+        if len(orbit_keys) != 1:
+            raise _err(scenario, "base.orbit_period", "exactly one of orbit_period and "
+                       "orbit_rate for kind = 'orbit'", orbit_keys)
+        n = (orbit_rate(base["orbit_period"]) if "orbit_period" in base
+             else float(base["orbit_rate"]))
+        translation = bool(base.get("translation", False))
+    else:
+        for k, bad in (("orbit_period", "orbit_period" in base),
+                       ("orbit_rate", "orbit_rate" in base),
+                       ("orbital_terms", base.get("orbital_terms")),
+                       ("translation", base.get("translation") is False),
+                       ("pitch_rate0", base.get("pitch_rate0"))):
+            if bad:
+                raise _err(scenario, f"base.{k}", "no orbit keys, translation true, zero "
+                           "pitch_rate0 (the base rates follow from zero momentum) with kind "
+                           "= 'free'", base[k])
+        n, translation = None, True
+    try:
+        pl = Platform2D(base["mass"], base["inertia_axial"], base["inertia_transverse"],
+                        base["inertia_pitch"], orbit_rate=n, translation=translation)
+    except FlexdynError as exc:
+        raise ScenarioError(f"{scenario.path}: base: {exc}", file=str(scenario.path),
+                            key="base", expected=getattr(exc, "expected", None),
+                            got=getattr(exc, "got", None)) from exc
+    return pl, bool(base.get("orbital_terms", False))
+
+
+def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
     """The :class:`FlexArm` of a validated ``kind = "flexarm"`` scenario; every bad value or
-    combination a :class:`ScenarioError` naming the key and the file."""
+    combination a :class:`ScenarioError` naming the key and the file.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated ``kind = "flexarm"`` scenario.
+    with_base : bool
+        Put the arm on the ``[base]`` platform (False: on the ground, as the closed-form model
+        and the step-size check take it).
+    """
     cfg = _cfg(scenario)
+    platform, orbital = build_platform(scenario) if with_base else (None, False)
     sk = _skeleton(scenario, cfg)
     nj = sk.n
     joints: list[FlexibleJoint | None] = [None] * nj
@@ -176,7 +252,8 @@ def build_flexarm(scenario: Scenario) -> FlexArm:
                       stiffness_scale=cfg["ei_scale"], gravity=grav,
                       modal_damping_ratio=cfg["modal_damping_ratio"],
                       joint_damping=cfg["joint_damping"], joints=joints,
-                      hub_rotors=cfg["hub_rotors"])
+                      hub_rotors=cfg["hub_rotors"], platform=platform,
+                      orbital_terms=orbital)
     except FlexdynError as exc:
         raise ScenarioError(f"{scenario.path}: flexarm: {exc}", file=str(scenario.path),
                             key="flexarm", expected=getattr(exc, "expected", None),
@@ -694,6 +771,8 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
                       linearised_eigenvalues(cf, nu0, nud0, held.value, kp, kd))
     held = _HeldTorque(table, nj, tau_ff, pd, period)
     bounds = scenario.data["validity"]
+    if arm.nb:
+        nu0, nud0 = _base_initial(scenario, arm, nu0, nud0)
     try:
         if cfg["model"] == "assembly":
             res = _dynamic_assembly(arm, nu0, nud0, held, settings, progress)
@@ -731,11 +810,32 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
         raise
     res.metrics.update(step)
     _dynamic_metrics(res, arm, nj)
+    if arm.nb:
+        pitch = res["pitch"]
+        res.metrics["pitch_max_rad"] = float(np.max(np.abs(pitch)))
+        res.metrics["pitch_final_rad"] = float(pitch[-1])
+        if arm.platform.orbit_rate is None:
+            res.metrics["momentum_com_max"] = float(np.max(np.abs(res["momentum"][:, 2])))
     vm, msgs = validity_metrics(arm, res["delta"], bounds, cf)
     res.metrics.update(vm)
     _warn_validity(msgs)
     results["main"] = res
     return results
+
+
+def _base_initial(scenario: Scenario, arm: FlexArm, nu0: Array, nud0: Array
+                  ) -> tuple[Array, Array]:
+    """nu0, nud0 extended by the platform's coordinates and rates (module docstring)."""
+    base = scenario.data["base"]
+    qb = np.zeros(arm.nb)
+    qb[-1] = base["pitch0"]
+    nu = np.concatenate([nu0, qb])
+    if arm.platform.orbit_rate is None:
+        q, _ = arm.configure(nu)
+        return nu, zero_momentum_rates(arm, q, nud0)
+    vb = np.zeros(arm.nb)
+    vb[-1] = base["pitch_rate0"]
+    return nu, np.concatenate([nud0, vb])
 
 
 def _nu_rows(res: SimulationResult) -> Array:
@@ -785,7 +885,8 @@ def _frequencies(scenario: Scenario, arm: FlexArm) -> dict[str, SimulationResult
     F = np.full((len(th), n), np.nan)
     for k, theta in enumerate(th):
         f = np.sort(frequencies(arm, theta, joints=fq["joints"], n=None))
-        if fq["joints"] == "free":  # drop the rigid-body (zero) modes of a gravity-free arm
+        if fq["joints"] == "free" or (arm.nb and arm.platform.orbit_rate is None):
+            # drop the rigid-body (zero) modes of a gravity-free arm or free-floating base
             f = f[np.abs(f) > 1e-6 * max(1.0, float(np.max(np.abs(f))))]
         F[k, :min(n, f.size)] = f[:n]
     ch = {"theta": np.asarray(th, float), "frequencies_hz": F}
@@ -816,6 +917,12 @@ def run_flexarm(scenario: Scenario, progress: bool | None = None
         raise _err(scenario, "flexarm.frequencies", "analysis = 'frequencies' with this table",
                    cfg["analysis"])
     arm = build_flexarm(scenario)
+    if arm.nb and cfg["analysis"] == "static":
+        raise _err(scenario, "base.kind", "'fixed' for analysis = 'static' (no gravity on a "
+                   "moving base)", scenario.data["base"]["kind"])
+    if arm.nb and cfg["analysis"] == "dynamic" and cfg["model"] != "assembly":
+        raise _err(scenario, "flexarm.model", "'assembly' with a moving base ([base] kind "
+                   f"{scenario.data['base']['kind']!r})", cfg["model"])
     segments = cfg["segments"]
     if isinstance(segments, list) and len(segments) != arm.nj:
         raise _err(scenario, "flexarm.segments", f"one value or one per link ({arm.nj})",
@@ -833,7 +940,8 @@ def run_flexarm(scenario: Scenario, progress: bool | None = None
         raise _err(scenario, "world.gravity", "an in-plane gravity (gx, gy) != 0 for "
                    "analysis = 'static'", scenario.data["world"]["gravity"])
     try:
-        cf = ClosedFormArm(arm, segments)
+        cf = ClosedFormArm(build_flexarm(scenario, with_base=False) if arm.nb else arm,
+                           segments)
     except FlexdynError as exc:
         key = "flexarm.segments" if getattr(exc, "name", None) == "segments" else "flexarm"
         raise ScenarioError(f"{scenario.path}: {key}: {exc}", file=str(scenario.path),

@@ -14,6 +14,10 @@
 [flexarm.frequencies]    configurations = [{theta = [theta_1, ...]}, ...], joints, n
 [[controllers]]          robot = [flexarm].name, kind = "joint-pd", kp, kd, ... (rate_hz)
 [validity]               max_deflection_ratio (0.05), max_slope_rad (0.1)
+[base]                   kind = "fixed" | "orbit" | "free", mass, inertia_axial,
+                         inertia_transverse, inertia_pitch, orbit_period | orbit_rate,
+                         translation, orbital_terms, pitch0, pitch_rate0 (a moving base:
+                         flexdyn.assembly.platform; the URDF's base pose is the mount point)
 [simulation]             integrator, dt, duration, output_dt; allow_unstable_step (false)
 ```
 
@@ -36,12 +40,20 @@ foundation layer lists neither.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from flexdyn.scenario import format as foundation
-from flexdyn.scenario.schema import TOP_LEVEL, Field, nonnegative, positive, register_table
+from flexdyn.scenario.schema import (
+    TOP_LEVEL,
+    Field,
+    finite_range,
+    nonnegative,
+    positive,
+    register_table,
+)
 
-__all__ = ["TORQUE_PROFILES", "TORQUE_KEYS", "TORQUE_REQUIRED", "FLEXARM", "VALIDITY"]
+__all__ = ["TORQUE_PROFILES", "TORQUE_KEYS", "TORQUE_REQUIRED", "FLEXARM", "VALIDITY", "BASE"]
 
 TORQUE_KEYS: dict[str, tuple[str, ...]] = {
     "constant": ("value",),
@@ -147,7 +159,33 @@ VALIDITY = {
                            doc="bound on max |w'| of every flexible link, rad"),
 }
 
+BASE = {
+    "kind": Field("str", default="fixed", choices=("fixed", "orbit", "free"),
+                  doc="the ground, a platform in a circular orbit, or a free-floating platform"),
+    "mass": Field("float", check=finite_range(1e-6, 1e12, "kg"), doc="platform mass, kg"),
+    "inertia_axial": Field("float", check=finite_range(0.0, 1e15, "kg m^2"),
+                           doc="I_a about the platform's long axis, kg m^2"),
+    "inertia_transverse": Field("float", check=finite_range(0.0, 1e15, "kg m^2"),
+                                doc="I_t about the in-plane transverse axis, kg m^2"),
+    "inertia_pitch": Field("float", check=finite_range(1e-9, 1e15, "kg m^2"),
+                           doc="I_p about the orbit normal, kg m^2"),
+    "orbit_period": Field("float", check=finite_range(60.0, 1e8, "s"),
+                          doc="circular orbit period, s (kind orbit; or orbit_rate)"),
+    "orbit_rate": Field("float", check=finite_range(1e-8, 10.0, "rad/s"),
+                        doc="mean motion n, rad/s (kind orbit; or orbit_period)"),
+    "translation": Field("bool", doc="the platform's centre of mass moves in the plane "
+                                     "(orbit: default false; free: always true)"),
+    "orbital_terms": Field("bool", default=False,
+                           doc="Hill's field on the links too (kind orbit)"),
+    "pitch0": Field("float", default=0.0, check=finite_range(-math.pi, math.pi, "rad"),
+                    doc="initial pitch, rad"),
+    "pitch_rate0": Field("float", default=0.0, check=finite_range(-10.0, 10.0, "rad/s"),
+                         doc="initial pitch rate relative to the orbiting frame, rad/s "
+                             "(kind orbit; free: the base rates make the momentum zero)"),
+}
+
 register_table("flexarm", Field("table", table=FLEXARM))
+register_table("base", Field("table", table=BASE))
 register_table("validity", Field("table", default={}, table=VALIDITY))
 
 # the foundation's tables: the kind name, and the step-size opt-out (left absent unless given,
