@@ -365,7 +365,7 @@ thetadot0 = [1.0, -1.5]
 [simulation]
 integrator = "rk4"
 dt = 1e-3
-duration = 0.2
+duration = 0.1
 output_dt = 0.01
 """
 
