@@ -326,6 +326,13 @@ def test_pitch_moment_input_books_its_work():
         FlexArmSystem(FlexArm(TWO, gravity=None), base_moment=lambda t, q, v: 0.0)
 
 
+def test_closed_form_model_refuses_a_platform():
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
+    with pytest.raises(NonPhysicalError):
+        ClosedFormArm(FlexArm(TWO, gravity=None, platform=Platform2D(5.0, 0.1, 0.4, 0.5)))
+
+
 def test_fixed_base_unchanged_by_the_platform_option():
     """A platform that is infinitely heavy is the ground: with a huge mass and inertia the
     arm's accelerations approach the fixed-base ones."""

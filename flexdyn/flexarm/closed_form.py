@@ -351,6 +351,11 @@ class ClosedFormArm:
             raise NonPhysicalError("ClosedFormArm: expected coupling='full' (the alternate model "
                                    f"is not a Lagrangian chain), got {arm.coupling!r}",
                                    name="coupling", expected="full", got=arm.coupling)
+        if arm.nb or arm.orbital_terms:
+            raise NonPhysicalError("ClosedFormArm: expected an arm on a fixed base (a moving "
+                                   "base runs on the assembly model, FlexArmSystem), got a "
+                                   "platform", name="platform", expected="fixed base",
+                                   got="platform")
         self.arm = arm
         bodies = chain_bodies(arm, segments)
         self.bodies = tuple(bodies)
