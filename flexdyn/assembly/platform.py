@@ -23,7 +23,7 @@ the pendulum psi'' = -w0^2 sin(psi), w0^2 = 3 n^2 (I_t - I_a) / I_p; from rest a
 pendulum amplitude is psi_0 = 2 theta_0 and its period is 4 K(k) / w0 with the modulus
 k = sin(psi_0 / 2) = sin(theta_0), so
 
-    T = 2 pi / w0 * (2 / pi) K(m),   m = k^2 = sin^2(theta_0)                  (2)
+    T = (2 pi / w0) (2 / pi) K(m),   m = k^2 = sin^2(theta_0)                  (2)
 
 (K the complete elliptic integral of the first kind in the PARAMETER m, as
 ``scipy.special.ellipk`` takes it).

@@ -25,9 +25,9 @@ coordinates nu = (r, b) (r = theta, delta, q_m; b the base coordinates), v = T n
 is pinned at the origin) are H nudot = H_b bdot + H_r rdot with H = U_c^T M T; from zero
 momentum bdot = -H_b^-1 H_r rdot, and the tip velocity is
 
-    xdot_tip = J_tip T [I; -H_b^-1 H_r] rdot = J* rdot,
+    xdot_tip = J_tip T [I; -H_b^-1 H_r] rdot = ``J*`` rdot,
 
-J* (3, n_nu - nb) the generalised Jacobian (rows x, y, angle in world axes); its first nj
+``J*`` (3, n_nu - nb) the generalised Jacobian (rows x, y, angle in world axes); its first nj
 columns are the rigid-arm generalised Jacobian when the links are rigid.
 """
 
@@ -187,8 +187,8 @@ def zero_momentum_rates(arm: FlexArm, q: ArrayLike, rdot: ArrayLike) -> Array:
 
 def generalized_jacobian(arm: FlexArm, q: ArrayLike, link: int | None = None,
                          point: object = "tip") -> Array:
-    """Generalised Jacobian J* (3, n_nu - nb) of a point of the arm on a free base (module
-    docstring): xdot = J* rdot, r = (theta, delta, q_m), the base motion eliminated by zero
+    """Generalised Jacobian ``J*`` (3, n_nu - nb) of a point of the arm on a free base (module
+    docstring): xdot = ``J*`` rdot, r = (theta, delta, q_m), the base motion eliminated by zero
     momentum.
 
     Parameters
