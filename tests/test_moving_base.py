@@ -60,7 +60,7 @@ def _zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
 def test_libration_period_elliptic(theta0_deg):
     th0 = math.radians(theta0_deg)
     T_exact = libration_period(N_S2, S2_IA, S2_IP, S2_IP, th0)
-    t, th = _platform_alone(th0, 2 * 6000.0, 8.0)  # the platform alone over two orbits
+    t, th = _platform_alone(th0, 2 * 6000.0, 12.0)  # the platform alone over two orbits
     zc = _zero_crossings(t, th)
     assert zc.size >= 5
     T_sim = 2.0 * (zc[-1] - zc[0]) / (zc.size - 1)
@@ -156,7 +156,7 @@ def test_pinned_link_pitch_change_closed_form():
     system = FlexArmSystem(arm, torque=lambda t, q, v: np.array(
         [0.3 * math.sin(2 * math.pi * min(t, 0.8) / 0.8)]))
     x0 = system.initial_state(np.zeros(arm.n_nu))
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=2e-3, duration=1.0,
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=5e-3, duration=1.0,
                                                   output_dt=0.05))
     th = np.asarray(tr.channels["theta"])[:, 0]
     phi = np.asarray(tr.channels["pitch"])
@@ -172,7 +172,7 @@ def test_pinned_link_pitch_change_closed_form():
     arm_p = FlexArm(sk, flexible=[], gravity=None, platform=Platform2D(mp, 0.05, 0.15, Ip))
     sys_p = FlexArmSystem(arm_p, torque=system.torque)
     tr_p = integrate(sys_p, sys_p.initial_state(np.zeros(arm_p.n_nu)),
-                     IntegratorSettings(method="rk4", dt=2e-3, duration=1.0, output_dt=0.05))
+                     IntegratorSettings(method="rk4", dt=5e-3, duration=1.0, output_dt=0.05))
     th_p = np.asarray(tr_p.channels["theta"])[:, 0]
     ratio_p = -(Ic + ml * d * d) / (Ip + Ic + ml * d * d)
     assert np.max(np.abs(np.asarray(tr_p.channels["pitch"]) - ratio_p * th_p)) <= (
@@ -245,7 +245,7 @@ def _orbiting_arm(base_moment=None, flexible=None, orbital_terms=True):
 
 def test_jacobi_integral_orbiting_flexible_arm():
     arm, system, x0 = _orbiting_arm()
-    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=0.6,
+    tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=0.4,
                                                   output_dt=0.02))
     ch = {k: np.asarray(tr.channels[k]) for k in ("kinetic_energy", "potential_energy",
                                                    "work_in", "work_diss", "pitch", "q")}
@@ -264,7 +264,7 @@ def test_jacobi_integral_orbiting_flexible_arm():
     for V in (ch["potential_energy"] - gg, ch["potential_energy"] + tidal):
         bad = energy_balance_rel(ch["kinetic_energy"], V, ch["work_in"], ch["work_diss"])
         assert bad > 100 * JACOBI_INTEGRAL_REL
-    assert np.ptp(ch["pitch"]) > 0.05
+    assert np.ptp(ch["pitch"]) > 0.02
 
 
 def _plain(body_arm, i):

@@ -210,8 +210,8 @@ FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotatio
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
 # -- moving bases (flexdyn/assembly/platform.py, flexdyn/flexarm/moving_base.py) ----------------
-LIBRATION_PERIOD_REL = 1e-3  # acceptance: simulated libration period (zero crossings, RK4 at 8 s over two orbits) vs the elliptic closed form (measured 3.6e-10 at 5 deg, 2.4e-10 at 30 deg)
+LIBRATION_PERIOD_REL = 1e-3  # acceptance: simulated libration period (zero crossings, RK4 at 12 s over two orbits) vs the elliptic closed form (measured 1.8e-9 at 5 deg, 1.2e-9 at 30 deg)
 FREE_BASE_MOMENTUM_REL = 1e-9  # acceptance: momentum about the system's centre of mass over a manoeuvre from rest / peak momentum of the arm relative to the platform (RK4 at 1 ms; measured 1.6e-12 rigid, 3.9e-11 flexible links)
-PINNED_LINK_PITCH_REL = 1e-6  # acceptance: pitch change of a platform carrying one rigid link pinned at its centre of mass vs the closed form, relative to the final pitch change (measured 1.7e-13: RK4 truncation of a smooth 1 s manoeuvre)
+PINNED_LINK_PITCH_REL = 1e-6  # acceptance: pitch change of a platform carrying one rigid link pinned at its centre of mass vs the closed form, relative to the final pitch change (RK4 at 5 ms; measured 7.7e-12: truncation of a smooth 0.8 s manoeuvre)
 GENERALIZED_JACOBIAN_FD_REL = 1e-5  # central differences (h = 0.1 ms) of the simulated tip pose vs J* rdot, / max |J* rdot| per row: truncation h^2 x''' / 6 (measured 4.2e-7 rigid, 4.4e-6 flexible: the modes' x''' is large)
-JACOBI_INTEGRAL_REL = 1e-3  # acceptance: Jacobi-integral balance on an orbiting platform + flexible two-link arm with the orbital field on the links, passive, RK4 at 1 ms over 0.6 s (measured 3.7e-6: RK4 truncation of the elastic modes)
+JACOBI_INTEGRAL_REL = 1e-3  # acceptance: Jacobi-integral balance on an orbiting platform + flexible two-link arm with the orbital field on the links, passive, RK4 at 1 ms over 0.4 s (measured 3.1e-6: RK4 truncation of the elastic modes)
