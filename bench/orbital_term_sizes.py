@@ -12,7 +12,11 @@ Along the manoeuvre (41 instants) the generalised forces in the minimal coordina
 T^T (M a + h) with the orbital field off, the Coriolis part and the tidal + centrifugal part of
 Hill's field on the links (differences of the links' biases with the field on and off), and the
 platform's gravity-gradient moment at a 5 deg pitch. Output: the largest of each per row and the
-ratios, in bench/results/orbital_term_sizes.json (key ``ratios``). Rigid links: the orbital
+ratios, in bench/results/orbital_term_sizes.json (key ``ratios``). Also the manoeuvre's pitch
+change on a free-floating platform (no orbit, translating, started at zero momentum; key
+``free_floating_pitch_change_rad``): the base coordinates integrated (RK4, 10 ms) from
+bdot = -H_b^-1 H_r thetadot along the prescribed joint motion
+(:func:`flexdyn.flexarm.zero_momentum_rates`). Rigid links: the orbital
 terms on a flexible link differ from these by the elastic deflection (small-deflection model).
 
 Run: ``.venv/bin/python bench/orbital_term_sizes.py`` (a few seconds; ``--quick`` uses 11
@@ -33,20 +37,21 @@ from pathlib import Path
 import numpy as np
 
 from flexdyn.assembly.platform import Platform2D, orbit_rate, pitch_stiffness
-from flexdyn.flexarm import FlexArm, read_skeleton
+from flexdyn.flexarm import FlexArm, read_skeleton, zero_momentum_rates
 from flexdyn.flexarm.minimal_form import s1_terms
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def s2_arm(orbital_terms: bool) -> FlexArm:
+def s2_arm(orbital_terms: bool, free: bool = False) -> FlexArm:
     sk = read_skeleton(ROOT / "urdf" / "two_link_flexible.urdf")
     links = tuple(dataclasses.replace(lk, length=7.5, m=1800.0, izz=1800.0 * 7.5 ** 2 / 12,
                                       com_x=3.75, hub=None, tip=None, beam=None)
                   for lk in sk.links)
     sk = dataclasses.replace(sk, base=(50.0, 0.0, 0.0), links=links)
     ip = 2.67e8
-    pl = Platform2D(240120.0, 0.01 * ip, ip, ip, orbit_rate=orbit_rate(6000.0))
+    pl = (Platform2D(240120.0, 0.01 * ip, ip, ip, translation=True) if free
+          else Platform2D(240120.0, 0.01 * ip, ip, ip, orbit_rate=orbit_rate(6000.0)))
     return FlexArm(sk, flexible=[], gravity=None, platform=pl, orbital_terms=orbital_terms)
 
 
@@ -55,6 +60,32 @@ def cubic(t: float, a: float, b: float, T: float = 2.0) -> tuple[float, float, f
     d = b - a
     return (a + d * (3 * s * s - 2 * s ** 3), d * (6 * s - 6 * s * s) / T,
             d * (6 - 12 * s) / T ** 2)
+
+
+def joints(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    th1, w1, a1 = cubic(t, math.radians(90), math.radians(60))
+    th2, w2, a2 = cubic(t, 0.0, math.radians(60))
+    return np.array([th1, th2]), np.array([w1, w2]), np.array([a1, a2])
+
+
+def free_floating_pitch_change(h: float = 0.01) -> float:
+    arm = s2_arm(False, free=True)
+
+    def f(t: float, b: np.ndarray) -> np.ndarray:
+        th, w, _ = joints(t)
+        q, _ = arm.configure(np.concatenate([th, b]))
+        return zero_momentum_rates(arm, q, w)[arm.nj:]
+
+    b = np.zeros(3)
+    t = 0.0
+    for _ in range(int(round(2.0 / h))):
+        k1 = f(t, b)
+        k2 = f(t + h / 2, b + h / 2 * k1)
+        k3 = f(t + h / 2, b + h / 2 * k2)
+        k4 = f(t + h, b + h * k3)
+        b = b + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t += h
+    return float(b[2])
 
 
 def main() -> None:
@@ -69,10 +100,8 @@ def main() -> None:
     rows = ["joint1", "joint2", "pitch"]
     peak = {k: np.zeros(3) for k in ("arm", "coriolis", "tidal")}
     for t in np.linspace(0.0, 2.0, 11 if args.quick else 41):
-        th1, w1, a1 = cubic(t, math.radians(90), math.radians(60))
-        th2, w2, a2 = cubic(t, 0.0, math.radians(60))
-        nu, nud, nudd = np.array([th1, th2, 0.0]), np.array([w1, w2, 0.0]), np.array([a1, a2,
-                                                                                      0.0])
+        th, w, a = joints(t)
+        nu, nud, nudd = np.r_[th, 0.0], np.r_[w, 0.0], np.r_[a, 0.0]
         q, v = off.configure(nu, nud)
         st = s1_terms(off, q, v)
         f_arm = st.B @ nudd + st.H  # T^T (M a + h), the platform held at this instant
@@ -95,6 +124,8 @@ def main() -> None:
         "peak_generalised_force_nm": {k: dict(zip(rows, map(float, v), strict=True))
                                       for k, v in peak.items()},
         "platform_gravity_gradient_moment_nm_at_5deg": gg,
+        "free_floating_pitch_change_rad": free_floating_pitch_change(0.05 if args.quick
+                                                                     else 0.01),
         "ratios": {
             "coriolis_over_arm": dict(zip(rows, map(float, peak["coriolis"] / peak["arm"]),
                                           strict=True)),
