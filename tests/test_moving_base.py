@@ -12,7 +12,7 @@ import pytest
 from flexdyn.assembly import planar
 from flexdyn.assembly.platform import Platform2D, libration_period, orbit_rate, pitch_stiffness
 from flexdyn.errors import NonPhysicalError
-from flexdyn.flexarm import FlexArm, FlexArmSystem, read_skeleton
+from flexdyn.flexarm import FlexArm, FlexArmSystem, FlexibleJoint, read_skeleton
 from flexdyn.flexarm.minimal_form import velocity_map
 from flexdyn.flexarm.moving_base import generalized_jacobian, momentum, zero_momentum_rates
 from flexdyn.flexarm.skeleton import RigidPart
@@ -116,13 +116,19 @@ def _relative_angular_momentum(arm: FlexArm, q: np.ndarray, v: np.ndarray) -> fl
     return momentum(arm, q, velocity_map(arm, q) @ nud).angular_com
 
 
-@pytest.mark.parametrize("flexible", [[], None], ids=["rigid", "flexible"])
-def test_free_floating_momentum_conserved(flexible):
+@pytest.mark.parametrize("flexible, elastic_joint", [([], False), (None, False), ([1], True)],
+                         ids=["rigid", "flexible", "elastic-joint"])
+def test_free_floating_momentum_conserved(flexible, elastic_joint):
     pl = Platform2D(5.0, 0.1, 0.4, 0.5, translation=True)
     sk = dataclasses.replace(read_skeleton(TWO), base=(0.3, 0.1, 0.2))
-    arm = FlexArm(sk, flexible=flexible, n_modes=2, gravity=None, platform=pl)
+    joints = [FlexibleJoint(50.0, motor_inertia=1e-4, gear_ratio=10.0), None] \
+        if elastic_joint else None
+    arm = FlexArm(sk, flexible=flexible, n_modes=2, gravity=None, platform=pl, joints=joints)
     system = FlexArmSystem(arm, torque=_manoeuvre((0.6, -0.2), 0.5))
-    x0 = system.initial_state(np.r_[0.3, 0.5, np.zeros(arm.n_nu - 2)])
+    nu0 = np.r_[0.3, 0.5, np.zeros(arm.n_nu - 2)]
+    if arm.nm:
+        nu0[arm.nj + arm.nd] = 0.3  # the motor at the link angle: the spring relaxed
+    x0 = system.initial_state(nu0)
     tr = integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=0.6,
                                                   output_dt=0.01))
     mo = np.asarray(tr.channels["momentum"])
