@@ -20,6 +20,7 @@ from flexdyn.sim.integrators import IntegratorSettings, integrate
 from flexdyn.sim.metrics import energy_balance_rel
 from helpers import REPO
 from tolerances import (
+    CLOHESSY_WILTSHIRE_REL,
     FREE_BASE_MOMENTUM_REL,
     GENERALIZED_JACOBIAN_FD_REL,
     JACOBI_INTEGRAL_REL,
@@ -99,6 +100,27 @@ def test_long_axis_along_velocity_is_unstable():
     dev = np.abs(th - 0.5 * math.pi)
     assert dev[-1] > 50 * dev[0]
     assert dev[-1] == pytest.approx(1e-4 * math.cosh(sigma * 3000.0), rel=1e-3)
+
+
+def test_translating_platform_follows_clohessy_wiltshire():
+    """The centre of mass of a translating platform in orbit against the closed-form solution of
+    Hill's equations (Clohessy & Wiltshire 1960) over one orbit; the pitch keeps librating."""
+    n = N_S2
+    pl = Platform2D(S2_MASS, S2_IA, S2_IP, S2_IP, orbit_rate=n, translation=True)
+    system = planar.AssemblySystem(planar.Assembly([pl], []))
+    x0, y0, xd0, yd0 = 10.0, -5.0, 0.02, -0.03
+    tr = integrate(system, np.array([x0, y0, 0.1, xd0, yd0, 0.0, 0.0, 0.0]),
+                   IntegratorSettings(method="rk4", dt=10.0, duration=6000.0, output_dt=100.0))
+    t = np.asarray(tr.t)
+    q = np.asarray(tr.channels["q"])
+    c, s_ = np.cos(n * t), np.sin(n * t)
+    x = (4 - 3 * c) * x0 + s_ / n * xd0 + 2 / n * (1 - c) * yd0
+    y = 6 * (s_ - n * t) * x0 + y0 - 2 / n * (1 - c) * xd0 + (4 * s_ - 3 * n * t) / n * yd0
+    assert np.max(np.abs(q[:, 0] - x)) <= CLOHESSY_WILTSHIRE_REL * np.max(np.abs(x))
+    assert np.max(np.abs(q[:, 1] - y)) <= CLOHESSY_WILTSHIRE_REL * np.max(np.abs(y))
+    ch = {k: np.asarray(tr.channels[k]) for k in ("kinetic_energy", "potential_energy",
+                                                   "work_in", "work_diss")}
+    assert energy_balance_rel(*ch.values()) <= JACOBI_INTEGRAL_REL
 
 
 def _manoeuvre(amplitude: tuple[float, float], duration: float = 1.0):
