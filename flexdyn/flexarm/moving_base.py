@@ -120,7 +120,10 @@ def system_mass_matrix(arm: FlexArm, q: ArrayLike) -> Array:
 
 def momentum(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> Momentum:
     """Linear momentum, angular momentum about the origin and about the centre of mass
-    (module docstring) at the assembly state (q, v).
+    (module docstring) at the assembly state (q, v). With a pitch-only platform (its centre of
+    mass held at the origin) the platform contributes its spin I_p pitchdot to the angular
+    momentum but no mass to the linear momentum, the total mass or the centre of mass (its
+    translation is not a coordinate); on a fixed base the sums are the arm's.
 
     Parameters
     ----------
