@@ -209,6 +209,16 @@ FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nod
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
+S4_PAYLOAD_MODE1_REL = 1e-6  # acceptance: S4 payload table (4 assumed modes of link 2, clamped, with the payload's mass and inertia) vs a 32-element FEM beam, mode 1 (measured 4.9e-10: the basis functions are the exact clamped-with-tip-body eigenfunctions, the residue is the FEM's)
+S4_PAYLOAD_MODE2_REL = 1e-5  # acceptance: the same, mode 2 (measured 1.5e-7, the 32-element FEM's discretisation error of mode 2)
+S4_AMM_FEM_TIP_REL = 1e-2  # acceptance: S4 amm_vs_fem, AMM (4 modes) vs FEM (16 elements) tip deflections, fraction of the peak (measured 4.2e-7)
+S4_MESH_RATE_MIN = 8.0  # S4 amm_vs_fem: rms tip-deflection error against 32 elements falls at least 8x per halving of h (Hermite cubics: frequencies converge as h^4, i.e. 16x; measured 14.7x, 15.6x, 16.9x over 2-4-8-16)
+S4_ENERGY_BALANCE = 1e-4  # acceptance: S4 combinations, full-model energy_balance_rel (measured 7e-6..4e-5 horizontal, 1e-5 vertical: RK4 truncation of the kHz modes)
+S4_GREENHILL_REL = 1e-2  # acceptance: first frequency of a standing / hanging heavy link at q L^3 / EI = 2 vs the self-weight column boundary-value problem solved by shooting (measured 4.9e-6 standing, 3.0e-6 hanging, 4 assumed modes)
+FRAME_CLOSED_FORM_REL = 5e-3  # acceptance (S4 spatial): 8-element frame strip vs the clamped-free closed forms, bending in both planes and torsion (measured 2.1e-6 bending, 1.6e-3 torsion: linear twist elements converge as h^2)
+FRAME_DYNAMIC_STIFFNESS_REL = 5e-3  # acceptance (S4 spatial): bent two-member frame, 8 elements per member, first six frequencies vs the exact dynamic-stiffness roots (measured 1.0e-4 at 45 deg, 8e-5 at 90, 7e-5 at 135)
+S4_CT_EXACT_RAD = 1e-8  # acceptance: computed torque on the exact rigid model, law at every RK4 stage (1 ms), joint error vs e0 (1 + w t) exp(-w t) (measured 7e-12 at w = 10, 5.5e-11 at w = 18: RK4 truncation)
+S4_FIXED_POINT = 1e-6  # acceptance: payload mismatch, rest error vs K_p e = M_hat(q)^-1 (g(q) - g_hat(q)) (rad/s^2 residual; measured 6.3e-10 after 4 s: the transient decays as exp(-5.7 t))
 # -- moving bases (flexdyn/assembly/platform.py, flexdyn/flexarm/moving_base.py) ----------------
 LIBRATION_PERIOD_REL = 1e-3  # acceptance: simulated libration period (zero crossings, RK4 at 12 s over two orbits) vs the elliptic closed form (measured 1.8e-9 at 5 deg, 1.2e-9 at 30 deg)
 FREE_BASE_MOMENTUM_REL = 1e-9  # acceptance: momentum about the system's centre of mass over a manoeuvre from rest / peak momentum of the arm relative to the platform (RK4 at 1 ms; measured 1.6e-12 rigid, 3.9e-11 flexible links)
