@@ -225,3 +225,10 @@ S4_CT_EXACT_RAD = 1e-8  # acceptance: computed torque on the exact rigid model, 
 S4_FIXED_POINT = 1e-6  # acceptance: payload mismatch, rest error vs K_p e = M_hat(q)^-1 (g(q) - g_hat(q)) (rad/s^2 residual; measured 6.3e-10 after 4 s: the transient decays as exp(-5.7 t))
 CLOSED_FORM_REDUCED_KERNEL = 1e-13  # closed-form chain B, H: reduced kernel (U^T Q U per body) vs the point-by-point kernel, relative: the same sums regrouped, round-off (measured 6.0e-16)
 CLOSED_FORM_FUSED_RK4 = 1e-11  # closed-form chain: fused RK4 (work arrays, Cholesky) vs the reference RK4 (point kernel, LAPACK solve), 200 steps of 0.1 ms under 2 N m, relative: round-off grown over the steps (measured 2.7e-13 with 4 segments, 3.6e-14 with 1)
+# -- moving bases (flexdyn/assembly/platform.py, flexdyn/flexarm/moving_base.py) ----------------
+LIBRATION_PERIOD_REL = 1e-3  # acceptance: simulated libration period (zero crossings, RK4 at 12 s over two orbits) vs the elliptic closed form (measured 1.8e-9 at 5 deg, 1.2e-9 at 30 deg)
+FREE_BASE_MOMENTUM_REL = 1e-9  # acceptance: momentum about the system's centre of mass over a manoeuvre from rest / peak momentum of the arm relative to the platform (RK4 at 1 ms; measured 1.6e-12 rigid, 3.9e-11 flexible links)
+PINNED_LINK_PITCH_REL = 1e-6  # acceptance: pitch change of a platform carrying one rigid link pinned at its centre of mass vs the closed form, relative to the final pitch change (RK4 at 5 ms; measured 7.7e-12: truncation of a smooth 0.8 s manoeuvre)
+GENERALIZED_JACOBIAN_FD_REL = 1e-5  # central differences (h = 0.1 ms) of the simulated tip pose vs J* rdot, / max |J* rdot| per row: truncation h^2 x''' / 6 (measured 4.2e-7 rigid, 4.4e-6 flexible: the modes' x''' is large)
+JACOBI_INTEGRAL_REL = 1e-3  # acceptance: Jacobi-integral balance on an orbiting platform + flexible two-link arm with the orbital field on the links, passive, RK4 at 1 ms over 0.4 s (measured 3.1e-6: RK4 truncation of the elastic modes)
+CLOHESSY_WILTSHIRE_REL = 1e-6  # translating platform in orbit vs the closed-form Hill / Clohessy-Wiltshire solution over one orbit, RK4 at 10 s (n h = 0.01), / max |x|, max |y| (measured 3.6e-10, 2.1e-10)
