@@ -209,3 +209,10 @@ FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nod
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
+# -- flexible-arm inversion, feedback linearisation (flexdyn/flexarm/inversion.py, control/feedback_linearisation.py) --
+FL_ERROR_RESPONSE_ABS = 1e-6  # rad, acceptance: joint error of the feedback-linearised flexible arm (law at every RK4 stage, 1 ms) vs the closed-form second-order response from 1 deg; RK4 truncation of the linear error ODE (measured 4.4e-12 at 0.5 ms)
+ZERO_DYNAMICS_LOCKED_REL = 1e-6  # acceptance: zero-dynamics frequencies (central differences of the nonlinear internal dynamics, h = 1e-6) vs the locked-joint / locked-motor frequencies (eigh of the central-difference stiffness): truncation h^2, round-off eps / h^2 relative to K (measured 8e-9)
+TIP_ZERO_CONTINUOUS_REL = 1e-3  # acceptance: first tip-output zero sigma_1 sqrt(rhoA L^4 / EI) of one link with 10 clamped-mass assumed modes vs the continuous zero problem's root (measured 1.9e-6)
+INVERSION_IDENTITY = 1e-9  # the inversion torque fed to the KKT accelerations gives back the commanded joint accelerations, relative to max(1, |a|): a few linear solves, round-off (measured ~1e-12)
+PRESCRIBED_TRACK_ABS = 1e-8  # rad: joint angles of the flexible arm under the inversion torque (RK4 1 ms, law at every stage) vs the quintic profiles; RK4 truncation of exactly linearised outputs (measured 6.3e-12)
+PRESCRIBED_ENERGY = 1e-8  # energy_balance_rel of the same run (torque work integrated as a state, RK4 at 1 ms, modes up to 80 Hz; measured 2.5e-11)
