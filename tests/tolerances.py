@@ -216,3 +216,6 @@ TIP_ZERO_CONTINUOUS_REL = 1e-3  # acceptance: first tip-output zero sigma_1 sqrt
 INVERSION_IDENTITY = 1e-9  # the inversion torque fed to the KKT accelerations gives back the commanded joint accelerations, relative to max(1, |a|): a few linear solves, round-off (measured ~1e-12)
 PRESCRIBED_TRACK_ABS = 1e-8  # rad: joint angles of the flexible arm under the inversion torque (RK4 1 ms, law at every stage) vs the quintic profiles; RK4 truncation of exactly linearised outputs (measured 6.3e-12)
 PRESCRIBED_ENERGY = 1e-8  # energy_balance_rel of the same run (torque work integrated as a state, RK4 at 1 ms, modes up to 80 Hz; measured 2.5e-11)
+# -- task-priority redundancy resolution (control/task_priority.py) --
+TASK_PRIMARY_ABS = 1e-12  # acceptance: primary task J1 qdot - x1dot on the 3R arm away from singularities, damping off (unit-order rates; pseudo-inverses of well-conditioned 2x3 Jacobians, round-off)
+TASK_SECONDARY_REL = 1e-10  # Nakamura's secondary: exact (full-rank J2 P1) or the lstsq solution, relative to the rates: SVD pseudo-inverse vs lstsq, round-off times cond(J2 P1) (measured ~1e-14)
