@@ -65,6 +65,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.errors import NonPhysicalError, ShapeError
+from flexdyn.flexarm.collision import Obstacle
 from flexdyn.flexarm.minimal_form import s1_terms
 from flexdyn.flexarm.model import FlexArm
 from flexdyn.rigid import arm as rigid_arm
@@ -223,32 +224,6 @@ def chiaverini(J1: ArrayLike, dx1: ArrayLike, J2: ArrayLike, dx2: ArrayLike,
 # obstacles, clearance task, progress task, spheres of influence
 # ---------------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
-class Obstacle:
-    """A circle (planar, centre (2,)) or sphere (centre (3,)) of radius ``radius`` [m].
-
-    Parameters
-    ----------
-    centre : tuple of float
-        Centre [m], 2 or 3 coordinates.
-    radius : float
-        Radius [m] (>= 0).
-    name : str
-        Label.
-    """
-
-    centre: tuple[float, ...]
-    radius: float
-    name: str = "obstacle"
-
-    def __post_init__(self) -> None:
-        if len(self.centre) not in (2, 3) or not self.radius >= 0.0:
-            raise NonPhysicalError(f"obstacle {self.name}: expected a 2-D or 3-D centre and "
-                                   f"radius >= 0, got {self.centre}, {self.radius}",
-                                   name="obstacle", expected="centre (2|3,), radius >= 0",
-                                   got=(self.centre, self.radius))
-
-
 def clearance_task(points: ArrayLike, jacobians: ArrayLike, obstacles: Sequence[Obstacle],
                    influence: float | Sequence[float], gain: float, link_radius: float = 0.0
                    ) -> tuple[Array, Array, Array]:
@@ -262,7 +237,7 @@ def clearance_task(points: ArrayLike, jacobians: ArrayLike, obstacles: Sequence[
     jacobians : array_like, shape (p, k, n)
         Their position Jacobians.
     obstacles : sequence of Obstacle
-        Circles / spheres.
+        Circles / spheres (:class:`flexdyn.flexarm.collision.Obstacle`).
     influence : float or sequence of float
         Influence distance d_i per obstacle [m] (clearance below it activates the task).
     gain : float

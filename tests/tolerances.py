@@ -219,3 +219,6 @@ PRESCRIBED_ENERGY = 1e-8  # energy_balance_rel of the same run (torque work inte
 # -- task-priority redundancy resolution (control/task_priority.py) --
 TASK_PRIMARY_ABS = 1e-12  # acceptance: primary task J1 qdot - x1dot on the 3R arm away from singularities, damping off (unit-order rates; pseudo-inverses of well-conditioned 2x3 Jacobians, round-off)
 TASK_SECONDARY_REL = 1e-10  # Nakamura's secondary: exact (full-rank J2 P1) or the lstsq solution, relative to the rates: SVD pseudo-inverse vs lstsq, round-off times cond(J2 P1) (measured ~1e-14)
+# -- collision geometry of the deformed arm (flexdyn/flexarm/collision.py) --
+COLLISION_CLOSED_FORM_ABS = 1e-12  # m: signed distance of an undeformed arm to a circle vs the point-segment closed form (exact chords of straight links, round-off)
+COLLISION_CONVERGED_ABS = 1e-3  # m, acceptance: distance sampled until successive doublings differ by < 1 mm vs a 256-chord reference (chord error k h^2 / 8 < 1e-6 m for k < 2 1/m)
