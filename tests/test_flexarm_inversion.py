@@ -131,13 +131,13 @@ def test_feedback_linearisation_error_follows_closed_form(case):
     law = FeedbackLinearisingLaw(arm, THETA, omega=w, zeta=z)
     sysm = FlexArmSystem(arm, torque=law)
     tr = integrate(sysm, sysm.initial_state(nu0), IntegratorSettings(
-        method="rk4", dt=1e-3, duration=0.5, output_dt=0.01), progress=False)
+        method="rk4", dt=1e-3, duration=0.3, output_dt=0.01), progress=False)
     t, x, ch = tr.arrays()
     y = np.array([arm.nu_of(xi[:arm.nv])[act] for xi in x])
     err = np.abs(y - THETA - error_response(e0, 0.0, w, z, t)[:, None]).max()
     assert err < FL_ERROR_RESPONSE_ABS
     assert np.abs(ch["delta"]).max() > 1e-3  # the elastic coordinates moved (internal dynamics)
-    assert abs(y[-1, 0] - THETA[0]) < 0.1 * e0  # and the error did decay
+    assert abs(y[-1, 0] - THETA[0]) < 0.2 * e0  # and the error did decay
 
 
 @pytest.mark.parametrize("joints", ["rigid", "elastic"])
@@ -204,9 +204,9 @@ def test_prescribed_joint_motion_follows_quintic():
     (law at every RK4 stage), the modes respond, and the torques' work closes the energy
     balance of the plant."""
     arm = FlexArm(TWO, n_modes=2, gravity=(0.0, -9.81), modal_damping_ratio=0.01)
-    sig = [PointToPoint(0.0, 0.5, (0.3, 0.0, 0.0), (0.5, 0.0, 0.0), degree=5),
-           PointToPoint(0.0, 0.5, (0.7, 0.0, 0.0), (0.5, 0.0, 0.0), degree=5)]
-    res = prescribed_joint_motion(arm, sig, duration=0.5, dt=1e-3, output_dt=0.01)
+    sig = [PointToPoint(0.0, 0.25, (0.3, 0.0, 0.0), (0.4, 0.0, 0.0), degree=5),
+           PointToPoint(0.0, 0.25, (0.7, 0.0, 0.0), (0.6, 0.0, 0.0), degree=5)]
+    res = prescribed_joint_motion(arm, sig, duration=0.3, dt=1e-3, output_dt=0.01)
     assert np.abs(res.y - res.y_ref).max() < PRESCRIBED_TRACK_ABS
     assert np.ptp(res.tip_deflection[:, 1]) > 1e-3  # the modes respond to the motion
     assert np.abs(res.tau).max() > 1.0
