@@ -2,9 +2,10 @@
 
 The law (De Luca & Siciliano, "Inversion-based nonlinear control of robot arms with flexible
 links", J. Guidance, Control, and Dynamics 16(6), 1993; Spong, Hutchinson & Vidyasagar, *Robot
-Modeling and Control*, 2006, ch. 8 and 11): with y the actuated coordinates of a
-:class:`~flexdyn.flexarm.model.FlexArm` (joint angles of rigid joints, link-side motor angles of
-elastic joints) and y_d(t) a reference with rate and acceleration,
+Modeling and Control*, 2006, ch. 11, feedback linearisation incl. elastic joints): with y the
+actuated coordinates of a :class:`~flexdyn.flexarm.model.FlexArm` (joint angles of rigid
+joints, link-side motor angles of elastic joints) and y_d(t) a reference with rate and
+acceleration,
 
     w   = y_d'' - 2 zeta omega (ydot - y_d') - omega^2 (y - y_d),
     tau = S_a(q) w + drift(q, v)            (:mod:`flexdyn.flexarm.inversion`),

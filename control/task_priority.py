@@ -23,9 +23,12 @@ J1 (m1, n), J2 (m2, n); P1 = I - J1^+ J1 projects onto the null space of J1.
   singularities (|qdot| <= |J1^+ x1dot| + |J2^+ x2dot|), at the price of a secondary-task error.
 * Damped least squares near kinematic singularities (Nakamura & Hanafusa, "Inverse kinematic
   solutions with singularity robustness for robot manipulator control", J. Dyn. Sys. Meas.
-  Control 108, 1986; Wampler 1986): J^# = J^T (J J^T + lambda^2 I)^-1 with the variable
-  damping of Maciejewski & Klein ("Numerical filtering for the operation of robotic
-  manipulators through kinematically singular configurations", J. Robotic Systems 5(6), 1988):
+  Control 108, 1986; Wampler, "Manipulator inverse kinematic solutions based on vector
+  formulations and damped least-squares methods", IEEE Trans. SMC 16(1), 1986):
+  J^# = J^T (J J^T + lambda^2 I)^-1, with a damping that acts only near a singularity, in the
+  singular-value form used with numerical filtering (Maciejewski & Klein, "Numerical filtering
+  for the operation of robotic manipulators through kinematically singular configurations",
+  J. Robotic Systems 5(6), 1988; Nakamura & Hanafusa schedule it on the manipulability instead):
   lambda^2 = (1 - (sigma_min / eps)^2) lambda_max^2 when the smallest singular value sigma_min
   is below eps, else 0 (the pseudo-inverse).
 
@@ -75,7 +78,8 @@ Array = NDArray[np.float64]
 
 __all__ = ["DampingSettings", "Obstacle", "damped_pinv", "null_projector", "nakamura",
            "chiaverini", "clearance_task", "progress_task", "predicted_modal_coordinates",
-           "influence_distance", "position_task", "DYNAMIC_AMPLIFICATION"]
+           "influence_distance", "position_task", "predicted_deflection",
+           "DYNAMIC_AMPLIFICATION"]
 
 #: kappa of the sphere-of-influence rule: a suddenly applied load deflects an undamped mode up
 #: to twice its static deflection.
@@ -352,6 +356,34 @@ def predicted_modal_coordinates(arm: FlexArm, theta: ArrayLike, thetadot: ArrayL
     t = s1_terms(arm, q, v)
     load = t.B[n:n + d, :n] @ np.asarray(thetaddot, float) + t.H[n:n + d]
     return -np.linalg.solve(t.K[n:n + d, n:n + d], load)
+
+
+def predicted_deflection(arm: FlexArm, theta: ArrayLike, thetadot: ArrayLike,
+                         thetaddot: ArrayLike, link: int, station: float) -> float:
+    """w_pred [m]: the transverse deflection v(s) = phi_v(s) . delta_link of link ``link`` at
+    ``station`` s [m] under the quasi-static modal coordinates of
+    :func:`predicted_modal_coordinates` (0 for a rigid link).
+
+    Parameters
+    ----------
+    arm : FlexArm
+        A flexible-link arm with rigid joints.
+    theta : array_like, shape (nj,)
+        Joint angles [rad].
+    thetadot : array_like, shape (nj,)
+        Joint rates [rad/s].
+    thetaddot : array_like, shape (nj,)
+        Joint accelerations [rad/s^2].
+    link : int
+        Link index (0-based), e.g. :attr:`flexdyn.flexarm.collision.Clearance.link`.
+    station : float
+        s [m] on that link, e.g. :attr:`flexdyn.flexarm.collision.Clearance.station`.
+    """
+    if link not in arm.flexible:
+        return 0.0
+    delta = predicted_modal_coordinates(arm, theta, thetadot, thetaddot)
+    phi = arm.body(link).body.station(float(station)).phi_v[0]
+    return float(phi @ delta[arm.delta_slices[link]])
 
 
 def influence_distance(base: float, predicted_deflection: float,

@@ -17,6 +17,7 @@ from flexdyn.control.task_priority import (
     influence_distance,
     nakamura,
     position_task,
+    predicted_deflection,
     predicted_modal_coordinates,
     progress_task,
 )
@@ -166,4 +167,9 @@ def test_predicted_deflection_is_the_quasi_static_one():
     lin = (predicted_modal_coordinates(arm, th, np.zeros(2), a) - pred)
     lin2 = (predicted_modal_coordinates(arm, th, np.zeros(2), 2 * a) - pred)
     assert np.allclose(lin2, 2 * lin, rtol=1e-9, atol=0)
-    assert influence_distance(0.1, 0.02) == pytest.approx(0.14)
+    # the deflection at the tip of link 2 is the arm's own tip deflection at those coordinates
+    q, _ = arm.configure(np.r_[th, pred])
+    w_tip = predicted_deflection(arm, th, np.zeros(2), np.zeros(2), 1, 0.4)
+    assert w_tip == pytest.approx(arm.tip_deflections(q)[1], rel=1e-12)
+    assert abs(w_tip) > 1e-4
+    assert influence_distance(0.1, w_tip) == pytest.approx(0.1 + 2 * abs(w_tip))

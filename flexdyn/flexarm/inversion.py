@@ -16,12 +16,12 @@ so fddot = B_ff^-1 (r_f - B_fa yddot) and
 the Schur complement of the elastic block B_ff in B (positive definite). y has vector relative
 degree (2, ..., 2) everywhere: yddot = S_a^-1 (tau - B_af B_ff^-1 r_f + r_a), and the
 decoupling matrix (the coefficient of tau in yddot, Isidori, *Nonlinear Control Systems*, 3rd
-ed., 1995, sec. 5.1) is S_a^-1 = [B^-1]_aa (block inversion). Imposing yddot = w (any outer
+ed., 1995, ch. 5) is S_a^-1 = [B^-1]_aa (block inversion). Imposing yddot = w (any outer
 law) with this tau linearises and decouples the outputs exactly; the free coordinates obey the
 internal dynamics fddot = B_ff^-1 (r_f - B_fa w), integrated with the plant (De Luca &
 Siciliano, "Inversion-based nonlinear control of robot arms with flexible links", J. Guidance,
 Control, and Dynamics 16(6), 1993; Spong, Hutchinson & Vidyasagar, *Robot Modeling and
-Control*, 2006, ch. 11 for elastic joints). With y = y_d(t) prescribed (w = y_d''), the same
+Control*, 2006, ch. 11, for elastic joints). With y = y_d(t) prescribed (w = y_d''), the same
 torque is the input that makes the flexible arm follow a joint trajectory.
 
 Zero dynamics: the internal dynamics with the outputs held (y = y0, ydot = 0, w = 0),
