@@ -211,3 +211,16 @@ def test_prescribed_joint_motion_follows_quintic():
     assert np.ptp(res.tip_deflection[:, 1]) > 1e-3  # the modes respond to the motion
     assert np.abs(res.tau).max() > 1.0
     assert res.energy_balance_rel < PRESCRIBED_ENERGY
+
+
+def test_two_link_end_effector_output_is_non_minimum_phase():
+    """Joint torques to the end-effector position of the two-link arm (no gravity): the
+    transmission zeros include real pairs +-sigma (a zero in the right half-plane), the
+    collocated ones do not."""
+    arm = FlexArm(TWO, n_modes=2, gravity=None)
+    z = transmission_zeros(arm, THETA, "end_effector")
+    real = z[np.abs(z.imag) < 1e-9 * np.abs(z)].real
+    assert (real > 0).sum() >= 1 and np.allclose(np.sort(real[real > 0]),
+                                                  np.sort(-real[real < 0]), rtol=1e-6)
+    zc = transmission_zeros(arm, THETA, "actuated")
+    assert np.abs(zc.real).max() < 1e-6 * np.abs(zc).max()

@@ -36,7 +36,9 @@ state (x, xdot), output y = C x. Transmission zeros: the finite generalised eige
 Rosenbrock pencil (python-control ``StateSpace.zeros``). Outputs offered by
 :func:`output_matrix`: ``"actuated"`` (collocated: zeros = +-i omega of the locked problem),
 ``"joint"`` (the link angles theta; differs from "actuated" only for elastic joints: relative
-degree 4 without transmission damping, 3 with it), ``"tip"`` (per link the linearised tip
+degree 4 without transmission damping, 3 with it), ``"end_effector"`` (the world position of
+the last link's tip; a 2-link arm's zeros from the torques to it include real pairs: non-minimum
+phase), ``"tip"`` (per link the linearised tip
 displacement normal to the link's root axis, y_i = L_i theta_i + v_i(L_i): for one link with a
 hub torque a non-minimum-phase output whose zeros are real pairs +-sigma_k; Cannon & Schmitz,
 "Initial experiments on the end-point control of a flexible one-link robot", IJRR 3(3), 1984;
@@ -288,9 +290,12 @@ def linear_model(arm: FlexArm, theta: ArrayLike) -> LinearModel:
                        K=0.5 * (K + K.T), E=np.asarray(arm.E, float).copy())
 
 
-def output_matrix(arm: FlexArm, output: str | ArrayLike = "actuated") -> Array:
+def output_matrix(arm: FlexArm, output: str | ArrayLike = "actuated",
+                  theta: ArrayLike | None = None) -> Array:
     """C (ny, n_nu) of the position outputs y = C nu (module docstring): ``"actuated"``,
-    ``"joint"``, ``"tip"``, or an explicit (ny, n_nu) matrix.
+    ``"joint"``, ``"tip"``, ``"end_effector"`` (the world (x, y) of the last link's tip,
+    linearised by central differences about the static equilibrium at ``theta``: two rows), or
+    an explicit (ny, n_nu) matrix.
 
     Parameters
     ----------
@@ -298,6 +303,8 @@ def output_matrix(arm: FlexArm, output: str | ArrayLike = "actuated") -> Array:
         The arm.
     output : str or array_like
         Output name or matrix.
+    theta : array_like, shape (nj,), optional
+        Joint angles [rad] of the equilibrium (needed by ``"end_effector"`` only).
     """
     if not isinstance(output, str):
         C = np.atleast_2d(np.asarray(output, float))
@@ -305,6 +312,8 @@ def output_matrix(arm: FlexArm, output: str | ArrayLike = "actuated") -> Array:
             raise ShapeError(f"output: expected (ny, {arm.n_nu}), got {C.shape}",
                              name="output", expected=("ny", arm.n_nu), got=C.shape)
         return C
+    if output == "end_effector":
+        return _end_effector_rows(arm, theta)
     C = np.zeros((arm.nj, arm.n_nu))
     if output == "actuated":
         C[np.arange(arm.nj), actuated_coordinates(arm)] = 1.0
@@ -318,9 +327,32 @@ def output_matrix(arm: FlexArm, output: str | ArrayLike = "actuated") -> Array:
                     idx = arm.nj + np.arange(arm.nd)[arm.delta_slices[i]]
                     C[i, idx] = phi
     else:
-        raise NonPhysicalError(f"output: expected 'actuated', 'joint', 'tip' or a matrix, got "
-                               f"{output!r}", name="output",
-                               expected=("actuated", "joint", "tip"), got=output)
+        raise NonPhysicalError(f"output: expected 'actuated', 'joint', 'tip', 'end_effector' "
+                               f"or a matrix, got {output!r}", name="output",
+                               expected=("actuated", "joint", "tip", "end_effector"),
+                               got=output)
+    return C
+
+
+def _end_effector_rows(arm: FlexArm, theta: ArrayLike | None) -> Array:
+    if theta is None:
+        raise NonPhysicalError("output 'end_effector': expected the joint angles theta of the "
+                               "equilibrium, got None", name="theta", expected="(nj,)",
+                               got=None)
+    nu0, _ = static_deflection(arm, theta)
+    b = arm.body(arm.nj - 1)
+    sl = arm.asm.slices[b.name]
+
+    def tip(nu: Array) -> Array:
+        q, _ = arm.configure(nu)
+        return b.point_pose(q[sl], "tip")[:2]
+
+    C = np.empty((2, arm.n_nu))
+    for c in range(arm.n_nu):
+        p, m = nu0.copy(), nu0.copy()
+        p[c] += _FD
+        m[c] -= _FD
+        C[:, c] = (tip(p) - tip(m)) / (2.0 * _FD)
     return C
 
 
@@ -456,7 +488,7 @@ def transmission_zeros(arm: FlexArm, theta: ArrayLike, output: str | ArrayLike =
     max_modulus : float
         Largest finite zero kept [1/s].
     """
-    C = output_matrix(arm, output)
+    C = output_matrix(arm, output, theta)
     if C.shape[0] != arm.nj:
         raise ShapeError(f"transmission zeros: expected {arm.nj} outputs (square), got "
                          f"{C.shape[0]}", name="output", expected=arm.nj, got=C.shape[0])
