@@ -281,10 +281,12 @@ def clearance_task(points: ArrayLike, jacobians: ArrayLike, obstacles: Sequence[
 
 
 def position_task(arm: ArmModel, data: ArmData, q: ArrayLike, frame: str | int,
-                  planar: bool | None = None) -> tuple[Array, Array]:
-    """Position p and position Jacobian J_p of a frame of any arm from URDF (Pinocchio,
-    world axes, ``local_world_aligned``): (2,), (2, nv) rows (x, y) for a planar arm, else
-    (3,), (3, nv).
+                  planar: bool | None = None, offset: ArrayLike | None = None
+                  ) -> tuple[Array, Array]:
+    """Position p and position Jacobian J_p of a point fixed in a frame of any arm from URDF
+    (Pinocchio, world axes): the frame origin, or the point at ``offset`` (3,) in the frame's
+    axes, J_p = J_o - [p - o]_x J_w (J_o, J_w the ``local_world_aligned`` linear and angular
+    rows). (2,), (2, nv) rows (x, y) for a planar arm, else (3,), (3, nv).
 
     Parameters
     ----------
@@ -298,13 +300,23 @@ def position_task(arm: ArmModel, data: ArmData, q: ArrayLike, frame: str | int,
         Frame name or index.
     planar : bool, optional
         Planar rows (default: ``arm.is_planar``).
+    offset : array_like, shape (3,), optional
+        The point in the frame's axes [m] (default: the origin).
     """
     q = np.asarray(q, float)
+    M = rigid_arm.frame_placement(arm, data, q, frame)
+    J = rigid_arm.frame_jacobian(arm, data, q, frame)
+    o = np.array(M.translation)
+    if offset is None:
+        p, Jp = o, J[:3].copy()
+    else:
+        r = np.asarray(M.rotation) @ np.asarray(offset, float)
+        p = o + r
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        Jp = J[:3] - skew @ J[3:]
     if arm.is_planar if planar is None else planar:
-        return (rigid_arm.planar_pose(arm, data, q, frame)[:2],
-                rigid_arm.planar_jacobian(arm, data, q, frame)[:2])
-    p = np.array(rigid_arm.frame_placement(arm, data, q, frame).translation)
-    return p, rigid_arm.frame_jacobian(arm, data, q, frame)[:3]
+        return p[:2], Jp[:2]
+    return p, Jp
 
 
 def progress_task(tip_jacobian: ArrayLike, direction: ArrayLike) -> Array:

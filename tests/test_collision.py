@@ -17,7 +17,7 @@ from flexdyn.flexarm.collision import (
     signed_distance,
 )
 from helpers import REPO
-from tolerances import COLLISION_CLOSED_FORM_ABS, COLLISION_CONVERGED_ABS
+from tolerances import COLLISION_CLOSED_FORM_ABS, COLLISION_CONVERGED_ABS, CONTACT_TIME_ABS
 
 TWO = REPO / "urdf" / "two_link_flexible.urdf"
 L1, L2 = 0.5, 0.4
@@ -86,5 +86,5 @@ def test_contact_time_of_a_sweeping_arm(arm):
     qs = [arm.configure(np.r_[w * tk, 0.0, np.zeros(arm.nd)])[0] for tk in t]
     d = clearance_history(arm, qs, [Obstacle(tuple(c), R)], link_radius=r)[:, 0]
     assert d[0] > 0 and d[-1] < 0
-    assert contact_time(t, d) == pytest.approx(t_ref, abs=1e-4)
+    assert contact_time(t, d) == pytest.approx(t_ref, abs=CONTACT_TIME_ABS)
     assert contact_time(t, d + 1.0) is None

@@ -15,7 +15,7 @@ from flexdyn.control.feedback_linearisation import (
     prescribed_joint_motion,
 )
 from flexdyn.control.trajectories import PointToPoint
-from flexdyn.flexarm import FlexArm, FlexArmSystem, FlexibleJoint, frequencies
+from flexdyn.flexarm import FlexArm, FlexArmSystem, FlexibleJoint, frequencies, s1_terms
 from flexdyn.flexarm.inversion import (
     actuated_coordinates,
     inversion,
@@ -29,11 +29,13 @@ from flexdyn.sim.integrators import IntegratorSettings, integrate
 from helpers import REPO
 from tolerances import (
     FL_ERROR_RESPONSE_ABS,
+    INVERSION_DECOUPLING_REL,
     INVERSION_IDENTITY,
     PRESCRIBED_ENERGY,
     PRESCRIBED_TRACK_ABS,
     TIP_ZERO_CONTINUOUS_REL,
     ZERO_DYNAMICS_LOCKED_REL,
+    ZEROS_LOCKED_REL,
 )
 
 TWO = REPO / "urdf" / "two_link_flexible.urdf"
@@ -94,15 +96,15 @@ def test_inversion_identity_and_decoupling(rng, joints):
         scale = max(1.0, float(np.abs(nudd).max()))
         assert np.abs(nudd[act] - w).max() < INVERSION_IDENTITY * scale
         assert np.abs(nudd - inv.accelerations(w)).max() < INVERSION_IDENTITY * scale
-        from flexdyn.flexarm import s1_terms
-
         Bi = np.linalg.inv(s1_terms(arm, q, v).B)
-        assert np.allclose(inv.decoupling, Bi[np.ix_(act, act)], rtol=1e-10, atol=0)
+        assert np.allclose(inv.decoupling, Bi[np.ix_(act, act)], rtol=INVERSION_DECOUPLING_REL,
+                           atol=0)
     lm = linear_model(arm, THETA)
     r, dec = relative_degree(lm, output_matrix(arm, "actuated"))
     assert list(r) == [2, 2]
     q0, v0 = arm.configure(lm.nu0)
-    assert np.allclose(dec, inversion(arm, q0, v0).decoupling, rtol=1e-9, atol=0)
+    assert np.allclose(dec, inversion(arm, q0, v0).decoupling, rtol=INVERSION_DECOUPLING_REL,
+                       atol=0)
 
 
 def test_relative_degree_of_link_angles_behind_elastic_joints():
@@ -150,11 +152,11 @@ def test_zero_dynamics_equal_locked_frequencies(joints):
     locked = frequencies(arm, THETA, joints="locked", n=None)
     assert zd.frequencies_hz.shape == locked.shape
     assert np.abs(zd.frequencies_hz / locked - 1.0).max() < ZERO_DYNAMICS_LOCKED_REL
-    assert np.abs(zd.eigenvalues.real).max() < 1e-6 * np.abs(zd.eigenvalues).max()
+    assert np.abs(zd.eigenvalues.real).max() < ZEROS_LOCKED_REL * np.abs(zd.eigenvalues).max()
     z = transmission_zeros(arm, THETA, "actuated")
     assert z.size == 2 * locked.size
-    assert np.abs(np.sort(np.abs(z))[::2] / (2 * np.pi) / locked - 1.0).max() < 1e-6
-    assert np.abs(z.real).max() < 1e-6 * np.abs(z).max()
+    assert np.abs(np.sort(np.abs(z))[::2] / (2 * np.pi) / locked - 1.0).max() < ZEROS_LOCKED_REL
+    assert np.abs(z.real).max() < ZEROS_LOCKED_REL * np.abs(z).max()
 
 
 def _continuous_tip_zero() -> float:
@@ -196,7 +198,7 @@ def test_single_link_tip_zeros_match_continuous_beam(tmp_path):
     assert abs(s1 / _continuous_tip_zero() - 1.0) < TIP_ZERO_CONTINUOUS_REL
     # the collocated output of the same link: zeros on the imaginary axis only
     zc = transmission_zeros(arm, [0.0], "actuated")
-    assert np.abs(zc.real).max() < 1e-6 * np.abs(zc).max()
+    assert np.abs(zc.real).max() < ZEROS_LOCKED_REL * np.abs(zc).max()
 
 
 def test_prescribed_joint_motion_follows_quintic():
@@ -221,6 +223,6 @@ def test_two_link_end_effector_output_is_non_minimum_phase():
     z = transmission_zeros(arm, THETA, "end_effector")
     real = z[np.abs(z.imag) < 1e-9 * np.abs(z)].real
     assert (real > 0).sum() >= 1 and np.allclose(np.sort(real[real > 0]),
-                                                  np.sort(-real[real < 0]), rtol=1e-6)
+                                                  np.sort(-real[real < 0]), rtol=ZEROS_LOCKED_REL)
     zc = transmission_zeros(arm, THETA, "actuated")
-    assert np.abs(zc.real).max() < 1e-6 * np.abs(zc).max()
+    assert np.abs(zc.real).max() < ZEROS_LOCKED_REL * np.abs(zc).max()

@@ -24,7 +24,12 @@ from flexdyn.control.task_priority import (
 from flexdyn.flexarm import FlexArm, static_deflection
 from flexdyn.rigid import load_arm
 from helpers import REPO
-from tolerances import TASK_PRIMARY_ABS, TASK_SECONDARY_REL
+from tolerances import (
+    TASK_CLOSED_FORM_REL,
+    TASK_POINT_JACOBIAN_FD,
+    TASK_PRIMARY_ABS,
+    TASK_SECONDARY_REL,
+)
 
 S0_ARM = REPO / "urdf" / "s0_arm.urdf"
 TWO = REPO / "urdf" / "two_link_flexible.urdf"
@@ -81,7 +86,8 @@ def test_chiaverini_closed_form_and_bounded_through_algorithmic_singularity(arm3
         dx1, dx2 = rng.normal(size=2), rng.normal(size=1)
         J1p = J1.T @ np.linalg.inv(J1 @ J1.T)
         ref = J1p @ dx1 + (np.eye(3) - J1p @ J1) @ (J2.T @ np.linalg.inv(J2 @ J2.T) @ dx2)
-        assert np.abs(chiaverini(J1, dx1, J2, dx2) - ref).max() < 1e-12 * np.abs(ref).max()
+        err = np.abs(chiaverini(J1, dx1, J2, dx2) - ref).max()
+        assert err < TASK_CLOSED_FORM_REL * np.abs(ref).max()
     # an algorithmic singularity: the null vector of the tip Jacobian n = J1[0] x J1[1] has
     # 1 . n = l1 l2 sin(q2), so at q2 = 0 (q3 away from 0 and pi) the orientation row is
     # orthogonal to the self-motion while J1 and J2 keep full rank
@@ -173,3 +179,20 @@ def test_predicted_deflection_is_the_quasi_static_one():
     assert w_tip == pytest.approx(arm.tip_deflections(q)[1], rel=1e-12)
     assert abs(w_tip) > 1e-4
     assert influence_distance(0.1, w_tip) == pytest.approx(0.1 + 2 * abs(w_tip))
+
+
+def test_point_jacobian_on_a_link_matches_finite_differences(arm3r, rng):
+    """A point fixed in link 2's frame: position from the frame placement, Jacobian against
+    central differences (h = 1e-6: truncation ~1e-12, round-off ~1e-10)."""
+    arm, data = arm3r
+    off = np.array([0.1, 0.02, 0.0])
+    q = rng.uniform(-1, 1, 3)
+    p, J = position_task(arm, data, q, "joint2", offset=off)
+    Jfd = np.empty_like(J)
+    for k in range(3):
+        dq = np.zeros(3)
+        dq[k] = 1e-6
+        Jfd[:, k] = (position_task(arm, data, q + dq, "joint2", offset=off)[0]
+                     - position_task(arm, data, q - dq, "joint2", offset=off)[0]) / 2e-6
+    assert np.abs(J - Jfd).max() < TASK_POINT_JACOBIAN_FD
+    assert p.shape == (2,) and J.shape == (2, 3)

@@ -222,3 +222,8 @@ TASK_SECONDARY_REL = 1e-10  # Nakamura's secondary: exact (full-rank J2 P1) or t
 # -- collision geometry of the deformed arm (flexdyn/flexarm/collision.py) --
 COLLISION_CLOSED_FORM_ABS = 1e-12  # m: signed distance of an undeformed arm to a circle vs the point-segment closed form (exact chords of straight links, round-off)
 COLLISION_CONVERGED_ABS = 1e-3  # m, acceptance: distance sampled until successive doublings differ by < 1 mm vs a 256-chord reference (chord error k h^2 / 8 < 1e-6 m for k < 2 1/m)
+INVERSION_DECOUPLING_REL = 1e-9  # S_a^-1 vs [B^-1]_aa (block inversion) and vs the linear model's Markov parameter C A B at rest: two solves of an SPD matrix of condition ~1e6 (measured ~1e-12)
+ZEROS_LOCKED_REL = 1e-6  # |transmission zeros| of the collocated outputs (Rosenbrock pencil, QZ) vs the locked frequencies, and |Re z| / |z| of zeros that must be imaginary: QZ on a 2 n_nu + nj pencil with entries from 1 to 1e6 (measured 1e-9 relative, |Re z| / |z| ~1e-13)
+TASK_CLOSED_FORM_REL = 1e-12  # Chiaverini's rates vs the explicit J^T (J J^T)^-1 closed form on well-conditioned 3R Jacobians: SVD vs normal equations, round-off
+TASK_POINT_JACOBIAN_FD = 1e-8  # point Jacobian J_o - [r]_x J_w vs central differences of the point position (h = 1e-6): truncation h^2, round-off eps / h ~1e-10
+CONTACT_TIME_ABS = 1e-4  # s: interpolated first contact of a link sweeping at 1 rad/s sampled every 10 ms vs the closed-form instant: linear interpolation of a smooth distance, error ~ d'' dt^2 / 8 (measured 3e-6)
