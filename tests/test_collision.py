@@ -13,11 +13,17 @@ from flexdyn.flexarm.collision import (
     centre_line,
     clearance_history,
     contact_time,
+    point_jacobian,
     polyline_distance,
     signed_distance,
 )
 from helpers import REPO
-from tolerances import COLLISION_CLOSED_FORM_ABS, COLLISION_CONVERGED_ABS, CONTACT_TIME_ABS
+from tolerances import (
+    COLLISION_CLOSED_FORM_ABS,
+    COLLISION_CONVERGED_ABS,
+    CONTACT_TIME_ABS,
+    TASK_POINT_JACOBIAN_FD,
+)
 
 TWO = REPO / "urdf" / "two_link_flexible.urdf"
 L1, L2 = 0.5, 0.4
@@ -88,3 +94,23 @@ def test_contact_time_of_a_sweeping_arm(arm):
     assert d[0] > 0 and d[-1] < 0
     assert contact_time(t, d) == pytest.approx(t_ref, abs=CONTACT_TIME_ABS)
     assert contact_time(t, d + 1.0) is None
+
+
+def test_point_jacobian_of_the_deformed_arm(arm):
+    """Position and minimal-coordinate Jacobian of the nearest point: the position is the
+    centre-line point, the Jacobian matches central differences in nu (h = 1e-6)."""
+    nu = np.r_[0.4, -0.6, 0.03, -0.002, 0.02, 0.001]
+    q, _ = arm.configure(nu)
+    ob = Obstacle((0.55, 0.35), 0.05)
+    cl = signed_distance(arm, q, ob, 0.01)
+    p, J = point_jacobian(arm, q, cl.link, cl.station)
+    assert np.linalg.norm(p - ob.centre) - 0.06 == pytest.approx(cl.distance,
+                                                                 abs=COLLISION_CONVERGED_ABS)
+    Jfd = np.empty_like(J)
+    for k in range(arm.n_nu):
+        d = np.zeros(arm.n_nu)
+        d[k] = 1e-6
+        Jfd[:, k] = (point_jacobian(arm, arm.configure(nu + d)[0], cl.link, cl.station)[0]
+                     - point_jacobian(arm, arm.configure(nu - d)[0], cl.link, cl.station)[0]
+                     ) / 2e-6
+    assert np.abs(J - Jfd).max() < TASK_POINT_JACOBIAN_FD

@@ -28,12 +28,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.errors import NonPhysicalError, ShapeError
+from flexdyn.flexarm.minimal_form import velocity_map
 from flexdyn.flexarm.model import FlexArm
 
 Array = NDArray[np.float64]
 
 __all__ = ["Obstacle", "Clearance", "centre_line", "polyline_distance", "signed_distance",
-           "clearance_history", "contact_time"]
+           "clearance_history", "contact_time", "point_jacobian"]
 
 
 @dataclass(frozen=True)
@@ -247,3 +248,30 @@ def contact_time(t: ArrayLike, clearance: ArrayLike) -> float | None:
     if k == 0:
         return float(t[0])
     return float(t[k - 1] + (t[k] - t[k - 1]) * d[k - 1] / (d[k - 1] - d[k]))
+
+
+def point_jacobian(arm: FlexArm, q: ArrayLike, link: int, station: float) -> tuple[Array, Array]:
+    """World position (2,) [m] of the material point at ``station`` s [m] of link ``link``
+    on the deformed arm, and its Jacobian (2, n_nu) with respect to the minimal coordinates'
+    rates (joint rates, modal rates, motor rates): J = J_body(s) T(q) (the link body's point
+    Jacobian through the velocity map of :mod:`flexdyn.flexarm.minimal_form`). Its joint
+    columns give the clearance task of the flexible arm.
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm.
+    q : array_like, shape (nv,)
+        Assembly coordinates.
+    link : int
+        Link index (0-based), e.g. :attr:`Clearance.link`.
+    station : float
+        s [m] on that link, e.g. :attr:`Clearance.station`.
+    """
+    q = np.asarray(q, float)
+    b = arm.body(link)
+    sl = arm.asm.slices[b.name]
+    point = float(station) if link in arm.flexible else (float(station) - b.com_x, 0.0)
+    Jb = np.zeros((3, arm.nv))
+    Jb[:, sl] = b.point_jacobian(q[sl], point)
+    return b.point_pose(q[sl], point)[:2], (Jb @ velocity_map(arm, q))[:2]
