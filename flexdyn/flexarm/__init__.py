@@ -4,9 +4,21 @@
 from a URDF through Pinocchio; :mod:`~flexdyn.flexarm.model` builds the arm on the planar
 assembly (:class:`FlexArm`, :class:`FlexArmSystem`); :mod:`~flexdyn.flexarm.minimal_form` gives the
 S1-form terms, the singular-perturbation slow and fast models, the alternate model and the
-configuration-dependent natural frequencies.
+configuration-dependent natural frequencies; :mod:`~flexdyn.flexarm.inversion` the inversion
+(decoupling matrix, feedback-linearising torque, zero dynamics, transmission zeros) and
+:mod:`~flexdyn.flexarm.collision` the signed distance of the deformed arm to obstacles.
 """
 
+from flexdyn.flexarm.collision import Obstacle, signed_distance
+from flexdyn.flexarm.inversion import (
+    Inversion,
+    LinearModel,
+    ZeroDynamics,
+    inversion,
+    linear_model,
+    transmission_zeros,
+    zero_dynamics,
+)
 from flexdyn.flexarm.minimal_form import (
     FastModel,
     S1Terms,
@@ -27,3 +39,5 @@ __all__ = ["FlexArm", "FlexArmSystem", "FlexibleJoint", "FastModel", "S1Terms", 
            "alternate_accelerations", "fast_model", "frequencies", "nu_accelerations",
            "s1_terms", "slow_model", "static_deflection", "velocity_map", "LinkSpec",
            "RigidPart", "Skeleton", "read_skeleton"]
+__all__ += ["Inversion", "LinearModel", "ZeroDynamics", "inversion", "linear_model",
+            "transmission_zeros", "zero_dynamics", "Obstacle", "signed_distance"]
