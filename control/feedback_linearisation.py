@@ -18,6 +18,10 @@ error dynamics hold to the integrator's accuracy); sampled, it goes through
 ``torque`` of :class:`~flexdyn.flexarm.model.FlexArmSystem`, which latches it in
 ``begin_step``).
 
+Behind an elastic joint the law linearises the MOTOR angle (relative degree 2); the link angle
+itself has relative degree 4 (3 with transmission damping,
+:func:`flexdyn.flexarm.inversion.relative_degree`) and is not an output of this law.
+
 With omega = 0 and a consistent initial state (y(0) = y_d(0), ydot(0) = y_d'(0)) the law is
 pure inversion: :func:`prescribed_joint_motion` integrates the flexible arm under it and returns
 the joint torques that make it follow the trajectory, with the elastic response.
