@@ -43,7 +43,10 @@ displacement normal to the link's root axis, y_i = L_i theta_i + v_i(L_i): for o
 hub torque a non-minimum-phase output whose zeros are real pairs +-sigma_k; Cannon & Schmitz,
 "Initial experiments on the end-point control of a flexible one-link robot", IJRR 3(3), 1984;
 Spector & Flashner, "Modeling and design implications of noncollocated control in flexible
-systems", J. Dyn. Sys. Meas. Control 112, 1990).
+systems", J. Dyn. Sys. Meas. Control 112, 1990). With N assumed modes only the lowest of these
+zeros converge: on the test link (10 clamped-free modes) the first two pairs are real and
+within 2e-6 and 1.2e-3 of the continuous zero problem's roots, the higher ones come out as
+complex quadruples (truncation), so read the tip zeros from the bottom up.
 """
 
 from __future__ import annotations
