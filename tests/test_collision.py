@@ -1,4 +1,4 @@
-"""Collision geometry of the deformed flexible arm (issue 15 item 4): signed distance against
+"""Collision geometry of the deformed flexible arm: signed distance against
 closed forms for a straight arm and a circle, converged sampling of a deformed arm, the
 deformed centre line's tip at the arm's tip, contact time."""
 

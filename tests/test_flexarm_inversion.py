@@ -1,4 +1,4 @@
-"""Inversion of flexible arms (issue 15 item 2): the inversion identity, relative degree and
+"""Inversion of flexible arms: the inversion identity, relative degree and
 decoupling matrix, feedback linearisation against the closed-form error response, zero
 dynamics against the locked-joint / locked-motor frequencies, the tip-output zeros of one link
 against the continuous beam's zero problem, prescribed joint motions."""

@@ -1,4 +1,4 @@
-"""Task-priority redundancy resolution (issue 15 item 3) on the planar 3R arm of urdf/s0_arm:
+"""Task-priority redundancy resolution on the planar 3R arm of urdf/s0_arm:
 primary task exact, Nakamura's secondary exact / least squares, Chiaverini's closed form and
 boundedness through an algorithmic singularity, damped least squares at a kinematic
 singularity, the clearance task, the predicted deflection of the spheres of influence."""
