@@ -41,7 +41,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.control.trajectories import Signal, stack
 from flexdyn.errors import NonPhysicalError, ShapeError
-from flexdyn.flexarm.inversion import actuated_coordinates, inversion
+from flexdyn.flexarm.closed_form import ClosedFormArm
+from flexdyn.flexarm.inversion import actuated_coordinates, closed_form_inversion, inversion
 from flexdyn.flexarm.minimal_form import static_deflection
 from flexdyn.flexarm.model import FlexArm, FlexArmSystem
 from flexdyn.sim.integrators import IntegratorSettings, integrate
@@ -79,15 +80,22 @@ class FeedbackLinearisingLaw:
         Natural frequency of the error dynamics [rad/s] (>= 0).
     zeta : float or sequence of float
         Damping ratio of the error dynamics (>= 0).
+    closed_form : ClosedFormArm, optional
+        The arm's compiled closed-form model: the law then evaluates the inversion on it
+        (:func:`flexdyn.flexarm.inversion.closed_form_inversion`, the same equations, much
+        faster); :meth:`torque_minimal` takes minimal coordinates directly.
     """
 
     def __init__(self, arm: FlexArm, reference: Sequence[Signal] | ArrayLike,
-                 omega: float | Sequence[float], zeta: float | Sequence[float] = 1.0) -> None:
+                 omega: float | Sequence[float], zeta: float | Sequence[float] = 1.0,
+                 closed_form: ClosedFormArm | None = None) -> None:
         self.arm = arm
+        self.closed_form = closed_form
         n = arm.nj
         self.omega = _per_joint("omega", omega, n)
         self.zeta = _per_joint("zeta", zeta, n)
         self.act = actuated_coordinates(arm)
+        self._coords = (self.act, np.setdiff1d(np.arange(arm.n_nu), self.act))
         if isinstance(reference, Sequence) and reference and isinstance(reference[0], Signal):
             if len(reference) != n:
                 raise ShapeError(f"reference: expected {n} signals, got {len(reference)}",
@@ -131,11 +139,35 @@ class FeedbackLinearisingLaw:
         e, e1 = nu[self.act] - yd, nudot[self.act] - yd1
         return yd2 - 2.0 * self.zeta * self.omega * e1 - self.omega ** 2 * e
 
+    def torque_minimal(self, t: float, nu: ArrayLike, nudot: ArrayLike) -> Array:
+        """tau (nj,) [N m] at minimal coordinates nu and rates nudot (n_nu,) (on the
+        closed-form model when given, else through the assembly).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        nu : array_like, shape (n_nu,)
+            Minimal coordinates.
+        nudot : array_like, shape (n_nu,)
+            Their rates.
+        """
+        nu = np.asarray(nu, float)
+        nudot = np.asarray(nudot, float)
+        w = self.command(t, nu, nudot)
+        if self.closed_form is not None:
+            return closed_form_inversion(self.closed_form, nu, nudot, self._coords).torque(w)
+        q, v = self.arm.configure(nu, nudot)
+        return inversion(self.arm, q, v).torque(w)
+
     def __call__(self, t: float, q: ArrayLike, v: ArrayLike) -> Array:
         q = np.asarray(q, float)
         v = np.asarray(v, float)
         arm = self.arm
-        w = self.command(t, arm.nu_of(q), arm.S @ v)
+        nu, nud = arm.nu_of(q), arm.S @ v
+        w = self.command(t, nu, nud)
+        if self.closed_form is not None:
+            return closed_form_inversion(self.closed_form, nu, nud, self._coords).torque(w)
         return inversion(arm, q, v).torque(w)
 
 

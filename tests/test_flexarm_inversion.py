@@ -16,8 +16,10 @@ from flexdyn.control.feedback_linearisation import (
 )
 from flexdyn.control.trajectories import PointToPoint
 from flexdyn.flexarm import FlexArm, FlexArmSystem, FlexibleJoint, frequencies, s1_terms
+from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.inversion import (
     actuated_coordinates,
+    closed_form_inversion,
     inversion,
     linear_model,
     output_matrix,
@@ -99,6 +101,10 @@ def test_inversion_identity_and_decoupling(rng, joints):
         Bi = np.linalg.inv(s1_terms(arm, q, v).B)
         assert np.allclose(inv.decoupling, Bi[np.ix_(act, act)], rtol=INVERSION_DECOUPLING_REL,
                            atol=0)
+        # the compiled closed-form model gives the same inversion (B, H equal to round-off)
+        cfi = closed_form_inversion(ClosedFormArm(arm), arm.nu_of(q), arm.S @ v)
+        assert np.abs(cfi.torque(w) - inv.torque(w)).max() < INVERSION_IDENTITY * max(
+            1.0, float(np.abs(inv.torque(w)).max()))
     lm = linear_model(arm, THETA)
     r, dec = relative_degree(lm, output_matrix(arm, "actuated"))
     assert list(r) == [2, 2]
@@ -120,9 +126,12 @@ def test_relative_degree_of_link_angles_behind_elastic_joints():
 @pytest.mark.parametrize("case", ["rigid_4hz_critical", "elastic_5hz_z05"])
 def test_feedback_linearisation_error_follows_closed_form(case):
     """From a 1 deg error on every actuated coordinate (elastic modes at rest, gravity on) the
-    law evaluated at every RK4 stage gives the closed-form error response."""
+    law evaluated at every RK4 stage gives the closed-form error response on the assembly
+    plant (rigid joints: the law evaluated on the compiled closed-form model)."""
+    cf = None
     if case == "rigid_4hz_critical":
         arm, w, z = FlexArm(TWO, n_modes=2), 2 * np.pi * 4.0, 1.0
+        cf = ClosedFormArm(arm)
     else:
         arm, w, z = FlexArm(TWO, n_modes=2, joints=_elastic()), 2 * np.pi * 5.0, 0.5
     act = actuated_coordinates(arm)
@@ -130,7 +139,7 @@ def test_feedback_linearisation_error_follows_closed_form(case):
     nu0 = np.zeros(arm.n_nu)
     nu0[act] = THETA + e0
     nu0[:arm.nj] = THETA + e0  # elastic joints: link angles at the motor angles
-    law = FeedbackLinearisingLaw(arm, THETA, omega=w, zeta=z)
+    law = FeedbackLinearisingLaw(arm, THETA, omega=w, zeta=z, closed_form=cf)
     sysm = FlexArmSystem(arm, torque=law)
     tr = integrate(sysm, sysm.initial_state(nu0), IntegratorSettings(
         method="rk4", dt=1e-3, duration=0.3, output_dt=0.01), progress=False)

@@ -52,6 +52,7 @@ complex quadruples (truncation), so read the tip zeros from the bottom up.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -60,10 +61,14 @@ from flexdyn.errors import NonPhysicalError, ShapeError
 from flexdyn.flexarm.minimal_form import s1_terms, static_deflection
 from flexdyn.flexarm.model import FlexArm
 
+if TYPE_CHECKING:
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+
 Array = NDArray[np.float64]
 
 __all__ = ["Inversion", "LinearModel", "ZeroDynamics", "actuated_coordinates",
-           "free_coordinates", "inversion", "inverse_dynamics_torque", "linear_model",
+           "free_coordinates", "inversion", "split_inversion", "closed_form_inversion",
+           "inverse_dynamics_torque", "linear_model",
            "output_matrix", "relative_degree", "zero_dynamics", "transmission_zeros"]
 
 _FD = 1e-6  # central-difference step on nu (rad, modal units): truncation ~1e-12, round-off ~1e-10
@@ -152,8 +157,27 @@ class Inversion:
         return out
 
 
-def _split(arm: FlexArm, B: Array, r: Array) -> Inversion:
-    a, f = actuated_coordinates(arm), free_coordinates(arm)
+def split_inversion(arm: FlexArm, B: ArrayLike, rhs: ArrayLike,
+                    coordinates: tuple[Array, Array] | None = None) -> Inversion:
+    """The inversion (module docstring) from the mass matrix B (n_nu, n_nu) and the
+    right-hand side r = -H - K nu - D nudot (n_nu,) of any minimal-coordinate model of ``arm``
+    (same coordinate order).
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (its input map defines the actuated coordinates).
+    B : array_like, shape (n_nu, n_nu)
+        Mass matrix.
+    rhs : array_like, shape (n_nu,)
+        -H - K nu - D nudot.
+    coordinates : tuple of ndarray, optional
+        (actuated, free) indices, when the caller keeps them (default: computed).
+    """
+    B = np.asarray(B, float)
+    r = np.asarray(rhs, float)
+    a, f = ((actuated_coordinates(arm), free_coordinates(arm)) if coordinates is None
+            else coordinates)
     Baa, Baf, Bff = B[np.ix_(a, a)], B[np.ix_(a, f)], B[np.ix_(f, f)]
     if f.size:
         X = np.linalg.solve(Bff, np.column_stack([B[np.ix_(f, a)], r[f]]))
@@ -183,7 +207,35 @@ def inversion(arm: FlexArm, q: ArrayLike, v: ArrayLike) -> Inversion:
                                f"{arm.coupling!r}", name="coupling", expected="full",
                                got=arm.coupling)
     t = s1_terms(arm, q, v)
-    return _split(arm, t.B, t.rhs)
+    return split_inversion(arm, t.B, t.rhs)
+
+
+def closed_form_inversion(model: ClosedFormArm, nu: ArrayLike, nudot: ArrayLike,
+                          coordinates: tuple[Array, Array] | None = None) -> Inversion:
+    """The inversion on the compiled closed-form model (:class:`~flexdyn.flexarm.closed_form.
+    ClosedFormArm`, unsegmented links: the arm's coordinate order) at minimal coordinates nu
+    and rates nudot (n_nu,): the same equations as :func:`inversion` (B and H agree to
+    round-off), a few microseconds instead of the assembly's null-space projection.
+
+    Parameters
+    ----------
+    model : ClosedFormArm
+        The compiled model of the arm.
+    nu : array_like, shape (n_nu,)
+        Minimal coordinates.
+    nudot : array_like, shape (n_nu,)
+        Their rates.
+    coordinates : tuple of ndarray, optional
+        (actuated, free) indices (:func:`split_inversion`).
+    """
+    nu = np.asarray(nu, float)
+    nud = np.asarray(nudot, float)
+    if model.n_nu != model.arm.n_nu:
+        raise NonPhysicalError("closed_form_inversion: expected unsegmented links (the arm's "
+                               f"{model.arm.n_nu} coordinates), got {model.n_nu}",
+                               name="segments", expected=model.arm.n_nu, got=model.n_nu)
+    B, H = model.terms(nu, nud)
+    return split_inversion(model.arm, B, -H - model.K @ nu - model.D @ nud, coordinates)
 
 
 def inverse_dynamics_torque(arm: FlexArm, q: ArrayLike, v: ArrayLike, w: ArrayLike) -> Array:
