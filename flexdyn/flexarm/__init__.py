@@ -14,8 +14,10 @@ from flexdyn.flexarm.inversion import (
     Inversion,
     LinearModel,
     ZeroDynamics,
+    closed_form_inversion,
     inversion,
     linear_model,
+    split_inversion,
     transmission_zeros,
     zero_dynamics,
 )
@@ -40,4 +42,5 @@ __all__ = ["FlexArm", "FlexArmSystem", "FlexibleJoint", "FastModel", "S1Terms", 
            "s1_terms", "slow_model", "static_deflection", "velocity_map", "LinkSpec",
            "RigidPart", "Skeleton", "read_skeleton"]
 __all__ += ["Inversion", "LinearModel", "ZeroDynamics", "inversion", "linear_model",
-            "transmission_zeros", "zero_dynamics", "Obstacle", "signed_distance"]
+            "transmission_zeros", "zero_dynamics", "Obstacle", "signed_distance",
+            "split_inversion", "closed_form_inversion"]
