@@ -6,7 +6,9 @@ Two routes:
 ``assembly``: the plant is :class:`flexdyn.flexarm.FlexArmSystem` (KKT on the assembly), the
 law inverts through the assembly's null-space projection;
 ``closed_form``: plant and law on the compiled :class:`flexdyn.flexarm.closed_form.ClosedFormArm`
-(minimal coordinates, the law through :func:`flexdyn.flexarm.inversion.closed_form_inversion`).
+(minimal coordinates, the law through :func:`flexdyn.flexarm.inversion.closed_form_inversion`);
+``closed_form_zoh_1khz``: the same with the law sampled and held at 1 kHz (its deviation from
+the closed-form error response is the figure reported for the sampled law).
 
 Records wall and CPU time per simulated second (median of 3 runs), their ratio, the real-time
 factors, the largest joint-error deviation from the closed-form response and the load average.
@@ -23,11 +25,13 @@ import os
 import platform
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from flexdyn.control.feedback_linearisation import FeedbackLinearisingLaw, error_response
+from flexdyn.control.sampled import ZeroOrderHold
 from flexdyn.flexarm import FlexArm, FlexArmSystem
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.sim.integrators import IntegratorSettings, integrate
@@ -41,16 +45,21 @@ OMEGA = 2 * np.pi * 4.0
 
 
 class MinimalSystem:
-    """The closed-form arm in minimal coordinates x = (nu, nudot) under ``law.torque_minimal``
-    at every stage."""
+    """The closed-form arm in minimal coordinates x = (nu, nudot) under ``torque(t, nu,
+    nudot)`` (at every stage, or a ZeroOrderHold latched at the start of each step)."""
 
-    def __init__(self, cf: ClosedFormArm, law: FeedbackLinearisingLaw) -> None:
-        self.cf, self.law, self.n = cf, law, cf.n_nu
+    def __init__(self, cf: ClosedFormArm, torque: Callable) -> None:
+        self.cf, self.torque, self.n = cf, torque, cf.n_nu
         self.units = {"theta": "rad"}
+
+    def begin_step(self, t: float, x: np.ndarray) -> None:
+        latch = getattr(self.torque, "latch", None)
+        if latch is not None:
+            latch(t, x[:self.n], x[self.n:])
 
     def rhs(self, t: float, x: np.ndarray) -> np.ndarray:
         nu, nud = x[:self.n], x[self.n:]
-        tau = self.law.torque_minimal(t, nu, nud)
+        tau = self.torque(t, nu, nud)
         return np.concatenate([nud, self.cf.accelerations(nu, nud, tau)])
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
@@ -69,10 +78,12 @@ def _run(route: str, duration: float) -> dict:
     else:
         cf = ClosedFormArm(arm)
         law = FeedbackLinearisingLaw(arm, THETA, omega=OMEGA, zeta=1.0, closed_form=cf)
-        system = MinimalSystem(cf, law)
+        torque = (law.torque_minimal if route == "closed_form"
+                  else ZeroOrderHold(law.torque_minimal, 1e-3))
+        system = MinimalSystem(cf, torque)
         x0 = np.concatenate([nu0, np.zeros(arm.n_nu)])
-        integrate(system, x0, IntegratorSettings(method="rk4", dt=1e-3, duration=0.01),
-                  progress=False)  # warm-up: compilation outside the timing
+        integrate(MinimalSystem(cf, law.torque_minimal), x0, IntegratorSettings(
+            method="rk4", dt=1e-3, duration=0.01), progress=False)  # warm-up: compilation
     w0, c0 = time.perf_counter(), time.process_time()
     tr = integrate(system, x0, settings, progress=False)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
@@ -87,7 +98,7 @@ def main(quick: bool = False) -> dict:
     duration = 0.1 if quick else 1.0
     load0 = os.getloadavg()
     routes = {}
-    for route in ("assembly", "closed_form"):
+    for route in ("assembly", "closed_form", "closed_form_zoh_1khz"):
         runs = [_run(route, duration) for _ in range(3)]
         wall = float(np.median([r["wall_s"] for r in runs]))
         cpu = float(np.median([r["cpu_s"] for r in runs]))
