@@ -15,7 +15,6 @@ from flexdyn.flexarm.inversion import (
     LinearModel,
     ZeroDynamics,
     closed_form_inversion,
-    inversion,
     linear_model,
     split_inversion,
     transmission_zeros,
@@ -41,6 +40,6 @@ __all__ = ["FlexArm", "FlexArmSystem", "FlexibleJoint", "FastModel", "S1Terms", 
            "alternate_accelerations", "fast_model", "frequencies", "nu_accelerations",
            "s1_terms", "slow_model", "static_deflection", "velocity_map", "LinkSpec",
            "RigidPart", "Skeleton", "read_skeleton"]
-__all__ += ["Inversion", "LinearModel", "ZeroDynamics", "inversion", "linear_model",
+__all__ += ["Inversion", "LinearModel", "ZeroDynamics", "linear_model",
             "transmission_zeros", "zero_dynamics", "Obstacle", "signed_distance",
             "split_inversion", "closed_form_inversion"]
