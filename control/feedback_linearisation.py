@@ -237,10 +237,15 @@ class PrescribedMotion:
 
 def prescribed_joint_motion(arm: FlexArm, signals: Sequence[Signal], duration: float,
                             dt: float = 1e-3, free0: ArrayLike | None = None,
-                            output_dt: float | None = None) -> PrescribedMotion:
+                            output_dt: float | None = None, omega: float = 0.0,
+                            zeta: float = 1.0) -> PrescribedMotion:
     """Integrate the flexible arm under the inversion torque that makes its actuated
-    coordinates follow ``signals`` exactly (RK4 at dt, the law at every stage; the elastic
-    coordinates start at ``free0`` at rest).
+    coordinates follow ``signals`` (RK4 at dt, the law at every stage; the elastic
+    coordinates start at ``free0`` at rest). With omega = 0 this is pure inversion: exact for
+    references whose acceleration is continuous (quintics); a cubic's acceleration jumps at
+    its ends, the first RK4 stage of a step takes the left limit and leaves a rate error
+    a_jump dt / 6 that pure inversion keeps: give omega > 0 (error dynamics of the law) to
+    remove it.
 
     Parameters
     ----------
@@ -259,8 +264,12 @@ def prescribed_joint_motion(arm: FlexArm, signals: Sequence[Signal], duration: f
         zero modal coordinates and the link angles at the motor angles.
     output_dt : float, optional
         Recording interval [s] (default dt).
+    omega : float
+        Natural frequency of the law's error dynamics [rad/s] (0: pure inversion).
+    zeta : float
+        Their damping ratio.
     """
-    law = FeedbackLinearisingLaw(arm, list(signals), omega=0.0, zeta=0.0)
+    law = FeedbackLinearisingLaw(arm, list(signals), omega=omega, zeta=zeta)
     y0, y0d, _ = law.reference(0.0)
     nu0 = np.zeros(arm.n_nu)
     nud0 = np.zeros(arm.n_nu)

@@ -33,6 +33,8 @@ from tolerances import (
     FL_ERROR_RESPONSE_ABS,
     INVERSION_DECOUPLING_REL,
     INVERSION_IDENTITY,
+    PRESCRIBED_CUBIC_ENERGY,
+    PRESCRIBED_CUBIC_TRACK_ABS,
     PRESCRIBED_ENERGY,
     PRESCRIBED_TRACK_ABS,
     TIP_ZERO_CONTINUOUS_REL,
@@ -210,18 +212,24 @@ def test_single_link_tip_zeros_match_continuous_beam(tmp_path):
     assert np.abs(zc.real).max() < ZEROS_LOCKED_REL * np.abs(zc).max()
 
 
-def test_prescribed_joint_motion_follows_quintic():
-    """The inversion torque drives the flexible arm exactly along quintic joint profiles
+@pytest.mark.parametrize("degree", [3, 5])
+def test_prescribed_joint_motion_follows_polynomial(degree):
+    """The inversion torque drives the flexible arm exactly along cubic / quintic profiles
     (law at every RK4 stage), the modes respond, and the torques' work closes the energy
     balance of the plant."""
     arm = FlexArm(TWO, n_modes=2, gravity=(0.0, -9.81), modal_damping_ratio=0.01)
-    sig = [PointToPoint(0.0, 0.25, (0.3, 0.0, 0.0), (0.4, 0.0, 0.0), degree=5),
-           PointToPoint(0.0, 0.25, (0.7, 0.0, 0.0), (0.6, 0.0, 0.0), degree=5)]
-    res = prescribed_joint_motion(arm, sig, duration=0.3, dt=1e-3, output_dt=0.01)
-    assert np.abs(res.y - res.y_ref).max() < PRESCRIBED_TRACK_ABS
+    sig = [PointToPoint(0.0, 0.25, (0.3, 0.0, 0.0), (0.4, 0.0, 0.0), degree=degree),
+           PointToPoint(0.0, 0.25, (0.7, 0.0, 0.0), (0.6, 0.0, 0.0), degree=degree)]
+    if degree == 5:  # continuous acceleration: pure inversion
+        res = prescribed_joint_motion(arm, sig, duration=0.3, dt=1e-3, output_dt=0.01)
+        assert np.abs(res.y - res.y_ref).max() < PRESCRIBED_TRACK_ABS
+    else:  # the cubic's acceleration jumps at its ends: the law's 10 Hz error dynamics on
+        res = prescribed_joint_motion(arm, sig, duration=0.3, dt=1e-3, output_dt=0.01,
+                                      omega=2 * np.pi * 10.0, zeta=1.0)
+        assert np.abs(res.y - res.y_ref).max() < PRESCRIBED_CUBIC_TRACK_ABS
     assert np.ptp(res.tip_deflection[:, 1]) > 1e-3  # the modes respond to the motion
     assert np.abs(res.tau).max() > 1.0
-    assert res.energy_balance_rel < PRESCRIBED_ENERGY
+    assert res.energy_balance_rel < (PRESCRIBED_ENERGY if degree == 5 else PRESCRIBED_CUBIC_ENERGY)
 
 
 def test_two_link_end_effector_output_is_non_minimum_phase():

@@ -227,3 +227,5 @@ ZEROS_LOCKED_REL = 1e-6  # |transmission zeros| of the collocated outputs (Rosen
 TASK_CLOSED_FORM_REL = 1e-12  # Chiaverini's rates vs the explicit J^T (J J^T)^-1 closed form on well-conditioned 3R Jacobians: SVD vs normal equations, round-off
 TASK_POINT_JACOBIAN_FD = 1e-8  # point Jacobian J_o - [r]_x J_w vs central differences of the point position (h = 1e-6): truncation h^2, round-off eps / h ~1e-10
 CONTACT_TIME_ABS = 1e-4  # s: interpolated first contact of a link sweeping at 1 rad/s sampled every 10 ms vs the closed-form instant: linear interpolation of a smooth distance, error ~ d'' dt^2 / 8 (measured 3e-6)
+PRESCRIBED_CUBIC_TRACK_ABS = 1e-4  # rad: the same along cubic profiles (acceleration jump a = 9.6 rad/s^2 at both ends; the first RK4 stage takes the left limit, a rate error a dt / 6 = 1.6e-3 rad/s removed by the law's 10 Hz critically damped error dynamics: peak ~ a dt / (6 e omega) = 1e-5 rad)
+PRESCRIBED_CUBIC_ENERGY = 1e-6  # energy_balance_rel along the cubic profiles: the torque jumps with the acceleration at both ends, inside an RK4 step the power is integrated across the jump with an O(dt) error (measured 1.2e-7)
