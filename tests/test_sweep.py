@@ -61,7 +61,15 @@ def swing(tmp: Path, points: str, duration: float = 0.2, name: str = "swing.toml
 
 @pytest.fixture(scope="module")
 def client():  # noqa: ANN201
-    """The LocalCluster ``flexdyn sweep`` starts (two worker processes, one thread each)."""
+    """The LocalCluster ``flexdyn sweep`` starts (two worker processes, one thread each), after
+    one short s0-arm-swing point run in this process, as ``run_sweep``'s warm-up does: numba's
+    cache then holds the kernels of every point the tests submit, so the workers load them
+    instead of each compiling them on a cold cache (and this process runs ``flexdyn run`` and
+    the timeout check on kernels already in memory)."""
+    from flexdyn.sweep.runner import tasks_of
+
+    spec = loads_sweep(SWING.format(duration=0.01, points=OK_POINTS), "warm.toml")
+    assert run_point(tasks_of(spec, spec.points[:1], None)[0])["status"] == "ok"
     with engine(None, None, 2, None, True) as c:
         yield c
 
@@ -221,6 +229,10 @@ def test_killed_worker_loses_no_finished_row_and_its_point_is_retried(
     final = {r["point_id"]: r for r in read_rows(out)}
     for r in seen["rows"]:
         assert final[r["point_id"]] == r  # every row finished before the kill is still there
+    # the nannies bring the killed workers back: the cluster keeps its two workers (a
+    # replacement slower to start than Dask's lost-worker timeout would be given up for good)
+    client.wait_for_workers(2, timeout=240)
+    assert len(client.scheduler_info()["workers"]) == 2
 
 
 def _wait_rows(folder: Path, n: int, proc: subprocess.Popen, limit: float = 240.0) -> None:
@@ -290,8 +302,29 @@ SHORT = {"s0-gains": {"s0_study.duration": 0.05, "s0_study.fast_duration": 0.05}
          "beam-convergence": {}}
 
 
-@pytest.mark.parametrize("name", sorted(SHORT))
-def test_shipped_sweep_runs_one_short_point(client, tmp_path: Path, name: str) -> None:  # noqa: ANN001
+#: the test file that runs each shipped sweep's base scenario: a shipped-sweep check runs in
+#: that file's xdist group (after its tests, on the same pytest-xdist worker), so the study's
+#: kernels are in memory or in numba's cache by then and the check compiles nothing the suite
+#: does not compile anyway
+STUDY_TESTS = {"s0-gains": "tests/test_s0_study.py", "s1-payload": "tests/test_s1_study.py",
+               "beam-convergence": "tests/test_flexarm_scenarios.py"}
+
+
+@pytest.fixture(scope="module")
+def inprocess_client():  # noqa: ANN201
+    """A Dask client on a cluster inside this process (one worker thread, ``inproc://``
+    transport): a task runs on the kernels this process already holds."""
+    from distributed import Client
+
+    with Client(processes=False, n_workers=1, threads_per_worker=1,
+                dashboard_address=None) as c:
+        yield c
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xdist_group(STUDY_TESTS[n]))
+                                  for n in sorted(SHORT)])
+def test_shipped_sweep_runs_one_short_point(inprocess_client, tmp_path: Path,  # noqa: ANN001
+                                            name: str) -> None:
     import dataclasses
 
     from flexdyn.sweep.spec import load_sweep
@@ -301,7 +334,11 @@ def test_shipped_sweep_runs_one_short_point(client, tmp_path: Path, name: str) -
     first = spec.points[0]
     short = dataclasses.replace(spec, fixed={**spec.fixed, **extra}, points=(
         dataclasses.replace(first, overrides={**first.overrides, **extra}),))
-    df = run_sweep(short, tmp_path / name, client=client, warm=False, progress=False).frame
+    base = spec.load_base()
+    for point in spec.points:  # every point of the shipped grid is a valid scenario
+        base.with_overrides(point.overrides)
+    df = run_sweep(short, tmp_path / name, client=inprocess_client, warm=False,
+                   progress=False).frame
     row = df.iloc[0]
     assert row["status"] == "ok", row["reason"]
     assert {c: row[c] for c in spec.columns} == first.params

@@ -46,6 +46,9 @@ DEFAULT_TIMEOUT_S = 600.0
 #: is handed over and the budget checked, so a warm-up cut short by it has still filled the
 #: cache the workers then load from; the budget only bounds the physics run after that
 WARM_TIMEOUT_S = 2.0
+#: how long a LocalCluster started here waits for a killed worker's replacement to register
+#: (Dask's ``distributed.deploy.lost-worker-timeout``) before it gives that worker slot up
+LOST_WORKER_TIMEOUT = "300s"
 #: statuses of a row that are not failures of the physics
 NOT_OK = ("invalid", "diverged", "failed", "timeout", "lost")
 
@@ -149,8 +152,13 @@ def engine(client: Any, scheduler: str | None, workers: int | None,
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
     has_bokeh = importlib.util.find_spec("bokeh") is not None
+    # lost-worker-timeout: how long the cluster waits for a dead worker's nanny to bring a new
+    # worker process up under the same name before it closes that nanny for good (Dask's
+    # default, 15 s, is shorter than a worker's start-up with numba and Pinocchio on a busy
+    # machine: each killed worker then shrank the cluster for the rest of the sweep)
     with dask.config.set({"distributed.scheduler.allowed-failures": 1,
-                          "distributed.worker.daemon": False}):
+                          "distributed.worker.daemon": False,
+                          "distributed.deploy.lost-worker-timeout": LOST_WORKER_TIMEOUT}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                host="127.0.0.1", scheduler_port=0,
                                dashboard_address="127.0.0.1:0" if dashboard and has_bokeh
