@@ -13,7 +13,7 @@ included, compilation excluded). Phases: ``alone`` (median of ``--repeats`` runs
 before, killed after, by their pids). Also recorded per run: the process's wall and CPU time
 (``resource.getrusage`` of the child), and the load average before and after each phase.
 
-Issue 13 acceptance (quiet machine): with the two spinning processes the realtime factor
+Target (quiet machine): with the two spinning processes the realtime factor
 falls by at most 2x, i.e. ``ratio_alone_over_busy`` <= 2. Writes ``bench/results/busy.json``.
 """
 

@@ -12,7 +12,7 @@ second fresh process with the same cache folder runs the same file; every kernel
 from the cache, so its ``compile_time_s`` is ~0. Start-up: ``flexdyn --help`` and ``flexdyn
 list`` in fresh processes (wall and CPU, median of ``--repeats``).
 
-Issue 13 acceptance (quiet machine): cold ``compile_time_s`` <= 40 s and the cold process
+Target (quiet machine): cold ``compile_time_s`` <= 40 s and the cold process
 finishes within 60 s (``cold.compile_time_s_median``, ``cold.process_wall_s_median``); warm
 ``compile_time_s`` ~ 0 (``warm.compile_time_s_median``); ``startup.help.wall_s_median`` and
 ``startup.list.wall_s_median`` target 0.3 s. Writes ``bench/results/cold_start.json``.

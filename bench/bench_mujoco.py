@@ -16,19 +16,22 @@ the beam of flexdyn/scenarios/_s0-system.toml): two planar 3R arms in the vertic
 inertia of each segment, rho A l and rho A l^3 / 12) joined by 7 hinges whose springs carry
 the beam's bending stiffness, k = E I / l per hinge (l = L / 8: the Hencky bar-chain
 discretisation of the Euler-Bernoulli beam), the first segment fixed to the left arm's tip
-frame and the last welded to the right arm's (an equality weld between two sites), joint
-damping none, MuJoCo's ``implicitfast`` integrator at ``MJ_DT``. The law is Python at 1 kHz,
-zero-order hold between ticks: joint PD towards the arms' joint positions on S0's reference
-X_d(t) (S0 eq. 33: the closed-form inverse kinematics of the chord pose, precomputed per tick,
-not timed) plus MuJoCo's own bias forces (gravity, Coriolis) on the arm joints, Kp = 400 N m /
-rad, Kv = 40 N m s / rad, from the same initial pose as the flexdyn case (``[s0_study]
-pose0``) with the beam straight. Timed: the loop of ticks (law + ``mj_step`` calls), wall
-time, median of ``--repeats`` runs of ``duration`` simulated seconds (shipped 10 s,
-``--quick`` 1 s); also recorded: the largest weld residual and the final tracking error, so a
-fast but wrong model shows. This is a peer in cost per simulated second, not a model check: a
-hinge chain has no foreshortening, a stiffness only at 8 stations and no material damping.
+frame and the last welded to the right arm's (an equality weld between two sites), hinge
+damping c = k tau (the study's Kelvin-Voigt retardation time tau), MuJoCo's ``implicitfast``
+integrator at ``MJ_DT`` = 62.5 us, 16 steps per tick (joint springs are explicit in MuJoCo:
+the chain's highest mode diverges at 0.1 ms). The law is Python at 1 kHz, zero-order hold
+between ticks: joint-space PD through the arms' block of MuJoCo's mass matrix, tau = M_aa (Kp
+(q_d - q) - Kv qd) + bias (gravity, Coriolis), Kp = 900 1/s^2, Kv = 60 1/s (S0's gains),
+q_d(t) the arms' joint positions on S0's reference X_d(t) (S0 eq. 33, closed-form inverse
+kinematics of the chord pose, precomputed per tick, not timed), from the flexdyn case's
+initial pose (``[s0_study] pose0``) with the beam straight. Timed: the loop of ticks (law +
+``mj_step`` calls), wall time, median of ``--repeats`` runs of ``duration`` simulated seconds
+(shipped 10 s, ``--quick`` 1 s), interleaved with the flexdyn runs; also recorded: the largest
+weld residual and the final tracking error, so a fast but wrong model shows. This is a peer
+in cost per simulated second, not a model check: a hinge chain has no foreshortening and a
+stiffness only at 8 stations.
 
-Issue 13 acceptance (quiet machine): ``ratio_flexdyn_over_mujoco`` (flexdyn realtime factor /
+Target (quiet machine): ``ratio_flexdyn_over_mujoco`` (flexdyn realtime factor /
 MuJoCo realtime factor) >= 0.5 (floor), target 1. Writes ``bench/results/mujoco.json``.
 """
 
