@@ -21,7 +21,6 @@ from flexdyn.sweep.rows import read_rows
 from flexdyn.sweep.runner import engine, run_sweep
 from flexdyn.sweep.spec import loads_sweep
 from flexdyn.sweep.task import run_point
-from helpers import run_cli
 
 # metrics that measure the machine, not the physics
 TIMING = ("wall_time_s", "realtime_factor")
@@ -243,8 +242,8 @@ def _wait_rows(folder: Path, n: int, proc: subprocess.Popen, limit: float = 240.
         time.sleep(0.05)
 
 
-def test_interrupt_then_resume_runs_exactly_the_missing_points(client, tmp_path: Path  # noqa: ANN001
-                                                               ) -> None:
+def test_interrupt_then_resume_runs_exactly_the_missing_points(client, tmp_path: Path,  # noqa: ANN001
+                                                               capsys) -> None:  # noqa: ANN001
     """SIGINT to a ``flexdyn sweep`` process (connected to the test cluster), then
     ``--resume``: exactly the missing points run; a changed sweep file is refused (exit 2);
     one diverged row makes the exit status 1; ``--plot`` draws from the folder."""
@@ -271,10 +270,11 @@ def test_interrupt_then_resume_runs_exactly_the_missing_points(client, tmp_path:
     # a changed sweep file is refused
     changed = tmp_path / "changed.toml"
     changed.write_text(path.read_text().replace("= 0.5", "= 0.55"))
-    res = run_cli(["sweep", str(changed), "--out", str(out), "--resume"], cwd=tmp_path)
-    assert res.returncode == 2, res.stderr
-    assert res.stderr.startswith("flexdyn: SweepFileError: ") and "changed" in res.stderr
-    assert len(res.stderr.strip().splitlines()) == 1
+    capsys.readouterr()
+    assert main(["sweep", str(changed), "--out", str(out), "--resume"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexdyn: SweepFileError: ") and "changed" in err
+    assert len(err.strip().splitlines()) == 1
     # resume: exactly the missing points; one diverged row, so the exit status is 1
     assert main(["sweep", str(path), "--out", str(out), "--resume", "--scheduler", address,
                  "--no-progress"]) == 1

@@ -230,6 +230,9 @@ def test_arm_model_pickles_into_an_equal_model() -> None:
             copy.name = "x"
 
 
+# in the xdist group of the file that runs s0-passive in-process (after its tests): the beam and
+# assembly kernels evaluated here are in memory or in numba's cache by then, not compiled again
+@pytest.mark.xdist_group("tests/test_s0_assembly_scenarios.py")
 def test_beam_and_assembly_models_pickle() -> None:
     from flexdyn.runners.assembly import build_assembly
     from flexdyn.scenario.loader import load_scenario
