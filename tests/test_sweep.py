@@ -310,6 +310,16 @@ STUDY_TESTS = {"s0-gains": "tests/test_s0_study.py", "s1-payload": "tests/test_s
                "beam-convergence": "tests/test_flexarm_scenarios.py"}
 
 
+def test_study_groups_are_test_files_that_run_the_studies() -> None:
+    """The xdist groups the shipped-sweep checks (and the pickling check of
+    test_sweep_spec.py) join are test files of this suite: a renamed file would leave the check
+    to compile its study's kernels on its own."""
+    from helpers import REPO
+
+    for name in (*STUDY_TESTS.values(), "tests/test_s0_assembly_scenarios.py"):
+        assert (REPO / name).is_file(), name
+
+
 @pytest.fixture(scope="module")
 def inprocess_client():  # noqa: ANN201
     """A Dask client on a cluster inside this process (one worker thread, ``inproc://``
