@@ -7,6 +7,7 @@ two probe kernel files added."""
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 import shutil
 import subprocess
@@ -84,3 +85,48 @@ def test_cached_kernels_reload_and_cross_file_edits_recompile(package_copy: Path
     caller, plain, misses, _ = _probe(package_copy)
     assert caller == 6.0 and misses == 1  # the caller recompiled against the edited callee
     assert plain == 4.0  # numba's file-keyed cache loaded the stale caller
+
+
+RUN_PROBE = '''import json, sys
+from flexdyn.scenario.loader import load_scenario
+from flexdyn.scenario.runner import run_scenario
+from flexdyn.sim.integrators import compile_seconds
+
+compile_seconds()  # the compile clock, installed before any kernel runs
+sc = load_scenario(sys.argv[1]).with_overrides({"simulation.duration": 0.01,
+                                                "outputs.plots": False})
+status = [r.status for r in run_scenario(sc, progress=False).values()]
+kernels = {}
+for name, mod in list(sys.modules.items()):
+    if name.startswith("flexdyn"):
+        for obj in list(vars(mod).values()):
+            py = getattr(obj, "py_func", None)
+            if py is not None and getattr(py, "_flexdyn_kernel", False) and obj.signatures:
+                kernels[f"{py.__module__}.{py.__qualname__}"] = (
+                    sum(obj.stats.cache_hits.values()), sum(obj.stats.cache_misses.values()))
+print(json.dumps({"status": status, "kernels": kernels, "compile_s": compile_seconds()}))
+'''
+
+
+# in the xdist group of the file that runs two-link-bang-bang in-process (after its tests): the
+# first process below then finds the closed-form arm's kernels cached instead of compiling them
+@pytest.mark.xdist_group("tests/test_flexarm_scenarios.py")
+def test_a_second_process_loads_every_kernel_of_a_run_from_the_cache(tmp_path: Path) -> None:
+    """A short ``two-link-bang-bang`` run (the compiled closed-form arm: terms, RK4 loop,
+    outputs) in a fresh process fills numba's cache where it is not yet filled; a second fresh
+    process then loads every kernel the run uses from it: no cache miss, no compile time."""
+    env = {k: v for k, v in os.environ.items() if k != "FLEXDYN_FAST"}
+
+    def run() -> dict:
+        out = subprocess.run([sys.executable, "-P", "-c", RUN_PROBE, "two-link-bang-bang"],
+                             env=env, cwd=tmp_path, text=True, capture_output=True, timeout=900)
+        assert out.returncode == 0, out.stderr
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    first = run()
+    assert first["status"] == ["ok"] and len(first["kernels"]) >= 3, first
+    second = run()
+    assert second["status"] == ["ok"]
+    assert set(second["kernels"]) == set(first["kernels"])
+    assert all(hit >= 1 and miss == 0 for hit, miss in second["kernels"].values()), second
+    assert second["compile_s"] == 0.0
