@@ -123,7 +123,7 @@ S0_SLOPE_ENCODER = 1e-10  # boundary law from end-slope rates vs from encoders a
 FAST_LQR_DLQR_REL = 1e-10  # FastLQR gain (Van Loan ZOH + scipy DARE) vs python-control c2d + dlqr on the same fast model: two Riccati solvers, round-off x cond (measured 5.2e-14)
 FAST_LQR_SCHEDULE_REL = 1e-3  # FastLQR theta_2 table (2-degree grid, linear interpolation) vs the exact design at mid-interval, max |dG| / max |G|: h^2 / 8 max|G''| / max|G| (measured 2.5e-4; 9.7e-4 at 4 deg, 6.2e-5 at 1 deg)
 FAST_LQR_SCHEDULE_RATIO = (3.5, 4.5)  # the same error when the grid interval halves: O(h^2) -> 4 (measured 3.93, 3.98)
-# -- etd2 (flexdyn.sim.exponential), S0 coupled integration (session 3) --
+# -- etd2 (flexdyn.sim.exponential), S0 coupled integration --
 ETD_LINEAR_EXACT = 1e-11  # etd2 on x' = A x + b + c t (exact in exact arithmetic), 200 steps at omega h = 18: expm round-off of a balanced 12 x 12, measured 2.9e-14
 ETD_ORDER_RATIO = (3.9, 4.1)  # error ratio when h halves, stiff mode at omega h = 18 / 9 / 4.6, weak slow coupling: second order, measured 3.97-4.03 (h = 1 ms .. 62.5 us)
 ETD_FUSED_REL = 1e-8  # fused S0 kernel vs the stepper's Python path, 0.3 s: the kernel's velocity projection uses the second stage's mass metric (O(h |v|) away) and full-rank solves instead of lstsq; measured 8.9e-10 (state), 1.2e-9 (multipliers)
@@ -209,3 +209,13 @@ FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nod
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
+S4_PAYLOAD_MODE1_REL = 1e-6  # acceptance: S4 payload table (4 assumed modes of link 2, clamped, with the payload's mass and inertia) vs a 32-element FEM beam, mode 1 (measured 4.9e-10: the basis functions are the exact clamped-with-tip-body eigenfunctions, the residue is the FEM's)
+S4_PAYLOAD_MODE2_REL = 1e-5  # acceptance: the same, mode 2 (measured 1.5e-7, the 32-element FEM's discretisation error of mode 2)
+S4_AMM_FEM_TIP_REL = 1e-2  # acceptance: S4 amm_vs_fem, AMM (4 modes) vs FEM (16 elements) tip deflections, fraction of the peak (measured 4.2e-7)
+S4_MESH_RATE_MIN = 8.0  # S4 amm_vs_fem: rms tip-deflection error against 32 elements falls at least 8x per halving of h (Hermite cubics: frequencies converge as h^4, i.e. 16x; measured 14.7x, 15.6x, 16.9x over 2-4-8-16)
+S4_ENERGY_BALANCE = 1e-4  # acceptance: S4 combinations, full-model energy_balance_rel (measured 7e-6..4e-5 horizontal, 1e-5 vertical: RK4 truncation of the kHz modes)
+S4_GREENHILL_REL = 1e-2  # acceptance: first frequency of a standing / hanging heavy link at q L^3 / EI = 2 vs the self-weight column boundary-value problem solved by shooting (measured 4.9e-6 standing, 3.0e-6 hanging, 4 assumed modes)
+FRAME_CLOSED_FORM_REL = 5e-3  # acceptance (S4 spatial): 8-element frame strip vs the clamped-free closed forms, bending in both planes and torsion (measured 2.1e-6 bending, 1.6e-3 torsion: linear twist elements converge as h^2)
+FRAME_DYNAMIC_STIFFNESS_REL = 5e-3  # acceptance (S4 spatial): bent two-member frame, 8 elements per member, first six frequencies vs the exact dynamic-stiffness roots (measured 1.0e-4 at 45 deg, 8e-5 at 90, 7e-5 at 135)
+S4_CT_EXACT_RAD = 1e-8  # acceptance: computed torque on the exact rigid model, law at every RK4 stage (1 ms), joint error vs e0 (1 + w t) exp(-w t) (measured 7e-12 at w = 10, 5.5e-11 at w = 18: RK4 truncation)
+S4_FIXED_POINT = 1e-6  # acceptance: payload mismatch, rest error vs K_p e = M_hat(q)^-1 (g(q) - g_hat(q)) (rad/s^2 residual; measured 6.3e-10 after 4 s: the transient decays as exp(-5.7 t))
