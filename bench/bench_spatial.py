@@ -1,7 +1,7 @@
 """Real-time factor of ``dual-arm-3d-beam`` (two UR5 + a flexible tube in 3-D, RK4 at 0.25 ms,
 5 s) on the compiled spatial path and on the numpy reference path.
 
-    python bench/bench_spatial.py [--repeats 3] [--reference-duration 0.25] [--out PATH]
+    python bench/bench_spatial.py [--repeats 3] [--reference-duration 0.25] [--quick] [--out PATH]
 
 Compiled ("after"): ``flexdyn run dual-arm-3d-beam`` as a user runs it (subprocess, default
 environment, warm numba cache: one short warm-up run first), ``repeats`` times; the median of
@@ -12,7 +12,19 @@ scenario with ``analysis.path = "reference"`` (the numpy path: each body's ``ter
 Python, KKT and projection in numpy, the Python RK4 loop), in-process over
 ``reference_duration`` seconds only (the 5-s run takes minutes; its per-step cost is
 stationary), once. The load average is recorded before and after; ``speedup_wall`` and
-``speedup_cpu`` compare the two per simulated second. Writes ``bench/results/spatial.json``.
+``speedup_cpu`` compare the two per simulated second.
+
+Accuracy (``accuracy``): the shipped settings (RK4 at ``dt``, welds projected at the output
+samples) against RK4 at dt / 4 with a projection after every step, in-process over the same
+duration: per group of coordinates (each arm's joints, each beam's modal coordinates) max |diff|
+/ max |reference| over the output samples, with the weld residuals and energy balances of both
+(the rule of issue 13 for a changed step or integrator: 1e-4 relative, energy balance < 1e-5,
+residual < 1e-9 m). ``blas_threads_in_loop``: the BLAS pools' thread counts inside the
+integrator's single-thread limit (threadpoolctl), as a child process sees them.
+
+``--quick``: one repeat of a 1-s copy of the scenario, accuracy over 0.5 s (checks that the
+bench works; the acceptance figure is ``compiled.realtime_factor_median`` of a full run).
+Writes ``bench/results/spatial.json``.
 """
 
 from __future__ import annotations
@@ -29,6 +41,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 RESULTS = Path(__file__).resolve().parent / "results" / "spatial.json"
 SCENARIO = "dual-arm-3d-beam"
 
@@ -42,8 +56,22 @@ def _child_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def compiled_runs(repeats: int) -> dict:
-    """``repeats`` CLI runs of the shipped scenario (after a short warm-up run)."""
+def _scenario_file(tmp: str, duration: float | None) -> str:
+    """The shipped scenario's name, or a copy of its file with another duration."""
+    if duration is None:
+        return SCENARIO
+    from flexdyn.scenario.loader import load_scenario
+
+    text = Path(load_scenario(SCENARIO).path).read_text()
+    text = text.replace("duration = 5.0", f"duration = {duration!r}")
+    out = Path(tmp) / f"{SCENARIO}.toml"
+    out.write_text(text)
+    return str(out)
+
+
+def compiled_runs(repeats: int, duration: float | None = None) -> dict:
+    """``repeats`` CLI runs of the shipped scenario (after a short warm-up run); ``duration``
+    (s) replaces its 5 s."""
     from flexdyn.runners.assembly import run_assembly
     from flexdyn.scenario.loader import load_scenario
 
@@ -53,11 +81,12 @@ def compiled_runs(repeats: int) -> dict:
                  progress=False)
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
+        target = _scenario_file(tmp, duration)
         for k in range(repeats):
             out = Path(tmp) / f"run{k}"
             cpu0 = _child_cpu()
             t0 = time.perf_counter()
-            proc = subprocess.run(_cli() + ["run", SCENARIO, "--out", str(out),
+            proc = subprocess.run(_cli() + ["run", target, "--out", str(out),
                                             "--no-progress"], cwd=tmp, capture_output=True,
                                   text=True)
             wall = time.perf_counter() - t0
@@ -74,7 +103,53 @@ def compiled_runs(repeats: int) -> dict:
                          "load": os.getloadavg()})
     rtf = [r["realtime_factor"] for r in runs]
     return {"runs": runs, "realtime_factor_median": statistics.median(rtf),
-            "simulated_s": 5.0}
+            "simulated_s": 5.0 if duration is None else duration}
+
+
+def accuracy(duration: float) -> dict:
+    """The shipped settings against RK4 at a quarter of the step, projected every step."""
+    from flexdyn.runners.assembly import build_assembly3d, run_assembly
+    from flexdyn.scenario.loader import load_scenario
+
+    sc = load_scenario(SCENARIO)
+    dt = float(sc.data["simulation"]["dt"])
+    base = {"simulation.duration": duration, "outputs.plots": False}
+    runs = {}
+    for key, over in (("shipped", {}), ("quarter_step", {"simulation.dt": dt / 4,
+                                                         "analysis.project_at": "step"})):
+        c0 = time.process_time()
+        res = run_assembly(sc.with_overrides(base | over), progress=False)["main"]
+        m = res.metrics
+        runs[key] = {"q": res["q"], "cpu_s": time.process_time() - c0,
+                     "realtime_factor": m["realtime_factor"],
+                     "max_constraint_residual_m": m["max_constraint_residual_m"],
+                     "max_constraint_residual_rad": m["max_constraint_residual_rad"],
+                     "energy_balance_rel": m["energy_balance_rel"]}
+    asm, _, _ = build_assembly3d(sc)
+    ref, got = runs["quarter_step"].pop("q"), runs["shipped"].pop("q")
+    rel = {}
+    for b in asm.bodies:
+        qs = asm.qslices[b.name]
+        cols = slice(qs.start + 7, qs.stop) if b.nq > b.nv else qs  # beams: modal part
+        scale = float(np.max(np.abs(ref[:, cols])))
+        rel[b.name] = float(np.max(np.abs(got[:, cols] - ref[:, cols]))) / scale
+    sh = runs["shipped"]
+    holds = (max(rel.values()) < 1e-4 and sh["energy_balance_rel"] < 1e-5
+             and sh["max_constraint_residual_m"] < 1e-9
+             and sh["max_constraint_residual_rad"] < 1e-9)
+    return {"duration_s": duration, "dt_s": dt, "reference_dt_s": dt / 4,
+            "max_rel_diff": rel, "rule_holds": holds} | runs
+
+
+def blas_threads_in_loop() -> list:
+    """(library API, threads) of the BLAS pools inside the integrator's limit."""
+    from threadpoolctl import threadpool_info
+
+    from flexdyn.sim.integrators import single_threaded_blas
+
+    with single_threaded_blas():
+        return [(i.get("internal_api"), i.get("user_api"), i.get("num_threads"))
+                for i in threadpool_info()]
 
 
 def reference_run(duration: float) -> dict:
@@ -97,17 +172,25 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--reference-duration", type=float, default=0.25)
+    ap.add_argument("--quick", action="store_true",
+                    help="one repeat of a 1-s run, accuracy over 0.5 s")
+    ap.add_argument("--accuracy-duration", type=float, default=5.0)
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
+    if args.quick:
+        args.repeats, args.accuracy_duration = 1, 0.5
     load0 = os.getloadavg()
-    after = compiled_runs(args.repeats)
+    after = compiled_runs(args.repeats, 1.0 if args.quick else None)
     before = reference_run(args.reference_duration)
-    wall_after = statistics.median(r["wall_time_s"] for r in after["runs"]) / 5.0
-    cpu_after = statistics.median(r["process_cpu_s"] for r in after["runs"]) / 5.0
+    acc = accuracy(args.accuracy_duration)
+    sim = after["simulated_s"]
+    wall_after = statistics.median(r["wall_time_s"] for r in after["runs"]) / sim
+    cpu_after = statistics.median(r["process_cpu_s"] for r in after["runs"]) / sim
     out = {"scenario": SCENARIO, "python": sys.version.split()[0],
            "machine": platform.machine(), "cpus": os.cpu_count(),
            "load_before": load0, "load_after": os.getloadavg(),
-           "compiled": after, "reference": before,
+           "quick": bool(args.quick), "compiled": after, "reference": before,
+           "accuracy": acc, "blas_threads_in_loop": blas_threads_in_loop(),
            "speedup_wall": (before["wall_time_s"] / before["duration_s"]) / wall_after,
            "speedup_cpu": (before["process_cpu_s"] / before["duration_s"]) / cpu_after,
            "note": "compiled: CLI runs, median of repeats; reference: in-process, short run; "
@@ -118,6 +201,8 @@ def main() -> None:
     print(json.dumps({k: out[k] for k in ("speedup_wall", "speedup_cpu")}
                      | {"rtf_compiled": after["realtime_factor_median"],
                         "rtf_reference": before["realtime_factor"],
+                        "accuracy_rule_holds": acc["rule_holds"],
+                        "max_rel_diff": acc["max_rel_diff"],
                         "load": out["load_after"]}))
 
 

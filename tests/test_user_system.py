@@ -17,7 +17,7 @@ from flexdyn.cli import main
 from flexdyn.errors import ScenarioError
 from flexdyn.runners.assembly import build_assembly3d
 from flexdyn.scenario.loader import load_scenario
-from tolerances import USER_SYSTEM_TUBE_F1_REL, USER_SYSTEM_WELD
+from tolerances import SPATIAL_COMPILED_RUN_REL, USER_SYSTEM_TUBE_F1_REL, USER_SYSTEM_WELD
 
 NAME = "dual-panda-tube"
 DURATION_S = 0.02  # 80 RK4 steps of 0.25 ms
@@ -44,8 +44,9 @@ def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_short_run_records_path_and_keeps_welds(out: Path) -> None:
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["status"] == "ok"
-    assert doc["run"]["path"] in ("compiled", "reference")
+    assert doc["run"]["path"] == "compiled"  # the fused compiled loop, not the numpy path
     m = doc["cases"]["main"]
+    assert m["path"] == "compiled"
     assert m["simulated_time_s"] == pytest.approx(DURATION_S)
     assert m["max_constraint_residual_m"] < USER_SYSTEM_WELD
     assert m["max_constraint_residual_rad"] < USER_SYSTEM_WELD
@@ -143,3 +144,23 @@ def test_tube_modes_are_the_clamped_clamped_closed_form() -> None:
         b["E"] * inertia / (b["rho"] * area))
     f = info["beams"]["tube"].basis.fixed_interface_frequencies_hz
     np.testing.assert_allclose(f, [f1, f1], rtol=USER_SYSTEM_TUBE_F1_REL)
+
+
+def test_short_run_compiled_equals_reference() -> None:
+    """20 RK4 steps of the two-Panda tube (7-joint chains from the reduced model, the fingers
+    locked) through the fused compiled loop and through the Python loop on the numpy reference
+    path (Pinocchio arms, numpy beam): the same arithmetic up to round-off."""
+    from flexdyn.runners.assembly import run_assembly
+
+    short = load_scenario(NAME).with_overrides({"simulation.duration": 0.005,
+                                                "simulation.output_dt": 0.0025,
+                                                "outputs.plots": False})
+    runs = {p: run_assembly(short.with_overrides({"analysis.path": p}), progress=False)["main"]
+            for p in ("compiled", "reference")}
+    c, r = runs["compiled"], runs["reference"]
+    assert c.metrics["path"] == "compiled" and r.metrics["path"] == "reference"
+    assert c.metrics["fused_steps"] == 20 and "fused_steps" not in r.metrics
+    for ch in ("q", "v", "lam", "tau", "kinetic_energy", "work_in"):
+        rel = np.max(np.abs(c[ch] - r[ch])) / max(np.max(np.abs(r[ch])), 1e-300)
+        assert rel <= SPATIAL_COMPILED_RUN_REL, (ch, rel)
+    assert c.metrics["max_constraint_residual_m"] < USER_SYSTEM_WELD

@@ -582,7 +582,7 @@ class AssemblySystem3D:
     torque : callable, optional
         ``torque(t, q, v) -> (nv,)`` generalised input [N m, N]; None: no input.
     projection : bool
-        Project the state onto the welds after every step.
+        Project the state onto the welds (after every step, or at the output samples).
     loads : sequence of tuple
         External wrenches ``(body name, point, wrench)`` with ``wrench(t) -> (6,)`` (force
         [N], moment [N m]) in world axes.
@@ -593,11 +593,23 @@ class AssemblySystem3D:
         The same torques as ``torque`` written as :class:`JointPDLaw` data (every law
         evaluated at every stage, no other input); with them, the compiled path and no
         external loads, RK4 runs go through one compiled loop (:meth:`fused_steps`).
+    project_at : str
+        With ``projection``: ``"step"`` projects after every step, ``"output"`` only before an
+        output sample is recorded (attribute ``project_at_output`` of the
+        :mod:`flexdyn.sim.integrators` protocol). Between samples the welds then drift by the
+        integrator's truncation error (RK4 at 0.25 ms on ``dual-arm-3d-beam``: 2e-12 m over
+        0.5 s without any projection), and the recorded states are projected to 1e-13 either
+        way.
     """
 
     def __init__(self, asm: Assembly3D, torque=None, projection: bool = True,  # noqa: ANN001
                  loads=(), path: str | None = None,  # noqa: ANN001
-                 joint_laws: Sequence[JointPDLaw] | None = None) -> None:
+                 joint_laws: Sequence[JointPDLaw] | None = None,
+                 project_at: str = "step") -> None:
+        if project_at not in ("step", "output"):
+            raise NonPhysicalError(f"project_at: expected 'step' or 'output', got "
+                                   f"{project_at!r}", name="project_at",
+                                   expected=("step", "output"), got=project_at)
         self.asm = asm
         self.path = resolve_path(path)
         self.joint_laws = None if joint_laws is None else list(joint_laws)
@@ -608,6 +620,7 @@ class AssemblySystem3D:
         self.loads = [(asm.by_name[b], asm.qslices[b], asm.vslices[b], p, w)
                       for b, p, w in loads]
         self.projection = projection
+        self.project_at_output = bool(projection) and project_at == "output"
         self.units = {"q": "rad|m|1", "v": "rad/s|m/s", "tau": "N m|N", "lam": "N|N m",
                       "kinetic_energy": "J", "potential_energy": "J", "work_in": "J",
                       "work_diss": "J", "residual_m": "m", "residual_rad": "rad"}
@@ -654,14 +667,19 @@ class AssemblySystem3D:
         if method != "rk4" or self._laws is None or self.loads:
             return None
         k = self.asm.compiled()
-        clock = np.array([0.0, 0.0, 0.0, self.asm.nq, self.asm.nv, 1e-13, 8.0])
-        proj = bool(self.projection)
+        nq, nv = self.asm.nq, self.asm.nv
+        clock = np.array([0.0, 0.0, 0.0, nq, nv, 1e-13, 8.0])
+        at_end = self.project_at_output
+        proj = bool(self.projection) and not at_end
 
         def run(t0: float, k0: int, x: np.ndarray, h: float, m: int, t_end: float
                 ) -> tuple[np.ndarray, int]:
             clock[0], clock[1], clock[2] = t0, h, t_end
             x = k.rk4(_f64(x), clock, int(k0), int(m), k.arms, k.beams, k.layout, self._laws,
                      k.work, proj)
+            if at_end and np.isfinite(x).all():
+                q, v = k.project(x[:nq], x[nq:nq + nv], clock[5], int(clock[6]))
+                x = np.concatenate([q, v, x[nq + nv:]])
             return x, 4 * m
 
         return run

@@ -40,7 +40,7 @@ import numpy as np
 
 from flexdyn.beam.floating_kernels import least_norm, velocity_projection
 from flexdyn.beam.spatial_invariants import SpatialInvariants
-from flexdyn.beam.spatial_kernels import Beam3DSpec, Beam3DWork, quaternion_rotation
+from flexdyn.beam.spatial_kernels import Beam3DSpec, Beam3DWork, beam3d_scratch, quaternion_rotation
 from flexdyn.beam.spatial_kernels import evaluate as beam_evaluate
 from flexdyn.jit import njit
 from flexdyn.rigid.chain import KERNELS, WHAT, ChainSpec, ChainWork
@@ -52,7 +52,7 @@ __all__ = ["ArmSlot", "BeamSlot", "Layout", "AssemblyWork", "JointLaws", "ARM", 
 ARM = 0
 BEAM = 1
 _chain_evaluate = KERNELS["evaluate"]
-_ARM_DYN = WHAT["all"]
+_ARM_DYN = WHAT["all"] & ~WHAT["energy"]  # the loop needs no energies
 _ARM_POS = WHAT["mass_matrix"] | WHAT["jacobian"]
 _BEAM_DYN = 15  # MASS | BIAS | POINTS | POINT_BIAS of flexdyn.beam.spatial_kernels
 _BEAM_POS = 5  # MASS | POINTS
@@ -107,6 +107,14 @@ class AssemblyWork(NamedTuple):
     rhs: np.ndarray  # (nv + nc,)
     tau: np.ndarray  # (nv,)
     sol: np.ndarray  # (nv + nc,) accelerations then multipliers
+    # scratch of the KKT solve, the weld residuals and the retraction (no allocation per call)
+    f: np.ndarray  # (nv,)
+    col: np.ndarray  # (nv,)
+    lam: np.ndarray  # (nc,)
+    S: np.ndarray  # (nc, nc)
+    C: np.ndarray  # (nc, nc)
+    rv: np.ndarray  # (3,)
+    m3: np.ndarray  # (4, 3, 3)
 
 
 class JointLaws(NamedTuple):
@@ -193,7 +201,8 @@ def empty_beam_slot() -> BeamSlot:
                       pa=_ro(np.zeros(0)), pS=_ro(np.zeros((0, 0, 0))),
                       pphi=_ro(np.zeros((0, 2, 0))), ppsi=_ro(np.zeros((0, 3, 0))))
     work = Beam3DWork(M=np.zeros((6, 6)), b=np.zeros(6), oMp=np.zeros((0, 4, 4)),
-                      J=np.zeros((0, 6, 6)), Jdv=np.zeros((0, 6)), R=np.zeros((3, 3)))
+                      J=np.zeros((0, 6, 6)), Jdv=np.zeros((0, 6)), R=np.zeros((3, 3)),
+                      scratch=beam3d_scratch(0))
     return BeamSlot(spec, work)
 
 
@@ -201,7 +210,10 @@ def assembly_work(nv: int, nc: int) -> AssemblyWork:
     """Zeroed outputs for an assembly of nv velocities and nc constraint rows."""
     return AssemblyWork(M=np.zeros((nv, nv)), h=np.zeros(nv), phi=np.zeros(nc),
                         A=np.zeros((nc, nv)), ad=np.zeros(nc), K=np.zeros((nv + nc, nv + nc)),
-                        rhs=np.zeros(nv + nc), tau=np.zeros(nv), sol=np.zeros(nv + nc))
+                        rhs=np.zeros(nv + nc), tau=np.zeros(nv), sol=np.zeros(nv + nc),
+                        f=np.zeros(nv), col=np.zeros(nv), lam=np.zeros(nc),
+                        S=np.zeros((nc, nc)), C=np.zeros((nc, nc)), rv=np.zeros(3),
+                        m3=np.zeros((4, 3, 3)))
 
 
 # --------------------------------------------------------------------------------------------
@@ -315,21 +327,26 @@ def _quaternion_of(R, out):
 
 
 @njit(nogil=True)
-def _mm3(A, B):
-    """A[:3, :3] @ B[:3, :3] by loops."""
-    out = np.zeros((3, 3))
+def _mm3(A, B, out):
+    """out = A[:3, :3] @ B[:3, :3] by loops."""
     for i in range(3):
         for j in range(3):
             out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-    return out
 
 
 @njit(nogil=True)
 def integrate_q(q, dv, lay, out):
     """q (+) dv body by body into out (nq,): arms q + dv; beams p + dp, R exp3(domega)
     (quaternion renormalised), eta + deta."""
-    R = np.zeros((3, 3))
-    E = np.zeros((3, 3))
+    _integrate_q(q, dv, lay, out, np.zeros((3, 3, 3)))
+
+
+@njit(nogil=True)
+def _integrate_q(q, dv, lay, out, m3):
+    """:func:`integrate_q` with the work matrices m3 (>= 3, 3, 3)."""
+    R = m3[0]
+    E = m3[1]
+    RE = m3[2]
     for i in range(lay.bodies.shape[0]):
         kind = lay.bodies[i, 0]
         qo = lay.bodies[i, 2]
@@ -344,7 +361,8 @@ def integrate_q(q, dv, lay, out):
                 out[qo + j] = q[qo + j] + dv[vo + j]
             quaternion_rotation(q[qo + 3], q[qo + 4], q[qo + 5], q[qo + 6], R)
             _exp3(dv[vo + 3:vo + 6], E)
-            _quaternion_of(_mm3(R, E), out[qo + 3:qo + 7])
+            _mm3(R, E, RE)
+            _quaternion_of(RE, out[qo + 3:qo + 7])
             for j in range(nv - 6):
                 out[qo + 7 + j] = q[qo + 7 + j] + dv[vo + 6 + j]
 
@@ -398,8 +416,9 @@ def _assemble(q, v, arms, beams, lay, out, dyn):
                     out.h[vo + r] = bm.work.b[r]
     A = out.A
     A[:, :] = 0.0
-    Rt = np.zeros((3, 3))
-    rv = np.zeros(3)
+    Rt = out.m3[0]
+    R2o = out.m3[1]
+    rv = out.rv
     row = 0
     for j in range(lay.welds.shape[0]):
         b1 = lay.welds[j, 0]
@@ -412,7 +431,7 @@ def _assemble(q, v, arms, beams, lay, out, dyn):
         if nr == 6:
             Ro = lay.rotation[j]
             # R1 (R2 R_off)^T = R1 R_off^T R2^T
-            R2o = _mm3(P2, Ro)
+            _mm3(P2, Ro, R2o)
             for r in range(3):
                 for c in range(3):
                     acc = 0.0
@@ -477,11 +496,11 @@ def _block_solve(L, lay, x):
 
 
 @njit(nogil=True)
-def _cholesky_solve(S, x):
-    """x <- S^-1 x for a small symmetric S by Cholesky; False (x unchanged) when S is not
-    numerically positive definite (pivot below 1e-12 of the largest diagonal)."""
+def _cholesky_solve(S, x, C):
+    """x <- S^-1 x for a small symmetric S by Cholesky (the factor into C, same shape, lower
+    triangle); False (x unchanged) when S is not numerically positive definite (pivot below
+    1e-12 of the largest diagonal)."""
     n = S.shape[0]
-    C = np.zeros((n, n))
     big = 0.0
     for i in range(n):
         big = max(big, S[i, i])
@@ -519,7 +538,7 @@ def _schur(out, lay):
     nc = out.A.shape[0]
     K = out.K
     L = K[:n, :n]
-    col = np.empty(n)
+    col = out.col
     for r in range(nc):
         for i in range(n):
             col[i] = out.A[r, i]
@@ -545,17 +564,21 @@ def _kkt_schur(out, lay):
     if not _block_cholesky(out.M, lay, K[:n, :n]):
         return False
     _schur(out, lay)
-    f = np.empty(n)
+    f = out.f
     for i in range(n):
         f[i] = out.tau[i] - out.h[i]
     _block_solve(K[:n, :n], lay, f)
-    lam = np.empty(nc)
+    lam = out.lam
     for r in range(nc):
         acc = -out.ad[r]
         for i in range(n):
             acc -= out.A[r, i] * f[i]
         lam[r] = acc
-    if nc > 0 and not _cholesky_solve(K[n:, n:].copy(), lam):
+    S = out.S
+    for r in range(nc):
+        for c in range(nc):
+            S[r, c] = K[n + r, n + c]
+    if nc > 0 and not _cholesky_solve(S, lam, out.C):
         return False
     for i in range(n):
         acc = f[i]
@@ -638,7 +661,7 @@ def project(q, v, arms, beams, lay, out, tol, max_iter):
     if _block_cholesky(out.M, lay, out.K[:n, :n]):
         _schur(out, lay)
         x = out.A @ v if nc > 0 else np.zeros(0)
-        if nc == 0 or _cholesky_solve(out.K[n:, n:].copy(), x):
+        if nc == 0 or _cholesky_solve(out.K[n:, n:].copy(), x, np.zeros((nc, nc))):
             vn = v.copy()
             for i in range(n):
                 acc = 0.0
@@ -664,7 +687,7 @@ def _min_norm(A, b):
             G[r, c] = acc
             G[c, r] = acc
     y = b.copy()
-    if not _cholesky_solve(G, y):
+    if not _cholesky_solve(G, y, np.zeros((nc, nc))):
         return least_norm(A, b)
     x = np.zeros(n)
     for r in range(nc):
@@ -728,8 +751,8 @@ def _rhs(t, x, nq, nv, arms, beams, lay, laws, out, dx):
 
 
 @njit(nogil=True)
-def _retract(x, dx, nq, nv, lay, out):
-    integrate_q(x[:nq], dx[:nv], lay, out[:nq])
+def _retract(x, dx, nq, nv, lay, out, m3):
+    _integrate_q(x[:nq], dx[:nv], lay, out[:nq], m3)
     for i in range(nq, x.shape[0]):
         out[i] = x[i] + dx[i - nq + nv]
 
@@ -762,19 +785,19 @@ def rk4_steps(x, clock, k0, m, arms, beams, lay, laws, out, proj):
         _rhs(t, x, nq, nv, arms, beams, lay, laws, out, k1)
         for i in range(nt):
             dx[i] = 0.5 * hk * k1[i]
-        _retract(x, dx, nq, nv, lay, xs)
+        _retract(x, dx, nq, nv, lay, xs, out.m3)
         _rhs(t + 0.5 * hk, xs, nq, nv, arms, beams, lay, laws, out, k2)
         for i in range(nt):
             dx[i] = 0.5 * hk * k2[i]
-        _retract(x, dx, nq, nv, lay, xs)
+        _retract(x, dx, nq, nv, lay, xs, out.m3)
         _rhs(t + 0.5 * hk, xs, nq, nv, arms, beams, lay, laws, out, k3)
         for i in range(nt):
             dx[i] = hk * k3[i]
-        _retract(x, dx, nq, nv, lay, xs)
+        _retract(x, dx, nq, nv, lay, xs, out.m3)
         _rhs(t + hk, xs, nq, nv, arms, beams, lay, laws, out, k4)
         for i in range(nt):
             dx[i] = (hk / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        _retract(x, dx, nq, nv, lay, xs)
+        _retract(x, dx, nq, nv, lay, xs, out.m3)
         x[:] = xs
         if proj:
             qp, vp = project(x[:nq], x[nq:nq + nv], arms, beams, lay, out, tol, max_iter)

@@ -1041,7 +1041,7 @@ class FloatingBeam3DData:
         # compiled-kernel outputs (M and b shared with the numpy path), no points
         self.work = _sk.Beam3DWork(M=self.M, b=self.b, oMp=np.zeros((0, 4, 4)),
                                    J=np.zeros((0, 6, nv)), Jdv=np.zeros((0, 6)),
-                                   R=np.zeros((3, 3)))
+                                   R=np.zeros((3, 3)), scratch=_sk.beam3d_scratch(n))
 
 
 def _skew(x: Array) -> Array:

@@ -28,7 +28,8 @@ from flexdyn.jit import njit
 
 __all__ = ["Beam3DSpec", "Beam3DWork", "MASS", "BIAS", "POINTS", "POINT_BIAS", "ALL",
            "evaluate", "quaternion_rotation", "rpy_matrix", "rpy_jacobian",
-           "rpy_jacobian_dot", "beam3d_work"]
+           "rpy_jacobian_dot", "beam3d_work", "Beam3DScratch",
+           "beam3d_scratch"]
 
 MASS = 1
 BIAS = 2
@@ -80,6 +81,37 @@ class Beam3DSpec(NamedTuple):
     ppsi: np.ndarray
 
 
+class Beam3DScratch(NamedTuple):
+    """Work arrays of :func:`evaluate` (no allocation in the kernel; n modal coordinates).
+
+    Attributes
+    ----------
+    t3nn : (2, 3, n, n)
+    tnn : (2, n, n)
+    tn : (4, n)
+    t3n : (5, 3, n)
+    t33n : (2, 3, 3, n)
+    t3 : (16, 3)
+    t33 : (10, 3, 3)
+    """
+
+    t3nn: np.ndarray
+    tnn: np.ndarray
+    tn: np.ndarray
+    t3n: np.ndarray
+    t33n: np.ndarray
+    t3: np.ndarray
+    t33: np.ndarray
+
+
+def beam3d_scratch(n: int) -> Beam3DScratch:
+    """Work arrays of :func:`evaluate` for a body of n modal coordinates."""
+    return Beam3DScratch(t3nn=np.zeros((2, 3, n, n)), tnn=np.zeros((2, n, n)),
+                         tn=np.zeros((4, n)), t3n=np.zeros((5, 3, n)),
+                         t33n=np.zeros((2, 3, 3, n)), t3=np.zeros((16, 3)),
+                         t33=np.zeros((10, 3, 3)))
+
+
 class Beam3DWork(NamedTuple):
     """Outputs of :func:`evaluate` (overwritten by every call).
 
@@ -97,6 +129,8 @@ class Beam3DWork(NamedTuple):
         Classical point accelerations at zero generalised acceleration.
     R : (3, 3)
         Frame rotation.
+    scratch : Beam3DScratch
+        Work arrays (:func:`beam3d_scratch`).
     """
 
     M: np.ndarray
@@ -105,6 +139,7 @@ class Beam3DWork(NamedTuple):
     J: np.ndarray
     Jdv: np.ndarray
     R: np.ndarray
+    scratch: Beam3DScratch
 
 
 def beam3d_work(spec: Beam3DSpec) -> Beam3DWork:
@@ -113,7 +148,8 @@ def beam3d_work(spec: Beam3DSpec) -> Beam3DWork:
     nv = 6 + n
     P = spec.pa.shape[0]
     return Beam3DWork(M=np.zeros((nv, nv)), b=np.zeros(nv), oMp=np.zeros((P, 4, 4)),
-                      J=np.zeros((P, 6, nv)), Jdv=np.zeros((P, 6)), R=np.zeros((3, 3)))
+                      J=np.zeros((P, 6, nv)), Jdv=np.zeros((P, 6)), R=np.zeros((3, 3)),
+                      scratch=beam3d_scratch(n))
 
 
 @njit(nogil=True)
@@ -246,9 +282,9 @@ def _mtv(A, x):
 
 
 @njit(nogil=True)
-def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
+def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias, sc):
     """The invariant sums of :func:`flexdyn.beam.spatial_invariants.frame_sums` into M (and b
-    when ``with_bias``), F axes."""
+    when ``with_bias``), F axes; ``sc`` the :class:`Beam3DScratch` work arrays."""
     n = eta.shape[0]
     mass = iv.scalars[0]
     m_a = iv.scalars[1]
@@ -258,8 +294,13 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
     Q = iv.fs_fs
     Sm = iv.fs_mass
     Sa = iv.fs_axial
-    TS = np.zeros((3, n, n))
-    TSd = np.zeros((3, n, n))
+    sc.t3nn.fill(0.0)
+    sc.tnn.fill(0.0)
+    sc.tn.fill(0.0)
+    sc.t3n.fill(0.0)
+    sc.t33n.fill(0.0)
+    TS = sc.t3nn[0]
+    TSd = sc.t3nn[1]
     for k in range(1, 3):
         for i in range(n):
             for j in range(n):
@@ -271,8 +312,8 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
                     sd += t * etad[ll]
                 TS[k, i, j] = s
                 TSd[k, i, j] = sd
-    A2 = np.zeros((n, n))
-    Wq = np.zeros((n, n))
+    A2 = sc.tnn[0]
+    Wq = sc.tnn[1]
     for i in range(n):
         for j in range(n):
             a2 = 0.0
@@ -285,9 +326,9 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
                     wq += Q[i, j, k, ll] * edk * etad[ll]
             A2[i, j] = a2
             Wq[i, j] = wq
-    se = np.zeros(n)
-    sae = np.zeros(n)
-    a2e = np.zeros(n)
+    se = sc.tn[0]
+    sae = sc.tn[1]
+    a2e = sc.tn[2]
     for i in range(n):
         s1 = 0.0
         s2 = 0.0
@@ -299,8 +340,8 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
         se[i] = s1
         sae[i] = s2
         a2e[i] = s3
-    U = np.zeros((3, n))
-    X = np.zeros((3, n))
+    U = sc.t3n[0]
+    X = sc.t3n[1]
     for k in range(1, 3):
         for i in range(n):
             su = 0.0
@@ -310,8 +351,8 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
                 sx += eta[j] * TS[k, j, i]
             U[k, i] = su
             X[k, i] = sx
-    c = np.zeros(3)
-    d = np.zeros(3)
+    c = sc.t3[0]
+    d = sc.t3[1]
     ese = 0.0
     esae = 0.0
     ea2e = 0.0
@@ -328,7 +369,7 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
         c[k] = s1
         d[k] = s2
     c[0] += m_a - 0.5 * ese
-    G = np.zeros((3, 3))
+    G = sc.t33[0]
     for k in range(3):
         for ll in range(3):
             s = 0.0
@@ -342,18 +383,18 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
         G[0, k] += d[k]
     G[0, 0] += J_a - esae + 0.25 * ea2e
     tr = G[0, 0] + G[1, 1] + G[2, 2]
-    In = np.zeros((3, 3))
+    In = sc.t33[1]
     for k in range(3):
         for ll in range(3):
             In[k, ll] = -G[k, ll]
         In[k, k] += tr
-    Bs = np.zeros((3, n))
+    Bs = sc.t3n[2]
     for k in range(3):
         for j in range(n):
             Bs[k, j] = iv.modal_moment[k, j]
     for j in range(n):
         Bs[0, j] -= se[j]
-    N = np.zeros((3, 3, n))
+    N = sc.t33n[0]
     for q in range(3):
         for s in range(3):
             for j in range(n):
@@ -399,7 +440,7 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
             M[6 + i, 6 + j] = P[1, 1, i, j] + P[2, 2, i, j] + A2[i, j]
     if not with_bias:
         return
-    cd = np.zeros(3)
+    cd = sc.t3[2]
     for k in range(3):
         s = 0.0
         for j in range(n):
@@ -409,8 +450,8 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
     for i in range(n):
         for j in range(n):
             sdm += etad[i] * Sm[i, j] * etad[j]
-    tmp = np.zeros(3)
-    tmp2 = np.zeros(3)
+    tmp = sc.t3[3]
+    tmp2 = sc.t3[4]
     _cross(w, c, tmp)
     for k in range(3):
         tmp[k] += 2.0 * cd[k]
@@ -418,14 +459,15 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
     for k in range(3):
         b[k] = tmp2[k] - mass * gF[k]
     b[0] -= sdm
-    Nd = np.zeros((3, 3))
+    Nd = sc.t33[2]
     for q in range(3):
         for s in range(3):
             acc = 0.0
             for j in range(n):
                 acc += N[q, s, j] * etad[j]
             Nd[q, s] = acc
-    sy = np.zeros(3)
+    sy = sc.t3[5]
+    sy[0] = 0.0
     for k in range(1, 3):
         acc = 0.0
         for i in range(n):
@@ -434,7 +476,7 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
                 inner += TSd[k, i, j] * etad[j]
             acc += eta[i] * inner
         sy[k] = acc
-    Iw = np.zeros(3)
+    Iw = sc.t3[6]
     for k in range(3):
         Iw[k] = In[k, 0] * w[0] + In[k, 1] * w[1] + In[k, 2] * w[2]
     _cross(w, Iw, tmp)
@@ -445,15 +487,19 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias):
                                                     + Nd[2, k] * w[2])) - tmp2[k])
     b[4] -= sy[2]  # - sy x e_x = -(0, sy_z, -sy_y)
     b[5] += sy[1]
-    Wx = np.zeros((3, 3))
+    Wx = sc.t33[3]
+    Wx[:, :] = 0.0
     Wx[0, 1] = -w[2]
     Wx[0, 2] = w[1]
     Wx[1, 0] = w[2]
     Wx[1, 2] = -w[0]
     Wx[2, 0] = -w[1]
     Wx[2, 1] = w[0]
-    W2 = _mm(Wx, Wx)
-    Bd = np.zeros((3, 3, n))
+    W2 = sc.t33[4]
+    for i in range(3):
+        for j in range(3):
+            W2[i, j] = Wx[i, 0] * Wx[0, j] + Wx[i, 1] * Wx[1, j] + Wx[i, 2] * Wx[2, j]
+    Bd = sc.t33n[1]
     for s in range(3):
         for t in range(3):
             for j in range(n):
@@ -537,14 +583,22 @@ def _points(spec, work, q, v, R, with_bias):
     eta = q[7:]
     etad = v[6:]
     w = v[3:6]
-    Rl = np.zeros((3, 3))
-    E = np.zeros((3, 3))
-    Ed = np.zeros((3, 3))
-    Se = np.zeros(n)
-    r = np.zeros(3)
-    rd = np.zeros(3)
-    tmp = np.zeros(3)
-    tmp2 = np.zeros(3)
+    sc = work.scratch
+    Rl = sc.t33[5]
+    E = sc.t33[6]
+    Ed = sc.t33[7]
+    Rw = sc.t33[8]
+    Se = sc.tn[3]
+    r = sc.t3[7]
+    rd = sc.t3[8]
+    tmp = sc.t3[9]
+    tmp2 = sc.t3[10]
+    th = sc.t3[11]
+    thd = sc.t3[12]
+    pr = sc.t3[13]
+    Wrel = sc.t3[14]
+    EP = sc.t3n[3]
+    REP = sc.t3n[4]
     for k in range(spec.pa.shape[0]):
         S = spec.pS[k]
         ese = 0.0
@@ -557,7 +611,9 @@ def _points(spec, work, q, v, R, with_bias):
         r[0] = spec.pa[k] - 0.5 * ese
         r[1] = 0.0
         r[2] = 0.0
-        th = np.zeros(3)
+        th[0] = 0.0
+        th[1] = 0.0
+        th[2] = 0.0
         for i in range(n):
             r[1] += spec.pphi[k, 0, i] * eta[i]
             r[2] += spec.pphi[k, 1, i] * eta[i]
@@ -566,8 +622,10 @@ def _points(spec, work, q, v, R, with_bias):
         rpy_matrix(th[0], th[1], th[2], Rl)
         rpy_jacobian(th[1], th[2], E)
         oM = work.oMp[k]
-        Rw = _mm(R, Rl)
-        pr = _mv(R, r)
+        for a in range(3):
+            pr[a] = R[a, 0] * r[0] + R[a, 1] * r[1] + R[a, 2] * r[2]
+            for c in range(3):
+                Rw[a, c] = R[a, 0] * Rl[0, c] + R[a, 1] * Rl[1, c] + R[a, 2] * Rl[2, c]
         for a in range(3):
             for c in range(3):
                 oM[a, c] = Rw[a, c]
@@ -588,17 +646,22 @@ def _points(spec, work, q, v, R, with_bias):
                                + R[a, 2] * spec.pphi[k, 1, j])
             for c in range(3):
                 J[3 + a, 3 + c] = R[a, c]
-        EP = _mm(E, spec.ppsi[k])
-        REP = _mm(R, EP)
+        ps = spec.ppsi[k]
         for a in range(3):
             for j in range(n):
+                EP[a, j] = E[a, 0] * ps[0, j] + E[a, 1] * ps[1, j] + E[a, 2] * ps[2, j]
+        for a in range(3):
+            for j in range(n):
+                REP[a, j] = R[a, 0] * EP[0, j] + R[a, 1] * EP[1, j] + R[a, 2] * EP[2, j]
                 J[3 + a, 6 + j] = REP[a, j]
         if with_bias:
             sds = 0.0
             rd[0] = 0.0
             rd[1] = 0.0
             rd[2] = 0.0
-            thd = np.zeros(3)
+            thd[0] = 0.0
+            thd[1] = 0.0
+            thd[2] = 0.0
             for i in range(n):
                 rd[0] -= Se[i] * etad[i]
                 rd[1] += spec.pphi[k, 0, i] * etad[i]
@@ -614,15 +677,16 @@ def _points(spec, work, q, v, R, with_bias):
                 tmp[a] += 2.0 * rd[a]
             _cross(w, tmp, tmp2)
             tmp2[0] -= sds
-            lin = _mv(R, tmp2)
-            rpy_jacobian_dot(th[1], th[2], thd[1], thd[2], Ed)
-            Wrel = _mv(E, thd)
-            _cross(w, Wrel, tmp)
-            cang = tmp + _mv(Ed, thd)
-            ang = _mv(R, cang)
             for a in range(3):
-                work.Jdv[k, a] = lin[a]
-                work.Jdv[k, 3 + a] = ang[a]
+                work.Jdv[k, a] = R[a, 0] * tmp2[0] + R[a, 1] * tmp2[1] + R[a, 2] * tmp2[2]
+            rpy_jacobian_dot(th[1], th[2], thd[1], thd[2], Ed)
+            for a in range(3):
+                Wrel[a] = E[a, 0] * thd[0] + E[a, 1] * thd[1] + E[a, 2] * thd[2]
+            _cross(w, Wrel, tmp)
+            for a in range(3):
+                tmp[a] += Ed[a, 0] * thd[0] + Ed[a, 1] * thd[1] + Ed[a, 2] * thd[2]
+            for a in range(3):
+                work.Jdv[k, 3 + a] = R[a, 0] * tmp[0] + R[a, 1] * tmp[1] + R[a, 2] * tmp[2]
 
 
 @njit(nogil=True)
@@ -642,8 +706,11 @@ def evaluate(spec, work, q, v, what):
         M = work.M
         b = work.b
         M[:, :] = 0.0
-        gF = _mtv(R, spec.gravity)
-        _frame_sums(spec.inv, eta, etad, w, gF, M, b, with_bias)
+        gF = work.scratch.t3[15]
+        for a in range(3):
+            gF[a] = (R[0, a] * spec.gravity[0] + R[1, a] * spec.gravity[1]
+                     + R[2, a] * spec.gravity[2])
+        _frame_sums(spec.inv, eta, etad, w, gF, M, b, with_bias, work.scratch)
         nv = 6 + n
         for i in range(nv):
             for j in range(nv):
@@ -662,7 +729,7 @@ def evaluate(spec, work, q, v, what):
         if has_tip:
             _tip_terms(spec, eta, etad, w, M, b, True, with_bias)
         # translational rows to world axes: M[0:3, 3:] = R M[0:3, 3:], b[0:3] = R b[0:3]
-        col = np.zeros(3)
+        col = work.scratch.t33[9][0]
         for j in range(3, nv):
             for a in range(3):
                 col[a] = R[a, 0] * M[0, j] + R[a, 1] * M[1, j] + R[a, 2] * M[2, j]

@@ -642,7 +642,8 @@ def run_assembly(scenario: Scenario, progress: bool | None = None) -> dict[str, 
                                    projection=analysis["projection"],
                                    loads=_loads(scenario, [b.name for b in asm3.bodies], True),
                                    path=analysis["path"],
-                                   joint_laws=_joint_law_data(scenario, laws))
+                                   joint_laws=_joint_law_data(scenario, laws),
+                                   project_at=analysis["project_at"])
         x0 = np.concatenate([q0, np.zeros(asm3.nv), [0.0, 0.0]])
         res = simulate_system(system3, x0, settings_from(d["simulation"]), progress)
         _assembly_metrics(res, asm3, info["beams"])

@@ -12,7 +12,8 @@ attachments, the initial pose and the analysis (dynamic or static).
                     # body2 (a beam or rigid body), point2, angle_offset (weld: angle1 - angle2)
 [initial]           # body = the held object, pose = [x, y, theta]: the arms are placed by IK
 [analysis]          # kind = "dynamic" | "static"; projection (constraint stabilisation);
-                    # space = "planar" | "spatial"; path = "compiled" | "reference" (spatial)
+                    # space = "planar" | "spatial"; path = "compiled" | "reference" (spatial);
+                    # project_at = "step" | "output" (when to project)
 [[controllers]]     # robot, kind = "joint-pd", kp, kd, gravity_compensation, amplitude,
                     # frequency (flexdyn.control.joint_pd.JointPD about the initial posture),
                     # rate_hz (sampled with zero-order hold, 1/rate_hz a whole number of
@@ -80,6 +81,9 @@ ANALYSIS = {
     "path": Field("str", default="compiled", choices=("compiled", "reference"),
                   doc="spatial: compiled kernels (RK4 under joint-pd laws in one compiled "
                       "loop) or the numpy reference; recorded in metrics.json as path"),
+    "project_at": Field("str", default="step", choices=("step", "output"),
+                        doc="with projection: after every step, or only at the output samples "
+                            "(the recorded states are projected either way)"),
 }
 CONTROLLER = {
     "robot": Field("str", required=True),

@@ -17,7 +17,9 @@ A system handed to :func:`simulate` provides
 - optionally ``begin_step(t, x)``, called before every step (fixed step) or segment
   (adaptive), where sampled controllers latch their zero-order-hold command;
 - optionally ``project(t, x) -> x``, applied after every step or segment (constraint
-  stabilisation by projection onto the constraint manifold);
+  stabilisation by projection onto the constraint manifold); with the attribute
+  ``project_at_output`` True, a fixed-step run applies it only before recording an output
+  sample (and at the end), so the recorded states are projected and the steps between are not;
 - optionally ``jacobian(t, x) -> (n, n)`` the Jacobian df/dx, used by ``"trapezoidal"`` instead
   of forward differences of ``rhs``;
 - ``linear_part(t, x) -> (n, n)`` (required by ``"etd2"``): the linear operator L of the split
@@ -27,8 +29,9 @@ A system handed to :func:`simulate` provides
 - optionally ``fused_steps(method) -> None | run``: a compiled loop of the system's own for a
   fixed-step method, ``run(t0, k, x, h, m, t_end) -> (x, n_rhs)`` doing m whole steps from step
   index k (step j from t0 + j h, of length min(h, t_end - t)), each with its ``begin_step``,
-  the method's stages and ``project``, exactly as the generic loop would; None: not supported
-  for this method (the generic loop runs).
+  the method's stages and ``project`` (every step, or with ``project_at_output`` after the
+  m-th step only: m never crosses an output sample), exactly as the generic loop would;
+  None: not supported for this method (the generic loop runs).
 
 Units: t in s, everything else as the system defines it.
 """
@@ -797,6 +800,8 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
     fuse = getattr(system, "fused_steps", None)
     fused = fuse(settings.method) if fuse is not None and settings.method in STEPPERS else None
     project = getattr(system, "project", None)
+    # optional: system.project_at_output True: project only before recording an output sample
+    project_at_output = bool(getattr(system, "project_at_output", False))
     traj = new_trajectory()
     if traj.store is not None:
         traj.store.set_units(dict(getattr(system, "units", {})))
@@ -875,11 +880,12 @@ def integrate(system: Any, x0: np.ndarray, settings: IntegratorSettings,
                     _diverged(traj, t + hk, x, f"trapezoidal step from t = {t:.6g} s: {exc}")
                 steps[0] += 1
                 t = t0 + (k + 1) * h if k + 1 < settings.n_steps else t_end
-                if project is not None:
+                record = (k + 1) % every == 0 or k + 1 == settings.n_steps
+                if project is not None and (record or not project_at_output):
                     x = project(t, x)
                 if not np.isfinite(x).all() or np.abs(x).max() > settings.max_state:
                     _check_state(traj, t, x, settings.max_state)
-                if (k + 1) % every == 0 or k + 1 == settings.n_steps:
+                if record:
                     traj.record(t, x, system.outputs(t, x))
                     if bar is not None:
                         bar.update(t - t0 - bar.n)
