@@ -6,7 +6,8 @@ Per repeat (after one warm-up run that fills the numba cache): the run's ``realt
 metrics.json reports it (simulated time over the wall time of the integration loop, compilation
 excluded), the CPU-time ratio of the loop (simulated time over the process CPU time of the whole
 ``Scenario.run``, setup included: less sensitive to the other processes on the machine), the
-``path`` taken (``compiled`` or ``reference``), the weld residual. The median of the repeats is
+``path`` taken (``compiled`` or ``reference``), the weld residual; ``blas``: the BLAS pools'
+thread counts inside the integrator's single-thread limit. The median of the repeats is
 compared with the floor (5x real time). The load average is recorded at start and end.
 Writes bench/results/user_system.json.
 
@@ -67,8 +68,11 @@ def main() -> dict:
         warm = one_run(min(args.duration, 0.01), Path(tmp) / "warm")
         doc["warmup_compile_time_s"] = warm["compile_time_s"]
         runs = [one_run(args.duration, Path(tmp) / f"r{k}") for k in range(args.repeats)]
-    doc["blas"] = [{k: i.get(k) for k in ("internal_api", "num_threads")}
-                   for i in threadpool_info()]
+    from flexdyn.sim.integrators import single_threaded_blas
+
+    with single_threaded_blas():  # the limit the integration loop runs under
+        doc["blas"] = [{k: i.get(k) for k in ("internal_api", "user_api", "num_threads")}
+                       for i in threadpool_info()]
     doc["runs"] = runs
     rtf = statistics.median(r["realtime_factor"] for r in runs)
     doc["realtime_factor_median"] = rtf

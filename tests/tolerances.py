@@ -207,5 +207,5 @@ SMART_SETTLE_CLOSED_FORM_REL = 0.05  # open-loop 2 % settle time vs ln(50) / (ze
 SMART_VOLTAGE_LIMIT_SLACK = 1e-12  # relative slack on |V| <= voltage_limit: saturated samples equal the limit up to the round-off of the clip and the output product (ppf, lqg saturate: measured peak 150.0 exactly)
 FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nodal vector and the Hermite cubic, |v| <= 9: the same Hermite evaluation, round-off (measured 0 at nodes, 1.1e-16 mid-element)
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
-USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
+USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection at the output samples, RK4 alone between them, measured 4.0e-14 m / 4.7e-15 rad over 0.25 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
