@@ -209,3 +209,5 @@ FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nod
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
 USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection at the output samples, RK4 alone between them, measured 4.0e-14 m / 4.7e-15 rad over 0.25 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
+PROJECT_AT_OUTPUT_Q_REL = 1e-11  # dual-arm-3d-beam, 0.02 s: welds projected at the 5-ms samples vs after every 0.25-ms step, max |diff| / max |ref| of q: the weld drift RK4 leaves between projections (2e-12 m over 0.5 s unprojected) moved onto the manifold (measured 4.0e-13)
+PROJECT_AT_OUTPUT_V_REL = 1e-6  # the same for v, relative to the slow motion's max |v| ~0.06 rad/s: the velocity projection removes the drift of A v once per sample instead of every step (measured 2.8e-8)
