@@ -370,9 +370,10 @@ def _integrate_q(q, dv, lay, out, m3):
 # --------------------------------------------------------------------------------------------
 # terms
 # --------------------------------------------------------------------------------------------
-@njit(nogil=True)
+@njit(nogil=True, inline="always")
 def _side(arms, beams, lay, b, k):
-    """(placement (4, 4), Jacobian (6, nv_b), Jdot v (6,)) of point k of body b."""
+    """(placement (4, 4), Jacobian (6, nv_b), Jdot v (6,)) of point k of body b (inlined:
+    a call would copy the body tuples, about 2 us)."""
     if lay.bodies[b, 0] == ARM:
         w = arms[lay.bodies[b, 1]].work
         return w.oMf[k], w.J[k], w.Jdv[k]
