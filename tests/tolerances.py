@@ -207,7 +207,7 @@ SMART_SETTLE_CLOSED_FORM_REL = 0.05  # open-loop 2 % settle time vs ln(50) / (ze
 SMART_VOLTAGE_LIMIT_SLACK = 1e-12  # relative slack on |V| <= voltage_limit: saturated samples equal the limit up to the round-off of the clip and the output product (ppf, lqg saturate: measured peak 150.0 exactly)
 FEM_BASIS_NODAL_ABS = 1e-12  # FEMBasis.shapes at nodes / mid-element vs the nodal vector and the Hermite cubic, |v| <= 9: the same Hermite evaluation, round-off (measured 0 at nodes, 1.1e-16 mid-element)
 FEM_BASIS_SLOPE_ABS = 1e-9  # 1/m: FEMBasis slopes at nodes vs the nodal rotations, |theta| <= 240 on mass-normalised modes: Hermite derivative, round-off (measured 7.1e-15)
-USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection after every RK4 step, measured 6e-14 m / 1e-15 rad over 0.02 s)
+USER_SYSTEM_WELD = 1e-9  # m, rad: weld residual of the two-Panda tube run (acceptance bound; projection at the output samples, RK4 alone between them, measured 4.0e-14 m / 4.7e-15 rad over 0.25 s)
 USER_SYSTEM_TUBE_F1_REL = 1e-4  # the dual-panda-tube fixed-interface (clamped-clamped) frequencies vs the Euler-Bernoulli closed form (beta1 L = 4.7300): 12 Hermite elements, measured 1.7e-5
 SMART_MODAL_INVARIANCE = 1e-12  # |A T - T Lam| / (|A| |T|) of the real modal form (eigenvectors of a 24-state non-normal layered plant by LAPACK): round-off (measured 5.5e-18)
 SMART_MODAL_FULL_REL = 1e-8  # simulate_loop on the modal form keeping every state vs the dense stepping, layered plant under saturated DVF, 500 steps: the same exact dynamics in two bases (E-orthogonal projection, eigenvector conditioning), round-off (measured 7.7e-10)
@@ -252,3 +252,5 @@ PINNED_LINK_PITCH_REL = 1e-6  # acceptance: pitch change of a platform carrying 
 GENERALIZED_JACOBIAN_FD_REL = 1e-5  # central differences (h = 0.1 ms) of the simulated tip pose vs J* rdot, / max |J* rdot| per row: truncation h^2 x''' / 6 (measured 4.2e-7 rigid, 4.4e-6 flexible: the modes' x''' is large)
 JACOBI_INTEGRAL_REL = 1e-3  # acceptance: Jacobi-integral balance on an orbiting platform + flexible two-link arm with the orbital field on the links, passive, RK4 at 1 ms over 0.4 s (measured 3.1e-6: RK4 truncation of the elastic modes)
 CLOHESSY_WILTSHIRE_REL = 1e-6  # translating platform in orbit vs the closed-form Hill / Clohessy-Wiltshire solution over one orbit, RK4 at 10 s (n h = 0.01), / max |x|, max |y| (measured 3.6e-10, 2.1e-10)
+PROJECT_AT_OUTPUT_Q_REL = 1e-11  # dual-arm-3d-beam, 0.02 s: welds projected at the 5-ms samples vs after every 0.25-ms step, max |diff| / max |ref| of q: the weld drift RK4 leaves between projections (2e-12 m over 0.5 s unprojected) moved onto the manifold (measured 4.0e-13)
+PROJECT_AT_OUTPUT_V_REL = 1e-6  # the same for v, relative to the slow motion's max |v| ~0.06 rad/s: the velocity projection removes the drift of A v once per sample instead of every step (measured 2.8e-8)
