@@ -863,6 +863,7 @@ class AssemblySystem:
         self._fused_out: tuple = ()
         self._held: np.ndarray | None = None  # held input part of the current step
         self._q_mark: np.ndarray | None = None
+        self._packed: tuple | None = None  # fused RK4 loop tables, () when none apply
 
     def split(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Views (q (nv,), v (nv,)) of the state ``x``.
@@ -994,6 +995,80 @@ class AssemblySystem:
         self._fused_stamp = asm._stamp
         self._fused_out = (tau, lam, T, V + asm._chain_V0, rm, ra)
         return x1
+
+    def _packed_tables(self) -> tuple | None:
+        """The packed tables of the fused RK4 loop (``floating_kernels.rk4_assembly_steps``),
+        built once; None when the fused loop does not apply (see :meth:`fused_steps`)."""
+        if self._packed is not None:
+            return self._packed or None
+        asm = self.asm
+        self._packed = ()
+        if asm._chains is None or self.loads or any(self.baumgarte):
+            return None
+        n, nc = asm.nv, asm.nc
+        blk = np.zeros(n, dtype=np.int64)
+        for sl in asm._slices:
+            blk[sl] = sl.start
+        chains = _kk.ChainTables(*asm._chains)
+        tables = _kk.AssemblyTables(asm._kc, asm._kpt, asm._ftab, asm._att, asm._att_off,
+                                    np.zeros((0, 0)) if asm._Dq is None else asm._Dq_full,
+                                    blk)
+        work = _kk.PlanarWork(asm._M, asm._h, asm._pose, asm._PJ, asm._pbias, asm._phi, asm._A,
+                              asm._ad, asm._K, asm._rhs, np.zeros(n), np.zeros(nc),
+                              np.zeros(4), np.zeros((n, n)), np.zeros((n, nc)),
+                              np.zeros((nc, nc)), np.zeros(n), np.zeros(nc, dtype=np.int64))
+        self._packed = (chains, tables, work)
+        return self._packed
+
+    def fused_steps(self, method: str):  # noqa: ANN201
+        """The compiled RK4 loop (``flexdyn.sim.integrators.integrate`` protocol:
+        ``floating_kernels.rk4_assembly_steps``) when the assembly is on the numba backend,
+        every body is a planar arm or a compiled beam without a dissipation of its own, the
+        arms agree on gravity, there is at least one attachment, there are no external loads
+        or Baumgarte terms and no torque callback; None otherwise (then the steps go through
+        :meth:`rhs` and :meth:`project`, the reference path).
+
+        Parameters
+        ----------
+        method : str
+            Integration method name of ``integrate``; only ``"rk4"`` has a fused loop.
+
+        Returns
+        -------
+        callable or None
+            ``run(t0, k0, x, h, m, t_end) -> (x, n_rhs)``: ``m`` whole RK4 steps (each
+            followed by the projection when ``projection`` is on) from step index ``k0``
+            (step j from t0 + j h [s], clipped at ``t_end``) of the state x (2 nv + 2,), and
+            the number of right-hand-side evaluations. :meth:`outputs` at the returned state
+            reads the loop's own outputs.
+        """
+        if method != "rk4" or self.torque is not None:
+            return None
+        packed = self._packed_tables()
+        if packed is None:
+            return None
+        chains, tables, work = packed
+        asm = self.asm
+        n = asm.nv
+        tau0 = np.zeros(n)
+        Gv = np.zeros((0, 0))
+        clock = np.array([0.0, 0.0, 0.0, _PROJECT_TOL, float(_PROJECT_ITER),
+                          1.0 if self.projection else 0.0, 0.0])
+
+        def run(t0: float, k0: int, x: np.ndarray, h: float, m: int, t_end: float
+                ) -> tuple[np.ndarray, int]:
+            fresh = x is self._fused_x and asm._stamp == self._fused_stamp
+            clock[0], clock[1], clock[2], clock[6] = t0, h, t_end, 1.0 if fresh else 0.0
+            x1 = _kk.rk4_assembly_steps(_kvec(x), clock, int(k0), int(m), tau0, Gv, chains,
+                                        tables, work)
+            asm._stamp += 1  # the loop overwrote the work arrays: other systems re-evaluate
+            self._fused_x = x1
+            self._fused_stamp = asm._stamp
+            T, V, rm, ra = work.out
+            self._fused_out = (work.tau.copy(), work.lam.copy(), T, V + asm._chain_V0, rm, ra)
+            return x1, 4 * int(m)
+
+        return run
 
     def begin_step(self, t: float, x: np.ndarray) -> None:
         """Zero-order hold: sampled controllers inside ``torque`` latch their command here.

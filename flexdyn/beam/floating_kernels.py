@@ -30,7 +30,7 @@ the standalone body and the assembly).
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -38,7 +38,8 @@ from flexdyn.jit import njit
 
 __all__ = ["pack_body", "pack_invariants", "pack_points", "beam_terms", "beams_terms",
            "constraint_terms", "assembly_step", "least_norm", "velocity_projection", "chain_terms",
-           "etd2_assembly_step"]
+           "etd2_assembly_step", "ChainTables", "AssemblyTables", "PlanarWork",
+           "rk4_assembly_steps"]
 
 
 def _constant_mass(Mc: np.ndarray, mass: float, mphi: np.ndarray,
@@ -901,3 +902,325 @@ def etd2_assembly_step(x, hs, tau0, Gv, Dq, L, E, P1, P2, idx, fresh, tol, max_i
                 rm = max(rm, abs(phi[r + k]))
         r += att[j, 2]
     return x1, T, V, rm, ra
+
+
+# --------------------------------------------------------------------------------------------
+# fused RK4 loop of the planar assembly (flexdyn.assembly.planar.AssemblySystem.fused_steps):
+# many classical RK4 steps, each followed by the projection of flexdyn.assembly.planar.project,
+# in one call, for assemblies of planar arms and compiled beams under an input held over the
+# call (tau = tau_0 + G_v v). Arguments are packed in namedtuples of arrays (numba's cache
+# keeps them); the work arrays are preallocated once per assembly. The KKT system is solved by
+# Cholesky factors of the block-diagonal M and of the Schur complement A M^-1 A^T (the same
+# solution as the LU solve of the full KKT matrix up to round-off; the LU solve is the fallback
+# when either factor does not exist). The Python RK4 path (flexdyn.sim.integrators.rk4_step
+# with AssemblySystem.rhs / project) is the reference (tests/test_planar_fused.py).
+# --------------------------------------------------------------------------------------------
+class ChainTables(NamedTuple):
+    """The planar arms' constants stacked (``Assembly._chain_tables``; rows of ctab (na, 6):
+    coordinate offset, nv, first point row, frames, first joint row, first frame row)."""
+
+    ctab: np.ndarray
+    par: np.ndarray
+    sgn: np.ndarray
+    o0: np.ndarray
+    c0: np.ndarray
+    m: np.ndarray
+    izz: np.ndarray
+    damp: np.ndarray
+    fb: np.ndarray
+    f0: np.ndarray
+    grav: np.ndarray
+
+
+class AssemblyTables(NamedTuple):
+    """Beams and attachments of a planar assembly: kc, pt, ftab the beams' constants, point
+    tables and rows (:func:`assembly_step`), att (na, 3) / offset (na,) the attachments
+    (:func:`constraint_terms`), Dq (nv, nv) the stacked damping matrix or (0, 0) when there
+    is none, blk (nv,) int the first coordinate of the body each coordinate belongs to (the
+    blocks of M)."""
+
+    kc: np.ndarray
+    pt: np.ndarray
+    ftab: np.ndarray
+    att: np.ndarray
+    offset: np.ndarray
+    Dq: np.ndarray
+    blk: np.ndarray
+
+
+class PlanarWork(NamedTuple):
+    """Preallocated work arrays: the assembly's stacked terms (M, h, pose, PJ, pbias, phi, A,
+    ad, K, rhs as in :func:`assembly_step`), the outputs at the last state (tau (nv,), lam
+    (nc,), out (4,) = kinetic energy [J], potential energy [J], max |phi| of the position rows
+    [m], of the angle rows [rad]) and the factor scratch (L (nv, nv), Y (nv, nc), S (nc, nc),
+    z (nv,), dense (nc,) zeros: the block starts of the dense Schur complement)."""
+
+    M: np.ndarray
+    h: np.ndarray
+    pose: np.ndarray
+    PJ: np.ndarray
+    pbias: np.ndarray
+    phi: np.ndarray
+    A: np.ndarray
+    ad: np.ndarray
+    K: np.ndarray
+    rhs: np.ndarray
+    tau: np.ndarray
+    lam: np.ndarray
+    out: np.ndarray
+    L: np.ndarray
+    Y: np.ndarray
+    S: np.ndarray
+    z: np.ndarray
+    dense: np.ndarray
+
+
+@njit(nogil=True)
+def _terms_at(q, v, c, b, w):
+    """:func:`_eval` on packed arguments: every term at (q, v) into w; returns V [J]."""
+    return _eval(q, v, c.ctab, c.par, c.sgn, c.o0, c.c0, c.m, c.izz, c.damp, c.fb, c.f0, c.grav,
+                 b.kc, b.pt, b.ftab, w.M, w.h, w.pose, w.PJ, w.pbias, b.att, b.offset, w.phi,
+                 w.A, w.ad)
+
+
+@njit(nogil=True)
+def _points_at(q, v, c, b, w):
+    """:func:`_eval_points` on packed arguments."""
+    _eval_points(q, v, c.ctab, c.par, c.sgn, c.o0, c.c0, c.m, c.izz, c.damp, c.fb, c.f0,
+                 c.grav, b.kc, b.pt, b.ftab, w.M, w.h, w.pose, w.PJ, w.pbias, b.att, b.offset,
+                 w.phi, w.A, w.ad)
+
+
+@njit(nogil=True, fastmath={"contract"})
+def _cholesky(A, n, blk, L):
+    """Lower Cholesky factor of the symmetric A[:n, :n] into L for A block-diagonal with the
+    block of row i starting at blk[i] (entries outside the blocks are neither read nor
+    written); False when A is not positive definite."""
+    for j in range(n):
+        b0 = blk[j]
+        d = A[j, j]
+        for k in range(b0, j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        d = math.sqrt(d)
+        L[j, j] = d
+        for i in range(j + 1, n):
+            if blk[i] != b0:
+                break
+            acc = A[i, j]
+            for k in range(b0, j):
+                acc -= L[i, k] * L[j, k]
+            L[i, j] = acc / d
+    return True
+
+
+@njit(nogil=True, fastmath={"contract"})
+def _schur_solve(w, blk):
+    """(a; lam) into w.rhs from M a - A^T lam = tau - h, A a = -Adot v (the KKT system of
+    :func:`_kkt` without Baumgarte terms): with M = L L^T, Y = L^-1 A^T, z = L^-1 (tau - h),
+    the multipliers solve (Y^T Y) lam = -Adot v - Y^T z and a = L^-T (z + Y lam). False when
+    M or the Schur complement Y^T Y is not positive definite (w.rhs is then undefined)."""
+    M, A, L, Y, S, z = w.M, w.A, w.L, w.Y, w.S, w.z
+    n = M.shape[0]
+    nc = A.shape[0]
+    if not _cholesky(M, n, blk, L):
+        return False
+    for i in range(n):
+        acc = w.tau[i] - w.h[i]
+        for k in range(blk[i], i):
+            acc -= L[i, k] * z[k]
+        z[i] = acc / L[i, i]
+    for r in range(nc):
+        for i in range(n):
+            acc = A[r, i]
+            for k in range(blk[i], i):
+                acc -= L[i, k] * Y[k, r]
+            Y[i, r] = acc / L[i, i]
+    rhs = w.rhs
+    for r in range(nc):
+        acc = -w.ad[r]
+        for i in range(n):
+            acc -= Y[i, r] * z[i]
+        rhs[n + r] = acc
+        for s in range(r + 1):
+            acc = 0.0
+            for i in range(n):
+                acc += Y[i, r] * Y[i, s]
+            S[r, s] = acc
+            S[s, r] = acc
+    Ls = w.K  # scratch for the factor of S
+    if not _cholesky(S, nc, w.dense, Ls):
+        return False
+    for r in range(nc):
+        acc = rhs[n + r]
+        for k in range(r):
+            acc -= Ls[r, k] * rhs[n + k]
+        rhs[n + r] = acc / Ls[r, r]
+    for r in range(nc - 1, -1, -1):
+        acc = rhs[n + r]
+        for k in range(r + 1, nc):
+            acc -= Ls[k, r] * rhs[n + k]
+        rhs[n + r] = acc / Ls[r, r]
+    for i in range(n):
+        acc = z[i]
+        for r in range(nc):
+            acc += Y[i, r] * rhs[n + r]
+        rhs[i] = acc
+    for i in range(n - 1, -1, -1):
+        acc = rhs[i]
+        for k in range(i + 1, n):
+            if blk[k] != blk[i]:
+                break
+            acc -= L[k, i] * rhs[k]
+        rhs[i] = acc / L[i, i]
+    return True
+
+
+@njit(nogil=True)
+def _derivative(x, tau0, Gv, b, w, f):
+    """f = (v, a, (tau - tau_0) . v, v^T Dq v) at x from the terms in w, tau = tau_0 + G_v v
+    (G_v of shape (0, 0): no feedback) into w.tau and the multipliers into w.lam."""
+    n = w.M.shape[0]
+    v = x[n:2 * n]
+    feedback = Gv.shape[0] > 0
+    for i in range(n):
+        acc = tau0[i]
+        if feedback:
+            for j in range(n):
+                acc += Gv[i, j] * v[j]
+        w.tau[i] = acc
+    if not _schur_solve(w, b.blk):
+        sol = _kkt(w.phi, w.A, w.ad, w.M, w.h, w.tau, v, 0.0, 0.0, w.K, w.rhs)
+        for i in range(sol.shape[0]):
+            w.rhs[i] = sol[i]
+    sol = w.rhs
+    damped = b.Dq.shape[0] > 0
+    pin_ = 0.0
+    pd = 0.0
+    for i in range(n):
+        f[i] = v[i]
+        f[n + i] = sol[i]
+        pin_ += (w.tau[i] - tau0[i]) * v[i]
+        if damped:
+            acc = 0.0
+            for j in range(n):
+                acc += b.Dq[i, j] * v[j]
+            pd += v[i] * acc
+    f[2 * n] = pin_
+    f[2 * n + 1] = pd
+    for r in range(w.lam.shape[0]):
+        w.lam[r] = sol[n + r]
+
+
+@njit(nogil=True)
+def _project_in_place(x, c, b, w, tol, max_iter):
+    """(q, v) of x projected in place as ``flexdyn.assembly.planar.project`` does (skipped when
+    both residuals are below tol; Gauss-Newton least-norm steps on phi, at most max_iter, then
+    the velocity onto A v = 0, least-norm in the mass metric at the projected q); the work
+    arrays hold the terms at the result. Returns the potential energy there [J]."""
+    n = w.M.shape[0]
+    q = x[:n]
+    v = x[n:2 * n]
+    V = _terms_at(q, v, c, b, w)
+    scale = max(1.0, np.max(np.abs(v)))
+    if np.max(np.abs(w.phi)) < tol and np.max(np.abs(w.A @ v)) < tol * scale:
+        return V
+    for _ in range(max_iter):
+        if np.max(np.abs(w.phi)) < tol:
+            break
+        dq = _min_norm_full_rank(w.A, w.phi)
+        for i in range(n):
+            q[i] -= dq[i]
+        _points_at(q, v, c, b, w)
+    _terms_at(q, v, c, b, w)
+    MiAt = np.linalg.solve(w.M, np.ascontiguousarray(w.A.T))
+    dv = MiAt @ np.linalg.solve(w.A @ MiAt, w.A @ v)
+    for i in range(n):
+        v[i] -= dv[i]
+    return _terms_at(q, v, c, b, w)
+
+
+@njit(nogil=True)
+def rk4_assembly_steps(x, clock, k0, m, tau0, Gv, c, b, w):
+    """m classical RK4 steps of the planar assembly from x = (q, v, W_in, W_diss), each
+    followed by the projection (:func:`_project_in_place`) and the held input's work
+    tau_0 . dq of the step; then the outputs at the new state into w.tau, w.lam and w.out.
+
+    clock = (t0, h, t_end, tol, max_iter, project (0/1), fresh (0/1)): step j runs from
+    t0 + (k0 + j) h with length min(h, t_end - t) [s]; ``fresh``: the work arrays already hold
+    the terms at x. tau0 (nv,) and Gv ((nv, nv), or (0, 0) for none) give the input
+    tau = tau_0 + G_v v over the call [N m, N]; c, b, w the packed tables
+    (:class:`ChainTables`, :class:`AssemblyTables`, :class:`PlanarWork`). Returns the new
+    state (a new array)."""
+    n = w.M.shape[0]
+    t0 = clock[0]
+    hs = clock[1]
+    t_end = clock[2]
+    tol = clock[3]
+    max_iter = int(clock[4])
+    proj = clock[5] != 0.0
+    fresh = clock[6] != 0.0
+    nx = x.shape[0]
+    x = x.copy()
+    k1 = np.empty(nx)
+    k2 = np.empty(nx)
+    k3 = np.empty(nx)
+    k4 = np.empty(nx)
+    xs = np.empty(nx)
+    V = 0.0
+    if not fresh:
+        V = _terms_at(x[:n], x[n:2 * n], c, b, w)
+    for j in range(m):
+        t = t0 + (k0 + j) * hs
+        h = min(hs, t_end - t)
+        _derivative(x, tau0, Gv, b, w, k1)
+        for i in range(nx):
+            xs[i] = x[i] + 0.5 * h * k1[i]
+        _terms_at(xs[:n], xs[n:2 * n], c, b, w)
+        _derivative(xs, tau0, Gv, b, w, k2)
+        for i in range(nx):
+            xs[i] = x[i] + 0.5 * h * k2[i]
+        _terms_at(xs[:n], xs[n:2 * n], c, b, w)
+        _derivative(xs, tau0, Gv, b, w, k3)
+        for i in range(nx):
+            xs[i] = x[i] + h * k3[i]
+        _terms_at(xs[:n], xs[n:2 * n], c, b, w)
+        _derivative(xs, tau0, Gv, b, w, k4)
+        for i in range(nx):
+            xs[i] = x[i] + (h / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if proj:
+            V = _project_in_place(xs, c, b, w, tol, max_iter)
+        else:
+            V = _terms_at(xs[:n], xs[n:2 * n], c, b, w)
+        wh = 0.0
+        for i in range(n):
+            wh += tau0[i] * (xs[i] - x[i])
+        xs[2 * n] += wh
+        for i in range(nx):
+            x[i] = xs[i]
+    if m == 0 and fresh:
+        V = _terms_at(x[:n], x[n:2 * n], c, b, w)
+    _derivative(x, tau0, Gv, b, w, k1)
+    v = x[n:2 * n]
+    T = 0.0
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += w.M[i, j] * v[j]
+        T += 0.5 * v[i] * acc
+    rm = 0.0
+    ra = 0.0
+    r = 0
+    for a in range(b.att.shape[0]):
+        for k in range(b.att[a, 2]):
+            if k == 2:
+                ra = max(ra, abs(w.phi[r + k]))
+            else:
+                rm = max(rm, abs(w.phi[r + k]))
+        r += b.att[a, 2]
+    w.out[0] = T
+    w.out[1] = V
+    w.out[2] = rm
+    w.out[3] = ra
+    return x
