@@ -521,25 +521,29 @@ def elastic_modes(eig: np.ndarray, rate_hz: float | None = None, min_hz: float =
 
 
 def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> np.ndarray:
-    """max_s |v_f(s, t)| (N,) with v_f = -Phi_m K_mm^-1 M_mm eta_m'' (module docstring)."""
+    """max_s |v_f(s, t)| (N,) with v_f = -Phi_m K_mm^-1 M_mm eta_m'' (module docstring).
+
+    One compiled constrained-dynamics call per recorded sample gives eta_m'' and leaves the
+    assembly's mass matrix at that sample in its work array (the beam's block is the beam's
+    own mass matrix, ``FloatingBeam.mass_matrix``); the map -Phi_m K_mm^-1 is formed once and
+    applied to all samples in one product."""
     nb = len(getattr(fb.basis, "interface_dofs", ()))
     bs = asm.slices[beam]
+    e0 = bs.start + 3 + nb  # first fixed-interface modal coordinate
     s = np.linspace(0.0, fb.length, STATIONS)
     Phi = fb.basis.shapes(s, "v", 0)[:, nb:]
     Kmm = np.asarray(fb.K)[nb:, nb:]
-    amp = np.empty(len(res.t))
-    vf = np.empty((len(res.t), STATIONS))
-    data = fb.create_data()
+    G = -np.linalg.solve(Kmm, Phi.T).T  # (STATIONS, m): -Phi_m K_mm^-1 (K_mm symmetric)
+    Q, V, TAU = res["q"], res["v"], res["tau"]
+    w = np.empty((len(res.t), bs.stop - e0))
     for k in range(len(res.t)):
-        q, v, tau = res["q"][k], res["v"][k], res["tau"][k]
-        a, _ = constrained_dynamics(asm, q, v, tau)
-        Mmm = fb.mass_matrix(data, q[bs])[3 + nb:, 3 + nb:]
-        etadd = a[bs][3 + nb:]
-        vf[k] = -Phi @ np.linalg.solve(Kmm, Mmm @ etadd)
-        amp[k] = np.max(np.abs(vf[k]))
+        a, _ = constrained_dynamics(asm, Q[k], V[k], TAU[k])
+        # the call left M at this sample in the assembly's work array
+        w[k] = asm._M[e0:bs.stop, e0:bs.stop] @ a[e0:bs.stop]
+    vf = w @ G.T
     res.channels["v_f"] = vf
     res.units["v_f"] = "m (41 stations, chord frame)"
-    return amp
+    return np.max(np.abs(vf), axis=1)
 
 
 def _compiled_loop_tables(law: CompositeS0, torque: CoupledTorque, system: AssemblySystem,
