@@ -1117,8 +1117,8 @@ def _derivative(x, tau0, Gv, b, w, f):
 def _project_in_place(x, c, b, w, tol, max_iter):
     """(q, v) of x projected in place as ``flexdyn.assembly.planar.project`` does (skipped when
     both residuals are below tol; Gauss-Newton least-norm steps on phi, at most max_iter, then
-    the velocity onto A v = 0, least-norm in the mass metric at the projected q); the work
-    arrays hold the terms at the result. Returns the potential energy there [J]."""
+    the velocity onto A v = 0, least-norm in the mass metric, by the Schur-complement solve);
+    the work arrays hold the terms at the result. Returns the potential energy there [J]."""
     n = w.M.shape[0]
     q = x[:n]
     v = x[n:2 * n]
@@ -1133,11 +1133,24 @@ def _project_in_place(x, c, b, w, tol, max_iter):
         for i in range(n):
             q[i] -= dq[i]
         _points_at(q, v, c, b, w)
-    _terms_at(q, v, c, b, w)
-    MiAt = np.linalg.solve(w.M, np.ascontiguousarray(w.A.T))
-    dv = MiAt @ np.linalg.solve(w.A @ MiAt, w.A @ v)
+    # velocity: dv = M^-1 A^T (A M^-1 A^T)^-1 A v, the KKT solution with tau = h and
+    # Adot v = -A v; A at the projected q, M from the evaluation before the position steps
+    # (O(|dq|) away: it only picks which admissible correction is taken, A v = 0 holds)
     for i in range(n):
-        v[i] -= dv[i]
+        w.tau[i] = w.h[i]
+    for r in range(w.A.shape[0]):
+        acc = 0.0
+        for i in range(n):
+            acc += w.A[r, i] * v[i]
+        w.ad[r] = -acc
+    if _schur_solve(w, b.blk):
+        for i in range(n):
+            v[i] -= w.rhs[i]
+    else:
+        MiAt = np.linalg.solve(w.M, np.ascontiguousarray(w.A.T))
+        dv = MiAt @ np.linalg.solve(w.A @ MiAt, w.A @ v)
+        for i in range(n):
+            v[i] -= dv[i]
     return _terms_at(q, v, c, b, w)
 
 
