@@ -10,22 +10,23 @@ from types import SimpleNamespace
 import numpy as np
 
 from flexdyn.assembly.planar import constrained_dynamics
+from flexdyn.runners.assembly import build_assembly
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.studies.s0 import runner as s0r
 from tolerances import KERNEL_EQUIV_REL
 
 
 def test_vibration_measure_equals_direct_formula() -> None:
-    sc = load_scenario("s0")
-    parts = s0r.build_s0(sc)
-    asm, beam, fb, hold = parts["asm"], parts["beam"], parts["fb"], parts["hold"]
+    asm, q0, info = build_assembly(load_scenario("s0"))  # the study's coupled assembly
+    beam = "beam"
+    fb = info["beams"][beam]
     bs = asm.slices[beam]
     rng = np.random.default_rng(3)
     ns = 7
-    q = hold.q + np.zeros((ns, asm.nv))
+    q = q0 + np.zeros((ns, asm.nv))
     q[:, bs.start + 3:bs.stop] += 1e-4 * rng.standard_normal((ns, bs.stop - bs.start - 3))
     v = 0.05 * rng.standard_normal((ns, asm.nv))
-    tau = hold.tau + 0.1 * rng.standard_normal((ns, asm.nv))
+    tau = rng.standard_normal((ns, asm.nv))
     rec = _Result(SimpleNamespace(t=np.arange(ns) * 1e-3,
                                   channels={"q": q, "v": v, "tau": tau}))
     amp = s0r._vibration_coupled(rec, asm, beam, fb)
