@@ -1059,8 +1059,15 @@ class AssemblySystem:
                 ) -> tuple[np.ndarray, int]:
             fresh = x is self._fused_x and asm._stamp == self._fused_stamp
             clock[0], clock[1], clock[2], clock[6] = t0, h, t_end, 1.0 if fresh else 0.0
-            x1 = _kk.rk4_assembly_steps(_kvec(x), clock, int(k0), int(m), tau0, Gv, chains,
-                                        tables, work)
+            try:
+                x1 = _kk.rk4_assembly_steps(_kvec(x), clock, int(k0), int(m), tau0, Gv, chains,
+                                            tables, work)
+            except np.linalg.LinAlgError as exc:  # integrate keeps what was recorded
+                asm._stamp += 1
+                raise SingularConfigurationError(
+                    f"rk4 steps from t = {t0 + k0 * h:.6g} s: expected a regular KKT / "
+                    f"attachment system, got a singular one ({exc})", expected="regular",
+                    got="singular") from exc
             asm._stamp += 1  # the loop overwrote the work arrays: other systems re-evaluate
             self._fused_x = x1
             self._fused_stamp = asm._stamp
