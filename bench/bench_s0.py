@@ -10,7 +10,7 @@ loaded from numba's cache, as in the study where coupled_composite follows coupl
 writes ``bench/results/s0.json``: simulated / wall time (the study's own ``realtime_factor``
 metric of that run), the run's tracking and vibration metrics (so a fast but wrong run
 shows), and the median wall time of one composite tick (``CompositeS0.__call__``: chord CTC +
-boundary fast law, compiled kernel) over 3000 calls at varying states. Issue 5 targets:
+boundary fast law, compiled kernel) over 3000 calls at varying states. Targets:
 coupled_composite >= 50x real time (must >= 10x); tick <= 20 us (must <= 50 us).
 
 Cases as a user runs them (``cases`` in the JSON; ``--cases-only`` runs only these): the
@@ -19,7 +19,7 @@ case alone (``flexdyn run`` of a file extending ``s0`` with ``cases = ["coupled_
 each in a fresh process after one warm-up run (numba cache warm), 3 runs (``--quick``: 1):
 ``realtime_factor`` as metrics.json reports it (median ``realtime_factor_median``), the child
 processes' CPU seconds (``cpu_s``, loading and post-processing included) and the machine load
-before each run. Issue 13 floors: s0-passive >= 20x (target 50x), coupled_composite >= 20x
+before each run. Floors: s0-passive >= 20x (target 50x), coupled_composite >= 20x
 (target 50x), quiet machine.
 """
 
