@@ -1,6 +1,6 @@
 """Post-processing of the S0 coupled cases: the quasi-static vibration measure v_f of
-``_vibration_coupled`` (one compiled constrained-dynamics call per sample, the mass matrix
-read from the assembly's work array, one product for all samples) equals the direct formula
+``_vibration_coupled`` (one compiled loop over the samples: constrained accelerations and
+the modal block of M, then one product for all samples) equals the direct formula
 v_f = -Phi_m K_mm^-1 M_mm eta_m'' with the beam's own (numpy) mass matrix at every sample."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from flexdyn.assembly.planar import constrained_dynamics
+from flexdyn.assembly.planar import constrained_dynamics, modal_inertia_forces
 from flexdyn.runners.assembly import build_assembly
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.studies.s0 import runner as s0r
@@ -43,6 +43,9 @@ def test_vibration_measure_equals_direct_formula() -> None:
         assert err < KERNEL_EQUIV_REL, (k, err)
         assert abs(amp[k] - np.max(np.abs(ref))) <= KERNEL_EQUIV_REL * np.max(np.abs(ref))
     assert np.max(amp) > 0.0
+    # the compiled batch ran (not the per-sample fallback)
+    out = np.empty((ns, bs.stop - bs.start - 3 - nb))
+    assert modal_inertia_forces(asm, q, v, tau, bs.start + 3 + nb, bs.stop, out)
 
 
 class _Result:

@@ -795,6 +795,47 @@ def project(asm: Assembly, q: np.ndarray, v: np.ndarray, tol: float = _PROJECT_T
     return q, v
 
 
+def modal_inertia_forces(asm: Assembly, Q: np.ndarray, V: np.ndarray, TAU: np.ndarray,
+                         i0: int, i1: int, out: np.ndarray) -> bool:
+    """M[i0:i1, i0:i1] a[i0:i1] at every sample, with a the constrained accelerations
+    (:func:`constrained_dynamics`, no Baumgarte terms) at (Q[k], V[k]) under TAU[k], in one
+    compiled loop (``floating_kernels.modal_inertia_forces``).
+
+    Parameters
+    ----------
+    asm : Assembly
+        The assembly (planar arms and compiled beams only, numba backend).
+    Q, V, TAU : ndarray, shape (N, nv)
+        Coordinates, velocities and generalised inputs of N samples (C-contiguous float64).
+    i0, i1 : int
+        The range of coordinates (e.g. one beam's modal coordinates).
+    out : ndarray, shape (N, i1 - i0)
+        Written with the inertia forces [N or N m].
+
+    Returns
+    -------
+    bool
+        False (``out`` untouched) when the assembly has no compiled fused path (then use
+        :func:`constrained_dynamics` per sample).
+    """
+    if asm._chains is None:
+        return False
+    n, nc = asm.nv, asm.nc
+    blk = np.zeros(n, dtype=np.int64)
+    for sl in asm._slices:
+        blk[sl] = sl.start
+    chains = _kk.ChainTables(*asm._chains)
+    tables = _kk.AssemblyTables(asm._kc, asm._kpt, asm._ftab, asm._att, asm._att_off,
+                                np.zeros((0, 0)), blk)
+    work = _kk.PlanarWork(asm._M, asm._h, asm._pose, asm._PJ, asm._pbias, asm._phi, asm._A,
+                          asm._ad, asm._K, asm._rhs, np.zeros(n), np.zeros(nc), np.zeros(4),
+                          np.zeros((n, n)), np.zeros((n, nc)), np.zeros((nc, nc)),
+                          np.zeros(n), np.zeros(nc, dtype=np.int64))
+    asm._stamp += 1
+    _kk.modal_inertia_forces(Q, V, TAU, int(i0), int(i1), chains, tables, work, out)
+    return True
+
+
 def dissipation_power(asm: Assembly, q: np.ndarray, v: np.ndarray) -> float:
     """Sum of the bodies' dissipation powers [W] (the integrand of W_diss)."""
     if asm.backend != "numpy":  # arms and beams: v^T D v with their D stacked

@@ -39,7 +39,7 @@ from flexdyn.jit import njit
 __all__ = ["pack_body", "pack_invariants", "pack_points", "beam_terms", "beams_terms",
            "constraint_terms", "assembly_step", "least_norm", "velocity_projection", "chain_terms",
            "etd2_assembly_step", "ChainTables", "AssemblyTables", "PlanarWork",
-           "rk4_assembly_steps"]
+           "rk4_assembly_steps", "modal_inertia_forces"]
 
 
 def _constant_mass(Mc: np.ndarray, mass: float, mphi: np.ndarray,
@@ -1237,3 +1237,28 @@ def rk4_assembly_steps(x, clock, k0, m, tau0, Gv, c, b, w):
     w.out[2] = rm
     w.out[3] = ra
     return x
+
+
+@njit(nogil=True)
+def modal_inertia_forces(Q, V, TAU, e0, e1, c, b, w, out):
+    """For every sample k: the constrained accelerations a at (Q[k], V[k]) under TAU[k] (the
+    KKT solve of :func:`rk4_assembly_steps`) and out[k] = M[e0:e1, e0:e1] a[e0:e1], the
+    inertia forces of the coordinates e0..e1 - 1 through their own block of M. Q, V, TAU
+    (N, nv), out (N, e1 - e0)."""
+    n = w.M.shape[0]
+    x = np.zeros(2 * n + 2)
+    f = np.empty(2 * n + 2)
+    Gv = np.zeros((0, 0))
+    tau0 = np.empty(n)
+    for k in range(Q.shape[0]):
+        for i in range(n):
+            x[i] = Q[k, i]
+            x[n + i] = V[k, i]
+            tau0[i] = TAU[k, i]
+        _terms_at(x[:n], x[n:2 * n], c, b, w)
+        _derivative(x, tau0, Gv, b, w, f)
+        for i in range(e0, e1):
+            acc = 0.0
+            for j in range(e0, e1):
+                acc += w.M[i, j] * f[n + j]
+            out[k, i - e0] = acc

@@ -66,6 +66,7 @@ from flexdyn.assembly.planar import (
     _PROJECT_TOL,
     AssemblySystem,
     constrained_dynamics,
+    modal_inertia_forces,
 )
 from flexdyn.assembly.statics import static_hold
 from flexdyn.control.sampled import ZeroOrderHold
@@ -523,10 +524,11 @@ def elastic_modes(eig: np.ndarray, rate_hz: float | None = None, min_hz: float =
 def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> np.ndarray:
     """max_s |v_f(s, t)| (N,) with v_f = -Phi_m K_mm^-1 M_mm eta_m'' (module docstring).
 
-    One compiled constrained-dynamics call per recorded sample gives eta_m'' and leaves the
-    assembly's mass matrix at that sample in its work array (the beam's block is the beam's
-    own mass matrix, ``FloatingBeam.mass_matrix``); the map -Phi_m K_mm^-1 is formed once and
-    applied to all samples in one product."""
+    M_mm eta_m'' at every recorded sample in one compiled loop
+    (``planar.modal_inertia_forces``; else one compiled constrained-dynamics call per sample,
+    M read from the assembly's work array: the beam's block is the beam's own mass matrix,
+    ``FloatingBeam.mass_matrix``); the map -Phi_m K_mm^-1 is formed once and applied to all
+    samples in one product."""
     nb = len(getattr(fb.basis, "interface_dofs", ()))
     bs = asm.slices[beam]
     e0 = bs.start + 3 + nb  # first fixed-interface modal coordinate
@@ -534,12 +536,13 @@ def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> n
     Phi = fb.basis.shapes(s, "v", 0)[:, nb:]
     Kmm = np.asarray(fb.K)[nb:, nb:]
     G = -np.linalg.solve(Kmm, Phi.T).T  # (STATIONS, m): -Phi_m K_mm^-1 (K_mm symmetric)
-    Q, V, TAU = res["q"], res["v"], res["tau"]
+    Q, V, TAU = (np.ascontiguousarray(res[key], dtype=float) for key in ("q", "v", "tau"))
     w = np.empty((len(res.t), bs.stop - e0))
-    for k in range(len(res.t)):
-        a, _ = constrained_dynamics(asm, Q[k], V[k], TAU[k])
-        # the call left M at this sample in the assembly's work array
-        w[k] = asm._M[e0:bs.stop, e0:bs.stop] @ a[e0:bs.stop]
+    if not modal_inertia_forces(asm, Q, V, TAU, e0, bs.stop, w):
+        for k in range(len(res.t)):
+            a, _ = constrained_dynamics(asm, Q[k], V[k], TAU[k])
+            # the call left M at this sample in the assembly's work array
+            w[k] = asm._M[e0:bs.stop, e0:bs.stop] @ a[e0:bs.stop]
     vf = w @ G.T
     res.channels["v_f"] = vf
     res.units["v_f"] = "m (41 stations, chord frame)"
