@@ -25,8 +25,11 @@ from flexdyn.flexarm.skeleton import RigidPart, Skeleton
 from flexdyn.runners.flexarm import linearised_eigenvalues, stable_step
 from flexdyn.scenario.loader import load_scenario, loads_scenario
 from flexdyn.scenario.runner import run_scenario
+from helpers import two_joint_torques
 from tolerances import (
     CLOSED_FORM_ARM_TERMS,
+    CLOSED_FORM_FUSED_RK4,
+    CLOSED_FORM_REDUCED_KERNEL,
     DAMPING_RATIO,
     ELASTICA_SEGMENTED_REL,
     SEGMENTS_SMALL_DEFLECTION_REL,
@@ -142,28 +145,15 @@ urdf = "two_link_flexible"
 modes = {modes}
 {seg}
 modal_damping_ratio = 0.01
-[[flexarm.torques]]
-joint = 1
-profile = "bang-bang"
-amplitude = {a}
-width = 0.3
-[[flexarm.torques]]
-joint = 2
-profile = "bang-bang"
-amplitude = {b}
-width = 0.3
-[simulation]
+{torques}[simulation]
 integrator = "rk4"
 dt = {dt}
 duration = {T}
 output_dt = 1e-3
 """
-
-
-SMOOTH = HARD.replace('profile = "bang-bang"\namplitude = {a}\nwidth = 0.3',
-                      'profile = "sinusoid"\namplitude = {a}\nfrequency = 1.0').replace(
-    'profile = "bang-bang"\namplitude = {b}\nwidth = 0.3',
-    'profile = "sinusoid"\namplitude = {b}\nfrequency = 1.0')
+SMOOTH = HARD.replace("{torques}", two_joint_torques("{a}", "{b}", "sinusoid",
+                                                     "frequency = 1.0"))
+HARD = HARD.replace("{torques}", two_joint_torques("{a}", "{b}"))
 
 
 def test_small_deflection_segmented_equals_single_segment() -> None:
@@ -297,3 +287,28 @@ duration = 1.0
     with pytest.raises(ScenarioError, match=r"flexarm\.segments") as e:
         run_scenario(load_scenario(bad))
     assert e.value.key == "flexarm.segments" and str(bad) in str(e.value)
+
+
+@pytest.mark.parametrize("segments", [1, 4])
+def test_compiled_terms_and_rk4_equal_the_reference(segments: int) -> None:
+    """The reduced kernel (point sums in each body's frame, U^T Q U) and the fused RK4 with
+    preallocated work arrays and a Cholesky solve equal the point-by-point kernel with LAPACK's
+    solve: B, H at random states, and 200 steps of a hard-driven arm."""
+    arm = FlexArm("two_link_flexible", n_modes=2, gravity=(0.0, -9.81),
+                  modal_damping_ratio=0.01)
+    cf = ClosedFormArm(arm, segments)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        nu, nud = rng.normal(size=cf.n_nu) * 0.3, rng.normal(size=cf.n_nu) * 3.0
+        B, H = (a.copy() for a in cf.terms(nu, nud))
+        Br, Hr = cf.terms_reference(nu, nud)
+        assert np.max(np.abs(B - Br)) <= CLOSED_FORM_REDUCED_KERNEL * np.max(np.abs(Br))
+        assert np.max(np.abs(H - Hr)) <= CLOSED_FORM_REDUCED_KERNEL * np.max(np.abs(Hr))
+    x = np.zeros(2 * cf.n_nu + 2)
+    x[:2] = (0.3, -0.5)
+    xr = x.copy()
+    tau = np.array([2.0, 0.7])
+    cf.rk4_step(x, 1e-4, tau, 200)
+    cf.rk4_step_reference(xr, 1e-4, tau, 200)
+    assert np.max(np.abs(x[:2 * cf.n_nu])) > 0.5  # moved
+    assert np.max(np.abs(x - xr)) <= CLOSED_FORM_FUSED_RK4 * np.max(np.abs(xr))

@@ -37,6 +37,14 @@ equations (:mod:`flexdyn.flexarm.minimal_form`: B = T^T M T), so B and H agree t
 Speed: one :func:`ClosedFormArm.terms` call is a compiled loop over the mass points
 (~2-4 us for the S1 arm against ~1 ms for the assembly + null-space route);
 :meth:`ClosedFormArm.rk4_step` is a whole RK4 step under a held torque (zero-order hold).
+Per body the point sums are taken in the body's frame, where a point's Jacobian factors as
+C_g U (U common to the body's points, :func:`_terms_points`), so B_i = U^T Q_i U with Q_i the
+(3 + n)^2 frame sums; the RK4 loop takes Q_i and the frame forces from the body's modal inertia
+invariants (:mod:`flexdyn.beam.invariants`, no loop over points: :func:`_terms_invariants`),
+works in preallocated arrays and solves by a Cholesky factor. The point-by-point kernel
+(:meth:`ClosedFormArm.terms_reference`) and the array-operation step with LAPACK's solve
+(:meth:`ClosedFormArm.rk4_step_reference`) are the reference, equal to round-off
+(tests/test_flexarm_segments.py).
 Only ``coupling="full"`` arms (the alternate model is not a Lagrangian chain).
 """
 
@@ -48,6 +56,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.beam.basis import ModalBasis
+from flexdyn.beam.invariants import planar_invariants
 from flexdyn.errors import NonPhysicalError, ShapeError, SingularConfigurationError
 from flexdyn.flexarm.model import FlexArm
 from flexdyn.flexarm.segments import chain_bodies, segment_counts
@@ -95,12 +104,12 @@ def closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, ph
 
 
 @njit
-def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
-                  Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
-                  tipA):  # pragma: no cover - compiled
-    """:func:`closed_form_terms` that also fills, when tipP has nl rows, each body's tip pose
-    tipP (nl, 3) = (x, y, angle incl. the end slope) [m, rad], its Jacobian tipJ (nl, 3, nv)
-    and velocity-product acceleration tipA (nl, 3) (angle row 0: the angle is linear in nu)."""
+def _terms_pointwise(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                     Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
+                     tipA):  # pragma: no cover - compiled
+    """The reference form of :func:`_terms_points`: every mass point's world Jacobian J_g
+    (2, nv) formed and m_g J_g^T J_g, m_g J_g^T (a_g - g) added into B and H point by point
+    (O(points nv^2) per body). Same arguments and outputs."""
     nv = nu.size
     want_pts = tipP.shape[0] > 0
     nl = nmode.size
@@ -234,6 +243,206 @@ def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, 
 
 
 @njit
+def _terms_points(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr,
+                  Jframe, Jtip, Mconst, jidx, ncol, M, h, want_h, tipP, tipJ,
+                  tipA):  # pragma: no cover - compiled
+    """:func:`closed_form_terms` that also fills, when tipP has nl rows, each body's tip pose
+    tipP (nl, 3) = (x, y, angle incl. the end slope) [m, rad], its Jacobian tipJ (nl, 3, nv)
+    and velocity-product acceleration tipA (nl, 3) (angle row 0: the angle is linear in nu).
+
+    Reduced form: in body i's frame F a point's Jacobian factors as R^T J_g = C_g U with
+    C_g = [I_2 | E r_g | D_g] (2, 3 + n), D_g = (-S_g eta; phi_g^T) its deformation columns,
+    and U = [R^T J_o; J_alpha; the body's modal selector] (3 + n, nc) common to all its points,
+    so B_i = U^T (sum_g m_g C_g^T C_g) U and H_i = U^T sum_g m_g C_g^T (R^T (a_o - g) + b_g)
+    with b_g the point's acceleration relative to the frame origin in F (module docstring).
+    The point sums are (3 + n)^2 per point instead of nc^2 (nc: the body's Jacobian columns,
+    which grow along the chain), the same sums as :func:`_terms_pointwise` regrouped (equal
+    to round-off)."""
+    nv = nu.size
+    want_pts = tipP.shape[0] > 0
+    nl = nmode.size
+    for a in range(nv):
+        h[a] = 0.0
+        for b in range(nv):
+            M[a, b] = Mconst[a, b]
+    Ja = np.zeros(nv)
+    Jo = np.zeros((2, nv))
+    JF = np.zeros((2, nv))
+    ao = np.zeros(2)
+    o = np.zeros(2)
+    o[0] = base[0]
+    o[1] = base[1]
+    alpha = base[2]
+    Vg = 0.0
+    Se = np.zeros(8)
+    Q = np.zeros((11, 11))
+    qv = np.zeros(11)
+    C0 = np.zeros(11)
+    C1 = np.zeros(11)
+    U = np.zeros((3, nv))
+    W = np.zeros((11, nv))
+    for i in range(nl):
+        j = jidx[i]
+        if j >= 0:  # a joint; j < 0: a rigid clamp to the previous body's tip
+            alpha += nu[j]
+            Ja[j] += 1.0
+        nc = ncol[i]  # columns 0..nc-1 hold every nonzero of this body's Jacobians
+        ad = 0.0
+        for a in range(nc):
+            ad += Ja[a] * nud[a]
+        c = np.cos(alpha)
+        s = np.sin(alpha)
+        n = nmode[i]
+        off = doff[i]
+        nq = 3 + n
+        jf = Jframe[i]
+        if jf != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jf * Ja[a] * Ja[b]
+        for a in range(nq):
+            qv[a] = 0.0
+            for b in range(nq):
+                Q[a, b] = 0.0
+        # U's dense rows at the frame origin (before the tip point moves J_o to the next one)
+        for a in range(nc):
+            U[0, a] = c * Jo[0, a] + s * Jo[1, a]
+            U[1, a] = -s * Jo[0, a] + c * Jo[1, a]
+            U[2, a] = Ja[a]
+        # R^T (a_o - g): the frame origin's acceleration less gravity, in F
+        gx = c * (ao[0] - grav[0]) + s * (ao[1] - grav[1])
+        gy = -s * (ao[0] - grav[0]) + c * (ao[1] - grav[1])
+        C0[0] = 1.0
+        C0[1] = 0.0
+        C1[0] = 0.0
+        C1[1] = 1.0
+        for p in range(npts[i]):
+            m = sm[i, p]
+            if m == 0.0:
+                continue
+            rx = sa[i, p]
+            ry = 0.0
+            rdx = 0.0
+            rdy = 0.0
+            sdd = 0.0
+            for k in range(n):
+                acc = 0.0
+                accd = 0.0
+                for l in range(n):
+                    skl = S[i, p, k, l]
+                    acc += skl * nu[off + l]
+                    accd += skl * nud[off + l]
+                Se[k] = acc
+                ph = phi[i, p, k]
+                rx -= 0.5 * acc * nu[off + k]
+                ry += ph * nu[off + k]
+                rdx -= acc * nud[off + k]
+                rdy += ph * nud[off + k]
+                sdd += accd * nud[off + k]
+            bx = -ad * ad * rx - 2.0 * ad * rdy - sdd
+            by = -ad * ad * ry + 2.0 * ad * rdx
+            px = o[0] + c * rx - s * ry
+            py = o[1] + s * rx + c * ry
+            Vg -= m * (grav[0] * px + grav[1] * py)
+            C0[2] = -ry
+            C1[2] = rx
+            for k in range(n):
+                C0[3 + k] = -Se[k]
+                C1[3 + k] = phi[i, p, k]
+            fx = gx + bx
+            fy = gy + by
+            for a in range(nq):
+                ma0 = m * C0[a]
+                ma1 = m * C1[a]
+                for b in range(a, nq):
+                    Q[a, b] += ma0 * C0[b] + ma1 * C1[b]
+                qv[a] += ma0 * fx + ma1 * fy
+        # the tip point: the next body's frame origin, its Jacobian and acceleration
+        rx = Lr[i]
+        ry = 0.0
+        rdx = 0.0
+        rdy = 0.0
+        sdd = 0.0
+        for k in range(n):
+            acc = 0.0
+            accd = 0.0
+            for l in range(n):
+                acc += SL[i, k, l] * nu[off + l]
+                accd += SL[i, k, l] * nud[off + l]
+            Se[k] = acc
+            rx -= 0.5 * acc * nu[off + k]
+            ry += phiL[i, k] * nu[off + k]
+            rdx -= acc * nud[off + k]
+            rdy += phiL[i, k] * nud[off + k]
+            sdd += accd * nud[off + k]
+        bx = -ad * ad * rx - 2.0 * ad * rdy - sdd
+        by = -ad * ad * ry + 2.0 * ad * rdx
+        for a in range(nc):
+            JF[0, a] = -ry * Ja[a]
+            JF[1, a] = rx * Ja[a]
+        for k in range(n):
+            JF[0, off + k] -= Se[k]
+            JF[1, off + k] += phiL[i, k]
+        o[0] += c * rx - s * ry
+        o[1] += s * rx + c * ry
+        for a in range(nc):
+            Jo[0, a] += c * JF[0, a] - s * JF[1, a]
+            Jo[1, a] += s * JF[0, a] + c * JF[1, a]
+        ao[0] += c * bx - s * by
+        ao[1] += s * bx + c * by
+        # B_i = U^T Q U on columns 0..nc-1 (upper triangle), H_i = U^T qv. Rows 0..2 of U
+        # are dense (R^T J_o, J_alpha at the frame), rows 3.. select the body's modes
+        for a in range(nq):
+            for b in range(a):
+                Q[a, b] = Q[b, a]
+        for r in range(nq):  # W = Q U
+            for b in range(nc):
+                W[r, b] = Q[r, 0] * U[0, b] + Q[r, 1] * U[1, b] + Q[r, 2] * U[2, b]
+            for k in range(n):
+                W[r, off + k] += Q[r, 3 + k]
+        for a in range(nc):
+            u0 = U[0, a]
+            u1 = U[1, a]
+            u2 = U[2, a]
+            for b in range(a, nc):
+                M[a, b] += u0 * W[0, b] + u1 * W[1, b] + u2 * W[2, b]
+            if want_h:
+                h[a] += u0 * qv[0] + u1 * qv[1] + u2 * qv[2]
+        for k in range(n):
+            a = off + k
+            for b in range(a, nc):
+                M[a, b] += W[3 + k, b]
+            if want_h:
+                h[a] += qv[3 + k]
+        # tip body rotary inertia: angle alpha + phi'(L) eta; next frame angle row
+        for k in range(n):
+            alpha += slopeL[i, k] * nu[off + k]
+            Ja[off + k] += slopeL[i, k]
+        jt = Jtip[i]
+        if jt != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jt * Ja[a] * Ja[b]
+        if want_pts:
+            tipP[i, 0] = o[0]
+            tipP[i, 1] = o[1]
+            tipP[i, 2] = alpha
+            for a in range(nv):
+                tipJ[i, 0, a] = Jo[0, a]
+                tipJ[i, 1, a] = Jo[1, a]
+                tipJ[i, 2, a] = Ja[a]
+            tipA[i, 0] = ao[0]
+            tipA[i, 1] = ao[1]
+            tipA[i, 2] = 0.0
+    for a in range(nv):
+        for b in range(a + 1, nv):
+            M[b, a] = M[a, b]
+    return Vg
+
+
+@njit
 def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
      Mconst, jidx, ncol) = pars
@@ -244,28 +453,367 @@ def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
 
 
 @njit
-def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
-    """n_steps RK4 steps of x = (nu, nud, W_in, W_diss) under the held tau; in place. Returns
-    max |(nu, nud)| after the steps (NaN if non-finite), a cheap divergence monitor."""
+def _terms_invariants(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL,
+                      slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, invs, iphi, imat,
+                      ifs, iff):  # pragma: no cover - compiled
+    """B into M and H into h as :func:`_terms_points`, each body's frame sums Q, qv from its
+    modal inertia invariants (:mod:`flexdyn.beam.invariants`: the point sums of m_g, a_g,
+    phi_g, S_g as polynomials of degree <= 4 in eta, computed once) instead of a loop over its
+    mass points; equal to the point sums to round-off. invs (nb, 3) = (mass, axial moment,
+    axial inertia); iphi (nb, 2, nmx) = (modal moment, axial modal); imat (nb, 3, nmx, nmx) =
+    (modal mass, fs mass, fs axial); ifs (nb, nmx, nmx, nmx) fs modal; iff (nb, nmx, nmx, nmx,
+    nmx) fs fs. Returns the gravity potential [J]."""
+    nv = nu.size
+    want_pts = False
+    want_h = True
+    tipP = np.empty((0, 3))
+    tipJ = np.empty((0, 3, 0))
+    tipA = np.empty((0, 3))
+    nl = nmode.size
+    for a in range(nv):
+        h[a] = 0.0
+        for b in range(nv):
+            M[a, b] = Mconst[a, b]
+    Ja = np.zeros(nv)
+    Jo = np.zeros((2, nv))
+    JF = np.zeros((2, nv))
+    ao = np.zeros(2)
+    o = np.zeros(2)
+    o[0] = base[0]
+    o[1] = base[1]
+    alpha = base[2]
+    Vg = 0.0
+    Se = np.zeros(8)
+    Q = np.zeros((11, 11))
+    qv = np.zeros(11)
+    C0 = np.zeros(11)
+    C1 = np.zeros(11)
+    U = np.zeros((3, nv))
+    W = np.zeros((11, nv))
+    X = np.zeros((8, 8))
+    Xd = np.zeros((8, 8))
+    A2 = np.zeros((8, 8))
+    Wm = np.zeros((8, 8))
+    se = np.zeros(8)
+    sd = np.zeros(8)
+    sae = np.zeros(8)
+    mpe = np.zeros(8)
+    a2e = np.zeros(8)
+    for i in range(nl):
+        j = jidx[i]
+        if j >= 0:  # a joint; j < 0: a rigid clamp to the previous body's tip
+            alpha += nu[j]
+            Ja[j] += 1.0
+        nc = ncol[i]  # columns 0..nc-1 hold every nonzero of this body's Jacobians
+        ad = 0.0
+        for a in range(nc):
+            ad += Ja[a] * nud[a]
+        c = np.cos(alpha)
+        s = np.sin(alpha)
+        n = nmode[i]
+        off = doff[i]
+        nq = 3 + n
+        jf = Jframe[i]
+        if jf != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jf * Ja[a] * Ja[b]
+        for a in range(nq):
+            qv[a] = 0.0
+            for b in range(nq):
+                Q[a, b] = 0.0
+        # U's dense rows at the frame origin (before the tip point moves J_o to the next one)
+        for a in range(nc):
+            U[0, a] = c * Jo[0, a] + s * Jo[1, a]
+            U[1, a] = -s * Jo[0, a] + c * Jo[1, a]
+            U[2, a] = Ja[a]
+        # R^T (a_o - g): the frame origin's acceleration less gravity, in F
+        gx = c * (ao[0] - grav[0]) + s * (ao[1] - grav[1])
+        gy = -s * (ao[0] - grav[0]) + c * (ao[1] - grav[1])
+        C0[0] = 1.0
+        C0[1] = 0.0
+        C1[0] = 0.0
+        C1[1] = 1.0
+        # frame sums from the invariants (flexdyn.beam.invariants.frame_sums, in place)
+        mass = invs[i, 0]
+        Gx = -gx  # R^T (g - a_o)
+        Gy = -gy
+        pe = 0.0
+        pd = 0.0
+        for k in range(n):
+            pe += iphi[i, 0, k] * nu[off + k]
+            pd += iphi[i, 0, k] * nud[off + k]
+            v1 = 0.0
+            v2 = 0.0
+            v3 = 0.0
+            v4 = 0.0
+            for l in range(n):
+                v1 += imat[i, 1, k, l] * nu[off + l]
+                v2 += imat[i, 1, k, l] * nud[off + l]
+                v3 += imat[i, 2, k, l] * nu[off + l]
+                v4 += imat[i, 0, k, l] * nu[off + l]
+            se[k] = v1
+            sd[k] = v2
+            sae[k] = v3
+            mpe[k] = v4
+            for j2 in range(n):
+                x1 = 0.0
+                x2 = 0.0
+                y1 = 0.0
+                y2 = 0.0
+                for l in range(n):
+                    x1 += ifs[i, k, j2, l] * nu[off + l]
+                    x2 += ifs[i, k, j2, l] * nud[off + l]
+                    for l2 in range(n):
+                        y1 += iff[i, k, l, j2, l2] * nu[off + l] * nu[off + l2]
+                        y2 += iff[i, k, j2, l, l2] * nud[off + l] * nud[off + l2]
+                X[k, j2] = x1
+                Xd[k, j2] = x2
+                A2[k, j2] = y1
+                Wm[k, j2] = y2
+        eta_se = 0.0
+        eta_sae = 0.0
+        eta_mpe = 0.0
+        etad_sd = 0.0
+        eta_sd = 0.0
+        etad_sae = 0.0
+        etad_mpe = 0.0
+        for k in range(n):
+            v = 0.0
+            for l in range(n):
+                v += A2[k, l] * nu[off + l]
+            a2e[k] = v
+        eta_a2e = 0.0
+        etad_a2e = 0.0
+        eXde = 0.0
+        for k in range(n):
+            e = nu[off + k]
+            ed = nud[off + k]
+            eta_se += e * se[k]
+            eta_sae += e * sae[k]
+            eta_mpe += e * mpe[k]
+            eta_a2e += e * a2e[k]
+            etad_sd += ed * sd[k]
+            eta_sd += e * sd[k]
+            etad_sae += ed * sae[k]
+            etad_mpe += ed * mpe[k]
+            etad_a2e += ed * a2e[k]
+            for l in range(n):
+                eXde += e * Xd[k, l] * nud[off + l]
+        m12 = invs[i, 1] - 0.5 * eta_se
+        Q[0, 0] = mass
+        Q[1, 1] = mass
+        Q[0, 1] = 0.0
+        Q[0, 2] = -pe
+        Q[1, 2] = m12
+        Q[2, 2] = invs[i, 2] - eta_sae + 0.25 * eta_a2e + eta_mpe
+        for k in range(n):
+            xte = 0.0
+            xe = 0.0
+            xted = 0.0
+            xed = 0.0
+            we = 0.0
+            for l in range(n):
+                xte += X[l, k] * nu[off + l]
+                xe += X[k, l] * nu[off + l]
+                xted += X[l, k] * nud[off + l]
+                xed += X[k, l] * nud[off + l]
+                we += Wm[k, l] * nu[off + l]
+                Q[3 + k, 3 + l] = imat[i, 0, k, l] + A2[k, l]
+            Q[0, 3 + k] = -se[k]
+            Q[1, 3 + k] = iphi[i, 0, k]
+            Q[2, 3 + k] = iphi[i, 1, k] + xte - 0.5 * xe
+            qv[3 + k] = (-2.0 * ad * xed + 2.0 * ad * xted - ad * ad * mpe[k]
+                         + ad * ad * (sae[k] - 0.5 * a2e[k]) + we + Gx * se[k]
+                         - Gy * iphi[i, 0, k])
+        qv[0] = -2.0 * ad * pd - ad * ad * m12 - etad_sd - mass * Gx
+        qv[1] = -2.0 * ad * eta_sd - ad * ad * pe - mass * Gy
+        qv[2] = (-2.0 * ad * (etad_sae - 0.5 * etad_a2e) + 2.0 * ad * etad_mpe + eXde
+                 - Gy * m12 + Gx * pe)
+        Vg -= (grav[0] * (mass * o[0] + c * m12 - s * pe)
+               + grav[1] * (mass * o[1] + s * m12 + c * pe))
+        # the tip point: the next body's frame origin, its Jacobian and acceleration
+        rx = Lr[i]
+        ry = 0.0
+        rdx = 0.0
+        rdy = 0.0
+        sdd = 0.0
+        for k in range(n):
+            acc = 0.0
+            accd = 0.0
+            for l in range(n):
+                acc += SL[i, k, l] * nu[off + l]
+                accd += SL[i, k, l] * nud[off + l]
+            Se[k] = acc
+            rx -= 0.5 * acc * nu[off + k]
+            ry += phiL[i, k] * nu[off + k]
+            rdx -= acc * nud[off + k]
+            rdy += phiL[i, k] * nud[off + k]
+            sdd += accd * nud[off + k]
+        bx = -ad * ad * rx - 2.0 * ad * rdy - sdd
+        by = -ad * ad * ry + 2.0 * ad * rdx
+        for a in range(nc):
+            JF[0, a] = -ry * Ja[a]
+            JF[1, a] = rx * Ja[a]
+        for k in range(n):
+            JF[0, off + k] -= Se[k]
+            JF[1, off + k] += phiL[i, k]
+        o[0] += c * rx - s * ry
+        o[1] += s * rx + c * ry
+        for a in range(nc):
+            Jo[0, a] += c * JF[0, a] - s * JF[1, a]
+            Jo[1, a] += s * JF[0, a] + c * JF[1, a]
+        ao[0] += c * bx - s * by
+        ao[1] += s * bx + c * by
+        # B_i = U^T Q U on columns 0..nc-1 (upper triangle), H_i = U^T qv. Rows 0..2 of U
+        # are dense (R^T J_o, J_alpha at the frame), rows 3.. select the body's modes
+        for a in range(nq):
+            for b in range(a):
+                Q[a, b] = Q[b, a]
+        for r in range(nq):  # W = Q U
+            for b in range(nc):
+                W[r, b] = Q[r, 0] * U[0, b] + Q[r, 1] * U[1, b] + Q[r, 2] * U[2, b]
+            for k in range(n):
+                W[r, off + k] += Q[r, 3 + k]
+        for a in range(nc):
+            u0 = U[0, a]
+            u1 = U[1, a]
+            u2 = U[2, a]
+            for b in range(a, nc):
+                M[a, b] += u0 * W[0, b] + u1 * W[1, b] + u2 * W[2, b]
+            if want_h:
+                h[a] += u0 * qv[0] + u1 * qv[1] + u2 * qv[2]
+        for k in range(n):
+            a = off + k
+            for b in range(a, nc):
+                M[a, b] += W[3 + k, b]
+            if want_h:
+                h[a] += qv[3 + k]
+        # tip body rotary inertia: angle alpha + phi'(L) eta; next frame angle row
+        for k in range(n):
+            alpha += slopeL[i, k] * nu[off + k]
+            Ja[off + k] += slopeL[i, k]
+        jt = Jtip[i]
+        if jt != 0.0:
+            for a in range(nc):
+                if Ja[a] != 0.0:
+                    for b in range(nc):
+                        M[a, b] += jt * Ja[a] * Ja[b]
+        if want_pts:
+            tipP[i, 0] = o[0]
+            tipP[i, 1] = o[1]
+            tipP[i, 2] = alpha
+            for a in range(nv):
+                tipJ[i, 0, a] = Jo[0, a]
+                tipJ[i, 1, a] = Jo[1, a]
+                tipJ[i, 2, a] = Ja[a]
+            tipA[i, 0] = ao[0]
+            tipA[i, 1] = ao[1]
+            tipA[i, 2] = 0.0
+    for a in range(nv):
+        for b in range(a + 1, nv):
+            M[b, a] = M[a, b]
+    return Vg
+
+
+@njit
+def _accel(nu, nud, tau, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst, jidx, ncol) = pars
+    closed_form_terms(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, True)
+    rhs = E @ tau - h - Kt @ nu - Dt @ nud
+    return np.linalg.solve(M, rhs)
+
+
+@njit
+def _cholesky_solve(M, b, Lw, out):  # pragma: no cover - compiled
+    """out = M^-1 b for a symmetric positive definite M (nv, nv) by its Cholesky factor
+    M = L L^T built in the work array Lw (M untouched). Returns False if M is not positive
+    definite (a pivot <= 0 or not finite)."""
+    nv = b.size
+    for j in range(nv):
+        d = M[j, j]
+        for k in range(j):
+            d -= Lw[j, k] * Lw[j, k]
+        if not d > 0.0:
+            return False
+        d = np.sqrt(d)
+        Lw[j, j] = d
+        for i in range(j + 1, nv):
+            v = M[i, j]
+            for k in range(j):
+                v -= Lw[i, k] * Lw[j, k]
+            Lw[i, j] = v / d
+    for i in range(nv):  # L y = b
+        v = b[i]
+        for k in range(i):
+            v -= Lw[i, k] * out[k]
+        out[i] = v / Lw[i, i]
+    for i in range(nv - 1, -1, -1):  # L^T z = y
+        v = out[i]
+        for k in range(i + 1, nv):
+            v -= Lw[k, i] * out[k]
+        out[i] = v / Lw[i, i]
+    return True
+
+
+@njit
+def _accel_work(nu, nud, Etau, pars, Kt, Dt, M, h, Lw, rhs, Dnud,
+                out):  # pragma: no cover - compiled
+    """nudd into out (nv,) of B nudd + H + K nu + D nud = E tau (E tau given), all work arrays
+    preallocated: B, H into M, h (:func:`_terms_invariants`; ``pars`` the chain's tables
+    followed by its invariants, ``ClosedFormArm._hot``), D nud into Dnud (for the dissipated
+    power), the Cholesky factor into Lw. Returns False when B is not positive definite (out
+    then NaN)."""
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst, jidx, ncol, invs, iphi, imat, ifs, iff) = pars
+    _terms_invariants(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL,
+                      Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, invs, iphi, imat, ifs, iff)
+    nv = nu.size
+    for a in range(nv):
+        kv = 0.0
+        dv = 0.0
+        for b in range(nv):
+            kv += Kt[a, b] * nu[b]
+            dv += Dt[a, b] * nud[b]
+        Dnud[a] = dv
+        rhs[a] = Etau[a] - h[a] - kv - dv
+    ok = _cholesky_solve(M, rhs, Lw, out)
+    if not ok:
+        for a in range(nv):
+            out[a] = np.nan
+    return ok
+
+
+@njit
+def _rk4_work(x, dt, Etau, n_steps, pars, Kt, Dt, M, h, k, xs, Lw, rhs,
+              Dnud):  # pragma: no cover - compiled
+    """n_steps RK4 steps of x = (nu, nud, W_in, W_diss) under the held input E tau; in place,
+    every work array preallocated (k (4, x.size), xs (x.size,), Lw (nv, nv), rhs, Dnud (nv,)).
+    Returns max |(nu, nud)| after the steps (NaN if non-finite), a cheap divergence monitor."""
     nv = (x.size - 2) // 2
-    Etau = E @ tau
-    k = np.zeros((4, x.size))
-    xs = np.empty(x.size)
     for _ in range(n_steps):
         for st in range(4):
             if st == 0:
-                xs[:] = x
+                for a in range(x.size):
+                    xs[a] = x[a]
             else:
                 fac = 0.5 * dt if st < 3 else dt
                 for a in range(x.size):
                     xs[a] = x[a] + fac * k[st - 1, a]
             nu = xs[:nv]
             nud = xs[nv:2 * nv]
-            acc = _accel(nu, nud, tau, pars, Kt, Dt, E, M, h)
-            k[st, :nv] = nud
-            k[st, nv:2 * nv] = acc
-            k[st, 2 * nv] = Etau @ nud
-            k[st, 2 * nv + 1] = nud @ (Dt @ nud)
+            _accel_work(nu, nud, Etau, pars, Kt, Dt, M, h, Lw, rhs, Dnud, k[st, nv:2 * nv])
+            pin = 0.0
+            pd = 0.0
+            for a in range(nv):
+                k[st, a] = nud[a]
+                pin += Etau[a] * nud[a]
+                pd += nud[a] * Dnud[a]
+            k[st, 2 * nv] = pin
+            k[st, 2 * nv + 1] = pd
         for a in range(x.size):
             x[a] += dt / 6.0 * (k[0, a] + 2.0 * k[1, a] + 2.0 * k[2, a] + k[3, a])
     big = 0.0
@@ -277,13 +825,62 @@ def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - comp
 
 
 @njit
+def _rk4(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
+    """n_steps RK4 steps of x = (nu, nud, W_in, W_diss) under the held tau; in place. Returns
+    max |(nu, nud)| after the steps (NaN if non-finite), a cheap divergence monitor."""
+    nv = (x.size - 2) // 2
+    return _rk4_work(x, dt, E @ tau, n_steps, pars, Kt, Dt, M, h, np.zeros((4, x.size)),
+                     np.empty(x.size), np.zeros((nv, nv)), np.empty(nv), np.empty(nv))
+
+
+@njit
+def _rk4_reference(x, dt, tau, n_steps, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
+    """:func:`_rk4` on the reference terms (:func:`_terms_pointwise`) and LAPACK's solve, the
+    plain form of the same step (tests: equal to round-off)."""
+    (base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip,
+     Mconst, jidx, ncol) = pars
+    nv = (x.size - 2) // 2
+    Etau = E @ tau
+    k = np.zeros((4, x.size))
+    xs = np.empty(x.size)
+    for _ in range(n_steps):
+        for st in range(4):
+            xs[:] = x if st == 0 else x + (0.5 * dt if st < 3 else dt) * k[st - 1]
+            nu = xs[:nv]
+            nud = xs[nv:2 * nv]
+            _terms_pointwise(nu, nud, base, grav, nmode, doff, npts, sa, sm, phi, S, phiL, SL,
+                             slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol, M, h, True,
+                             np.empty((0, 3)), np.empty((0, 3, 0)), np.empty((0, 3)))
+            k[st, :nv] = nud
+            k[st, nv:2 * nv] = np.linalg.solve(M, Etau - h - Kt @ nu - Dt @ nud)
+            k[st, 2 * nv] = Etau @ nud
+            k[st, 2 * nv + 1] = nud @ (Dt @ nud)
+        x += dt / 6.0 * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
+    return np.max(np.abs(x[:2 * nv]))
+
+
+@njit
+def _input(E, tau, out):  # pragma: no cover - compiled
+    """out = E tau (nv,) without allocating."""
+    for a in range(E.shape[0]):
+        v = 0.0
+        for b in range(E.shape[1]):
+            v += E[a, b] * tau[b]
+        out[a] = v
+
+
+@njit
 def _rk4_table(x, dt, taus, pars, Kt, Dt, E, M, h):  # pragma: no cover - compiled
     """taus.shape[0] RK4 steps of x = (nu, nud, W_in, W_diss), the torque held at row k of
     taus (nsteps, nj) over step k (zero-order hold at the step); in place. Returns max
     |(nu, nud)| after the steps (NaN if non-finite)."""
+    nv = (x.size - 2) // 2
+    kw, xs, Lw = np.zeros((4, x.size)), np.empty(x.size), np.zeros((nv, nv))
+    rhs, Dnud, Etau = np.empty(nv), np.empty(nv), np.empty(nv)
     big = 0.0
     for k in range(taus.shape[0]):
-        big = _rk4(x, dt, taus[k], 1, pars, Kt, Dt, E, M, h)
+        _input(E, taus[k], Etau)
+        big = _rk4_work(x, dt, Etau, 1, pars, Kt, Dt, M, h, kw, xs, Lw, rhs, Dnud)
         if not big <= 1e300:
             return big
     return big
@@ -298,8 +895,12 @@ def _rk4_record(x, dt, taus, rec, k0, X, row0, limit, pars, Kt, Dt, E, M,
     (then the loop stops). Returns (rows written, steps done)."""
     nrow = 0
     n = taus.shape[0]
+    nv = (x.size - 2) // 2
+    kw, xs, Lw = np.zeros((4, x.size)), np.empty(x.size), np.zeros((nv, nv))
+    rhs, Dnud, Etau = np.empty(nv), np.empty(nv), np.empty(nv)
     for k in range(n):
-        big = _rk4(x, dt, taus[k], 1, pars, Kt, Dt, E, M, h)
+        _input(E, taus[k], Etau)
+        big = _rk4_work(x, dt, Etau, 1, pars, Kt, Dt, M, h, kw, xs, Lw, rhs, Dnud)
         bad = not big < limit
         if (k0 + k + 1) % rec == 0 or bad:
             X[row0 + nrow, :] = x
@@ -351,6 +952,11 @@ class ClosedFormArm:
             raise NonPhysicalError("ClosedFormArm: expected coupling='full' (the alternate model "
                                    f"is not a Lagrangian chain), got {arm.coupling!r}",
                                    name="coupling", expected="full", got=arm.coupling)
+        if arm.nb or arm.orbital_terms:
+            raise NonPhysicalError("ClosedFormArm: expected an arm on a fixed base (a moving "
+                                   "base runs on the assembly model, FlexArmSystem), got a "
+                                   "platform", name="platform", expected="fixed base",
+                                   got="platform")
         self.arm = arm
         bodies = chain_bodies(arm, segments)
         self.bodies = tuple(bodies)
@@ -421,6 +1027,20 @@ class ClosedFormArm:
         self._pars = (base, np.asarray(arm.gravity, float).copy(), nmode, doff, npts, sa, sm,
                       phi, S, phiL, SL, slopeL, Lr, Jframe, Jtip, Mconst, jidx, ncol)
         self._phiL, self._doff, self._nmode = phiL, doff, nmode
+        # each body's modal inertia invariants (flexdyn.beam.invariants) for the RK4 kernel
+        invs, iphi = np.zeros((nb, 3)), np.zeros((nb, 2, nmx))
+        imat, ifs = np.zeros((nb, 3, nmx, nmx)), np.zeros((nb, nmx, nmx, nmx))
+        iff = np.zeros((nb, nmx, nmx, nmx, nmx))
+        for b, cb in enumerate(bodies):
+            n = cb.n
+            iv = planar_invariants(cb.m, cb.s, cb.phi, cb.S)
+            invs[b] = iv.mass, iv.axial_moment, iv.axial_inertia
+            if n:
+                iphi[b, 0, :n], iphi[b, 1, :n] = iv.modal_moment, iv.axial_modal
+                imat[b, 0, :n, :n], imat[b, 1, :n, :n] = iv.modal_mass, iv.fs_mass
+                imat[b, 2, :n, :n] = iv.fs_axial
+                ifs[b, :n, :n, :n], iff[b, :n, :n, :n, :n] = iv.fs_modal, iv.fs_fs
+        self._hot = self._pars + (invs, iphi, imat, ifs, iff)
         self.M = np.zeros((nv, nv))
         self.h = np.zeros(nv)
         self._pose = np.zeros((nb, 3))
@@ -432,9 +1052,9 @@ class ClosedFormArm:
         self._link_damping()
         # compile (or load from numba's cache) outside any timed loop
         x = np.zeros(2 * nv + 2)
-        _rk4(x, 1e-6, np.zeros(nj), 1, self._pars, self.K, self.D, self.E, self.M, self.h)
+        _rk4(x, 1e-6, np.zeros(nj), 1, self._hot, self.K, self.D, self.E, self.M, self.h)
         closed_form_terms(x[:nv], x[:nv], *self._pars, self.M, self.h, True)
-        _rk4_table(x, 1e-6, np.zeros((1, nj)), self._pars, self.K, self.D, self.E, self.M,
+        _rk4_table(x, 1e-6, np.zeros((1, nj)), self._hot, self.K, self.D, self.E, self.M,
                    self.h)
         self.tip_kinematics(x[:nv], x[:nv])
         self.simulate(x, 1e-6, np.zeros((1, nj)), 1, np.zeros((2, x.size)))
@@ -523,7 +1143,7 @@ class ClosedFormArm:
         if taus.ndim != 2 or taus.shape[1] != self.nj:
             raise ShapeError(f"taus: expected shape (nsteps, {self.nj}), got {taus.shape}",
                              name="taus", expected=("nsteps", self.nj), got=taus.shape)
-        return float(_rk4_table(x, float(dt), taus, self._pars, self.K, self.D, self.E, self.M,
+        return float(_rk4_table(x, float(dt), taus, self._hot, self.K, self.D, self.E, self.M,
                                 self.h))
 
     def simulate(self, x: Array, dt: float, taus: Array, rec: int, X: Array, row0: int = 0,
@@ -543,7 +1163,7 @@ class ClosedFormArm:
             raise ShapeError(f"X: expected shape (>= {need[0]}, {x.size}), got {X.shape}",
                              name="X", expected=need, got=X.shape)
         r, k = _rk4_record(x, float(dt), taus, rec, int(k0), X, int(row0), float(limit),
-                           self._pars, self.K, self.D, self.E, self.M, self.h)
+                           self._hot, self.K, self.D, self.E, self.M, self.h)
         return int(r), int(k)
 
     def outputs(self, X: Array) -> tuple[Array, Array, Array]:
@@ -567,8 +1187,27 @@ class ClosedFormArm:
         if x.shape != (2 * self.n_nu + 2,) or x.dtype != np.float64:
             raise ShapeError(f"x: expected float shape ({2 * self.n_nu + 2},), got {x.shape}",
                              name="x", expected=(2 * self.n_nu + 2,), got=x.shape)
-        return float(_rk4(x, float(dt), self._check("tau", tau, self.nj), int(n), self._pars,
+        return float(_rk4(x, float(dt), self._check("tau", tau, self.nj), int(n), self._hot,
                           self.K, self.D, self.E, self.M, self.h))
+
+    def terms_reference(self, nu: ArrayLike, nud: ArrayLike) -> tuple[Array, Array]:
+        """(B, H) as :meth:`terms` from the point-by-point reference kernel (every mass point's
+        world Jacobian formed and summed, O(points n_nu^2) per body): the plain form that the
+        reduced kernel of :meth:`terms` regroups (copies)."""
+        n = self.n_nu
+        M, h = np.zeros((n, n)), np.zeros(n)
+        _terms_pointwise(self._check("nu", nu, n), self._check("nud", nud, n), *self._pars, M,
+                         h, True, np.empty((0, 3)), np.empty((0, 3, 0)), np.empty((0, 3)))
+        return M, h
+
+    def rk4_step_reference(self, x: Array, dt: float, tau: ArrayLike, n: int = 1) -> float:
+        """:meth:`rk4_step` on :meth:`terms_reference` and LAPACK's solve (array operations,
+        no preallocated work arrays): the reference of the fused compiled step."""
+        if x.shape != (2 * self.n_nu + 2,) or x.dtype != np.float64:
+            raise ShapeError(f"x: expected float shape ({2 * self.n_nu + 2},), got {x.shape}",
+                             name="x", expected=(2 * self.n_nu + 2,), got=x.shape)
+        return float(_rk4_reference(x, float(dt), self._check("tau", tau, self.nj), int(n),
+                                    self._pars, self.K, self.D, self.E, self.M, self.h))
 
     def energies(self, nu: ArrayLike, nud: ArrayLike) -> tuple[float, float]:
         """(T, V) [J]: kinetic, and elastic + joint-spring + gravity potential."""

@@ -43,8 +43,26 @@ Equations (all bodies stacked; :mod:`flexdyn.assembly.planar`): M a + h = Q(q, v
 with Q the joint forces above; the floating beams carry the full nonlinear coupling (large
 rigid motion, centrifugal stiffening through the foreshortening). Gravity on or off.
 
+Moving base (``platform=``, a :class:`~flexdyn.assembly.platform.Platform2D`): the ``ground``
+body is replaced by the platform (first body, name "platform"), the skeleton's base pose becomes
+the mount point "base" in the platform's body axes, joint 1 is pinned there and theta_1 is
+measured from the platform's mount axis (G_1 gets -1 on the pitch column). The platform's
+coordinates (pitch, or x, y, pitch) are extra minimal coordinates at the END of nu; they are
+not actuated by the joint torques (E has zero rows there), a pitch control moment acts on the
+pitch (:class:`FlexArmSystem` ``base_moment``). The platform's inertia is coupled with the arm's
+through the pin like any other body of the assembly.
+
+Orbital terms on the arm (``orbital_terms=True``, a platform in orbit): every link feels Hill's
+field in the orbiting frame, per unit mass f = (3 n^2 x + 2 n ydot, -2 n xdot) with potential
+-3/2 n^2 x^2 (:mod:`flexdyn.assembly.platform`): a flexible link over its mass points
+(:meth:`flexdyn.beam.floating.FloatingBeam.orbital_terms`), a rigid link in closed form from its
+mass, centre of mass and in-plane anisotropy (rod slender along the link, hub and tip bodies
+isotropic in the plane). The potentials enter ``potential_energy``: kinetic energy relative to
+the orbiting frame plus potential is the Jacobi integral.
+
 Coordinates of the user: nu = (theta (nj), delta (modal coordinates, link order), q_m
-(flexible joints, joint order)); :meth:`FlexArm.configure` maps (nu, nudot) to (q, v);
+(flexible joints, joint order), base (nb: 0, 1 or 3)); :meth:`FlexArm.configure` maps
+(nu, nudot) to (q, v);
 :func:`flexdyn.flexarm.minimal_form.flexible_arm_terms` gives the S1-form terms.
 """
 
@@ -61,6 +79,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from flexdyn.assembly import planar
 from flexdyn.assembly.planar import Assembly, Attachment, Body, FlexBody, RigidBody2D
+from flexdyn.assembly.platform import Platform2D
 from flexdyn.beam.analytic import AnalyticBasis
 from flexdyn.beam.damping import modal_damping
 from flexdyn.beam.fem_basis import fem_basis
@@ -120,8 +139,9 @@ class HubBeamBody(FlexBody):
     (xdot, ydot) and its angular velocity thetadot)."""
 
     def __init__(self, name: str, body: FloatingBeam, hub_mass: float = 0.0,
-                 hub_inertia: float = 0.0) -> None:
+                 hub_inertia: float = 0.0, orbit_rate: float | None = None) -> None:
         super().__init__(name, body)
+        self.orbit_rate = orbit_rate
         self.hub_mass = check_nonnegative("hub_mass", hub_mass)
         self.hub_inertia = check_nonnegative("hub_inertia", hub_inertia)
         self._dM = np.zeros((self.nv, self.nv))
@@ -134,13 +154,28 @@ class HubBeamBody(FlexBody):
     def mass(self, q):
         return super().mass(q) + self._dM
 
+    def _orbital(self, q, v) -> tuple[Array, float]:
+        """Hill's field on the beam's mass points and on the hub (a point mass at the root
+        whose rotary inertia is isotropic in the plane): (Q (nv,), V)."""
+        n = self.orbit_rate
+        Q, V = self.body.orbital_terms(self.data, q, v, n)
+        m = self.hub_mass
+        Q[0] += m * (3.0 * n * n * q[0] + 2.0 * n * v[1])
+        Q[1] -= m * 2.0 * n * v[0]
+        return Q, V - 1.5 * n * n * m * q[0] ** 2
+
     def bias(self, q, v):
-        return super().bias(q, v) + self._db
+        b = super().bias(q, v) + self._db
+        if self.orbit_rate is not None:
+            b -= self._orbital(q, v)[0]
+        return b
 
     def terms(self, q, v, points):
         M, b, pts = super().terms(q, v, points)
         M += self._dM
         b += self._db
+        if self.orbit_rate is not None:
+            b -= self._orbital(q, v)[0]
         return M, b, pts
 
     def kinetic_energy(self, q, v):
@@ -148,7 +183,10 @@ class HubBeamBody(FlexBody):
             self.hub_mass * (v[0] ** 2 + v[1] ** 2) + self.hub_inertia * v[2] ** 2)
 
     def potential_energy(self, q):
-        return super().potential_energy(q) - self.hub_mass * float(self._g @ q[:2])
+        V = super().potential_energy(q) - self.hub_mass * float(self._g @ q[:2])
+        if self.orbit_rate is not None:
+            V += self._orbital(q, np.zeros(self.nv))[1]
+        return V
 
 
 class MotorBody(Body):
@@ -292,6 +330,13 @@ class FlexArm:
     hub_rotors : str
         ``"link"`` (default: a hub's rotary inertia izz turns with its link) or ``"joint"``
         (it turns with the joint rate, a constant inertia in the minimal coordinates).
+    platform : Platform2D, optional
+        A moving base (module docstring); None: the fixed ground. Pass ``gravity=None`` for
+        an arm in orbit or free-floating.
+    orbital_terms : bool
+        With a platform in orbit: Hill's (Clohessy-Wiltshire) field, tidal + centrifugal and
+        Coriolis, on every link's mass distribution (module docstring); off by default (the
+        arm then moves as in an inertial frame, only the platform feels the orbit).
     """
 
     def __init__(self, skeleton: Skeleton | str | Path, flexible: Sequence[int] | None = None, *,
@@ -301,7 +346,8 @@ class FlexArm:
                  modal_damping_ratio: float | Sequence[float] = 0.0,
                  joint_damping: float | Sequence[float] = 0.0,
                  joints: Sequence[FlexibleJoint | None] | None = None,
-                 coupling: str = "full", hub_rotors: str = "link") -> None:
+                 coupling: str = "full", hub_rotors: str = "link",
+                 platform: Platform2D | None = None, orbital_terms: bool = False) -> None:
         sk = skeleton if isinstance(skeleton, Skeleton) else read_skeleton(skeleton)
         self.skeleton = sk
         nj = sk.n
@@ -357,7 +403,23 @@ class FlexArm:
 
         # ---- bodies -----------------------------------------------------------------------
         x0, y0, yaw0 = sk.base
-        bodies: list[Body] = [Ground("ground", {"base": (x0, y0, yaw0)})]
+        if platform is not None and not isinstance(platform, Platform2D):
+            raise NonPhysicalError(f"platform: expected a Platform2D or None, got "
+                                   f"{type(platform).__name__}", name="platform",
+                                   expected="Platform2D", got=type(platform).__name__)
+        self.platform = (None if platform is None
+                         else platform.with_points({"base": (x0, y0, yaw0)}))
+        self.nb = 0 if platform is None else self.platform.nv
+        if orbital_terms and (platform is None or platform.orbit_rate is None):
+            raise NonPhysicalError("orbital_terms: expected a platform in orbit, got "
+                                   + ("a fixed base" if platform is None else "no orbit"),
+                                   name="orbital_terms", expected="Platform2D(orbit_rate=n)",
+                                   got=None if platform is None else platform.orbit_rate)
+        self.orbital_terms = bool(orbital_terms)
+        n_orb = self.platform.orbit_rate if orbital_terms else None
+        base_name = "ground" if platform is None else self.platform.name
+        bodies: list[Body] = [Ground("ground", {"base": (x0, y0, yaw0)})
+                              if platform is None else self.platform]
         self.link_names = tuple(f"link{i + 1}" for i in range(nj))
         self.bases: list = [None] * nj
         motor_J, motor_b = [], []
@@ -401,15 +463,22 @@ class FlexArm:
                 fb = FloatingBeam(basis, s_ref=0.0, s_origin=0.0, tip_mass=tip_m,
                                   tip_inertia=tip_J, damping=D, gravity=g,
                                   points={"root": 0.0, "tip": lk.length})
-                bodies.append(HubBeamBody(self.link_names[i], fb, hub_m, hub_J))
+                bodies.append(HubBeamBody(self.link_names[i], fb, hub_m, hub_J, n_orb))
             else:
                 m, cx, Ic = _rigid_link(lk, hub_m, hub_J, tip_m, tip_J)
-                bodies.append(_RigidLink(self.link_names[i], m, Ic, tuple(g), cx, lk.length))
+                link = _RigidLink(self.link_names[i], m, Ic, tuple(g), cx, lk.length)
+                if n_orb is not None:
+                    # in-plane anisotropy J_aa - J_tt about the centre of mass: the rod is
+                    # slender along the link axis, hub and tip bodies isotropic in the plane
+                    dJ = (lk.izz + lk.m * (lk.com_x - cx) ** 2 + hub_m * cx ** 2
+                          + tip_m * (lk.length - cx) ** 2)
+                    link.set_orbit(n_orb, dJ)
+                bodies.append(link)
         self.nm = len(motor_J)
         if self.nm:
             bodies.append(MotorBody("motors", motor_J, motor_b))
         atts = []
-        prev, prev_pt = "ground", "base"
+        prev, prev_pt = base_name, "base"
         for i in range(nj):
             atts.append(Attachment(f"joint{i + 1}", "pin", prev, prev_pt, self.link_names[i],
                                    "root"))
@@ -429,6 +498,9 @@ class FlexArm:
                 bp = asm.by_name[self.link_names[i - 1]]
                 sp = asm.slices[bp.name]
                 G[i, sp] -= bp.point_jacobian(q0[sp], "tip")[2]
+            elif self.nb:
+                sp = asm.slices[base_name]
+                G[i, sp] -= self.platform.point_jacobian(q0[sp], "base")[2]
         self.G = G
         self.theta_off = np.zeros(nj)
         self.theta_off[0] = yaw0
@@ -442,9 +514,12 @@ class FlexArm:
         self.nd = self.delta_idx.size
         self.motor_idx = (np.arange(asm.slices["motors"].start, asm.slices["motors"].stop)
                           if self.nm else np.zeros(0, dtype=int))
-        self.n_nu = nj + self.nd + self.nm
+        self.base_idx = (np.arange(asm.slices[base_name].start, asm.slices[base_name].stop)
+                         if self.nb else np.zeros(0, dtype=int))
+        self.n_nu = nj + self.nd + self.nm + self.nb
         S = np.zeros((self.n_nu, asm.nv))
         S[:nj] = G
+        S[nj + self.nd + self.nm + np.arange(self.nb), self.base_idx] = 1.0
         S[nj + np.arange(self.nd), self.delta_idx] = 1.0
         S[nj + self.nd + np.arange(self.nm), self.motor_idx] = 1.0
         self.S = S
@@ -515,15 +590,28 @@ class FlexArm:
         return self.asm.by_name[self.link_names[i]]
 
     def split_nu(self, nu: ArrayLike) -> tuple[Array, Array, Array]:
-        """(theta (nj,), delta (nd,), q_m (nm,)) of nu (n_nu,).
+        """(theta (nj,), delta (nd,), q_m (nm,)) of nu (n_nu,) (the base coordinates, if
+        any, by :meth:`base_of`).
 
         Parameters
         ----------
         nu : array_like, shape (n_nu,)
-            Minimal coordinates (theta (nj,) [rad], delta (nd,), q_m (nm,) [rad]).
+            Minimal coordinates (theta (nj,) [rad], delta (nd,), q_m (nm,) [rad], base (nb,)).
         """
         nu = np.asarray(nu, float)
-        return nu[:self.nj], nu[self.nj:self.nj + self.nd], nu[self.nj + self.nd:]
+        k = self.nj + self.nd
+        return nu[:self.nj], nu[self.nj:k], nu[k:k + self.nm]
+
+    def base_of(self, nu: ArrayLike) -> Array:
+        """The platform's coordinates (nb,) in nu (n_nu,): (pitch,) or (x, y, pitch)
+        [m, m, rad]; empty on a fixed base.
+
+        Parameters
+        ----------
+        nu : array_like, shape (n_nu,)
+            Minimal coordinates.
+        """
+        return np.asarray(nu, float)[self.n_nu - self.nb:]
 
     def nu_of(self, q: ArrayLike) -> Array:
         """Minimal coordinates nu = S q - (theta_off, 0, 0) of the assembly coordinates q.
@@ -556,8 +644,12 @@ class FlexArm:
                              expected=(self.n_nu,), got=nu.shape)
         th, de, qm = self.split_nu(nu)
         q = np.zeros(self.nv)
-        x0, y0, yaw0 = self.skeleton.base
-        pose = np.array([x0, y0, yaw0])
+        if self.nb:
+            qb = self.base_of(nu)
+            q[self.base_idx] = qb
+            pose = self.platform.point_pose(qb, "base")
+        else:
+            pose = np.array(self.skeleton.base, float)
         for i in range(self.nj):
             b = self.body(i)
             s = self.asm.slices[b.name]
@@ -701,6 +793,41 @@ class _RigidLink(RigidBody2D):
         super().__init__(name, m, inertia, gravity)
         object.__setattr__(self, "com_x", com_x)
         object.__setattr__(self, "_named", {"root": (-com_x, 0.0), "tip": (length - com_x, 0.0)})
+        object.__setattr__(self, "orbit_rate", None)
+        object.__setattr__(self, "axial_excess", 0.0)
+
+    def set_orbit(self, n: float, axial_excess: float) -> None:
+        """Switch on Hill's field (orbit rate n [rad/s]) with the in-plane second-moment
+        excess J_aa - J_tt [kg m^2] about the centre of mass (a along the link): force
+        m (3 n^2 x + 2 n ydot, -2 n xdot), moment -3 n^2 (J_aa - J_tt) sin(theta) cos(theta),
+        potential -3/2 n^2 (m x^2 + (J_aa - J_tt) cos^2(theta)).
+
+        Parameters
+        ----------
+        n : float
+            Orbit rate [rad/s].
+        axial_excess : float
+            J_aa - J_tt [kg m^2].
+        """
+        object.__setattr__(self, "orbit_rate", float(n))
+        object.__setattr__(self, "axial_excess", float(axial_excess))
+
+    def bias(self, q, v):
+        b = super().bias(q, v)
+        n = self.orbit_rate
+        if n is not None:
+            m = self.m
+            b[0] -= m * (3.0 * n * n * q[0] + 2.0 * n * v[1])
+            b[1] += m * 2.0 * n * v[0]
+            b[2] += 3.0 * n * n * self.axial_excess * math.sin(q[2]) * math.cos(q[2])
+        return b
+
+    def potential_energy(self, q):
+        V = super().potential_energy(q)
+        n = self.orbit_rate
+        if n is not None:
+            V -= 1.5 * n * n * (self.m * q[0] ** 2 + self.axial_excess * math.cos(q[2]) ** 2)
+        return V
 
     def resolve_point(self, point):
         return self._named.get(point, point) if isinstance(point, str) else point
@@ -741,6 +868,14 @@ class FlexArmSystem:
     residuals at round-off (after every step). Channels: q, v, theta, thetadot, delta, tau,
     tip_deflection, kinetic_energy, potential_energy, work_in, work_diss, residual_m.
 
+    On a moving base (``arm.platform``) ``base_moment(t, q, v) -> float`` is the pitch control
+    moment u [N m] on the platform (its power u pitchdot enters W_in), and the channels add
+    base (the platform's coordinates), pitch, pitch_rate, base_moment and momentum
+    (p_x, p_y [kg m/s], angular momentum about the system's centre of mass [kg m^2/s], world
+    axes; :func:`flexdyn.flexarm.moving_base.momentum`). In orbit the kinetic energy is relative
+    to the orbiting frame and the potential includes the gravity-gradient and centrifugal
+    terms: kinetic + potential is the Jacobi integral.
+
     Parameters
     ----------
     arm : FlexArm
@@ -749,17 +884,29 @@ class FlexArmSystem:
         ``torque(t, q, v) -> (nj,)`` link-side joint torques [N m]; None: passive.
     projection : bool
         Project onto the pin constraints after every step.
+    base_moment : callable, optional
+        ``base_moment(t, q, v) -> float`` pitch control moment on the platform [N m]; None:
+        none. Only with a platform.
     """
 
     def __init__(self, arm: FlexArm, torque: Callable | None = None,
-                 projection: bool = True) -> None:
+                 projection: bool = True, base_moment: Callable | None = None) -> None:
         self.arm = arm
         self.torque = torque
         self.projection = projection
+        if base_moment is not None and not arm.nb:
+            raise NonPhysicalError("base_moment: expected an arm on a platform, got a fixed "
+                                   "base", name="base_moment", expected="platform",
+                                   got="fixed base")
+        self.base_moment = base_moment
         self.units = {"q": "rad|m", "v": "rad/s|m/s", "theta": "rad", "thetadot": "rad/s",
                       "delta": "modal", "tau": "N m", "tip_deflection": "m",
                       "kinetic_energy": "J", "potential_energy": "J", "work_in": "J",
                       "work_diss": "J", "residual_m": "m"}
+        if arm.nb:
+            self._pitch = int(arm.base_idx[arm.platform.pitch_index])
+            self.units.update({"base": "m|rad", "pitch": "rad", "pitch_rate": "rad/s",
+                               "base_moment": "N m", "momentum": "kg m/s|kg m^2/s"})
         self._zero = np.zeros(arm.nj)
 
     def initial_state(self, nu: ArrayLike, nudot: ArrayLike | None = None) -> Array:
@@ -790,6 +937,9 @@ class FlexArmSystem:
     def _tau(self, t: float, q: Array, v: Array) -> Array:
         return self._zero if self.torque is None else np.asarray(self.torque(t, q, v), float)
 
+    def _u(self, t: float, q: Array, v: Array) -> float:
+        return 0.0 if self.base_moment is None else float(self.base_moment(t, q, v))
+
     def begin_step(self, t: float, x: Array) -> None:
         """Zero-order hold: a sampled controller inside ``torque`` latches its command here.
 
@@ -818,8 +968,17 @@ class FlexArmSystem:
         arm = self.arm
         q, v = self.split(x)
         tau = self._tau(t, q, v)
+        u = self._u(t, q, v) if arm.nb else 0.0
         if arm.coupling == "full" and not arm.has_rotors:
-            a, _ = planar.constrained_dynamics(arm.asm, q, v, arm.joint_force(q, v, tau))
+            Q = arm.joint_force(q, v, tau)
+            if u:
+                Q[self._pitch] += u
+            a, _ = planar.constrained_dynamics(arm.asm, q, v, Q)
+        elif u:
+            raise NonPhysicalError("base_moment: the minimal-form paths (joint-rate rotors, "
+                                   "alternate coupling) take joint torques only",
+                                   name="base_moment", expected="coupling 'full', no rotors",
+                                   got=(arm.coupling, arm.hub_rotors))
         elif arm.coupling == "full":  # joint-rate rotors: the null-space form (minimal_form)
             from flexdyn.flexarm.minimal_form import flexible_arm_terms
 
@@ -829,7 +988,7 @@ class FlexArmSystem:
             from flexdyn.flexarm.minimal_form import alternate_accelerations
 
             a = alternate_accelerations(arm, q, v, tau)
-        p_in = float(tau @ (arm.E.T @ (arm.S @ v)))
+        p_in = float(tau @ (arm.E.T @ (arm.S @ v))) + (u * float(v[self._pitch]) if u else 0.0)
         p_diss = planar.dissipation_power(arm.asm, q, v) + arm.joint_dissipation(q, v)
         return np.concatenate([v, a, [p_in, p_diss]])
 
@@ -867,9 +1026,18 @@ class FlexArmSystem:
         phi, _, _ = planar.constraints(arm.asm, q)
         nu, nud = arm.nu_of(q), arm.S @ v
         n = 2 * arm.nv
-        return {"q": q.copy(), "v": v.copy(), "theta": nu[:arm.nj], "thetadot": nud[:arm.nj],
-                "delta": nu[arm.nj:arm.nj + arm.nd], "tau": self._tau(t, q, v).copy(),
-                "tip_deflection": arm.tip_deflections(q),
-                "kinetic_energy": np.array(T), "potential_energy": np.array(V),
-                "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
-                "residual_m": np.array(np.max(np.abs(phi), initial=0.0))}
+        out = {"q": q.copy(), "v": v.copy(), "theta": nu[:arm.nj], "thetadot": nud[:arm.nj],
+               "delta": nu[arm.nj:arm.nj + arm.nd], "tau": self._tau(t, q, v).copy(),
+               "tip_deflection": arm.tip_deflections(q),
+               "kinetic_energy": np.array(T), "potential_energy": np.array(V),
+               "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
+               "residual_m": np.array(np.max(np.abs(phi), initial=0.0))}
+        if arm.nb:
+            from flexdyn.flexarm.moving_base import momentum
+
+            mo = momentum(arm, q, v)
+            out.update({"base": q[arm.base_idx].copy(), "pitch": np.array(q[self._pitch]),
+                        "pitch_rate": np.array(v[self._pitch]),
+                        "base_moment": np.array(self._u(t, q, v)),
+                        "momentum": np.array([mo.linear[0], mo.linear[1], mo.angular_com])})
+        return out
