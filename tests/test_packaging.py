@@ -50,8 +50,10 @@ def test_every_source_package_is_installed() -> None:
     missing from the list would work in an editable checkout and fail on a real install."""
     import importlib
 
-    subpackages = [p.parent.name for p in (REPO / "flexdyn").glob("*/__init__.py")]
-    assert "beam" in subpackages
+    root = REPO / "flexdyn"
+    subpackages = [".".join(p.parent.relative_to(root).parts)
+                   for p in root.rglob("__init__.py") if p.parent != root]
+    assert "beam" in subpackages and "studies.s0" in subpackages  # nested ones too
     for name in subpackages:
         importlib.import_module(f"flexdyn.{name}")
     importlib.import_module("flexdyn.control")
