@@ -243,9 +243,11 @@ def test_link_fast_lqr_damps_the_link_vibration(link_study, case):
         # the closed-loop eigenvalue of elastic mode j (0-based) of the arm locked at theta:
         # largest MAC between the mode shape and the eigenvector's elastic coordinates among
         # the eigenvalues with Im s > 0 (a band of frequencies can catch a real eigenvalue
-        # whose imaginary part is round-off)
-        _, s, V = s1r.closed_loop_eigenvalues(c, case, theta)
-        cand = np.nonzero(s.imag > 0.0)[0]
+        # whose imaginary part is round-off); sampled poles with |z| < 1e-8 are left out: they
+        # decay to round-off within one period (s = log(z) / T, e.g. -3.7e4 + i pi / T), so
+        # their eigenvectors are round-off too and can resemble any mode
+        z, s, V = s1r.closed_loop_eigenvalues(c, case, theta)
+        cand = np.nonzero((s.imag > 0.0) & (np.abs(z) > 1e-8))[0]
         v = V[elastic, :][:, cand]
         psi = shapes[:, j]
         # mass-weighted MAC (the locked-arm modes are B_dd-orthogonal)
