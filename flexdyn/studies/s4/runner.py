@@ -397,6 +397,18 @@ def _gain_sets(scenario: Scenario) -> list[tuple[np.ndarray, np.ndarray]]:
     return [(np.array(g["kp"], float), np.array(g["kv"], float)) for g in sets]
 
 
+def _central_jacobian(f: Any, x0: np.ndarray, n: int, h: float = 1e-7) -> np.ndarray:
+    """(n, n) Jacobian of ``f`` (the first n entries of its value) with respect to the first n
+    entries of x0, by central differences of step h."""
+    J = np.empty((n, n))
+    for j in range(n):
+        xp, xm = x0.copy(), x0.copy()
+        xp[j] += h
+        xm[j] -= h
+        J[:, j] = (f(xp)[:n] - f(xm)[:n]) / (2 * h)
+    return J
+
+
 def sampled_spectral_radius(cf: Any, law: Any, theta: np.ndarray, period: float, dt: float
                             ) -> float:
     """Spectral radius of the flexible arm's sampled closed loop linearised at rest at joint
@@ -413,15 +425,9 @@ def sampled_spectral_radius(cf: Any, law: Any, theta: np.ndarray, period: float,
         xx = x.copy()
         tau = np.asarray(law(0.0, xx[:cf.nj].copy(), xx[n:n + cf.nj].copy()), float)
         cf.rk4_step(xx, dt, tau, steps)
-        return xx[:2 * n]
+        return xx
 
-    h = 1e-7
-    Phi = np.empty((2 * n, 2 * n))
-    for j in range(2 * n):
-        xp, xm = x0.copy(), x0.copy()
-        xp[j] += h
-        xm[j] -= h
-        Phi[:, j] = (step(xp) - step(xm)) / (2 * h)
+    Phi = _central_jacobian(step, x0, 2 * n)
     return float(np.max(np.abs(np.linalg.eigvals(Phi))))
 
 
@@ -429,14 +435,7 @@ def continuous_poles(loop: Any, theta: np.ndarray) -> np.ndarray:
     """Eigenvalues [1/s] of the flexible arm's closed loop with the law evaluated continuously,
     linearised at rest at joint angles theta (gravity off), by central differences (1e-7) of
     ``loop.rhs``."""
-    x = loop.initial_state(theta)
-    n = 2 * loop.n
-    A = np.empty((n, n))
-    for j in range(n):
-        xp, xm = x.copy(), x.copy()
-        xp[j] += 1e-7
-        xm[j] -= 1e-7
-        A[:, j] = (loop.rhs(0.0, xp)[:n] - loop.rhs(0.0, xm)[:n]) / 2e-7
+    A = _central_jacobian(lambda x: loop.rhs(0.0, x), loop.initial_state(theta), 2 * loop.n)
     return np.linalg.eigvals(A)
 
 
