@@ -100,7 +100,8 @@ from flexdyn.scenario.loader import Scenario, load_scenario
 from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, run_scenario
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
-from flexdyn.studies.s4 import tracking
+from flexdyn.studies.s4 import frozen, tracking
+from flexdyn.studies.s4 import trajectories as trajectory_cases
 from flexdyn.studies.s4.frequency_map import frequency_map, payload_table, self_weight_frequency
 from flexdyn.studies.s4.spatial import classify_modes, two_link_frame
 
@@ -119,6 +120,8 @@ GROUPS: dict[str, tuple[str, ...]] = {
                 "ct_gains1_flexible_continuous", "circle",
                 "circle_flexible", "pd_flexible", "mismatch_ct", "mismatch_pid",
                 "mismatch_robust"),
+    "frozen_vs_varying": frozen.VARIANTS,
+    "trajectories": trajectory_cases.VARIANTS,
 }
 """The groups and their variants; a case is ``GROUP/VARIANT``."""
 
@@ -192,6 +195,25 @@ S4 = {
                            doc="payload mass of the design model minus the plant's, kg"),
     "robust_rho": Field("float", default=10.0, check=positive, doc="rad/s^2"),
     "robust_eps": Field("float", default=1e-3, check=positive, doc="boundary layer"),
+    "prescribed_modes": Field("int", default=2, check=positive,
+                              doc="frozen_vs_varying: assumed modes per link"),
+    "prescribed_dt": Field("float", default=2e-3, check=positive,
+                           doc="largest RK4 step of the prescribed-motion cases, s"),
+    "fit_periods": Field("float", default=12.0, check=frozen.at_least_ten,
+                         doc="hold after a prescribed move, periods of the first locked mode"),
+    "frozen_theta_start": Field("vector", length=2, default=[0.0, 0.0], doc="rad"),
+    "frozen_theta_goal": Field("vector", length=2, default=[0.0, 1.2], doc="rad"),
+    "frozen_move_time": Field("float", default=1.5, check=positive, doc="quintic, s"),
+    "trajectory_start": Field("vector", length=2, default=[0.0, 0.0], doc="rad"),
+    "trajectory_goal": Field("vector", length=2,
+                             default=[1.5707963267948966, 1.0471975511965976], doc="rad"),
+    "trajectory_short_time": Field("float", default=1.0, check=positive, doc="s"),
+    "trajectory_long_time": Field("float", default=4.0, check=positive, doc="s"),
+    "single_link_urdf": Field("str", default="one_link_flexible",
+                              doc="trajectories/single_*: a one-link URDF with beam data"),
+    "single_link_modes": Field("int", default=3, check=positive, doc="assumed modes"),
+    "single_link_move": Field("float", default=0.05, doc="hub rotation, rad"),
+    "single_link_move_time": Field("float", default=0.1, check=positive, doc="s"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
@@ -572,10 +594,16 @@ def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
             return _spatial_case(scenario, variant)
         if group == "control":
             return _control_case(scenario, variant)
+        if group == "frozen_vs_varying":
+            return frozen.case(scenario, variant)
+        if group == "trajectories":
+            return trajectory_cases.case(scenario, variant)
         raise AssertionError(case)  # CASES lists only implemented groups
 
     results = run_cases(selected_cases(scenario), one)
     _compare_meshes(results)
+    frozen.compare(results)
+    trajectory_cases.compare(results)
     return results
 
 
