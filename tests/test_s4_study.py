@@ -34,20 +34,24 @@ from tolerances import (
     S4_PAYLOAD_MODE2_REL,
 )
 
+GROUPS_HERE = ["frequency_map", "amm_vs_fem", "combinations", "spatial", "control"]
+
 
 @pytest.fixture(scope="module")
 def runs() -> dict:
     """Every case; the control runs shortened (the checks hold over any span that covers the
     transients: computed torque's error is checked sample by sample; the mismatch cases keep
-    their own durations)."""
-    return run_scenario(load_scenario("s4").with_overrides({"s4.control_duration": 2.0,
+    their own durations). The groups with test files of their own (frozen_vs_varying,
+    trajectories) are left out."""
+    return run_scenario(load_scenario("s4").with_overrides({"s4.groups": GROUPS_HERE,
+                                                            "s4.control_duration": 2.0,
                                                             "s4.move_time": 1.5,
                                                             "s4.circle_period": 2.0,
                                                             "s4.continuous_duration": 0.3}))
 
 
 def test_every_frequency_case_runs_on_the_full_grid(runs) -> None:
-    assert list(runs) == list(CASES)
+    assert list(runs) == [c for c in CASES if c.split("/")[0] in GROUPS_HERE]
     th = runs["frequency_map/locked"].t
     np.testing.assert_allclose(th, np.radians(np.arange(0.0, 360.0, 15.0)), atol=1e-15)
     for case in ("frequency_map/locked", "frequency_map/free", "frequency_map/flexible_rigid"):

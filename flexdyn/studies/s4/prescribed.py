@@ -83,9 +83,9 @@ from flexdyn.sim.result import SimulationResult
 
 Array = NDArray[np.float64]
 
-__all__ = ["PrescribedRun", "prescribed_result", "stable_step", "SinusoidFit", "cantilever_beta_l", "fit_sinusoids",
-           "prescribed_motion", "rate_spectrum", "single_link_residual_amplitude",
-           "spectrum_nulls", "torque_spectrum"]
+__all__ = ["PrescribedRun", "SinusoidFit", "cantilever_beta_l", "fit_sinusoids",
+           "prescribed_motion", "prescribed_result", "rate_spectrum",
+           "single_link_residual_amplitude", "spectrum_nulls", "stable_step", "torque_spectrum"]
 
 
 @dataclass(frozen=True)
@@ -126,8 +126,8 @@ def prescribed_motion(cf: ClosedFormArm, signals: Sequence[Signal], duration: fl
     ``signals`` (module docstring: full model, or ``frozen`` at the initial configuration),
     from rest with zero deflection (gravity off: the static deflection is zero), by RK4 at a
     fixed step dt. Within a step the profile is sampled one-sided (the first and last stages
-    1e-9 dt inside the step), so an acceleration that jumps at a step boundary (a cubic's ends, when t0 and tf
-    are multiples of dt) enters on the correct side.
+    1e-9 dt inside the step), so an acceleration that jumps at a step boundary (a cubic's
+    ends, when t0 and tf are multiples of dt) enters on the correct side.
 
     Parameters
     ----------

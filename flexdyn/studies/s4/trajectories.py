@@ -34,7 +34,8 @@ deflection), ``residual_peak_m``, ``tip_deflection_max_m``, ``f_post_hz`` (its f
 ``f_locked_hz`` (first locked frequency of the final configuration,
 :func:`flexdyn.flexarm.frequencies`), ``fit_periods``, ``rigid_torque_diff_rel`` (max |tau -
 tau_rigid| over the move / max |tau_rigid|, tau_rigid the rigid arm's inverse dynamics from
-the URDF through Pinocchio; one link: the rigid inertia about the joint) and ``rigid_torque_diff_rms_rel`` (rms ratio over the move),
+the URDF through Pinocchio; one link: the rigid inertia about the joint) and
+``rigid_torque_diff_rms_rel`` (rms ratio over the move),
 ``energy_balance_rel``, ``wall_time_s``, ``realtime_factor``; the ``_m2`` cases, when the
 matching ``_m3`` ran, ``torque_change_3_modes_rel`` (rms over the move of tau_m3 - tau_m2 /
 rms of tau_m3); single-link cases ``residual_amplitude_closed_form_m``,
