@@ -292,8 +292,9 @@ def fit_sinusoids(t: ArrayLike, y: ArrayLike, n: int, rel_height: float = 1e-3,
     """Fit up to n damped sinusoids plus an offset to the record y(t) (module docstring): the
     initial frequencies are the n highest peaks (above ``rel_height`` of the highest) of its
     windowed FFT, then every frequency, decay rate, amplitude and the offset are refined by
-    nonlinear least squares; the components whose amplitude is below ``rel_amplitude`` of
-    the largest (spectral leakage, harmonics) are fitted but not reported.
+    nonlinear least squares (analytic Jacobian); components whose linear-fit amplitude at the
+    FFT frequencies is below ``rel_amplitude`` of the largest (leakage, harmonics) are dropped
+    before that, and any below it after the fit are not reported.
 
     Parameters
     ----------
@@ -325,14 +326,37 @@ def fit_sinusoids(t: ArrayLike, y: ArrayLike, n: int, rel_height: float = 1e-3,
             out += np.exp(np.clip(-sk * tau, -700.0, 700.0)) * (ak * np.cos(w) + bk * np.sin(w))
         return out
 
-    # linear least squares for the amplitudes at the FFT frequencies, then the full problem
-    cols = [np.ones_like(tau)] + [g(2 * math.pi * fk * tau) for fk in f0 for g in (np.cos, np.sin)]
-    ab = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
+    # linear least squares for the amplitudes at the FFT frequencies; the components above
+    # rel_amplitude of the largest go on to the full nonlinear problem
+    def linear(freqs: Array) -> Array:
+        cols = [np.ones_like(tau)] + [g(2 * math.pi * fk * tau) for fk in freqs
+                                      for g in (np.cos, np.sin)]
+        return np.linalg.lstsq(np.column_stack(cols), y, rcond=None)[0]
+
+    ab = linear(f0)
+    amp0 = np.hypot(ab[1::2], ab[2::2])
+    f0 = f0[amp0 >= rel_amplitude * amp0.max()]
+    m = f0.size
+    ab = linear(f0)
     p0 = [ab[0]]
     for k in range(m):
         p0 += [f0[k], 0.0, ab[1 + 2 * k], ab[2 + 2 * k]]
-    sol = least_squares(lambda p: (model(p) - y) / scale, np.array(p0), method="lm",
-                        xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000 * (4 * m + 1))
+
+    def jac(p: Array) -> Array:
+        J = np.empty((tau.size, 1 + 4 * m))
+        J[:, 0] = 1.0
+        for k in range(m):
+            fk, sk, ak, bk = p[1 + 4 * k:5 + 4 * k]
+            w = 2.0 * math.pi * fk * tau
+            e = np.exp(np.clip(-sk * tau, -700.0, 700.0))
+            c, s_ = e * np.cos(w), e * np.sin(w)
+            J[:, 1 + 4 * k] = 2.0 * math.pi * tau * (bk * c - ak * s_)
+            J[:, 2 + 4 * k] = -tau * (ak * c + bk * s_)
+            J[:, 3 + 4 * k], J[:, 4 + 4 * k] = c, s_
+        return J / scale
+
+    sol = least_squares(lambda p: (model(p) - y) / scale, np.array(p0), jac=jac, method="lm",
+                        xtol=1e-13, ftol=1e-13, gtol=1e-13, max_nfev=100 * (4 * m + 1))
     p = sol.x
     fr = np.abs(p[1::4][:m])
     amp = np.hypot(p[3::4][:m], p[4::4][:m])
