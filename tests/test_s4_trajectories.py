@@ -27,8 +27,8 @@ from tolerances import (
 )
 
 CASES = ["trajectories/single_cubic", "trajectories/single_quintic",
-         "trajectories/quintic_short_m2", "trajectories/quintic_short_m3",
-         "trajectories/quintic_long_m2"]
+         "trajectories/single_quintic_long", "trajectories/quintic_short_m2",
+         "trajectories/quintic_short_m3"]
 BETA1_L = 1.8751040687119611  # first clamped-free root of 1 + cos x cosh x = 0 (tables)
 
 
@@ -90,9 +90,11 @@ def test_two_to_three_modes_changes_the_torque_by_under_one_percent(runs) -> Non
 
 
 def test_long_quintic_torque_equals_the_rigid_arm(runs) -> None:
-    long_, short = (runs[f"trajectories/quintic_{d}_m2"].metrics for d in ("long", "short"))
+    """The single link over 10 s (omega_1 T / 2 = 312); the same link over 0.1 s is far from
+    rigid (the check can fail)."""
+    long_, short = (runs[f"trajectories/single_quintic{s}"].metrics for s in ("_long", ""))
     assert long_["rigid_torque_diff_rel"] < S4_RIGID_TORQUE_REL
-    assert short["rigid_torque_diff_rel"] > long_["rigid_torque_diff_rel"]
+    assert short["rigid_torque_diff_rel"] > 10 * S4_RIGID_TORQUE_REL
 
 
 def test_metrics_and_channels(runs) -> None:

@@ -261,3 +261,5 @@ S4_PRESCRIBED_ENERGY = 1e-7  # S4 prescribed motions (joints prescribed, RK4 at 
 S4_RESIDUAL_CLOSED_FORM_REL = 2e-2  # acceptance (S4 trajectories): single hub-driven link, fitted residual tip amplitude of mode 1 vs 4 L |Theta'(omega_1)| / (beta_1 L)^2 (measured 7.9e-5 cubic, 7.7e-5 quintic, 0.05 rad in 0.1 s: the nonlinear terms)
 RATE_SPECTRUM_QUADRATURE = 1e-9  # cubic / quintic |Theta'(omega)| closed forms vs adaptive quadrature of the profile's rate (scipy quad, epsabs 1e-13): both exact to round-off
 S4_SINGLE_LINK_ENERGY = 1e-4  # S4 trajectories/single_*: energy balance of the hub-driven link, RK4 at 1 ms with the 174 Hz mode at omega dt = 1.1 (measured 9.5e-6 cubic, 1.1e-6 quintic)
+S4_MODES_TORQUE_CHANGE_REL = 1e-2  # acceptance (S4 trajectories): rms over the move of tau(3 modes per link) - tau(2 modes) / rms tau(3 modes), short quintic (measured MEASURED_MODES)
+S4_RIGID_TORQUE_REL = 1e-2  # acceptance (S4 trajectories): long quintic, max |tau_flexible - tau_rigid| over the move / max |tau_rigid| (Pinocchio RNEA; measured MEASURED_RIGID)

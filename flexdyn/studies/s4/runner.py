@@ -206,14 +206,16 @@ S4 = {
     "frozen_move_time": Field("float", default=1.5, check=positive, doc="quintic, s"),
     "trajectory_start": Field("vector", length=2, default=[0.0, 0.0], doc="rad"),
     "trajectory_goal": Field("vector", length=2,
-                             default=[1.5707963267948966, 1.0471975511965976], doc="rad"),
-    "trajectory_short_time": Field("float", default=1.0, check=positive, doc="s"),
-    "trajectory_long_time": Field("float", default=4.0, check=positive, doc="s"),
+                             default=[0.5235987755982988, 0.3490658503988659], doc="rad"),
+    "trajectory_short_time": Field("float", default=2.0, check=positive, doc="s"),
+    "trajectory_long_time": Field("float", default=8.0, check=positive, doc="s"),
     "single_link_urdf": Field("str", default="one_link_flexible",
                               doc="trajectories/single_*: a one-link URDF with beam data"),
     "single_link_modes": Field("int", default=3, check=positive, doc="assumed modes"),
     "single_link_move": Field("float", default=0.05, doc="hub rotation, rad"),
     "single_link_move_time": Field("float", default=0.1, check=positive, doc="s"),
+    "single_link_long_time": Field("float", default=10.0, check=positive,
+                                   doc="trajectories/single_quintic_long, s"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 

@@ -14,15 +14,23 @@ Variants:
 * ``{cubic,quintic}_{short,long}_m{1,2,3}``: the two-link arm of ``s4.urdf`` (both links
   flexible, 1, 2 or 3 modes per link) from ``s4.trajectory_start`` to ``s4.trajectory_goal``
   [rad] in ``s4.trajectory_short_time`` or ``s4.trajectory_long_time`` [s];
-* ``single_cubic``, ``single_quintic``: one flexible link on a hub whose angle is prescribed
+* ``single_cubic``, ``single_quintic``, ``single_quintic_long``: one flexible link on a hub whose angle is prescribed
   (the one-link URDF ``s4.single_link_urdf``, by default ``urdf/one_link_flexible.urdf``: link 1
   of the two-link arm alone, free tip), ``s4.single_link_modes`` modes, a move of
-  ``s4.single_link_move`` [rad] in ``s4.single_link_move_time`` [s]; the link is then a
+  ``s4.single_link_move`` [rad] in ``s4.single_link_move_time`` [s] (``_long``:
+  ``s4.single_link_long_time``, the rigid-limit check); the link is then a
   clamped-free beam and its residual tip vibration has the linear modal closed form
   a_1 = 4 L |Theta'(omega_1)| / (beta_1 L)^2
   (:func:`~flexdyn.studies.s4.prescribed.single_link_residual_amplitude`). The default
   0.1 s puts x = omega_1 T / 2 = 3.12 at 31 % below the cubic's first spectral null (4.49) and
   46 % below the quintic's (5.76): ``spectrum_null_distance_rel`` reports it.
+
+The flexible torque approaches the rigid one only as 1 / (omega_1 T): a quintic's jerk jumps
+to 60 Delta / T^3 at its ends and leaves a modal transient whose torque, relative to the rigid
+peak, is about (Gamma_1^2 / J) 5.2 / x, x = omega_1 T / 2 (measured on the single link: 3.4 %
+at T = 2 s, 1.7 % at 4 s). The two-link arm's first locked mode (1.35 to 1.5 Hz) would need
+moves of minutes for 1 %; its ``_long`` cases report ``rigid_torque_diff_rel`` as found, and
+the 1 % check runs on ``single_quintic_long`` (omega_1 = 62.5 rad/s).
 
 Metrics: ``joint_torque_peak_nm`` (max |tau|), ``torque_rms_nm`` (the largest joint's rms
 over the move) and ``torque_rms_per_joint_nm``, ``torque_fft_peak_hz`` (per joint, the
@@ -58,7 +66,7 @@ __all__ = ["VARIANTS", "case", "compare"]
 
 VARIANTS: tuple[str, ...] = tuple(
     f"{p}_{d}_m{m}" for p in ("cubic", "quintic") for d in ("short", "long") for m in (1, 2, 3)
-) + ("single_cubic", "single_quintic")
+) + ("single_cubic", "single_quintic", "single_quintic_long")
 """The variants of group ``trajectories``."""
 
 
@@ -105,9 +113,10 @@ def case(scenario: Scenario, variant: str) -> SimulationResult:
     cfg = scenario.data["s4"]
     single = variant.startswith("single_")
     if single:
-        profile = variant.removeprefix("single_")
-        urdf, modes, T = cfg["single_link_urdf"], cfg["single_link_modes"], \
-            cfg["single_link_move_time"]
+        profile = variant.split("_")[1]
+        urdf, modes = cfg["single_link_urdf"], cfg["single_link_modes"]
+        T = cfg["single_link_long_time" if variant.endswith("_long") else
+                "single_link_move_time"]
         th0 = np.zeros(1)
         th1 = np.array([cfg["single_link_move"]], float)
     else:
