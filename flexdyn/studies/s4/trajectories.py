@@ -14,9 +14,10 @@ Variants:
 * ``{cubic,quintic}_{short,long}_m{1,2,3}``: the two-link arm of ``s4.urdf`` (both links
   flexible, 1, 2 or 3 modes per link) from ``s4.trajectory_start`` to ``s4.trajectory_goal``
   [rad] in ``s4.trajectory_short_time`` or ``s4.trajectory_long_time`` [s];
-* ``single_cubic``, ``single_quintic``, ``single_quintic_long``: one flexible link on a hub whose angle is prescribed
-  (the one-link URDF ``s4.single_link_urdf``, by default ``urdf/one_link_flexible.urdf``: link 1
-  of the two-link arm alone, free tip), ``s4.single_link_modes`` modes, a move of
+* ``single_cubic``, ``single_quintic``, ``single_quintic_long``: one flexible link on a hub
+  whose angle is prescribed (the one-link URDF ``s4.single_link_urdf``, by default
+  ``urdf/one_link_flexible.urdf``: link 1 of the two-link arm alone, free tip),
+  ``s4.single_link_modes`` modes, a move of
   ``s4.single_link_move`` [rad] in ``s4.single_link_move_time`` [s] (``_long``:
   ``s4.single_link_long_time``, the rigid-limit check); the link is then a
   clamped-free beam and its residual tip vibration has the linear modal closed form
