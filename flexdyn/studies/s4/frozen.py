@@ -42,7 +42,13 @@ VARIANTS: tuple[str, ...] = ("full", "frozen")
 
 
 def at_least_ten(v: float) -> str | None:
-    """Scenario check of ``s4.fit_periods``: None when v >= 10, else what is expected."""
+    """Scenario check of ``s4.fit_periods``: None when v >= 10, else what is expected.
+
+    Parameters
+    ----------
+    v : float
+        The value [periods].
+    """
     return None if v >= 10.0 else ">= 10 periods (the sinusoid fits need ten)"
 
 
@@ -105,7 +111,13 @@ def case(scenario: Scenario, variant: str) -> SimulationResult:
 def compare(results: dict[str, SimulationResult]) -> None:
     """``tip_diff_rms_m`` and ``tip_diff_max_m`` of both ``frozen_vs_varying`` cases: the
     last link's tip deflection of the full model minus the frozen one's, over the common
-    record (both sample the same times)."""
+    record (both sample the same times).
+
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        The study's cases so far (updated in place).
+    """
     full = results.get("frozen_vs_varying/full")
     frozen = results.get("frozen_vs_varying/frozen")
     if full is None or frozen is None:

@@ -186,7 +186,13 @@ def case(scenario: Scenario, variant: str) -> SimulationResult:
 def compare(results: dict[str, SimulationResult]) -> None:
     """``torque_change_3_modes_rel`` of every ``trajectories/*_m2`` case whose ``_m3`` ran:
     rms over the move of the torque difference / rms of the 3-mode torque (both joints;
-    the records are compared at the 3-mode run's samples, the 2-mode torque interpolated)."""
+    the records are compared at the 3-mode run's samples, the 2-mode torque interpolated).
+
+    Parameters
+    ----------
+    results : dict of str to SimulationResult
+        The study's cases so far (updated in place).
+    """
     for c, r2 in results.items():
         if not (c.startswith("trajectories/") and c.endswith("_m2")):
             continue
