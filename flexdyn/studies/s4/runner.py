@@ -83,6 +83,13 @@ designed on the rigid model is stable on the flexible arm in continuous time but
 loop is not, because the derivative loop closes through a real pole near -3.1e4 1/s (the
 small rotary inertia at link 1's tip that the elbow torque acts on) and a hold needs
 |lambda| T < 2.
+
+Groups ``frozen_vs_varying`` (:mod:`flexdyn.studies.s4.frozen`: one prescribed manoeuvre
+through the full and the frozen-configuration model, ``full`` and ``frozen``) and
+``trajectories`` (:mod:`flexdyn.studies.s4.trajectories`: joint torques of cubic and quintic
+moves, 1 to 3 modes per link, and a single hub-driven link against its modal closed form),
+both on :mod:`flexdyn.studies.s4.prescribed` (joints prescribed, gravity off); variants and
+metrics in those modules' docstrings.
 """
 
 from __future__ import annotations
