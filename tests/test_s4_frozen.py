@@ -17,7 +17,9 @@ from tolerances import S4_POST_FREQUENCY_REL, S4_PRESCRIBED_ENERGY
 
 @pytest.fixture(scope="module")
 def runs() -> dict:
-    return run_scenario(load_scenario("s4").with_overrides({"s4.groups": ["frozen_vs_varying"]}))
+    """Both cases, 10.5 periods of the lower first locked frequency after the move."""
+    return run_scenario(load_scenario("s4").with_overrides({"s4.groups": ["frozen_vs_varying"],
+                                                            "s4.fit_periods": 10.5}))
 
 
 @pytest.fixture(scope="module")

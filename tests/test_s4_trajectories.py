@@ -34,7 +34,12 @@ BETA1_L = 1.8751040687119611  # first clamped-free root of 1 + cos x cosh x = 0 
 
 @pytest.fixture(scope="module")
 def runs() -> dict:
-    return run_scenario(load_scenario("s4").with_overrides({"s4.cases": CASES}))
+    """The cases above, shortened: 10.5 periods after each move (the fits need ten) and two
+    modes on the single link (its first mode is the exact cantilever mode with any number;
+    the RK4 step doubles)."""
+    return run_scenario(load_scenario("s4").with_overrides({"s4.cases": CASES,
+                                                            "s4.fit_periods": 10.5,
+                                                            "s4.single_link_modes": 2}))
 
 
 @pytest.mark.parametrize("degree", [3, 5])
