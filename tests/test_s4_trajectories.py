@@ -34,12 +34,9 @@ BETA1_L = 1.8751040687119611  # first clamped-free root of 1 + cos x cosh x = 0 
 
 @pytest.fixture(scope="module")
 def runs() -> dict:
-    """The cases above, shortened: 10.5 periods after each move (the fits need ten) and two
-    modes on the single link (its first mode is the exact cantilever mode with any number;
-    the RK4 step doubles)."""
+    """The cases above, shortened to 10.5 periods after each move (the fits need ten)."""
     return run_scenario(load_scenario("s4").with_overrides({"s4.cases": CASES,
-                                                            "s4.fit_periods": 10.5,
-                                                            "s4.single_link_modes": 2}))
+                                                            "s4.fit_periods": 10.5}))
 
 
 @pytest.mark.parametrize("degree", [3, 5])
