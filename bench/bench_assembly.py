@@ -104,7 +104,7 @@ def s0_composite(duration: float, repeat: int) -> dict:
     from flexdyn.scenario.loader import load_scenario
     from flexdyn.sim.exponential import ExponentialStepper
     from flexdyn.sim.integrators import IntegratorSettings, integrate
-    from flexdyn.studies.s0.laws import CompositeS0
+    from flexdyn.studies.s0.laws import CooperativeComposite
 
     settings = IntegratorSettings("etd2", 1e-3, duration, linearize_every=100)
     cases = {}
@@ -117,7 +117,7 @@ def s0_composite(duration: float, repeat: int) -> dict:
         asm = parts["asm"]
         fb = next(b.body for b in asm.bodies if isinstance(b, FlexBody))
         assert fb.terms == terms
-        law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+        law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
         x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
 
         def system(asm=asm, law=law) -> AssemblySystem:

@@ -9,8 +9,9 @@ fixed-interface beam modes, for 10 s (``--quick``: 1 s), after a 10 ms warm-up r
 loaded from numba's cache, as in the study where coupled_composite follows coupled_ctc), and
 writes ``bench/results/s0.json``: simulated / wall time (the study's own ``realtime_factor``
 metric of that run), the run's tracking and vibration metrics (so a fast but wrong run
-shows), and the median wall time of one composite tick (``CompositeS0.__call__``: chord CTC +
-boundary fast law, compiled kernel) over 3000 calls at varying states. Targets:
+shows), and the median wall time of one composite tick
+(``CooperativeComposite.__call__``: chord CTC + boundary fast law, compiled kernel) over 3000
+calls at varying states. Targets:
 coupled_composite >= 50x real time (must >= 10x); tick <= 20 us (must <= 50 us).
 
 Cases as a user runs them (``cases`` in the JSON; ``--cases-only`` runs only these): the
@@ -107,13 +108,13 @@ def main(argv: list[str] | None = None) -> dict:
         return doc
     import flexdyn.studies.s0.runner as s0r
     from flexdyn.scenario.loader import load_scenario
-    from flexdyn.studies.s0.laws import CompositeMeasurement, CompositeS0
+    from flexdyn.studies.s0.laws import CompositeMeasurement, CooperativeComposite
 
     sc = load_scenario("s0")
     st = sc.data["s0_study"]
     sc.data["beams"][0]["modes"] = 4
     parts = s0r.build_s0(sc)
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
     T = 1.0 if args.quick else 10.0
     # warm-up: load the compiled kernels from numba's cache (a one-time cost per process, as in
     # the study, where coupled_composite runs after coupled_ctc)

@@ -4,9 +4,10 @@ the study's composite sampled at 1 kHz (link reading: S1's DSC + the fast LQR, `
 joint reading: FlexJointDSC), on
 
 * ``closed_form``: the closed-form model of the arm (flexdyn/flexarm/closed_form.py, verified
-  against the assembly) with the compiled controller tick (CompiledS1Tick) -- the study's plant;
+  against the assembly) with the compiled controller tick (CompiledCompositeTick) -- the
+  study's plant;
 * ``closed_form_python_tick``: the same plant, the controller through the Python classes of
-  control/dynamic_surface.py (S1Actuation.update);
+  control/dynamic_surface.py (CompositeActuation.update);
   in the joint reading with ``joint_law = "dsc4"`` the law
   (FlexJointDSC) has a single, compiled, update, so both rows run the same code;
 * ``assembly``: the full assembly model (FlexArmSystem, RK4 with projection), the controller's

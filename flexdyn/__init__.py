@@ -79,7 +79,7 @@ _EXPORTS: dict[str, str] = {
     "ObjectComputedTorque": "flexdyn.studies.s0.laws",
     "ModalVelocityFeedback": "flexdyn.studies.s0.laws",
     "BoundaryRateFeedback": "flexdyn.studies.s0.laws",
-    "CompositeS0": "flexdyn.studies.s0.laws",
+    "CooperativeComposite": "flexdyn.studies.s0.laws",
     "PositionOnlyAdaptive": "flexdyn.control.adaptive",
     "SlotineLiAdaptive": "flexdyn.control.adaptive",
     "ComputedTorque": "flexdyn.control.adaptive",

@@ -127,11 +127,11 @@ def test_fused_s0_step_equals_python_path() -> None:
     import flexdyn.studies.s0.runner as s0r
     from flexdyn.assembly import planar as P
     from flexdyn.scenario.loader import load_scenario
-    from flexdyn.studies.s0.laws import CompositeS0
+    from flexdyn.studies.s0.laws import CooperativeComposite
 
     parts = s0r.build_s0(load_scenario("s0"))
     asm = parts["asm"]
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
     x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
     runs = []
     for mode in ("fused", "python", "opaque"):
@@ -168,7 +168,7 @@ def test_fused_outputs_with_out_of_plane_gravity() -> None:
     import flexdyn.studies.s0.runner as s0r
     from flexdyn.assembly import planar as P
     from flexdyn.scenario.loader import load_scenario
-    from flexdyn.studies.s0.laws import CompositeS0
+    from flexdyn.studies.s0.laws import CooperativeComposite
 
     sc = load_scenario("s0")
     sc.data["world"]["gravity"] = [0.0, -9.81, -2.0]
@@ -176,7 +176,7 @@ def test_fused_outputs_with_out_of_plane_gravity() -> None:
         r["base"]["xyz"][2] = 0.3
     parts = s0r.build_s0(sc)
     asm = parts["asm"]
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
     system = P.AssemblySystem(asm, torque=s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True))
     x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
     tr = integrate(system, x0, IntegratorSettings("etd2", 1e-3, 0.005))

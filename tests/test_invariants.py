@@ -202,7 +202,7 @@ def test_compiled_s0_step_equal_with_point_sums(monkeypatch):
     from flexdyn.assembly import planar as P
     from flexdyn.scenario.loader import load_scenario
     from flexdyn.sim.integrators import IntegratorSettings, integrate
-    from flexdyn.studies.s0.laws import CompositeS0
+    from flexdyn.studies.s0.laws import CooperativeComposite
 
     runs = []
     for terms in ("invariants", "points"):
@@ -211,7 +211,7 @@ def test_compiled_s0_step_equal_with_point_sums(monkeypatch):
         asm = parts["asm"]
         beams = [b.body for b in asm.bodies if isinstance(b, P.FlexBody)]
         assert [b.terms for b in beams] == [terms] and asm._ftab.shape[0] == 1
-        law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+        law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
         system = P.AssemblySystem(asm, torque=s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True))
         x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
         tr = integrate(system, x0, IntegratorSettings("etd2", 1e-3, 0.1, linearize_every=100))

@@ -18,7 +18,7 @@ from flexdyn.assembly.planar import _PROJECT_TOL
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.sim.integrators import IntegratorSettings, heun_step
 from flexdyn.studies.s0.laws import (
-    CompositeS0,
+    CooperativeComposite,
     ModalVelocityFeedback,
     ObjectComputedTorque,
     ObjectMeasurement,
@@ -179,7 +179,7 @@ def test_coupled_integrator_against_fine_rk4() -> None:
     parts = s0r.build_s0(sc)
     asm = parts["asm"]
     n = asm.nv
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution=st["distribution"])
     x0 = np.concatenate([parts["hold"].q, np.zeros(n), [0.0, 0.0]])
 
     def run(settings: IntegratorSettings) -> np.ndarray:
@@ -209,7 +209,7 @@ def test_compiled_closed_loop_equals_python_loop() -> None:
 
     parts = s0r.build_s0(load_scenario("s0"))
     asm = parts["asm"]
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
     x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
     settings = IntegratorSettings("etd2", 1e-3, 0.25, 1e-3, linearize_every=100)
     out = []
@@ -233,7 +233,7 @@ def test_control_samples_do_not_drift() -> None:
     integrator's step times t_k = k h, every step start gets its sample (a running sum of
     periods drifted past a 1e-9 tolerance after ~8000 samples)."""
     parts = s0r.build_s0(load_scenario("s0"))
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
     torque = s0r.CoupledTorque(parts["asm"], "beam", law, 1e-3, 2, True)
     law_slow = law.slow
     law.slow = lambda t, m: np.zeros(6)  # the arithmetic only
@@ -258,7 +258,7 @@ def test_compiled_closed_loop_singular_start_and_shared_assembly() -> None:
     parts = s0r.build_s0(load_scenario("s0"))
     asm = parts["asm"]
     n = asm.nv
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
     x0 = np.concatenate([parts["hold"].q, np.zeros(n), [0.0, 0.0]])
     xs = x0.copy()
     xs[1] = xs[4] = 0.0  # straight elbows: det J = 0
@@ -300,7 +300,7 @@ def test_compiled_closed_loop_divergence_keeps_the_partial_run() -> None:
 
     parts = s0r.build_s0(load_scenario("s0"))
     asm = parts["asm"]
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"], distribution="chord")
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"], distribution="chord")
     x0 = np.concatenate([parts["hold"].q, np.zeros(asm.nv), [0.0, 0.0]])
     torque = s0r.CoupledTorque(asm, "beam", law, 1e-3, 2, True)
     settings = IntegratorSettings("etd2", 1e-3, 1.0, 1e-3, max_state=3.0)
@@ -366,7 +366,7 @@ def test_weighted_ctc_pumps_elastic_modes_chord_ctc_damps_them(parts_free: dict)
     growth = {}
     for kv in (20.0, 60.0):
         for dist in ("weighted", "chord"):
-            law = CompositeS0(_regulation_ctc(parts_free, kv), None, distribution=dist)
+            law = CooperativeComposite(_regulation_ctc(parts_free, kv), None, distribution=dist)
             eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],
                                           parts_free["hold"].q, law)
             f, _, g = s0r.elastic_modes(eig)
@@ -398,14 +398,14 @@ def test_s0_uniform_channel_destabilises_coupled_model(parts_free: dict) -> None
     growth = []
     for fast in (vfc, neg):
         eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],
-                                      parts_free["hold"].q, CompositeS0(ctc, fast))
+                                      parts_free["hold"].q, CooperativeComposite(ctc, fast))
         growth.append(np.max(eig.real))
     assert growth[0] > 1e3  # S0's sign: measured 1.8e3 1/s (a 340 Hz pair)
     assert growth[1] > S0_GROWTH_FLOOR  # opposite sign: measured 0.43 1/s (54 Hz)
     z = {}
     for fast in (None, parts_free["coupled_fast"]):
         eig = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"],
-                                      parts_free["hold"].q, CompositeS0(ctc, fast))
+                                      parts_free["hold"].q, CooperativeComposite(ctc, fast))
         f, z[fast is None], _ = s0r.elastic_modes(eig)
     assert np.all(z[False] > z[True])
 
@@ -413,7 +413,7 @@ def test_s0_uniform_channel_destabilises_coupled_model(parts_free: dict) -> None
 def test_sampled_ctc_needs_the_beams_material_damping(parts_free: dict) -> None:
     """CTC held over 1 ms: the undamped beam's 594 Hz mode (beyond the 500 Hz Nyquist frequency)
     is destabilised; the scenario's Kelvin-Voigt damping (1 % at 260 Hz) restores stability."""
-    law = CompositeS0(_regulation_ctc(parts_free, KV), None)
+    law = CooperativeComposite(_regulation_ctc(parts_free, KV), None)
     mu = s0r.coupled_closed_loop(parts_free["asm"], parts_free["beam"], parts_free["hold"].q,
                                  law, rate_hz=1000.0)
     assert np.max(np.abs(mu)) > 1.01
@@ -422,7 +422,7 @@ def test_sampled_ctc_needs_the_beams_material_damping(parts_free: dict) -> None:
     assert tau > 0
     sc.data["world"]["gravity"] = [0.0, 0.0, 0.0]
     damped = s0r.build_s0(sc)
-    law = CompositeS0(_regulation_ctc(damped, KV), None)
+    law = CooperativeComposite(_regulation_ctc(damped, KV), None)
     mu = s0r.coupled_closed_loop(damped["asm"], damped["beam"], damped["hold"].q, law,
                                  rate_hz=1000.0)
     assert np.max(np.abs(mu)) < 1.0 + S0_SAMPLED_MU
@@ -435,9 +435,9 @@ def test_shipped_scenario_resolves() -> None:
 
 
 def test_composite_call_reuses_slow_evaluation(rng: np.random.Generator) -> None:
-    """CompositeS0.__call__ (fast part from the slow part's Jacobians) == slow + fast."""
+    """CooperativeComposite.__call__ (fast part from the slow part's Jacobians) == slow + fast."""
     parts = s0r.build_s0(load_scenario("s0"))
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"])
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"])
     from flexdyn.studies.s0.laws import CompositeMeasurement
 
     for _ in range(3):
@@ -454,8 +454,8 @@ def test_compiled_chord_law_equals_numpy_path(rng: np.random.Generator) -> None:
     from flexdyn.studies.s0.laws import CompositeMeasurement
 
     for fast in (None, parts["coupled_fast"]):
-        fused = CompositeS0(parts["ctc"], fast)
-        ref = CompositeS0(parts["ctc"], fast, compiled=False)
+        fused = CooperativeComposite(parts["ctc"], fast)
+        ref = CooperativeComposite(parts["ctc"], fast, compiled=False)
         for k in range(4):
             q = parts["hold"].q[:6] + 0.02 * rng.standard_normal(6)
             m = CompositeMeasurement(q, rng.standard_normal(6), 0.1, np.zeros(2))
@@ -485,7 +485,7 @@ def test_bad_law_parameters_are_named(model: osm.ObjectSpaceModel) -> None:
 
     ctc = ObjectComputedTorque(model)
     with pytest.raises(NonPhysicalError, match="distribution"):
-        CompositeS0(ctc, None, distribution="moments")
+        CooperativeComposite(ctc, None, distribution="moments")
     for c in (0.0, -1.0, float("nan")):
         with pytest.raises(NonPhysicalError, match="c"):
             BoundaryRateFeedback(model, c)

@@ -62,7 +62,7 @@ def test_ideal_settle_time_matches_closed_form(case):
     rest, e(0) = theta0 (reference at 0 with zero rate at t = 0), for either reading."""
     cfg = _cfg()
     arm = s1r.build_arm(cfg, case)
-    ad = s1r.FlexLinkS1(arm) if case.startswith("link") else s1r.FlexJointS1(arm)
+    ad = s1r.FlexibleLinkModel(arm) if case.startswith("link") else s1r.FlexibleJointModel(arm)
     ref = JerkReference(t_end=3.0)
     ts, _ = s1r.ideal_settle_time(ad, ref, cfg, 3.0)
     a, b = 10.0, 7.0  # k1, k2
@@ -76,10 +76,10 @@ def test_ideal_settle_time_matches_closed_form(case):
 
 
 def test_flexible_joint_adapter_is_a_change_of_variables():
-    """S1-form accelerations of FlexJointS1 (motor angles, joint deflections) equal the arm's
+    """S1-form accelerations of FlexibleJointModel (motor angles, joint deflections) equal the arm's
     own (link angle, motor angle) accelerations mapped through P."""
     arm = s1r.build_arm(_cfg(), "joint_nominal")
-    ad = s1r.FlexJointS1(arm)
+    ad = s1r.FlexibleJointModel(arm)
     rng = np.random.default_rng(7)
     for _ in range(3):
         qm, dl = rng.normal(size=2), 0.1 * rng.normal(size=2)
@@ -139,9 +139,9 @@ def test_shipped_scenario_resolves():
                                                       ("joint_heavy", "all", "backstepping"),
                                                       ("link_heavy", "lowest", "lqr")])
 def test_compiled_tick_equals_the_controller_classes(case, fast_modes, fast_law):
-    """CompiledS1Tick vs S1Actuation.update (control/dynamic_surface.py) in the same 0.3 s
-    closed loop on the closed-form plant: the same torques to round-off (1e-9 relative for the
-    backstepping laws, KERNEL_EQUIV_REL for the fast LQR: the same equations, measured
+    """CompiledCompositeTick vs CompositeActuation.update (control/dynamic_surface.py) in the
+    same 0.3 s closed loop on the closed-form plant: the same torques to round-off (1e-9 relative
+    for the backstepping laws, KERNEL_EQUIV_REL for the fast LQR: the same equations, measured
     bit-identical)."""
     from flexdyn.flexarm.closed_form import ClosedFormArm
     from flexdyn.sim.integrators import IntegratorSettings
@@ -287,7 +287,7 @@ def test_fast_lqr_gain_schedule_converges():
     cfg, _ = _shipped()
     arm = s1r.build_arm(cfg, "link_nominal")
     cf = ClosedFormArm(arm)
-    ad = s1r.FlexLinkS1(arm, cf)
+    ad = s1r.FlexibleLinkModel(arm, cf)
     errs = []
     for n_grid in (cfg["lqr_grid"] // 2, cfg["lqr_grid"]):  # the shipped table is cached
         f = FastLQR(ad, cfg["control_dt"], cfg["lqr_r"], cfg["lqr_q"], n_grid=n_grid)

@@ -2,7 +2,7 @@
 pose (:func:`chord_ctc`), the whole control tick from the joint encoders (:func:`chord_tick`, the
 arms' terms from the planar-chain kernel :func:`flexdyn.beam.floating_kernels.chain_terms`) and
 the coupled closed loop (:func:`s0_closed_loop`: tick, ETD2 step of the planar assembly,
-projection, outputs). The numpy path of :class:`flexdyn.studies.s0.laws.CompositeS0` is the
+projection, outputs). The numpy path of :class:`flexdyn.studies.s0.laws.CooperativeComposite` is the
 reference they are tested against (tests/test_s0_study.py). They use :func:`flexdyn.jit.njit`,
 whose package-wide source stamp recompiles them when a callee in another file changes."""
 
@@ -20,7 +20,7 @@ __all__ = ["chord_ctc", "chord_tick", "s0_closed_loop"]
 
 # --------------------------------------------------------------------------------------------
 # S0's object-space computed torque at the measured chord pose (the coupled study's control
-# tick, flexdyn.studies.s0.laws.CompositeS0 with distribution="chord"). The numpy path in
+# tick, flexdyn.studies.s0.laws.CooperativeComposite with distribution="chord"). The numpy path in
 # object_space.py / flexdyn/studies/s0/laws.py is the reference (tests/test_s0_study.py).
 # The algebra of
 # flexdyn.assembly.object_space._evaluate in chord mode, then the law and, optionally, the
@@ -139,8 +139,8 @@ def chord_tick(q, qd, Xr, Xdr, Xddr, ttab, tpar, tsgn, to0, tc0, tm, tizz, tdamp
     ttab[i, 0], its chain constants as in :func:`etd2_assembly_step`'s tables, one end-effector
     frame each): the arms' M, nle, frame Jacobian, Jdot qd and grasp point by
     :func:`chain_terms`, then :func:`chord_ctc` (tau (6,), X, Xd written; returns
-    (det J_1, det J_2)). The compiled tick of ``flexdyn.studies.s0.laws.CompositeS0`` and of
-    :func:`s0_closed_loop`."""
+    (det J_1, det J_2)). The compiled tick of ``flexdyn.studies.s0.laws.CooperativeComposite``
+    and of :func:`s0_closed_loop`."""
     Mi = np.zeros((3, 3))
     hi = np.zeros(3)
     posei = np.zeros((1, 3))
@@ -178,9 +178,9 @@ def chord_tick(q, qd, Xr, Xdr, Xddr, ttab, tpar, tsgn, to0, tc0, tm, tizz, tdamp
 # the S0 coupled closed loop, compiled (flexdyn.studies.s0.runner: the coupled cases under
 # etd2 with the chord CTC sampled at every step and the linear boundary fast law). Per step k:
 # the tick at t_k = t0 + k h from the joint encoders q[:6], qd[:6] (the controller's own arm
-# constants: chain tables ttab.. from flexdyn.studies.s0.laws.CompositeS0, reference S0 eq. 33
-# X_d = (a sin wt, a cos wt + c, theta)) by :func:`chord_tick`, held over the step, plus G_v v;
-# then :func:`etd2_assembly_step`. The same operations as CoupledTorque.latch +
+# constants: chain tables ttab.. from flexdyn.studies.s0.laws.CooperativeComposite, reference
+# S0 eq. 33 X_d = (a sin wt, a cos wt + c, theta)) by :func:`chord_tick`, held over the step,
+# plus G_v v; then :func:`etd2_assembly_step`. The same operations as CoupledTorque.latch +
 # AssemblySystem.etd2_step in Python (tests/test_s0_study.py: the two runs agree to round-off).
 # --------------------------------------------------------------------------------------------
 @njit(nogil=True)

@@ -58,9 +58,9 @@ g = (k lambda / m) M_mm Phi (b o omega) (Phi: M_mm-orthonormal eigenvectors of (
 
 Composite (S0 eq. 15)
 ---------------------
-U = U_s + U_f as joint torques. :class:`CompositeS0` returns the six joint torques; its parts
-:meth:`CompositeS0.slow` and :meth:`CompositeS0.fast` can be sampled at different rates by the
-caller (the study holds the slow part at 1 kHz, the fast part continuous).
+U = U_s + U_f as joint torques. :class:`CooperativeComposite` returns the six joint torques; its
+parts :meth:`CooperativeComposite.slow` and :meth:`CooperativeComposite.fast` can be sampled at
+different rates by the caller (the study holds the slow part at 1 kHz, the fast part continuous).
 
 On the rigid chain any realisation tau of U_s with R^T J^-T tau = U_s is exact. On the COUPLED
 model (arms welded to the flexible beam) the realisation decides stability (measured in
@@ -105,9 +105,9 @@ from flexdyn.studies.s0.kernels import chord_tick as _chord_tick
 
 Array = NDArray[np.float64]
 
-__all__ = ["BoundaryRateFeedback", "CompositeMeasurement", "CompositeS0", "ModalMeasurement",
-           "ModalVelocityFeedback", "ObjectComputedTorque", "ObjectMeasurement", "S0Reference",
-           "chord_jacobian", "chord_pose", "end_force_torques"]
+__all__ = ["BoundaryRateFeedback", "CompositeMeasurement", "CooperativeComposite",
+           "ModalMeasurement", "ModalVelocityFeedback", "ObjectComputedTorque", "ObjectMeasurement",
+           "S0Reference",            "chord_jacobian", "chord_pose", "end_force_torques"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _ROWS = np.array([0, 1, 5])
@@ -678,7 +678,7 @@ class BoundaryRateFeedback:
 
 
 @dataclass
-class CompositeS0:
+class CooperativeComposite:
     """U = U_s + U_f (S0 eq. 15) as joint torques: ``composite(t, CompositeMeasurement) ->
     tau`` (6,) [N m] = ``slow(t, m) + fast(t, m)``.
 

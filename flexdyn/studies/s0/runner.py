@@ -12,16 +12,16 @@ Cases (``[s0_study] cases``, default all four):
   peak, zero rate; the VFC law is continuous, so the closed loop is LINEAR and is stepped
   exactly with the matrix exponential at ``fast_dt`` (Heun at 1 ms would be unstable for the
   1.4-2.3 kHz modes: omega h up to 14.6).
-* ``coupled_ctc`` -- the full coupled model (:mod:`flexdyn.assembly.planar`, the arms welded to
-  the Craig-Bampton beam of ``[[beams]]``), from rest in static equilibrium at X(0)
-  (:func:`flexdyn.assembly.statics.static_hold`, whose holding torques are the t < 0 input),
-  CTC sampled at ``control_rate_hz`` (1 kHz) with zero-order hold, on the chord through the two
-  end-effectors (joint encoders only) and applied as tau_s = J_X^T U_s (``distribution =
-  "chord"``, :class:`flexdyn.studies.s0.laws.CompositeS0`); integrated by ``coupled_integrator``
-  at ``coupled_dt`` (shipped: ``etd2`` at 1 ms, :mod:`flexdyn.sim.exponential`: the beam's
-  elastic and damping forces through the constrained inverse mass, plus the fast law, form the
-  exactly integrated linear part, re-linearised every ``coupled_linearize_every`` steps; checked
-  against RK4 at 62.5 us, and more accurate in the elastic coordinates than RK4 at 0.125 ms,
+* ``coupled_ctc`` -- the full coupled model (:mod:`flexdyn.assembly.planar`, the arms welded to the
+  Craig-Bampton beam of ``[[beams]]``), from rest in static equilibrium at X(0)
+  (:func:`flexdyn.assembly.statics.static_hold`, whose holding torques are the t < 0 input), CTC
+  sampled at ``control_rate_hz`` (1 kHz) with zero-order hold, on the chord through the two
+  end-effectors (joint encoders only) and applied as tau_s = J_X^T U_s (``distribution = "chord"``,
+  :class:`flexdyn.studies.s0.laws.CooperativeComposite`); integrated by ``coupled_integrator`` at
+  ``coupled_dt`` (shipped: ``etd2`` at 1 ms, :mod:`flexdyn.sim.exponential`: the beam's elastic and
+  damping forces through the constrained inverse mass, plus the fast law, form the exactly
+  integrated linear part, re-linearised every ``coupled_linearize_every`` steps; checked against RK4
+  at 62.5 us, and more accurate in the elastic coordinates than RK4 at 0.125 ms,
   tests/test_s0_study.py).
 * ``coupled_composite`` -- the same plus the fast law evaluated CONTINUOUSLY (every stage):
   ``coupled_fast_law = "boundary"`` (default) the end-moment feedback of the beam's end-slope
@@ -97,7 +97,7 @@ from flexdyn.studies.s0.kernels import s0_closed_loop
 from flexdyn.studies.s0.laws import (
     BoundaryRateFeedback,
     CompositeMeasurement,
-    CompositeS0,
+    CooperativeComposite,
     ModalVelocityFeedback,
     ObjectComputedTorque,
     ObjectMeasurement,
@@ -304,7 +304,7 @@ class CoupledTorque:
     sample k at t_k = k period from an integer counter, the law handed t_k); one object per
     run, :meth:`reset` to reuse it."""
 
-    def __init__(self, asm: Any, beam: str, law: CompositeS0, period: float,
+    def __init__(self, asm: Any, beam: str, law: CooperativeComposite, period: float,
                  n_interface: int, fast: bool) -> None:
         self.law = law
         self.period = float(period)
@@ -424,7 +424,7 @@ class CoupledTorque:
         return tau
 
 
-def coupled_loop_matrices(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
+def coupled_loop_matrices(asm: Any, beam: str, q0: np.ndarray, law: CooperativeComposite,
                           sampled: bool = True, h: float = 1e-7
                           ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
     """The linearised coupled loop of :func:`coupled_closed_loop` as matrices.
@@ -497,7 +497,7 @@ def sampled_loop(A: np.ndarray, B: np.ndarray, rate_hz: float) -> tuple[np.ndarr
     return E[:N, :N], E[:N, N:]
 
 
-def coupled_closed_loop(asm: Any, beam: str, q0: np.ndarray, law: CompositeS0,
+def coupled_closed_loop(asm: Any, beam: str, q0: np.ndarray, law: CooperativeComposite,
                         rate_hz: float | None = None, h: float = 1e-7) -> np.ndarray:
     """Eigenvalues of the coupled closed loop linearised at the configuration q0 at rest.
 
@@ -558,7 +558,7 @@ def _vibration_coupled(res: SimulationResult, asm: Any, beam: str, fb: Any) -> n
     return np.max(np.abs(vf), axis=1)
 
 
-def _compiled_loop_tables(law: CompositeS0, torque: CoupledTorque, system: AssemblySystem,
+def _compiled_loop_tables(law: CooperativeComposite, torque: CoupledTorque, system: AssemblySystem,
                           settings: IntegratorSettings) -> tuple | None:
     """The controller's constants for :func:`flexdyn.studies.s0.kernels.s0_closed_loop`
     when the coupled run can go through it: etd2, one step per control period, the chord CTC
@@ -592,7 +592,7 @@ def integrate_compiled(system: AssemblySystem, x0: np.ndarray, settings: Integra
     torque callback is reset (:meth:`CoupledTorque.reset`) and left as the Python loop would
     leave it (last command, sample count). ``stats["compiled_loop"] = 1`` marks the path."""
     torque = system.torque
-    if not isinstance(torque, CoupledTorque) or not isinstance(torque.law, CompositeS0):
+    if not isinstance(torque, CoupledTorque) or not isinstance(torque.law, CooperativeComposite):
         return integrate(system, x0, settings, progress=progress)
     law = torque.law
     got = _compiled_loop_tables(law, torque, system, settings)
@@ -704,7 +704,7 @@ def _python_steps(system: AssemblySystem, stepper: ExponentialStepper, traj: Tra
     return x
 
 
-def simulate_coupled(asm: Any, beam: str, fb: Any, q0: np.ndarray, law: CompositeS0,
+def simulate_coupled(asm: Any, beam: str, fb: Any, q0: np.ndarray, law: CooperativeComposite,
                      settings: IntegratorSettings, rate_hz: float, fast: bool,
                      hold: np.ndarray, model: osm.ObjectSpaceModel,
                      progress: bool | None = None) -> SimulationResult:
@@ -840,7 +840,7 @@ def _run_case(case: str, st: dict, parts: dict, T: float, progress: bool | None
     if case == "fast_vfc":
         return simulate_fast(parts["fast"], parts["vfc"], parts["fb"].basis, st["pose0"][2],
                              st["fast_peak_m"], T, st["fast_dt"], st["output_dt"])
-    law = CompositeS0(parts["ctc"], parts["coupled_fast"] if case == "coupled_composite"
+    law = CooperativeComposite(parts["ctc"], parts["coupled_fast"] if case == "coupled_composite"
                       else None, distribution=st["distribution"])
     return simulate_coupled(parts["asm"], parts["beam"], parts["fb"], parts["hold"].q, law,
                             coupled_settings(st, T), st["control_rate_hz"],

@@ -1,9 +1,8 @@
 """The S1 study's sampled actuation: the composite laws of :mod:`flexdyn.control.dynamic_surface`
-held over
-one control period (:class:`S1Actuation`), the flexible-joint fourth-order dynamic surface law
-(:class:`FlexJointDSC`), the assembly-model system that carries them (:class:`S1StudySystem`)
-and the compiled sample of the composite law on the closed-form model
-(:class:`CompiledS1Tick`, tested against the Python law to round-off). Equations and choices:
+held over one control period (:class:`CompositeActuation`), the flexible-joint fourth-order
+dynamic surface law (:class:`FlexJointDSC`), the assembly-model system that carries them
+(:class:`S1StudySystem`) and the compiled sample of the composite law on the closed-form model
+(:class:`CompiledCompositeTick`, tested against the Python law to round-off). Equations and choices:
 :mod:`flexdyn.studies.s1.runner` (module docstring).
 
 Compiled kernels here never call kernels of another file (numba's on-disk cache is keyed on the
@@ -26,12 +25,12 @@ from flexdyn.control.dynamic_surface import (
     inverse_blocks,
     manifold_terms,
 )
+from flexdyn.control.flexible_arm_models import FlexibleJointModel, FlexibleLinkModel
 from flexdyn.control.sampled import SampleClock
 from flexdyn.errors import NonPhysicalError
 from flexdyn.flexarm import FlexArm, FlexArmSystem
 from flexdyn.flexarm.closed_form import ClosedFormArm, closed_form_terms
 from flexdyn.jit import njit
-from flexdyn.studies.s1.plant import FlexJointS1, FlexLinkS1
 
 Array = NDArray[np.float64]
 
@@ -47,7 +46,7 @@ class _ModalShape:
         self.Dr = np.zeros((n, n))
 
 
-class S1Actuation:
+class CompositeActuation:
     """The composite law sampled every ``dt`` [s] with a zero-order hold, as the ``torque`` of a
     :class:`FlexArmSystem`. ``latch(t, q, v)`` measures the arm (S1 coordinates through the
     adapter), evaluates tau = tau_s + tau_f and holds it; ``__call__`` returns the held torque.
@@ -55,9 +54,9 @@ class S1Actuation:
     :class:`~flexdyn.control.dynamic_surface.FastLQR` (link reading, ``fast_law = "lqr"``) or S1's
     backstepping selected by ``fast_modes``; ``fast_modes = "none"`` switches either off."""
 
-    _compilable = True  # simulate_closed_form may sample it through CompiledS1Tick
+    _compilable = True  # simulate_closed_form may sample it through CompiledCompositeTick
 
-    def __init__(self, arm: FlexArm, adapter: FlexLinkS1 | FlexJointS1,
+    def __init__(self, arm: FlexArm, adapter: FlexibleLinkModel | FlexibleJointModel,
                  composite: SingularPerturbationComposite, dt: float,
                  fast_modes: str = "all") -> None:
         self.arm, self.adapter, self.composite = arm, adapter, composite
@@ -88,8 +87,8 @@ class S1Actuation:
     def measure_nu(self, nu: Array, nud: Array) -> FlexibleMeasurement:
         """S1 coordinates of the arm's minimal coordinates nu and rates nud (n_nu,)."""
         arm = self.arm
-        if isinstance(self.adapter, FlexJointS1):
-            return FlexibleMeasurement(*self.adapter.s1_state(nu, nud))
+        if isinstance(self.adapter, FlexibleJointModel):
+            return FlexibleMeasurement(*self.adapter.split_state(nu, nud))
         n = arm.nj
         return FlexibleMeasurement(nu[:n], nud[:n], nu[n:], nud[n:])
 
@@ -134,7 +133,7 @@ class S1Actuation:
         return self.tau
 
 
-class FlexJointDSC(S1Actuation):
+class FlexJointDSC(CompositeActuation):
     """Joint reading: dynamic surface control of the whole flexible-joint chain (link angle ->
     link rate -> joint deflection -> deflection rate -> motor torque), sampled every ``dt``
     with a zero-order hold; the ``joint_law = "dsc4"`` alternative to S1's composite (module
@@ -164,8 +163,9 @@ class FlexJointDSC(S1Actuation):
 
     _compilable = False
 
-    def __init__(self, arm: FlexArm, adapter: FlexJointS1, composite: SingularPerturbationComposite,
-                 cf: ClosedFormArm, dt: float, k3: float, k4: float, tau3: float,
+    def __init__(self, arm: FlexArm, adapter: FlexibleJointModel,
+                 composite: SingularPerturbationComposite, cf: ClosedFormArm, dt: float,
+                 k3: float, k4: float, tau3: float,
                  zoh_damping: bool = True, compiled: bool = True) -> None:
         super().__init__(arm, adapter, composite, dt, "none")
         self._tick = _dsc4_tick if compiled else dsc4_tick_reference
@@ -324,11 +324,12 @@ def dsc4_tick_reference(qm: Array, qmd: Array, de: Array, ded: Array, x1d: Array
 
 
 class S1StudySystem(FlexArmSystem):
-    """:class:`FlexArmSystem` under :class:`S1Actuation`; adds the channels theta_ref (nj,)
+    """:class:`FlexArmSystem` under :class:`CompositeActuation`; adds the channels theta_ref (nj,)
     [rad], tau_slow, tau_fast (nj,) [N m] (held values), joint_deflection (nj,) [rad]
     (theta_link - q_m; zeros for rigid joints)."""
 
-    def __init__(self, arm: FlexArm, actuation: S1Actuation, reference: JerkReference) -> None:
+    def __init__(self, arm: FlexArm, actuation: CompositeActuation, reference: JerkReference
+                 ) -> None:
         super().__init__(arm, torque=actuation)
         self.actuation = actuation
         self.reference = reference
@@ -367,10 +368,10 @@ def _law(z1, z2, A3, B2, k1b, k2b, cross):  # pragma: no cover - compiled
 @njit
 def _tick(nu, nud, x1d, x1dd, t, fstate, P, n, Dr, k1, k2, tau1, Ks, K_inv, eps,
           k1b, k2b, cross, mode, M, h, out):  # pragma: no cover - compiled
-    """One sample of S1Actuation.update (fast_modes all / lowest / none: mode 0 / 1 / 2) for
+    """One sample of CompositeActuation.update (fast_modes all / lowest / none: mode 0 / 1 / 2) for
     the closed-form model: S1 coordinates s = P^-1 nu (P = I for flexible links), manifold
     terms B = P^T B_arm P, H = P^T H_arm from the arm's M, h at (theta, 0) (inputs, filled by
-    :meth:`CompiledS1Tick.update` through the closed-form model's own kernel: a kernel never
+    :meth:`CompiledCompositeTick.update` through the closed-form model's own kernel: a kernel never
     calls another file's kernel, numba's cache does not track them), DSC with the
     first-order-hold filter (fstate = (t_c, started, x2d_c (n), x2_bar_c (n)), updated),
     quasi-static deflection, backstepping. out = (tau_s, tau_f) (2, n)."""
@@ -461,21 +462,21 @@ def _lqr_tail(nu, nud, t, fstate, n, Dr, tau1, K_inv, table, n_grid, lstate, M, 
     out[1, :] = -(np.ascontiguousarray(G[:, :m]) @ z1 + np.ascontiguousarray(G[:, m:]) @ z2)
 
 
-class CompiledS1Tick:
-    """The sampled composite law of an :class:`S1Actuation` on the closed-form model, compiled
-    (:func:`_tick`; with a :class:`~flexdyn.control.dynamic_surface.FastLQR` fast law the DSC in
-    :func:`_tick` and the fast law in :func:`_lqr_tail`): the same equations as
-    ``S1Actuation.update`` (tests: the same torques to round-off), ~5 us per sample instead of
-    ~90 us. ``update(t, nu, nud)`` sets
+class CompiledCompositeTick:
+    """The sampled composite law of a :class:`CompositeActuation` on the closed-form model,
+    compiled (:func:`_tick`; with a :class:`~flexdyn.control.dynamic_surface.FastLQR` fast law
+    the DSC in :func:`_tick` and the fast law in :func:`_lqr_tail`): the same equations as
+    ``CompositeActuation.update`` (tests: the same torques to round-off), ~5 us per sample
+    instead of ~90 us. ``update(t, nu, nud)`` sets
     ``act.tau``, ``act.tau_s``, ``act.tau_f``. Needs a DynamicSurfaceControl slow law with the
     reference of the case (called here once per sample)."""
 
-    def __init__(self, act: S1Actuation, cf: ClosedFormArm) -> None:
+    def __init__(self, act: CompositeActuation, cf: ClosedFormArm) -> None:
         ad, comp = act.adapter, act.composite
         slow, fast = comp.slow, comp.fast
         n = ad.n
         self.act, self.cf, self.n = act, cf, n
-        self.P = (np.asarray(ad.P, float) if isinstance(ad, FlexJointS1)
+        self.P = (np.asarray(ad.P, float) if isinstance(ad, FlexibleJointModel)
                   else np.eye(ad.n + ad.m))
         self.ref = slow.reference
         self.fstate = np.zeros(2 + 2 * n)
@@ -486,9 +487,9 @@ class CompiledS1Tick:
         mode = {"all": 0, "lowest": 1, "none": 2}[act.fast_modes]
         self.lqr = isinstance(fast, FastLQR) and mode != 2
         if isinstance(fast, FastLQR):
-            if fast.table is None or isinstance(ad, FlexJointS1):
-                raise NonPhysicalError("CompiledS1Tick: expected a FastLQR with a theta_2 gain "
-                                       "table on a flexible-link arm", name="fast",
+            if fast.table is None or isinstance(ad, FlexibleJointModel):
+                raise NonPhysicalError("CompiledCompositeTick: expected a FastLQR with a theta_2 "
+                                       "gain table on a flexible-link arm", name="fast",
                                        expected="scheduled FastLQR, link reading",
                                        got=(fast.table is None, type(ad).__name__))
             k1b = k2b = np.zeros(n)

@@ -8,8 +8,8 @@ Plant
 :class:`~flexdyn.flexarm.FlexArm` (:mod:`flexdyn.flexarm.closed_form`, De Luca & Siciliano 1991;
 B, H equal to the assembly's null-space terms to round-off, closed-loop trajectories to 1e-8 rad:
 tests/test_flexarm_closed_form.py), RK4 with step ``simulation.dt`` under the held torque,
-the controller compiled (:class:`CompiledS1Tick`, the same equations as
-:meth:`S1Actuation.update`, equal torques to round-off: tests). ``full_model_duration`` > 0
+the controller compiled (:class:`CompiledCompositeTick`, the same equations as
+:meth:`CompositeActuation.update`, equal torques to round-off: tests). ``full_model_duration`` > 0
 re-runs the same closed loop on the full assembly model (:class:`~flexdyn.flexarm.FlexArmSystem`,
 RK4 with projection; controller model terms from the closed-form model) and reports
 ``full_model_*`` metrics beside the closed-form ones (shipped scenario: the whole 20 s; measured
@@ -51,12 +51,12 @@ fast modes (modal truncation, square input matrix W B21, W the left modal vector
 sees the model through a small adapter to the
 :class:`~flexdyn.control.dynamic_surface.SingularPerturbationModel` protocol:
 
-* :class:`FlexLinkS1` (link reading): S1's coordinates are the arm's own nu = (theta, delta)
+* :class:`FlexibleLinkModel` (link reading): S1's coordinates are the arm's own nu = (theta, delta)
   (joint angles, modal amplitudes); B, H from the closed-form model (or
   :func:`~flexdyn.flexarm.flexible_arm_terms` without one), evaluated once per sample on the
   manifold delta = 0 and cached, K, D the modal blocks, Dr = diag(Beq) (0 unless
   link_joint_damping).
-* :class:`FlexJointS1` (joint reading; Spong, "Modeling and control of elastic joint robots",
+* :class:`FlexibleJointModel` (joint reading; Spong, "Modeling and control of elastic joint robots",
   J. Dyn. Sys. Meas. Control 109, 1987, and the singular-perturbation composite of Spong,
   Khorasani & Kokotovic, IEEE J. Robot. Autom. 3(4), 1987): S1's "theta" is the actuated MOTOR
   angle q_m (link side), S1's "delta" the joint deflection delta = theta_link - q_m. With
@@ -263,6 +263,7 @@ from flexdyn.control.dynamic_surface import (
     JointMeasurement,
     SingularPerturbationComposite,
 )
+from flexdyn.control.flexible_arm_models import FlexibleJointModel, FlexibleLinkModel
 from flexdyn.errors import FlexdynError, NonPhysicalError, ScenarioError, SimulationDivergedError
 from flexdyn.flexarm import FlexArm
 from flexdyn.flexarm.closed_form import ClosedFormArm
@@ -280,17 +281,18 @@ from flexdyn.sim.integrators import IntegratorSettings, integrate
 from flexdyn.sim.metrics import settle_time
 from flexdyn.sim.result import SimulationResult
 from flexdyn.studies.s1.actuation import (
-    CompiledS1Tick,
+    CompiledCompositeTick,
+    CompositeActuation,
     FlexJointDSC,
-    S1Actuation,
     S1StudySystem,
 )
-from flexdyn.studies.s1.plant import FlexJointS1, FlexLinkS1, build_arm, with_payload
+from flexdyn.studies.s1.plant import build_arm, with_payload
 
 Array = NDArray[np.float64]
 
-__all__ = ["CASES", "FlexJointDSC", "FlexJointS1", "FlexLinkS1", "S1Actuation", "S1StudySystem",
-           "build_arm", "closed_loop_eigenvalues", "ideal_settle_time", "run_case", "run_s1",
+__all__ = ["CASES", "CompositeActuation", "FlexJointDSC", "FlexibleJointModel",
+           "FlexibleLinkModel", "S1StudySystem", "build_arm", "closed_loop_eigenvalues",
+           "ideal_settle_time", "run_case", "run_s1",
            "simulate_closed_form", "settle_time", "tip_decay_time", "with_payload"]
 
 CASES = ("link_nominal", "link_heavy", "joint_nominal", "joint_heavy")
@@ -378,14 +380,14 @@ register_table("s1", Field("table", default={}, table=S1))
 
 
 
-def simulate_closed_form(arm: FlexArm, cf: ClosedFormArm, act: S1Actuation,
+def simulate_closed_form(arm: FlexArm, cf: ClosedFormArm, act: CompositeActuation,
                          reference: JerkReference, nu0: Array, settings: IntegratorSettings,
                          div_limit: float = 1e3, compiled: bool = True) -> SimulationResult:
     """The sampled closed loop on the closed-form plant (:mod:`flexdyn.flexarm.closed_form`):
     RK4 with step ``settings.dt`` under the held torque, the controller sampled every
     ``act.dt`` (a multiple of dt), channels every ``settings.output_dt`` (rounded to a multiple
     of dt), the same channels as :class:`S1StudySystem` minus the assembly ones (q, v,
-    residual_m). ``compiled``: the controller samples through :class:`CompiledS1Tick` (the
+    residual_m). ``compiled``: the controller samples through :class:`CompiledCompositeTick` (the
     same law, compiled), else ``act.update``. A state beyond ``div_limit`` (or non-finite) stops
     the run: status
     "diverged", the partial result kept. Metrics: wall_time_s, realtime_factor,
@@ -425,7 +427,7 @@ def simulate_closed_form(arm: FlexArm, cf: ClosedFormArm, act: S1Actuation,
         rows["work_diss"].append(x[2 * nv + 1])
 
     status, message = "ok", ""
-    tick = CompiledS1Tick(act, cf) if compiled and act._compilable else None
+    tick = CompiledCompositeTick(act, cf) if compiled and act._compilable else None
     t0 = time.perf_counter()
     for k in range(n_steps):
         t = k * dt
@@ -467,7 +469,8 @@ class _IdealSlow:
     (theta, thetad), output theta (for the joint reading theta = motor = link angle on the
     manifold)."""
 
-    def __init__(self, model: FlexLinkS1 | FlexJointS1, ctc: JointComputedTorque) -> None:
+    def __init__(self, model: FlexibleLinkModel | FlexibleJointModel, ctc: JointComputedTorque
+                 ) -> None:
         self.model, self.ctc = model, ctc
         self.n = model.n
         self.units = {"theta": "rad", "theta_ref": "rad"}
@@ -486,7 +489,7 @@ class _IdealSlow:
         return {"theta": x[:self.n].copy(), "theta_ref": self.ctc.reference.joints(t)[0]}
 
 
-def ideal_settle_time(model: FlexLinkS1 | FlexJointS1, reference: JerkReference,
+def ideal_settle_time(model: FlexibleLinkModel | FlexibleJointModel, reference: JerkReference,
                       cfg: dict[str, Any], duration: float) -> tuple[float | None, Any]:
     """settle_time_ideal_s (module docstring) and the ideal run's trajectory arrays."""
     k1, k2 = np.asarray(cfg["k1"]), np.asarray(cfg["k2"])
@@ -522,12 +525,13 @@ def case_metrics(res: SimulationResult, arm: FlexArm, fraction: float) -> dict[s
 
 
 def _closed_loop(cfg: dict[str, Any], arm: FlexArm, cf: ClosedFormArm, duration: float
-                 ) -> tuple[FlexLinkS1 | FlexJointS1, JerkReference,
-                            BacksteppingFast | FastLQR, S1Actuation]:
+                 ) -> tuple[FlexibleLinkModel | FlexibleJointModel, JerkReference,
+                            BacksteppingFast | FastLQR, CompositeActuation]:
     """Adapter (controller model terms from the closed-form model ``cf``), reference, fast law
     and sampled actuation of one case."""
     link = not arm.nm
-    adapter: FlexLinkS1 | FlexJointS1 = (FlexLinkS1(arm, cf) if link else FlexJointS1(arm, cf))
+    adapter: FlexibleLinkModel | FlexibleJointModel = (
+        FlexibleLinkModel(arm, cf) if link else FlexibleJointModel(arm, cf))
     ref = JerkReference(t_end=duration + 1e-9, n_joints=arm.nj)
     dsc = DynamicSurfaceControl(adapter, ref, k1=cfg["k1"], k2=cfg["k2"], tau1=cfg["tau1"])
     fast: BacksteppingFast | FastLQR = BacksteppingFast(adapter, k1b=cfg["k1b"], k2b=cfg["k2b"])
@@ -535,12 +539,12 @@ def _closed_loop(cfg: dict[str, Any], arm: FlexArm, cf: ClosedFormArm, duration:
         fast = FastLQR(adapter, cfg["control_dt"], r=cfg["lqr_r"], q=cfg["lqr_q"],
                        n_grid=cfg["lqr_grid"])
     if not link and cfg.get("joint_law", "s1") == "dsc4":
-        act: S1Actuation = FlexJointDSC(arm, adapter, SingularPerturbationComposite(dsc, fast), cf,  # type: ignore[arg-type]
-                                        cfg["control_dt"], cfg["k3"], cfg["k4"], cfg["tau3"],
-                                        cfg["zoh_damping_compensation"])
+        act: CompositeActuation = FlexJointDSC(
+            arm, adapter, SingularPerturbationComposite(dsc, fast), cf,  # type: ignore[arg-type]
+            cfg["control_dt"], cfg["k3"], cfg["k4"], cfg["tau3"], cfg["zoh_damping_compensation"])
     else:
-        act = S1Actuation(arm, adapter, SingularPerturbationComposite(dsc, fast), cfg["control_dt"],
-                          cfg["fast_modes"])
+        act = CompositeActuation(arm, adapter, SingularPerturbationComposite(dsc, fast),
+                                 cfg["control_dt"], cfg["fast_modes"])
     return adapter, ref, fast, act
 
 
