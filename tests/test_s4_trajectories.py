@@ -106,6 +106,9 @@ def test_metrics_and_channels(runs) -> None:
     assert r.channels["tau_rigid"].shape == (r.t.size, 2)
     assert r.channels["delta"].shape == (r.t.size, 6)
     m = r.metrics
-    assert len(m["torque_fft_peak_hz"]) == 2 and all(f > 0 for f in m["torque_fft_peak_hz"])
+    assert m["torque_fft_peak_hz"] == m["joint1_torque_fft_peak_hz"] > 0.0
+    assert m["joint2_torque_fft_peak_hz"] > 0.0
+    assert m["torque_rms_nm"] == max(m["joint1_torque_rms_nm"], m["joint2_torque_rms_nm"])
+    assert all(isinstance(v, float | int | str | bool) or v is None for v in m.values())
     assert m["joint_torque_peak_nm"] >= m["torque_rms_nm"] > 0.0
     assert m["residual_amplitude_m"] > 0.0 and m["energy_balance_rel"] < S4_PRESCRIBED_ENERGY

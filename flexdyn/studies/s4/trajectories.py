@@ -34,9 +34,10 @@ moves of minutes for 1 %; its ``_long`` cases report ``rigid_torque_diff_rel`` a
 the 1 % check runs on ``single_quintic_long`` (omega_1 = 62.5 rad/s).
 
 Metrics: ``joint_torque_peak_nm`` (max |tau|), ``torque_rms_nm`` (the largest joint's rms
-over the move) and ``torque_rms_per_joint_nm``, ``torque_fft_peak_hz`` (per joint, the
+over the move) and per joint ``jointK_torque_rms_nm``, ``torque_fft_peak_hz`` (joint 1: the
 highest non-zero bin of the numpy FFT of the whole record,
-:func:`~flexdyn.studies.s4.prescribed.torque_spectrum`), ``residual_amplitude_m`` (amplitude
+:func:`~flexdyn.studies.s4.prescribed.torque_spectrum`) and per joint
+``jointK_torque_fft_peak_hz``, ``residual_amplitude_m`` (amplitude
 at the end of the move of the lowest damped sinusoid fitted to the last link's tip
 deflection), ``residual_peak_m``, ``tip_deflection_max_m``, ``f_post_hz`` (its frequency),
 ``f_torque_post_hz`` (the lowest frequency fitted to joint 1's torque after the move),
@@ -157,9 +158,8 @@ def case(scenario: Scenario, variant: str) -> SimulationResult:
     trq = fit_sinusoids(run.t[after], run.tau[after, 0], len(sk.links) * modes)
     dr = run.tau[move] - tau_r[move]
     res.metrics.update({
-        "torque_rms_nm": float(np.max(rms_j)), "torque_rms_per_joint_nm": rms_j.tolist(),
-        "torque_fft_peak_hz": [float(f_sp[1:][np.argmax(amp[1:, j])])
-                               for j in range(amp.shape[1])],
+        "torque_rms_nm": float(np.max(rms_j)),
+        "torque_fft_peak_hz": float(f_sp[1:][np.argmax(amp[1:, 0])]),
         "residual_amplitude_m": float(tip.amplitudes[0]),
         "f_post_hz": float(tip.frequencies_hz[0]),
         "f_torque_post_hz": float(trq.frequencies_hz[0]),
@@ -170,6 +170,9 @@ def case(scenario: Scenario, variant: str) -> SimulationResult:
         "move_time_s": float(T), "profile": profile, "modes_per_link": int(modes),
         "dt_s": dt, "wall_time_s": wall,
         "realtime_factor": float(run.t[-1]) / wall if wall > 0 else None})
+    for j in range(amp.shape[1]):
+        res.metrics[f"joint{j + 1}_torque_rms_nm"] = float(rms_j[j])
+        res.metrics[f"joint{j + 1}_torque_fft_peak_hz"] = float(f_sp[1:][np.argmax(amp[1:, j])])
     if single:
         beam = sk.links[0].beam
         a1, w1 = single_link_residual_amplitude(degree, float(th1[0] - th0[0]), T,
