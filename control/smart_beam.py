@@ -58,8 +58,10 @@ Units: SI (m, s, V, C, A, J).
 
 from __future__ import annotations
 
+import functools
+import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -80,7 +82,7 @@ from flexdyn.beam.layers import (
 )
 from flexdyn.beam.piezo import Patch, PatchedBeam
 from flexdyn.beam.section import BeamProperties
-from flexdyn.control.smart_kernels import modal_loop_run, sampled_loop_run
+from flexdyn.control.smart_kernels import fused_loop_run, modal_loop_run, sampled_loop_run
 from flexdyn.errors import NonPhysicalError, ShapeError, check_nonnegative, check_positive
 from flexdyn.sim.metrics import energy_balance_rel
 
@@ -287,14 +289,18 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
 
 @dataclass
 class LoopRun:
-    """Result of :func:`simulate_loop`: t (K,) [s] recorded times, x (K, N) mechanical states,
-    tip (K,) [m], voltage (K, m_a) [V] the command held from each recorded time on (the last
-    step's at the end), kinetic, potential, work_in, work_diss (K,) [J],
-    energy_balance_rel (:func:`flexdyn.sim.metrics.energy_balance_rel`), voltage_peak [V]
-    (max |u| over every step)."""
+    """Result of :func:`simulate_loop`: t (K,) [s] recorded times, tip (K,) [m], voltage
+    (K, m_a) [V] the command held from each recorded time on (the last step's at the end),
+    kinetic, potential, work_in, work_diss (K,) [J], energy_balance_rel
+    (:func:`flexdyn.sim.metrics.energy_balance_rel`), voltage_peak [V] (max |u| over every
+    step); ``coordinates`` (K, s) the stepped coordinates recorded and ``to_state`` (N, s)
+    their map to the mechanical states, so that ``x`` (K, N) = coordinates @ to_state^T
+    (formed on first access); ``stepping`` the path that ran ("fused", "stepped", "numpy"
+    or "dense", :func:`simulate_loop`); ``cpu_s`` the CPU seconds of its parts ("setup":
+    the maps and forms, "stepping": the step loop with its in-loop records, "output": the
+    recorded channels)."""
 
     t: FloatArray
-    x: FloatArray
     tip: FloatArray
     voltage: FloatArray
     kinetic: FloatArray
@@ -303,6 +309,15 @@ class LoopRun:
     work_diss: FloatArray
     energy_balance_rel: float | None
     voltage_peak: float
+    coordinates: FloatArray
+    to_state: FloatArray
+    stepping: str = "stepped"
+    cpu_s: dict[str, float] = field(default_factory=dict)
+
+    @functools.cached_property
+    def x(self) -> FloatArray:
+        """Mechanical states (K, N) at the recorded times."""
+        return self.coordinates @ self.to_state.T
 
 
 @dataclass
@@ -436,6 +451,7 @@ class _LoopMaps:
             self.F = Phi[:N] @ T  # x_{k+1} = F (x_k, u_k)
             self.Gw = T.T @ Gw @ T
             self.Gd = T.T @ Gd @ T
+            self.Gd_step = self.Gd
         else:
             r = modal.T.shape[1]
             Ay = np.zeros((r + m, r + m))
@@ -457,6 +473,7 @@ class _LoopMaps:
             self.F[idx, idx] = self.diag
             self.F[idx, modal.partner] += self.off
             N = r
+            self.Gd_step = self.Gd.copy()  # the per-step form, before the telescoping
             self._telescope(modal, h)
         # the work of a held force over a step is int q' . f dt: bilinear in (x_k, f) plus
         # quadratic in f, never quadratic in x_k; the state-state block is round-off
@@ -522,6 +539,135 @@ class _LoopMaps:
         return np.block([[top, Fu @ self.Ck], [self.Gk @ self.Cy, self.Pk]])
 
 
+# the fused loop's applicability: the closed loop's eigenvector basis must be well conditioned
+# (its round-off is multiplied by cond) and every pole strictly inside the unit circle (the
+# endpoint Stein forms of the books and the non-growing bound of the command need it)
+FUSED_COND_MAX = 1e8
+FUSED_RADIUS_MAX = 1.0 - 1e-12
+FUSED_CHECK_EVERY = 16  # steps between tests of the command bound while the command is checked
+
+
+@dataclass
+class _FusedLoop:
+    """The sampled loop as one map per control period in the real modal coordinates zeta (s,)
+    of its unsaturated transition matrix (:func:`_fused_loop`); the arrays the kernel
+    :func:`~flexdyn.control.smart_kernels.fused_loop_run` reads."""
+
+    W: FloatArray  # (s, s) (xi, xk) = W zeta
+    p: FloatArray  # (P,) Re mu of the pairs
+    q: FloatArray  # (P,) Im mu > 0
+    mu: FloatArray  # (R,) real poles
+    K: FloatArray  # (m, s) linear command u = K zeta
+    Kn: FloatArray  # (m, P + R) norms of K's blocks
+    Gam: FloatArray  # (s, m) input of a saturation deviation d
+    Hw: FloatArray  # (s, m) work corrections
+    Jw: FloatArray  # (m, m)
+    Hd: FloatArray  # (s, m) dissipation corrections
+    Jd: FloatArray  # (m, m)
+    Qs: FloatArray  # (s, 4 s) kinetic / 2, potential / 2, work Stein form, dissipation one
+    tip: FloatArray  # (s,)
+
+
+def _real_block_form(A: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray,
+                                              FloatArray] | None:
+    """(W, p, q, mu) with A W = W Lam, Lam real block-diagonal: one 2 x 2 block [[p, q],
+    [-q, p]] per complex pair mu = p + i q (q > 0; columns Re v, Im v), then the real
+    eigenvalues mu (columns v). None when the eigenvector basis is ill conditioned (cond >
+    FUSED_COND_MAX: a defective or nearly defective map)."""
+    lam, V = np.linalg.eig(A)
+    scale = max(float(np.abs(lam).max()), np.finfo(float).tiny)
+    cplx = np.flatnonzero(lam.imag > 1e-9 * scale)
+    real = np.flatnonzero(np.abs(lam.imag) <= 1e-9 * scale)
+    if 2 * len(cplx) + len(real) != A.shape[0]:
+        return None
+    cols = []
+    for i in cplx:
+        v = V[:, i]
+        v = v / v[np.argmax(np.abs(v))]
+        v = v / np.linalg.norm(v)
+        cols += [v.real, v.imag]
+    cols += [V[:, i].real / np.linalg.norm(V[:, i].real) for i in real]
+    W = np.stack(cols, axis=1)
+    if not np.linalg.cond(W) <= FUSED_COND_MAX:
+        return None
+    return W, lam[cplx].real.copy(), lam[cplx].imag.copy(), lam[real].real.copy()
+
+
+def _fused_loop(plant: SmartBeamPlant, law: Any | None, maps: _LoopMaps,
+                modal: ModalForm) -> _FusedLoop | None:
+    """The :class:`_FusedLoop` of the sampled loop on the coordinates of ``modal``, or None
+    where it does not apply (a pole on or outside the unit circle, an ill-conditioned
+    eigenvector basis): the caller then steps plant and law separately.
+
+    Unsaturated, the loop is eta_{k+1} = A_d eta_k (eta = (xi, xk), A_d the transition
+    matrix of :meth:`_LoopMaps.transition`, u_k = K_eta eta_k); a saturated step adds
+    Gam_eta d_k, d_k = sat(u_k) - u_k (the plant's input column: the law's state update reads
+    the measurement only). On zeta = W^-1 eta the map is block-diagonal. Each book is
+    w_k = z_k^T G z_k with z_k = (xi_k, u_k) = E_z zeta_k + E_d d_k; with S the solution of
+    the Stein equation Lam^T S Lam - S + E_z^T G E_z = 0 (scipy.linalg.
+    solve_discrete_lyapunov), the sum over the steps is zeta_0^T S zeta_0 - zeta_K^T S
+    zeta_K + sum_k (2 zeta_k^T H d_k + d_k^T J d_k), H = Lam^T S Gam + E_z^T G E_d,
+    J = Gam^T S Gam + G_uu: the same books as the stepped loop's, with per-step terms only
+    on the saturated steps (Franklin, Powell & Workman 1998, sec. 4.3.3, for the sampled
+    closed loop as one discrete linear system)."""
+    r, m = maps.N, maps.m
+    A = maps.transition()
+    s = A.shape[0]
+    form = _real_block_form(A)
+    if form is None:
+        return None
+    W, p, q, mu = form
+    radius = max(float(np.abs(p + 1j * q).max(initial=0.0)),
+                 float(np.abs(mu).max(initial=0.0)))
+    Winv = np.linalg.inv(W)
+    P = len(p)
+    Lam = np.zeros((s, s))
+    for i in range(P):
+        Lam[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[p[i], q[i]], [-q[i], p[i]]]
+    Lam[2 * P:, 2 * P:] = np.diag(mu)
+    K_eta = np.zeros((m, s))
+    if maps.Dk is not None:
+        K_eta[:, :r] = maps.Dk @ maps.Cy
+        if maps.Pk is not None:
+            K_eta[:, r:] = maps.Ck
+    Gam_eta = np.zeros((s, m))
+    Gam_eta[:r] = maps.F[:, r:]
+    Gam = Winv @ Gam_eta
+    K = K_eta @ W
+    Ez = np.vstack([W[:r], K])
+    Ed = np.zeros((r + m, m))
+    Ed[r:] = np.eye(m)
+    books = []
+    for G in (maps.Gw, maps.Gd_step):
+        Gz = Ez.T @ G @ Ez
+        Gz = 0.5 * (Gz + Gz.T)
+        if np.any(Gz):
+            if radius >= FUSED_RADIUS_MAX:
+                return None
+            S = scipy.linalg.solve_discrete_lyapunov(Lam.T, Gz)
+            S = 0.5 * (S + S.T)
+        else:
+            S = np.zeros((s, s))
+        books.append((S, Lam.T @ S @ Gam + Ez.T @ G @ Ed, Gam.T @ S @ Gam + G[r:, r:]))
+    if law is not None and radius >= FUSED_RADIUS_MAX:
+        return None
+    n = plant.n
+    Tv = modal.T[n:2 * n]
+    Kxi = Tv.T @ plant.M @ Tv
+    Wx = W[:r]
+    kin = 0.5 * Wx.T @ Kxi @ Wx
+    pot = 0.5 * Wx.T @ (modal.E_xi - Kxi) @ Wx
+    (Sw, Hw, Jw), (Sd, Hd, Jd) = books
+    Kn = np.zeros((m, P + len(mu)))
+    for i in range(P):
+        Kn[:, i] = np.hypot(K[:, 2 * i], K[:, 2 * i + 1])
+    Kn[:, P:] = np.abs(K[:, 2 * P:])
+    return _FusedLoop(W=W, p=p, q=q, mu=mu, K=K, Kn=Kn, Gam=np.ascontiguousarray(Gam),
+                      Hw=Hw, Jw=Jw, Hd=Hd, Jd=Jd,
+                      Qs=np.ascontiguousarray(np.hstack([kin, pot, Sw, Sd])),
+                      tip=(plant.tip_row @ modal.T[:n]) @ Wx)
+
+
 def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float,
                         modal: ModalForm | None = None) -> FloatArray:
     """Transition matrix of the loop sampled at dt [s] (plant and law held over each period,
@@ -533,7 +679,8 @@ def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float,
 
 def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: float,
                   duration: float, output_every: int = 1, backend: str = "numba",
-                  form: str = "modal", modal: ModalForm | None = None) -> LoopRun:
+                  form: str = "modal", modal: ModalForm | None = None,
+                  fused: bool = True) -> LoopRun:
     """Sampled closed loop of ``plant`` under ``law`` (None: open loop, V = 0) from the
     mechanical state x0 (N,), step (= control period) dt [s], over ``duration`` [s] (a whole
     number of steps, rounded); states recorded every ``output_every`` steps (module
@@ -541,10 +688,21 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
 
     ``form`` "modal" (default) steps the real modal coordinates xi of :func:`modal_form`
     (``modal``, default ``modal_form(plant)``: every mode of a bare beam, the retained modes
-    and relaxation states of a layered one), starting from the projection of x0 and
-    recording x = T xi; "dense" steps the mechanical states x themselves (the reference).
-    ``backend`` "numba" runs the step loop compiled (:mod:`flexdyn.control.smart_kernels`),
-    "numpy" the reference loop."""
+    and relaxation states of a layered one), starting from the projection of x0; "dense"
+    steps the mechanical states x themselves (the reference). ``backend`` "numba" runs the
+    step loop compiled (:mod:`flexdyn.control.smart_kernels`), "numpy" the reference loop.
+
+    ``fused`` (form "modal", backend "numba"): the law is folded into the plant's map, so
+    that a control period is one block-diagonal map in the real modal coordinates of the
+    loop's own unsaturated transition matrix (:func:`_fused_loop`; the steps where the
+    command saturates corrected, the command formed every step only until a bound shows it
+    can neither saturate nor raise the peak again, the books as endpoint Stein forms, the
+    recorded channels formed in the same kernel). Where that form does not apply (a sampled
+    pole on or outside the unit circle, an ill-conditioned closed-loop eigenvector basis),
+    or with ``fused=False``, plant and law are stepped separately
+    (:func:`~flexdyn.control.smart_kernels.modal_loop_run`). ``LoopRun.stepping`` names the
+    path that ran."""
+    cpu0 = time.process_time()
     h = check_positive("dt", dt)
     steps = max(1, int(round(check_positive("duration", duration) / h)))
     every = max(1, int(output_every))
@@ -564,6 +722,12 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
     else:
         modal = None
     maps = _LoopMaps(plant, law, h, modal)
+    n_rec = steps // every + 1
+    t = h * every * np.arange(n_rec)
+    if modal is not None and backend == "numba" and fused:
+        fl = _fused_loop(plant, law, maps, modal)
+        if fl is not None:
+            return _run_fused(plant, law, maps, modal, fl, x, steps, every, t, cpu0)
     N = maps.N
     m = maps.m
     nk = 0 if maps.Pk is None else maps.Pk.shape[0]
@@ -574,21 +738,24 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
         if nk:
             Z[:nk, :nk], Z[:nk, nk:], Z[nk:, :nk] = maps.Pk, maps.Gk, maps.Ck
     lim = np.full(m, np.inf) if maps.limits is None else np.asarray(maps.limits, dtype=float)
-    n_rec = steps // every + 1
     X = np.empty((n_rec, N))
     W = np.zeros((n_rec, 2))
     U = np.zeros((steps, m))
     xk = np.zeros(nk)
     Cy = np.ascontiguousarray(maps.Cy)
     S = maps.S if modal is not None else np.zeros((N, N))
+    cpu1 = time.process_time()
     if backend == "numba" and modal is not None:
+        stepping = "stepped"
         peak = float(modal_loop_run(maps.diag, maps.off, modal.partner,
                                     np.ascontiguousarray(maps.F[:, N:]), maps.Gw, maps.Gd, S,
                                     maps.xx_books, Cy, Z, lim, x, xk, every, X, W, U))
     elif backend == "numba":
+        stepping = "dense"
         peak = float(sampled_loop_run(np.ascontiguousarray(maps.F), maps.Gw, maps.Gd, Cy, Z,
                                       lim, x, xk, every, X, W, U))
     else:
+        stepping = "numpy"
         F, Gw, Gd = maps.F, maps.Gw, maps.Gd
         z = np.zeros(N + m)
         X[0] = x
@@ -611,8 +778,8 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
                 X[r] = x
                 W[r] = w_in, w_d + s0 - float(x @ S @ x)
         peak = float(np.max(np.abs(U))) if U.size else 0.0
+    cpu2 = time.process_time()
     Urec = np.vstack([U[::every][:n_rec], U[-1:]])[:n_rec]
-    t = h * every * np.arange(n_rec)
     if modal is not None:
         # the energies as quadratic forms on xi (r, r): x^T E x / 2 on x = T xi
         n = plant.n
@@ -621,12 +788,49 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
         kinetic = 0.5 * np.sum((X @ K_xi) * X, axis=1)
         potential = 0.5 * np.sum((X @ (modal.E_xi - K_xi)) * X, axis=1)
         tip = X @ (plant.tip_row @ modal.T[:n])
-        X = X @ modal.T.T
+        to_state = modal.T
     else:
         ch = plant.system.channels(np.hstack([X, np.zeros((n_rec, 2))]))
         kinetic, potential = ch["kinetic_energy"], ch["potential_energy"]
         tip = X[:, : plant.n] @ plant.tip_row
+        to_state = np.eye(N)
     ebr = energy_balance_rel(kinetic, potential, W[:, 0], W[:, 1])
-    return LoopRun(t=t, x=X, tip=tip, voltage=Urec, kinetic=kinetic, potential=potential,
+    cpu3 = time.process_time()
+    return LoopRun(t=t, tip=tip, voltage=Urec, kinetic=kinetic, potential=potential,
                    work_in=W[:, 0], work_diss=W[:, 1], energy_balance_rel=ebr,
-                   voltage_peak=peak)
+                   voltage_peak=peak, coordinates=X, to_state=to_state, stepping=stepping,
+                   cpu_s={"setup": cpu1 - cpu0, "stepping": cpu2 - cpu1,
+                          "output": cpu3 - cpu2})
+
+
+def _run_fused(plant: SmartBeamPlant, law: Any | None, maps: _LoopMaps, modal: ModalForm,
+               fl: _FusedLoop, xi0: FloatArray, steps: int, every: int, t: FloatArray,
+               cpu0: float) -> LoopRun:
+    """The fused path of :func:`simulate_loop` (its docstring) from the modal coordinates
+    xi0 (r,) of the start."""
+    r, m = maps.N, maps.m
+    s = fl.W.shape[0]
+    eta0 = np.zeros(s)
+    eta0[:r] = xi0  # the law's state starts at zero
+    z0 = np.linalg.solve(fl.W, eta0)
+    lim = np.full(m, np.inf) if maps.limits is None else np.asarray(maps.limits, dtype=float)
+    n_rec = len(t)
+    ZR = np.empty((n_rec, s))
+    OUT = np.empty((n_rec, 5))
+    UR = np.zeros((n_rec, m))
+    CR = np.empty((n_rec, 2))
+    cpu1 = time.process_time()
+    peak = float(fused_loop_run(fl.p, fl.q, fl.mu, fl.K, fl.Kn, fl.Gam, lim, fl.Hw, fl.Jw,
+                                fl.Hd, fl.Jd, fl.Qs, fl.tip, z0, steps, every,
+                                law is not None, FUSED_CHECK_EVERY, ZR, OUT, UR, CR))
+    cpu2 = time.process_time()
+    work_in = OUT[0, 3] - OUT[:, 3] + CR[:, 0]
+    work_diss = OUT[0, 4] - OUT[:, 4] + CR[:, 1]
+    kinetic, potential = OUT[:, 1], OUT[:, 2]
+    ebr = energy_balance_rel(kinetic, potential, work_in, work_diss)
+    cpu3 = time.process_time()
+    return LoopRun(t=t, tip=OUT[:, 0], voltage=UR, kinetic=kinetic, potential=potential,
+                   work_in=work_in, work_diss=work_diss, energy_balance_rel=ebr,
+                   voltage_peak=peak, coordinates=ZR, to_state=modal.T @ fl.W[:r],
+                   stepping="fused", cpu_s={"setup": cpu1 - cpu0, "stepping": cpu2 - cpu1,
+                                            "output": cpu3 - cpu2})

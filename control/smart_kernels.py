@@ -174,3 +174,158 @@ def modal_loop_run(pd, po, partner, Gam, Gw, Gd, S, xx_books, Cy, Z, lim, x, xk,
                 sr += x[i] * acc
             W[r, 1] = w_d + s0 - sr
     return peak
+
+
+@njit
+def fused_loop_run(p, q, mu, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Qs, tip, z0, steps, every,
+                   checking, check_every, ZR, OUT, UR, CR):  # noqa: ANN001, ANN202
+    """The sampled loop in the real modal coordinates zeta (s,) of its own closed-loop map:
+    the law folded in, one block-diagonal map per control period (zeta = (a_0, b_0, ...,
+    a_{P-1}, b_{P-1}, c_0, ...): P pairs a' = p a + q b, b' = p b - q a, then real poles
+    c' = mu c).
+
+    The linear command is u = K zeta (m,); when it exceeds +/- lim the step adds Gam d
+    (d = sat(u) - u) and the books their corrections 2 zeta^T H d + d^T J d (H, J of the
+    work ``w`` and the dissipation ``d``; the unsaturated part of every book is the
+    caller's endpoint Stein form). While ``checking``, u is formed every step (saturation,
+    the peak |u|); every ``check_every`` steps the bound B_i = sum_blocks Kn[i, b] |zeta_b|
+    (|zeta_b| the block's norm, never growing since every |mu| < 1) is tested: once every
+    B_i < lim_i and max B_i <= the peak so far, no later step can saturate or raise the
+    peak, and u is formed only at the recorded steps.
+
+    Records r = 0.. at the steps k = r * every (the last one after the last step when
+    ``steps`` is a multiple of ``every``): ZR[r] = zeta, UR[r] = u held from then on (the
+    last step's at the end), CR[r] = (work, dissipation) corrections so far, OUT[r] =
+    (tip . zeta, zeta^T Q_f zeta for the four stacked forms Qs (s, 4 s)). Returns the
+    largest |u| over every step."""
+    P = p.shape[0]
+    R = mu.shape[0]
+    s = 2 * P + R
+    m = K.shape[0]
+    nf = Qs.shape[1] // s
+    a = np.empty(P)
+    b = np.empty(P)
+    c = np.empty(R)
+    for i in range(P):
+        a[i] = z0[2 * i]
+        b[i] = z0[2 * i + 1]
+    for i in range(R):
+        c[i] = z0[2 * P + i]
+    z = np.empty(s)
+    y = np.empty(Qs.shape[1])
+    u = np.zeros(m)
+    d = np.zeros(m)
+    n_rec = ZR.shape[0]
+    peak = 0.0
+    cw = 0.0
+    cd = 0.0
+    cnt = 0
+    chk = check_every
+    r = 0
+    for k in range(steps + 1):
+        rec = cnt == 0
+        if k == steps and not (rec and r < n_rec):
+            break
+        sat = False
+        if (checking or rec or k == steps - 1) and k < steps:
+            for i in range(m):
+                acc = 0.0
+                for j in range(P):
+                    acc += K[i, 2 * j] * a[j] + K[i, 2 * j + 1] * b[j]
+                for j in range(R):
+                    acc += K[i, 2 * P + j] * c[j]
+                v = acc
+                if v > lim[i]:
+                    v = lim[i]
+                elif v < -lim[i]:
+                    v = -lim[i]
+                d[i] = v - acc
+                if d[i] != 0.0:
+                    sat = True
+                u[i] = v
+                if abs(v) > peak:
+                    peak = abs(v)
+        if rec:
+            for i in range(P):
+                z[2 * i] = a[i]
+                z[2 * i + 1] = b[i]
+            for i in range(R):
+                z[2 * P + i] = c[i]
+            for i in range(Qs.shape[1]):
+                y[i] = 0.0
+            acc = 0.0
+            for j in range(s):
+                zj = z[j]
+                acc += tip[j] * zj
+                for i in range(Qs.shape[1]):
+                    y[i] += Qs[j, i] * zj
+            OUT[r, 0] = acc
+            for f in range(nf):
+                acc = 0.0
+                for i in range(s):
+                    acc += y[f * s + i] * z[i]
+                OUT[r, 1 + f] = acc
+            for i in range(s):
+                ZR[r, i] = z[i]
+            for i in range(m):
+                UR[r, i] = u[i]
+            CR[r, 0] = cw
+            CR[r, 1] = cd
+            r += 1
+            cnt = every
+            if k == steps:
+                break
+        cnt -= 1
+        if sat:
+            for i in range(P):
+                z[2 * i] = a[i]
+                z[2 * i + 1] = b[i]
+            for i in range(R):
+                z[2 * P + i] = c[i]
+            for i in range(m):
+                hw = 0.0
+                hd = 0.0
+                for j in range(s):
+                    hw += Hw[j, i] * z[j]
+                    hd += Hd[j, i] * z[j]
+                jw = 0.0
+                jd = 0.0
+                for j in range(m):
+                    jw += Jw[i, j] * d[j]
+                    jd += Jd[i, j] * d[j]
+                cw += d[i] * (2.0 * hw + jw)
+                cd += d[i] * (2.0 * hd + jd)
+        for i in range(P):
+            ai = a[i]
+            bi = b[i]
+            a[i] = p[i] * ai + q[i] * bi
+            b[i] = p[i] * bi - q[i] * ai
+        for i in range(R):
+            c[i] = mu[i] * c[i]
+        if sat:
+            for j in range(m):
+                dj = d[j]
+                for i in range(P):
+                    a[i] += Gam[2 * i, j] * dj
+                    b[i] += Gam[2 * i + 1, j] * dj
+                for i in range(R):
+                    c[i] += Gam[2 * P + i, j] * dj
+        elif checking:
+            chk -= 1
+            if chk == 0:
+                chk = check_every
+                ok = True
+                top = 0.0
+                for i in range(m):
+                    bound = 0.0
+                    for j in range(P):
+                        bound += Kn[i, j] * np.sqrt(a[j] * a[j] + b[j] * b[j])
+                    for j in range(R):
+                        bound += Kn[i, P + j] * abs(c[j])
+                    if not bound < lim[i]:
+                        ok = False
+                    if bound > top:
+                        top = bound
+                if ok and top <= peak:
+                    checking = False
+    return peak
