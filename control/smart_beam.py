@@ -298,7 +298,8 @@ class LoopRun:
     (formed on first access); ``stepping`` the path that ran ("fused", "stepped", "numpy"
     or "dense", :func:`simulate_loop`); ``cpu_s`` the CPU seconds of its parts ("setup":
     the maps and forms, "stepping": the step loop with its in-loop records, "output": the
-    recorded channels)."""
+    recorded channels); on the fused path ``checked_steps`` (steps whose command was formed)
+    and ``saturated_steps``."""
 
     t: FloatArray
     tip: FloatArray
@@ -313,6 +314,8 @@ class LoopRun:
     to_state: FloatArray
     stepping: str = "stepped"
     cpu_s: dict[str, float] = field(default_factory=dict)
+    checked_steps: int | None = None
+    saturated_steps: int | None = None
 
     @functools.cached_property
     def x(self) -> FloatArray:
@@ -550,22 +553,25 @@ FUSED_CHECK_EVERY = 16  # steps between tests of the command bound while the com
 @dataclass
 class _FusedLoop:
     """The sampled loop as one map per control period in the real modal coordinates zeta (s,)
-    of its unsaturated transition matrix (:func:`_fused_loop`); the arrays the kernel
-    :func:`~flexdyn.control.smart_kernels.fused_loop_run` reads."""
+    of its unsaturated transition matrix (:func:`_fused_loop`), laid out for the kernel
+    :func:`~flexdyn.control.smart_kernels.fused_loop_run`: P = ceil(s / 2) blocks of two
+    coordinates (the complex pairs, then the real poles two by two, a zero coordinate
+    after an odd one), the arrays padded to 2 P rows."""
 
     W: FloatArray  # (s, s) (xi, xk) = W zeta
-    p: FloatArray  # (P,) Re mu of the pairs
-    q: FloatArray  # (P,) Im mu > 0
-    mu: FloatArray  # (R,) real poles
-    K: FloatArray  # (m, s) linear command u = K zeta
-    Kn: FloatArray  # (m, P + R) norms of K's blocks
-    Gam: FloatArray  # (s, m) input of a saturation deviation d
-    Hw: FloatArray  # (s, m) work corrections
+    p1: FloatArray  # (P,) block maps a' = p1 a + q1 b, b' = p2 b - q2 a
+    q1: FloatArray
+    p2: FloatArray
+    q2: FloatArray
+    K: FloatArray  # (m, 2 P) linear command u = K zeta
+    Kn: FloatArray  # (m, P) 2-norms of K's blocks
+    Gam: FloatArray  # (2 P, m) input of a saturation deviation d
+    Hw: FloatArray  # (2 P, m) work corrections
     Jw: FloatArray  # (m, m)
-    Hd: FloatArray  # (s, m) dissipation corrections
+    Hd: FloatArray  # (2 P, m) dissipation corrections
     Jd: FloatArray  # (m, m)
-    Qs: FloatArray  # (s, 4 s) kinetic / 2, potential / 2, work Stein form, dissipation one
-    tip: FloatArray  # (s,)
+    Qs: FloatArray  # (2 P, 8 P) kinetic / 2, potential / 2, work Stein form, dissipation one
+    tip: FloatArray  # (2 P,)
 
 
 def _real_block_form(A: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray,
@@ -658,14 +664,30 @@ def _fused_loop(plant: SmartBeamPlant, law: Any | None, maps: _LoopMaps,
     kin = 0.5 * Wx.T @ Kxi @ Wx
     pot = 0.5 * Wx.T @ (modal.E_xi - Kxi) @ Wx
     (Sw, Hw, Jw), (Sd, Hd, Jd) = books
-    Kn = np.zeros((m, P + len(mu)))
-    for i in range(P):
-        Kn[:, i] = np.hypot(K[:, 2 * i], K[:, 2 * i + 1])
-    Kn[:, P:] = np.abs(K[:, 2 * P:])
-    return _FusedLoop(W=W, p=p, q=q, mu=mu, K=K, Kn=Kn, Gam=np.ascontiguousarray(Gam),
-                      Hw=Hw, Jw=Jw, Hd=Hd, Jd=Jd,
-                      Qs=np.ascontiguousarray(np.hstack([kin, pot, Sw, Sd])),
-                      tip=(plant.tip_row @ modal.T[:n]) @ Wx)
+    # the real poles two by two in blocks like the pairs' (q = 0), padded to an even count
+    R = len(mu)
+    pad = R % 2
+    s2 = s + pad
+    mu2 = np.concatenate([mu, np.zeros(pad)])
+    p1 = np.concatenate([p, mu2[0::2]])
+    p2 = np.concatenate([p, mu2[1::2]])
+    q1 = np.concatenate([q, np.zeros((R + pad) // 2)])
+
+    def rows(X: FloatArray) -> FloatArray:
+        return np.ascontiguousarray(np.concatenate([X, np.zeros((pad,) + X.shape[1:])]))
+
+    def square(X: FloatArray) -> FloatArray:
+        out = np.zeros((s2, s2))
+        out[:s, :s] = X
+        return out
+
+    Kp = np.ascontiguousarray(np.hstack([K, np.zeros((m, pad))]))
+    Kn = np.hypot(Kp[:, 0::2], Kp[:, 1::2])
+    return _FusedLoop(W=W, p1=p1, q1=q1, p2=p2, q2=q1.copy(), K=Kp, Kn=Kn, Gam=rows(Gam),
+                      Hw=rows(Hw), Jw=Jw, Hd=rows(Hd), Jd=Jd,
+                      Qs=np.ascontiguousarray(np.hstack([square(X) for X in
+                                                         (kin, pot, Sw, Sd)])),
+                      tip=rows((plant.tip_row @ modal.T[:n]) @ Wx))
 
 
 def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float,
@@ -810,19 +832,22 @@ def _run_fused(plant: SmartBeamPlant, law: Any | None, maps: _LoopMaps, modal: M
     xi0 (r,) of the start."""
     r, m = maps.N, maps.m
     s = fl.W.shape[0]
+    s2 = fl.K.shape[1]
     eta0 = np.zeros(s)
     eta0[:r] = xi0  # the law's state starts at zero
-    z0 = np.linalg.solve(fl.W, eta0)
+    z0 = np.zeros(s2)
+    z0[:s] = np.linalg.solve(fl.W, eta0)
     lim = np.full(m, np.inf) if maps.limits is None else np.asarray(maps.limits, dtype=float)
     n_rec = len(t)
-    ZR = np.empty((n_rec, s))
+    ZR = np.empty((n_rec, s2))
     OUT = np.empty((n_rec, 5))
     UR = np.zeros((n_rec, m))
     CR = np.empty((n_rec, 2))
+    info = np.zeros(2, dtype=np.int64)
     cpu1 = time.process_time()
-    peak = float(fused_loop_run(fl.p, fl.q, fl.mu, fl.K, fl.Kn, fl.Gam, lim, fl.Hw, fl.Jw,
-                                fl.Hd, fl.Jd, fl.Qs, fl.tip, z0, steps, every,
-                                law is not None, FUSED_CHECK_EVERY, ZR, OUT, UR, CR))
+    peak = float(fused_loop_run(fl.p1, fl.q1, fl.p2, fl.q2, fl.K, fl.Kn, fl.Gam, lim, fl.Hw,
+                                fl.Jw, fl.Hd, fl.Jd, fl.Qs, fl.tip, z0, steps, every,
+                                law is not None, FUSED_CHECK_EVERY, ZR, OUT, UR, CR, info))
     cpu2 = time.process_time()
     work_in = OUT[0, 3] - OUT[:, 3] + CR[:, 0]
     work_diss = OUT[0, 4] - OUT[:, 4] + CR[:, 1]
@@ -831,6 +856,7 @@ def _run_fused(plant: SmartBeamPlant, law: Any | None, maps: _LoopMaps, modal: M
     cpu3 = time.process_time()
     return LoopRun(t=t, tip=OUT[:, 0], voltage=UR, kinetic=kinetic, potential=potential,
                    work_in=work_in, work_diss=work_diss, energy_balance_rel=ebr,
-                   voltage_peak=peak, coordinates=ZR, to_state=modal.T @ fl.W[:r],
+                   voltage_peak=peak, coordinates=ZR[:, :s], to_state=modal.T @ fl.W[:r],
                    stepping="fused", cpu_s={"setup": cpu1 - cpu0, "stepping": cpu2 - cpu1,
-                                            "output": cpu3 - cpu2})
+                                            "output": cpu3 - cpu2},
+                   checked_steps=int(info[0]), saturated_steps=int(info[1]))

@@ -176,156 +176,176 @@ def modal_loop_run(pd, po, partner, Gam, Gw, Gd, S, xx_books, Cy, Z, lim, x, xk,
     return peak
 
 
+
 @njit
-def fused_loop_run(p, q, mu, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Qs, tip, z0, steps, every,
-                   checking, check_every, ZR, OUT, UR, CR):  # noqa: ANN001, ANN202
-    """The sampled loop in the real modal coordinates zeta (s,) of its own closed-loop map:
-    the law folded in, one block-diagonal map per control period (zeta = (a_0, b_0, ...,
-    a_{P-1}, b_{P-1}, c_0, ...): P pairs a' = p a + q b, b' = p b - q a, then real poles
-    c' = mu c).
+def _blocks_map(p1, q1, p2, q2, a, b, n):  # noqa: ANN001, ANN202
+    """n steps of the 2 x 2 blocks a' = p1 a + q1 b, b' = p2 b - q2 a."""
+    P = a.shape[0]
+    for _ in range(n):
+        for i in range(P):
+            ai = a[i]
+            bi = b[i]
+            a[i] = p1[i] * ai + q1[i] * bi
+            b[i] = p2[i] * bi - q2[i] * ai
+
+
+@njit
+def _command(K, lim, a, b, u, d):  # noqa: ANN001, ANN202
+    """u = sat(K zeta) (zeta = (a_0, b_0, a_1, ...)), d = u - K zeta; returns whether any
+    input saturated and the largest |u|."""
+    P = a.shape[0]
+    sat = False
+    top = 0.0
+    for i in range(K.shape[0]):
+        acc = 0.0
+        for j in range(P):
+            acc += K[i, 2 * j] * a[j] + K[i, 2 * j + 1] * b[j]
+        v = acc
+        if v > lim[i]:
+            v = lim[i]
+        elif v < -lim[i]:
+            v = -lim[i]
+        d[i] = v - acc
+        if d[i] != 0.0:
+            sat = True
+        u[i] = v
+        if abs(v) > top:
+            top = abs(v)
+    return sat, top
+
+
+@njit
+def fused_loop_run(p1, q1, p2, q2, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Qs, tip, z0, steps,
+                   every, checking, check_every, ZR, OUT, UR, CR, info):  # noqa: ANN001, ANN202
+    """The sampled loop in the real modal coordinates zeta (2 P,) of its own closed-loop map:
+    the law folded in, one block-diagonal map per control period, P blocks (a_i, b_i) =
+    (zeta_2i, zeta_2i+1) with a' = p1 a + q1 b, b' = p2 b - q2 a (a complex pair p1 = p2,
+    q1 = q2; two real poles q1 = q2 = 0).
 
     The linear command is u = K zeta (m,); when it exceeds +/- lim the step adds Gam d
     (d = sat(u) - u) and the books their corrections 2 zeta^T H d + d^T J d (H, J of the
     work ``w`` and the dissipation ``d``; the unsaturated part of every book is the
     caller's endpoint Stein form). While ``checking``, u is formed every step (saturation,
     the peak |u|); every ``check_every`` steps the bound B_i = sum_blocks Kn[i, b] |zeta_b|
-    (|zeta_b| the block's norm, never growing since every |mu| < 1) is tested: once every
+    (|zeta_b| the block's 2-norm, never growing since every |mu| < 1) is tested: once every
     B_i < lim_i and max B_i <= the peak so far, no later step can saturate or raise the
-    peak, and u is formed only at the recorded steps.
+    peak, and the steps between records are the bare block map.
 
-    Records r = 0.. at the steps k = r * every (the last one after the last step when
-    ``steps`` is a multiple of ``every``): ZR[r] = zeta, UR[r] = u held from then on (the
-    last step's at the end), CR[r] = (work, dissipation) corrections so far, OUT[r] =
-    (tip . zeta, zeta^T Q_f zeta for the four stacked forms Qs (s, 4 s)). Returns the
-    largest |u| over every step."""
-    P = p.shape[0]
-    R = mu.shape[0]
-    s = 2 * P + R
+    Records r at the steps k = r * every: ZR[r] = zeta, UR[r] = u held from then on (the
+    last step's when k = steps), CR[r] = (work, dissipation) corrections so far, OUT[r] =
+    (tip . zeta, zeta^T Q_f zeta for the four stacked forms Qs (2 P, 4 (2 P))).
+    info = (steps with the command checked, saturated steps). Returns the largest |u| over
+    every step."""
+    P = p1.shape[0]
+    s = 2 * P
     m = K.shape[0]
-    nf = Qs.shape[1] // s
+    nq = Qs.shape[1]
+    nf = nq // s
     a = np.empty(P)
     b = np.empty(P)
-    c = np.empty(R)
     for i in range(P):
         a[i] = z0[2 * i]
         b[i] = z0[2 * i + 1]
-    for i in range(R):
-        c[i] = z0[2 * P + i]
-    z = np.empty(s)
-    y = np.empty(Qs.shape[1])
+    y = np.empty(nq)
     u = np.zeros(m)
     d = np.zeros(m)
     n_rec = ZR.shape[0]
     peak = 0.0
     cw = 0.0
     cd = 0.0
-    cnt = 0
     chk = check_every
-    r = 0
-    for k in range(steps + 1):
-        rec = cnt == 0
-        if k == steps and not (rec and r < n_rec):
-            break
-        sat = False
-        if (checking or rec or k == steps - 1) and k < steps:
-            for i in range(m):
-                acc = 0.0
-                for j in range(P):
-                    acc += K[i, 2 * j] * a[j] + K[i, 2 * j + 1] * b[j]
-                for j in range(R):
-                    acc += K[i, 2 * P + j] * c[j]
-                v = acc
-                if v > lim[i]:
-                    v = lim[i]
-                elif v < -lim[i]:
-                    v = -lim[i]
-                d[i] = v - acc
-                if d[i] != 0.0:
-                    sat = True
-                u[i] = v
-                if abs(v) > peak:
-                    peak = abs(v)
-        if rec:
-            for i in range(P):
-                z[2 * i] = a[i]
-                z[2 * i + 1] = b[i]
-            for i in range(R):
-                z[2 * P + i] = c[i]
-            for i in range(Qs.shape[1]):
-                y[i] = 0.0
-            acc = 0.0
-            for j in range(s):
-                zj = z[j]
-                acc += tip[j] * zj
-                for i in range(Qs.shape[1]):
-                    y[i] += Qs[j, i] * zj
-            OUT[r, 0] = acc
-            for f in range(nf):
-                acc = 0.0
-                for i in range(s):
-                    acc += y[f * s + i] * z[i]
-                OUT[r, 1 + f] = acc
-            for i in range(s):
-                ZR[r, i] = z[i]
-            for i in range(m):
-                UR[r, i] = u[i]
-            CR[r, 0] = cw
-            CR[r, 1] = cd
-            r += 1
-            cnt = every
-            if k == steps:
+    n_checked = 0
+    n_sat = 0
+    k = 0
+    for r in range(n_rec + 1):
+        # advance to the record's step (after the last record: to the end, for the peak)
+        stop = min(r * every, steps) if r < n_rec else steps
+        while k < stop:
+            if not checking:
+                if r == n_rec:  # no record left and the peak is final
+                    k = stop
+                    break
+                last = stop == steps and r == n_rec - 1 and stop == (n_rec - 1) * every
+                n = stop - k - 1 if last else stop - k
+                _blocks_map(p1, q1, p2, q2, a, b, n)
+                k += n
+                if last:  # the last step's command is the final record's voltage
+                    _command(K, lim, a, b, u, d)
+                    _blocks_map(p1, q1, p2, q2, a, b, 1)
+                    k += 1
                 break
-        cnt -= 1
-        if sat:
-            for i in range(P):
-                z[2 * i] = a[i]
-                z[2 * i + 1] = b[i]
-            for i in range(R):
-                z[2 * P + i] = c[i]
-            for i in range(m):
-                hw = 0.0
-                hd = 0.0
-                for j in range(s):
-                    hw += Hw[j, i] * z[j]
-                    hd += Hd[j, i] * z[j]
-                jw = 0.0
-                jd = 0.0
-                for j in range(m):
-                    jw += Jw[i, j] * d[j]
-                    jd += Jd[i, j] * d[j]
-                cw += d[i] * (2.0 * hw + jw)
-                cd += d[i] * (2.0 * hd + jd)
-        for i in range(P):
-            ai = a[i]
-            bi = b[i]
-            a[i] = p[i] * ai + q[i] * bi
-            b[i] = p[i] * bi - q[i] * ai
-        for i in range(R):
-            c[i] = mu[i] * c[i]
-        if sat:
-            for j in range(m):
-                dj = d[j]
-                for i in range(P):
-                    a[i] += Gam[2 * i, j] * dj
-                    b[i] += Gam[2 * i + 1, j] * dj
-                for i in range(R):
-                    c[i] += Gam[2 * P + i, j] * dj
-        elif checking:
-            chk -= 1
-            if chk == 0:
-                chk = check_every
-                ok = True
-                top = 0.0
+            sat, top = _command(K, lim, a, b, u, d)
+            n_checked += 1
+            if top > peak:
+                peak = top
+            if sat:
+                n_sat += 1
                 for i in range(m):
-                    bound = 0.0
+                    hw = 0.0
+                    hd = 0.0
                     for j in range(P):
-                        bound += Kn[i, j] * np.sqrt(a[j] * a[j] + b[j] * b[j])
-                    for j in range(R):
-                        bound += Kn[i, P + j] * abs(c[j])
-                    if not bound < lim[i]:
-                        ok = False
-                    if bound > top:
-                        top = bound
-                if ok and top <= peak:
-                    checking = False
+                        hw += Hw[2 * j, i] * a[j] + Hw[2 * j + 1, i] * b[j]
+                        hd += Hd[2 * j, i] * a[j] + Hd[2 * j + 1, i] * b[j]
+                    jw = 0.0
+                    jd = 0.0
+                    for j in range(m):
+                        jw += Jw[i, j] * d[j]
+                        jd += Jd[i, j] * d[j]
+                    cw += d[i] * (2.0 * hw + jw)
+                    cd += d[i] * (2.0 * hd + jd)
+            _blocks_map(p1, q1, p2, q2, a, b, 1)
+            k += 1
+            if sat:
+                for j in range(m):
+                    dj = d[j]
+                    for i in range(P):
+                        a[i] += Gam[2 * i, j] * dj
+                        b[i] += Gam[2 * i + 1, j] * dj
+            else:
+                chk -= 1
+                if chk == 0:
+                    chk = check_every
+                    ok = True
+                    top = 0.0
+                    for i in range(m):
+                        bound = 0.0
+                        for j in range(P):
+                            bound += Kn[i, j] * np.sqrt(a[j] * a[j] + b[j] * b[j])
+                        if not bound < lim[i]:
+                            ok = False
+                        if bound > top:
+                            top = bound
+                    if ok and top <= peak:
+                        checking = False
+        if r == n_rec:
+            break
+        if k < steps:  # the command held from this record on
+            _, top = _command(K, lim, a, b, u, d)
+            if top > peak:
+                peak = top
+        for i in range(nq):
+            y[i] = 0.0
+        acc = 0.0
+        for j in range(P):
+            for h in range(2):
+                zj = a[j] if h == 0 else b[j]
+                jj = 2 * j + h
+                acc += tip[jj] * zj
+                for i in range(nq):
+                    y[i] += Qs[jj, i] * zj
+        OUT[r, 0] = acc
+        for f in range(nf):
+            acc = 0.0
+            for j in range(P):
+                acc += y[f * s + 2 * j] * a[j] + y[f * s + 2 * j + 1] * b[j]
+            OUT[r, 1 + f] = acc
+        for j in range(P):
+            ZR[r, 2 * j] = a[j]
+            ZR[r, 2 * j + 1] = b[j]
+        for i in range(m):
+            UR[r, i] = u[i]
+        CR[r, 0] = cw
+        CR[r, 1] = cd
+    info[0] = n_checked
+    info[1] = n_sat
     return peak
