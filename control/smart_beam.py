@@ -570,7 +570,8 @@ class _FusedLoop:
     Jw: FloatArray  # (m, m)
     Hd: FloatArray  # (2 P, m) dissipation corrections
     Jd: FloatArray  # (m, m)
-    Qs: FloatArray  # (2 P, 8 P) kinetic / 2, potential / 2, work Stein form, dissipation one
+    Fp: FloatArray  # (4, L) kinetic / 2, potential / 2, work and dissipation Stein forms on
+    # the monomials zeta_i zeta_j, i <= j (upper triangles, off-diagonal entries doubled)
     tip: FloatArray  # (2 P,)
 
 
@@ -683,10 +684,11 @@ def _fused_loop(plant: SmartBeamPlant, law: Any | None, maps: _LoopMaps,
 
     Kp = np.ascontiguousarray(np.hstack([K, np.zeros((m, pad))]))
     Kn = np.hypot(Kp[:, 0::2], Kp[:, 1::2])
+    iu, ju = np.triu_indices(s2)
+    Fp = np.stack([square(X)[iu, ju] * np.where(iu == ju, 1.0, 2.0)
+                   for X in (kin, pot, Sw, Sd)], axis=0)
     return _FusedLoop(W=W, p1=p1, q1=q1, p2=p2, q2=q1.copy(), K=Kp, Kn=Kn, Gam=rows(Gam),
-                      Hw=rows(Hw), Jw=Jw, Hd=rows(Hd), Jd=Jd,
-                      Qs=np.ascontiguousarray(np.hstack([square(X) for X in
-                                                         (kin, pot, Sw, Sd)])),
+                      Hw=rows(Hw), Jw=Jw, Hd=rows(Hd), Jd=Jd, Fp=np.ascontiguousarray(Fp),
                       tip=rows((plant.tip_row @ modal.T[:n]) @ Wx))
 
 
@@ -846,7 +848,7 @@ def _run_fused(plant: SmartBeamPlant, law: Any | None, maps: _LoopMaps, modal: M
     info = np.zeros(2, dtype=np.int64)
     cpu1 = time.process_time()
     peak = float(fused_loop_run(fl.p1, fl.q1, fl.p2, fl.q2, fl.K, fl.Kn, fl.Gam, lim, fl.Hw,
-                                fl.Jw, fl.Hd, fl.Jd, fl.Qs, fl.tip, z0, steps, every,
+                                fl.Jw, fl.Hd, fl.Jd, fl.Fp, fl.tip, z0, steps, every,
                                 law is not None, FUSED_CHECK_EVERY, ZR, OUT, UR, CR, info))
     cpu2 = time.process_time()
     work_in = OUT[0, 3] - OUT[:, 3] + CR[:, 0]

@@ -11,6 +11,11 @@ import numpy as np
 
 from flexdyn.jit import njit
 
+# the fused loop's kernels may contract a * b + c into fused multiply-adds and reorder sums
+# (vectorised reductions): round-off changes only; no assumption about inf or nan (the voltage
+# limits may be inf)
+_FAST = {"contract", "reassoc"}
+
 
 @njit
 def sampled_loop_run(F, Gw, Gd, Cy, Z, lim, x, xk, every, X, W, U):  # noqa: ANN001, ANN202
@@ -177,7 +182,7 @@ def modal_loop_run(pd, po, partner, Gam, Gw, Gd, S, xx_books, Cy, Z, lim, x, xk,
 
 
 
-@njit
+@njit(fastmath=_FAST)
 def _blocks_map(p1, q1, p2, q2, a, b, n):  # noqa: ANN001, ANN202
     """n steps of the 2 x 2 blocks a' = p1 a + q1 b, b' = p2 b - q2 a."""
     P = a.shape[0]
@@ -189,7 +194,7 @@ def _blocks_map(p1, q1, p2, q2, a, b, n):  # noqa: ANN001, ANN202
             b[i] = p2[i] * bi - q2[i] * ai
 
 
-@njit
+@njit(fastmath=_FAST)
 def _command(K, lim, a, b, u, d):  # noqa: ANN001, ANN202
     """u = sat(K zeta) (zeta = (a_0, b_0, a_1, ...)), d = u - K zeta; returns whether any
     input saturated and the largest |u|."""
@@ -214,8 +219,8 @@ def _command(K, lim, a, b, u, d):  # noqa: ANN001, ANN202
     return sat, top
 
 
-@njit
-def fused_loop_run(p1, q1, p2, q2, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Qs, tip, z0, steps,
+@njit(fastmath=_FAST)
+def fused_loop_run(p1, q1, p2, q2, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Fp, tip, z0, steps,
                    every, checking, check_every, ZR, OUT, UR, CR, info):  # noqa: ANN001, ANN202
     """The sampled loop in the real modal coordinates zeta (2 P,) of its own closed-loop map:
     the law folded in, one block-diagonal map per control period, P blocks (a_i, b_i) =
@@ -233,20 +238,20 @@ def fused_loop_run(p1, q1, p2, q2, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Qs, tip, z0,
 
     Records r at the steps k = r * every: ZR[r] = zeta, UR[r] = u held from then on (the
     last step's when k = steps), CR[r] = (work, dissipation) corrections so far, OUT[r] =
-    (tip . zeta, zeta^T Q_f zeta for the four stacked forms Qs (2 P, 4 (2 P))).
+    (tip . zeta, the four quadratic forms zeta^T Q_f zeta as Fp (zeta_i zeta_j)_{i <= j},
+    Fp (4, L) their upper triangles with the off-diagonal entries doubled, L = P (2 P + 1)).
     info = (steps with the command checked, saturated steps). Returns the largest |u| over
     every step."""
     P = p1.shape[0]
     s = 2 * P
     m = K.shape[0]
-    nq = Qs.shape[1]
-    nf = nq // s
     a = np.empty(P)
     b = np.empty(P)
     for i in range(P):
         a[i] = z0[2 * i]
         b[i] = z0[2 * i + 1]
-    y = np.empty(nq)
+    mono = np.empty(Fp.shape[1])
+    z = np.empty(s)
     u = np.zeros(m)
     d = np.zeros(m)
     n_rec = ZR.shape[0]
@@ -323,21 +328,24 @@ def fused_loop_run(p1, q1, p2, q2, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Qs, tip, z0,
             _, top = _command(K, lim, a, b, u, d)
             if top > peak:
                 peak = top
-        for i in range(nq):
-            y[i] = 0.0
-        acc = 0.0
         for j in range(P):
-            for h in range(2):
-                zj = a[j] if h == 0 else b[j]
-                jj = 2 * j + h
-                acc += tip[jj] * zj
-                for i in range(nq):
-                    y[i] += Qs[jj, i] * zj
+            z[2 * j] = a[j]
+            z[2 * j + 1] = b[j]
+        acc = 0.0
+        for j in range(s):
+            acc += tip[j] * z[j]
         OUT[r, 0] = acc
-        for f in range(nf):
+        # the four forms on the monomials z_i z_j (i <= j): Fp (4, L), L = s (s + 1) / 2
+        ln = 0
+        for i in range(s):
+            zi = z[i]
+            for j in range(i, s):
+                mono[ln] = zi * z[j]
+                ln += 1
+        for f in range(4):
             acc = 0.0
-            for j in range(P):
-                acc += y[f * s + 2 * j] * a[j] + y[f * s + 2 * j + 1] * b[j]
+            for ln in range(mono.shape[0]):
+                acc += Fp[f, ln] * mono[ln]
             OUT[r, 1 + f] = acc
         for j in range(P):
             ZR[r, 2 * j] = a[j]
