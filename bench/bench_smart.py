@@ -54,6 +54,7 @@ from flexdyn.beam.layers import ConstrainedLayer, FreeLayer, LayeredBeam, Viscoe
 from flexdyn.beam.piezo import PZT_5H, PatchedBeam, collocated_pair
 from flexdyn.beam.section import ALUMINIUM, BeamProperties, Section
 from flexdyn.beam.viscoelastic import Zener
+from flexdyn.control.lqg import ModalLQG
 from flexdyn.control.smart_beam import (
     SmartBeamPlant,
     build_smart_plant,
@@ -63,6 +64,7 @@ from flexdyn.control.smart_beam import (
 from flexdyn.control.vibration_feedback import (
     DirectVelocityFeedback,
     PositivePositionFeedback,
+    VoltagePD,
     simulate_sampled,
 )
 from flexdyn.sim.integrators import single_threaded_blas
@@ -143,13 +145,13 @@ def _accuracy(plant: SmartBeamPlant, laws: dict, dt: float) -> dict:
     return out
 
 
-def smart_loop(repeat: int, T: float) -> dict:
-    """CPU seconds per simulated second of simulate_loop for the bare, patched and layered
-    cantilever of the shipped smart-cantilever scenario (module docstring)."""
+def _smart_cases() -> tuple[dict, dict]:
+    """The plants and laws of the smart-loop benchmark (module docstring) and the undamped
+    layered plants of its accuracy section."""
     Ls, Bs, Hs = 0.3, 0.03, 2e-3
     props = BeamProperties.from_material(Ls, ALUMINIUM, Section.rect(Bs, Hs))
     act, sen = collocated_pair(PZT_5H, 0.01, 0.06, 0.25e-3, Bs, voltage_limit=150.0)
-    n, dt = 4, 1e-4
+    n = 4
     patched = build_smart_plant(props, Hs, [act, sen], [0], [1], n_modes=n, elements=30,
                                 zeta_s=0.01)
     f1 = float(patched.omega[0]) / (2 * np.pi)
@@ -167,6 +169,7 @@ def smart_loop(repeat: int, T: float) -> dict:
                 for key, lays in (("constrained", [layer]), ("free", [free]))}
     for key, lays in (("constrained", [layer]), ("free", [free])):
         undamped[key].layers, undamped[key].depth = lays, Hs
+    # the bare uniform beam: the same FEM modes and structural damping, no patch, no input
     beam = FEMBeam(props, 30, bc="clamped-free")
     basis = FEMBasis(beam, n)
     K = np.asarray(basis.stiffness, dtype=float)
@@ -174,9 +177,11 @@ def smart_loop(repeat: int, T: float) -> dict:
                                   damping=np.diag(2 * 0.01 * np.sqrt(np.diag(K))))
     tip = basis.vectors[beam.dof_index(len(beam.nodes) - 1, "v")]
     bare = SmartBeamPlant(bare_sys, np.zeros((n, 1)), np.zeros((1, n)), tip, [1e-9])
+    model = patched.patched_model
     g = patched.dvf_gain(0.01)
     sgn = patched.residue_sign()
-    gp = 0.5 / abs(patched.patched_model.dc_gain())
+    gp = 0.5 / abs(model.dc_gain())
+    cap = float(patched.capacitance[0])
 
     def dvf():
         return DirectVelocityFeedback(g, sgn, m=1, voltage_limit=150.0)
@@ -187,57 +192,126 @@ def smart_loop(repeat: int, T: float) -> dict:
 
     cases = {
         "bare_open_loop": (bare, None),
+        "patched_open_loop": (patched, None),
         "patched_dvf": (patched, dvf()),
         "patched_ppf": (patched, ppf()),
+        "patched_voltage_pd": (patched, VoltagePD(0.05, g * cap, cap, sgn, m=1,
+                                                  voltage_limit=150.0)),
+        "patched_lqg": (patched, ModalLQG(model, 3, 0.03, voltage_limit=150.0)),
         "layered_zener_open_loop": (layered, None),
         "layered_zener_dvf": (layered, dvf()),
         "layered_zener_ppf": (layered, ppf()),
         "free_layer_zener_open_loop": (layered_free, None),
         "free_layer_zener_dvf": (layered_free, dvf()),
+        "free_layer_zener_ppf": (layered_free, ppf()),
     }
-    # compile once outside the timing
-    for form in ("modal", "dense"):
-        simulate_loop(patched, dvf(), patched.static_state(1e-3), dt, 10 * dt, form=form)
-    out: dict = {"control_period_s": dt, "simulated_s": T, "modes": n,
-                 "stepping": "modal (real block-diagonal modal form, every plant; "
-                             "simulate_loop form='modal')",
+    laws = {"open_loop": None, "dvf": dvf(), "ppf": ppf()}
+    return cases, {"undamped": undamped, "laws": laws}
+
+
+def smart_loop(repeat: int, T: float) -> dict:
+    """CPU seconds per simulated second of simulate_loop for the bare, patched and layered
+    cantilever of the shipped smart-cantilever scenario (module docstring)."""
+    dt, every = 1e-4, 10
+    cases, extra = _smart_cases()
+    # compile every kernel once outside the timing
+    for plant, law in cases.values():
+        simulate_loop(plant, law, plant.static_state(1e-3), dt, 20 * dt, every)
+        simulate_loop(plant, law, plant.static_state(1e-3), dt, 20 * dt, every, fused=False)
+    out: dict = {"control_period_s": dt, "simulated_s": T, "output_every_steps": every,
+                 "modes": 4, "repeats": repeat,
+                 "measure": "ratio_to_bare: CPU time (time.process_time) per simulated second "
+                            "of simulate_loop's stepping and output parts (LoopRun.cpu_s "
+                            "'stepping' + 'output': the step kernel with its in-kernel records, "
+                            "then the recorded channels and the energy balance), the per-call "
+                            "set-up (maps, modal and closed-loop forms) excluded the same way "
+                            "for every case; ratio_to_bare_whole_call: the whole call, set-up "
+                            "included. Median of the repeats, the cases interleaved within "
+                            "each repeat. Every channel the runner reads is formed (tip, "
+                            "voltage, energies, books, energy balance); the mechanical states "
+                            "x only on access (not timed: the runner does not read them). "
+                            "stepped_*: the same with fused=False (plant and law stepped "
+                            "separately, the previous default)",
                  "load_average_before": os.getloadavg()}
+    samples: dict = {name: {"per_s": [], "whole": [], "setup": [], "stepping": [],
+                            "output": [], "stepped_per_s": []} for name in cases}
+    runs = {}
+    for _ in range(repeat):
+        for name, (plant, law) in cases.items():
+            x0 = plant.static_state(2e-3)
+            t0 = time.process_time()
+            run = simulate_loop(plant, law, x0, dt, T, every)
+            t1 = time.process_time()
+            ref = simulate_loop(plant, law, x0, dt, T, every, fused=False)
+            smp = samples[name]
+            smp["per_s"].append((run.cpu_s["stepping"] + run.cpu_s["output"]) / T)
+            smp["whole"].append((t1 - t0) / T)
+            smp["stepped_per_s"].append((ref.cpu_s["stepping"] + ref.cpu_s["output"]) / T)
+            for key in ("setup", "stepping", "output"):
+                smp[key].append(run.cpu_s[key])
+            runs[name] = (run, ref)
+    med = {name: {k: statistics.median(v) for k, v in smp.items()}
+           for name, smp in samples.items()}
+    base = med["bare_open_loop"]
     for name, (plant, law) in cases.items():
+        run, ref = runs[name]
+        m = med[name]
         x0 = plant.static_state(2e-3)
-        row = {}
-        for form in ("modal", "dense"):
-            # the marginal cost of a simulated second: a run of T minus a run of T / 10 (the
-            # set-up, maps and modal form built per call, cancels), and that set-up
-            full, short = (_cpu_median(lambda p=plant, c=law, x=x0, f=form, d=d:
-                                       simulate_loop(p, c, x, dt, d, 10, form=f), repeat)
-                           for d in (T, 0.1 * T))
-            row[f"cpu_s_per_simulated_s_{form}"] = (full - short) / (0.9 * T)
-            row[f"setup_cpu_s_{form}"] = short - 0.1 * (full - short) / 0.9
-            row[f"cpu_s_per_call_of_{T:g}_s_{form}"] = full
-        row["cpu_s_per_simulated_s"] = row["cpu_s_per_simulated_s_modal"]
-        row["mechanical_states"] = plant.N
-        row["stepped_states"] = modal_form(plant).T.shape[1]
-        row["law_states"] = 0 if law is None else law.realisation()[0].shape[0]
+        short = simulate_loop(plant, law, x0, dt, 0.05, every)
+        numpy_ref = simulate_loop(plant, law, x0, dt, 0.05, every, backend="numpy")
+        agree = max(float(np.max(np.abs(getattr(short, k) - getattr(numpy_ref, k))))
+                    / max(float(np.max(np.abs(getattr(numpy_ref, k)))), 1e-300)
+                    for k in ("tip", "voltage", "kinetic", "potential", "work_diss"))
+        row = {
+            "ratio_to_bare": m["per_s"] / base["per_s"],
+            "cpu_s_per_simulated_s": m["per_s"],
+            "ratio_to_bare_whole_call": m["whole"] / base["whole"],
+            "cpu_s_per_simulated_s_whole_call": m["whole"],
+            "cpu_s_in_call": {"setup": m["setup"], "stepping": m["stepping"],
+                              "output": m["output"]},
+            "stepped_cpu_s_per_simulated_s": m["stepped_per_s"],
+            "stepped_ratio_to_bare": m["stepped_per_s"] / base["stepped_per_s"],
+            "speedup_over_stepped": m["stepped_per_s"] / m["per_s"],
+            "stepping": run.stepping,
+            "stepped_states": int(run.coordinates.shape[1]),
+            "mechanical_states": plant.N,
+            "law_states": 0 if law is None else law.realisation()[0].shape[0],
+            "checked_steps": run.checked_steps,
+            "saturated_steps": run.saturated_steps,
+            "steps": int(round(T / dt)),
+            # accuracy of the timed run, beside its cost
+            "energy_balance_rel": run.energy_balance_rel,
+            "voltage_peak_v": run.voltage_peak,
+            "voltage_peak_stepped_v": ref.voltage_peak,
+            "tip_rel_diff_vs_stepped": float(np.max(np.abs(run.tip - ref.tip))
+                                             / np.max(np.abs(ref.tip))),
+            "fused_vs_numpy_reference_rel_0.05s": agree,
+        }
+        if plant.layered:
+            dense = simulate_loop(plant, law, x0, dt, 0.5, every, form="dense")
+            row["tip_rel_err_vs_dense_24_states_0.5s"] = float(
+                np.max(np.abs(run.tip[: len(dense.tip)] - dense.tip)) / np.max(
+                    np.abs(dense.tip)))
+            row["loss_factor_mode1"] = float(plant.loss.loss_factors[0])
         out[name] = row
-    ref = out["bare_open_loop"]
-    for name in cases:
-        out[name]["ratio_to_bare"] = out[name]["cpu_s_per_simulated_s"] / ref[
-            "cpu_s_per_simulated_s"]
-        out[name]["ratio_to_bare_dense"] = (out[name]["cpu_s_per_simulated_s_dense"]
-                                            / ref["cpu_s_per_simulated_s_dense"])
+    issue_cases = [k for k in cases if k not in ("bare_open_loop", "patched_lqg")]
     out["target_ratio"] = 1.5
-    out["worst_ratio"] = max(out[k]["ratio_to_bare"] for k in cases)
-    out["worst_ratio_dense"] = max(out[k]["ratio_to_bare_dense"] for k in cases)
-    out["accuracy_constrained_layer"] = _accuracy(undamped["constrained"],
-                                                  {"open_loop": None, "dvf": dvf(),
-                                                   "ppf": ppf()}, dt)
-    out["accuracy_free_layer"] = _accuracy(undamped["free"], {"open_loop": None, "dvf": dvf(),
-                                                              "ppf": ppf()}, dt)
+    out["worst_ratio"] = max(out[k]["ratio_to_bare"] for k in issue_cases)
+    out["worst_case"] = max(issue_cases, key=lambda k: out[k]["ratio_to_bare"])
+    out["worst_ratio_cases"] = issue_cases
+    out["worst_ratio_including_lqg"] = max(out[k]["ratio_to_bare"] for k in cases)
+    out["worst_ratio_whole_call"] = max(out[k]["ratio_to_bare_whole_call"] for k in issue_cases)
+    undamped, laws = extra["undamped"], extra["laws"]
+    out["accuracy_constrained_layer"] = _accuracy(undamped["constrained"], laws, dt)
+    out["accuracy_free_layer"] = _accuracy(undamped["free"], laws, dt)
     out["load_average_after"] = os.getloadavg()
     for name in cases:
-        print(f"{name:28s} modal {out[name]['cpu_s_per_simulated_s'] * 1e3:7.3f} ms/s  "
-              f"ratio {out[name]['ratio_to_bare']:5.2f}   dense ratio "
-              f"{out[name]['ratio_to_bare_dense']:5.2f}", file=sys.stderr)
+        r = out[name]
+        print(f"{name:28s} {r['cpu_s_per_simulated_s'] * 1e3:7.3f} ms/s  ratio "
+              f"{r['ratio_to_bare']:5.2f}  whole-call {r['ratio_to_bare_whole_call']:5.2f}  "
+              f"stepped "
+              f"{r['stepped_ratio_to_bare']:5.2f}  states {r['stepped_states']}",
+              file=sys.stderr)
     return out
 
 
@@ -297,7 +371,7 @@ def main() -> None:
     rows["floating_terms_with_patch_us"] = t_patch * 1e6
     rows["floating_patch_ratio"] = t_patch / t_bare
     with single_threaded_blas():
-        loop = smart_loop(repeat, 0.2 if args.quick else 2.0)
+        loop = smart_loop(3 if args.quick else 5, 1.0 if args.quick else 4.0)
     out = {
         "machine": {"python": sys.version.split()[0], "platform": platform.platform(),
                     "cpus": os.cpu_count(), "load_average": os.getloadavg()},
