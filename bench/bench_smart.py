@@ -11,21 +11,26 @@ the patch's generalised force (body_force) added.
 
 Smart-beam loop (``smart_loop`` in the JSON; :func:`flexdyn.control.smart_beam.simulate_loop`,
 the stepping of the ``smart-beam`` scenario kind): CPU time per simulated second at the 10 kHz
-control period of the shipped smart-cantilever (L = 0.3 m, 4 bending modes) for the bare
-uniform beam (no patch, no layer, open loop), the patched beam under DVF and PPF, the patched
-beam with a constrained layer (Zener core) open, under DVF (the hybrid case) and PPF, and with
-the scenario's free Zener layer open and under DVF. Every plant is stepped by the same path,
-its real modal form (``cpu_s_per_simulated_s``, ``ratio_to_bare``: form="modal", the marginal
-CPU time of a simulated second, i.e. a run of T less a run of T / 10, so that the set-up of
-each call, ``setup_cpu_s_*``, cancels; a layered
-beam keeps 4 complex pairs + 2 relaxation states of its 24 Ritz-reduction states), and for
-comparison by dense products on every mechanical state (``*_dense``). ``accuracy_*`` holds the
-accuracy of that same modal stepping on the layered beams (without structural damping): the
-kept eigenvalues' damping and frequency against the full-mesh Zener model, the tip history
-against the dense stepping of all 24 states, the energy books, and the loss factor read from a
-stepped free decay of mode 1 against the complex-eigenvalue loss factor (target 3 %). CPU time
-is used (the machine is shared); the load average is recorded beside it. The acceptance figure
-is ``smart_loop.worst_ratio`` (target 1.5).
+control period and 1 kHz output of the shipped smart-cantilever (L = 0.3 m, 4 bending modes,
+4 s) for the bare uniform beam (the same FEM modes and structural damping, no patch, no
+input: the reference), the patched beam open, under DVF, PPF, voltage PD and LQG, the
+constrained-layer beam (Zener core) open, under DVF (the hybrid case) and PPF, and the
+scenario's free Zener layer open, under DVF and PPF. Every case runs the same default path
+(``stepping`` "fused": the law folded into one block-diagonal map per control period, a
+layered beam keeping 4 complex pairs + 2 relaxation states of its 24 Ritz-reduction states,
+a law with states adding them). ``ratio_to_bare`` (CPU time of the stepping and output parts
+inside the call, the per-call set-up excluded alike; median of the repeats, the cases
+interleaved) is the acceptance figure, ``worst_ratio`` its largest over the issue's cases
+(every case but LQG; ``worst_ratio_including_lqg`` beside it), target 1.5;
+``ratio_to_bare_whole_call`` counts the set-up too, ``stepped_*`` are the figures of the
+previous path (fused=False). Beside each cost: the run's energy balance, voltage peak, the
+steps whose command was checked and saturated, its agreement with the stepped and the numpy
+reference loops, and for a layered beam the tip error against the dense stepping of all 24
+states. ``accuracy_*`` holds the accuracy of the modal stepping on the layered beams
+(without structural damping): the kept eigenvalues' damping and frequency against the
+full-mesh Zener model, the tip history against the dense stepping, the energy books, and the
+loss factor read from a stepped free decay of mode 1 against the complex-eigenvalue loss
+factor (target 3 %). The load average is recorded before and after.
 
 Writes bench/results/smart.json with the machine information.
 

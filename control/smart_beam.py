@@ -47,6 +47,14 @@ with dense products (the reference) (Franklin, Powell & Workman, *Digital Contro
 Systems*, 3rd ed., 1998, sec. 4.3.3). The dynamics are exact for any step: the step only
 samples the law.
 
+Fused loop (the default of ``simulate_loop``): a linear plant under a linear law sampled at h
+is one discrete linear map of (xi, xk) per period, so the loop is stepped in the real modal
+form of that map (:func:`_fused_loop`; kernel :func:`~flexdyn.control.smart_kernels.
+fused_loop_run`): 2 x 2 blocks, saturated steps corrected by the deviation of the clipped
+command, the books as endpoint Stein forms, the command formed every step only until a bound
+shows it can no longer saturate nor raise the peak, the recorded channels formed in the same
+kernel. Equal to the stepped loops to round-off (tests/test_smart_fused.py).
+
 Damping ratios by mode identity: the eigenvalues of the continuous closed loop are matched to
 the open-loop real modes by the mass-weighted MAC of their displacement parts
 |phi^T M v_q|^2 / ((phi^T M phi) (v_q^H M v_q)) (Allemang & Brown, "A correlation coefficient
