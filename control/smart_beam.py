@@ -449,7 +449,7 @@ class _LoopMaps:
     mechanical state x (``modal`` None) or on the coordinates xi of a :class:`ModalForm`."""
 
     def __init__(self, plant: SmartBeamPlant, law: Any | None, h: float,
-                 modal: ModalForm | None = None) -> None:
+                 modal: ModalForm | None = None, telescope: bool = True) -> None:
         N = plant.N
         n = plant.n
         m = plant.b.shape[1]
@@ -485,7 +485,10 @@ class _LoopMaps:
             self.F[idx, modal.partner] += self.off
             N = r
             self.Gd_step = self.Gd.copy()  # the per-step form, before the telescoping
-            self._telescope(modal, h)
+            self.h = h
+            self.S = None
+            if telescope:  # the stepped kernels' books (the fused loop has its own)
+                self._telescope(modal, h)
         # the work of a held force over a step is int q' . f dt: bilinear in (x_k, f) plus
         # quadratic in f, never quadratic in x_k; the state-state block is round-off
         self.Gw[:N, :N] = 0.0
@@ -706,7 +709,7 @@ def sampled_loop_matrix(plant: SmartBeamPlant, law: Any | None, dt: float,
     the measurement taken at the period's start), state (x, xk), or (xi, xk) on the
     coordinates of ``modal`` (a :class:`ModalForm`); its spectral radius < 1 iff the sampled
     loop is stable (saturation aside)."""
-    return _LoopMaps(plant, law, check_positive("dt", dt), modal).transition()
+    return _LoopMaps(plant, law, check_positive("dt", dt), modal, telescope=False).transition()
 
 
 def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: float,
@@ -753,13 +756,15 @@ def simulate_loop(plant: SmartBeamPlant, law: Any | None, x0: ArrayLike, dt: flo
         x = modal.project(x)
     else:
         modal = None
-    maps = _LoopMaps(plant, law, h, modal)
+    try_fused = modal is not None and backend == "numba" and fused
+    maps = _LoopMaps(plant, law, h, modal, telescope=not try_fused)
     n_rec = steps // every + 1
     t = h * every * np.arange(n_rec)
-    if modal is not None and backend == "numba" and fused:
+    if try_fused:
         fl = _fused_loop(plant, law, maps, modal)
         if fl is not None:
             return _run_fused(plant, law, maps, modal, fl, x, steps, every, t, cpu0)
+        maps._telescope(modal, h)
     N = maps.N
     m = maps.m
     nk = 0 if maps.Pk is None else maps.Pk.shape[0]
