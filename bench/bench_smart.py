@@ -20,8 +20,8 @@ scenario's free Zener layer open, under DVF and PPF. Every case runs the same de
 layered beam keeping 4 complex pairs + 2 relaxation states of its 24 Ritz-reduction states,
 a law with states adding them). ``ratio_to_bare`` (CPU time of the stepping and output parts
 inside the call, the per-call set-up excluded alike; median of the repeats, the cases
-interleaved) is the acceptance figure, ``worst_ratio`` its largest over the issue's cases
-(every case but LQG; ``worst_ratio_including_lqg`` beside it), target 1.5;
+interleaved) is the acceptance figure, ``worst_ratio`` its largest over the smart cases
+(``worst_ratio_without_lqg`` beside it), target 1.5;
 ``ratio_to_bare_whole_call`` counts the set-up too, ``stepped_*`` are the figures of the
 previous path (fused=False). Beside each cost: the run's energy balance, voltage peak, the
 steps whose command was checked and saturated, its agreement with the stepped and the numpy
@@ -299,13 +299,13 @@ def smart_loop(repeat: int, T: float) -> dict:
                     np.abs(dense.tip)))
             row["loss_factor_mode1"] = float(plant.loss.loss_factors[0])
         out[name] = row
-    issue_cases = [k for k in cases if k not in ("bare_open_loop", "patched_lqg")]
+    smart = [k for k in cases if k != "bare_open_loop"]
     out["target_ratio"] = 1.5
-    out["worst_ratio"] = max(out[k]["ratio_to_bare"] for k in issue_cases)
-    out["worst_case"] = max(issue_cases, key=lambda k: out[k]["ratio_to_bare"])
-    out["worst_ratio_cases"] = issue_cases
-    out["worst_ratio_including_lqg"] = max(out[k]["ratio_to_bare"] for k in cases)
-    out["worst_ratio_whole_call"] = max(out[k]["ratio_to_bare_whole_call"] for k in issue_cases)
+    out["worst_ratio"] = max(out[k]["ratio_to_bare"] for k in smart)
+    out["worst_case"] = max(smart, key=lambda k: out[k]["ratio_to_bare"])
+    out["worst_ratio_without_lqg"] = max(out[k]["ratio_to_bare"] for k in smart
+                                         if k != "patched_lqg")
+    out["worst_ratio_whole_call"] = max(out[k]["ratio_to_bare_whole_call"] for k in smart)
     undamped, laws = extra["undamped"], extra["laws"]
     out["accuracy_constrained_layer"] = _accuracy(undamped["constrained"], laws, dt)
     out["accuracy_free_layer"] = _accuracy(undamped["free"], laws, dt)
