@@ -316,6 +316,7 @@ def fused_loop_run(p1, q1, p2, q2, K, Kn, Gam, lim, Hw, Jw, Hd, Jd, Fp, tip, z0,
                         bound = 0.0
                         for j in range(P):
                             bound += Kn[i, j] * np.sqrt(a[j] * a[j] + b[j] * b[j])
+                        bound *= 1.0 + 1e-9  # margin for the round-off of later steps
                         if not bound < lim[i]:
                             ok = False
                         if bound > top:
