@@ -24,7 +24,8 @@ energies of points are mutually exact. In the plane this is the angle theta + v'
 Dynamics
 --------
 The body is a set of mass points (piecewise Gauss points of ``basis.breakpoints``, mass
-rhoA w_g) plus an optional rigid tip body (mass and rotary inertia) at s = L and, in 3-D, torsional
+rhoA w_g, or rhoA(x_g) w_g for a section that varies along the beam: ``line_density``) plus an
+optional rigid tip body (mass and rotary inertia) at s = L and, in 3-D, torsional
 rotors: each slice carries the polar moment rhoIp w_g about F's x axis with angular velocity
 omega_F + phi_dot e_x (the tilt of a slice by the bending slopes is neglected in its rotary inertia,
 as Euler-Bernoulli theory neglects the rotary inertia of bending; the inertia rhoIp e_x e_x^T is
@@ -103,7 +104,7 @@ call: copy them to keep them. SI units throughout.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -288,7 +289,8 @@ class _FloatingBase:
     def __init__(self, basis: ModalBasis, *, s_ref: float = 0.0, s_origin: float = 0.0,
                  tip_mass: float = 0.0, tip_inertia: Any = 0.0, damping: ArrayLike | None = None,
                  gravity: ArrayLike | None = None, points: Mapping[str, float] | None = None,
-                 quad_order: int | None = None) -> None:
+                 quad_order: int | None = None,
+                 line_density: Callable[[Array], Array] | None = None) -> None:
         if not isinstance(basis, ModalBasis):
             raise NonPhysicalError(f"basis: expected a ModalBasis, got {type(basis).__name__}",
                                    name="basis", expected="ModalBasis", got=type(basis).__name__)
@@ -336,9 +338,16 @@ class _FloatingBase:
 
         # mass points: Gauss points of the beam, then the tip mass at s = L
         xg, wg = gauss_points(bp, self.quad_order)
-        rhoA = float(self.props.rhoA)
+        if line_density is None:
+            dens = float(self.props.rhoA) * wg
+        else:
+            dens = np.asarray(line_density(xg), dtype=float).reshape(-1) * wg
+            if dens.shape != wg.shape or not np.all(np.isfinite(dens)) or np.any(dens < 0):
+                raise NonPhysicalError("line_density: expected finite values >= 0 [kg/m] at "
+                                       f"the {wg.size} mass points, got {dens!r}",
+                                       name="line_density", expected=">= 0", got=dens)
         s_pts = np.concatenate((xg, [L]))
-        m_pts = np.concatenate((rhoA * wg, [self.tip_mass]))
+        m_pts = np.concatenate((dens, [self.tip_mass]))
         self._mass_points = _stations(basis, s_pts, self.s_ref, self.s_origin,
                                       self._components, self.quad_order, self.foreshortening)
         self.m = m_pts
@@ -498,6 +507,10 @@ class FloatingBeam(_FloatingBase):
         {name: s} material points to precompute (attachments).
     quad_order : int, optional
         Gauss points per breakpoint interval (default max(6, ceil((2 n + 12) / n_int))).
+    line_density : callable, optional
+        ``line_density(x) -> (P,)`` mass per unit length [kg/m] at the stations x (P,) [m]
+        (a beam whose section varies, e.g. with bonded patches, constant between the basis's
+        breakpoints); None: the uniform ``basis.props.rhoA``.
     foreshortening : bool
         Keep the axial foreshortening u_f = eta^T S eta / 2 (default). False sets S = 0 (r =
         (s - s_origin, v)): the centrifugal stiffening disappears while the rotating-frame
@@ -517,7 +530,7 @@ class FloatingBeam(_FloatingBase):
         package default.
     **kwargs
         ``s_ref``, ``s_origin``, ``tip_mass``, ``tip_inertia``, ``damping``, ``gravity``,
-        ``points`` and ``quad_order`` above (shared with :class:`FloatingBeam3D`).
+        ``points``, ``quad_order`` and ``line_density`` above (shared with :class:`FloatingBeam3D`).
 
     Notes
     -----

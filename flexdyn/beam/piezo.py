@@ -475,6 +475,46 @@ class PatchedBeam:
                         len(self.segment_sections) - 1))
         return self.segment_sections[i].props
 
+    def line_density(self, x: ArrayLike) -> FloatArray:
+        """Mass per unit length [kg/m] at the stations x (m,) [m]: the composite section's
+        rhoA (host + the covering patches when ``include_mass``), the segment to the right at
+        an edge.
+
+        Parameters
+        ----------
+        x : array_like, shape (m,)
+            Stations along the beam [m], in [0, L].
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            rho A [kg/m].
+        """
+        xs = np.atleast_1d(np.asarray(x, dtype=float))
+        i = np.clip(np.searchsorted(self.edges, xs, side="right") - 1, 0,
+                    len(self.segment_sections) - 1)
+        rho = np.array([s.props.rhoA for s in self.segment_sections])
+        return rho[i]
+
+    def ritz_basis(self, basis: ModalBasis, quad_order: int = 12) -> PatchedBasis:
+        """The shapes of ``basis`` (e.g. the host's assumed modes) with the patches' mass and
+        bending stiffness added by Rayleigh-Ritz integrals over the patched segments
+        (:class:`PatchedBasis`).
+
+        Parameters
+        ----------
+        basis : ModalBasis
+            The host beam's basis (its stiffness and mass are the host's).
+        quad_order : int
+            Gauss points per patched segment.
+
+        Returns
+        -------
+        PatchedBasis
+            The same shapes, stiffness and mass of the patched beam.
+        """
+        return PatchedBasis(basis, self, quad_order)
+
     # --- FEM --------------------------------------------------------------------------------
     def fem_beam(self, n_elements: int, bc: str | None = "clamped-free",
                  kind: str = "planar") -> FEMBeam:
@@ -570,6 +610,79 @@ class PatchedBeam:
             raise ShapeError(f"V: expected shape ({len(idx)},), got {Va.shape}", name="V",
                              expected=(len(idx),), got=Va.shape)
         return Bb @ np.minimum(np.maximum(Va, -lim), lim)
+
+
+class PatchedBasis(ModalBasis):
+    """The shapes of a host basis with the patches' mass and stiffness added (Rayleigh-Ritz).
+
+    On each segment of the :class:`PatchedBeam` the composite section differs from the
+    host's by dEI = EI_c - EI_h (the composite about its neutral axis, when
+    ``include_stiffness``) and d(rhoA) (when ``include_mass``); the Ritz integrals over the
+    shapes Psi of the parent basis give
+
+        K = K_h + sum_seg int dEI Psi''^T Psi'' dx,      M = M_h + sum_seg int d(rhoA) Psi^T Psi dx,
+
+    by Gauss-Legendre quadrature on each segment (the shapes are smooth inside it). The
+    shapes are not re-solved: with the host's assumed modes the patched beam's modes are
+    approximated in the span of the host's (Rayleigh-Ritz; the error falls as modes are
+    added). ``breakpoints`` join the parent's and the patch edges, so a floating-frame body's
+    quadrature of :meth:`PatchedBeam.line_density` is piecewise smooth.
+
+    Parameters
+    ----------
+    parent : ModalBasis
+        Host basis (its stiffness and mass those of the bare host and its boundary bodies).
+    patched : PatchedBeam
+        The patches (same length); bending in plane 'v' only.
+    quad_order : int
+        Gauss points per patched segment (>= 2).
+    """
+
+    def __init__(self, parent: ModalBasis, patched: PatchedBeam, quad_order: int = 12) -> None:
+        from flexdyn.beam.basis import gauss_points
+
+        if abs(parent.length - patched.length) > 1e-12 * patched.length:
+            raise NonPhysicalError(f"basis: expected a beam of length {patched.length}, got "
+                                   f"{parent.length}", name="basis", expected=patched.length,
+                                   got=parent.length)
+        if patched.host is None:
+            raise NonPhysicalError("patched: a Ritz basis needs the host section, got None",
+                                   name="props", expected="BeamProperties", got=None)
+        if int(quad_order) < 2:
+            raise NonPhysicalError(f"quad_order: expected >= 2, got {quad_order}",
+                                   name="quad_order", expected=">= 2", got=quad_order)
+        for k, p in enumerate(patched.patches):
+            if not (isinstance(p, Patch) and p.plane == "v"):
+                raise NonPhysicalError(f"patches[{k}]: a Ritz basis takes bending patches on "
+                                       f"the +/-y faces, got {p!r}", name="patches",
+                                       expected="Patch on '+y' | '-y'", got=repr(p))
+        self.parent = parent
+        self.patched = patched
+        self.props = parent.props
+        self.n = parent.n
+        self.components = parent.components
+        self.breakpoints = np.union1d(np.asarray(parent.breakpoints, float), patched.edges)
+        self.frequencies_hz = None
+        K = np.array(parent.stiffness, dtype=float)
+        M = np.array(parent.mass, dtype=float)
+        host = patched.host
+        for k, sec in enumerate(patched.segment_sections):
+            if not sec.patches:
+                continue
+            dEI = sec.props.EIz - host.EIz
+            dm = sec.props.rhoA - host.rhoA
+            x, w = gauss_points(patched.edges[k:k + 2], int(quad_order))
+            if dEI:
+                S2 = parent.shapes(x, "v", 2)
+                K += dEI * (S2 * w[:, None]).T @ S2
+            if dm:
+                S0 = parent.shapes(x, "v", 0)
+                M += dm * (S0 * w[:, None]).T @ S0
+        self.stiffness = 0.5 * (K + K.T)
+        self.mass = 0.5 * (M + M.T)
+
+    def shapes(self, x: ArrayLike, component: str = "v", deriv: int = 0) -> FloatArray:
+        return self.parent.shapes(x, component, deriv)
 
 
 def _basis_of(obj: Any) -> ModalBasis:

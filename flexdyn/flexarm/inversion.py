@@ -279,6 +279,12 @@ class LinearModel:
         Tangent stiffness incl. gravity (n_nu, n_nu).
     E : ndarray
         Input map (n_nu, nj).
+    B_v : ndarray, optional
+        Generalised force per patch volt in nu, T^T B_p (n_nu, n_patches) [N m / V]
+        (:meth:`~flexdyn.flexarm.model.FlexArm.patch_input_matrix`); None: no patches.
+    C_q : ndarray, optional
+        Patch charges per coordinate, C_p T (n_patches, n_nu) [C] (= B_v^T); None: no
+        patches.
     """
 
     nu0: Array
@@ -287,6 +293,8 @@ class LinearModel:
     D: Array
     K: Array
     E: Array
+    B_v: Array | None = None
+    C_q: Array | None = None
 
     @property
     def A(self) -> Array:
@@ -300,19 +308,53 @@ class LinearModel:
         """Input matrix (2 n_nu, nj)."""
         return np.vstack([np.zeros_like(self.E), np.linalg.solve(self.B, self.E)])
 
-    def state_space(self, C: ArrayLike):  # noqa: ANN201 - python-control StateSpace
-        """python-control ``StateSpace`` from u to y = C x (C (ny, n_nu): position outputs).
+    @property
+    def B_volt(self) -> Array:
+        """Input matrix (2 n_nu, n_patches) of the patch voltages [V]."""
+        Bv = self._patch("B_v")
+        return np.vstack([np.zeros_like(Bv), np.linalg.solve(self.B, Bv)])
+
+    def _patch(self, name: str) -> Array:
+        M = getattr(self, name)
+        if M is None or M.size == 0:
+            raise NonPhysicalError(f"{name}: the arm has no piezoelectric patches; expected "
+                                   "FlexArm(patches=...)", name=name, expected="patches",
+                                   got=None)
+        return M
+
+    def state_space(self, C: ArrayLike | str, inputs: str = "torque"
+                    ):  # noqa: ANN201 - python-control StateSpace
+        """python-control ``StateSpace`` from the inputs to y = C x (position outputs).
 
         Parameters
         ----------
-        C : array_like, shape (ny, n_nu)
-            Output matrix on the minimal coordinates.
+        C : array_like, shape (ny, n_nu), or str
+            Output matrix on the minimal coordinates, or ``"charge"`` (the patch charges
+            C_q [C]).
+        inputs : str
+            ``"torque"`` (u = tau - tau0 [N m], (nj,)), ``"voltage"`` (the patch voltages
+            [V], (n_patches,)) or ``"both"`` (torques, then voltages).
         """
         import control
 
+        if isinstance(C, str):
+            if C != "charge":
+                raise NonPhysicalError(f"C: expected a matrix or 'charge', got {C!r}",
+                                       name="C", expected="matrix | 'charge'", got=C)
+            C = self._patch("C_q")
         C = np.atleast_2d(np.asarray(C, float))
+        if inputs == "torque":
+            Bx = self.B_in
+        elif inputs == "voltage":
+            Bx = self.B_volt
+        elif inputs == "both":
+            Bx = np.hstack([self.B_in, self.B_volt])
+        else:
+            raise NonPhysicalError(f"inputs: expected 'torque', 'voltage' or 'both', got "
+                                   f"{inputs!r}", name="inputs",
+                                   expected=("torque", "voltage", "both"), got=inputs)
         Cx = np.hstack([C, np.zeros_like(C)])
-        return control.ss(self.A, self.B_in, Cx, np.zeros((C.shape[0], self.E.shape[1])))
+        return control.ss(self.A, Bx, Cx, np.zeros((C.shape[0], Bx.shape[1])))
 
 
 def _static_force(arm: FlexArm, nu: Array) -> Array:
@@ -341,8 +383,10 @@ def linear_model(arm: FlexArm, theta: ArrayLike) -> LinearModel:
         p[c] += _FD
         m[c] -= _FD
         K[:, c] = (_static_force(arm, p) - _static_force(arm, m)) / (2.0 * _FD)
+    Bv = t.T.T @ arm.patch_input_matrix() if arm.n_patches else None
     return LinearModel(nu0=nu0, tau0=np.asarray(tau0, float), B=t.B.copy(), D=t.D.copy(),
-                       K=0.5 * (K + K.T), E=np.asarray(arm.E, float).copy())
+                       K=0.5 * (K + K.T), E=np.asarray(arm.E, float).copy(), B_v=Bv,
+                       C_q=None if Bv is None else Bv.T.copy())
 
 
 def output_matrix(arm: FlexArm, output: str | ArrayLike = "actuated",

@@ -60,6 +60,21 @@ mass, centre of mass and in-plane anisotropy (rod slender along the link, hub an
 isotropic in the plane). The potentials enter ``potential_energy``: kinetic energy relative to
 the orbiting frame plus potential is the Jacobi integral.
 
+Piezoelectric patches (``patches=``; :mod:`flexdyn.beam.piezo`, the thin-patch laminar model
+of Crawley & de Luis 1987 and Preumont, *Vibration Control of Active Structures*, 2011, ch. 4):
+the patches of link i are a :class:`~flexdyn.beam.piezo.PatchedBeam` on that link's beam, x from
+the link's root. A voltage V_k gives the generalised force B_p V with column k = g_k [phi'(x2) -
+phi'(x1)] on the link's modal rows (the moment pair is self-equilibrated: nothing on the frame
+coordinates); the patch read as a sensor holds the charge Q_k = g_k [v'(x2) - v'(x1)], exactly
+linear in the modal coordinates, C_p = B_p^T. With ``patch_structure`` (default) the patches'
+mass and bending stiffness belong to the link: FEM links are meshed with a node at every patch
+edge and composite sections per element (the modes are those of the patched beam); assumed-mode
+links keep the host's shapes and add the patches' stiffness and mass by Rayleigh-Ritz integrals
+over the patched segments (:class:`~flexdyn.beam.piezo.PatchedBasis`); in both the floating
+body's mass points carry the composite rhoA(x), so the exact inertia includes the patches. The
+carried-mass boundary condition of the inboard bases counts the URDF masses only (it chooses
+shapes, not the inertia). The electromechanical back-coupling is neglected (O(k31^2)).
+
 Coordinates of the user: nu = (theta (nj), delta (modal coordinates, link order), q_m
 (flexible joints, joint order), base (nb: 0, 1 or 3)); :meth:`FlexArm.configure` maps
 (nu, nudot) to (q, v);
@@ -69,7 +84,7 @@ Coordinates of the user: nu = (theta (nj), delta (modal coordinates, link order)
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -82,8 +97,9 @@ from flexdyn.assembly.planar import Assembly, Attachment, Body, FlexBody, RigidB
 from flexdyn.assembly.platform import Platform2D
 from flexdyn.beam.analytic import AnalyticBasis
 from flexdyn.beam.damping import modal_damping
-from flexdyn.beam.fem_basis import fem_basis
+from flexdyn.beam.fem_basis import FEMBasis, fem_basis
 from flexdyn.beam.floating import FloatingBeam
+from flexdyn.beam.piezo import Patch, PatchedBeam
 from flexdyn.errors import NonPhysicalError, ShapeError, check_nonnegative, check_positive
 from flexdyn.flexarm.skeleton import LinkSpec, Skeleton, read_skeleton
 
@@ -337,6 +353,20 @@ class FlexArm:
         With a platform in orbit: Hill's (Clohessy-Wiltshire) field, tidal + centrifugal and
         Coriolis, on every link's mass distribution (module docstring); off by default (the
         arm then moves as in an inertial frame, only the platform feels the orbit).
+    patches : mapping of int to sequence of Patch, optional
+        Bonded piezoelectric patches per flexible link (link index, 0-based -> patches on
+        that link's beam, x1 and x2 measured from the link's root along the beam, faces
+        "+y" / "-y": bending in the plane of motion; :mod:`flexdyn.beam.piezo` states the sign
+        convention). Patches are numbered in link order, then in the order given
+        (``n_patches`` in all). See "Piezoelectric patches" in the module docstring.
+    patch_depth : float or mapping of int to float, optional
+        Host depth along y [m] of the patched links (the faces sit at +/- depth / 2); None:
+        the depth of a solid rectangle with the link's EA and EI, sqrt(12 EI / EA).
+    patch_structure : bool
+        Add each patch's mass and bending stiffness to its link (default); False: the link
+        keeps the host's section and the patch mid-plane sits at depth / 2 + t_p / 2 from the
+        host axis (:class:`~flexdyn.beam.piezo.PatchedBeam` ``include_stiffness`` and
+        ``include_mass``).
     """
 
     def __init__(self, skeleton: Skeleton | str | Path, flexible: Sequence[int] | None = None, *,
@@ -347,7 +377,10 @@ class FlexArm:
                  joint_damping: float | Sequence[float] = 0.0,
                  joints: Sequence[FlexibleJoint | None] | None = None,
                  coupling: str = "full", hub_rotors: str = "link",
-                 platform: Platform2D | None = None, orbital_terms: bool = False) -> None:
+                 platform: Platform2D | None = None, orbital_terms: bool = False,
+                 patches: Mapping[int, Sequence[Patch]] | None = None,
+                 patch_depth: float | Mapping[int, float] | None = None,
+                 patch_structure: bool = True) -> None:
         sk = skeleton if isinstance(skeleton, Skeleton) else read_skeleton(skeleton)
         self.skeleton = sk
         nj = sk.n
@@ -398,6 +431,9 @@ class FlexArm:
         n_modes = _per_link("n_modes", n_modes, nj)
         zetas = _per_link("modal_damping_ratio", modal_damping_ratio, nj)
         self.n_modes = tuple(int(n) for n in n_modes)
+        self.patch_structure = bool(patch_structure)
+        self.patched: dict[int, PatchedBeam] = self._patched_beams(patches, patch_depth,
+                                                                   stiffness_scale)
         self.modal_damping_ratio = tuple(float(z) for z in zetas)
         self.n_elements = int(n_elements)
 
@@ -451,18 +487,28 @@ class FlexArm:
                 elif carried == "mass":
                     bJ = 0.0
                 n = int(n_modes[i])
+                pb = self.patched.get(i)
+                density = None
                 if method == "amm":
                     basis = AnalyticBasis(props, "clamped-free", n, tip_mass=bm, tip_inertia=bJ)
+                    if pb is not None and patch_structure:
+                        basis = pb.ritz_basis(basis)
+                elif pb is not None and patch_structure:
+                    beam = pb.fem_beam(int(n_elements), bc="clamped-free")
+                    beam.add_point_mass(-1, bm, bJ)
+                    basis = FEMBasis(beam, n)
                 else:
                     basis = fem_basis(props, "clamped-free", int(n_elements), n, tip_mass=bm,
                                       tip_inertia=bJ)
+                if pb is not None and patch_structure:
+                    density = pb.line_density
                 self.bases[i] = basis
                 D = None
                 if zetas[i]:
                     D = modal_damping(basis.mass, basis.stiffness, float(zetas[i]))
                 fb = FloatingBeam(basis, s_ref=0.0, s_origin=0.0, tip_mass=tip_m,
                                   tip_inertia=tip_J, damping=D, gravity=g,
-                                  points={"root": 0.0, "tip": lk.length})
+                                  points={"root": 0.0, "tip": lk.length}, line_density=density)
                 bodies.append(HubBeamBody(self.link_names[i], fb, hub_m, hub_J, n_orb))
             else:
                 m, cx, Ic = _rigid_link(lk, hub_m, hub_J, tip_m, tip_J)
@@ -567,11 +613,141 @@ class FlexArm:
         self.B_rotor = np.zeros((self.n_nu, self.n_nu))
         self.B_rotor[np.arange(nj), np.arange(nj)] = self.rotor_J
         self.has_rotors = bool(np.any(self.rotor_J))
+        # patch voltages -> generalised force (constant: the moment pairs act on the modal rows)
+        self.patch_links = tuple(i for i in sorted(self.patched)
+                                 for _ in self.patched[i].patches)
+        self.n_patches = len(self.patch_links)
+        Bp = np.zeros((self.nv, self.n_patches))
+        lim = np.full(self.n_patches, np.inf)
+        k = 0
+        for i in sorted(self.patched):
+            pb = self.patched[i]
+            s = asm.slices[self.link_names[i]]
+            m = len(pb.patches)
+            Bp[s.start + 3:s.stop, k:k + m] = pb.input_matrix(self.bases[i])
+            lim[k:k + m] = [np.inf if p.voltage_limit is None else p.voltage_limit
+                            for p in pb.patches]
+            k += m
+        self._B_patch = Bp
+        self.patch_limits = lim
+        self.patch_capacitances = np.concatenate(
+            [self.patched[i].capacitances for i in sorted(self.patched)] or [np.zeros(0)])
         for a in (self.G, self.S, self.E, self.K_joint, self.D_joint, self.K_body, self.D_body,
-                  self.B_rotor, self.rotor_J):
+                  self.B_rotor, self.rotor_J, self._B_patch, self.patch_limits,
+                  self.patch_capacitances):
             a.setflags(write=False)
 
     # ------------------------------------------------------------------------------------------
+    def _patched_beams(self, patches: Mapping[int, Sequence[Patch]] | None,
+                       depth: float | Mapping[int, float] | None,
+                       stiffness_scale: float) -> dict[int, PatchedBeam]:
+        """The :class:`PatchedBeam` of every patched link (validated; module docstring)."""
+        out: dict[int, PatchedBeam] = {}
+        if not patches:
+            return out
+        if not isinstance(patches, Mapping):
+            raise NonPhysicalError(f"patches: expected a mapping link index -> patches, got "
+                                   f"{type(patches).__name__}", name="patches",
+                                   expected="Mapping[int, Sequence[Patch]]",
+                                   got=type(patches).__name__)
+        sk = self.skeleton
+        for key, plist in patches.items():
+            i = int(key)
+            if i != key or not 0 <= i < self.nj:
+                raise NonPhysicalError(f"patches: expected link indices 0..{self.nj - 1}, got "
+                                       f"{key!r}", name="patches", expected=f"0..{self.nj - 1}",
+                                       got=key)
+            lk = sk.links[i]
+            if i not in self.flexible:
+                raise NonPhysicalError(f"patches: link {i} ({lk.name}) is rigid; expected a "
+                                       f"flexible link {list(self.flexible)}", name="patches",
+                                       expected=list(self.flexible), got=i)
+            plist = list(plist)
+            if not plist:
+                continue
+            for k, p in enumerate(plist):
+                if not isinstance(p, Patch) or p.plane != "v":
+                    raise NonPhysicalError(f"patches[{i}][{k}]: expected a Patch on face '+y' "
+                                           f"or '-y' (bending in the plane of motion), got "
+                                           f"{p!r}", name="patches",
+                                           expected="Patch on '+y' | '-y'", got=repr(p))
+                if p.x2 > lk.length * (1.0 + 1e-12):
+                    raise NonPhysicalError(f"patches[{i}][{k}]: expected the patch inside link "
+                                           f"{lk.name} [0, {lk.length}] m, got [{p.x1}, {p.x2}]",
+                                           name="x2", expected=f"<= {lk.length}", got=p.x2)
+            props = lk.beam.scaled(stiffness_scale) if stiffness_scale != 1.0 else lk.beam
+            d = depth.get(i) if isinstance(depth, Mapping) else depth
+            if d is None:
+                if props.EA is None:
+                    raise NonPhysicalError(f"patch_depth: link {lk.name} gives EI only; "
+                                           "expected its depth (patch_depth) or EA and EI "
+                                           f"(E, rho, section) in {sk.urdf_path.name}",
+                                           name="patch_depth", expected="> 0", got=None)
+                d = math.sqrt(12.0 * props.EIz / props.EA)
+            check_positive("patch_depth", d)
+            out[i] = PatchedBeam(props, plist, depth_y=float(d),
+                                 include_stiffness=self.patch_structure,
+                                 include_mass=self.patch_structure)
+        return out
+
+    def patch_input_matrix(self) -> Array:
+        """Generalised force per volt of the patches, B_p (nv, n_patches) [N m / V per unit
+        eta]: column k = g_k [phi'(x2) - phi'(x1)] on the modal rows of its link, zero
+        elsewhere (the moment pair is self-equilibrated; sign convention of
+        :mod:`flexdyn.beam.piezo`). Q = B_p V.
+
+        Returns
+        -------
+        ndarray, shape (nv, n_patches)
+            B_p (read-only).
+        """
+        return self._B_patch
+
+    def patch_output_matrix(self) -> Array:
+        """Sensor charge per assembly coordinate, C_p = B_p^T (n_patches, nv) [C per unit
+        eta]: Q_k = g_k [w'(x2) - w'(x1)] (reciprocal patches, :mod:`flexdyn.beam.piezo`).
+
+        Returns
+        -------
+        ndarray, shape (n_patches, nv)
+            C_p.
+        """
+        return self._B_patch.T
+
+    def patch_charges(self, q: ArrayLike) -> Array:
+        """Short-circuit charges Q = C_p q [C] of every patch read as a sensor.
+
+        Parameters
+        ----------
+        q : array_like, shape (nv,)
+            Assembly coordinates [m, rad, per unit eta].
+
+        Returns
+        -------
+        ndarray, shape (n_patches,)
+            Charges [C].
+        """
+        return self._B_patch.T @ np.asarray(q, float)
+
+    def saturate_voltages(self, V: ArrayLike) -> Array:
+        """Voltages (n_patches,) [V] clipped to each patch's ``voltage_limit``.
+
+        Parameters
+        ----------
+        V : array_like, shape (n_patches,)
+            Commanded voltages [V].
+
+        Returns
+        -------
+        ndarray, shape (n_patches,)
+            Applied voltages [V].
+        """
+        Va = np.asarray(V, float).reshape(-1)
+        if Va.shape != (self.n_patches,):
+            raise ShapeError(f"voltage: expected shape ({self.n_patches},), got {Va.shape}",
+                             name="voltage", expected=(self.n_patches,), got=Va.shape)
+        return np.minimum(np.maximum(Va, -self.patch_limits), self.patch_limits)
+
     def _carried(self, i: int, joints: Sequence) -> tuple[float, float]:
         """Mass [kg] and inertia about joint i+2 (link i's tip) [kg m^2] of everything outboard
         of link i (index 0-based), the chain stretched straight; the rotary inertia of a hub
@@ -876,6 +1052,13 @@ class FlexArmSystem:
     to the orbiting frame and the potential includes the gravity-gradient and centrifugal
     terms: kinetic + potential is the Jacobi integral.
 
+    Patch voltages (an arm with ``n_patches`` > 0): ``voltage(t, x) -> (n_patches,)`` [V] is
+    saturated at each patch's limit (:meth:`FlexArm.saturate_voltages`) and acts as B_p V;
+    its power V . (B_p^T v) = V . dQ/dt (the electrical work delivered to the structure)
+    enters W_in, so the energy balance books it. A law with a ``latch(t, x)`` method (e.g.
+    :class:`flexdyn.control.sampled.ZeroOrderHold`) is latched in :meth:`begin_step`. The
+    channels add voltage (applied) and charge (n_patches,).
+
     Parameters
     ----------
     arm : FlexArm
@@ -887,10 +1070,14 @@ class FlexArmSystem:
     base_moment : callable, optional
         ``base_moment(t, q, v) -> float`` pitch control moment on the platform [N m]; None:
         none. Only with a platform.
+    voltage : callable, optional
+        ``voltage(t, x) -> (n_patches,)`` patch voltages [V] (x the state); None: every
+        patch short-circuited (V = 0). Only on an arm with patches.
     """
 
     def __init__(self, arm: FlexArm, torque: Callable | None = None,
-                 projection: bool = True, base_moment: Callable | None = None) -> None:
+                 projection: bool = True, base_moment: Callable | None = None,
+                 voltage: Callable | None = None) -> None:
         self.arm = arm
         self.torque = torque
         self.projection = projection
@@ -899,6 +1086,11 @@ class FlexArmSystem:
                                    "base", name="base_moment", expected="platform",
                                    got="fixed base")
         self.base_moment = base_moment
+        if voltage is not None and not arm.n_patches:
+            raise NonPhysicalError("voltage: expected an arm with piezoelectric patches, got "
+                                   "none", name="voltage", expected="FlexArm(patches=...)",
+                                   got=None)
+        self.voltage = voltage
         self.units = {"q": "rad|m", "v": "rad/s|m/s", "theta": "rad", "thetadot": "rad/s",
                       "delta": "modal", "tau": "N m", "tip_deflection": "m",
                       "kinetic_energy": "J", "potential_energy": "J", "work_in": "J",
@@ -907,7 +1099,10 @@ class FlexArmSystem:
             self._pitch = int(arm.base_idx[arm.platform.pitch_index])
             self.units.update({"base": "m|rad", "pitch": "rad", "pitch_rate": "rad/s",
                                "base_moment": "N m", "momentum": "kg m/s|kg m^2/s"})
+        if arm.n_patches:
+            self.units.update({"voltage": "V", "charge": "C"})
         self._zero = np.zeros(arm.nj)
+        self._zero_v = np.zeros(arm.n_patches)
 
     def initial_state(self, nu: ArrayLike, nudot: ArrayLike | None = None) -> Array:
         """State x0 (2 nv + 2,) of the arm placed at the minimal coordinates nu with rates
@@ -937,6 +1132,12 @@ class FlexArmSystem:
     def _tau(self, t: float, q: Array, v: Array) -> Array:
         return self._zero if self.torque is None else np.asarray(self.torque(t, q, v), float)
 
+    def _volts(self, t: float, x: Array) -> Array:
+        """Applied (saturated) patch voltages (n_patches,) [V]."""
+        if self.voltage is None:
+            return self._zero_v
+        return self.arm.saturate_voltages(self.voltage(t, x))
+
     def _u(self, t: float, q: Array, v: Array) -> float:
         return 0.0 if self.base_moment is None else float(self.base_moment(t, q, v))
 
@@ -953,6 +1154,9 @@ class FlexArmSystem:
         latch = getattr(self.torque, "latch", None)
         if latch is not None:
             latch(t, *self.split(x))
+        latch = getattr(self.voltage, "latch", None)
+        if latch is not None:
+            latch(t, x)
 
     def rhs(self, t: float, x: Array) -> Array:
         """State derivative dx/dt (coupling "full": constrained assembly dynamics;
@@ -969,10 +1173,19 @@ class FlexArmSystem:
         q, v = self.split(x)
         tau = self._tau(t, q, v)
         u = self._u(t, q, v) if arm.nb else 0.0
+        Qv = None
+        if self.voltage is not None:
+            Qv = arm.patch_input_matrix() @ self._volts(t, x)
+        if Qv is not None and arm.coupling != "full":
+            raise NonPhysicalError("voltage: the alternate coupling takes joint torques only",
+                                   name="voltage", expected="coupling 'full'",
+                                   got=arm.coupling)
         if arm.coupling == "full" and not arm.has_rotors:
             Q = arm.joint_force(q, v, tau)
             if u:
                 Q[self._pitch] += u
+            if Qv is not None:
+                Q += Qv
             a, _ = planar.constrained_dynamics(arm.asm, q, v, Q)
         elif u:
             raise NonPhysicalError("base_moment: the minimal-form paths (joint-rate rotors, "
@@ -983,12 +1196,17 @@ class FlexArmSystem:
             from flexdyn.flexarm.minimal_form import flexible_arm_terms
 
             st = flexible_arm_terms(arm, q, v)
-            a = st.T @ np.linalg.solve(st.B, st.E @ tau + st.rhs) + st.a0
+            f = st.E @ tau + st.rhs
+            if Qv is not None:
+                f = f + st.T.T @ Qv
+            a = st.T @ np.linalg.solve(st.B, f) + st.a0
         else:
             from flexdyn.flexarm.minimal_form import alternate_accelerations
 
             a = alternate_accelerations(arm, q, v, tau)
         p_in = float(tau @ (arm.E.T @ (arm.S @ v))) + (u * float(v[self._pitch]) if u else 0.0)
+        if Qv is not None:
+            p_in += float(Qv @ v)
         p_diss = planar.dissipation_power(arm.asm, q, v) + arm.joint_dissipation(q, v)
         return np.concatenate([v, a, [p_in, p_diss]])
 
@@ -1032,6 +1250,9 @@ class FlexArmSystem:
                "kinetic_energy": np.array(T), "potential_energy": np.array(V),
                "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
                "residual_m": np.array(np.max(np.abs(phi), initial=0.0))}
+        if arm.n_patches:
+            out["voltage"] = self._volts(t, x).copy()
+            out["charge"] = arm.patch_charges(q)
         if arm.nb:
             from flexdyn.flexarm.moving_base import momentum
 

@@ -147,7 +147,7 @@ def _tables(fb: FloatingBeam, hub_mass: float) -> tuple[Array, Array, Array, Arr
     L, n = float(fb.length), int(fb.n)
     xg, wg = gauss_points(np.asarray(basis.breakpoints, float), fb.quad_order)
     s = np.concatenate(([0.0], xg, [L]))
-    m = np.concatenate(([hub_mass], float(fb.props.rhoA) * wg, [fb.tip_mass]))
+    m = np.concatenate(([hub_mass], fb.m[:-1], [fb.tip_mass]))  # the body's own point masses
     ph = np.asarray(basis.shapes(s, "v", 0), float)
     Sm = (foreshortening_matrices(basis, s, 0.0, ("v",), fb.quad_order)
           if fb.foreshortening else np.zeros((s.size, n, n)))
