@@ -622,7 +622,7 @@ class PatchedBasis(ModalBasis):
 
         K = K_h + sum_seg int dEI Psi''^T Psi'' dx,      M = M_h + sum_seg int d(rhoA) Psi^T Psi dx,
 
-    by Gauss-Legendre quadrature on each segment (the shapes are smooth inside it). The
+    by Gauss-Legendre quadrature between the breakpoints inside each segment. The
     shapes are not re-solved: with the host's assumed modes the patched beam's modes are
     approximated in the span of the host's (Rayleigh-Ritz; the error falls as modes are
     added). ``breakpoints`` join the parent's and the patch edges, so a floating-frame body's
@@ -671,7 +671,9 @@ class PatchedBasis(ModalBasis):
                 continue
             dEI = sec.props.EIz - host.EIz
             dm = sec.props.rhoA - host.rhoA
-            x, w = gauss_points(patched.edges[k:k + 2], int(quad_order))
+            a, b = patched.edges[k], patched.edges[k + 1]
+            cuts = self.breakpoints[(self.breakpoints >= a) & (self.breakpoints <= b)]
+            x, w = gauss_points(cuts, int(quad_order))
             if dEI:
                 S2 = parent.shapes(x, "v", 2)
                 K += dEI * (S2 * w[:, None]).T @ S2

@@ -180,6 +180,10 @@ def chain_bodies(arm: FlexArm, segments: int | Sequence[int] = 1) -> list[ChainB
                                  np.asarray(fb.K, float), None if fb.D is None
                                  else np.asarray(fb.D, float)))
             continue
+        if i in getattr(arm, "patched", {}):
+            raise NonPhysicalError(f"segments: link {i} carries piezoelectric patches, which "
+                                   f"belong to the whole link; expected 1 segment, got {k}",
+                                   name="segments", expected=1, got=k)
         L = float(fb.length)
         ls = L / k
         props = dataclasses.replace(fb.props, length=ls)
