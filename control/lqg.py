@@ -121,6 +121,11 @@ class ModalLQG(VibrationLaw):
     controllable_tol: |b_k| / max |b| (|c_k| / max |c|) below which a mode counts as
         uncontrollable (unobservable).
     voltage_limit: saturation of the commands [V].
+    damped_modes: ``"error"`` (default): a controllable design mode whose structural damping
+        already reaches ``target_zeta`` is an error; ``"skip"``: such modes are left out of
+        the regulator's tuning (q_k = 0) and modes already damped to ``observer_zeta`` out
+        of the observer's (w_k = 0), e.g. the joint-servo modes of an arm under a joint PD
+        law (:mod:`flexdyn.control.arm_lqg`).
 
     Attributes: ``K`` (m, 2 n_d), ``L`` (2 n_d, m_s), ``P``, ``S`` (Riccati solutions),
     ``Q``, ``R``, ``W``, ``V`` (weights), ``q``, ``w`` (n_d,) the tuned weights,
@@ -134,7 +139,8 @@ class ModalLQG(VibrationLaw):
     def __init__(self, model: PiezoBeamModel, n_design: int, target_zeta: float, *,
                  observer_zeta: float | None = None, controllable_tol: float = 1e-3,
                  max_iter: int = 200, tol: float = 1e-4,
-                 voltage_limit: float | ArrayLike | None = None) -> None:
+                 voltage_limit: float | ArrayLike | None = None,
+                 damped_modes: str = "error") -> None:
         if not (0.0 < target_zeta < 1.0):
             raise NonPhysicalError(f"target_zeta: expected a ratio in (0, 1), got "
                                    f"{target_zeta!r}", name="target_zeta", expected="(0, 1)",
@@ -148,8 +154,15 @@ class ModalLQG(VibrationLaw):
             raise ShapeError(f"model: expected as many sensors as actuators, got "
                              f"{red.C.shape[0]} and {self.m}", name="sensors",
                              expected=self.m, got=red.C.shape[0])
+        if damped_modes not in ("error", "skip"):
+            raise NonPhysicalError(f"damped_modes: expected 'error' or 'skip', got "
+                                   f"{damped_modes!r}", name="damped_modes",
+                                   expected=("error", "skip"), got=damped_modes)
         bnorm = np.linalg.norm(red.B[n:], axis=1)
         self.controllable = bnorm > controllable_tol * bnorm.max()
+        zeta_s = (np.diag(red.Dm) / (2.0 * red.omega) if red.zeta is None else red.zeta)
+        if damped_modes == "skip":
+            self.controllable &= zeta_s < target_zeta
         if red.zeta is not None and np.any(red.zeta[self.controllable] >= target_zeta):
             raise NonPhysicalError("target_zeta: expected above the structural damping of "
                                    f"the controllable modes {red.zeta[self.controllable]}, "
@@ -165,6 +178,8 @@ class ModalLQG(VibrationLaw):
         A, B, C = self.design
         cnorm = np.linalg.norm(C[:, :n], axis=0)
         self.observable = cnorm > controllable_tol * cnorm.max()
+        if damped_modes == "skip":
+            self.observable &= zeta_s < self.observer_zeta
         # regulator: Q = diag(q omega^2, q), R = I
         self.R = np.eye(self.m)
         self.q, self.P, self.K, self.design_zeta = _tune(
