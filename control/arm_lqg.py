@@ -56,7 +56,7 @@ from flexdyn.flexarm.model import FlexArm
 
 Array = NDArray[np.float64]
 
-__all__ = ["ArmPatchModel", "ArmLQG", "ReLinearisingLQG"]
+__all__ = ["ArmPatchModel", "ArmLQG", "ReLinearisingLQG", "PatchVoltageLaw"]
 
 
 def _indices(name: str, idx: Sequence[int], n: int) -> tuple[int, ...]:
@@ -169,6 +169,27 @@ class ArmPatchModel:
         raise NonPhysicalError(f"output: expected 'charge', 'current' or 'voltage', got "
                                f"{name!r}", name="output", expected=OUTPUTS[:3], got=name)
 
+    def residues(self, actuator: int = 0, sensor: int = 0) -> Array:
+        """Modal residues r_k (n,) of the charge / voltage transfer function sensor <- actuator
+        (indices into ``sensors`` / ``actuators``) [C / (V s^2)].
+
+        Parameters
+        ----------
+        actuator, sensor : int
+            Positions in ``actuators`` and ``sensors``.
+        """
+        return self.Cm[sensor] * self.Bm[:, actuator]
+
+    def dc_gain(self, actuator: int = 0, sensor: int = 0) -> float:
+        """Static charge per volt G(0) = sum r_k / omega_k^2 [C/V] of the channel.
+
+        Parameters
+        ----------
+        actuator, sensor : int
+            Positions in ``actuators`` and ``sensors``.
+        """
+        return float(np.sum(self.residues(actuator, sensor) / self.omega ** 2))
+
     def modal_state(self, q: ArrayLike, v: ArrayLike) -> Array:
         """(z, z') (2 n,) of an assembly state: the mass-weighted projection of nu - nu0 and
         nudot on the modes, z = Phi^T M_r (nu - nu0)[coords].
@@ -207,8 +228,9 @@ class ArmLQG:
     locked, joint_pd :
         The design model's joints (:class:`ArmPatchModel`).
     **design : Any
-        Passed to :class:`~flexdyn.control.lqg.ModalLQG` (``observer_zeta``,
-        ``controllable_tol``, ``max_iter``, ``tol``).
+        ``voltage_limit`` [V] (a saturation of the law's own, beside the patches' limits);
+        the rest passed to :class:`~flexdyn.control.lqg.ModalLQG` (``observer_zeta``,
+        ``controllable_tol``, ``max_iter``, ``tol``, ``damped_modes``).
 
     Attributes
     ----------
@@ -227,6 +249,11 @@ class ArmLQG:
         self.target_zeta = float(target_zeta)
         self._opts = {"actuators": tuple(actuators), "sensors": tuple(sensors),
                       "locked": locked, "joint_pd": joint_pd}
+        lim = design.pop("voltage_limit", None)
+        self.voltage_limit = (np.inf if lim is None else float(lim))
+        if not self.voltage_limit > 0:
+            raise NonPhysicalError(f"voltage_limit: expected a value > 0 V, got {lim!r}",
+                                   name="voltage_limit", expected="> 0", got=lim)
         self._design_kw = dict(design)
         self._hold = ZeroOrderHold(self._sample, period, initial=np.zeros(arm.n_patches))
         self.period = self._hold.period
@@ -280,7 +307,7 @@ class ArmLQG:
         if self._y_prev is not None:
             self.x_hat = self._Phi_k @ self.x_hat + self._Gam_k @ self._y_prev
         self._y_prev = self.measurement(x)
-        u = self._Ck @ self.x_hat
+        u = np.clip(self._Ck @ self.x_hat, -self.voltage_limit, self.voltage_limit)
         V = np.zeros(self.arm.n_patches)
         V[list(self.model.actuators)] = u
         return self.arm.saturate_voltages(V)
@@ -363,3 +390,82 @@ class ReLinearisingLQG(ArmLQG):
             self._y_prev = self._y_prev + old.charge0 - new.charge0
         self.design_points.append(new.theta.copy())
         self.design_times.append(float(t))
+
+
+class PatchVoltageLaw:
+    """Any active-damping law of :mod:`flexdyn.control.vibration_feedback` (DVF, PPF, PD on the
+    sensor voltage, or a :class:`~flexdyn.control.lqg.ModalLQG`) as the ``voltage(t, x)`` of
+    a :class:`~flexdyn.flexarm.FlexArmSystem`, sampled every ``period`` (``latch`` at every
+    step start, the command held in between).
+
+    At each sample the law receives a :class:`~flexdyn.control.vibration_feedback.
+    PatchMeasurement` of the sensor patches: the charges C_p q minus ``charge0`` (those of
+    the design equilibrium) and the currents C_p v; its voltages go to the ``actuators``
+    (saturated at the patches' limits).
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm (with patches).
+    law : callable
+        ``law(t, PatchMeasurement) -> (m,)`` voltages [V].
+    actuators, sensors : sequence of int
+        Patch indices (``arm`` numbering), m of each.
+    period : float
+        Sampling period T [s].
+    charge0 : array_like, optional
+        (m,) charges of the equilibrium [C] (default 0).
+    """
+
+    def __init__(self, arm: FlexArm, law: Any, actuators: Sequence[int], sensors: Sequence[int],
+                 period: float, charge0: ArrayLike | None = None) -> None:
+        from flexdyn.control.vibration_feedback import PatchMeasurement
+
+        self.arm = arm
+        self.law = law
+        self.actuators = list(_indices("actuators", actuators, arm.n_patches))
+        self.sensors = list(_indices("sensors", sensors, arm.n_patches))
+        self.charge0 = (np.zeros(len(self.sensors)) if charge0 is None
+                        else np.asarray(charge0, float).reshape(-1))
+        self._C = arm.patch_output_matrix()[self.sensors]
+        self._meas = PatchMeasurement
+        self._hold = ZeroOrderHold(self._sample, period, initial=np.zeros(arm.n_patches))
+        self.period = self._hold.period
+
+    def _sample(self, t: float, x: Array) -> Array:
+        n = self.arm.nv
+        m = self._meas(self._C @ x[:n] - self.charge0, self._C @ x[n:2 * n])
+        V = np.zeros(self.arm.n_patches)
+        V[self.actuators] = np.asarray(self.law(t, m), float).reshape(-1)
+        return self.arm.saturate_voltages(V)
+
+    def reset(self) -> None:
+        """Forget the held command and the law's state."""
+        self._hold.reset()
+        reset = getattr(self.law, "reset", None)
+        if reset is not None:
+            reset()
+
+    def latch(self, t: float, x: ArrayLike) -> None:
+        """Sample the law if a sample is due at t [s].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array_like
+            The system state.
+        """
+        self._hold.latch(t, np.asarray(x, float))
+
+    def __call__(self, t: float, x: ArrayLike) -> Array:
+        """The held voltages (n_patches,) [V].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array_like
+            The system state (unused).
+        """
+        return self._hold(t)

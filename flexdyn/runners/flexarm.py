@@ -246,6 +246,7 @@ def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
             raise _err(scenario, f"flexarm.{key}", f"{nj} values (one per joint)", cfg[key])
     g = scenario.data["world"]["gravity"]
     grav = (g[0], g[1]) if (g[0] or g[1]) else None
+    patches, _ = piezo_tables(scenario, sk, flexible)
     try:
         arm = FlexArm(sk, flexible, method=cfg["method"], n_modes=modes,
                       n_elements=cfg["elements"], carried=cfg["carried"],
@@ -253,7 +254,9 @@ def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
                       modal_damping_ratio=cfg["modal_damping_ratio"],
                       joint_damping=cfg["joint_damping"], joints=joints,
                       hub_rotors=cfg["hub_rotors"], platform=platform,
-                      orbital_terms=orbital)
+                      orbital_terms=orbital, patches=patches or None,
+                      patch_depth=cfg.get("patch_depth"),
+                      patch_structure=cfg["patch_structure"])
     except FlexdynError as exc:
         raise ScenarioError(f"{scenario.path}: flexarm: {exc}", file=str(scenario.path),
                             key="flexarm", expected=getattr(exc, "expected", None),
@@ -261,6 +264,73 @@ def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
     if n_flex == 0 and not arm.nm:
         raise _err(scenario, "flexarm.flexible", "at least one flexible link or joint", flexible)
     return arm
+
+
+def piezo_tables(scenario: Scenario, sk: Skeleton, flexible: list[int] | None
+                 ) -> tuple[dict[int, list], dict[str, tuple[int, int]]]:
+    """({link index: patches}, {collocated pair name: (actuator, sensor) patch indices in the
+    arm's numbering}) of the ``[[piezo]]`` tables (module docstring); every bad value a
+    :class:`ScenarioError` naming ``piezo[i].KEY`` and the file.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated ``kind = "flexarm"`` scenario.
+    sk : Skeleton
+        Its skeleton.
+    flexible : list of int or None
+        ``flexarm.flexible`` (None: every link with beam data).
+    """
+    from flexdyn.scenario.smart_format import piezo_item_patches
+
+    file = str(scenario.path)
+    d = scenario.data
+    if d.get("layers"):
+        raise _err(scenario, "layers", "no [[layers]] for kind 'flexarm' (viscoelastic layers "
+                   "are on the smart-beam kind)", f"{len(d['layers'])} entries")
+    flex = ([i for i, lk in enumerate(sk.links) if lk.beam is not None] if flexible is None
+            else list(flexible))
+    names = [lk.name for lk in sk.links]
+    per_link: dict[int, list] = {}
+    local: list[tuple[str, str, int, int]] = []  # (name, kind, link, first local index)
+    seen: set[str] = set()
+    for i, p in enumerate(d.get("piezo", [])):
+        key = f"piezo[{i}]"
+        if p["name"] in seen:
+            raise _err(scenario, f"{key}.name", "a name not used by another [[piezo]]",
+                       p["name"])
+        seen.add(p["name"])
+        if "beam" in p:
+            raise _err(scenario, f"{key}.beam", "no 'beam' for kind 'flexarm' (key 'link')",
+                       p["beam"])
+        if "link" not in p:
+            raise _err(scenario, f"{key}.link", f"a link of the arm (0-based index or one of "
+                       f"{names})", None)
+        j = p["link"]
+        k = names.index(j) if isinstance(j, str) and j in names else j
+        if isinstance(k, str) or not 0 <= k < sk.n:
+            raise _err(scenario, f"{key}.link", f"a 0-based link index in 0..{sk.n - 1} or one "
+                       f"of {names}", j)
+        if k not in flex:
+            raise _err(scenario, f"{key}.link", f"a flexible link {flex} (patches bend a beam)",
+                       j)
+        L = sk.links[k].length
+        if not p["x2"] > p["x1"]:
+            raise _err(scenario, f"{key}.x2", f"x2 > x1 = {p['x1']:g} m", p["x2"])
+        if p["x2"] > L * (1.0 + 1e-12):
+            raise _err(scenario, f"{key}.x2", f"a span inside link {names[k]!r} [0, {L:g}] m",
+                       p["x2"])
+        got = piezo_item_patches(p, file, i)
+        lst = per_link.setdefault(int(k), [])
+        local.append((p["name"], p["kind"], int(k), len(lst)))
+        lst += got
+    offset, n = {}, 0
+    for k in sorted(per_link):
+        offset[k] = n
+        n += len(per_link[k])
+    pairs = {name: (offset[k] + j, offset[k] + j + 1) for name, kind, k, j in local
+             if kind == "collocated-pair"}
+    return per_link, pairs
 
 
 # ---------------------------------------------------------------------------------------------
@@ -354,17 +424,111 @@ def torque_table(scenario: Scenario, nj: int, joint_names: list[str]
 # controller, systems
 # ---------------------------------------------------------------------------------------------
 
+def _split_controllers(scenario: Scenario) -> tuple[dict | None, tuple[int, dict] | None]:
+    """(the joint-pd item or None, (index, the active-damping item) or None)."""
+    from flexdyn.scenario.smart_format import ACTIVE_KINDS
+
+    pd, active = None, None
+    for i, c in enumerate(scenario.data.get("controllers", [])):
+        kind = c.get("kind", "joint-pd")
+        if kind == "joint-pd":
+            if pd is not None:
+                raise _err(scenario, f"controllers[{i}]", "at most one joint-pd controller for "
+                           "a flexarm", kind)
+            pd = c
+        elif kind in ACTIVE_KINDS:
+            if active is not None:
+                raise _err(scenario, f"controllers[{i}]", "at most one active-damping "
+                           "controller for a flexarm", kind)
+            active = (i, c)
+        else:  # pragma: no cover - the schema lists the kinds
+            raise _err(scenario, f"controllers[{i}].kind", "joint-pd or an active-damping "
+                       "kind for a flexarm", kind)
+    return pd, active
+
+
+def active_damping_law(scenario: Scenario, arm: FlexArm, theta0: Array, period: float
+                       ) -> Any:
+    """The ``voltage(t, x)`` law of the active-damping ``[[controllers]]`` item (or None):
+    designed on the arm's voltage -> charge model about theta0 with the joints locked
+    (:class:`~flexdyn.control.arm_lqg.ArmPatchModel`), on every collocated pair or the one
+    named by ``patch``, sampled every ``period`` [s] (the integrator step). DVF: ``gain`` or
+    ``added_zeta`` (g = 2 zeta omega_1 / |r_1| of the pair); PPF: ``gain`` or ``gain_ratio``
+    (g G(0)), ``filter_hz`` (default the first locked mode), ``filter_zeta`` (0.3);
+    voltage-pd: ``kp``, ``kd``; lqg: :class:`~flexdyn.control.arm_lqg.ArmLQG`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated ``kind = "flexarm"`` scenario.
+    arm : FlexArm
+        Its arm.
+    theta0 : ndarray, shape (nj,)
+        Design joint angles [rad].
+    period : float
+        Sampling period [s].
+    """
+    _, active = _split_controllers(scenario)
+    if active is None:
+        return None
+    i, c = active
+    key = f"controllers[{i}]"
+    from flexdyn.control.arm_lqg import ArmLQG, ArmPatchModel, PatchVoltageLaw
+    from flexdyn.control.vibration_feedback import (
+        DirectVelocityFeedback,
+        PositivePositionFeedback,
+        VoltagePD,
+    )
+
+    _, pairs = piezo_tables(scenario, arm.skeleton, list(arm.flexible))
+    if not pairs:
+        raise _err(scenario, f"{key}.kind", "a collocated [[piezo]] pair to drive", c["kind"])
+    if "patch" in c:
+        if c["patch"] not in pairs:
+            raise _err(scenario, f"{key}.patch", f"the name of a collocated [[piezo]] pair "
+                       f"({', '.join(pairs)})", c["patch"])
+        pairs = {c["patch"]: pairs[c["patch"]]}
+    act = [a for a, _ in pairs.values()]
+    sen = [s for _, s in pairs.values()]
+    m = len(act)
+    lim = c.get("voltage_limit")
+    try:
+        if c["kind"] == "lqg":
+            if c["n_design"] > arm.nd:
+                raise _err(scenario, f"{key}.n_design", f"at most the arm's {arm.nd} modal "
+                           "coordinates", c["n_design"])
+            law = ArmLQG(arm, theta0, c["n_design"], c["target_zeta"], period, act, sen,
+                         observer_zeta=c.get("observer_zeta"), voltage_limit=lim)
+            return law
+        model = ArmPatchModel(arm, theta0, act, sen)
+        signs = [float(np.sign(model.residues(j, j)[0])) for j in range(m)]
+        if c["kind"] == "dvf":
+            r1 = abs(model.residues(0, 0)[0])
+            g = c["gain"] if "gain" in c else 2.0 * c["added_zeta"] * model.omega[0] / r1
+            law = DirectVelocityFeedback(np.full(m, g), signs, m=m, voltage_limit=lim)
+        elif c["kind"] == "ppf":
+            g = c["gain"] if "gain" in c else c["gain_ratio"] / abs(model.dc_gain(0, 0))
+            wf = 2.0 * math.pi * c["filter_hz"] if "filter_hz" in c else float(model.omega[0])
+            law = PositivePositionFeedback(np.full(m, g), wf, c.get("filter_zeta") or 0.3,
+                                           signs, m=m, voltage_limit=lim)
+        else:
+            law = VoltagePD(np.full(m, c["kp"]), np.full(m, c["kd"]), model.capacitance, signs,
+                            m=m, voltage_limit=lim)
+        return PatchVoltageLaw(arm, law, act, sen, period, charge0=model.charge0)
+    except ScenarioError:
+        raise
+    except FlexdynError as exc:
+        raise ScenarioError(f"{scenario.path}: {key}: {exc}", file=str(scenario.path), key=key,
+                            expected=getattr(exc, "expected", None),
+                            got=getattr(exc, "got", None)) from exc
+
+
 def _controller(scenario: Scenario, arm: FlexArm, theta0: Array):
     """(JointPD | None, control period [s] | None) of ``[[controllers]]``."""
-    ctrls = scenario.data.get("controllers", [])
-    if not ctrls:
+    c, _ = _split_controllers(scenario)
+    if c is None:
         return None, None
     name = _cfg(scenario)["name"]
-    if len(ctrls) > 1:
-        raise _err(scenario, "controllers", "at most one controller for a flexarm", len(ctrls))
-    c = ctrls[0]
-    if c.get("kind", "joint-pd") != "joint-pd":
-        raise _err(scenario, "controllers[0].kind", "joint-pd for a flexarm", c["kind"])
     if c["robot"] != name:
         raise _err(scenario, "controllers[0].robot", f"{name!r} (flexarm.name)", c["robot"])
     from flexdyn.control.joint_pd import JointPD
@@ -773,9 +937,13 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
     bounds = scenario.data["validity"]
     if arm.nb:
         nu0, nud0 = _base_initial(scenario, arm, nu0, nud0)
+    voltage = active_damping_law(scenario, arm, theta0, settings.dt)
+    if voltage is not None and cfg["model"] != "assembly":
+        raise _err(scenario, "flexarm.model", "'assembly' with an active-damping controller "
+                   "(the patch voltages drive the assembly model)", cfg["model"])
     try:
         if cfg["model"] == "assembly":
-            res = _dynamic_assembly(arm, nu0, nud0, held, settings, progress)
+            res = _dynamic_assembly(arm, nu0, nud0, held, settings, progress, voltage)
         elif settings.method == "rk4":
             x = np.concatenate([nu0, nud0, [0.0, 0.0]])
             w0 = time.perf_counter()
@@ -844,7 +1012,8 @@ def _nu_rows(res: SimulationResult) -> Array:
 
 
 def _dynamic_assembly(arm: FlexArm, nu0: Array, nud0: Array, held: _HeldTorque,
-                      settings: IntegratorSettings, progress: bool | None) -> SimulationResult:
+                      settings: IntegratorSettings, progress: bool | None,
+                      voltage: Any = None) -> SimulationResult:
     class _Torque:
         def latch(self, t: float, q: Array, v: Array) -> None:
             nu = arm.nu_of(q)
@@ -853,9 +1022,11 @@ def _dynamic_assembly(arm: FlexArm, nu0: Array, nud0: Array, held: _HeldTorque,
         def __call__(self, t: float, q: Array, v: Array) -> Array:
             return held.value
 
-    system = FlexArmSystem(arm, _Torque())
+    system = FlexArmSystem(arm, _Torque(), voltage=voltage)
     x0 = system.initial_state(nu0, nud0)
     res = simulate_system(system, x0, settings, progress)
+    if arm.n_patches:
+        res.metrics["piezo_voltage_peak_v"] = float(np.max(np.abs(res["voltage"])))
     q = res["q"]
     pos = np.zeros((q.shape[0], arm.nj, 2))
     for k in range(q.shape[0]):

@@ -12,7 +12,14 @@
 [[flexarm.torques]]      joint, profile = constant | pulses | bang-bang | sinusoid | samples,
                          and the profile's keys (below)
 [flexarm.frequencies]    configurations = [{theta = [theta_1, ...]}, ...], joints, n
-[[controllers]]          robot = [flexarm].name, kind = "joint-pd", kp, kd, ... (rate_hz)
+[[controllers]]          robot = [flexarm].name, kind = "joint-pd", kp, kd, ... (rate_hz);
+                         and one active-damping kind ("dvf" | "ppf" | "voltage-pd" | "lqg",
+                         keys of flexdyn.scenario.smart_format) on the collocated pairs,
+                         designed about theta0 with the joints locked (model "assembly")
+[[piezo]]                link (0-based index or name), kind, material, x1, x2 (from the link's
+                         root), thickness, width, face, poling, voltage_limit
+                         (flexdyn.scenario.smart_format.PIEZO); [flexarm] patch_depth,
+                         patch_structure
 [validity]               max_deflection_ratio (0.05), max_slope_rad (0.1)
 [base]                   kind = "fixed" | "orbit" | "free", mass, inertia_axial,
                          inertia_transverse, inertia_pitch, orbit_period | orbit_rate,
@@ -151,6 +158,11 @@ FLEXARM = {
     "joints": Field("tables", default=[], table=JOINT),
     "torques": Field("tables", default=[], table=TORQUE),
     "frequencies": Field("table", table=FREQUENCIES),
+    "patch_depth": Field("float", check=positive,
+                         doc="host depth along y of the links carrying [[piezo]] patches, m "
+                             "(default sqrt(12 EI / EA), a solid rectangle)"),
+    "patch_structure": Field("bool", default=True,
+                             doc="add the patches' mass and bending stiffness to their links"),
 }
 VALIDITY = {
     "max_deflection_ratio": Field("float", default=0.05, check=positive,

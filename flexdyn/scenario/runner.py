@@ -233,11 +233,12 @@ def run_scenario(scenario: Scenario, progress: bool | None = None) -> dict[str, 
     ``results`` field holds all cases computed so far (the failing one partial)."""
     load_kinds()
     kind = scenario.data["scenario"]["kind"]
-    for table in ("piezo", "layers"):  # read by the smart-beam kind only: never ignored
-        if scenario.data.get(table) and kind != "smart-beam":
+    readers = {"piezo": ("smart-beam", "flexarm"), "layers": ("smart-beam",)}
+    for table, kinds in readers.items():  # read by these kinds only: never ignored
+        if scenario.data.get(table) and kind not in kinds:
             raise ScenarioError(f"{scenario.path}: {table}: expected none for kind {kind!r} "
-                                f"(patches and layers are modelled by kind 'smart-beam'), got "
-                                f"{len(scenario.data[table])}", file=str(scenario.path),
+                                f"(modelled by kind {' or '.join(repr(k) for k in kinds)}), "
+                                f"got {len(scenario.data[table])}", file=str(scenario.path),
                                 key=table, expected=0, got=len(scenario.data[table]))
     return RUNNERS[kind](scenario, progress)
 

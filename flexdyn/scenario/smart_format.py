@@ -58,7 +58,8 @@ from flexdyn.scenario.schema import (
 )
 
 __all__ = ["ACTIVE_KINDS", "CONTROLLER_KEYS", "PIEZO", "LAYER", "SMART_BEAM", "CASE",
-           "controller_kinds", "piezo_patches", "viscoelastic_layers", "check_smart_tables"]
+           "controller_kinds", "piezo_patches", "viscoelastic_layers", "check_smart_tables",
+           "piezo_item_patches"]
 
 ACTIVE_KINDS = ("dvf", "ppf", "voltage-pd", "lqg")
 PIEZO_KINDS = ("collocated-pair", "actuator", "sensor")
@@ -100,6 +101,8 @@ PIEZO = {
                   doc="single patches (a pair: actuator +y, sensor -y)"),
     "poling": Field("int", default=1, check=lambda v: None if v in (1, -1) else "+1 or -1"),
     "voltage_limit": Field("float", check=positive, doc="actuator saturation |V| <= limit, V"),
+    "link": Field("int_or_str", doc="kind 'flexarm': the link carrying it (0-based index or "
+                                    "link name; x from the link's root)"),
 }
 
 LAYER = {
@@ -262,6 +265,9 @@ def check_smart_tables(data: dict[str, Any], file: str) -> None:
             seen[(table, name)] = path
     for i, p in enumerate(data.get("piezo", [])):
         path = f"piezo[{i}]"
+        if "link" in p:
+            raise _fail(file, f"{path}.link", "no 'link' here (the patches of kind 'flexarm' "
+                        "sit on links; here on a beam: key 'beam')", p["link"])
         _check_placement(file, path, p, lengths, default)
         user = ("E", "d31", "density", "eps33")
         given = [k for k in user if k in p]
@@ -330,6 +336,35 @@ def _material(p: dict[str, Any]) -> PiezoMaterial:
     return PiezoMaterial(p["name"], E=p["E"], d31=p["d31"], rho=p["density"], eps33=p["eps33"])
 
 
+def piezo_item_patches(p: dict[str, Any], file: str, i: int) -> list[Patch]:
+    """The patches of one validated [[piezo]] item ``p`` (index i): [actuator, sensor] of a
+    collocated pair (:func:`~flexdyn.beam.piezo.collocated_pair`), else the single patch;
+    bad values a :class:`ScenarioError` naming ``piezo[i].KEY`` and the file.
+
+    Parameters
+    ----------
+    p : dict
+        The item.
+    file : str
+        The scenario file (for the messages).
+    i : int
+        Its index in [[piezo]].
+    """
+    try:
+        mat = _material(p)
+        if p["kind"] == "collocated-pair":
+            return list(collocated_pair(mat, p["x1"], p["x2"], p["thickness"], p["width"],
+                                        voltage_limit=p.get("voltage_limit")))
+        return [Patch(mat, p["x1"], p["x2"], p["thickness"], p["width"], face=p["face"],
+                      poling=p["poling"], voltage_limit=p.get("voltage_limit"), name=p["name"])]
+    except FlexdynError as exc:
+        key = getattr(exc, "name", None) or getattr(exc, "key", None) or ""
+        raise ScenarioError(f"{file}: piezo[{i}]{'.' + key if key else ''}: {exc}",
+                            file=file, key=f"piezo[{i}]" + (f".{key}" if key else ""),
+                            expected=getattr(exc, "expected", None),
+                            got=getattr(exc, "got", None)) from exc
+
+
 def piezo_patches(data: dict[str, Any], file: str, beam: str
                   ) -> tuple[list[Patch], list[int], list[int], dict[str, tuple[int, int]]]:
     """(patches, actuator indices, sensor indices, {pair name: (actuator, sensor)}) of the
@@ -343,27 +378,14 @@ def piezo_patches(data: dict[str, Any], file: str, beam: str
     for i, p in enumerate(data.get("piezo", [])):
         if p.get("beam", default) != beam:
             continue
-        try:
-            mat = _material(p)
-            if p["kind"] == "collocated-pair":
-                a, s = collocated_pair(mat, p["x1"], p["x2"], p["thickness"], p["width"],
-                                       voltage_limit=p.get("voltage_limit"))
-                pairs[p["name"]] = (len(act), len(sen))
-                act.append(len(patches))
-                sen.append(len(patches) + 1)
-                patches += [a, s]
-            else:
-                patch = Patch(mat, p["x1"], p["x2"], p["thickness"], p["width"],
-                              face=p["face"], poling=p["poling"],
-                              voltage_limit=p.get("voltage_limit"), name=p["name"])
-                (act if p["kind"] == "actuator" else sen).append(len(patches))
-                patches.append(patch)
-        except FlexdynError as exc:
-            key = getattr(exc, "name", None) or getattr(exc, "key", None) or ""
-            raise ScenarioError(f"{file}: piezo[{i}]{'.' + key if key else ''}: {exc}",
-                                file=file, key=f"piezo[{i}]" + (f".{key}" if key else ""),
-                                expected=getattr(exc, "expected", None),
-                                got=getattr(exc, "got", None)) from exc
+        got = piezo_item_patches(p, file, i)
+        if p["kind"] == "collocated-pair":
+            pairs[p["name"]] = (len(act), len(sen))
+            act.append(len(patches))
+            sen.append(len(patches) + 1)
+        else:
+            (act if p["kind"] == "actuator" else sen).append(len(patches))
+        patches += got
     return patches, act, sen, pairs
 
 
