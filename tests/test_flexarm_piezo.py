@@ -240,3 +240,23 @@ def test_named_errors(tmp_path):
     arm = FlexArm(TWO, patches={0: [act]})
     with pytest.raises(Exception, match="shape"):
         arm.saturate_voltages(np.zeros(2))
+
+
+@pytest.mark.parametrize("method", ["fem", "amm"])
+def test_closed_form_model_carries_the_patches(method):
+    """The compiled closed-form model of a patched arm (its point masses from the floating
+    body's rhoA(x), its stiffness the patched basis's) gives the assembly's accelerations."""
+    from flexdyn.flexarm.closed_form import ClosedFormArm
+    from flexdyn.flexarm.minimal_form import flexible_arm_terms
+    from tolerances import FLEXARM_PIEZO_CLOSED_FORM
+
+    arm = FlexArm(TWO, method=method, n_modes=2, n_elements=6, gravity=(0.0, -9.81),
+                  patches={0: list(PAIR)})
+    nu = np.r_[0.3, 0.7, 0.01, -0.002, 0.003, 0.001]
+    nud = np.r_[0.5, -0.3, 0.1, 0.2, -0.1, 0.3]
+    tau = np.array([0.2, -0.1])
+    q, v = arm.configure(nu, nud)
+    t = flexible_arm_terms(arm, q, v)
+    a = np.linalg.solve(t.B, t.E @ tau + t.rhs)
+    a_cf = ClosedFormArm(arm).accelerations(nu, nud, tau)
+    assert np.abs(a_cf - a).max() < FLEXARM_PIEZO_CLOSED_FORM * np.abs(a).max()

@@ -261,3 +261,4 @@ FLEXARM_PIEZO_TF_REL = 1e-6  # acceptance: locked one-link arm (FEM, patched sec
 FLEXARM_PIEZO_STATIC_REL = 1e-6  # acceptance: static tip deflection per volt of the locked arm vs g l_p (L - x_c) / EI, FEM with nodes at the patch edges and every mode kept (Hermite cubics exact; measured 1.3e-12 host EI, 1.2e-11 symmetric pair with its stiffness)
 FLEXARM_PIEZO_STATIC_AMM_REL = 1e-3  # acceptance: the same with 10 assumed modes, patch stiffness neglected (measured 2.4e-5)
 ARM_LQG_FIXED_MISS = 0.5  # the fixed design's least damped controlled pole at the far pose, as a fraction of the target, below which it "misses" (measured 0.11: the locked first mode moves from 1.5 to 2.4 Hz)
+FLEXARM_PIEZO_CLOSED_FORM = 1e-12  # compiled closed-form accelerations of a patched arm (patch mass in the point masses, Ritz / FEM stiffness) vs the assembly's minimal form, relative to max |a|: the same model in another summation order (measured 9e-15 FEM, 5.7e-14 AMM)
