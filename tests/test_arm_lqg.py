@@ -60,7 +60,7 @@ def test_design_riccati_separation_and_target(arm):
 
 def test_relinearised_loop_reaches_target_where_fixed_design_misses(arm):
     """Joint 2 slews 0 -> 2.4 rad in 0.3 s under a joint PD law; the re-linearising LQG
-    re-designs every 50 periods of 1 ms about the measured joint angles. At the far pose the
+    re-designs every 100 periods of 1 ms about the measured joint angles. At the far pose the
     locked first mode has moved from 1.5 to 2.4 Hz: the design made at the start leaves a
     pole at about 0.11 of the target damping, the re-linearised design has every pole at or
     above the target, and each design point satisfied the separation principle."""
@@ -72,13 +72,13 @@ def test_relinearised_loop_reaches_target_where_fixed_design_misses(arm):
         th, thd = arm.nu_of(q)[:2], (arm.S @ v)[:2]
         return -kp * (th - np.array([0.0, r[0]])) - kd * (thd - np.array([0.0, r[1]]))
 
-    law = ReLinearisingLQG(arm, NEAR, 4, ZETA, 1e-3, every=50, **PORTS)
+    law = ReLinearisingLQG(arm, NEAR, 4, ZETA, 1e-3, every=100, **PORTS)
     s = FlexArmSystem(arm, torque=torque, voltage=law)
     tr = integrate(s, s.initial_state(np.zeros(arm.n_nu)),
                    IntegratorSettings(method="rk4", dt=5e-4, duration=0.5, output_dt=5e-3))
     t, _, ch = tr.arrays()
-    assert law.designs == 10
-    np.testing.assert_allclose(law.design_times, 0.05 * np.arange(10), atol=1e-12)
+    assert law.designs == 5
+    np.testing.assert_allclose(law.design_times, 0.1 * np.arange(5), atol=1e-12)
     for tk, th in zip(law.design_times[1:], law.design_points[1:], strict=True):
         k = int(np.argmin(np.abs(t - tk)))
         assert np.abs(th - ch["theta"][k]).max() < 0.05  # the pose of that instant

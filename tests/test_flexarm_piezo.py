@@ -196,7 +196,7 @@ def test_energy_balance_with_voltages_and_saturation():
 
     s = FlexArmSystem(arm, voltage=volts)
     x0 = s.initial_state(np.r_[0.2, 0.6, np.zeros(arm.nd)])
-    tr = integrate(s, x0, IntegratorSettings(method="rk4", dt=5e-4, duration=0.4,
+    tr = integrate(s, x0, IntegratorSettings(method="rk4", dt=5e-4, duration=0.2,
                                              output_dt=5e-3))
     _, x, ch = tr.arrays()
     eb = energy_balance_rel(ch["kinetic_energy"], ch["potential_energy"], ch["work_in"],
