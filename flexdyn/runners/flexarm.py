@@ -424,8 +424,9 @@ def torque_table(scenario: Scenario, nj: int, joint_names: list[str]
 # controller, systems
 # ---------------------------------------------------------------------------------------------
 
-def _split_controllers(scenario: Scenario) -> tuple[dict | None, tuple[int, dict] | None]:
-    """(the joint-pd item or None, (index, the active-damping item) or None)."""
+def _split_controllers(scenario: Scenario
+                       ) -> tuple[tuple[int, dict] | None, tuple[int, dict] | None]:
+    """((index, the joint-pd item) or None, (index, the active-damping item) or None)."""
     from flexdyn.scenario.smart_format import ACTIVE_KINDS
 
     pd, active = None, None
@@ -435,7 +436,7 @@ def _split_controllers(scenario: Scenario) -> tuple[dict | None, tuple[int, dict
             if pd is not None:
                 raise _err(scenario, f"controllers[{i}]", "at most one joint-pd controller for "
                            "a flexarm", kind)
-            pd = c
+            pd = (i, c)
         elif kind in ACTIVE_KINDS:
             if active is not None:
                 raise _err(scenario, f"controllers[{i}]", "at most one active-damping "
@@ -525,12 +526,13 @@ def active_damping_law(scenario: Scenario, arm: FlexArm, theta0: Array, period: 
 
 def _controller(scenario: Scenario, arm: FlexArm, theta0: Array):
     """(JointPD | None, control period [s] | None) of ``[[controllers]]``."""
-    c, _ = _split_controllers(scenario)
-    if c is None:
+    item, _ = _split_controllers(scenario)
+    if item is None:
         return None, None
+    i, c = item
     name = _cfg(scenario)["name"]
     if c["robot"] != name:
-        raise _err(scenario, "controllers[0].robot", f"{name!r} (flexarm.name)", c["robot"])
+        raise _err(scenario, f"controllers[{i}].robot", f"{name!r} (flexarm.name)", c["robot"])
     from flexdyn.control.joint_pd import JointPD
     from flexdyn.rigid.robots import load_arm
 
@@ -541,8 +543,8 @@ def _controller(scenario: Scenario, arm: FlexArm, theta0: Array):
                      gravity_compensation=c["gravity_compensation"], amplitude=c["amplitude"],
                      frequency=c["frequency"])
     except FlexdynError as exc:
-        raise ScenarioError(f"{scenario.path}: controllers[0]: {exc}", file=str(scenario.path),
-                            key="controllers[0]", expected=getattr(exc, "expected", None),
+        raise ScenarioError(f"{scenario.path}: controllers[{i}]: {exc}", file=str(scenario.path),
+                            key=f"controllers[{i}]", expected=getattr(exc, "expected", None),
                             got=getattr(exc, "got", None)) from exc
     return pd, (1.0 / c["rate_hz"] if "rate_hz" in c else None)
 
@@ -924,7 +926,8 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
     if period is not None:
         from flexdyn.scenario.runner import check_control_period
 
-        check_control_period(scenario, "controllers[0]", period, settings)
+        pd_item, _ = _split_controllers(scenario)
+        check_control_period(scenario, f"controllers[{pd_item[0]}]", period, settings)
     table = torque_table(scenario, nj, [lk.joint for lk in arm.skeleton.links])
     held = _HeldTorque(table, nj, tau_ff, pd, period)
     held.latch(0.0, nu0[:nj], nud0[:nj])
