@@ -58,8 +58,10 @@ Materials: manufacturer datasheet values (see each constant). SI units throughou
 kg/m^3, m/V (= C/N), F/m, V, C.
 
 Floating-frame bodies: :meth:`PatchedBeam.body_force` maps voltages to the body's generalised
-force through its basis; the body's mass points carry the host's rhoA only (the patch mass
-enters FEM sections, hence FEM bases, not the floating body's own quadrature).
+force through its basis; the body's mass points carry the host's rhoA unless the body is
+given :meth:`PatchedBeam.line_density` (``FloatingBeam(..., line_density=...)``, as the
+flexible-arm links are); the patch stiffness enters FEM sections (FEM bases) or
+:class:`PatchedBasis` (Rayleigh-Ritz on any other basis).
 
 Usage (a cantilever with a collocated pair, its model and two laws)::
 

@@ -358,7 +358,9 @@ class FlexArm:
         that link's beam, x1 and x2 measured from the link's root along the beam, faces
         "+y" / "-y": bending in the plane of motion; :mod:`flexdyn.beam.piezo` states the sign
         convention). Patches are numbered in link order, then in the order given
-        (``n_patches`` in all). See "Piezoelectric patches" in the module docstring.
+        (``n_patches`` in all; ``patch_links`` the link of each, ``patched`` {link:
+        PatchedBeam}, ``patch_limits`` (n_patches,) [V] (inf: none), ``patch_capacitances``
+        (n_patches,) [F]). See "Piezoelectric patches" in the module docstring.
     patch_depth : float or mapping of int to float, optional
         Host depth along y [m] of the patched links (the faces sit at +/- depth / 2); None:
         the depth of a solid rectangle with the link's EA and EI, sqrt(12 EI / EA).
