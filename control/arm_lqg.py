@@ -288,6 +288,27 @@ class ArmLQG:
         i, j = scipy.optimize.linear_sum_assignment(cost)
         return float(cost[i, j].max())
 
+    def sampled_loop_matrix(self, model: ArmPatchModel | None = None) -> Array:
+        """Transition matrix over one period T of ``model`` (default the design model) under
+        this sampled law: plant x_{k+1} = Phi x_k + Gamma u_k (zero-order hold), estimate
+        x_hat_{k+1} = Phi_k x_hat_k + Gamma_k y_k, u_k = -K x_hat_k (no saturation); state
+        (x, x_hat). Its eigenvalues z give the sampled loop's poles log(z) / T.
+
+        Parameters
+        ----------
+        model : ArmPatchModel, optional
+            The plant model (another pose's, or one with more modes).
+
+        Returns
+        -------
+        ndarray, shape (2 n + 2 n_design, 2 n + 2 n_design)
+            The transition matrix.
+        """
+        m = self.model if model is None else model
+        Phi, Gam = zoh(m.A, m.B, self.period)
+        C, _ = m.output("charge")
+        return np.block([[Phi, Gam @ self._Ck], [self._Gam_k @ C, self._Phi_k]])
+
     def reset(self) -> None:
         """Forget the estimate and the held command (a new run)."""
         self.x_hat[:] = 0.0

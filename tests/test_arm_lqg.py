@@ -19,6 +19,7 @@ from flexdyn.sim.result import energy_balance_rel
 from helpers import REPO
 from tolerances import (
     ARM_LQG_FIXED_MISS,
+    ARM_LQG_SAMPLED_REL,
     FLEXARM_ENERGY,
     LQG_RICCATI_RESIDUAL,
     LQG_SEPARATION_REL,
@@ -102,3 +103,16 @@ def test_design_model_errors(arm):
         ReLinearisingLQG(arm, NEAR, 2, ZETA, 1e-3, every=0, **PORTS)
     with pytest.raises(NonPhysicalError, match="patches"):
         ArmPatchModel(FlexArm(TWO, n_modes=1, gravity=None), NEAR)
+
+
+def test_sampled_loop(arm):
+    """The law as run (compensator advanced by zero-order hold over T, the voltage held):
+    stable at 1 kHz; at 5 kHz every pole within 5 % of the target damping (the hold's delay
+    takes damping from the fastest design mode)."""
+    for T, check in ((1e-3, False), (2e-4, True)):
+        law = ArmLQG(arm, NEAR, 4, ZETA, T, **PORTS)
+        z = np.linalg.eigvals(law.sampled_loop_matrix())
+        assert np.abs(z).max() < 1.0
+        if check:
+            lam = np.log(z.astype(complex)) / T
+            assert np.min(-lam.real / np.abs(lam)) >= ZETA * (1.0 - ARM_LQG_SAMPLED_REL)

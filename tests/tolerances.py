@@ -262,3 +262,4 @@ FLEXARM_PIEZO_STATIC_REL = 1e-6  # acceptance: static tip deflection per volt of
 FLEXARM_PIEZO_STATIC_AMM_REL = 1e-3  # acceptance: the same with 10 assumed modes, patch stiffness neglected (measured 2.4e-5)
 ARM_LQG_FIXED_MISS = 0.5  # the fixed design's least damped controlled pole at the far pose, as a fraction of the target, below which it "misses" (measured 0.11: the locked first mode moves from 1.5 to 2.4 Hz)
 FLEXARM_PIEZO_CLOSED_FORM = 1e-12  # compiled closed-form accelerations of a patched arm (patch mass in the point masses, Ritz / FEM stiffness) vs the assembly's minimal form, relative to max |a|: the same model in another summation order (measured 9e-15 FEM, 5.7e-14 AMM)
+ARM_LQG_SAMPLED_REL = 0.05  # least damped pole of the sampled LQG loop (ZOH of the continuous compensator, 5 kHz) vs the target damping: the hold's delay omega T / 2 on the fastest design mode (90 Hz, measured 2.4 % low; at 1 kHz 32 % low, still stable)
