@@ -116,3 +116,22 @@ def test_sampled_loop(arm):
         if check:
             lam = np.log(z.astype(complex)) / T
             assert np.min(-lam.real / np.abs(lam)) >= ZETA * (1.0 - ARM_LQG_SAMPLED_REL)
+
+
+def test_design_on_the_servoed_arm_skips_modes_already_damped(arm):
+    """Design model with a joint PD law (locked=False): the servo damps two modes beyond the
+    target; damped_modes='skip' leaves them out of the tuning, the other four reach the
+    target, separation holds; without it the design is refused."""
+    kp, kd = [20.0, 4.0], [0.1, 0.01]
+    model = ArmPatchModel(arm, [0.0, 0.6], **PORTS, locked=False, joint_pd=(kp, kd))
+    damped = model.zeta >= ZETA
+    assert damped.sum() == 2
+    law = ArmLQG(arm, [0.0, 0.6], model.n, ZETA, 1e-3, **PORTS, locked=False,
+                 joint_pd=(kp, kd), damped_modes="skip")
+    lqg = law.lqg
+    np.testing.assert_array_equal(lqg.controllable, ~damped)
+    np.testing.assert_allclose(lqg.design_zeta[~damped], ZETA, rtol=LQG_TARGET_ZETA_REL)
+    assert np.all(lqg.design_zeta[damped] > ZETA)
+    assert law.separation_error() <= LQG_SEPARATION_REL
+    with pytest.raises(NonPhysicalError, match="structural damping"):
+        ArmLQG(arm, [0.0, 0.6], model.n, ZETA, 1e-3, **PORTS, locked=False, joint_pd=(kp, kd))
