@@ -15,6 +15,15 @@ Figures (CPU time, medians of 3; the machine is shared, so the load average is r
   bare arm (issue 14's speed item asks <= 1.5 for patched structures at the same modes).
 - ``fixed_vs_relinearised``: the least damped closed-loop pole at theta = (0, 2.4) of the
   design made at (0, 0) and of the design made there (target 0.05).
+- ``hold_run``: the arm held at theta = (0, 0.6) by joint springs (k_p = 20, 4 N m/rad, a PD
+  law without rate gain, in the design model too: every mode is designed to zeta = 0.05),
+  started on the first mode, the LQG sampled at 1 kHz, over ten periods of that mode (two in
+  ``--quick``): the decay rate of the first modal coordinate's peaks after the first two
+  periods (``zeta_envelope`` = sigma / omega of the peaks) against the sampled loop's pole
+  of that mode (``zeta_pole``). The estimate starts at the true state, so only the
+  regulator's poles are excited (separation); started at zero, the observer's poles (at
+  nearly the same frequencies, twice the damping) beat with them and bias a ten-period
+  envelope fit low (``zeta_envelope_estimate_zero``).
 
 Writes bench/results/arm_lqg.json. Usage: python bench/bench_arm_lqg.py [--quick] [--out PATH]
 """
@@ -49,6 +58,48 @@ def _cpu(fn, repeat: int) -> float:
         fn()
         times.append(time.process_time() - t0)
     return statistics.median(times)
+
+
+def _hold_run(arm: FlexArm, periods: int) -> dict:
+    from scipy.signal import find_peaks
+
+    kp, th, T = np.array([20.0, 4.0]), np.array([0.0, 0.6]), 1e-3
+    law = ArmLQG(arm, th, arm.n_nu, 0.05, T, locked=False, joint_pd=(kp, np.zeros(2)),
+                 **PORTS)
+    m = law.model
+    s = FlexArmSystem(arm, torque=lambda t, q, v: -kp * (arm.nu_of(q)[:2] - th), voltage=law)
+    nu = m.nu0.copy()
+    nu[m.coords] += 1e-3 * m.Phi[:, 0] / np.abs(m.Phi[:, 0]).max()
+    per = 2.0 * np.pi / m.omega[0]
+    dur = round(periods * per / T) * T
+    x0 = s.initial_state(nu)
+
+    def envelope(estimate: bool) -> tuple[float, float]:
+        law.reset()
+        if estimate:
+            law.x_hat = m.modal_state(x0[:arm.nv], x0[arm.nv:2 * arm.nv])
+        t0 = time.process_time()
+        tr = integrate(s, x0, IntegratorSettings(method="rk4", dt=5e-4, duration=dur,
+                                                 output_dt=2e-3))
+        cpu = time.process_time() - t0
+        t, X, _ = tr.arrays()
+        z = np.array([m.modal_state(x[:arm.nv], x[arm.nv:2 * arm.nv])[0] for x in X])
+        pk, _ = find_peaks(np.abs(z))
+        sel = t[pk] > 2.0 * per if periods > 2 else t[pk] > 0.5 * per
+        c = np.polyfit(t[pk][sel], np.log(np.abs(z[pk][sel])), 1)
+        w = np.pi / np.mean(np.diff(t[pk][sel]))
+        return float(-c[0] / np.hypot(w, c[0])), cpu
+
+    zeta_env, cpu = envelope(True)
+    zeta_zero, _ = envelope(False)
+    zz = np.linalg.eigvals(law.sampled_loop_matrix()).astype(complex)
+    lam = np.log(zz) / T
+    lam = lam[lam.imag > 0]
+    near = lam[np.argsort(np.abs(np.abs(lam) - m.omega[0]))[:2]]
+    pole = near[np.argmax(near.real)]  # the slower of the regulator / observer pair
+    return {"target_zeta": 0.05, "periods": periods, "f1_hz": float(m.omega[0] / (2 * np.pi)),
+            "zeta_envelope": zeta_env, "zeta_envelope_estimate_zero": zeta_zero,
+            "zeta_pole": float(-pole.real / abs(pole)), "cpu_s_per_run": cpu}
 
 
 def main() -> None:
@@ -102,6 +153,7 @@ def main() -> None:
                                     "locked_f1_hz_at_0_0": float(ArmPatchModel(
                                         arm, [0.0, 0.0], **PORTS).omega[0] / (2 * np.pi)),
                                     "locked_f1_hz_at_0_2.4": float(model.omega[0] / (2 * np.pi))}
+    out["hold_run"] = _hold_run(arm, 2 if args.quick else 10)
     out["load_average_after"] = os.getloadavg()
     out["machine"] = {"python": sys.version.split()[0], "platform": platform.platform(),
                       "cpus": os.cpu_count()}
