@@ -77,7 +77,7 @@ def _hold_run(arm: FlexArm, periods: int) -> dict:
     def envelope(estimate: bool) -> tuple[float, float]:
         law.reset()
         if estimate:
-            law.x_hat = m.modal_state(x0[:arm.nv], x0[arm.nv:2 * arm.nv])
+            law.set_estimate(x0)
         t0 = time.process_time()
         tr = integrate(s, x0, IntegratorSettings(method="rk4", dt=5e-4, duration=dur,
                                                  output_dt=2e-3))

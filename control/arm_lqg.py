@@ -315,6 +315,21 @@ class ArmLQG:
         self._y_prev = None
         self._hold.reset()
 
+    def set_estimate(self, x: ArrayLike) -> None:
+        """Start the estimate at the design-mode coordinates of the state x (instead of 0):
+        the estimation error is then zero and, by separation, only the regulator's poles are
+        excited (a hold run that confirms the regulator's damping from an envelope).
+
+        Parameters
+        ----------
+        x : array_like
+            The system state (q, v, ...).
+        """
+        x = np.asarray(x, float)
+        n, nd = self.arm.nv, self.n_design
+        z = self.model.modal_state(x[:n], x[n:2 * n])
+        self.x_hat = np.concatenate([z[:nd], z[self.model.n:self.model.n + nd]])
+
     def measurement(self, x: ArrayLike) -> Array:
         """Sensor charges about the design equilibrium (n_sensors,) [C] at the state x."""
         q = np.asarray(x, float)[:self.arm.nv]

@@ -135,3 +135,16 @@ def test_design_on_the_servoed_arm_skips_modes_already_damped(arm):
     assert law.separation_error() <= LQG_SEPARATION_REL
     with pytest.raises(NonPhysicalError, match="structural damping"):
         ArmLQG(arm, [0.0, 0.6], model.n, ZETA, 1e-3, **PORTS, locked=False, joint_pd=(kp, kd))
+
+
+def test_set_estimate_projects_the_state_on_the_design_modes(arm):
+    law = ArmLQG(arm, NEAR, 2, ZETA, 1e-3, **PORTS)
+    m = law.model
+    d = m.Phi[:, 1] * 1e-3 + m.Phi[:, 3] * 2e-4
+    nu = m.nu0.copy()
+    nu[m.coords] += d
+    nud = np.zeros(arm.n_nu)
+    nud[m.coords] = 0.5 * m.Phi[:, 0]
+    s = FlexArmSystem(arm, voltage=law)
+    law.set_estimate(s.initial_state(nu, nud))
+    np.testing.assert_allclose(law.x_hat, [0.0, 1e-3, 0.5, 0.0], atol=1e-12)
