@@ -19,7 +19,9 @@ Paths: ``"compiled"`` (the default, :data:`DEFAULT_PATH`) evaluates the whole as
 through the serial-chain kernel, beams through the invariant kernel of
 :mod:`flexdyn.beam.spatial_kernels`, welds, KKT solve, projection) in one call of
 :mod:`flexdyn.assembly.spatial_kernels`, and integrates RK4 runs under joint-space PD laws in
-one compiled loop (:meth:`AssemblySystem3D.fused_steps`); ``"reference"`` is the numpy code
+one compiled loop (:meth:`AssemblySystem3D.fused_steps`; each call of the loop ends at an output
+sample, projects it and evaluates its outputs in the same kernel call, so a recorded sample
+costs one model evaluation and no Python arithmetic); ``"reference"`` is the numpy code
 below, calling each body's own ``terms`` (the reference the compiled path is tested against,
 tests/test_spatial_compiled.py).
 """
@@ -421,12 +423,13 @@ class CompiledAssembly:
         self.layout = _sk.Layout(bodies=_sk_ro(np.array(rows, dtype=np.int64).reshape(-1, 6)),
                                  welds=_sk_ro(welds), rotation=_sk_ro(rot),
                                  damping=_sk_ro(damping))
-        self.work = _sk.assembly_work(asm.nv, asm.nc)
+        self.work = _sk.assembly_work(asm.nv, asm.nc, len(asm.welds))
         self.nq, self.nv, self.nc = asm.nq, asm.nv, asm.nc
         # one entry point per kernel and assembly: the argument types are fixed here
         self._terms = _sk.EntryPoint(_sk.terms)
         self._constrained = _sk.EntryPoint(_sk.constrained)
         self._project = _sk.EntryPoint(_sk.project)
+        self._record = _sk.EntryPoint(_sk.record)
         self.rk4 = _sk.EntryPoint(_sk.rk4_steps)
 
     def terms(self, q: np.ndarray, v: np.ndarray, dyn: bool = True) -> _sk.AssemblyWork:
@@ -445,6 +448,13 @@ class CompiledAssembly:
                 ) -> tuple[np.ndarray, np.ndarray]:
         return self._project(_f64(q), _f64(v), self.arms, self.beams, self.layout, self.work,
                         float(tol), int(max_iter))
+
+    def record(self, t: float, x: np.ndarray, laws: _sk.JointLaws) -> np.ndarray:
+        """The output sample of the state x (nq + nv + 2,) at time t [s] under the joint
+        laws: (tau (nv,), lam (nc,), kinetic energy, potential energy [J], max weld residual
+        [m], [rad]), the work array itself (overwritten by the next call)."""
+        self._record(float(t), _f64(x), self.arms, self.beams, self.layout, laws, self.work)
+        return self.work.rec
 
 
 def _sk_ro(a: np.ndarray) -> np.ndarray:
@@ -621,6 +631,7 @@ class AssemblySystem3D:
                       for b, p, w in loads]
         self.projection = projection
         self.project_at_output = bool(projection) and project_at == "output"
+        self._sample: tuple | None = None  # (state, time, outputs) of the fused loop's last run
         self.units = {"q": "rad|m|1", "v": "rad/s|m/s", "tau": "N m|N", "lam": "N|N m",
                       "kinetic_energy": "J", "potential_energy": "J", "work_in": "J",
                       "work_diss": "J", "residual_m": "m", "residual_rad": "rad"}
@@ -668,18 +679,21 @@ class AssemblySystem3D:
             return None
         k = self.asm.compiled()
         nq, nv = self.asm.nq, self.asm.nv
-        clock = np.array([0.0, 0.0, 0.0, nq, nv, 1e-13, 8.0])
+        # (t0, h, t_end, nq, nv, tol, max_iter, project at the end, record, record time)
+        clock = np.array([0.0, 0.0, 0.0, nq, nv, 1e-13, 8.0, 0.0, 1.0, 0.0])
         at_end = self.project_at_output
+        clock[7] = 1.0 if at_end else 0.0
         proj = bool(self.projection) and not at_end
 
         def run(t0: float, k0: int, x: np.ndarray, h: float, m: int, t_end: float
                 ) -> tuple[np.ndarray, int]:
-            clock[0], clock[1], clock[2] = t0, h, t_end
+            # the run ends at an output sample: the kernel projects the final state (at the
+            # output samples only) and evaluates its outputs in the same call
+            t_rec = min(t0 + (k0 + m) * h, t_end)
+            clock[0], clock[1], clock[2], clock[9] = t0, h, t_end, t_rec
             x = k.rk4(_f64(x), clock, int(k0), int(m), k.arms, k.beams, k.layout, self._laws,
-                     k.work, proj)
-            if at_end and np.isfinite(x).all():
-                q, v = k.project(x[:nq], x[nq:nq + nv], clock[5], int(clock[6]))
-                x = np.concatenate([q, v, x[nq + nv:]])
+                      k.work, proj)
+            self._sample = (x, t_rec, k.work.rec.copy()) if np.isfinite(x).all() else None
             return x, 4 * m
 
         return run
@@ -750,7 +764,9 @@ class AssemblySystem3D:
 
     def outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
         """Recorded channels at one state (as the planar AssemblySystem; units in
-        ``units``).
+        ``units``). With joint laws as data on the compiled path (no external loads) the
+        channels come from one compiled kernel call (``spatial_kernels.record``; the fused
+        loop's own evaluation for the sample it just computed), else from the numpy code.
 
         Parameters
         ----------
@@ -760,6 +776,8 @@ class AssemblySystem3D:
             State (q, v, W_in, W_diss).
         """
         q, v = self.split(x)
+        if self._laws is not None and not self.loads:
+            return self._compiled_outputs(t, x)
         tau = self._tau(t, q, v)
         _, lam = constrained_dynamics(self.asm, q, v, tau, self.path)
         _, _, phi, _, _ = evaluate(self.asm, q, v, self.path)
@@ -775,6 +793,24 @@ class AssemblySystem3D:
                 "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
                 "residual_m": np.array(np.max(np.abs(phi[lin]), initial=0.0)),
                 "residual_rad": np.array(np.max(np.abs(phi[~lin]), initial=0.0))}
+
+    def _compiled_outputs(self, t: float, x: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`outputs` from the compiled record kernel (the joint laws as data): the
+        sample the fused loop evaluated with its final state when ``x`` is that state at that
+        time, else one kernel call."""
+        s = self._sample
+        if s is not None and s[0] is x and s[1] == t:
+            rec = s[2]
+        else:
+            rec = self.asm.compiled().record(t, x, self._laws).copy()
+        nv, nc = self.asm.nv, self.asm.nc
+        n = self.asm.nq + nv
+        return {"q": x[:self.asm.nq].copy(), "v": x[self.asm.nq:n].copy(), "tau": rec[:nv],
+                "lam": rec[nv:nv + nc], "kinetic_energy": np.array(rec[nv + nc]),
+                "potential_energy": np.array(rec[nv + nc + 1]),
+                "work_in": np.array(x[n]), "work_diss": np.array(x[n + 1]),
+                "residual_m": np.array(rec[nv + nc + 2]),
+                "residual_rad": np.array(rec[nv + nc + 3])}
 
     def metrics(self, channels: dict[str, np.ndarray]) -> dict[str, float | None]:
         """Run metrics from the recorded channels: energy balance and the largest weld

@@ -46,14 +46,15 @@ from flexdyn.jit import njit
 from flexdyn.rigid.chain import KERNELS, WHAT, ChainSpec, ChainWork
 
 __all__ = ["ArmSlot", "BeamSlot", "Layout", "AssemblyWork", "JointLaws", "ARM", "BEAM",
-           "terms", "constrained", "project", "integrate_q", "rk4_steps", "empty_arm_slot",
-           "empty_beam_slot", "assembly_work", "EntryPoint"]
+           "terms", "constrained", "project", "integrate_q", "rk4_steps", "record",
+           "empty_arm_slot", "empty_beam_slot", "assembly_work", "EntryPoint"]
 
 ARM = 0
 BEAM = 1
 _chain_evaluate = KERNELS["evaluate"]
 _ARM_DYN = WHAT["all"] & ~WHAT["energy"]  # the loop needs no energies
 _ARM_POS = WHAT["mass_matrix"] | WHAT["jacobian"]
+_ARM_ENERGY = WHAT["energy"]
 _BEAM_DYN = 15  # MASS | BIAS | POINTS | POINT_BIAS of flexdyn.beam.spatial_kernels
 _BEAM_POS = 5  # MASS | POINTS
 
@@ -115,6 +116,12 @@ class AssemblyWork(NamedTuple):
     C: np.ndarray  # (nc, nc)
     rv: np.ndarray  # (3,)
     m3: np.ndarray  # (4, 3, 3)
+    # copied out of the bodies' work arrays by the body loop (the weld and law code reads
+    # these instead of looking the bodies up again)
+    wpose: np.ndarray  # (nw, 2, 4, 4) placements of the two sides of each weld
+    g: np.ndarray  # (nv,) the arms' gravity torques G(q) (zero on beam coordinates)
+    scal: np.ndarray  # (3,) kinetic energy [J], potential energy [J], dissipation power [W]
+    rec: np.ndarray  # (nv + nc + 4,) output sample: tau, lam, T, V, max |phi| lin, rot
 
 
 class JointLaws(NamedTuple):
@@ -206,14 +213,15 @@ def empty_beam_slot() -> BeamSlot:
     return BeamSlot(spec, work)
 
 
-def assembly_work(nv: int, nc: int) -> AssemblyWork:
-    """Zeroed outputs for an assembly of nv velocities and nc constraint rows."""
+def assembly_work(nv: int, nc: int, nw: int = 0) -> AssemblyWork:
+    """Zeroed outputs for an assembly of nv velocities, nc constraint rows and nw welds."""
     return AssemblyWork(M=np.zeros((nv, nv)), h=np.zeros(nv), phi=np.zeros(nc),
                         A=np.zeros((nc, nv)), ad=np.zeros(nc), K=np.zeros((nv + nc, nv + nc)),
                         rhs=np.zeros(nv + nc), tau=np.zeros(nv), sol=np.zeros(nv + nc),
                         f=np.zeros(nv), col=np.zeros(nv), lam=np.zeros(nc),
                         S=np.zeros((nc, nc)), C=np.zeros((nc, nc)), rv=np.zeros(3),
-                        m3=np.zeros((4, 3, 3)))
+                        m3=np.zeros((4, 3, 3)), wpose=np.zeros((nw, 2, 4, 4)),
+                        g=np.zeros(nv), scal=np.zeros(3), rec=np.zeros(nv + nc + 4))
 
 
 # --------------------------------------------------------------------------------------------
@@ -370,24 +378,48 @@ def _integrate_q(q, dv, lay, out, m3):
 # --------------------------------------------------------------------------------------------
 # terms
 # --------------------------------------------------------------------------------------------
-@njit(nogil=True, inline="always")
-def _side(arms, beams, lay, b, k):
-    """(placement (4, 4), Jacobian (6, nv_b), Jdot v (6,)) of point k of body b (inlined:
-    a call would copy the body tuples, about 2 us)."""
-    if lay.bodies[b, 0] == ARM:
-        w = arms[lay.bodies[b, 1]].work
-        return w.oMf[k], w.J[k], w.Jdv[k]
-    w = beams[lay.bodies[b, 1]].work
-    return w.oMp[k], w.J[k], w.Jdv[k]
+@njit(nogil=True)
+def _weld_rows(lay, out, i, P, J, a, dyn):
+    """The weld sides on body i (first velocity index vo, nv_i velocities): its point
+    placements P[k] into out.wpose, +J[k] (body 1) or -J[k] (body 2) into the weld's rows of
+    out.A, and (with ``dyn``) +-Jdot v into out.ad (A and ad zeroed by the caller)."""
+    vo = lay.bodies[i, 3]
+    nb = lay.bodies[i, 5]
+    row = 0
+    for j in range(lay.welds.shape[0]):
+        nr = lay.welds[j, 4]
+        for side in range(2):
+            if lay.welds[j, 2 * side] != i:
+                continue
+            k = lay.welds[j, 2 * side + 1]
+            sgn = 1.0 if side == 0 else -1.0
+            for r in range(4):
+                for c in range(4):
+                    out.wpose[j, side, r, c] = P[k, r, c]
+            for r in range(nr):
+                for c in range(nb):
+                    out.A[row + r, vo + c] += sgn * J[k, r, c]
+                if dyn:
+                    out.ad[row + r] += sgn * a[k, r]
+        row += nr
 
 
 @njit(nogil=True)
-def _assemble(q, v, arms, beams, lay, out, dyn):
-    """M, h (with ``dyn``; M only otherwise), phi, A and (with ``dyn``) Adot v into out."""
+def _assemble(q, v, arms, beams, lay, out, dyn, energy):
+    """M, h (with ``dyn``; M only otherwise), phi, A and (with ``dyn``) Adot v, G(q) and the
+    dissipation power into out; with ``energy`` also the kinetic and potential energies
+    (out.scal). Each body's tuple slot is read once: its weld points are copied out in the
+    body loop (:func:`_weld_rows`)."""
     M = out.M
     M[:, :] = 0.0
+    out.A[:, :] = 0.0
+    out.ad[:] = 0.0
     if dyn:
         out.h[:] = 0.0
+    out.g[:] = 0.0
+    ke = 0.0
+    pe = 0.0
+    pd = 0.0
     for i in range(lay.bodies.shape[0]):
         kind = lay.bodies[i, 0]
         slot = lay.bodies[i, 1]
@@ -397,14 +429,22 @@ def _assemble(q, v, arms, beams, lay, out, dyn):
         nv = lay.bodies[i, 5]
         if kind == ARM:
             a = arms[slot]
-            _chain_evaluate(a.spec, a.work, q[qo:qo + nq], v[vo:vo + nv],
-                            _ARM_DYN if dyn else _ARM_POS)
+            what = _ARM_DYN if dyn else _ARM_POS
+            if energy:
+                what |= _ARM_ENERGY
+            _chain_evaluate(a.spec, a.work, q[qo:qo + nq], v[vo:vo + nv], what)
             Mb = a.work.M
             for r in range(nv):
                 for c in range(nv):
                     M[vo + r, vo + c] = Mb[r, c]
                 if dyn:
                     out.h[vo + r] = a.work.nle[r] + lay.damping[vo + r] * v[vo + r]
+                    out.g[vo + r] = a.work.g[r]
+                    pd += v[vo + r] * (lay.damping[vo + r] * v[vo + r])
+            if energy:
+                ke += a.work.energy[0]
+                pe += a.work.energy[1]
+            _weld_rows(lay, out, i, a.work.oMf, a.work.J, a.work.Jdv, dyn)
         else:
             bm = beams[slot]
             beam_evaluate(bm.spec, bm.work, q[qo:qo + nq], v[vo:vo + nv],
@@ -415,18 +455,23 @@ def _assemble(q, v, arms, beams, lay, out, dyn):
                     M[vo + r, vo + c] = Mb[r, c]
                 if dyn:
                     out.h[vo + r] = bm.work.b[r]
-    A = out.A
-    A[:, :] = 0.0
+            if dyn:
+                pd += _beam_dissipation(bm.spec.D, v[vo + 6:vo + nv])
+            if energy:
+                ke += _quadratic(Mb, v[vo:vo + nv])
+                pe += _beam_potential(bm.spec, bm.work.R, q[qo:qo + nq])
+            _weld_rows(lay, out, i, bm.work.oMp, bm.work.J, bm.work.Jdv, dyn)
+    out.scal[0] = ke
+    out.scal[1] = pe
+    out.scal[2] = pd
     Rt = out.m3[0]
     R2o = out.m3[1]
     rv = out.rv
     row = 0
     for j in range(lay.welds.shape[0]):
-        b1 = lay.welds[j, 0]
-        b2 = lay.welds[j, 2]
         nr = lay.welds[j, 4]
-        P1, J1, a1 = _side(arms, beams, lay, b1, lay.welds[j, 1])
-        P2, J2, a2 = _side(arms, beams, lay, b2, lay.welds[j, 3])
+        P1 = out.wpose[j, 0]
+        P2 = out.wpose[j, 1]
         for k in range(3):
             out.phi[row + k] = P1[k, 3] - P2[k, 3]
         if nr == 6:
@@ -442,16 +487,52 @@ def _assemble(q, v, arms, beams, lay, out, dyn):
             _log3(Rt, rv)
             for k in range(3):
                 out.phi[row + 3 + k] = rv[k]
-        vo1 = lay.bodies[b1, 3]
-        vo2 = lay.bodies[b2, 3]
-        for k in range(nr):
-            for c in range(lay.bodies[b1, 5]):
-                A[row + k, vo1 + c] += J1[k, c]
-            for c in range(lay.bodies[b2, 5]):
-                A[row + k, vo2 + c] -= J2[k, c]
-            if dyn:
-                out.ad[row + k] = a1[k] - a2[k]
         row += nr
+
+
+@njit(nogil=True)
+def _quadratic(M, v):
+    """v^T M v / 2."""
+    acc = 0.0
+    for r in range(v.shape[0]):
+        s = 0.0
+        for c in range(v.shape[0]):
+            s += M[r, c] * v[c]
+        acc += v[r] * s
+    return 0.5 * acc
+
+
+@njit(nogil=True)
+def _beam_dissipation(D, etad):
+    """etad^T D etad [W]."""
+    return 2.0 * _quadratic(D, etad)
+
+
+@njit(nogil=True)
+def _beam_potential(spec, R, q):
+    """V = -g . (m p + R c) + eta^T K eta / 2 [J] of a beam (c = sum m r, F axes:
+    :func:`flexdyn.beam.spatial_invariants.first_moment`), R the frame rotation at q."""
+    iv = spec.inv
+    n = spec.K.shape[0]
+    eta = q[7:]
+    ese = 0.0
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += iv.fs_mass[i, j] * eta[j]
+        ese += eta[i] * acc
+    pe = 0.0
+    for a in range(3):
+        c = 0.0
+        for i in range(n):
+            c += iv.modal_moment[a, i] * eta[i]
+        if a == 0:
+            c += iv.scalars[1] - 0.5 * ese
+        for b in range(3):
+            pe -= spec.gravity[b] * R[b, a] * c
+    for b in range(3):
+        pe -= spec.gravity[b] * iv.scalars[0] * q[b]
+    return pe + _quadratic(spec.K, eta)
 
 
 @njit(nogil=True)
@@ -532,26 +613,63 @@ def _cholesky_solve(S, x, C):
 
 
 @njit(nogil=True)
+def _weld_bodies(lay, j):
+    """(body 1, body 2) of weld j, body 2 = -1 when both sides are on one body."""
+    b1 = lay.welds[j, 0]
+    b2 = lay.welds[j, 2]
+    return b1, (-1 if b2 == b1 else b2)
+
+
+@njit(nogil=True)
 def _schur(out, lay):
     """With the block factors of M in out.K[:n, :n]: Y = M^-1 A^T into out.K[:n, n:] and
-    S = A Y into out.K[n:, n:]."""
+    S = A Y into out.K[n:, n:]. A row of weld j is zero outside the blocks of its two
+    bodies, so each column of Y is solved on those blocks only and S sums over them."""
     n = out.M.shape[0]
     nc = out.A.shape[0]
     K = out.K
     L = K[:n, :n]
-    col = out.col
-    for r in range(nc):
-        for i in range(n):
-            col[i] = out.A[r, i]
-        _block_solve(L, lay, col)
-        for i in range(n):
-            K[i, n + r] = col[i]
-    for r in range(nc):
-        for c in range(nc):
-            acc = 0.0
-            for i in range(n):
-                acc += out.A[r, i] * K[i, n + c]
-            K[n + r, n + c] = acc
+    A = out.A
+    for i in range(n):
+        for r in range(nc):
+            K[i, n + r] = 0.0
+    row = 0
+    for j in range(lay.welds.shape[0]):
+        nr = lay.welds[j, 4]
+        bs = _weld_bodies(lay, j)
+        for b in bs:
+            if b < 0:
+                continue
+            o = lay.bodies[b, 3]
+            nb = lay.bodies[b, 5]
+            for r in range(row, row + nr):
+                # forward then back substitution on the block: K[o:o+nb, n+r] = M_b^-1 A_rb^T
+                for i in range(nb):
+                    acc = A[r, o + i]
+                    for k in range(i):
+                        acc -= L[o + i, o + k] * K[o + k, n + r]
+                    K[o + i, n + r] = acc / L[o + i, o + i]
+                for i in range(nb - 1, -1, -1):
+                    acc = K[o + i, n + r]
+                    for k in range(i + 1, nb):
+                        acc -= L[o + k, o + i] * K[o + k, n + r]
+                    K[o + i, n + r] = acc / L[o + i, o + i]
+        row += nr
+    row = 0
+    for j in range(lay.welds.shape[0]):
+        nr = lay.welds[j, 4]
+        bs = _weld_bodies(lay, j)
+        for r in range(row, row + nr):
+            for c in range(nc):
+                acc = 0.0
+                for b in bs:
+                    if b < 0:
+                        continue
+                    o = lay.bodies[b, 3]
+                    for i in range(o, o + lay.bodies[b, 5]):
+                        acc += A[r, i] * K[i, n + c]
+                K[n + r, n + c] = acc
+        row += nr
 
 
 @njit(nogil=True)
@@ -618,13 +736,13 @@ def _kkt(out, lay):
 @njit(nogil=True)
 def terms(q, v, arms, beams, lay, out, dyn):
     """Fill out (M, h, phi, A, Adot v; M, phi, A only when ``dyn`` is False)."""
-    _assemble(q, v, arms, beams, lay, out, dyn)
+    _assemble(q, v, arms, beams, lay, out, dyn, False)
 
 
 @njit(nogil=True)
 def constrained(q, v, arms, beams, lay, out):
     """Terms and the KKT solve with the torques already in out.tau: out.sol = (a; lam)."""
-    _assemble(q, v, arms, beams, lay, out, True)
+    _assemble(q, v, arms, beams, lay, out, True, False)
     _kkt(out, lay)
 
 
@@ -633,7 +751,7 @@ def project(q, v, arms, beams, lay, out, tol, max_iter):
     """(q, v) projected onto phi(q) = 0 and A(q) v = 0 (module docstring); returns the
     projected copies, or the inputs themselves when both residuals are below tol (the
     velocity residual relative to max(1, max |v|))."""
-    _assemble(q, v, arms, beams, lay, out, False)
+    _assemble(q, v, arms, beams, lay, out, False, False)
     scale = 1.0
     for x in v:
         if abs(x) > scale:
@@ -656,7 +774,7 @@ def project(q, v, arms, beams, lay, out, tol, max_iter):
         dq = -_min_norm(out.A, out.phi)
         integrate_q(q, dq, lay, qn)
         q[:] = qn
-        _assemble(q, v, arms, beams, lay, out, False)
+        _assemble(q, v, arms, beams, lay, out, False, False)
     n = out.M.shape[0]
     nc = out.A.shape[0]
     if _block_cholesky(out.M, lay, out.K[:n, :n]):
@@ -698,26 +816,21 @@ def _min_norm(A, b):
 
 
 @njit(nogil=True)
-def _law(t, q, v, arms, lay, laws, tau):
-    """tau = Kp (q_c + a sin(2 pi f t) - q) - Kd v (+ G(q)) on the law indices, zero
-    elsewhere (the arms' work.g must hold G at q)."""
+def _law(t, q, v, lay, laws, out):
+    """out.tau = Kp (q_c + a sin(2 pi f t) - q) - Kd v (+ G(q)) on the law indices, zero
+    elsewhere (out.g must hold the arms' G at q)."""
+    tau = out.tau
     tau[:] = 0.0
-    for i in range(lay.bodies.shape[0]):
-        if lay.bodies[i, 0] != ARM:
+    for c in range(v.shape[0]):
+        iq = laws.qindex[c]
+        if iq < 0:
             continue
-        g = arms[lay.bodies[i, 1]].work.g
-        vo = lay.bodies[i, 3]
-        for j in range(lay.bodies[i, 5]):
-            c = vo + j
-            iq = laws.qindex[c]
-            if iq < 0:
-                continue
-            ref = laws.center[c] + laws.amplitude[c] * math.sin(
-                2.0 * math.pi * laws.frequency[c] * t)
-            u = laws.kp[c] * (ref - q[iq]) - laws.kd[c] * v[c]
-            if laws.gravity[c] != 0.0:
-                u += g[j]
-            tau[c] = u
+        ref = laws.center[c] + laws.amplitude[c] * math.sin(
+            2.0 * math.pi * laws.frequency[c] * t)
+        u = laws.kp[c] * (ref - q[iq]) - laws.kd[c] * v[c]
+        if laws.gravity[c] != 0.0:
+            u += out.g[c]
+        tau[c] = u
 
 
 @njit(nogil=True)
@@ -725,30 +838,58 @@ def _rhs(t, x, nq, nv, arms, beams, lay, laws, out, dx):
     """dx = (v, a, tau . v, P_diss) of the state x = (q, v, W_in, W_diss)."""
     q = x[:nq]
     v = x[nq:nq + nv]
-    _assemble(q, v, arms, beams, lay, out, True)
-    _law(t, q, v, arms, lay, laws, out.tau)
+    _assemble(q, v, arms, beams, lay, out, True, False)
+    _law(t, q, v, lay, laws, out)
     _kkt(out, lay)
     pw = 0.0
-    pd = 0.0
     for i in range(nv):
         dx[i] = v[i]
         dx[nv + i] = out.sol[i]
         pw += out.tau[i] * v[i]
-        pd += v[i] * (lay.damping[i] * v[i])
-    for i in range(lay.bodies.shape[0]):
-        if lay.bodies[i, 0] == BEAM:
-            D = beams[lay.bodies[i, 1]].spec.D
-            e0 = lay.bodies[i, 3] + 6
-            n = D.shape[0]
-            acc = 0.0
-            for r in range(n):
-                s = 0.0
-                for c in range(n):
-                    s += D[r, c] * v[e0 + c]
-                acc += v[e0 + r] * s
-            pd += acc
     dx[2 * nv] = pw
-    dx[2 * nv + 1] = pd
+    dx[2 * nv + 1] = out.scal[2]
+
+
+@njit(nogil=True)
+def _record(t, x, nq, nv, arms, beams, lay, laws, out):
+    """The output sample of the state x into out.rec: tau (nv,), lam (nc,), kinetic and
+    potential energy [J], the largest weld residuals (positions [m], rotations [rad]), as
+    :meth:`flexdyn.assembly.spatial.AssemblySystem3D.outputs`."""
+    q = x[:nq]
+    v = x[nq:nq + nv]
+    _assemble(q, v, arms, beams, lay, out, True, True)
+    _law(t, q, v, lay, laws, out)
+    _kkt(out, lay)
+    nc = out.A.shape[0]
+    rec = out.rec
+    for i in range(nv):
+        rec[i] = out.tau[i]
+    for r in range(nc):
+        rec[nv + r] = out.sol[nv + r]
+    rec[nv + nc] = out.scal[0]
+    rec[nv + nc + 1] = out.scal[1]
+    lin = 0.0
+    rot = 0.0
+    row = 0
+    for j in range(lay.welds.shape[0]):
+        nr = lay.welds[j, 4]
+        for k in range(nr):
+            e = abs(out.phi[row + k])
+            if k < 3:
+                lin = max(lin, e)
+            else:
+                rot = max(rot, e)
+        row += nr
+    rec[nv + nc + 2] = lin
+    rec[nv + nc + 3] = rot
+
+
+@njit(nogil=True)
+def record(t, x, arms, beams, lay, laws, out):
+    """:func:`_record` of the state x = (q, v, W_in, W_diss) at time t into out.rec."""
+    nv = out.M.shape[0]
+    nq = x.shape[0] - nv - 2
+    _record(t, x, nq, nv, arms, beams, lay, laws, out)
 
 
 @njit(nogil=True)
@@ -761,9 +902,12 @@ def _retract(x, dx, nq, nv, lay, out, m3):
 @njit(nogil=True)
 def rk4_steps(x, clock, k0, m, arms, beams, lay, laws, out, proj):
     """m RK4 steps from step index k0 of the state x = (q, v, W_in, W_diss) under the joint
-    laws, each followed by the projection; ``clock`` = (t0, h, t_end, nq, nv, tol, max_iter,
-    project?): step j starts at t0 + j h and lasts min(h, t_end - t). Returns the new state
-    (non-finite values are left for the caller to detect)."""
+    laws, each followed by the projection when ``proj``; ``clock`` = (t0, h, t_end, nq, nv,
+    tol, max_iter[, project at the end, record, record time]): step j starts at t0 + j h and
+    lasts min(h, t_end - t); with clock[7] nonzero the final state is projected, with
+    clock[8] nonzero its output sample at time clock[9] is written to out.rec
+    (:func:`_record`). Returns the new state (non-finite values are left for the caller to
+    detect)."""
     t0 = clock[0]
     h = clock[1]
     t_end = clock[2]
@@ -806,4 +950,10 @@ def rk4_steps(x, clock, k0, m, arms, beams, lay, laws, out, proj):
             x[nq:nq + nv] = vp
         if not np.isfinite(x).all():
             return x
+    if clock.shape[0] > 7 and clock[7] != 0.0:  # project the state at the end of the run
+        qp, vp = project(x[:nq], x[nq:nq + nv], arms, beams, lay, out, tol, max_iter)
+        x[:nq] = qp
+        x[nq:nq + nv] = vp
+    if clock.shape[0] > 9 and clock[8] != 0.0 and np.isfinite(x).all():
+        _record(clock[9], x, nq, nv, arms, beams, lay, laws, out)
     return x

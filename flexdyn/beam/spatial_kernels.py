@@ -87,7 +87,7 @@ class Beam3DScratch(NamedTuple):
     Attributes
     ----------
     t3nn : (2, 3, n, n)
-    tnn : (2, n, n)
+    tnn : (4, n, n)
     tn : (4, n)
     t3n : (5, 3, n)
     t33n : (2, 3, 3, n)
@@ -106,7 +106,7 @@ class Beam3DScratch(NamedTuple):
 
 def beam3d_scratch(n: int) -> Beam3DScratch:
     """Work arrays of :func:`evaluate` for a body of n modal coordinates."""
-    return Beam3DScratch(t3nn=np.zeros((2, 3, n, n)), tnn=np.zeros((2, n, n)),
+    return Beam3DScratch(t3nn=np.zeros((2, 3, n, n)), tnn=np.zeros((4, n, n)),
                          tn=np.zeros((4, n)), t3n=np.zeros((5, 3, n)),
                          t33n=np.zeros((2, 3, 3, n)), t3=np.zeros((16, 3)),
                          t33=np.zeros((10, 3, 3)))
@@ -312,20 +312,21 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias, sc):
                     sd += t * etad[ll]
                 TS[k, i, j] = s
                 TSd[k, i, j] = sd
+    # A2_ij = Q_ikjl eta_k eta_l = sum m (S eta)_i (S eta)_j: symmetric, upper triangle from
+    # the outer product E2 = eta eta^T
     A2 = sc.tnn[0]
-    Wq = sc.tnn[1]
+    E2 = sc.tnn[2]
+    for k in range(n):
+        for ll in range(n):
+            E2[k, ll] = eta[k] * eta[ll]
     for i in range(n):
-        for j in range(n):
+        for j in range(i, n):
             a2 = 0.0
-            wq = 0.0
             for k in range(n):
-                ek = eta[k]
-                edk = etad[k]
                 for ll in range(n):
-                    a2 += Q[i, k, j, ll] * ek * eta[ll]
-                    wq += Q[i, j, k, ll] * edk * etad[ll]
+                    a2 += Q[i, k, j, ll] * E2[k, ll]
             A2[i, j] = a2
-            Wq[i, j] = wq
+            A2[j, i] = a2
     se = sc.tn[0]
     sae = sc.tn[1]
     a2e = sc.tn[2]
@@ -440,6 +441,20 @@ def _frame_sums(iv, eta, etad, w, gF, M, b, with_bias, sc):
             M[6 + i, 6 + j] = P[1, 1, i, j] + P[2, 2, i, j] + A2[i, j]
     if not with_bias:
         return
+    # W_ij = Q_ijkl etad_k etad_l (symmetric in i, j: the S_g are), from D2 = etad etad^T
+    Wq = sc.tnn[1]
+    D2 = sc.tnn[3]
+    for k in range(n):
+        for ll in range(n):
+            D2[k, ll] = etad[k] * etad[ll]
+    for i in range(n):
+        for j in range(i, n):
+            wq = 0.0
+            for k in range(n):
+                for ll in range(n):
+                    wq += Q[i, j, k, ll] * D2[k, ll]
+            Wq[i, j] = wq
+            Wq[j, i] = wq
     cd = sc.t3[2]
     for k in range(3):
         s = 0.0

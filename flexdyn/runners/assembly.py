@@ -9,6 +9,7 @@ which picks the elbow branch), so the chain closes to round-off before the first
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -626,6 +627,18 @@ def _assembly_metrics(res: SimulationResult, asm: Any, beams: dict) -> None:
     res.metrics["max_beam_deflection_m"] = max(defl) if defl else None
 
 
+def _include_postprocessing(res: SimulationResult, seconds: float) -> None:
+    """Count the run's post-processing (``seconds`` [s]: the loop's set-up and the recorded
+    channels reduced to the case's metrics) in ``wall_time_s`` and ``realtime_factor``;
+    ``postprocess_time_s`` records it alone."""
+    m = res.metrics
+    m["postprocess_time_s"] = seconds
+    if m.get("wall_time_s") is not None:
+        m["wall_time_s"] += seconds
+        sim = m.get("simulated_time_s")
+        m["realtime_factor"] = sim / m["wall_time_s"] if sim and m["wall_time_s"] > 0 else None
+
+
 def run_assembly(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     d = scenario.data
     analysis = d["analysis"]
@@ -645,8 +658,12 @@ def run_assembly(scenario: Scenario, progress: bool | None = None) -> dict[str, 
                                    joint_laws=_joint_law_data(scenario, laws),
                                    project_at=analysis["project_at"])
         x0 = np.concatenate([q0, np.zeros(asm3.nv), [0.0, 0.0]])
+        w0 = time.perf_counter()
         res = simulate_system(system3, x0, settings_from(d["simulation"]), progress)
         _assembly_metrics(res, asm3, info["beams"])
+        # everything of the two calls but the loop itself and compilation
+        _include_postprocessing(res, time.perf_counter() - w0 - res.metrics["wall_time_s"]
+                                - res.metrics["compile_time_s"])
         res.metrics["path"] = system3.path
         return {"main": res}
     asm, q0, info = build_assembly(scenario)
