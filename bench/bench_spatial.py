@@ -21,6 +21,9 @@ duration: per group of coordinates (each arm's joints, each beam's modal coordin
 (the rule of issue 13 for a changed step or integrator: 1e-4 relative, energy balance < 1e-5,
 residual < 1e-9 m). ``blas_threads_in_loop``: the BLAS pools' thread counts inside the
 integrator's single-thread limit (threadpoolctl), as a child process sees them.
+``cpu_breakdown``: CPU microseconds per part (:func:`cpu_breakdown`: the integration kernel per
+step, a projection, the compiled output sample, the loop's Python side per sample, the
+post-processing).
 
 ``--quick``: one repeat of a 1-s copy of the scenario, accuracy over 0.5 s (checks that the
 bench works; the acceptance figure is ``compiled.realtime_factor_median`` of a full run).
@@ -141,6 +144,79 @@ def accuracy(duration: float) -> dict:
             "max_rel_diff": rel, "rule_holds": holds} | runs
 
 
+def cpu_breakdown(name: str = SCENARIO, duration: float = 0.5, calls: int = 200) -> dict:
+    """CPU time per part of a run of scenario ``name`` (in-process, ``duration`` s): the
+    integration kernel per RK4 step (4 model evaluations and KKT solves, no projection), one
+    projection onto the welds (from a state off them by 1e-6 m and from a state on them), the
+    compiled output sample, the Python side of the loop per output sample (the run's loop CPU
+    less its steps and projections), and the run's post-processing (``postprocess_time_s``:
+    metrics from the recorded channels). Microseconds of CPU time (``time.process_time``),
+    median of 3 batches of ``calls`` calls."""
+    from flexdyn.assembly.spatial import AssemblySystem3D, pack_joint_laws
+    from flexdyn.runners.assembly import run_assembly
+    from flexdyn.scenario.loader import load_scenario
+
+    seen: list = []
+    original = AssemblySystem3D.fused_steps
+
+    def spy(self, method):  # noqa: ANN001, ANN202
+        seen.append(self)
+        return original(self, method)
+
+    sc = load_scenario(name).with_overrides({"simulation.duration": duration,
+                                             "outputs.plots": False})
+    AssemblySystem3D.fused_steps = spy
+    try:
+        c0 = time.process_time()
+        res = run_assembly(sc, progress=False)["main"]
+        run_cpu = time.process_time() - c0
+    finally:
+        AssemblySystem3D.fused_steps = original
+    system = seen[-1]
+    asm = system.asm
+    k = asm.compiled()
+    laws = pack_joint_laws(asm, system.joint_laws)
+    nq, nv = asm.nq, asm.nv
+    dt = float(sc.data["simulation"]["dt"])
+    every = max(1, round(float(sc.data["simulation"]["output_dt"]) / dt))
+    x = np.concatenate([res["q"][-1], res["v"][-1], [0.0, 0.0]])
+
+    def per_call(f, n: int) -> float:
+        f()
+        out = []
+        for _ in range(3):
+            c = time.process_time()
+            for _ in range(n):
+                f()
+            out.append((time.process_time() - c) / n * 1e6)
+        return statistics.median(out)
+
+    clock = np.array([0.0, dt, 1e9, nq, nv, 1e-13, 8.0, 0.0, 0.0, 0.0])
+    m = every
+    step = per_call(lambda: k.rk4(x, clock, 0, m, k.arms, k.beams, k.layout, laws, k.work,
+                                  False), max(1, calls // m)) / m
+    off = x.copy()
+    off[0] += 1e-6
+    proj_off = per_call(lambda: k.project(off[:nq], off[nq:nq + nv], 1e-13, 8), calls)
+    proj_on = per_call(lambda: k.project(x[:nq], x[nq:nq + nv], 1e-13, 8), calls)
+    rec = per_call(lambda: k.record(0.0, x, laws), calls)
+    n_steps = int(res.metrics.get("fused_steps") or 0)
+    n_samples = len(res.t)
+    loop_cpu_est = res.metrics["wall_time_s"] - res.metrics.get("postprocess_time_s", 0.0)
+    return {"scenario": name, "duration_s": duration, "steps": n_steps,
+            "output_samples": n_samples, "step_kernel_us": step,
+            "projection_off_manifold_us": proj_off, "projection_on_manifold_us": proj_on,
+            "output_sample_kernel_us": rec,
+            "loop_overhead_per_sample_us": max(0.0, (loop_cpu_est - n_steps * step * 1e-6
+                                                     - n_samples * (proj_off + rec) * 1e-6)
+                                               / max(n_samples, 1) * 1e6),
+            "postprocess_s": res.metrics.get("postprocess_time_s"),
+            "run_cpu_s": run_cpu, "loop_and_postprocess_wall_s": res.metrics["wall_time_s"],
+            "realtime_factor": res.metrics["realtime_factor"], "load": os.getloadavg(),
+            "note": "CPU microseconds per call; loop_overhead_per_sample_us from the run's "
+                    "wall time (machine load inflates it)"}
+
+
 def blas_threads_in_loop() -> list:
     """(library API, threads) of the BLAS pools inside the integrator's limit."""
     from threadpoolctl import threadpool_info
@@ -183,6 +259,7 @@ def main() -> None:
     after = compiled_runs(args.repeats, 1.0 if args.quick else None)
     before = reference_run(args.reference_duration)
     acc = accuracy(args.accuracy_duration)
+    parts = cpu_breakdown(SCENARIO, 0.5 if args.quick else 1.0)
     sim = after["simulated_s"]
     wall_after = statistics.median(r["wall_time_s"] for r in after["runs"]) / sim
     cpu_after = statistics.median(r["process_cpu_s"] for r in after["runs"]) / sim
@@ -190,7 +267,8 @@ def main() -> None:
            "machine": platform.machine(), "cpus": os.cpu_count(),
            "load_before": load0, "load_after": os.getloadavg(),
            "quick": bool(args.quick), "compiled": after, "reference": before,
-           "accuracy": acc, "blas_threads_in_loop": blas_threads_in_loop(),
+           "accuracy": acc, "cpu_breakdown": parts,
+           "blas_threads_in_loop": blas_threads_in_loop(),
            "speedup_wall": (before["wall_time_s"] / before["duration_s"]) / wall_after,
            "speedup_cpu": (before["process_cpu_s"] / before["duration_s"]) / cpu_after,
            "note": "compiled: CLI runs, median of repeats; reference: in-process, short run; "

@@ -7,7 +7,8 @@ metrics.json reports it (simulated time over the wall time of the integration lo
 excluded), the CPU-time ratio of the loop (simulated time over the process CPU time of the whole
 ``Scenario.run``, setup included: less sensitive to the other processes on the machine), the
 ``path`` taken (``compiled`` or ``reference``), the weld residual; ``blas``: the BLAS pools'
-thread counts inside the integrator's single-thread limit. The median of the repeats is
+thread counts inside the integrator's single-thread limit; ``cpu_breakdown``: CPU
+microseconds per part (``bench_spatial.cpu_breakdown``). The median of the repeats is
 compared with the floor (5x real time). The load average is recorded at start and end.
 Writes bench/results/user_system.json.
 
@@ -74,6 +75,9 @@ def main() -> dict:
         doc["blas"] = [{k: i.get(k) for k in ("internal_api", "user_api", "num_threads")}
                        for i in threadpool_info()]
     doc["runs"] = runs
+    from bench_spatial import cpu_breakdown
+
+    doc["cpu_breakdown"] = cpu_breakdown(NAME, args.duration)
     rtf = statistics.median(r["realtime_factor"] for r in runs)
     doc["realtime_factor_median"] = rtf
     doc["cpu_realtime_factor_median"] = statistics.median(r["cpu_realtime_factor"]

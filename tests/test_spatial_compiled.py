@@ -237,3 +237,39 @@ def test_dual_arm_short_run_compiled_equals_reference(scenario) -> None:
     for ch in ("q", "v", "lam", "tau", "kinetic_energy", "work_in"):
         assert _rel(c[ch], r[ch]) <= SPATIAL_COMPILED_RUN_REL, ch
     assert c.metrics["max_constraint_residual_m"] < 1e-9
+
+
+def test_compiled_output_sample_equals_reference(scenario) -> None:
+    """The compiled output sample (flexdyn.assembly.spatial_kernels.record: joint PD torques,
+    multipliers, energies, weld residuals from one kernel call) against the numpy reference
+    system's outputs, at states off the welds and at speed."""
+    from flexdyn.control.joint_pd import JointPD
+
+    ref, asm, q0 = _reference_assembly(scenario)
+    laws, pds = [], []
+    for i, b in enumerate(b for b in asm.bodies if isinstance(b, S.ArmBody3D)):
+        qs, vs = asm.qslices[b.name], asm.vslices[b.name]
+        amp = np.zeros(b.nv)
+        amp[0] = 0.05 * (-1) ** i
+        laws.append(S.JointPDLaw(b.name, 200.0, 20.0, q0[qs], amp, 0.2, True))
+        pds.append((qs, vs, JointPD(b.arm, q0[qs], 200.0, 20.0, amplitude=amp,
+                                    frequency=0.2)))
+
+    def torque(t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        tau = np.zeros(asm.nv)
+        for qs, vs, law in pds:
+            tau[vs] = law(t, q[qs], v[vs])
+        return tau
+
+    compiled = S.AssemblySystem3D(asm, joint_laws=laws, path="compiled")
+    reference = S.AssemblySystem3D(ref, torque=torque, path="reference")
+    rng = np.random.default_rng(21)
+    for t in (0.0, 0.37):
+        q = asm.integrate(q0, 1e-3 * rng.normal(size=asm.nv))
+        v = 0.3 * rng.normal(size=asm.nv)
+        x = np.concatenate([q, v, [0.2, 0.1]])
+        got, want = compiled.outputs(t, x), reference.outputs(t, x)
+        assert set(got) == set(want)
+        assert want["residual_m"] > 1e-6 and want["residual_rad"] > 1e-6  # off the welds
+        for ch in want:
+            assert _rel(got[ch], want[ch]) <= SPATIAL_COMPILED_RUN_REL, ch
