@@ -151,7 +151,8 @@ def cpu_breakdown(name: str = SCENARIO, duration: float = 0.5, calls: int = 200)
     compiled output sample, the Python side of the loop per output sample (the run's loop CPU
     less its steps and projections), and the run's post-processing (``postprocess_time_s``:
     metrics from the recorded channels). Microseconds of CPU time (``time.process_time``),
-    median of 3 batches of ``calls`` calls."""
+    median of 3 batches of ``calls`` calls; the run's CPU time split into the kernels and the
+    rest (set-up and Python)."""
     from flexdyn.assembly.spatial import AssemblySystem3D, pack_joint_laws
     from flexdyn.runners.assembly import run_assembly
     from flexdyn.scenario.loader import load_scenario
@@ -202,19 +203,20 @@ def cpu_breakdown(name: str = SCENARIO, duration: float = 0.5, calls: int = 200)
     rec = per_call(lambda: k.record(0.0, x, laws), calls)
     n_steps = int(res.metrics.get("fused_steps") or 0)
     n_samples = len(res.t)
-    loop_cpu_est = res.metrics["wall_time_s"] - res.metrics.get("postprocess_time_s", 0.0)
     return {"scenario": name, "duration_s": duration, "steps": n_steps,
             "output_samples": n_samples, "step_kernel_us": step,
             "projection_off_manifold_us": proj_off, "projection_on_manifold_us": proj_on,
             "output_sample_kernel_us": rec,
-            "loop_overhead_per_sample_us": max(0.0, (loop_cpu_est - n_steps * step * 1e-6
-                                                     - n_samples * (proj_off + rec) * 1e-6)
-                                               / max(n_samples, 1) * 1e6),
+            "kernels_cpu_s": (n_steps * step + n_samples * (proj_off + rec)) * 1e-6,
+            "setup_and_python_cpu_s": max(0.0, run_cpu - (n_steps * step + n_samples
+                                                          * (proj_off + rec)) * 1e-6),
             "postprocess_s": res.metrics.get("postprocess_time_s"),
             "run_cpu_s": run_cpu, "loop_and_postprocess_wall_s": res.metrics["wall_time_s"],
             "realtime_factor": res.metrics["realtime_factor"], "load": os.getloadavg(),
-            "note": "CPU microseconds per call; loop_overhead_per_sample_us from the run's "
-                    "wall time (machine load inflates it)"}
+            "note": "CPU microseconds per call; kernels_cpu_s: steps x step_kernel_us + "
+                    "samples x (projection_off_manifold_us + output_sample_kernel_us); "
+                    "setup_and_python_cpu_s: the rest of run_cpu_s (scenario set-up, IK, the "
+                    "loop's Python side, post-processing)"}
 
 
 def blas_threads_in_loop() -> list:

@@ -12,7 +12,7 @@ microseconds per part (``bench_spatial.cpu_breakdown``). The median of the repea
 compared with the floor (5x real time). The load average is recorded at start and end.
 Writes bench/results/user_system.json.
 
-Run: .venv/bin/python bench/bench_user_system.py [--duration 0.25] [--repeats 3]
+Run: .venv/bin/python bench/bench_user_system.py [--duration 0.25] [--repeats 3] [--quick]
 """
 
 from __future__ import annotations
@@ -59,7 +59,10 @@ def main() -> dict:
     ap.add_argument("--duration", type=float, default=0.25, help="simulated time per run [s]")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results" / "user_system.json")
+    ap.add_argument("--quick", action="store_true", help="one repeat of 0.1 s (checks the bench)")
     args = ap.parse_args()
+    if args.quick:
+        args.duration, args.repeats = 0.1, 1
     doc: dict = {"machine": {"platform": platform.platform(),
                              "python": platform.python_version(), "cpus": os.cpu_count()},
                  "date": time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime()),
