@@ -207,3 +207,9 @@ class NothingRandomError(SweepFileError):
 class RunTimeoutError(FlexdynError, TimeoutError):
     """A run exceeded its wall-time budget, checked between integration chunks (fields:
     ``timeout_s``, ``elapsed_s``, ``t_s`` the simulated time reached)."""
+
+
+class DeflectionRangeError(NonPhysicalError):
+    """A reading of a flexible arm deflects its links beyond the small-deflection range of the
+    single floating-frame beam (fields: ``name`` the link, ``expected`` the bound on |w|/L,
+    ``got`` the largest |w|/L)."""

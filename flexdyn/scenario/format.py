@@ -97,7 +97,8 @@ def _safe_name(v: str) -> str | None:
 register_table("scenario", Field("table", required=True, table={
     "name": Field("str", required=True, check=_safe_name), "description": Field("str", default=""),
     "kind": Field("str", default="arm", choices=("arm", "assembly", "object-space", "s0-study",
-                                                "s3-study", "hub-spinup", "s1-study", "s4-study")),
+                                                "s3-study", "hub-spinup", "s1-study", "s4-study",
+                                                "s2-study")),
 }))
 register_table("world", Field("table", default={}, table={
     "gravity": Field("vector", length=3, default=[0.0, 0.0, -9.81], doc="m/s^2"),

@@ -20,7 +20,7 @@ __all__ = ["KIND_MODULES", "add_kind_module", "load_kinds"]
 
 KIND_MODULES: list[str] = [
     "flexdyn.runners",  # kinds "arm", "assembly", "flexarm", "hub-spinup", "object-space"
-    "flexdyn.studies",  # kinds "s0-study", "s1-study", "s3-study", "s4-study"
+    "flexdyn.studies",  # kinds "s0-study", "s1-study", "s3-study", "s4-study", "s2-study"
 ]
 """Modules imported by :func:`load_kinds`; each registers its kinds when imported."""
 

@@ -1,0 +1,477 @@
+"""Study S2 (kind ``"s2-study"``): a two-link flexible arm on an orbiting platform slewing
+among obstacles, under joint PD and under feedback linearisation (SEEDS.md S2; Karray, Modi &
+Chan, "Path planning with obstacle avoidance as applied to a class of space based flexible
+manipulators", Acta Astronautica 37, 1995).
+
+The plant is :mod:`flexdyn.studies.s2.model` (the source's platform, orbit and links; the EI
+reading, joints, hubs and payload chosen there). The manoeuvre: link 1 from ``theta_start_deg``
+= 90 deg to ``theta_end_deg`` = 60 deg (from the platform's long axis), link 2 (relative to
+link 1) from -90 deg to -30 deg, i.e. through 60 deg, in ``move_time`` = 2 s, ``duration`` = 3 s
+simulated, along a cubic (``profile = "cubic"``, zero end rates: the source's) or quintic
+(``"quintic"``, zero end rates and accelerations) joint profile. RK4 at ``dt`` (2 ms), every
+law evaluated at every integrator stage (inside ``rhs``) and switched on at t = 0.
+
+Planned path: the planner (:mod:`flexdyn.studies.s2.planner`) runs task priority with the
+scalar progress task and the clearance tasks of the obstacles (a 2-joint arm has no redundancy
+for a 2-D tip task, :func:`flexdyn.control.task_priority.progress_task`); where the straight
+joint-space path already clears every obstacle by the rigid influence distance ``d0`` the plan
+IS that path, which is the case for every scene below (their layouts were fixed from the
+``rigid_pd`` and ``flex_pd`` runs so that the rigid arm clears by more than ``d0``). The
+spheres of influence (``d0 + 2 |w_pred|``, the deflection predicted from the model) are
+reported per obstacle (``influence_o1_m`` ..) and drawn in the plot.
+
+Scenes (``[[s2.scenes]]``, obstacle centres in the platform's axes relative to joint 1,
+radii; the target is a body the gripper must reach without striking): ``two_obstacles``,
+``three_obstacles``, ``near_target``. Cases ``SCENE/CASE`` with CASE one of
+
+* ``rigid_pd``: rigid links, elastic joints, joint PD on the motor angles (``pd_kp``,
+  ``pd_kd``; no feedforward);
+* ``flex_pd``: the same law on the flexible links, no structural damping; ``flex_pd_1pct``:
+  1 % modal damping (``passive_damping``);
+* ``flt_4hz``: feedback linearisation of the motor angles on the flexible model
+  (:class:`flexdyn.control.feedback_linearisation.FeedbackLinearisingLaw`), error dynamics
+  critically damped at 4 Hz; ``flt_5hz_z05``: 5 Hz, damping ratio 0.5 (both with the 1 %
+  passive damping);
+
+and, without a scene, ``platform_free`` (the free-floating platform in an inertial frame, no
+orbit, rigid links, the rigid PD law: momentum about the centre of mass and the platform's
+pitch change) and ``libration`` (the platform alone over ``libration_orbits`` orbits from
+``libration_pitch_deg``, against the elliptic-integral period).
+
+The piezoelectric cases of the issue (``flt_piezo_*``, ``piezo_physical``) need patches on the
+arm's links, which the library does not have yet: they are not built (an ideal modal damper
+is not a substitute), and ``zeta_star`` is null on every scene.
+
+Metrics per case (null where they do not apply): ``min_clearance_m`` (over the obstacles),
+``min_clearance_o1_m`` .. ``_o3_m``, ``min_clearance_target_m`` (signed distances of the
+thickened deformed arm, :mod:`flexdyn.flexarm.collision`, link radius ``link_radius``),
+``target_overshoot_m`` (the largest advance of the tip beyond its planned final position along
+the final approach direction, >= 0), ``collided`` (any clearance < 0, the target included),
+``first_contact_time_s``, ``tip_error_final_m`` (deformed tip to planned tip at the end),
+``link1_tip_deflection_max_m``, ``joint_error_max_rad`` (link angles against the reference),
+``pitch_max_rad``, ``pitch_final_rad``, ``pitch_moment_max_nm`` (0: no pitch moment is
+applied), ``joint_torque_peak_nm``, ``active_zeta_achieved`` and ``piezo_voltage_peak_v``
+(null), ``libration_period_s``, ``energy_balance_rel`` (the Jacobi integral in orbit: kinetic
+energy relative to the orbiting frame plus the gravity-gradient and centrifugal potentials,
+the torques' work and the dissipation booked), ``wall_time_s``, ``realtime_factor``,
+``zeta_star``; also ``max_deflection_ratio`` (the validity monitor), ``switch_on_time_s``.
+``platform_free`` adds ``momentum_rel`` (max |L_c| and |p| over time against the peak angular
+momentum of the arm relative to the platform) and ``pitch_change_rad``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexdyn.assembly import planar
+from flexdyn.assembly.platform import libration_period, orbit_rate
+from flexdyn.control.feedback_linearisation import FeedbackLinearisingLaw
+from flexdyn.control.trajectories import PointToPoint
+from flexdyn.errors import ScenarioError
+from flexdyn.flexarm import FlexArm, FlexArmSystem
+from flexdyn.flexarm.collision import Obstacle, contact_time, signed_distance
+from flexdyn.flexarm.minimal_form import velocity_map
+from flexdyn.flexarm.moving_base import momentum
+from flexdyn.scenario.loader import Scenario
+from flexdyn.scenario.runner import register_runner, run_cases
+from flexdyn.scenario.schema import Field, positive, register_table
+from flexdyn.sim.integrators import IntegratorSettings
+from flexdyn.sim.result import SimulationResult
+from flexdyn.sim.run import simulate_system
+from flexdyn.studies.s2 import model, planner
+
+__all__ = ["SCENES", "SCENE_CASES", "CASES", "selected_cases", "run_s2", "plot_s2",
+           "manoeuvre", "scene_obstacles", "base_frame_points"]
+
+SCENES: tuple[str, ...] = ("two_obstacles", "three_obstacles", "near_target")
+"""The scenes (exact names of the issue)."""
+
+SCENE_CASES: tuple[str, ...] = ("rigid_pd", "flex_pd", "flex_pd_1pct", "flt_4hz", "flt_5hz_z05")
+"""The cases run on every scene."""
+
+CASES: tuple[str, ...] = tuple(f"{s}/{c}" for s in SCENES for c in SCENE_CASES) + (
+    "platform_free", "libration")
+"""Every case: ``SCENE/CASE`` and the two platform cases."""
+
+
+def _cases(v: Any) -> str | None:
+    bad = [c for c in v if c not in CASES]
+    return f"cases among {', '.join(CASES)}" if bad else None
+
+
+def _profile(v: Any) -> str | None:
+    return None if v in ("cubic", "quintic") else "'cubic' or 'quintic'"
+
+
+def _scenes(v: Any) -> str | None:
+    names = [s.get("name") for s in v]
+    return None if sorted(names) == sorted(SCENES) else f"the scenes {', '.join(SCENES)}"
+
+
+def _nonneg(v: Any) -> str | None:
+    return None if v >= 0 else "a value >= 0"
+
+
+_POINT = Field("vector", length=2, required=True, doc="m, platform axes from joint 1")
+_CIRCLE = {"centre": _POINT, "radius": Field("float", required=True, check=positive, doc="m")}
+
+S2 = {
+    "urdf": Field("str", default="s2_space_arm", doc="the arm (a URDF name or path)"),
+    "cases": Field("list_str", default=[], check=_cases, doc="cases to run (default: all)"),
+    "bending_hz": Field("float", default=0.16, check=positive,
+                        doc="first frequency of link 1's clamped-mass basis at ei_scale 1, Hz"),
+    "ei_scale": Field("float", default=12.0, check=positive,
+                      doc="EI factor of the reading the study runs"),
+    "n_modes": Field("int", default=2, check=positive, doc="assumed modes per link"),
+    "joint_stiffness": Field("float", default=1e7, check=positive, doc="N m/rad"),
+    "joint_damping": Field("float", default=1e5, check=_nonneg, doc="N m s/rad"),
+    "platform_mass": Field("float", default=240120.0, check=positive, doc="kg"),
+    "platform_inertia": Field("float", default=2.67e8, check=positive,
+                              doc="I_p = I_t, kg m^2"),
+    "platform_axial_ratio": Field("float", default=0.0027, check=positive, doc="I_a / I_p"),
+    "platform_length": Field("float", default=115.35, check=positive, doc="m (drawing)"),
+    "orbit_period": Field("float", default=6000.0, check=positive, doc="s"),
+    "orbital_terms": Field("bool", default=False, doc="Hill's field on the links too"),
+    "base_offset": Field("float", default=50.0, doc="joint 1 from the platform CM, m"),
+    "theta_start_deg": Field("vector", length=2, default=[90.0, -90.0], doc="deg"),
+    "theta_end_deg": Field("vector", length=2, default=[60.0, -30.0], doc="deg"),
+    "move_time": Field("float", default=2.0, check=positive, doc="s"),
+    "duration": Field("float", default=3.0, check=positive, doc="s"),
+    "profile": Field("str", default="cubic", check=_profile, doc="joint profile"),
+    "dt": Field("float", default=2e-3, check=positive, doc="RK4 step, s"),
+    "output_dt": Field("float", default=2e-2, check=positive, doc="s"),
+    "pd_kp": Field("vector", length=2, default=[8.0e6, 2.0e6], check=positive, doc="N m/rad"),
+    "pd_kd": Field("vector", length=2, default=[2.5e6, 6.3e5], check=positive,
+                   doc="N m s/rad"),
+    "passive_damping": Field("float", default=0.01, check=_nonneg, doc="modal damping ratio"),
+    "link_radius": Field("float", default=0.25, check=_nonneg, doc="m"),
+    "max_deflection_ratio": Field("float", default=0.05, check=positive,
+                                  doc="validity bound on |w|/L"),
+    "d0": Field("float", default=0.5, check=_nonneg,
+                doc="influence distance of a rigid arm, m"),
+    "libration_pitch_deg": Field("float", default=5.0, doc="deg"),
+    "libration_orbits": Field("float", default=2.0, check=positive, doc="orbits"),
+    "libration_dt": Field("float", default=10.0, check=positive, doc="s"),
+    "scenes": Field("tables", default=[], check=_scenes, table={
+        "name": Field("str", required=True, doc="scene name"),
+        "obstacles": Field("tables", default=[], table=_CIRCLE, doc="obstacles o1, o2, .."),
+        "target": Field("table", default={}, table=_CIRCLE, doc="the target body"),
+    }, doc="the scenes"),
+}
+register_table("s2", Field("table", default={}, table=S2))
+
+
+def selected_cases(scenario: Scenario) -> list[str]:
+    """``s2.cases`` when given (in :data:`CASES` order), else every case."""
+    chosen = scenario.data["s2"]["cases"]
+    return [c for c in CASES if c in chosen] if chosen else list(CASES)
+
+
+def manoeuvre(cfg: dict[str, Any]) -> list[PointToPoint]:
+    """The planned joint profiles (one per joint, rad) of the ``[s2]`` table.
+
+    Parameters
+    ----------
+    cfg : dict
+        The ``[s2]`` table.
+    """
+    deg = 3 if cfg["profile"] == "cubic" else 5
+    a, b = np.radians(cfg["theta_start_deg"]), np.radians(cfg["theta_end_deg"])
+    return [PointToPoint(0.0, cfg["move_time"], (float(a[i]), 0.0, 0.0),
+                         (float(b[i]), 0.0, 0.0), deg) for i in range(2)]
+
+
+def scene_obstacles(cfg: dict[str, Any], scene: str) -> tuple[list[Obstacle], Obstacle]:
+    """(obstacles, target) of a scene, centres in the platform's axes relative to joint 1.
+
+    Parameters
+    ----------
+    cfg : dict
+        The ``[s2]`` table.
+    scene : str
+        A scene name.
+    """
+    for s in cfg["scenes"]:
+        if s["name"] == scene:
+            obs = [Obstacle(tuple(o["centre"]), o["radius"], f"o{k + 1}")
+                   for k, o in enumerate(s["obstacles"])]
+            t = s["target"]
+            return obs, Obstacle(tuple(t["centre"]), t["radius"], "target")
+    raise ScenarioError(f"s2.scenes: expected a scene named {scene!r}", key="s2.scenes",
+                        expected=scene, got=[s["name"] for s in cfg["scenes"]])
+
+
+def _platform_pose(arm: FlexArm, q: np.ndarray) -> tuple[np.ndarray, float]:
+    qb = q[arm.base_idx]
+    base = arm.platform.point_pose(qb, "base")
+    return base[:2], float(base[2])
+
+
+def base_frame_points(arm: FlexArm, q: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """World points (k, 2) in the platform's axes relative to joint 1 [m].
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The arm on its platform.
+    q : ndarray, shape (nv,)
+        Assembly coordinates.
+    pts : ndarray, shape (k, 2)
+        Points in the orbiting (or inertial) frame [m].
+    """
+    o, ang = _platform_pose(arm, q)
+    c, s = math.cos(ang), math.sin(ang)
+    d = np.asarray(pts, float) - o
+    return np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]])
+
+
+def _world_obstacle(arm: FlexArm, q: np.ndarray, ob: Obstacle) -> Obstacle:
+    o, ang = _platform_pose(arm, q)
+    c, s = math.cos(ang), math.sin(ang)
+    x, y = ob.centre
+    return Obstacle((o[0] + c * x - s * y, o[1] + s * x + c * y), ob.radius, ob.name)
+
+
+def _tip_world(arm: FlexArm, q: np.ndarray) -> np.ndarray:
+    b = arm.body(arm.nj - 1)
+    sl = arm.asm.slices[b.name]
+    return b.point_pose(q[sl], "tip")[:2]
+
+
+def _planned_tip(arm: FlexArm, theta: np.ndarray) -> np.ndarray:
+    """Tip of the undeformed chain at joint angles theta (nj,), base frame [m]."""
+    phi = np.cumsum(theta)
+    L = np.array([lk.length for lk in arm.skeleton.links])
+    return np.array([float(np.cos(phi) @ L), float(np.sin(phi) @ L)])
+
+
+class _PDLaw:
+    """Joint PD on the actuated coordinates (motor angles of elastic joints):
+    tau = Kp (y_d - y) + Kd (y_d' - ydot)."""
+
+    def __init__(self, arm: FlexArm, refs: list[PointToPoint], kp: np.ndarray,
+                 kd: np.ndarray) -> None:
+        from flexdyn.flexarm.inversion import actuated_coordinates
+
+        self.arm, self.refs = arm, refs
+        self.kp, self.kd = np.asarray(kp, float), np.asarray(kd, float)
+        self.act = actuated_coordinates(arm)
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        nu, nud = self.arm.nu_of(q), self.arm.S @ v
+        r = [s(t) for s in self.refs]
+        yd = np.array([x[0] for x in r])
+        yd1 = np.array([x[1] for x in r])
+        return self.kp * (yd - nu[self.act]) + self.kd * (yd1 - nud[self.act])
+
+
+def _initial_state(system: FlexArmSystem, cfg: dict[str, Any]) -> np.ndarray:
+    arm = system.arm
+    nu = np.zeros(arm.n_nu)
+    th0 = np.radians(cfg["theta_start_deg"])
+    nu[:arm.nj] = th0
+    nu[arm.nj + arm.nd:arm.nj + arm.nd + arm.nm] = th0
+    return system.initial_state(nu)
+
+
+def _null_metrics() -> dict[str, Any]:
+    keys = ("min_clearance_m", "min_clearance_o1_m", "min_clearance_o2_m", "min_clearance_o3_m",
+            "min_clearance_target_m", "target_overshoot_m", "collided", "first_contact_time_s",
+            "tip_error_final_m", "link1_tip_deflection_max_m", "joint_error_max_rad",
+            "pitch_max_rad", "pitch_final_rad", "pitch_moment_max_nm", "joint_torque_peak_nm",
+            "active_zeta_achieved", "piezo_voltage_peak_v", "libration_period_s", "zeta_star")
+    return dict.fromkeys(keys)
+
+
+def _collision_metrics(arm: FlexArm, res: SimulationResult, cfg: dict[str, Any],
+                       scene: str) -> dict[str, Any]:
+    obs, target = scene_obstacles(cfg, scene)
+    r = cfg["link_radius"]
+    Q = res.channels["q"]
+    t = res.t
+    objects = obs + [target]
+    clear = np.array([[signed_distance(arm, qk, _world_obstacle(arm, qk, ob), r).distance
+                       for ob in objects] for qk in Q])
+    res.channels["clearance"] = clear
+    res.units["clearance"] = "m"
+    out: dict[str, Any] = {}
+    for k in range(3):
+        out[f"min_clearance_o{k + 1}_m"] = (float(np.min(clear[:, k])) if k < len(obs)
+                                           else None)
+    out["min_clearance_m"] = float(np.min(clear[:, :len(obs)])) if obs else None
+    out["min_clearance_target_m"] = float(np.min(clear[:, -1]))
+    times = [contact_time(t, clear[:, k]) for k in range(len(objects))]
+    hits = [x for x in times if x is not None]
+    out["collided"] = bool(hits)
+    out["first_contact_time_s"] = min(hits) if hits else None
+    tip = np.array([base_frame_points(arm, qk, _tip_world(arm, qk)[None])[0] for qk in Q])
+    res.channels["tip_base"] = tip
+    res.units["tip_base"] = "m"
+    th_end = np.radians(cfg["theta_end_deg"])
+    goal = _planned_tip(arm, th_end)
+    pre = _planned_tip(arm, np.array([s(0.95 * cfg["move_time"])[0] for s in manoeuvre(cfg)]))
+    u = (goal - pre) / np.linalg.norm(goal - pre)
+    out["target_overshoot_m"] = float(max(0.0, np.max((tip - goal) @ u)))
+    out["tip_error_final_m"] = float(np.linalg.norm(tip[-1] - goal))
+    # spheres of influence of the planned motion (reported; the plan is the straight path)
+    soi = planner.influence_distances(arm, cfg, obs)
+    for k in range(3):
+        out[f"influence_o{k + 1}_m"] = float(soi[k]) if k < len(obs) else None
+    return out
+
+
+def _simulate_case(cfg: dict[str, Any], name: str) -> tuple[FlexArm, SimulationResult]:
+    """The arm and the closed-loop run of case ``name`` (independent of the scene: the plan is
+    the same straight joint path on every scene, module docstring)."""
+    flexible = name != "rigid_pd"
+    zeta = 0.0 if name in ("rigid_pd", "flex_pd") else cfg["passive_damping"]
+    arm = model.build_arm(cfg, flexible=flexible, zeta=zeta)
+    refs = manoeuvre(cfg)
+    if name.startswith("flt_"):
+        omega, z = (4.0, 1.0) if name == "flt_4hz" else (5.0, 0.5)
+        law = FeedbackLinearisingLaw(arm, refs, 2.0 * math.pi * omega, z)
+    else:
+        law = _PDLaw(arm, refs, cfg["pd_kp"], cfg["pd_kd"])
+    system = FlexArmSystem(arm, torque=law)
+    st = IntegratorSettings(method="rk4", dt=cfg["dt"], duration=cfg["duration"],
+                            output_dt=cfg["output_dt"])
+    res = simulate_system(system, _initial_state(system, cfg), st)
+    if flexible:
+        model.check_deflections(arm, res.channels["delta"], cfg["max_deflection_ratio"], name)
+    return arm, res
+
+
+def _scene_result(arm: FlexArm, run: SimulationResult, cfg: dict[str, Any], scene: str,
+                  name: str) -> SimulationResult:
+    """The case's result on one scene: a copy of the run with the scene's metrics."""
+    res = SimulationResult(t=run.t, channels=dict(run.channels), units=dict(run.units),
+                           status=run.status, message=run.message)
+    res.metrics.update(run.metrics)
+    m = _null_metrics()
+    m["switch_on_time_s"] = 0.0
+    m["max_deflection_ratio"] = float(np.max(model.deflection_ratios(arm, run.channels["delta"])))
+    m.update(_collision_metrics(arm, res, cfg, scene))
+    m.update(_arm_metrics(arm, res, cfg, manoeuvre(cfg)))
+    res.metrics.update(m)
+    res.metrics["first_frequency_hz"] = model.first_frequency_hz(arm) if arm.flexible else None
+    return res
+
+
+def _arm_metrics(arm: FlexArm, res: SimulationResult, cfg: dict[str, Any],
+                 refs: list[PointToPoint]) -> dict[str, Any]:
+    th = res.channels["theta"]
+    thd = np.array([[s(float(t))[0] for s in refs] for t in res.t])
+    err = th - thd
+    res.channels["joint_error"] = err
+    res.units["joint_error"] = "rad"
+    pitch = res.channels["pitch"]
+    return {"link1_tip_deflection_max_m": float(np.max(np.abs(res.channels["tip_deflection"]
+                                                              [:, 0]))),
+            "joint_error_max_rad": float(np.max(np.abs(err))),
+            "pitch_max_rad": float(np.max(np.abs(pitch))), "pitch_final_rad": float(pitch[-1]),
+            "pitch_moment_max_nm": float(np.max(np.abs(res.channels["base_moment"]))),
+            "joint_torque_peak_nm": float(np.max(np.abs(res.channels["tau"])))}
+
+
+def _platform_free(cfg: dict[str, Any]) -> SimulationResult:
+    arm = model.build_arm(cfg, flexible=False, orbit=False)
+    refs = manoeuvre(cfg)
+    system = FlexArmSystem(arm, torque=_PDLaw(arm, refs, cfg["pd_kp"], cfg["pd_kd"]))
+    st = IntegratorSettings(method="rk4", dt=cfg["dt"], duration=cfg["duration"],
+                            output_dt=cfg["output_dt"])
+    res = simulate_system(system, _initial_state(system, cfg), st)
+    Q, V = res.channels["q"], res.channels["v"]
+    mom = res.channels["momentum"]
+    rel = []
+    for q, v in zip(Q, V, strict=True):  # the arm's angular momentum relative to the platform
+        nud = arm.S @ v
+        nud[arm.n_nu - arm.nb:] = 0.0
+        rel.append(momentum(arm, q, velocity_map(arm, q) @ nud).angular_com)
+    peak = float(np.max(np.abs(rel)))
+    m = _null_metrics()
+    m.update(_arm_metrics(arm, res, cfg, refs))
+    m.update({"momentum_rel": float(np.max(np.abs(mom))) / peak, "arm_momentum_peak": peak,
+              "pitch_change_rad": float(res.channels["pitch"][-1] - res.channels["pitch"][0]),
+              "switch_on_time_s": 0.0, "max_deflection_ratio": 0.0})
+    res.metrics.update(m)
+    return res
+
+
+def _libration(cfg: dict[str, Any]) -> SimulationResult:
+    pl = model.platform(cfg, translation=False)
+    system = planar.AssemblySystem(planar.Assembly([pl], []))
+    th0 = math.radians(cfg["libration_pitch_deg"])
+    T_end = cfg["libration_orbits"] * cfg["orbit_period"]
+    x0 = np.zeros(2 * pl.nv + 2)
+    x0[0] = th0
+    st = IntegratorSettings(method="rk4", dt=cfg["libration_dt"], duration=T_end,
+                            output_dt=cfg["libration_dt"])
+    res = simulate_system(system, x0, st)
+    pitch = np.asarray(res.channels["q"])[:, 0]
+    res.channels["pitch"] = pitch
+    res.units["pitch"] = "rad"
+    m = _null_metrics()
+    zc = _zero_crossings(res.t, pitch)
+    period = 2.0 * (zc[-1] - zc[0]) / (zc.size - 1) if zc.size >= 2 else None
+    exact = libration_period(orbit_rate(cfg["orbit_period"]), pl.inertia_axial,
+                             pl.inertia_transverse, pl.inertia_pitch, th0)
+    m.update({"libration_period_s": None if period is None else float(period),
+              "libration_period_exact_s": exact,
+              "pitch_max_rad": float(np.max(np.abs(pitch))), "pitch_final_rad": float(pitch[-1]),
+              "pitch_moment_max_nm": 0.0})
+    res.metrics.update(m)
+    return res
+
+
+def _zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Zero crossings of a sampled signal, each refined on the cubic through four samples."""
+    k = np.flatnonzero(np.sign(y[:-1]) * np.sign(y[1:]) < 0)
+    out = []
+    for i in k:
+        j = slice(max(i - 1, 0), min(i + 3, len(t)))
+        c = np.polyfit(t[j] - t[i], y[j], min(3, len(t[j]) - 1))
+        s = -y[i] * (t[i + 1] - t[i]) / (y[i + 1] - y[i])
+        for _ in range(20):
+            s -= np.polyval(c, s) / np.polyval(np.polyder(c), s)
+        out.append(t[i] + s)
+    return np.asarray(out)
+
+
+def run_s2(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
+    """Run the selected cases of a ``kind = "s2-study"`` scenario (module docstring)."""
+    cfg = scenario.data["s2"]
+    runs: dict[str, tuple[FlexArm, SimulationResult]] = {}
+
+    def one(case: str) -> SimulationResult:
+        t0 = time.perf_counter()
+        if case == "libration":
+            res = _libration(cfg)
+        elif case == "platform_free":
+            res = _platform_free(cfg)
+        else:
+            scene, name = case.split("/")
+            if name not in runs:  # one run per case, shared by the scenes
+                runs[name] = _simulate_case(cfg, name)
+            res = _scene_result(*runs[name], cfg, scene, name)
+        res.metrics["case_wall_time_s"] = time.perf_counter() - t0
+        return res
+
+    return run_cases(selected_cases(scenario), one)
+
+
+def plot_s2(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult]) -> None:
+    """Plots mirroring the source's figures: per scene the paths among the obstacles with the
+    deformed arm at t = 0, 2/3, 4/3, 2 s (``s2_paths_SCENE.png``); joint errors, modal
+    coordinates and platform pitch of the cases (``s2_joint_errors.png``, ``s2_modes.png``,
+    ``s2_pitch.png``)."""
+    from flexdyn.studies.s2.plots import plot_all
+
+    plot_all(out_dir, scenario, results)
+
+
+register_runner("s2-study", run_s2, plotter=plot_s2, cases=(CASES, "s2.cases"))
