@@ -74,7 +74,13 @@ from flexdyn.control.feedback_linearisation import FeedbackLinearisingLaw
 from flexdyn.control.trajectories import PointToPoint
 from flexdyn.errors import ScenarioError
 from flexdyn.flexarm import FlexArm, FlexArmSystem
-from flexdyn.flexarm.collision import Obstacle, contact_time, signed_distance
+from flexdyn.flexarm.collision import (
+    Obstacle,
+    centre_line,
+    contact_time,
+    polyline_distance,
+    signed_distance,
+)
 from flexdyn.flexarm.minimal_form import velocity_map
 from flexdyn.flexarm.moving_base import momentum
 from flexdyn.scenario.loader import Scenario
@@ -288,6 +294,25 @@ def _null_metrics() -> dict[str, Any]:
     return dict.fromkeys(keys)
 
 
+def _clearances(arm: FlexArm, q: np.ndarray, objects: list[Obstacle], link_radius: float,
+                tol: float = 1e-3, n: int = 16) -> list[float]:
+    """Signed distances [m] of the objects to the thickened deformed arm at q: the centre
+    line sampled once at n and 2 n chords per link for all objects (the convergence test of
+    :func:`flexdyn.flexarm.collision.signed_distance`, |d_2n - d_n| < tol); an object whose
+    distance has not converged there goes through ``signed_distance`` itself."""
+    lines = [centre_line(arm, q, k) for k in (n, 2 * n)]
+    out = []
+    for ob in objects:
+        w = _world_obstacle(arm, q, ob)
+        c = np.asarray(w.centre, float)
+        d = [min(polyline_distance(p, c)[0] for p in ln) for ln in lines]
+        if abs(d[1] - d[0]) < tol:
+            out.append(d[1] - ob.radius - link_radius)
+        else:
+            out.append(signed_distance(arm, q, w, link_radius, tol).distance)
+    return out
+
+
 def _collision_metrics(arm: FlexArm, res: SimulationResult, cfg: dict[str, Any],
                        scene: str) -> dict[str, Any]:
     obs, target = scene_obstacles(cfg, scene)
@@ -295,8 +320,7 @@ def _collision_metrics(arm: FlexArm, res: SimulationResult, cfg: dict[str, Any],
     Q = res.channels["q"]
     t = res.t
     objects = obs + [target]
-    clear = np.array([[signed_distance(arm, qk, _world_obstacle(arm, qk, ob), r).distance
-                       for ob in objects] for qk in Q])
+    clear = np.array([_clearances(arm, qk, objects, r) for qk in Q])
     res.channels["clearance"] = clear
     res.units["clearance"] = "m"
     out: dict[str, Any] = {}
