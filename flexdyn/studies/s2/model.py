@@ -40,7 +40,6 @@ Numbers read from the ``[s2]`` table of ``flexdyn/scenarios/s2.toml`` (stated th
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
@@ -53,8 +52,9 @@ from flexdyn.flexarm.skeleton import Skeleton
 
 Array = NDArray[np.float64]
 
-__all__ = ["derive_stiffness", "skeleton", "platform", "build_arm", "check_deflections",
-           "deflection_ratios"]
+__all__ = ["derive_stiffness", "skeleton", "platform", "patches", "build_arm",
+           "check_deflections", "deflection_ratios", "first_frequency_hz",
+           "fixed_base_twin"]
 
 
 def derive_stiffness(sk: Skeleton, bending_hz: float, n_modes: int = 2) -> float:
@@ -110,8 +110,34 @@ def platform(cfg: dict[str, Any], orbit: bool = True, translation: bool = True) 
                       orbit_rate=n, translation=translation)
 
 
+def patches(cfg: dict[str, Any], voltage_limit: float | None) -> dict[int, list]:
+    """The collocated PZT-5H pairs of each link (``piezo_pairs`` per link, the source's five;
+    geometry chosen, the source gives none): pair k over [x0 + k pitch, x0 + k pitch + length]
+    from the link's root, actuator on the +y face, sensor on -y, ``piezo_width`` wide and
+    ``piezo_thickness`` thick, bonded ``patch_depth`` from the neutral axis.
+
+    Parameters
+    ----------
+    cfg : dict
+        The ``[s2]`` table.
+    voltage_limit : float or None
+        The actuators' saturation |V| <= limit [V]; None: unlimited (the ideal patches).
+    """
+    from flexdyn.beam.piezo import PZT_5H, collocated_pair
+
+    out: dict[int, list] = {0: [], 1: []}
+    for k in range(int(cfg["piezo_pairs"])):
+        x1 = cfg["piezo_start"] + k * cfg["piezo_pitch"]
+        pair = collocated_pair(PZT_5H, x1, x1 + cfg["piezo_length"], cfg["piezo_thickness"],
+                               cfg["piezo_width"], voltage_limit=voltage_limit)
+        for i in (0, 1):
+            out[i].extend(pair)
+    return out
+
+
 def build_arm(cfg: dict[str, Any], flexible: bool = True, zeta: float = 0.0,
-              orbit: bool = True, elastic_joints: bool = True) -> FlexArm:
+              orbit: bool = True, elastic_joints: bool = True,
+              piezo: str | None = None) -> FlexArm:
     """The S2 arm on its platform (module docstring).
 
     Parameters
@@ -127,13 +153,44 @@ def build_arm(cfg: dict[str, Any], flexible: bool = True, zeta: float = 0.0,
         table is on); else free-floating, inertial.
     elastic_joints : bool
         Elastic, dissipative joints (else rigid joints).
+    piezo : str, optional
+        ``"ideal"`` (the patches of :func:`patches` without a voltage limit) or
+        ``"physical"`` (with ``piezo_voltage_limit``); None: no patches.
     """
     sk = skeleton(cfg)
     jt = FlexibleJoint(stiffness=cfg["joint_stiffness"], damping=cfg["joint_damping"])
+    kw: dict[str, Any] = {}
+    if piezo is not None:
+        kw = {"patches": patches(cfg, None if piezo == "ideal" else cfg["piezo_voltage_limit"]),
+              "patch_depth": cfg["patch_depth"]}
     return FlexArm(sk, [0, 1] if flexible else [], n_modes=cfg["n_modes"], gravity=None,
                    modal_damping_ratio=zeta, joints=[jt, jt] if elastic_joints else None,
                    platform=platform(cfg, orbit),
-                   orbital_terms=bool(orbit and cfg["orbital_terms"]))
+                   orbital_terms=bool(orbit and cfg["orbital_terms"]), **kw)
+
+
+def fixed_base_twin(cfg: dict[str, Any], zeta: float, piezo: str) -> FlexArm:
+    """The flexible arm of :func:`build_arm` (same links, joints and patches) on a fixed base:
+    the design model of the vibration controller, with the platform held (it is 67 times the
+    arm's mass and 1600 times its inertia about joint 1; its pitch stiffness in orbit,
+    3 n^2 (I_t - I_a) / I_p ~ 3e-6 1/s^2, and Hill's unstable radial term leave no static
+    equilibrium to linearise the free platform about).
+
+    Parameters
+    ----------
+    cfg : dict
+        The ``[s2]`` table.
+    zeta : float
+        Modal damping ratio of the links.
+    piezo : str
+        ``"ideal"`` or ``"physical"`` (:func:`build_arm`).
+    """
+    sk = dataclasses.replace(skeleton(cfg), base=(0.0, 0.0, 0.0))
+    jt = FlexibleJoint(stiffness=cfg["joint_stiffness"], damping=cfg["joint_damping"])
+    return FlexArm(sk, [0, 1], n_modes=cfg["n_modes"], gravity=None, modal_damping_ratio=zeta,
+                   joints=[jt, jt], patch_depth=cfg["patch_depth"],
+                   patches=patches(cfg, None if piezo == "ideal"
+                                   else cfg["piezo_voltage_limit"]))
 
 
 def deflection_ratios(arm: FlexArm, delta: Array, stations: int = 41) -> Array:
@@ -193,4 +250,5 @@ def first_frequency_hz(arm: FlexArm) -> float:
     arm : FlexArm
         The arm.
     """
-    return float(arm.bases[0].frequencies_hz[0]) if arm.bases[0] is not None else math.inf
+    f = getattr(arm.bases[0], "frequencies_hz", None)
+    return None if f is None else float(f[0])

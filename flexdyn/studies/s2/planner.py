@@ -36,7 +36,7 @@ from flexdyn.control.task_priority import influence_distance, predicted_deflecti
 from flexdyn.flexarm import FlexArm
 from flexdyn.flexarm.collision import Obstacle, signed_distance
 
-__all__ = ["influence_distances", "plan_samples"]
+__all__ = ["influence_distances", "plan_samples", "plan_report"]
 
 
 def plan_samples(cfg: dict[str, Any], n: int = 21) -> tuple[np.ndarray, np.ndarray, np.ndarray,
@@ -102,3 +102,33 @@ def _fixed_base_arm(cfg: dict[str, Any]) -> FlexArm:
 
     sk = dataclasses.replace(model.skeleton(cfg), base=(0.0, 0.0, 0.0))
     return FlexArm(sk, [0, 1], n_modes=cfg["n_modes"], gravity=None)
+
+
+def plan_report(arm: FlexArm, cfg: dict[str, Any], obstacles: Sequence[Obstacle]) -> dict:
+    """Whether the spheres of influence change the plan: the clearance of the undeformed arm
+    along the reference joint path to each obstacle against its influence distance. Where
+    every clearance exceeds its influence distance the clearance tasks are inactive all along
+    and the task-priority plan is the reference path itself (module docstring).
+
+    Parameters
+    ----------
+    arm : FlexArm
+        The study's flexible arm.
+    cfg : dict
+        The ``[s2]`` table.
+    obstacles : sequence of Obstacle
+        The scene's obstacles.
+    """
+    ref = _fixed_base_arm(cfg)
+    _, th, _, _ = plan_samples(cfg, 41)
+    r = cfg["link_radius"]
+    clear = np.full(len(obstacles), np.inf)
+    for k in range(len(th)):
+        q, _ = ref.configure(np.concatenate([th[k], np.zeros(ref.nd)]))
+        for i, ob in enumerate(obstacles):
+            clear[i] = min(clear[i], signed_distance(ref, q, ob, r).distance)
+    soi = influence_distances(arm, cfg, obstacles)
+    active = bool(np.any(clear < soi))
+    return {"plan_clearance_m": [float(c) for c in clear],
+            "plan_influence_m": [float(d) for d in soi], "plan_soi_active": active,
+            "plan_is_reference": not active}

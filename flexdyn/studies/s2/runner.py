@@ -89,7 +89,7 @@ from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.integrators import IntegratorSettings
 from flexdyn.sim.result import SimulationResult
 from flexdyn.sim.run import simulate_system
-from flexdyn.studies.s2 import model, planner
+from flexdyn.studies.s2 import laws, model, planner
 
 __all__ = ["SCENES", "SCENE_CASES", "CASES", "selected_cases", "run_s2", "plot_s2",
            "manoeuvre", "scene_obstacles", "base_frame_points"]
@@ -97,7 +97,9 @@ __all__ = ["SCENES", "SCENE_CASES", "CASES", "selected_cases", "run_s2", "plot_s
 SCENES: tuple[str, ...] = ("two_obstacles", "three_obstacles", "near_target")
 """The scenes (exact names of the issue)."""
 
-SCENE_CASES: tuple[str, ...] = ("rigid_pd", "flex_pd", "flex_pd_1pct", "flt_4hz", "flt_5hz_z05")
+SCENE_CASES: tuple[str, ...] = ("rigid_pd", "flex_pd", "flex_pd_1pct", "flt_4hz", "flt_5hz_z05",
+                                 "flt_piezo_2pct", "flt_piezo_5pct", "flt_piezo_5pct_soi",
+                                 "flt_piezo_sweep", "piezo_physical")
 """The cases run on every scene."""
 
 CASES: tuple[str, ...] = tuple(f"{s}/{c}" for s in SCENES for c in SCENE_CASES) + (
@@ -160,6 +162,22 @@ S2 = {
                                   doc="validity bound on |w|/L"),
     "d0": Field("float", default=0.5, check=_nonneg,
                 doc="influence distance of a rigid arm, m"),
+    "piezo_pairs": Field("int", default=5, check=positive, doc="collocated pairs per link"),
+    "piezo_start": Field("float", default=0.2, check=_nonneg, doc="first pair's start, m"),
+    "piezo_pitch": Field("float", default=0.6, check=positive, doc="pair spacing, m"),
+    "piezo_length": Field("float", default=0.5, check=positive, doc="m"),
+    "piezo_thickness": Field("float", default=1e-3, check=positive, doc="m"),
+    "piezo_width": Field("float", default=0.4, check=positive, doc="m"),
+    "patch_depth": Field("float", default=0.25, check=positive,
+                         doc="patch face from the neutral axis, m"),
+    "piezo_voltage_limit": Field("float", default=500.0, check=positive,
+                                 doc="actuator limit of piezo_physical, V"),
+    "piezo_on_s": Field("float", default=1.5, check=_nonneg,
+                        doc="switch-on of the active damping near the move's end, s"),
+    "lqg_period": Field("float", default=1e-2, check=positive, doc="s"),
+    "lqg_modes": Field("int", default=4, check=positive, doc="design modes"),
+    "sweep_zetas": Field("vector", default=[0.02, 0.05, 0.1, 0.2, 0.5, 1.0], check=positive,
+                         doc="active damping ratios of flt_piezo_sweep"),
     "libration_pitch_deg": Field("float", default=5.0, doc="deg"),
     "libration_orbits": Field("float", default=2.0, check=positive, doc="orbits"),
     "libration_dt": Field("float", default=10.0, check=positive, doc="s"),
@@ -349,24 +367,65 @@ def _collision_metrics(arm: FlexArm, res: SimulationResult, cfg: dict[str, Any],
     return out
 
 
-def _simulate_case(cfg: dict[str, Any], name: str) -> tuple[FlexArm, SimulationResult]:
+_PIEZO = {"flt_piezo_2pct": ("ideal", 0.02), "flt_piezo_5pct": ("ideal", 0.05),
+          "flt_piezo_5pct_soi": ("ideal", 0.05), "piezo_physical": ("physical", 0.05)}
+"""Piezoelectric cases: (patches, target active damping ratio)."""
+
+#: ModalLQG tunes damping ratios in (0, 1): the sweep's 1.0 runs as this
+_ZETA_MAX = 0.99
+
+
+def _voltage_law(cfg: dict[str, Any], arm: FlexArm, piezo: str, zeta: float,
+                 t_on: float) -> tuple[laws.SwitchedVoltage, laws.PlatformHeldLQG]:
+    """The LQG of the patches (designed at the final configuration on the fixed-base twin,
+    target active damping ``zeta``), switched on at ``t_on``."""
+    twin = model.fixed_base_twin(cfg, cfg["passive_damping"], piezo)
+    n = arm.n_patches
+    lqg = laws.PlatformHeldLQG(arm, twin, np.radians(cfg["theta_end_deg"]), cfg["lqg_modes"],
+                               min(zeta, _ZETA_MAX), cfg["lqg_period"], tuple(range(0, n, 2)),
+                               tuple(range(1, n, 2)), damped_modes="skip")
+    return laws.SwitchedVoltage(lqg, t_on, n), lqg
+
+
+def _achieved_zeta(lqg: laws.PlatformHeldLQG) -> float:
+    """Least damping ratio of the design loop's regulated modes (those the LQG tuned)."""
+    lam = np.linalg.eigvals(lqg.lqg.closed_loop(lqg.model))
+    z = -lam.real / np.abs(lam)
+    return float(np.min(z[np.abs(lam) > 1e-9]))
+
+
+def _simulate_case(cfg: dict[str, Any], name: str, zeta_a: float | None = None,
+                   t_on: float | None = None) -> tuple[FlexArm, SimulationResult]:
     """The arm and the closed-loop run of case ``name`` (independent of the scene: the plan is
-    the same straight joint path on every scene, module docstring)."""
+    the same straight joint path on every scene, module docstring); the piezoelectric cases
+    with active damping ``zeta_a`` switched on at ``t_on``."""
     flexible = name != "rigid_pd"
     zeta = 0.0 if name in ("rigid_pd", "flex_pd") else cfg["passive_damping"]
-    arm = model.build_arm(cfg, flexible=flexible, zeta=zeta)
+    piezo = None
+    if name in _PIEZO or name == "flt_piezo_sweep":
+        piezo, z_default = _PIEZO.get(name, ("ideal", 0.05))
+        zeta_a = z_default if zeta_a is None else zeta_a
+        t_on = cfg["piezo_on_s"] if t_on is None else t_on
+    arm = model.build_arm(cfg, flexible=flexible, zeta=zeta, piezo=piezo)
     refs = manoeuvre(cfg)
-    if name.startswith("flt_"):
-        omega, z = (4.0, 1.0) if name == "flt_4hz" else (5.0, 0.5)
+    if name.startswith("flt_") or name == "piezo_physical":
+        omega, z = (5.0, 0.5) if name == "flt_5hz_z05" else (4.0, 1.0)
         law = FeedbackLinearisingLaw(arm, refs, 2.0 * math.pi * omega, z)
     else:
         law = _PDLaw(arm, refs, cfg["pd_kp"], cfg["pd_kd"])
-    system = FlexArmSystem(arm, torque=law)
+    volts, lqg = (None, None) if piezo is None else _voltage_law(cfg, arm, piezo, zeta_a, t_on)
+    system = FlexArmSystem(arm, torque=law, voltage=volts)
     st = IntegratorSettings(method="rk4", dt=cfg["dt"], duration=cfg["duration"],
                             output_dt=cfg["output_dt"])
     res = simulate_system(system, _initial_state(system, cfg), st)
     if flexible:
         model.check_deflections(arm, res.channels["delta"], cfg["max_deflection_ratio"], name)
+    if lqg is not None:
+        res.metrics["piezo_voltage_peak_v"] = float(np.max(np.abs(res.channels["voltage"])))
+        res.metrics["active_zeta_target"] = float(zeta_a)
+        res.metrics["active_zeta_achieved"] = _achieved_zeta(lqg)
+        res.metrics["switch_on_time_s"] = float(t_on)
+        res.metrics["separation_error_rel"] = float(max(lqg.separation_errors))
     return arm, res
 
 
@@ -376,13 +435,14 @@ def _scene_result(arm: FlexArm, run: SimulationResult, cfg: dict[str, Any], scen
     res = SimulationResult(t=run.t, channels=dict(run.channels), units=dict(run.units),
                            status=run.status, message=run.message)
     res.metrics.update(run.metrics)
-    m = _null_metrics()
-    m["switch_on_time_s"] = 0.0
+    m = {k: v for k, v in _null_metrics().items() if k not in run.metrics}
+    m.setdefault("switch_on_time_s", run.metrics.get("switch_on_time_s", 0.0))
     m["max_deflection_ratio"] = float(np.max(model.deflection_ratios(arm, run.channels["delta"])))
     m.update(_collision_metrics(arm, res, cfg, scene))
     m.update(_arm_metrics(arm, res, cfg, manoeuvre(cfg)))
     res.metrics.update(m)
     res.metrics["first_frequency_hz"] = model.first_frequency_hz(arm) if arm.flexible else None
+    res.metrics["switch_on_time_s"] = run.metrics.get("switch_on_time_s", 0.0)
     return res
 
 
@@ -466,6 +526,31 @@ def _zero_crossings(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.asarray(out)
 
 
+def _sweep_case(cfg: dict[str, Any], runs: dict, scene: str) -> SimulationResult:
+    """``flt_piezo_sweep`` on one scene: one run per active damping ratio of ``sweep_zetas``,
+    switched on at t = 0 (shared by the scenes); the result holds the largest ratio's run and
+    the sweep's clearances; ``zeta_star`` the smallest ratio that clears everything."""
+    rows = []
+    for z in cfg["sweep_zetas"]:
+        key = f"flt_piezo_sweep@{z:g}"
+        if key not in runs:
+            runs[key] = _simulate_case(cfg, "flt_piezo_sweep", zeta_a=z, t_on=0.0)
+        rows.append((z, _scene_result(*runs[key], cfg, scene, "flt_piezo_sweep")))
+    res = rows[-1][1]
+    clear = [r.metrics["min_clearance_m"] for _, r in rows]
+    target = [r.metrics["min_clearance_target_m"] for _, r in rows]
+    ok = [z for z, r in rows if r.metrics["min_clearance_m"] > 0.0
+          and r.metrics["min_clearance_target_m"] > 0.0]
+    res.metrics.update({"sweep_zetas": [float(z) for z, _ in rows],
+                        "sweep_min_clearance_m": clear, "sweep_min_clearance_target_m": target,
+                        "sweep_active_zeta_achieved": [r.metrics["active_zeta_achieved"]
+                                                       for _, r in rows],
+                        "sweep_piezo_voltage_peak_v": [r.metrics["piezo_voltage_peak_v"]
+                                                       for _, r in rows],
+                        "zeta_star": float(min(ok)) if ok else None})
+    return res
+
+
 def run_s2(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     """Run the selected cases of a ``kind = "s2-study"`` scenario (module docstring)."""
     cfg = scenario.data["s2"]
@@ -479,13 +564,46 @@ def run_s2(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
             res = _platform_free(cfg)
         else:
             scene, name = case.split("/")
-            if name not in runs:  # one run per case, shared by the scenes
-                runs[name] = _simulate_case(cfg, name)
-            res = _scene_result(*runs[name], cfg, scene, name)
+            if name == "flt_piezo_sweep":
+                res = _sweep_case(cfg, runs, scene)
+            else:
+                key = "flt_piezo_5pct" if name == "flt_piezo_5pct_soi" else name
+                if key not in runs:  # one run per case, shared by the scenes
+                    runs[key] = _simulate_case(cfg, name)
+                res = _scene_result(*runs[key], cfg, scene, name)
+                if name == "flt_piezo_5pct_soi":
+                    res.metrics.update(planner.plan_report(runs[key][0], cfg,
+                                                           scene_obstacles(cfg, scene)[0]))
+                if name == "piezo_physical":
+                    res.metrics.update(_physical_report(cfg, runs))
         res.metrics["case_wall_time_s"] = time.perf_counter() - t0
         return res
 
-    return run_cases(selected_cases(scenario), one)
+    results = run_cases(selected_cases(scenario), one)
+    for scene in SCENES:  # zeta_star of the scene on each of its cases
+        sweep = results.get(f"{scene}/flt_piezo_sweep")
+        if sweep is not None:
+            for c, r in results.items():
+                if c.startswith(scene + "/"):
+                    r.metrics["zeta_star"] = sweep.metrics["zeta_star"]
+    return results
+
+
+def _physical_report(cfg: dict[str, Any], runs: dict) -> dict[str, Any]:
+    """piezo_physical against the ideal law (flt_piezo_5pct, run here if needed): the voltage
+    the ideal law needs after switch-on and the equivalent damping of the saturated law at
+    that amplitude (the describing-function gain of the saturation times the target)."""
+    if "flt_piezo_5pct" not in runs:
+        runs["flt_piezo_5pct"] = _simulate_case(cfg, "flt_piezo_5pct")
+    ideal = runs["flt_piezo_5pct"][1]
+    t_on = cfg["piezo_on_s"]
+    k = ideal.t >= t_on - 1e-12
+    v_ideal = float(np.max(np.abs(ideal.channels["voltage"][k])))
+    lim = cfg["piezo_voltage_limit"]
+    g = laws.saturation_gain(v_ideal / lim)
+    return {"ideal_voltage_peak_v": v_ideal, "voltage_limit_v": lim,
+            "equivalent_zeta": 0.05 * g, "active_zeta_achieved": 0.05 * g,
+            "design_zeta_achieved": runs["piezo_physical"][1].metrics["active_zeta_achieved"]}
 
 
 def plot_s2(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult]) -> None:
