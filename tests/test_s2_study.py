@@ -21,12 +21,15 @@ from flexdyn.scenario.loader import load_scenario
 from flexdyn.scenario.runner import run_scenario, select_cases
 from flexdyn.sim.integrators import IntegratorSettings, integrate
 from flexdyn.studies.s2 import model
+from flexdyn.studies.s2.laws import PlatformHeldLQG, saturation_gain
 from flexdyn.studies.s2.runner import CASES, SCENES, plot_s2
 from tolerances import (
     FL_ERROR_RESPONSE_ABS,
     FREE_BASE_MOMENTUM_REL,
     JACOBI_INTEGRAL_REL,
     LIBRATION_PERIOD_REL,
+    LQG_SEPARATION_REL,
+    LQG_TARGET_ZETA_REL,
     S2_BENDING_HZ_REL,
 )
 
@@ -160,3 +163,35 @@ def test_plots_are_written(results, scenario, tmp_path):
     for name in [f"s2_paths_{s}.png" for s in SCENES] + ["s2_joint_errors.png", "s2_modes.png",
                                                            "s2_pitch.png"]:
         assert (tmp_path / name).stat().st_size > 1000, name
+
+
+def test_piezo_lqg_design_on_the_study_arm(scenario):
+    """The patched study arm's LQG (five collocated PZT pairs per link, designed at the final
+    configuration on the fixed-base twin): separation principle, and the regulated modes at
+    the target active damping."""
+    cfg = scenario.data["s2"]
+    arm = model.build_arm(cfg, zeta=cfg["passive_damping"], piezo="ideal")
+    assert arm.n_patches == 4 * cfg["piezo_pairs"]
+    twin = model.fixed_base_twin(cfg, cfg["passive_damping"], "ideal")
+    law = PlatformHeldLQG(arm, twin, np.radians(cfg["theta_end_deg"]), cfg["lqg_modes"], 0.05,
+                          cfg["lqg_period"], tuple(range(0, 20, 2)), tuple(range(1, 20, 2)),
+                          damped_modes="skip")
+    assert law.separation_error() <= LQG_SEPARATION_REL
+    lam = np.linalg.eigvals(law.lqg.closed_loop(law.model))
+    assert np.min(-lam.real / np.abs(lam)) == pytest.approx(0.05, rel=LQG_TARGET_ZETA_REL)
+    # the plant and its twin share the modal coordinates the charges are read from
+    q, _ = arm.configure(np.r_[np.radians(cfg["theta_end_deg"]), 0.01, 0.0, -0.02, 0.0,
+                               np.radians(cfg["theta_end_deg"]), np.zeros(arm.nb)])
+    qt, _ = twin.configure(np.r_[np.radians(cfg["theta_end_deg"]), 0.01, 0.0, -0.02, 0.0,
+                                 np.radians(cfg["theta_end_deg"])])
+    np.testing.assert_allclose(arm.patch_charges(q), twin.patch_charges(qt), rtol=1e-12)
+
+
+@pytest.mark.parametrize("ratio", [0.5, 1.5, 4.0, 16.0])
+def test_saturation_describing_function(ratio):
+    """Fundamental of a sinusoid of amplitude r L clipped at L, by quadrature, against the
+    closed form of saturation_gain."""
+    th = np.linspace(0.0, 2 * np.pi, 200001)
+    y = np.clip(ratio * np.sin(th), -1.0, 1.0)
+    b1 = np.trapezoid(y * np.sin(th), th) / np.pi
+    assert saturation_gain(ratio) == pytest.approx(b1 / ratio, rel=1e-8)

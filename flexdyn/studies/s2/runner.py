@@ -36,11 +36,24 @@ radii; the target is a body the gripper must reach without striking): ``two_obst
 and, without a scene, ``platform_free`` (the free-floating platform in an inertial frame, no
 orbit, rigid links, the rigid PD law: momentum about the centre of mass and the platform's
 pitch change) and ``libration`` (the platform alone over ``libration_orbits`` orbits from
-``libration_pitch_deg``, against the elliptic-integral period).
-
-The piezoelectric cases of the issue (``flt_piezo_*``, ``piezo_physical``) need patches on the
-arm's links, which the library does not have yet: they are not built (an ideal modal damper
-is not a substitute), and ``zeta_star`` is null on every scene.
+``libration_pitch_deg``, against the elliptic-integral period); and the piezoelectric cases
+(patches and LQG of :mod:`flexdyn.flexarm` /
+:mod:`flexdyn.control.arm_lqg`; five collocated PZT-5H pairs per link,
+:func:`flexdyn.studies.s2.model.patches`; the LQG designed at the final configuration on the
+fixed-base twin of the arm, :class:`flexdyn.studies.s2.laws.PlatformHeldLQG`, sampled every
+``lqg_period``, on top of the 4 Hz feedback linearisation): ``flt_piezo_2pct``,
+``flt_piezo_5pct`` (target active damping 2 % / 5 %, ideal patches without a voltage limit,
+switched on at ``piezo_on_s`` = 1.5 s), ``flt_piezo_5pct_soi`` (the same on the path planned
+with the spheres of influence: ``plan_soi_active`` false means no clearance task activates,
+the plan is the reference path and the run is that of ``flt_piezo_5pct``),
+``flt_piezo_sweep`` (``sweep_zetas`` switched on at t = 0; the 1.0 runs at 0.99, the top of
+the LQG's tuning range; ``sweep_min_clearance_m`` .. per ratio; the stored run is the largest
+ratio's) and ``piezo_physical`` (the 5 % regulator and observer with the patches' 500 V limit:
+``ideal_voltage_peak_v`` the voltage the ideal law needed after switch-on, ``equivalent_zeta``
+= 0.05 x the describing-function gain of the saturation at that amplitude,
+:func:`flexdyn.studies.s2.laws.saturation_gain`). ``zeta_star`` (every case of a scene, when
+its sweep ran): the smallest swept ratio at which the arm clears every obstacle and the
+target, null when none does.
 
 Metrics per case (null where they do not apply): ``min_clearance_m`` (over the obstacles),
 ``min_clearance_o1_m`` .. ``_o3_m``, ``min_clearance_target_m`` (signed distances of the
@@ -50,9 +63,11 @@ the final approach direction, >= 0), ``collided`` (any clearance < 0, the target
 ``first_contact_time_s``, ``tip_error_final_m`` (deformed tip to planned tip at the end),
 ``link1_tip_deflection_max_m``, ``joint_error_max_rad`` (link angles against the reference),
 ``pitch_max_rad``, ``pitch_final_rad``, ``pitch_moment_max_nm`` (0: no pitch moment is
-applied), ``joint_torque_peak_nm``, ``active_zeta_achieved`` and ``piezo_voltage_peak_v``
-(null), ``libration_period_s``, ``energy_balance_rel`` (the Jacobi integral in orbit: kinetic
-energy relative to the orbiting frame plus the gravity-gradient and centrifugal potentials,
+applied), ``joint_torque_peak_nm``, ``active_zeta_achieved`` (the least damping ratio of
+the LQG design loop's regulated modes; ``piezo_physical``: the equivalent damping) and
+``piezo_voltage_peak_v`` (null without patches), ``libration_period_s``,
+``energy_balance_rel`` (the Jacobi integral in orbit: kinetic energy relative to the orbiting
+frame plus the gravity-gradient and centrifugal potentials,
 the torques' work and the dissipation booked), ``wall_time_s``, ``realtime_factor``,
 ``zeta_star``; also ``max_deflection_ratio`` (the validity monitor), ``switch_on_time_s``.
 ``platform_free`` adds ``momentum_rel`` (max |L_c| and |p| over time against the peak angular
