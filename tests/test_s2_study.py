@@ -31,6 +31,7 @@ from tolerances import (
     LQG_SEPARATION_REL,
     LQG_TARGET_ZETA_REL,
     S2_BENDING_HZ_REL,
+    ZERO_DYNAMICS_LOCKED_REL,
 )
 
 PD_CASES = ("rigid_pd", "flex_pd", "flex_pd_1pct")
@@ -195,3 +196,23 @@ def test_saturation_describing_function(ratio):
     y = np.clip(ratio * np.sin(th), -1.0, 1.0)
     b1 = np.trapezoid(y * np.sin(th), th) / np.pi
     assert saturation_gain(ratio) == pytest.approx(b1 / ratio, rel=1e-8)
+
+
+def test_zero_dynamics_of_the_study_arm_are_the_locked_motor_frequencies(scenario):
+    """The study's links and elastic joints on a fixed base at the final pose: the zero
+    dynamics of the motor-angle outputs have the locked-motor frequencies."""
+    import dataclasses
+
+    from flexdyn.flexarm import FlexArm, FlexibleJoint
+    from flexdyn.flexarm.inversion import zero_dynamics
+    from flexdyn.flexarm.minimal_form import frequencies
+
+    cfg = scenario.data["s2"]
+    sk = dataclasses.replace(model.skeleton(cfg), base=(0.0, 0.0, 0.0))
+    jt = FlexibleJoint(stiffness=cfg["joint_stiffness"], damping=0.0)
+    arm = FlexArm(sk, [0, 1], n_modes=cfg["n_modes"], gravity=None, joints=[jt, jt])
+    theta = np.radians(cfg["theta_end_deg"])
+    zd = zero_dynamics(arm, theta)
+    locked = frequencies(arm, theta, joints="locked", n=None)
+    assert zd.frequencies_hz.shape == locked.shape
+    assert np.abs(zd.frequencies_hz / locked - 1.0).max() < ZERO_DYNAMICS_LOCKED_REL
