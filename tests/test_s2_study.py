@@ -216,3 +216,20 @@ def test_zero_dynamics_of_the_study_arm_are_the_locked_motor_frequencies(scenari
     locked = frequencies(arm, theta, joints="locked", n=None)
     assert zd.frequencies_hz.shape == locked.shape
     assert np.abs(zd.frequencies_hz / locked - 1.0).max() < ZERO_DYNAMICS_LOCKED_REL
+
+
+def test_piezo_sweep_clearance_rises_with_active_damping(scenario):
+    """flt_piezo_sweep over two of its ratios (switched on at t = 0): the clearances of the
+    obstacles and of the target do not decrease as the active damping rises (within 0.01 m),
+    and zeta_star is the smallest ratio that clears everything, or null."""
+    sc = scenario.with_overrides({"s2.cases": ["two_obstacles/flt_piezo_sweep"],
+                                  "s2.sweep_zetas": [0.05, 0.5]})
+    m = run_scenario(sc, progress=False)["two_obstacles/flt_piezo_sweep"].metrics
+    assert m["sweep_zetas"] == [0.05, 0.5]
+    for key in ("sweep_min_clearance_m", "sweep_min_clearance_target_m"):
+        assert np.all(np.diff(m[key]) >= -0.01), (key, m[key])
+    assert m["sweep_min_clearance_m"][1] - m["sweep_min_clearance_m"][0] > 0.1
+    ok = [z for z, c, t in zip(m["sweep_zetas"], m["sweep_min_clearance_m"],
+                               m["sweep_min_clearance_target_m"], strict=True) if c > 0 and t > 0]
+    assert m["zeta_star"] == (min(ok) if ok else None)
+    assert m["energy_balance_rel"] <= JACOBI_INTEGRAL_REL
