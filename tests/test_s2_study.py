@@ -225,11 +225,12 @@ def test_piezo_sweep_clearance_rises_with_active_damping(scenario):
     sc = scenario.with_overrides({"s2.cases": ["two_obstacles/flt_piezo_sweep"],
                                   "s2.sweep_zetas": [0.05, 0.5]})
     m = run_scenario(sc, progress=False)["two_obstacles/flt_piezo_sweep"].metrics
-    assert m["sweep_zetas"] == [0.05, 0.5]
-    for key in ("sweep_min_clearance_m", "sweep_min_clearance_target_m"):
-        assert np.all(np.diff(m[key]) >= -0.01), (key, m[key])
-    assert m["sweep_min_clearance_m"][1] - m["sweep_min_clearance_m"][0] > 0.1
-    ok = [z for z, c, t in zip(m["sweep_zetas"], m["sweep_min_clearance_m"],
-                               m["sweep_min_clearance_target_m"], strict=True) if c > 0 and t > 0]
+    assert m["sweep_points"] == 2 and [m["sweep1_zeta"], m["sweep2_zeta"]] == [0.05, 0.5]
+    for key in ("min_clearance_m", "min_clearance_target_m"):
+        assert m[f"sweep2_{key}"] >= m[f"sweep1_{key}"] - 0.01, key
+    assert m["sweep2_min_clearance_m"] - m["sweep1_min_clearance_m"] > 0.1
+    ok = [m[f"sweep{k}_zeta"] for k in (1, 2) if m[f"sweep{k}_min_clearance_m"] > 0
+          and m[f"sweep{k}_min_clearance_target_m"] > 0]
     assert m["zeta_star"] == (min(ok) if ok else None)
+    assert all(isinstance(v, (int, float, bool, str)) or v is None for v in m.values())
     assert m["energy_balance_rel"] <= JACOBI_INTEGRAL_REL

@@ -16,8 +16,10 @@ from flexdyn.sim.result import SimulationResult  # noqa: E402
 
 def save_figure(fig, path: Path | str, files: list[Path]) -> Path:  # noqa: ANN001 - Figure
     """Lay out, write ``path`` (PNG, 90 dpi), close ``fig`` and append the path to ``files``
-    (the one way every runner writes its plots)."""
+    (the one way every runner writes its plots); a case named ``GROUP/VARIANT`` writes into
+    the folder ``GROUP``, created here."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)

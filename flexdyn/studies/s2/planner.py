@@ -129,6 +129,8 @@ def plan_report(arm: FlexArm, cfg: dict[str, Any], obstacles: Sequence[Obstacle]
             clear[i] = min(clear[i], signed_distance(ref, q, ob, r).distance)
     soi = influence_distances(arm, cfg, obstacles)
     active = bool(np.any(clear < soi))
-    return {"plan_clearance_m": [float(c) for c in clear],
-            "plan_influence_m": [float(d) for d in soi], "plan_soi_active": active,
-            "plan_is_reference": not active}
+    out: dict = {"plan_soi_active": active, "plan_is_reference": not active}
+    for k, (c, d) in enumerate(zip(clear, soi, strict=True), start=1):
+        out[f"plan_clearance_o{k}_m"] = float(c)
+        out[f"plan_influence_o{k}_m"] = float(d)
+    return out

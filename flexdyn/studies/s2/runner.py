@@ -48,7 +48,10 @@ with the spheres of influence: ``plan_soi_active`` false means no clearance task
 the plan is the reference path and the run is that of ``flt_piezo_5pct``),
 ``flt_piezo_sweep`` (``sweep_zetas`` switched on at t = 0; the 1.0 runs at 0.99, the top of
 the LQG's tuning range; ``sweep_min_clearance_m`` .. per ratio; the stored run is the largest
-ratio's) and ``piezo_physical`` (the 5 % regulator and observer with the patches' 500 V limit:
+ratio's; per ratio k = 1.. ``sweepK_zeta``, ``sweepK_min_clearance_m``,
+``sweepK_min_clearance_target_m``, ``sweepK_active_zeta_achieved``,
+``sweepK_piezo_voltage_peak_v``) and ``piezo_physical`` (the 5 % regulator and observer
+with the patches' 500 V limit:
 ``ideal_voltage_peak_v`` the voltage the ideal law needed after switch-on, ``equivalent_zeta``
 = 0.05 x the describing-function gain of the saturation at that amplitude,
 :func:`flexdyn.studies.s2.laws.saturation_gain`). ``zeta_star`` (every case of a scene, when
@@ -556,13 +559,13 @@ def _sweep_case(cfg: dict[str, Any], runs: dict, scene: str) -> SimulationResult
     target = [r.metrics["min_clearance_target_m"] for _, r in rows]
     ok = [z for z, r in rows if r.metrics["min_clearance_m"] > 0.0
           and r.metrics["min_clearance_target_m"] > 0.0]
-    res.metrics.update({"sweep_zetas": [float(z) for z, _ in rows],
-                        "sweep_min_clearance_m": clear, "sweep_min_clearance_target_m": target,
-                        "sweep_active_zeta_achieved": [r.metrics["active_zeta_achieved"]
-                                                       for _, r in rows],
-                        "sweep_piezo_voltage_peak_v": [r.metrics["piezo_voltage_peak_v"]
-                                                       for _, r in rows],
-                        "zeta_star": float(min(ok)) if ok else None})
+    for k, (z, r) in enumerate(rows, start=1):  # scalar metrics (metrics.json holds numbers)
+        res.metrics.update({f"sweep{k}_zeta": float(z), f"sweep{k}_min_clearance_m": clear[k - 1],
+                            f"sweep{k}_min_clearance_target_m": target[k - 1],
+                            f"sweep{k}_active_zeta_achieved": r.metrics["active_zeta_achieved"],
+                            f"sweep{k}_piezo_voltage_peak_v": r.metrics["piezo_voltage_peak_v"]})
+    res.metrics["sweep_points"] = len(rows)
+    res.metrics["zeta_star"] = float(min(ok)) if ok else None
     return res
 
 
