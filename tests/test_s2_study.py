@@ -164,6 +164,8 @@ def test_plots_are_written(results, scenario, tmp_path):
     for name in [f"s2_paths_{s}.png" for s in SCENES] + ["s2_joint_errors.png", "s2_modes.png",
                                                            "s2_pitch.png"]:
         assert (tmp_path / name).stat().st_size > 1000, name
+    html = (tmp_path / "s2_scene.html").read_text()  # the meshcat scene of s2.html_case
+    assert "<html>" in html and "MeshCat" in html and len(html) > 100_000
 
 
 def test_piezo_lqg_design_on_the_study_arm(scenario):

@@ -397,8 +397,11 @@ class AssemblyScene:
         arms = [b.arm for b in asm.bodies if hasattr(b, "arm")]
         beams = {b.name: b.body for b in asm.bodies if hasattr(b, "body")
                  and hasattr(b.body, "basis")}
+        # planar rigid bodies are (x, y, theta); other bodies (a rotor set, a pitch-only
+        # platform) have no pose of their own to draw
         rigid = {b.name: qsl[b.name] for b in asm.bodies
-                 if not hasattr(b, "arm") and b.name not in beams}
+                 if not hasattr(b, "arm") and b.name not in beams
+                 and (spatial or qsl[b.name].stop - qsl[b.name].start == 3)}
         self._setup(asm, np.asarray(q0, dtype=float), arms, beams, sections or {}, rigid, style)
         return self
 

@@ -196,6 +196,8 @@ S2 = {
     "lqg_modes": Field("int", default=4, check=positive, doc="design modes"),
     "sweep_zetas": Field("vector", default=[0.02, 0.05, 0.1, 0.2, 0.5, 1.0], check=positive,
                          doc="active damping ratios of flt_piezo_sweep"),
+    "html_case": Field("str", default="two_obstacles/flex_pd",
+                       doc="case drawn as the meshcat scene s2_scene.html ('' none)"),
     "libration_pitch_deg": Field("float", default=5.0, doc="deg"),
     "libration_orbits": Field("float", default=2.0, check=positive, doc="orbits"),
     "libration_dt": Field("float", default=10.0, check=positive, doc="s"),
@@ -628,7 +630,7 @@ def plot_s2(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
     """Plots mirroring the source's figures: per scene the paths among the obstacles with the
     deformed arm at t = 0, 2/3, 4/3, 2 s (``s2_paths_SCENE.png``); joint errors, modal
     coordinates and platform pitch of the cases (``s2_joint_errors.png``, ``s2_modes.png``,
-    ``s2_pitch.png``)."""
+    ``s2_pitch.png``); the meshcat scene of ``s2.html_case`` as ``s2_scene.html``."""
     from flexdyn.studies.s2.plots import plot_all
 
     plot_all(out_dir, scenario, results)
