@@ -288,11 +288,47 @@ class ArmLQG:
         i, j = scipy.optimize.linear_sum_assignment(cost)
         return float(cost[i, j].max())
 
+    def sampled_loop_matrix(self, model: ArmPatchModel | None = None) -> Array:
+        """Transition matrix over one period T of ``model`` (default the design model) under
+        this sampled law: plant x_{k+1} = Phi x_k + Gamma u_k (zero-order hold), estimate
+        x_hat_{k+1} = Phi_k x_hat_k + Gamma_k y_k, u_k = -K x_hat_k (no saturation); state
+        (x, x_hat). Its eigenvalues z give the sampled loop's poles log(z) / T.
+
+        Parameters
+        ----------
+        model : ArmPatchModel, optional
+            The plant model (another pose's, or one with more modes).
+
+        Returns
+        -------
+        ndarray, shape (2 n + 2 n_design, 2 n + 2 n_design)
+            The transition matrix.
+        """
+        m = self.model if model is None else model
+        Phi, Gam = zoh(m.A, m.B, self.period)
+        C, _ = m.output("charge")
+        return np.block([[Phi, Gam @ self._Ck], [self._Gam_k @ C, self._Phi_k]])
+
     def reset(self) -> None:
         """Forget the estimate and the held command (a new run)."""
         self.x_hat[:] = 0.0
         self._y_prev = None
         self._hold.reset()
+
+    def set_estimate(self, x: ArrayLike) -> None:
+        """Start the estimate at the design-mode coordinates of the state x (instead of 0):
+        the estimation error is then zero and, by separation, only the regulator's poles are
+        excited (a hold run that confirms the regulator's damping from an envelope).
+
+        Parameters
+        ----------
+        x : array_like
+            The system state (q, v, ...).
+        """
+        x = np.asarray(x, float)
+        n, nd = self.arm.nv, self.n_design
+        z = self.model.modal_state(x[:n], x[n:2 * n])
+        self.x_hat = np.concatenate([z[:nd], z[self.model.n:self.model.n + nd]])
 
     def measurement(self, x: ArrayLike) -> Array:
         """Sensor charges about the design equilibrium (n_sensors,) [C] at the state x."""
