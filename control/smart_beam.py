@@ -218,11 +218,31 @@ class SmartBeamPlant:
         return self.system.initial_state(q)[: self.N]
 
 
+def _add_tip_body(beam: FEMBeam, body: tuple[float, float, float]) -> None:
+    """Add a rigid body (m, S, J) at the last node of a planar ``beam`` (see
+    :func:`build_smart_plant`); J >= S^2 / m (its own inertia about its centre >= 0)."""
+    if len(body) != 3:
+        raise ShapeError(f"tip_body: expected (m, S, J), got {len(body)} values",
+                         name="tip_body", expected=3, got=len(body))
+    m, S, J = (float(x) for x in body)
+    check_nonnegative("tip_body mass", m)
+    check_nonnegative("tip_body inertia", J)
+    if m * J < S * S * (1.0 - 1e-12) or (m == 0.0 and S != 0.0):
+        raise NonPhysicalError(f"tip_body: expected J >= S^2 / m (a positive semi-definite "
+                               f"mass block), got m = {m}, S = {S}, J = {J}", name="tip_body",
+                               expected="J m >= S^2", got=(m, S, J))
+    v, th = beam.dof_index(-1, "v"), beam.dof_index(-1, "theta_z")
+    beam.add_point_mass(len(beam.nodes) - 1, m, J)
+    beam.M[v, th] += S
+    beam.M[th, v] += S
+
+
 def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Patch],
                       actuators: Sequence[int], sensors: Sequence[int], *,
                       layers: Sequence[Layer] = (), n_modes: int = 6, elements: int = 20,
                       bc: str = "clamped-free", zeta_s: float = 0.0,
-                      loss_modes: int = 3, relaxation_states: int = 2) -> SmartBeamPlant:
+                      loss_modes: int = 3, relaxation_states: int = 2,
+                      tip_body: tuple[float, float, float] | None = None) -> SmartBeamPlant:
     """The :class:`SmartBeamPlant` of a beam.
 
     Parameters
@@ -230,7 +250,9 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
     props: the host beam (length L [m], EA needed with layers or patch stiffness).
     depth: host depth [m] through the bending plane (faces +/-y at +/- depth / 2).
     patches: the bonded :class:`~flexdyn.beam.piezo.Patch` objects; ``actuators`` and
-        ``sensors`` index them (driven by voltages, read as charges).
+        ``sensors`` index them (driven by voltages, read as charges). With no patches, or no
+        actuators or no sensors, the plant has no ports and ``patched_model`` is None (a
+        passive beam; ``patched`` is None without patches).
     layers: :class:`~flexdyn.beam.layers.FreeLayer` / ``ConstrainedLayer`` objects (Zener or
         Kelvin-Voigt cores).
     n_modes: bending modes kept (with layers: plus their Ritz vectors).
@@ -241,24 +263,38 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
     relaxation_states: with layers, the slowest real (relaxation) poles that the sampled loop
         keeps beside the ``n_modes`` complex pairs (:func:`modal_form`; ``n_modes`` and
         ``relaxation_states`` are set on the plant).
+    tip_body: (m [kg], S [kg m], J [kg m^2]) of a rigid body fixed to the node at x = L:
+        its mass, static moment m c and inertia J_c + m c^2 about that node (c [m] the centre
+        of mass beyond the node, along the beam axis). Its kinetic energy
+        (m v^2 + 2 S v theta + J theta^2) / 2 (v, theta the node's deflection and slope; the
+        axial motion u carries m too) adds [[m, S], [S, J]] to the (v, theta_z) mass block of
+        that node (Meirovitch, *Fundamentals of Vibrations*, 2001, ch. 8: the clamped-free
+        beam with a tip body). Default: none.
     """
     check_nonnegative("zeta_s", zeta_s)
     check_positive("depth", depth)
-    pb = PatchedBeam(props, list(patches), depth_y=depth)
+    pb = PatchedBeam(props, list(patches), depth_y=depth) if len(patches) else None
     L = props.length
-    edges = set(pb.edges.tolist())
+    edges = set() if pb is None else set(pb.edges.tolist())
     for lay in layers:
         edges |= {float(lay.x1), float(lay.x2)}
     nodes = mesh_with_nodes_at(L, sorted(e for e in edges if 0.0 < e < L), elements)
     mids = 0.5 * (nodes[:-1] + nodes[1:])
-    beam = FEMBeam(props, None, bc=bc, sections=[pb.section_at(float(x)) for x in mids],
-                   nodes=nodes)
-    f_a = np.stack([pb.fem_load(beam, k) for k in actuators], axis=1)
-    f_s = np.stack([pb.fem_load(beam, k) for k in sensors], axis=1)
+    beam = FEMBeam(props, None, bc=bc, nodes=nodes,
+                   sections=None if pb is None else [pb.section_at(float(x)) for x in mids])
+    if tip_body is not None:
+        _add_tip_body(beam, tip_body)
+    f_a = np.zeros((beam.ndof, 0))
+    f_s = np.zeros((beam.ndof, 0))
+    if len(actuators):
+        f_a = np.stack([pb.fem_load(beam, k) for k in actuators], axis=1)
+    if len(sensors):
+        f_s = np.stack([pb.fem_load(beam, k) for k in sensors], axis=1)
     tip_dof = beam.dof_index(len(nodes) - 1, "v")
-    cap = pb.capacitances[list(sensors)]
+    cap = pb.capacitances[list(sensors)] if pb is not None and len(sensors) else np.zeros(0)
     basis = FEMBasis(beam, n_modes)
-    bare = PiezoBeamModel(basis, pb, actuators=actuators, sensors=sensors, damping=zeta_s)
+    bare = (PiezoBeamModel(basis, pb, actuators=actuators, sensors=sensors, damping=zeta_s)
+            if len(actuators) and len(sensors) else None)
     if not layers:
         V = basis.vectors
         M = np.eye(basis.n)
@@ -271,10 +307,10 @@ def build_smart_plant(props: BeamProperties, depth: float, patches: Sequence[Pat
         Ks = ViscoelasticSystem(red.M, red.K0, red.terms).K_static
         sysm = ViscoelasticSystem(red.M, red.K0, red.terms,
                                   damping=modal_damping(red.M, Ks, zeta_s))
-        b = np.stack([red.row(lb.beam_vector(f_a[:, j])) for j in range(f_a.shape[1])],
-                     axis=1)
-        c = np.stack([red.row(lb.beam_vector(f_s[:, j])) for j in range(f_s.shape[1])],
-                     axis=0)
+        b = np.array([red.row(lb.beam_vector(f_a[:, j])) for j in range(f_a.shape[1])]
+                     ).reshape(-1, red.n).T
+        c = np.array([red.row(lb.beam_vector(f_s[:, j])) for j in range(f_s.shape[1])]
+                     ).reshape(-1, red.n)
         tip = np.zeros(beam.ndof)
         tip[tip_dof] = 1.0
         plant = SmartBeamPlant(sysm, b, c, red.row(lb.beam_vector(tip)), cap, layered=True)

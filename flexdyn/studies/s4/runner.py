@@ -100,7 +100,7 @@ from flexdyn.scenario.loader import Scenario, load_scenario
 from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, run_scenario
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
-from flexdyn.studies.s4 import tracking
+from flexdyn.studies.s4 import damping, tracking
 from flexdyn.studies.s4.frequency_map import frequency_map, payload_table, self_weight_frequency
 from flexdyn.studies.s4.spatial import classify_modes, two_link_frame
 
@@ -119,6 +119,7 @@ GROUPS: dict[str, tuple[str, ...]] = {
                 "ct_gains1_flexible_continuous", "circle",
                 "circle_flexible", "pd_flexible", "mismatch_ct", "mismatch_pid",
                 "mismatch_robust"),
+    "damping": damping.VARIANTS,
 }
 """The groups and their variants; a case is ``GROUP/VARIANT``."""
 
@@ -192,6 +193,40 @@ S4 = {
                            doc="payload mass of the design model minus the plant's, kg"),
     "robust_rho": Field("float", default=10.0, check=positive, doc="rad/s^2"),
     "robust_eps": Field("float", default=1e-3, check=positive, doc="boundary layer"),
+    # group damping (flexdyn.studies.s4.damping): link 2 clamped at joint 2 with its payload
+    "damping_pair": Field("vector", length=2, default=[0.01, 0.06],
+                          doc="collocated PZT pair on link 2, from joint 2, m"),
+    "damping_sensor": Field("vector", length=2, default=[0.25, 0.30],
+                            doc="non-collocated sensor patch on link 2, m"),
+    "damping_patch_thickness": Field("float", default=0.5e-3, check=positive,
+                                     doc="PZT-5H plate thickness, m"),
+    "damping_voltage_limit": Field("float", default=200.0, check=positive,
+                                   doc="actuator voltage limit, V"),
+    "damping_layer_span": Field("vector", length=2, default=[0.08, 0.4],
+                                doc="partial free layer on link 2, m"),
+    "damping_layer_thickness": Field("float", default=3e-3, check=positive, doc="m"),
+    "damping_layer_modulus": Field("float", default=2.0e9, check=positive,
+                                   doc="free layer storage modulus E', Pa"),
+    "damping_layer_loss": Field("float", default=0.3, check=positive,
+                                doc="free layer loss factor at the fit frequency"),
+    "damping_layer_density": Field("float", default=1100.0, check=positive, doc="kg/m^3"),
+    "damping_modes": Field("int", default=4, check=positive, doc="bending modes kept"),
+    "damping_elements": Field("int", default=32, check=positive,
+                              doc="FEM elements (plus nodes at patch and layer edges)"),
+    "damping_zeta_s": Field("float", default=0.005, check=positive,
+                            doc="structural damping ratio of every mode"),
+    "damping_added_zeta": Field("float", default=0.02, check=positive,
+                                doc="DVF design: first-order damping added to mode 1"),
+    "damping_noncollocated_fraction": Field("float", default=0.5, check=positive,
+                                            doc="non-collocated DVF gain / critical gain"),
+    "damping_pd_kp": Field("float", default=1.0, check=positive,
+                           doc="voltage_pd: proportional gain on the sensor voltage, V/V"),
+    "damping_tip_deflection": Field("float", default=5e-3, check=positive,
+                                    doc="static tip deflection released at t = 0, m"),
+    "damping_dt": Field("float", default=1e-4, check=positive,
+                        doc="control period = exact step of the sampled loop, s"),
+    "damping_output_dt": Field("float", default=1e-3, check=positive, doc="s"),
+    "damping_duration": Field("float", default=25.0, check=positive, doc="s"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
@@ -572,6 +607,8 @@ def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
             return _spatial_case(scenario, variant)
         if group == "control":
             return _control_case(scenario, variant)
+        if group == "damping":
+            return damping.case(scenario, variant)
         raise AssertionError(case)  # CASES lists only implemented groups
 
     results = run_cases(selected_cases(scenario), one)
