@@ -28,6 +28,16 @@ control of elastic joint robots", 1987) built from ``[flexarm]`` (tables and key
   (:func:`flexdyn.flexarm.frequencies`), joints locked (actuated coordinates held) or free (the
   hubs' inertia on free joints); table ``frequencies.csv`` and a plot of the first four.
 
+Alternate model (``flexarm.coupling = "alternate"``, dynamic analysis): the S1-form model with
+the inertia blocks between joint angles and modal coordinates set to zero
+(:mod:`flexdyn.flexarm.minimal_form`: B_theta,delta = B_delta,theta = 0, everything else kept).
+On the closed-form model it is :class:`AlternateClosedFormSystem` (the compiled B and H, the
+alternate B solved in numpy at every stage; any integrator), on the assembly model
+:class:`~flexdyn.flexarm.model.FlexArmSystem` of a ``FlexArm(coupling="alternate")``. It is not
+a Lagrangian model: its ``energy_balance_rel`` measures the energy it does not conserve. Not
+supported (named errors): segmented links, a moving base, analysis ``"frequencies"``; the
+static analysis does not depend on the inertia and is the full model's.
+
 Step-size safety: before a fixed-step explicit integration (euler, heun, rk4) the system is
 linearised at the initial state by central differences of the closed-form accelerations (a
 joint PD's gains included); every eigenvalue lambda (its real part clipped at 0: a physical
@@ -93,6 +103,7 @@ from flexdyn.sim.result import SimulationResult
 Array = NDArray[np.float64]
 
 __all__ = ["build_flexarm", "build_platform", "torque_table", "ClosedFormSystem",
+           "AlternateClosedFormSystem", "alternate_closed_form_accelerations",
            "linearised_eigenvalues", "stable_step", "check_step", "validity_metrics",
            "run_flexarm", "plot_flexarm"]
 
@@ -253,7 +264,8 @@ def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
                       modal_damping_ratio=cfg["modal_damping_ratio"],
                       joint_damping=cfg["joint_damping"], joints=joints,
                       hub_rotors=cfg["hub_rotors"], platform=platform,
-                      orbital_terms=orbital)
+                      orbital_terms=orbital,
+                      coupling=cfg["coupling"] if cfg["model"] == "assembly" else "full")
     except FlexdynError as exc:
         raise ScenarioError(f"{scenario.path}: flexarm: {exc}", file=str(scenario.path),
                             key="flexarm", expected=getattr(exc, "expected", None),
@@ -440,6 +452,53 @@ class ClosedFormSystem:
                 "tau": self.torque.value.copy(),
                 "kinetic_energy": np.array(T), "potential_energy": np.array(V),
                 "work_in": np.array(x[2 * n]), "work_diss": np.array(x[2 * n + 1])}
+
+
+def alternate_closed_form_accelerations(cf: ClosedFormArm, nu: Array, nud: Array, tau: Array
+                                        ) -> Array:
+    """nudd (n_nu,) of the alternate model on the closed-form terms (module docstring):
+    B_alt nudd = E tau - H - K nu - D nud, B_alt = B(nu) with its (theta, delta) and
+    (delta, theta) blocks zeroed.
+
+    Parameters
+    ----------
+    cf : ClosedFormArm
+        The compiled minimal-coordinate model (nu = (theta, delta, q_m)).
+    nu, nud : ndarray, shape (n_nu,)
+        Minimal coordinates and rates.
+    tau : ndarray, shape (nj,)
+        Joint torques [N m].
+    """
+    B, H = cf.terms(nu, nud)
+    Ba = B.copy()
+    nj, nd = cf.nj, cf.nd
+    Ba[:nj, nj:nj + nd] = 0.0
+    Ba[nj:nj + nd, :nj] = 0.0
+    return np.linalg.solve(Ba, cf.E @ tau - H - cf.K @ nu - cf.D @ nud)
+
+
+class AlternateClosedFormSystem(ClosedFormSystem):
+    """:class:`ClosedFormSystem` with the alternate model's accelerations
+    (:func:`alternate_closed_form_accelerations`); the same state, books and outputs."""
+
+    def rhs(self, t: float, x: Array) -> Array:
+        n = self.n
+        nu, nud = x[:n], x[n:2 * n]
+        tau = self.torque.value
+        a = alternate_closed_form_accelerations(self.cf, nu, nud, tau)
+        return np.concatenate([nud, a, [float((self.cf.E @ tau) @ nud),
+                                        float(nud @ (self.cf.D @ nud))]])
+
+
+class _AlternateModel:
+    """The closed-form model's names that :func:`linearised_eigenvalues` reads, with the
+    alternate accelerations."""
+
+    def __init__(self, cf: ClosedFormArm) -> None:
+        self.cf, self.n_nu, self.nj = cf, cf.n_nu, cf.nj
+
+    def accelerations(self, nu: Array, nud: Array, tau: Array) -> Array:
+        return alternate_closed_form_accelerations(self.cf, nu, nud, tau)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -767,8 +826,10 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
     kp = kd = None
     if pd is not None:
         kp, kd = pd.kp, pd.kd
+    alternate = cfg["coupling"] == "alternate"
+    model = _AlternateModel(cf) if alternate and cfg["model"] != "assembly" else cf
     step = check_step(scenario, settings.method, settings.dt,
-                      linearised_eigenvalues(cf, nu0, nud0, held.value, kp, kd))
+                      linearised_eigenvalues(model, nu0, nud0, held.value, kp, kd))
     held = _HeldTorque(table, nj, tau_ff, pd, period)
     bounds = scenario.data["validity"]
     if arm.nb:
@@ -776,7 +837,7 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
     try:
         if cfg["model"] == "assembly":
             res = _dynamic_assembly(arm, nu0, nud0, held, settings, progress)
-        elif settings.method == "rk4":
+        elif settings.method == "rk4" and not alternate:
             x = np.concatenate([nu0, nud0, [0.0, 0.0]])
             w0 = time.perf_counter()
             t, X, tau, status = _simulate_compiled(cf, x, held, settings)
@@ -794,7 +855,7 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
             if status != "ok":
                 raise SimulationDivergedError(f"{scenario.path}: {res.message}", result=res)
         else:
-            system = ClosedFormSystem(cf, held)
+            system = (AlternateClosedFormSystem if alternate else ClosedFormSystem)(cf, held)
             x0 = np.concatenate([nu0, nud0, [0.0, 0.0]])
             res = simulate_system(system, x0, settings, progress)
             nu_rows = _nu_rows(res)
@@ -934,6 +995,17 @@ def run_flexarm(scenario: Scenario, progress: bool | None = None
                 else "model = 'assembly'")
         raise _err(scenario, "flexarm.segments", f"1 with {what} (segmented links run on the "
                    "closed-form chain: analyses 'dynamic' and 'static')", segments)
+    if cfg["coupling"] == "alternate":
+        unsupported = [(cfg["analysis"] == "frequencies", "flexarm.analysis", "'dynamic' or "
+                        "'static' (the frequencies are the full model's)", cfg["analysis"]),
+                       (split, "flexarm.segments", "1 (segmented links have no alternate "
+                        "model)", segments),
+                       (bool(arm.nb), "base.kind", "'fixed' (a moving base has no alternate "
+                        "model)", (scenario.data.get("base") or {}).get("kind"))]
+        for bad, key, expected, got in unsupported:
+            if bad:
+                raise _err(scenario, key, f"{expected} with flexarm.coupling = 'alternate'",
+                           got)
     if cfg["analysis"] == "frequencies":
         return _frequencies(scenario, arm)
     if cfg["analysis"] == "static" and not np.any(arm.gravity):

@@ -6,7 +6,8 @@
 [flexarm]      urdf, name, flexible, method, modes, elements, carried, ei_scale,
                modal_damping_ratio, joint_damping, hub_rotors, payload_mass, payload_inertia,
                theta0, thetadot0, initial, analysis ("dynamic" | "static" | "frequencies"),
-               model ("closed_form" | "assembly"), segments (per flexible link)
+               model ("closed_form" | "assembly"), segments (per flexible link),
+               coupling ("full" | "alternate")
 [[flexarm.joints]]       joint (1-based index or name), stiffness, damping, motor_inertia,
                          gear_ratio, motor_damping             (flexible joints, Spong's model)
 [[flexarm.torques]]      joint, profile = constant | pulses | bang-bang | sinusoid | samples,
@@ -151,6 +152,9 @@ FLEXARM = {
     "joints": Field("tables", default=[], table=JOINT),
     "torques": Field("tables", default=[], table=TORQUE),
     "frequencies": Field("table", table=FREQUENCIES),
+    "coupling": Field("str", default="full", choices=("full", "alternate"),
+                      doc="dynamic analysis: the full model, or the alternate model without "
+                          "the inertial rigid-flexible coupling (flexdyn.flexarm.minimal_form)"),
 }
 VALIDITY = {
     "max_deflection_ratio": Field("float", default=0.05, check=positive,

@@ -54,6 +54,16 @@ so that q L^3 / EI = ``s4.self_weight_parameter``
 (:func:`~flexdyn.studies.s4.frequency_map.self_weight_frequency`): ``f1_hz`` with gravity,
 ``f1_no_gravity_hz``, ``frequency_ratio``.
 
+``<combination>_alternate`` (the six manoeuvre cases above): the same case run with the full
+and with the alternate model without inertial rigid-flexible coupling
+(:mod:`flexdyn.studies.s4.alternate`); metrics ``coupling_effect_m`` (max tip distance between
+the two runs), ``coupling_effect_rms_m``, ``accuracy_change_m``.
+
+Group ``damping`` (:mod:`flexdyn.studies.s4.damping`): link 2 clamped at joint 2 with the
+payload as its tip body (joints locked, link 1 rigid, gravity off), PZT-5H patches and a free
+viscoelastic layer; variants ``open_loop``, ``free_layer_full``, ``free_layer_partial``,
+``dvf_collocated``, ``dvf_noncollocated``, ``voltage_pd``, ``hybrid``.
+
 Group ``spatial`` (:mod:`flexdyn.studies.s4.spatial`): the arm as a space frame of bare strips
 (no hubs or payload), clamped at joint 1, joint 2 locked, ``s4.frame_elements`` elements per
 link; ``spatial/straight`` at theta2 = 0 and ``spatial/map`` over the theta2 grid. Time series
@@ -100,7 +110,7 @@ from flexdyn.scenario.loader import Scenario, load_scenario
 from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, run_scenario
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
-from flexdyn.studies.s4 import damping, tracking
+from flexdyn.studies.s4 import alternate, damping, tracking
 from flexdyn.studies.s4.frequency_map import frequency_map, payload_table, self_weight_frequency
 from flexdyn.studies.s4.spatial import classify_modes, two_link_frame
 
@@ -112,7 +122,10 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "combinations": ("rigid_flexible", "flexible_flexible", "flexible_rigid",
                      "rigid_flexible_gravity", "flexible_flexible_gravity",
                      "flexible_rigid_gravity", "static_sag", "greenhill_standing",
-                     "greenhill_hanging"),
+                     "greenhill_hanging", "rigid_flexible_alternate",
+                     "flexible_flexible_alternate", "flexible_rigid_alternate",
+                     "rigid_flexible_gravity_alternate", "flexible_flexible_gravity_alternate",
+                     "flexible_rigid_gravity_alternate"),
     "spatial": ("straight", "map"),
     "control": ("ct_gains1", "ct_gains2", "ct_gains3", "ct_gains4", "ct_gains1_flexible",
                 "ct_gains2_flexible", "ct_gains3_flexible", "ct_gains4_flexible",
@@ -331,11 +344,12 @@ def _combination_case(scenario: Scenario, variant: str) -> SimulationResult:
                                                           "_tip_deflection_m"])
         return res
     base = _manoeuvre(scenario)
-    name = variant.removesuffix("_gravity")
+    full_variant = variant.removesuffix(alternate.SUFFIX)
+    name = full_variant.removesuffix("_gravity")
     flexible = {"rigid_flexible": [1], "flexible_flexible": [0, 1], "flexible_rigid": [0]}[name]
     over: dict[str, Any] = {"flexarm.flexible": flexible, "flexarm.modes": cfg["amm_modes"],
                             "flexarm.method": "amm", "flexarm.segments": 1}
-    if variant.endswith("_gravity"):  # the arm in a vertical plane, from its static sag
+    if full_variant.endswith("_gravity"):  # the arm in a vertical plane, from its static sag
         over.update({"world.gravity": [0.0, -9.81, 0.0], "flexarm.initial": "static",
                      "flexarm.ei_scale": cfg["gravity_ei_scale"],
                      "simulation.dt": cfg["gravity_dt"]})
@@ -347,6 +361,8 @@ def _combination_case(scenario: Scenario, variant: str) -> SimulationResult:
     err = np.linalg.norm(tip - rigid_tip(sk, res.channels["theta"]), axis=1)
     res.metrics["tip_position_error_max_m"] = float(np.max(err))
     res.metrics["tip_deflection_max_m"] = float(np.max(np.abs(res.channels["tip_deflection"])))
+    if variant.endswith(alternate.SUFFIX):
+        return alternate.compare(base.with_overrides(over), res, lambda th: rigid_tip(sk, th))
     return res
 
 
