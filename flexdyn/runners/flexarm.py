@@ -212,7 +212,8 @@ def build_platform(scenario: Scenario) -> tuple[Platform2D | None, bool]:
     return pl, bool(base.get("orbital_terms", False))
 
 
-def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
+def build_flexarm(scenario: Scenario, with_base: bool = True, coupling: str | None = None
+                  ) -> FlexArm:
     """The :class:`FlexArm` of a validated ``kind = "flexarm"`` scenario; every bad value or
     combination a :class:`ScenarioError` naming the key and the file.
 
@@ -223,6 +224,10 @@ def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
     with_base : bool
         Put the arm on the ``[base]`` platform (False: on the ground, as the closed-form model
         and the step-size check take it).
+    coupling : str, optional
+        The arm's coupling ("full" | "alternate"); default ``flexarm.coupling`` on the
+        assembly model and "full" on the closed-form model (whose alternate form is
+        :class:`AlternateClosedFormSystem`).
     """
     cfg = _cfg(scenario)
     platform, orbital = build_platform(scenario) if with_base else (None, False)
@@ -265,7 +270,8 @@ def build_flexarm(scenario: Scenario, with_base: bool = True) -> FlexArm:
                       joint_damping=cfg["joint_damping"], joints=joints,
                       hub_rotors=cfg["hub_rotors"], platform=platform,
                       orbital_terms=orbital,
-                      coupling=cfg["coupling"] if cfg["model"] == "assembly" else "full")
+                      coupling=coupling if coupling is not None else
+                      cfg["coupling"] if cfg["model"] == "assembly" else "full")
     except FlexdynError as exc:
         raise ScenarioError(f"{scenario.path}: flexarm: {exc}", file=str(scenario.path),
                             key="flexarm", expected=getattr(exc, "expected", None),
@@ -1012,8 +1018,8 @@ def run_flexarm(scenario: Scenario, progress: bool | None = None
         raise _err(scenario, "world.gravity", "an in-plane gravity (gx, gy) != 0 for "
                    "analysis = 'static'", scenario.data["world"]["gravity"])
     try:
-        cf = ClosedFormArm(build_flexarm(scenario, with_base=False) if arm.nb else arm,
-                           segments)
+        cf = ClosedFormArm(build_flexarm(scenario, with_base=False, coupling="full")
+                           if arm.nb or arm.coupling != "full" else arm, segments)
     except FlexdynError as exc:
         key = "flexarm.segments" if getattr(exc, "name", None) == "segments" else "flexarm"
         raise ScenarioError(f"{scenario.path}: {key}: {exc}", file=str(scenario.path),
