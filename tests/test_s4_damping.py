@@ -64,8 +64,11 @@ def test_every_case_runs_and_the_books_close(runs) -> None:
         m = r.metrics
         assert r.status == "ok", name
         for key in ("zeta_mode1", "zeta_mode2", "piezo_voltage_peak_v", "tip_settle_time_s",
-                    "energy_balance_rel", "wall_time_s", "realtime_factor"):
+                    "wall_time_s", "realtime_factor"):
             assert m[key] is not None, (name, key)
+        if name == "damping/torsion_dvf":  # its modal loop keeps no energy books
+            assert m["energy_balance_rel"] is None and m["closed_loop_stable"]
+            continue
         assert m["energy_balance_rel"] < LAYER_ENERGY_EXACT, name
         assert m["closed_loop_stable"] and m["sampled_spectral_radius"] < 1.0, name
         assert ("loss_factor_mode1" in m) == ("layer" in name or "hybrid" in name), name
@@ -83,7 +86,7 @@ def test_open_loop_settles_as_its_structural_damping_predicts(runs) -> None:
     t_ref = math.log(50.0) / (z * 2 * math.pi * m["frequency_mode1_hz"])
     assert m["tip_settle_time_s"] == pytest.approx(t_ref, rel=0.02)
     for v in VARIANTS[1:]:
-        if v != "dvf_noncollocated":
+        if v not in ("dvf_noncollocated", "torsion_dvf"):
             assert runs[f"damping/{v}"].metrics["tip_settle_time_s"] < m["tip_settle_time_s"], v
 
 
@@ -153,3 +156,17 @@ def test_layer_over_the_pair_is_a_named_error() -> None:
                                              "s4.damping_layer_span": [0.0, 0.4]})
     with pytest.raises(ScenarioError, match="damping_layer_span"):
         run_scenario(sc)
+
+
+def test_torsion_twist_pair_small_gain(runs) -> None:
+    """The twist pair on the frame model of the strip: no bending residue, and the small-gain
+    formula on the first two torsion modes; at the design gain torsion mode 1 gets about
+    the structural damping plus the added 0.02."""
+    m = runs["damping/torsion_dvf"].metrics
+    assert m["bending_residue_max_rel"] < 1e-12
+    zeta, formula = np.array(m["small_gain_zeta"]), np.array(m["small_gain_formula"])
+    assert formula[0] == pytest.approx(1e-3, rel=1e-12)
+    assert np.all(np.abs(zeta / formula - 1) <= DVF_FIRST_ORDER_REL)
+    assert m["zeta_mode1"] == pytest.approx(0.025, rel=0.05)
+    f1, f2 = m["torsion_frequencies_hz"]
+    assert 50.0 < f1 < f2  # a torsion pair above the first two bending modes (6.3, 73 Hz)

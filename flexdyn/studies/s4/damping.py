@@ -56,8 +56,20 @@ sampled at 10 kHz is unstable on all 24 states of its Ritz reduction (spectral r
 the Ritz pairs above 1 kHz carry large residues of the collocated pair) but stable on the
 retained modes that the study steps.
 
-Torsion (the twist pair on a frame model of the strip) is not among these variants: the arm's
-torsion modes are the ``spatial`` group's.
+* ``torsion_dvf``: the strip as a space-frame FEM beam (bending in x-y and torsion, the payload's
+  twist inertia taken equal to its izz, as the ``spatial`` group does) with a twist pair over
+  the collocated pair's span (:class:`~flexdyn.beam.piezo.TwistPair`: PZT-5H plates whose
+  in-plane shear coefficient d36 = ``s4.damping_twist_d36_over_d31`` d31, an orthotropic
+  piezo-fibre plate at 45 deg; self-sensing: the pair is actuator and sensor), DVF on its
+  current. Checks: the bending residues vanish (``bending_residue_max_rel``), and at the gain
+  whose formula gives 1e-3 on the first torsion mode the eigenvalues against
+  zeta_k = g r_k / (2 omega_k) on the first two torsion modes (``small_gain_max_rel``). Its
+  ``zeta_mode1``, ``zeta_mode2`` are the first two TORSION modes at the design gain
+  (``s4.damping_added_zeta`` on torsion mode 1); the run (the pair's modal model stepped at
+  ``s4.damping_dt`` from the first torsion mode, tip twist ``s4.damping_tip_twist``,
+  :func:`flexdyn.control.vibration_feedback.simulate_sampled`) gives ``tip_settle_time_s``
+  (tip twist) and ``piezo_voltage_peak_v``; that loop keeps no energy books
+  (``energy_balance_rel`` None).
 """
 
 from __future__ import annotations
@@ -76,7 +88,8 @@ from flexdyn.sim.result import SimulationResult
 __all__ = ["VARIANTS", "case", "strip_of", "tip_body_of"]
 
 VARIANTS: tuple[str, ...] = ("open_loop", "free_layer_full", "free_layer_partial",
-                             "dvf_collocated", "dvf_noncollocated", "voltage_pd", "hybrid")
+                             "dvf_collocated", "dvf_noncollocated", "voltage_pd", "hybrid",
+                             "torsion_dvf")
 """The variants of group ``damping`` (module docstring)."""
 
 UNITS = {"tip": "m", "voltage": "V", "kinetic_energy": "J", "potential_energy": "J",
@@ -87,7 +100,13 @@ GAIN_DECADES = (-3.0, 6.0)  # the collocated stability sweep, decades about the 
 
 def strip_of(sk: Any) -> tuple[Any, float, float]:
     """(beam properties, depth [m], width [m]) of link 2 of skeleton ``sk``: a solid rectangle,
-    depth sqrt(12 EI_z / EA) through the bending plane, width depth sqrt(EI_y / EI_z)."""
+    depth sqrt(12 EI_z / EA) through the bending plane, width depth sqrt(EI_y / EI_z).
+
+    Parameters
+    ----------
+    sk : Skeleton
+        A two-link skeleton with beam data on link 2.
+    """
     b = sk.links[1].beam
     depth = math.sqrt(12.0 * b.EIz / b.EA)
     return b, depth, depth * math.sqrt(b.EIy / b.EIz)
@@ -95,7 +114,13 @@ def strip_of(sk: Any) -> tuple[Any, float, float]:
 
 def tip_body_of(sk: Any) -> tuple[float, float, float]:
     """(m [kg], S [kg m], J [kg m^2] about the end) of link 2's tip body (its centre of mass at
-    the link's end in the skeleton: S = 0, J = izz)."""
+    the link's end in the skeleton: S = 0, J = izz).
+
+    Parameters
+    ----------
+    sk : Skeleton
+        A two-link skeleton.
+    """
     tip = sk.links[1].tip
     return (0.0, 0.0, 0.0) if tip is None else (float(tip.m), 0.0, float(tip.izz))
 
@@ -235,8 +260,82 @@ def _critical(plant: Any) -> dict[str, Any]:
     return out
 
 
+def _torsion_case(setup: _Setup) -> SimulationResult:
+    """The ``torsion_dvf`` case (module docstring)."""
+    from flexdyn.beam.electromechanical import PiezoBeamModel
+    from flexdyn.beam.fem_basis import FEMBasis
+    from flexdyn.beam.piezo import PZT_5H, PatchedBeam, TwistPair
+    from flexdyn.control.vibration_feedback import DirectVelocityFeedback, simulate_sampled
+    from flexdyn.sim.metrics import settle_time
+
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    cfg = setup.cfg
+    x1, x2 = cfg["damping_pair"]
+    tw = TwistPair(PZT_5H, x1, x2, cfg["damping_patch_thickness"], setup.width,
+                   d36=cfg["damping_twist_d36_over_d31"] * PZT_5H.d31,
+                   voltage_limit=cfg["damping_voltage_limit"])
+    pb = PatchedBeam(setup.props, [tw], depth_y=setup.depth, depth_z=setup.width)
+    beam = pb.fem_beam(cfg["damping_elements"], kind="frame")
+    m, _, J = setup.tip
+    beam.add_point_mass(len(beam.nodes) - 1, m, J, J)
+    basis = FEMBasis(beam, 2 * cfg["damping_modes"], planes=("v",), include_torsion=True)
+    kw = {"actuators": (0,), "sensors": (0,), "tip_component": "phi"}
+    model = PiezoBeamModel(basis, pb, damping=cfg["damping_zeta_s"], **kw)
+    undamped = PiezoBeamModel(basis, pb, damping=0.0, **kw)
+    tors = np.flatnonzero(np.asarray(basis.family) == "phi")[:2]
+    r = undamped.residues()
+    s = float(np.sign(r[tors[0]]))
+    bend = np.setdiff1d(np.arange(len(r)), tors)
+    g1 = 2.0 * SMALL_GAIN_ZETA * float(undamped.omega[tors[0]]) / abs(float(r[tors[0]]))
+    z1, _ = DirectVelocityFeedback(g1, s).modal_damping(undamped)
+    formula = g1 * np.abs(r[tors]) / (2.0 * undamped.omega[tors])
+    g = 2.0 * cfg["damping_added_zeta"] * float(model.omega[tors[0]]) / abs(float(r[tors[0]]))
+    law = DirectVelocityFeedback(g, s, voltage_limit=cfg["damping_voltage_limit"])
+    zeta, _ = law.modal_damping(model)
+    growth = float(np.max(np.linalg.eigvals(law.closed_loop(model)).real))
+    x0 = np.zeros(2 * model.n)
+    x0[tors[0]] = 1.0
+    x0 *= cfg["damping_tip_twist"] / abs(float(model.tip_row @ x0[:model.n]))
+    run0 = time.perf_counter()
+    run = simulate_sampled(model, law, x0, cfg["damping_dt"], cfg["damping_torsion_duration"])
+    run_wall = time.perf_counter() - run0
+    every = max(1, int(round(cfg["damping_output_dt"] / cfg["damping_dt"])))
+    t, tip = run.t[::every], run.tip[::every]
+    res = SimulationResult(t=t, channels={"tip_twist": tip}, units={"tip_twist": "rad"})
+    res.metrics.update({
+        "zeta_mode1": float(zeta[tors[0]]), "zeta_mode2": float(zeta[tors[1]]),
+        "torsion_frequencies_hz": (model.omega[tors] / (2.0 * math.pi)).tolist(),
+        "frequency_mode1_hz": float(model.omega[tors[0]]) / (2.0 * math.pi),
+        "gain": g, "residue_sign": s,
+        "bending_residue_max_rel": float(np.max(np.abs(r[bend])) / np.max(np.abs(r))),
+        "small_gain_v_per_a": g1, "small_gain_zeta": z1[tors].tolist(),
+        "small_gain_formula": formula.tolist(),
+        "small_gain_max_rel": float(np.max(np.abs(z1[tors] / formula - 1.0))),
+        "twist_gain_n_m_per_v": float(pb.gains[0]),
+        "piezo_voltage_peak_v": float(np.max(np.abs(run.u))) if run.u.size else 0.0,
+        "tip_settle_time_s": settle_time(t, tip), "energy_balance_rel": None,
+        "closed_loop_stable": growth < 0.0, "max_real_part_1_s": growth,
+        "wall_time_s": time.perf_counter() - wall0, "cpu_time_s": time.process_time() - cpu0,
+        "simulated_time_s": float(run.t[-1]),
+        "realtime_factor": float(run.t[-1]) / run_wall if run_wall > 0 else None})
+    return res
+
+
 def case(scenario: Scenario, variant: str) -> SimulationResult:
-    """One case ``damping/<variant>`` (module docstring)."""
+    """One case ``damping/<variant>`` (module docstring).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The ``s4-study`` scenario (its ``[s4]`` ``damping_*`` keys).
+    variant : str
+        One of :data:`VARIANTS`.
+
+    Returns
+    -------
+    SimulationResult
+        Time series and metrics of the case.
+    """
     from flexdyn.beam.layers import oberst_free_layer
     from flexdyn.control.smart_beam import modal_form, sampled_loop_matrix, simulate_loop
     from flexdyn.control.vibration_feedback import (
@@ -250,6 +349,8 @@ def case(scenario: Scenario, variant: str) -> SimulationResult:
     wall0, cpu0 = time.perf_counter(), time.process_time()
     with single_threaded_blas():
         setup = _Setup(scenario)
+        if variant == "torsion_dvf":
+            return _torsion_case(setup)
         cfg = setup.cfg
         plant = setup.plant(variant)
         m: dict[str, Any] = {}

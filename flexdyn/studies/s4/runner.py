@@ -62,7 +62,7 @@ the two runs), ``coupling_effect_rms_m``, ``accuracy_change_m``.
 Group ``damping`` (:mod:`flexdyn.studies.s4.damping`): link 2 clamped at joint 2 with the
 payload as its tip body (joints locked, link 1 rigid, gravity off), PZT-5H patches and a free
 viscoelastic layer; variants ``open_loop``, ``free_layer_full``, ``free_layer_partial``,
-``dvf_collocated``, ``dvf_noncollocated``, ``voltage_pd``, ``hybrid``.
+``dvf_collocated``, ``dvf_noncollocated``, ``voltage_pd``, ``hybrid``, ``torsion_dvf``.
 
 Group ``spatial`` (:mod:`flexdyn.studies.s4.spatial`): the arm as a space frame of bare strips
 (no hubs or payload), clamped at joint 1, joint 2 locked, ``s4.frame_elements`` elements per
@@ -240,6 +240,12 @@ S4 = {
                         doc="control period = exact step of the sampled loop, s"),
     "damping_output_dt": Field("float", default=1e-3, check=positive, doc="s"),
     "damping_duration": Field("float", default=25.0, check=positive, doc="s"),
+    "damping_twist_d36_over_d31": Field("float", default=2.0,
+                                        doc="torsion_dvf: the twist plates' d36 / d31"),
+    "damping_tip_twist": Field("float", default=1e-3, check=positive,
+                               doc="torsion_dvf: initial tip twist (torsion mode 1), rad"),
+    "damping_torsion_duration": Field("float", default=0.5, check=positive,
+                                      doc="torsion_dvf: simulated span, s"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
