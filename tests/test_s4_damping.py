@@ -7,7 +7,9 @@ the non-collocated critical gain, and the settling and energy books of every loo
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +17,7 @@ import pytest
 from exact_beams import tip_body_frequencies
 from flexdyn.beam.layers import oberst_free_layer
 from flexdyn.beam.viscoelastic import Zener
+from flexdyn.cli import main as cli_main
 from flexdyn.control.smart_beam import build_smart_plant
 from flexdyn.errors import NonPhysicalError, ScenarioError
 from flexdyn.flexarm import read_skeleton
@@ -119,7 +122,8 @@ def test_collocated_dvf_sign_interlacing_stability_and_small_gain(runs) -> None:
     assert m["residue_sign"] == 1.0 and m["residues_one_sign"]
     assert m["zeros_interlace"]
     assert m["stable_every_gain"] and m["max_real_part_over_gains_1_s"] < 0
-    zeta, formula = np.array(m["small_gain_zeta"]), np.array(m["small_gain_formula"])
+    zeta = np.array([m[f"small_gain_zeta_mode{k}"] for k in (1, 2, 3)])
+    formula = np.array([m[f"small_gain_formula_mode{k}"] for k in (1, 2, 3)])
     assert formula[0] == pytest.approx(1e-3, rel=1e-12)
     assert np.all(np.abs(zeta / formula - 1) <= DVF_FIRST_ORDER_REL)
     # at the design gain: about the structural damping plus the added 0.02 on mode 1
@@ -128,9 +132,9 @@ def test_collocated_dvf_sign_interlacing_stability_and_small_gain(runs) -> None:
 
 def test_noncollocated_critical_gain(runs) -> None:
     m = runs["damping/dvf_noncollocated"].metrics
-    signs = m["residue_signs"]
-    assert signs[0] == 1.0 and -1.0 in signs[:5]
-    assert m["critical_mode"] == 1 + signs.index(-1.0)  # mode 2 is the first to go
+    signs = m["residue_signs"].split()
+    assert signs[0] == "+" and "-" in signs[:5]
+    assert m["critical_mode"] == 1 + signs.index("-")  # mode 2 is the first to go
     assert abs(m["critical_gain_v_per_a"] / m["critical_gain_predicted_v_per_a"] - 1) <= (
         DVF_CRITICAL_GAIN_REL)
     # at half the critical gain the wrong-sign mode has lost about half its damping
@@ -164,9 +168,19 @@ def test_torsion_twist_pair_small_gain(runs) -> None:
     the structural damping plus the added 0.02."""
     m = runs["damping/torsion_dvf"].metrics
     assert m["bending_residue_max_rel"] < 1e-12
-    zeta, formula = np.array(m["small_gain_zeta"]), np.array(m["small_gain_formula"])
+    zeta = np.array([m[f"small_gain_zeta_mode{k}"] for k in (1, 2)])
+    formula = np.array([m[f"small_gain_formula_mode{k}"] for k in (1, 2)])
     assert formula[0] == pytest.approx(1e-3, rel=1e-12)
     assert np.all(np.abs(zeta / formula - 1) <= DVF_FIRST_ORDER_REL)
     assert m["zeta_mode1"] == pytest.approx(0.025, rel=0.05)
-    f1, f2 = m["torsion_frequencies_hz"]
+    f1, f2 = m["torsion_f1_hz"], m["torsion_f2_hz"]
     assert 50.0 < f1 < f2  # a torsion pair above the first two bending modes (6.3, 73 Hz)
+
+
+def test_cli_writes_the_group(tmp_path: Path) -> None:
+    """``flexdyn run s4 --case`` writes the damping metrics (every metric a JSON scalar)."""
+    out = tmp_path / "o"
+    assert cli_main(["run", "s4", "--case", "damping/dvf_noncollocated", "--out", str(out),
+                     "--no-progress"]) == 0
+    case = json.loads((out / "metrics.json").read_text())["cases"]["damping/dvf_noncollocated"]
+    assert case["status"] == "ok" and case["critical_mode"] == 2

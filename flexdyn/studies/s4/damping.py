@@ -29,9 +29,10 @@ frequency. Variants:
 * ``dvf_collocated``: V = -g sgn(r) i on the collocated pair, g such that the first-order
   increment g |r_1| / (2 omega_1) is ``s4.damping_added_zeta``. Checks: every residue of one
   sign (``residues_one_sign``), zeros interlacing the poles (``zeros_interlace``), stable for
-  gains over nine decades about it on the continuous model (``stable_every_gain``), and at the gain
-  whose formula gives 1e-3 on mode 1 on the undamped strip the eigenvalues against
-  zeta_k = g r_k / (2 omega_k) on the first three modes (``small_gain_max_rel``);
+  gains over nine decades about it on the continuous model (``stable_every_gain``), and at
+  the gain whose formula gives 1e-3 on mode 1 on the undamped strip the eigenvalues against
+  zeta_k = g r_k / (2 omega_k) on the first three modes (``small_gain_zeta_modeK``,
+  ``small_gain_formula_modeK``, ``small_gain_max_rel``);
 * ``dvf_noncollocated``: actuator of the pair, the sensor elsewhere; the critical gain from the
   eigenvalues (``critical_gain_v_per_a``) against 2 zeta_s omega_k / |r_k| of the wrong-sign
   modes (``critical_gain_predicted_v_per_a``, mode ``critical_mode``); the loop runs at
@@ -189,6 +190,11 @@ class _Setup:
                           loss_modes=2, **self.kw)
 
 
+def _per_mode(name: str, values: Any) -> dict[str, float]:
+    """{name_mode1: values[0], ...}: metrics are scalars."""
+    return {f"{name}_mode{k + 1}": float(v) for k, v in enumerate(values)}
+
+
 def _interlace(model: Any) -> bool:
     """Zeros of the undamped charge/voltage transfer function interlace with its poles
     (non-strict; a mode with |r_k| < 1e-6 max |r| is a cancellation and is dropped with the
@@ -231,7 +237,7 @@ def _collocated_checks(setup: _Setup, plant: Any, g: float) -> dict[str, Any]:
     return {"residues_one_sign": bool(np.all(np.sign(r[big]) == s)), "residue_sign": s,
             "zeros_interlace": _interlace(model), "stable_every_gain": growth < 0.0,
             "max_real_part_over_gains_1_s": growth, "small_gain_v_per_a": g1,
-            "small_gain_zeta": zeta.tolist(), "small_gain_formula": formula.tolist(),
+            **_per_mode("small_gain_zeta", zeta), **_per_mode("small_gain_formula", formula),
             "small_gain_max_rel": float(np.max(np.abs(zeta / formula - 1.0)))}
 
 
@@ -244,7 +250,7 @@ def _critical(plant: Any) -> dict[str, Any]:
     r = model.residues()
     s = float(np.sign(r[0]))
     wrong = np.flatnonzero(np.sign(r) != s)
-    out: dict[str, Any] = {"residue_signs": np.sign(r).tolist()}
+    out: dict[str, Any] = {"residue_signs": " ".join("+" if x > 0 else "-" for x in r)}
     if wrong.size == 0 or model.zeta is None or not np.all(model.zeta[wrong] > 0):
         out.update({"critical_gain_v_per_a": None, "critical_gain_predicted_v_per_a": None,
                     "critical_mode": None})
@@ -304,12 +310,13 @@ def _torsion_case(setup: _Setup) -> SimulationResult:
     res = SimulationResult(t=t, channels={"tip_twist": tip}, units={"tip_twist": "rad"})
     res.metrics.update({
         "zeta_mode1": float(zeta[tors[0]]), "zeta_mode2": float(zeta[tors[1]]),
-        "torsion_frequencies_hz": (model.omega[tors] / (2.0 * math.pi)).tolist(),
+        "torsion_f1_hz": float(model.omega[tors[0]]) / (2.0 * math.pi),
+        "torsion_f2_hz": float(model.omega[tors[1]]) / (2.0 * math.pi),
         "frequency_mode1_hz": float(model.omega[tors[0]]) / (2.0 * math.pi),
         "gain": g, "residue_sign": s,
         "bending_residue_max_rel": float(np.max(np.abs(r[bend])) / np.max(np.abs(r))),
-        "small_gain_v_per_a": g1, "small_gain_zeta": z1[tors].tolist(),
-        "small_gain_formula": formula.tolist(),
+        "small_gain_v_per_a": g1, **_per_mode("small_gain_zeta", z1[tors]),
+        **_per_mode("small_gain_formula", formula),
         "small_gain_max_rel": float(np.max(np.abs(z1[tors] / formula - 1.0))),
         "twist_gain_n_m_per_v": float(pb.gains[0]),
         "piezo_voltage_peak_v": float(np.max(np.abs(run.u))) if run.u.size else 0.0,
@@ -419,7 +426,7 @@ def case(scenario: Scenario, variant: str) -> SimulationResult:
     if variant == "hybrid":
         m["hybrid_additivity_rel"] = float(abs((m["zeta_mode1"] - m["zeta_layer_mode1"])
                                                / m["dvf_increment_mode1"] - 1.0))
-    m["tip_body"] = list(setup.tip)
+    m["tip_mass_kg"], m["tip_static_moment_kg_m"], m["tip_inertia_kg_m2"] = setup.tip
     m["wall_time_s"] = time.perf_counter() - wall0
     m["cpu_time_s"] = time.process_time() - cpu0
     m["simulated_time_s"] = float(run.t[-1])
