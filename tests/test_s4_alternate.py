@@ -112,6 +112,9 @@ def test_closed_form_and_assembly_alternate_runs_agree() -> None:
     ({"segments": 2}, "flexarm.segments"),
     ({"analysis": "frequencies", "extra": "[flexarm.frequencies]\n"
       "configurations = [{theta = [0.0, 0.0]}]\n"}, "flexarm.analysis"),
+    ({"model": "assembly", "extra": "[base]\nkind = 'orbit'\nmass = 100.0\n"
+      "inertia_axial = 10.0\ninertia_transverse = 10.0\ninertia_pitch = 10.0\n"
+      "orbit_period = 5400.0\n"}, "base.kind"),
 ])
 def test_coupling_key_named_errors(kw, key) -> None:
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
