@@ -119,7 +119,7 @@ def test_partial_layer_modal_strain_energy_against_complex_eigenvalue(runs) -> N
 
 def test_collocated_dvf_sign_interlacing_stability_and_small_gain(runs) -> None:
     m = runs["damping/dvf_collocated"].metrics
-    assert m["residue_sign"] == 1.0 and m["residues_one_sign"]
+    assert m["residue_sign"] == 1.0 and m["residues_one_sign"] and m["sensor_equals_actuator"]
     assert m["zeros_interlace"]
     assert m["stable_every_gain"] and m["max_real_part_over_gains_1_s"] < 0
     zeta = np.array([m[f"small_gain_zeta_mode{k}"] for k in (1, 2, 3)])

@@ -28,7 +28,9 @@ frequency. Variants:
   (``mse_loss_factor_mode1``, ``mse_rel``);
 * ``dvf_collocated``: V = -g sgn(r) i on the collocated pair, g such that the first-order
   increment g |r_1| / (2 omega_1) is ``s4.damping_added_zeta``. Checks: every residue of one
-  sign (``residues_one_sign``), zeros interlacing the poles (``zeros_interlace``), stable for
+  sign (``residues_one_sign``), the sensor's modal vector equal to the actuator's
+  (``sensor_equals_actuator``: the feedback adds the damping g b b^T >= 0 at every gain),
+  zeros interlacing the poles (``zeros_interlace``), stable for
   gains over nine decades about it on the continuous model (``stable_every_gain``), and at
   the gain whose formula gives 1e-3 on mode 1 on the undamped strip the eigenvalues against
   zeta_k = g r_k / (2 omega_k) on the first three modes (``small_gain_zeta_modeK``,
@@ -234,7 +236,11 @@ def _collocated_checks(setup: _Setup, plant: Any, g: float) -> dict[str, Any]:
         undamped.closed_loop(DirectVelocityFeedback(g1, s, m=1)), 3)
     rr = np.abs(undamped.residues()[:3])
     formula = g1 * rr / (2.0 * undamped.omega[:3])
+    # c = b^T (the sensor reads what the actuator drives): V = -g i adds the damping
+    # g b b^T, positive semi-definite for every g >= 0, so the energy never grows
+    reciprocal = bool(np.array_equal(model.Cm[0], model.Bm[:, 0]))
     return {"residues_one_sign": bool(np.all(np.sign(r[big]) == s)), "residue_sign": s,
+            "sensor_equals_actuator": reciprocal,
             "zeros_interlace": _interlace(model), "stable_every_gain": growth < 0.0,
             "max_real_part_over_gains_1_s": growth, "small_gain_v_per_a": g1,
             **_per_mode("small_gain_zeta", zeta), **_per_mode("small_gain_formula", formula),
