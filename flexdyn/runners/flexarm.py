@@ -833,7 +833,7 @@ def _dynamic(scenario: Scenario, arm: FlexArm, cf: ClosedFormArm, progress: bool
     if pd is not None:
         kp, kd = pd.kp, pd.kd
     alternate = cfg["coupling"] == "alternate"
-    model = _AlternateModel(cf) if alternate and cfg["model"] != "assembly" else cf
+    model = _AlternateModel(cf) if alternate else cf  # the same accelerations on both routes
     step = check_step(scenario, settings.method, settings.dt,
                       linearised_eigenvalues(model, nu0, nud0, held.value, kp, kd))
     held = _HeldTorque(table, nj, tau_ff, pd, period)
