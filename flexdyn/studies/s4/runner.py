@@ -54,6 +54,16 @@ so that q L^3 / EI = ``s4.self_weight_parameter``
 (:func:`~flexdyn.studies.s4.frequency_map.self_weight_frequency`): ``f1_hz`` with gravity,
 ``f1_no_gravity_hz``, ``frequency_ratio``.
 
+``<combination>_alternate`` (the six manoeuvre cases above): the same case run with the full
+and with the alternate model without inertial rigid-flexible coupling
+(:mod:`flexdyn.studies.s4.alternate`); metrics ``coupling_effect_m`` (max tip distance between
+the two runs), ``coupling_effect_rms_m``, ``accuracy_change_m``.
+
+Group ``damping`` (:mod:`flexdyn.studies.s4.damping`): link 2 clamped at joint 2 with the
+payload as its tip body (joints locked, link 1 rigid, gravity off), PZT-5H patches and a free
+viscoelastic layer; variants ``open_loop``, ``free_layer_full``, ``free_layer_partial``,
+``dvf_collocated``, ``dvf_noncollocated``, ``voltage_pd``, ``hybrid``, ``torsion_dvf``.
+
 Group ``spatial`` (:mod:`flexdyn.studies.s4.spatial`): the arm as a space frame of bare strips
 (no hubs or payload), clamped at joint 1, joint 2 locked, ``s4.frame_elements`` elements per
 link; ``spatial/straight`` at theta2 = 0 and ``spatial/map`` over the theta2 grid. Time series
@@ -107,7 +117,7 @@ from flexdyn.scenario.loader import Scenario, load_scenario
 from flexdyn.scenario.runner import register_runner, rewrap_error, run_cases, run_scenario
 from flexdyn.scenario.schema import Field, positive, register_table
 from flexdyn.sim.result import SimulationResult
-from flexdyn.studies.s4 import frozen, tracking
+from flexdyn.studies.s4 import alternate, damping, frozen, tracking
 from flexdyn.studies.s4 import trajectories as trajectory_cases
 from flexdyn.studies.s4.frequency_map import frequency_map, payload_table, self_weight_frequency
 from flexdyn.studies.s4.spatial import classify_modes, two_link_frame
@@ -120,7 +130,10 @@ GROUPS: dict[str, tuple[str, ...]] = {
     "combinations": ("rigid_flexible", "flexible_flexible", "flexible_rigid",
                      "rigid_flexible_gravity", "flexible_flexible_gravity",
                      "flexible_rigid_gravity", "static_sag", "greenhill_standing",
-                     "greenhill_hanging"),
+                     "greenhill_hanging", "rigid_flexible_alternate",
+                     "flexible_flexible_alternate", "flexible_rigid_alternate",
+                     "rigid_flexible_gravity_alternate", "flexible_flexible_gravity_alternate",
+                     "flexible_rigid_gravity_alternate"),
     "spatial": ("straight", "map"),
     "control": ("ct_gains1", "ct_gains2", "ct_gains3", "ct_gains4", "ct_gains1_flexible",
                 "ct_gains2_flexible", "ct_gains3_flexible", "ct_gains4_flexible",
@@ -129,6 +142,7 @@ GROUPS: dict[str, tuple[str, ...]] = {
                 "mismatch_robust"),
     "frozen_vs_varying": frozen.VARIANTS,
     "trajectories": trajectory_cases.VARIANTS,
+    "damping": damping.VARIANTS,
 }
 """The groups and their variants; a case is ``GROUP/VARIANT``."""
 
@@ -223,6 +237,46 @@ S4 = {
     "single_link_move_time": Field("float", default=0.1, check=positive, doc="s"),
     "single_link_long_time": Field("float", default=10.0, check=positive,
                                    doc="trajectories/single_quintic_long, s"),
+    # group damping (flexdyn.studies.s4.damping): link 2 clamped at joint 2 with its payload
+    "damping_pair": Field("vector", length=2, default=[0.01, 0.06],
+                          doc="collocated PZT pair on link 2, from joint 2, m"),
+    "damping_sensor": Field("vector", length=2, default=[0.25, 0.30],
+                            doc="non-collocated sensor patch on link 2, m"),
+    "damping_patch_thickness": Field("float", default=0.5e-3, check=positive,
+                                     doc="PZT-5H plate thickness, m"),
+    "damping_voltage_limit": Field("float", default=200.0, check=positive,
+                                   doc="actuator voltage limit, V"),
+    "damping_layer_span": Field("vector", length=2, default=[0.08, 0.4],
+                                doc="partial free layer on link 2, m"),
+    "damping_layer_thickness": Field("float", default=3e-3, check=positive, doc="m"),
+    "damping_layer_modulus": Field("float", default=2.0e9, check=positive,
+                                   doc="free layer storage modulus E', Pa"),
+    "damping_layer_loss": Field("float", default=0.3, check=positive,
+                                doc="free layer loss factor at the fit frequency"),
+    "damping_layer_density": Field("float", default=1100.0, check=positive, doc="kg/m^3"),
+    "damping_modes": Field("int", default=4, check=positive, doc="bending modes kept"),
+    "damping_elements": Field("int", default=32, check=positive,
+                              doc="FEM elements (plus nodes at patch and layer edges)"),
+    "damping_zeta_s": Field("float", default=0.005, check=positive,
+                            doc="structural damping ratio of every mode"),
+    "damping_added_zeta": Field("float", default=0.02, check=positive,
+                                doc="DVF design: first-order damping added to mode 1"),
+    "damping_noncollocated_fraction": Field("float", default=0.5, check=positive,
+                                            doc="non-collocated DVF gain / critical gain"),
+    "damping_pd_kp": Field("float", default=1.0, check=positive,
+                           doc="voltage_pd: proportional gain on the sensor voltage, V/V"),
+    "damping_tip_deflection": Field("float", default=5e-3, check=positive,
+                                    doc="static tip deflection released at t = 0, m"),
+    "damping_dt": Field("float", default=1e-4, check=positive,
+                        doc="control period = exact step of the sampled loop, s"),
+    "damping_output_dt": Field("float", default=1e-3, check=positive, doc="s"),
+    "damping_duration": Field("float", default=25.0, check=positive, doc="s"),
+    "damping_twist_d36_over_d31": Field("float", default=2.0,
+                                        doc="torsion_dvf: the twist plates' d36 / d31"),
+    "damping_tip_twist": Field("float", default=1e-3, check=positive,
+                               doc="torsion_dvf: initial tip twist (torsion mode 1), rad"),
+    "damping_torsion_duration": Field("float", default=0.5, check=positive,
+                                      doc="torsion_dvf: simulated span, s"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
@@ -327,11 +381,12 @@ def _combination_case(scenario: Scenario, variant: str) -> SimulationResult:
                                                           "_tip_deflection_m"])
         return res
     base = _manoeuvre(scenario)
-    name = variant.removesuffix("_gravity")
+    full_variant = variant.removesuffix(alternate.SUFFIX)
+    name = full_variant.removesuffix("_gravity")
     flexible = {"rigid_flexible": [1], "flexible_flexible": [0, 1], "flexible_rigid": [0]}[name]
     over: dict[str, Any] = {"flexarm.flexible": flexible, "flexarm.modes": cfg["amm_modes"],
                             "flexarm.method": "amm", "flexarm.segments": 1}
-    if variant.endswith("_gravity"):  # the arm in a vertical plane, from its static sag
+    if full_variant.endswith("_gravity"):  # the arm in a vertical plane, from its static sag
         over.update({"world.gravity": [0.0, -9.81, 0.0], "flexarm.initial": "static",
                      "flexarm.ei_scale": cfg["gravity_ei_scale"],
                      "simulation.dt": cfg["gravity_dt"]})
@@ -343,6 +398,8 @@ def _combination_case(scenario: Scenario, variant: str) -> SimulationResult:
     err = np.linalg.norm(tip - rigid_tip(sk, res.channels["theta"]), axis=1)
     res.metrics["tip_position_error_max_m"] = float(np.max(err))
     res.metrics["tip_deflection_max_m"] = float(np.max(np.abs(res.channels["tip_deflection"])))
+    if variant.endswith(alternate.SUFFIX):
+        return alternate.compare(base.with_overrides(over), res, lambda th: rigid_tip(sk, th))
     return res
 
 
@@ -607,6 +664,8 @@ def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
             return frozen.case(scenario, variant)
         if group == "trajectories":
             return trajectory_cases.case(scenario, variant)
+        if group == "damping":
+            return damping.case(scenario, variant)
         raise AssertionError(case)  # CASES lists only implemented groups
 
     results = run_cases(selected_cases(scenario), one)
