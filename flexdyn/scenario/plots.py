@@ -42,6 +42,7 @@ def plot_results(out_dir: Path, scenario: Scenario,
     files written."""
     files = []
     for case, r in results.items():
+        stem = case.replace("/", "_")  # named cases GROUP/VARIANT: one folder for every file
         names = [c for c in ("q", "v", "tau") if c in r.channels]
         if names:
             fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(8, 2.4 * len(names)))
@@ -50,7 +51,7 @@ def plot_results(out_dir: Path, scenario: Scenario,
                 _series(ax, r.t, r[c], c, r.units.get(c, ""))
             axes[-1].set_xlabel("t [s]")
             fig.suptitle(f"{scenario.name} / {case}")
-            save_figure(fig, out_dir / f"{case}_joints.png", files)
+            save_figure(fig, out_dir / f"{stem}_joints.png", files)
         if all(c in r.channels for c in ("kinetic_energy", "potential_energy", "work_in")):
             E = r["kinetic_energy"] + r["potential_energy"]
             bal = E - E[0] - r["work_in"] + r.channels.get("work_diss", 0.0 * E)
@@ -69,5 +70,5 @@ def plot_results(out_dir: Path, scenario: Scenario,
             for ax in axes:
                 ax.grid(True, alpha=0.3)
             fig.suptitle(f"{scenario.name} / {case}: energy balance")
-            save_figure(fig, out_dir / f"{case}_energy.png", files)
+            save_figure(fig, out_dir / f"{stem}_energy.png", files)
     return files

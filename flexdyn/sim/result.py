@@ -31,9 +31,12 @@ ENERGY_CHANNELS = ("kinetic_energy", "potential_energy", "work_in", "work_diss")
 
 
 def json_number(value: Any) -> Any:
-    """Convert numpy scalars to Python and NaN/inf to None (JSON has no NaN)."""
+    """Convert numpy scalars to Python and NaN/inf to None (JSON has no NaN); lists, tuples and
+    arrays element by element (as lists)."""
     if value is None or isinstance(value, bool | str):
         return value
+    if isinstance(value, list | tuple | np.ndarray):
+        return [json_number(v) for v in value]
     if isinstance(value, np.bool_):
         return bool(value)
     if isinstance(value, int | np.integer):
@@ -55,8 +58,8 @@ class SimulationResult:
     units : dict of str to str
         Name -> unit string for each channel.
     metrics : dict of str to object
-        Name -> float, None or bool; names carry their unit suffix (``_m``, ``_rad``,
-        ``_s``...).
+        Name -> float, None, bool, str or a list of floats; names carry their unit suffix
+        (``_m``, ``_rad``, ``_s``...).
     status : str
         One of :data:`STATUSES` (``"ok"``, ``"diverged"``, ``"failed"``, ``"interrupted"``).
     message : str
@@ -321,14 +324,15 @@ def read_timeseries(path: Path) -> dict[str, SimulationResult]:
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as data:
-            names = sorted({k.split("/", 1)[0] for k in data.files})
+            # case names may hold "/" (GROUP/VARIANT), channel names do not
+            names = sorted({k.rsplit("/", 1)[0] for k in data.files})
             out = {}
             for name in names:
                 units = json.loads(str(data[f"{name}/_units"]))
                 units.pop("t", None)
-                chans = {k.split("/", 1)[1]: data[k] for k in data.files
-                         if k.startswith(name + "/")
-                         and k.split("/", 1)[1] not in ("t", "_units")}
+                chans = {k.rsplit("/", 1)[1]: data[k] for k in data.files
+                         if k.rsplit("/", 1)[0] == name
+                         and k.rsplit("/", 1)[1] not in ("t", "_units")}
                 out[name] = SimulationResult(t=data[f"{name}/t"], channels=chans, units=units)
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
         raise CorruptOutputError(f"{path}: expected a readable timeseries.npz written by "

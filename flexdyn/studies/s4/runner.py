@@ -580,37 +580,15 @@ def run_s4(scenario: Scenario, progress: bool | None = None) -> dict[str, Simula
 
 
 def plot_s4(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult]) -> None:
-    """``frequency_map_<variant>.csv`` per frequency case and ``frequency_map.png``."""
-    fmap = {c: r for c, r in results.items() if c.startswith("frequency_map/")}
-    for case, r in fmap.items():
-        names = sorted(r.channels, key=lambda s: (s.endswith("_fem_hz"), s))
-        head = ("payload_kg" if case.endswith("/payload") else "theta2_rad") + "," + \
-            ",".join(names)
-        tab = np.column_stack([r.t] + [r.channels[k] for k in names])
-        np.savetxt(out_dir / f"frequency_map_{case.split('/')[1]}.csv", tab, delimiter=",",
-                   header=head, comments="")
-    maps = [(c, r) for c, r in fmap.items() if not c.endswith("/payload")]
-    if not maps:
-        return
-    import matplotlib
+    """The study's tables and figures (:func:`flexdyn.studies.s4.plots.write_figures`: one PNG
+    per figure family of the thesis, each written when its cases ran)."""
+    from flexdyn.studies.s4.plots import write_figures
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(maps), figsize=(4.5 * len(maps), 3.6), squeeze=False)
-    for ax, (case, r) in zip(axes[0], maps, strict=True):
-        deg = np.degrees(r.t)
-        for k in range(4):
-            if f"f{k + 1}_hz" in r.channels:
-                ax.semilogy(deg, r.channels[f"f{k + 1}_hz"], "-", label=f"f{k + 1} AMM")
-                ax.semilogy(deg, r.channels[f"f{k + 1}_fem_hz"], "k.", ms=3)
-        ax.set_xlabel("theta2 [deg]")
-        ax.set_title(case)
-    axes[0][0].set_ylabel("frequency [Hz] (dots: FEM)")
-    axes[0][0].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out_dir / "frequency_map.png", dpi=110)
-    plt.close(fig)
+    try:
+        lengths = tuple(lk.length for lk in read_skeleton(scenario.data["s4"]["urdf"]).links)
+    except Exception:  # noqa: BLE001 - the arm is only needed for the rigid tip path
+        lengths = None
+    write_figures(out_dir, results, lengths if lengths and len(lengths) == 2 else None)
 
 
 register_runner("s4-study", run_s4, plotter=plot_s4, cases=(CASES, "s4.cases"))
