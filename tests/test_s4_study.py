@@ -18,6 +18,7 @@ from flexdyn.errors import ScenarioError, UsageError
 from flexdyn.flexarm import read_skeleton
 from flexdyn.scenario.loader import load_scenario
 from flexdyn.scenario.runner import run_scenario, select_cases
+from flexdyn.sim.result import read_results
 from flexdyn.studies.s4.runner import CASES
 from tolerances import (
     FLEXARM_EXACT_TIP_BODY_REL,
@@ -38,10 +39,10 @@ from tolerances import (
 @pytest.fixture(scope="module")
 def runs() -> dict:
     """Every case; the control runs shortened (the checks hold over any span that covers the
-    transients: computed torque's error is checked sample by sample; the mismatch cases keep
-    their own durations)."""
-    return run_scenario(load_scenario("s4").with_overrides({"s4.control_duration": 2.0,
-                                                            "s4.move_time": 1.5,
+    transients: computed torque's error is checked sample by sample over the whole move; the
+    mismatch cases keep their own durations)."""
+    return run_scenario(load_scenario("s4").with_overrides({"s4.control_duration": 1.0,
+                                                            "s4.move_time": 1.0,
                                                             "s4.circle_period": 2.0,
                                                             "s4.continuous_duration": 0.3}))
 
@@ -139,6 +140,11 @@ def test_case_and_group_selection(tmp_path: Path) -> None:
     cases = json.loads((out / "metrics.json").read_text())["cases"]
     assert list(cases) == ["frequency_map/payload"]
     assert (out / "frequency_map_payload.csv").is_file()
+    # the figures of the case run and no other; the time series read back under the case name
+    assert sorted(p.name for p in out.glob("*.png")) == ["frequency_payload.png"]
+    back = read_results(out)["frequency_map/payload"]
+    np.testing.assert_array_equal(back.channels["f1_hz"], np.loadtxt(
+        out / "frequency_map_payload.csv", delimiter=",", skiprows=1)[:, 1])
     assert cli_main(["run", "s4", "--group", "nothing", "--out", str(tmp_path / "p")]) == 2
     assert not (tmp_path / "p").exists()
 
@@ -341,3 +347,19 @@ def test_flexible_plant_findings(runs) -> None:
     assert c.status == "ok" and c.metrics["energy_balance_rel"] <= S4_ENERGY_BALANCE
     e = np.linalg.norm(c.channels["joint_error"], axis=1)
     assert e[-1] < 0.5 * e[0]
+
+
+def test_figures_of_the_cases_run(runs, tmp_path: Path) -> None:
+    """The study's figures from a few groups' results: each family whose cases are given is
+    written (PNG files that open as images), the others are skipped without error."""
+    import matplotlib.image as mpimg
+
+    from flexdyn.studies.s4.plots import write_figures
+
+    keep = [c for c in runs if c.startswith("amm_vs_fem/")] + [
+        "control/mismatch_ct", "control/mismatch_robust", "control/ct_gains1_flexible"]
+    files = write_figures(tmp_path, {c: runs[c] for c in keep})
+    assert sorted(p.name for p in files) == sorted(p.name for p in tmp_path.iterdir()) == [
+        "amm_vs_fem_convergence.png", "amm_vs_fem_joints.png", "amm_vs_fem_tips.png",
+        "control_flexible.png", "control_mismatch.png", "control_torques.png"]
+    assert all(mpimg.imread(p).ndim == 3 for p in files)
