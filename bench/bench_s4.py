@@ -7,7 +7,7 @@ average before and after; per case its own ``wall_time_s`` and ``realtime_factor
 metrics (the simulation part of a case, as the runner reports it) and the harness's wall and
 CPU time of the whole case (``case_wall_s``, ``case_cpu_s``: set-up, linearisations and
 post-processing included; measured by wrapping the study's per-case call); per group the sums;
-the writing of outputs and plots (``write_wall_s``: total minus the cases).
+the writing of outputs and plots (``write_wall_s``, ``write_cpu_s``: total minus the cases).
 
 ``--quick`` runs one group (``--group``, default ``spatial``) three times and reports medians;
 the default runs the whole study once (``--repeat N`` for medians of N). ``--set KEY=VALUE``
@@ -80,6 +80,7 @@ def _one_run(overrides: dict) -> dict:
         g["case_cpu_s"] += v.get("case_cpu_s", 0.0)
     return {"total_wall_s": wall, "total_cpu_s": cpu,
             "write_wall_s": wall - sum(v.get("case_wall_s", 0.0) for v in cases.values()),
+            "write_cpu_s": cpu - sum(v.get("case_cpu_s", 0.0) for v in cases.values()),
             "load_avg_before": list(load0), "load_avg_after": list(os.getloadavg()),
             "cases": cases, "groups": groups, "figures": pngs}
 
@@ -99,7 +100,7 @@ def main() -> dict:
     repeat = a.repeat or (3 if a.quick else 1)
     runs = [_one_run(overrides) for _ in range(repeat)]
     med = {k: statistics.median(r[k] for r in runs)
-           for k in ("total_wall_s", "total_cpu_s", "write_wall_s")}
+           for k in ("total_wall_s", "total_cpu_s", "write_wall_s", "write_cpu_s")}
     best = min(runs, key=lambda r: abs(r["total_wall_s"] - med["total_wall_s"]))
     slowest = sorted(best["cases"].items(), key=lambda kv: -kv[1].get("case_cpu_s", 0.0))
     doc = {"machine": {"cpu": platform.processor() or platform.machine(),
@@ -110,7 +111,10 @@ def main() -> dict:
            "overrides": overrides, "repeats": repeat,
            "compile_time_s": sum(v.get("compile_time_s") or 0.0 for v in best["cases"].values()),
            **med, "cpu_over_wall": med["total_cpu_s"] / med["total_wall_s"],
-           "target_wall_s": 300.0, "under_target": med["total_wall_s"] < 300.0,
+           "target_wall_s": 300.0,
+           # the target is for the whole study; a one-group run does not decide it
+           "under_target": None if "s4.groups" in overrides or "s4.cases" in overrides
+           else med["total_wall_s"] < 300.0,
            "load_avg_before": [r["load_avg_before"] for r in runs],
            "load_avg_after": [r["load_avg_after"] for r in runs],
            "totals_wall_s": [r["total_wall_s"] for r in runs],
