@@ -37,25 +37,28 @@ def _series(n: int, channels: dict[str, np.ndarray], **metrics: float) -> Simula
 
 
 def test_figures_of_the_trajectory_frozen_and_damping_groups(tmp_path: Path) -> None:
-    """Cases of the groups trajectories, frozen_vs_varying and damping (channels tau, theta,
-    tip_deflection and a damping case's tip response, metrics zeta_mode1/2) give their figure
-    families; a case with a single sample (a modal analysis) is left out of the time plots."""
+    """Cases of the groups trajectories, frozen_vs_varying and damping, with the channels those
+    groups return (tau, tau_rigid, theta, tip_deflection; a damping case's tip and voltage,
+    metrics zeta_mode1/2), give their figure families, the torques of one move with 1 and 2
+    modes included; a case with a single sample is left out of the time plots."""
     t = np.arange(500) * 1e-3
     osc = np.column_stack([np.sin(2 * np.pi * 3 * t), 0.5 * np.cos(2 * np.pi * 7 * t)])
     results = {
-        "trajectories/cubic_short": _series(500, {"tau": osc, "tip_deflection": 1e-3 * osc}),
-        "trajectories/quintic_short": _series(500, {"tau": 0.5 * osc}),
+        "trajectories/cubic_short_m1": _series(500, {"tau": osc, "tau_rigid": 0.9 * osc}),
+        "trajectories/cubic_short_m2": _series(500, {"tau": osc, "tip_deflection": 1e-3 * osc}),
+        "trajectories/single_cubic": _series(500, {"tau": 0.5 * osc[:, :1]}),
         "frozen_vs_varying/full": _series(500, {"theta": osc, "tip_deflection": osc}),
         "frozen_vs_varying/frozen": _series(500, {"theta": osc, "tip_deflection": osc}),
-        "damping/passive_full": _series(500, {"tip_deflection": osc[:, :1]},
+        "damping/free_layer_full": _series(500, {"tip": osc[:, 0], "voltage": osc[:, 1]},
                                         zeta_mode1=0.02, zeta_mode2=0.01),
-        "damping/dvf_collocated": _series(1, {"tip_deflection": np.zeros((1, 1))},
+        "damping/dvf_collocated": _series(1, {"tip": np.zeros(1)},
                                           zeta_mode1=0.05, zeta_mode2=None),
     }
     files = write_figures(tmp_path, results)
     assert sorted(p.name for p in files) == [
         "damping_ratios.png", "damping_response.png", "frozen_vs_varying.png",
-        "trajectories_fft.png", "trajectories_tips.png", "trajectories_torques.png"]
+        "trajectories_fft.png", "trajectories_modes.png", "trajectories_tips.png",
+        "trajectories_torques.png"]
     assert all(p.stat().st_size > 0 for p in files)
 
 

@@ -25,8 +25,10 @@ Files (``out_dir``):
 * ``frozen_vs_varying.png``: joint angles and tip deflections with frozen and
   configuration-dependent frequencies (Figs. 2.18-2.21);
 * ``trajectories_torques.png`` and ``trajectories_fft.png``: joint torques of the point-to-point
-  moves and their amplitude spectra (Figs. 2.15-2.17, 5.23-5.37); ``trajectories_tips.png``:
-  tip deflections (Fig. 5.38);
+  moves (the rigid arm's dashed, channel ``tau_rigid``) and their amplitude spectra, one line
+  per move with the most modes run (Figs. 5.23-5.37); ``trajectories_modes.png``: joint 1's
+  torque with 1, 2, 3 modes per link (Figs. 2.15-2.17); ``trajectories_tips.png``: the last
+  link's tip deflection (Fig. 5.38);
 * ``damping_response.png`` (tip responses of the damping variants, Figs. 4.13-4.26) and
   ``damping_ratios.png`` (``zeta_mode1``, ``zeta_mode2`` per variant);
 * ``control_tracking.png``: joint errors of computed torque with the four gain sets
@@ -233,8 +235,9 @@ def _combinations(out_dir: Path, results: Results, files: list[Path]) -> None:
         for ax, (f, a) in zip(axes[:, 0], pairs, strict=True):
             for v, ls in ((f, "-"), (a, "--")):
                 ax.plot(runs[v].t, runs[v].channels["tip_deflection"], ls, lw=1.0)
-            ax.set_title(f"{f}: full (solid) and alternate model (dashed), tip deflections; "
-                         f"coupling_effect_m = {runs[a].metrics.get('coupling_effect_m')}",
+            ce = runs[a].metrics.get("coupling_effect_m")
+            ax.set_title(f"{f}: full (solid) and alternate model (dashed), tip deflections"
+                         + (f"; coupling_effect_m = {ce:.3g}" if isinstance(ce, float) else ""),
                          fontsize=8)
             ax.set_ylabel("[m]")
             ax.grid(True, alpha=0.3)
@@ -295,22 +298,41 @@ def _frozen_vs_varying(out_dir: Path, results: Results, files: list[Path]) -> No
     save_figure(fig, out_dir / "frozen_vs_varying.png", files)
 
 
+def _mode_family(variant: str) -> tuple[str, int] | None:
+    """("cubic_short", 2) for ``cubic_short_m2``; None for a variant without a mode suffix."""
+    head, _, tail = variant.rpartition("_m")
+    return (head, int(tail)) if head and tail.isdigit() else None
+
+
 def _trajectories(out_dir: Path, results: Results, files: list[Path]) -> None:
     runs = {v: r for v, r in _group(results, "trajectories").items()
             if _timed(r) and "tau" in r.channels}
     if not runs:
         return
-    nj = max(np.asarray(r.channels["tau"]).reshape(len(r.t), -1).shape[1] for r in runs.values())
+    # one line per move: the most modes run of each family, and the variants without modes
+    best: dict[str, tuple[int, str]] = {}
+    for v in runs:
+        fam = _mode_family(v)
+        key, m = fam if fam is not None else (v, 0)
+        if key not in best or m > best[key][0]:
+            best[key] = (m, v)
+    shown = [v for _, v in best.values()]
+    nj = max(np.asarray(runs[v].channels["tau"]).reshape(len(runs[v].t), -1).shape[1]
+             for v in shown)
     fig_t, ax_t = plt.subplots(1, nj, figsize=(5 * nj, 3.4), squeeze=False)
     fig_f, ax_f = plt.subplots(1, nj, figsize=(5 * nj, 3.4), squeeze=False)
-    for v, r in runs.items():
+    for v in shown:
+        r = runs[v]
         tau = np.asarray(r.channels["tau"]).reshape(len(r.t), -1)
         f, A = amplitude_spectrum(r.t, tau - tau.mean(axis=0))
         for k in range(tau.shape[1]):
-            ax_t[0, k].plot(r.t, tau[:, k], lw=1.0, label=v)
+            (line,) = ax_t[0, k].plot(r.t, tau[:, k], lw=1.0, label=v)
             ax_f[0, k].semilogy(f[1:], A[1:, k], lw=1.0, label=v)
+            if "tau_rigid" in r.channels:
+                rig = np.asarray(r.channels["tau_rigid"]).reshape(len(r.t), -1)
+                ax_t[0, k].plot(r.t, rig[:, k], "--", lw=0.8, color=line.get_color())
     for k in range(nj):
-        ax_t[0, k].set_title(f"joint {k + 1} torque", fontsize=9)
+        ax_t[0, k].set_title(f"joint {k + 1} torque (dashed: rigid arm)", fontsize=9)
         ax_t[0, k].set_xlabel("t [s]")
         ax_t[0, k].set_ylabel("[N m]")
         ax_f[0, k].set_title(f"joint {k + 1} torque spectrum (mean removed)", fontsize=9)
@@ -322,7 +344,26 @@ def _trajectories(out_dir: Path, results: Results, files: list[Path]) -> None:
     ax_f[0, 0].legend(fontsize=6)
     save_figure(fig_t, out_dir / "trajectories_torques.png", files)
     save_figure(fig_f, out_dir / "trajectories_fft.png", files)
-    tips = {v: r for v, r in runs.items() if "tip_deflection" in r.channels}
+    families: dict[str, list[tuple[int, str]]] = {}
+    for v in runs:
+        fam = _mode_family(v)
+        if fam is not None:
+            families.setdefault(fam[0], []).append((fam[1], v))
+    families = {k: sorted(v) for k, v in families.items() if len(v) > 1}
+    if families:
+        fig, axes = plt.subplots(len(families), 1, figsize=(8, 2.4 * len(families)),
+                                 squeeze=False)
+        for ax, (fam, members) in zip(axes[:, 0], families.items(), strict=True):
+            for m, v in members:
+                tau = np.asarray(runs[v].channels["tau"]).reshape(len(runs[v].t), -1)
+                ax.plot(runs[v].t, tau[:, 0], lw=1.0, label=f"{m} modes per link")
+            ax.set_title(f"{fam}: joint 1 torque", fontsize=8)
+            ax.set_ylabel("[N m]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=6)
+        axes[-1, 0].set_xlabel("t [s]")
+        save_figure(fig, out_dir / "trajectories_modes.png", files)
+    tips = {v: runs[v] for v in shown if "tip_deflection" in runs[v].channels}
     if tips:
         fig, ax = plt.subplots(figsize=(8, 3.2))
         for v, r in tips.items():
@@ -336,7 +377,7 @@ def _trajectories(out_dir: Path, results: Results, files: list[Path]) -> None:
 
 
 #: channels of a damping case's tip response, first found is drawn
-_DAMPING_CHANNELS = ("tip_velocity", "tip_slope_rate", "tip_deflection", "tip_twist", "y")
+_DAMPING_CHANNELS = ("tip", "tip_deflection", "voltage")
 
 
 def _damping(out_dir: Path, results: Results, files: list[Path]) -> None:
