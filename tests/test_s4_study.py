@@ -350,16 +350,16 @@ def test_flexible_plant_findings(runs) -> None:
 
 
 def test_figures_of_the_cases_run(runs, tmp_path: Path) -> None:
-    """The study's figures from a few groups' results: each family whose cases are given is
-    written (PNG files that open as images), the others are skipped without error."""
+    """The control figures from a rigid and a diverged flexible run (the other families are
+    written by the notebook's cases, which checks them, and by tests/test_s4_plots.py): each
+    family whose cases are given is written (PNGs that open as images), the others skipped."""
     import matplotlib.image as mpimg
 
     from flexdyn.studies.s4.plots import write_figures
 
-    keep = [c for c in runs if c.startswith("amm_vs_fem/")] + [
-        "control/mismatch_ct", "control/mismatch_robust", "control/ct_gains1_flexible"]
+    keep = ["control/mismatch_ct", "control/ct_gains1_flexible"]
+    assert runs["control/ct_gains1_flexible"].status == "diverged"
     files = write_figures(tmp_path, {c: runs[c] for c in keep})
     assert sorted(p.name for p in files) == sorted(p.name for p in tmp_path.iterdir()) == [
-        "amm_vs_fem_convergence.png", "amm_vs_fem_joints.png", "amm_vs_fem_tips.png",
         "control_flexible.png", "control_mismatch.png", "control_torques.png"]
     assert all(mpimg.imread(p).ndim == 3 for p in files)
