@@ -261,3 +261,5 @@ S4_PRESCRIBED_ENERGY = 1e-7  # S4 prescribed motions (joints prescribed, RK4 at 
 S4_RESIDUAL_CLOSED_FORM_REL = 2e-2  # acceptance (S4 trajectories): single hub-driven link, fitted residual tip amplitude of mode 1 vs 4 L |Theta'(omega_1)| / (beta_1 L)^2 (measured 7.9e-5 cubic, 7.7e-5 quintic, 0.05 rad in 0.1 s: the nonlinear terms)
 RATE_SPECTRUM_QUADRATURE = 1e-9  # cubic / quintic |Theta'(omega)| closed forms vs adaptive quadrature of the profile's rate (scipy quad, epsabs 1e-13): both exact to round-off
 S4_SINGLE_LINK_ENERGY = 1e-4  # S4 trajectories/single_*: energy balance of the hub-driven link, RK4 at 1 ms with the 174 Hz mode at omega dt = 1.1 (measured 9.5e-6 cubic, 1.1e-6 quintic)
+SMART_TIP_BODY_EXACT_REL = 1e-6  # smart-beam plant with a tip body (m, S, J) vs the exact clamped-free beam with a tip body, first four modes at 64 elements (FEM discretisation; measured 2.8e-7)
+S4_ALTERNATE_ROUTES_REL = 1e-12  # alternate model over 0.04 s: compiled closed-form terms + numpy solve vs the assembly route (FlexArm coupling="alternate", minimal_form), theta and delta / max: the same equations in two codes, round-off (measured 1.8e-15)
