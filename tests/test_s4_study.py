@@ -36,6 +36,11 @@ from tolerances import (
 )
 
 GROUPS_HERE = ["frequency_map", "amm_vs_fem", "combinations", "spatial", "control"]
+# the cases run here: those groups, less the alternate-model variants of combinations (their
+# checks are in tests/test_s4_alternate.py, which runs the one it needs; the whole study runs
+# every case in bench/bench_s4.py)
+CASES_HERE = [c for c in CASES if c.split("/")[0] in GROUPS_HERE
+              and not c.endswith("_alternate")]
 
 
 @pytest.fixture(scope="module")
@@ -43,8 +48,8 @@ def runs() -> dict:
     """Every case; the control runs shortened (the checks hold over any span that covers the
     transients: computed torque's error is checked sample by sample over the whole move; the
     mismatch cases keep their own durations). The groups with test files of their own
-    (frozen_vs_varying, trajectories) are left out."""
-    return run_scenario(load_scenario("s4").with_overrides({"s4.groups": GROUPS_HERE,
+    (frozen_vs_varying, trajectories, damping) and the alternate model are left out."""
+    return run_scenario(load_scenario("s4").with_overrides({"s4.cases": CASES_HERE,
                                                             "s4.control_duration": 1.0,
                                                             "s4.move_time": 1.0,
                                                             "s4.circle_period": 2.0,
@@ -52,7 +57,7 @@ def runs() -> dict:
 
 
 def test_every_frequency_case_runs_on_the_full_grid(runs) -> None:
-    assert list(runs) == [c for c in CASES if c.split("/")[0] in GROUPS_HERE]
+    assert list(runs) == CASES_HERE
     th = runs["frequency_map/locked"].t
     np.testing.assert_allclose(th, np.radians(np.arange(0.0, 360.0, 15.0)), atol=1e-15)
     for case in ("frequency_map/locked", "frequency_map/free", "frequency_map/flexible_rigid"):
