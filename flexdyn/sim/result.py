@@ -324,15 +324,17 @@ def read_timeseries(path: Path) -> dict[str, SimulationResult]:
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as data:
-            # case names may hold "/" (GROUP/VARIANT), channel names do not
-            names = sorted({k.rsplit("/", 1)[0] for k in data.files})
+            # case and channel names may both hold "/" (GROUP/VARIANT, beam/...): the cases
+            # are the prefixes of the "_units" members, each member goes to the longest one
+            names = sorted(k[:-len("/_units")] for k in data.files if k.endswith("/_units"))
+            owner = {k: max((n for n in names if k.startswith(n + "/")), key=len)
+                     for k in data.files}
             out = {}
             for name in names:
                 units = json.loads(str(data[f"{name}/_units"]))
                 units.pop("t", None)
-                chans = {k.rsplit("/", 1)[1]: data[k] for k in data.files
-                         if k.rsplit("/", 1)[0] == name
-                         and k.rsplit("/", 1)[1] not in ("t", "_units")}
+                chans = {k[len(name) + 1:]: data[k] for k in data.files
+                         if owner[k] == name and k[len(name) + 1:] not in ("t", "_units")}
                 out[name] = SimulationResult(t=data[f"{name}/t"], channels=chans, units=units)
     except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
         raise CorruptOutputError(f"{path}: expected a readable timeseries.npz written by "
