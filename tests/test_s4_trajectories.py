@@ -27,14 +27,16 @@ from tolerances import (
 )
 
 CASES = ["trajectories/single_cubic", "trajectories/single_quintic",
-         "trajectories/quintic_short_m2", "trajectories/quintic_short_m3",
-         "trajectories/quintic_long_m2"]
+         "trajectories/single_quintic_long", "trajectories/quintic_short_m2",
+         "trajectories/quintic_short_m3"]
 BETA1_L = 1.8751040687119611  # first clamped-free root of 1 + cos x cosh x = 0 (tables)
 
 
 @pytest.fixture(scope="module")
 def runs() -> dict:
-    return run_scenario(load_scenario("s4").with_overrides({"s4.cases": CASES}))
+    """The cases above, shortened to 10.5 periods after each move (the fits need ten)."""
+    return run_scenario(load_scenario("s4").with_overrides({"s4.cases": CASES,
+                                                            "s4.fit_periods": 10.5}))
 
 
 @pytest.mark.parametrize("degree", [3, 5])
@@ -90,9 +92,11 @@ def test_two_to_three_modes_changes_the_torque_by_under_one_percent(runs) -> Non
 
 
 def test_long_quintic_torque_equals_the_rigid_arm(runs) -> None:
-    long_, short = (runs[f"trajectories/quintic_{d}_m2"].metrics for d in ("long", "short"))
+    """The single link over 10 s (omega_1 T / 2 = 312); the same link over 0.1 s is far from
+    rigid (the check can fail)."""
+    long_, short = (runs[f"trajectories/single_quintic{s}"].metrics for s in ("_long", ""))
     assert long_["rigid_torque_diff_rel"] < S4_RIGID_TORQUE_REL
-    assert short["rigid_torque_diff_rel"] > long_["rigid_torque_diff_rel"]
+    assert short["rigid_torque_diff_rel"] > 10 * S4_RIGID_TORQUE_REL
 
 
 def test_metrics_and_channels(runs) -> None:
@@ -102,6 +106,9 @@ def test_metrics_and_channels(runs) -> None:
     assert r.channels["tau_rigid"].shape == (r.t.size, 2)
     assert r.channels["delta"].shape == (r.t.size, 6)
     m = r.metrics
-    assert len(m["torque_fft_peak_hz"]) == 2 and all(f > 0 for f in m["torque_fft_peak_hz"])
+    assert m["torque_fft_peak_hz"] == m["joint1_torque_fft_peak_hz"] > 0.0
+    assert m["joint2_torque_fft_peak_hz"] > 0.0
+    assert m["torque_rms_nm"] == max(m["joint1_torque_rms_nm"], m["joint2_torque_rms_nm"])
+    assert all(isinstance(v, float | int | str | bool) or v is None for v in m.values())
     assert m["joint_torque_peak_nm"] >= m["torque_rms_nm"] > 0.0
     assert m["residual_amplitude_m"] > 0.0 and m["energy_balance_rel"] < S4_PRESCRIBED_ENERGY

@@ -93,6 +93,13 @@ designed on the rigid model is stable on the flexible arm in continuous time but
 loop is not, because the derivative loop closes through a real pole near -3.1e4 1/s (the
 small rotary inertia at link 1's tip that the elbow torque acts on) and a hold needs
 |lambda| T < 2.
+
+Groups ``frozen_vs_varying`` (:mod:`flexdyn.studies.s4.frozen`: one prescribed manoeuvre
+through the full and the frozen-configuration model, ``full`` and ``frozen``) and
+``trajectories`` (:mod:`flexdyn.studies.s4.trajectories`: joint torques of cubic and quintic
+moves, 1 to 3 modes per link, and a single hub-driven link against its modal closed form),
+both on :mod:`flexdyn.studies.s4.prescribed` (joints prescribed, gravity off); variants and
+metrics in those modules' docstrings.
 """
 
 from __future__ import annotations
@@ -220,9 +227,9 @@ S4 = {
     "frozen_move_time": Field("float", default=1.5, check=positive, doc="quintic, s"),
     "trajectory_start": Field("vector", length=2, default=[0.0, 0.0], doc="rad"),
     "trajectory_goal": Field("vector", length=2,
-                             default=[1.5707963267948966, 1.0471975511965976], doc="rad"),
-    "trajectory_short_time": Field("float", default=1.0, check=positive, doc="s"),
-    "trajectory_long_time": Field("float", default=4.0, check=positive, doc="s"),
+                             default=[0.5235987755982988, 0.3490658503988659], doc="rad"),
+    "trajectory_short_time": Field("float", default=2.0, check=positive, doc="s"),
+    "trajectory_long_time": Field("float", default=8.0, check=positive, doc="s"),
     "single_link_urdf": Field("str", default="one_link_flexible",
                               doc="trajectories/single_*: a one-link URDF with beam data"),
     "single_link_modes": Field("int", default=3, check=positive, doc="assumed modes"),
@@ -268,6 +275,8 @@ S4 = {
                                doc="torsion_dvf: initial tip twist (torsion mode 1), rad"),
     "damping_torsion_duration": Field("float", default=0.5, check=positive,
                                       doc="torsion_dvf: simulated span, s"),
+    "single_link_long_time": Field("float", default=10.0, check=positive,
+                                   doc="trajectories/single_quintic_long, s"),
 }
 register_table("s4", Field("table", default={}, table=S4))
 
