@@ -47,6 +47,7 @@ import json
 import os
 import platform
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -113,8 +114,15 @@ def static() -> dict:
 
 
 def _bang_bang(segments: int, modes: int, amplitude: tuple[float, float], dt: float | None,
-               duration: float, zeta: float | None = None, carried: str = "mass+inertia"
+               duration: float, zeta: float | None = None, carried: str = "mass+inertia",
+               ramp: float | None = None
                ) -> tuple[dict, np.ndarray, np.ndarray, float, float]:
+    """Run the shipped bang-bang arm with these torque amplitudes, segments and modes per
+    segment: (metrics, t (nt,), theta (nt, 2), CPU [s], dt [s]). ``ramp`` a time [s]: the
+    ramped bang-bang torques (:func:`ramped_bang_bang`) as a ``samples`` profile sampled at
+    the midpoint of every RK4 step (the runner holds the value at the step's start, so the
+    file's knots are moved dt/2 earlier): the held torque is then the midpoint-rule average
+    over the step, exact on the ramps' linear pieces."""
     sc = load_scenario("two-link-bang-bang")
     fa = dict(sc.data["flexarm"], modes=modes, segments=segments, carried=carried)
     if zeta is not None:
@@ -131,16 +139,36 @@ def _bang_bang(segments: int, modes: int, amplitude: tuple[float, float], dt: fl
         dt = 1e-3 / np.ceil(1e-3 / dt)  # a whole number of steps per output sample
     sim["dt"] = dt
     sim["allow_unstable_step"] = False
-    sc = dataclasses.replace(sc, data=dict(sc.data, flexarm=fa, simulation=sim))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        c0 = time.process_time()
-        r = run_scenario(sc)["main"]
-        cpu = time.process_time() - c0
+    with tempfile.TemporaryDirectory() as tmp:
+        if ramp is not None:
+            knots = np.array([0.0, ramp, 0.3, 0.3 + ramp, 0.6, 0.6 + ramp])
+            fa["torques"] = []
+            for j, a in enumerate(amplitude, start=1):
+                f = Path(tmp) / f"tau{j}.txt"
+                np.savetxt(f, np.column_stack([knots - dt / 2, ramped_bang_bang(knots, a, ramp)]))
+                fa["torques"].append({"joint": j, "profile": "samples", "file": str(f)})
+        sc = dataclasses.replace(sc, data=dict(sc.data, flexarm=fa, simulation=sim))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            c0 = time.process_time()
+            r = run_scenario(sc)["main"]
+            cpu = time.process_time() - c0
     return r.metrics, r.t, r["theta"], cpu, dt
 
 
 HARD = (2.0, 2.0 / 3.0)
+#: ramp time [s] of the ramped bang-bang torques of the converged comparison
+RAMP = 0.01
+#: switch times [s] of the shipped bang-bang profile (width 0.3 s from t = 0)
+SWITCHES = (0.0, 0.3, 0.6)
+
+
+def ramped_bang_bang(t: float | np.ndarray, a: float, ramp: float = RAMP) -> np.ndarray:
+    """The bang-bang torque (a on [0, 0.3 s), -a on [0.3 s, 0.6 s), 0 after) averaged over
+    the preceding ``ramp`` seconds: linear ramps on [t_s, t_s + ramp] after each switch t_s
+    (0 -> a, a -> -a, -a -> 0), the same impulse per half as the bang-bang [N m]."""
+    knots = [0.0, ramp, 0.3, 0.3 + ramp, 0.6, 0.6 + ramp]
+    return np.interp(t, knots, [0.0, a, a, -a, -a, 0.0])
 
 
 def dynamic() -> dict:
@@ -167,10 +195,12 @@ def dynamic() -> dict:
             "rows": list(runs.values())}
 
 
-def _hencky(N: int, amps: tuple[float, float], rtol: float = 1e-9
+def _hencky(N: int, amps: tuple[float, float], rtol: float = 1e-9, ramp: float | None = None
             ) -> tuple[dict[float, np.ndarray], float]:
     """Joint angles of the actuated joints at the torque-switch times and 1 s, and CPU [s],
-    of the Hencky bar-chain two-link arm (module docstring), from rest."""
+    of the Hencky bar-chain two-link arm (module docstring), from rest; ``ramp`` a time [s]:
+    under the ramped bang-bang torques (:func:`ramped_bang_bang`), integrated piecewise
+    between the ramps' corners."""
     import pinocchio as pin
 
     sk = read_skeleton("two_link_flexible")
@@ -201,6 +231,8 @@ def _hencky(N: int, amps: tuple[float, float], rtol: float = 1e-9
     Kv, nv = np.array(K), model.nv
 
     def torque(t: float, a: float) -> float:
+        if ramp is not None:
+            return float(ramped_bang_bang(t, a, ramp))
         return a if t < 0.3 else (-a if t < 0.6 else 0.0)
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
@@ -212,7 +244,8 @@ def _hencky(N: int, amps: tuple[float, float], rtol: float = 1e-9
 
     x, out = np.zeros(2 * nv), {}
     c0 = time.process_time()
-    ts = (0.0, 0.3, 0.5, 0.6, 1.0)
+    ts = (0.0, 0.3, 0.5, 0.6, 1.0) if ramp is None else \
+        (0.0, ramp, 0.3, 0.3 + ramp, 0.5, 0.6, 0.6 + ramp, 1.0)
     for a, b in zip(ts[:-1], ts[1:], strict=True):
         x = scipy.integrate.solve_ivp(f, (a, b), x, method="DOP853", rtol=rtol,
                                       atol=rtol * 1e-2).y[:, -1]
@@ -248,7 +281,9 @@ def exact() -> dict:
 
 
 def _ancf(N: int, steps_per_s: int, amps: tuple[float, float] = HARD, T: float = 1.0,
-          rho_inf: float = 0.8) -> tuple[dict[float, list[float]], float]:
+          rho_inf: float = 0.8, ramp: float | None = None, scheme: str = "alpha",
+          adaptive: bool = True, newton_rtol: float = 1e-8
+          ) -> tuple[dict[float, list[float]], float]:
     """Joint angles (q1, q2) [rad] at 0.5 s and 1 s, and CPU [s], of the two-link arm with
     Exudyn's ANCF cable elements (ObjectANCFCable2D: Gerstmayr & Irschik 2008, cubic Hermite
     position and slope nodes, nonlinear axial strain and curvature, geometrically exact; EA of
@@ -257,8 +292,11 @@ def _ancf(N: int, steps_per_s: int, amps: tuple[float, float] = HARD, T: float =
     x, y and the rotation), the payload a rigid body clamped to link 2's last element; joint 1 a
     revolute joint hub 1 - ground, joint 2 a revolute joint link 1's tip - hub 2; the bang-bang
     torques as torque loads (joint 2: +tau on hub 2, -tau on link 1's tip section). Generalized-
-    alpha (spectral radius rho_inf, full Newton), steps_per_s fixed steps per second (the
-    torque switches at 0.3 s and 0.6 s fall on steps). q2 = hub 2's angle - the slope angle of
+    alpha (``scheme = "alpha"``, spectral radius rho_inf) or the trapezoidal rule with index-2
+    constraints (``"trapezoidal"``: Newmark beta = 1/4, gamma = 1/2, no numerical damping),
+    full Newton, steps_per_s fixed steps per second (the torque switches at 0.3 s and 0.6 s
+    and the ramp ends fall on steps). ``ramp`` None: the bang-bang torques; a time [s]: the
+    ramped bang-bang (:func:`ramped_bang_bang`). q2 = hub 2's angle - the slope angle of
     link 1's tip."""
     import exudyn as exu
     from exudyn import itemInterface as ei
@@ -307,6 +345,8 @@ def _ancf(N: int, steps_per_s: int, amps: tuple[float, float] = HARD, T: float =
     clamp(pl, c2[-1], l2.length / N)
 
     def bang(a: float):  # noqa: ANN202 - an Exudyn load user function
+        if ramp is not None:
+            return lambda mbs, t, load: [0.0, 0.0, float(ramped_bang_bang(t, a, ramp))]
         return lambda mbs, t, load: [0.0, 0.0, a if t < 0.3 else (-a if t < 0.6 else 0.0)]
 
     for marker, a in ((rigid_marker(h1), amps[0]), (rigid_marker(h2), amps[1]),
@@ -322,19 +362,24 @@ def _ancf(N: int, steps_per_s: int, amps: tuple[float, float] = HARD, T: float =
     ss.timeIntegration.numberOfSteps = int(round(steps_per_s * T))
     ss.timeIntegration.generalizedAlpha.spectralRadius = rho_inf
     ss.timeIntegration.newton.useModifiedNewton = False
-    ss.timeIntegration.newton.relativeTolerance = 1e-8
+    ss.timeIntegration.adaptiveStep = adaptive  # False: every step on the fixed grid
+    ss.timeIntegration.newton.relativeTolerance = newton_rtol
     ss.timeIntegration.newton.absoluteTolerance = 1e-10
-    ss.timeIntegration.verboseMode = 0
+    ss.timeIntegration.verboseMode = int(os.environ.get("SEG_VERBOSE", "0"))
     ss.solutionSettings.writeSolutionToFile = False
     ss.solutionSettings.sensorsWritePeriod = 0.05
     ss.displayStatistics = False
+    solver = {"alpha": exu.DynamicSolverType.GeneralizedAlpha,
+              "trapezoidal": exu.DynamicSolverType.TrapezoidalIndex2}[scheme]
     c0 = time.process_time()
-    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    mbs.SolveDynamic(ss, solverType=solver)
     cpu = time.process_time() - c0
     d1, d2, dc = (mbs.GetSensorStoredData(k) for k in sens)
     out = {}
     for ts in (0.5, 1.0):
         r = int(np.argmin(abs(d1[:, 0] - ts)))
+        if abs(d1[r, 0] - ts) > 1e-9:
+            raise RuntimeError(f"ANCF sensor sample at {d1[r, 0]} s, expected {ts} s")
         slope = np.array([1.0, 0.0]) + dc[r, 3:5]  # reference slope (1, 0) + displacement
         out[ts] = [float(d1[r, 3]), float(d2[r, 3] - np.arctan2(slope[1], slope[0]))]
     return out, cpu
@@ -411,6 +456,165 @@ def bases() -> dict:
 ANCF_GRID = ((4, 2000), (8, 1000), (8, 2000), (8, 4000), (16, 2000), (16, 4000), (16, 8000))
 
 
+# ---------------------------------------------------------------------------------------------
+# converged reference (ramped bang-bang) and the 2 % check
+# ---------------------------------------------------------------------------------------------
+
+#: ANCF runs of the converged reference (generalized-alpha, spectral radius CONV_RHO, fixed
+#: steps, the ramped torques): elements per link -> steps per second, each a halving of the
+#: step of the one before; the step is converged where the largest relative change of q1, q2
+#: at 0.5 s and 1 s over a halving is below CONV_STEP_TOL
+CONV_ANCF = {8: (1000, 2000, 4000, 8000, 16000), 16: (4000, 8000, 16000), 32: (8000, 16000)}
+CONV_RHO = 0.9
+CONV_STEP_TOL = 1e-3
+#: Hencky chain elements per link (DOP853, rtol 1e-9; 32 per link costs about 6 CPU minutes)
+CONV_HENCKY = (8, 16)
+#: flexdyn configurations checked (segments per link, modes per segment)
+CONV_CHECK = ((8, 2), (8, 4), (8, 1), (4, 4), (4, 2), (2, 2), (1, 4))
+KEYS = ("q_0.5s", "q_1s")
+READING = ("'at most 8 segments and 4 modes per link' read as at most 8 segments per link, "
+           "each segment with at most 4 modes (8 segments of 4 modes each could not be 4 "
+           "modes per link); 8 x 2 = 16 modal coordinates per link is admissible")
+
+
+def _qvec(r: dict) -> np.ndarray:
+    """(q1(0.5 s), q2(0.5 s), q1(1 s), q2(1 s)) of a run record [rad]."""
+    return np.concatenate([np.asarray(r[k], dtype=float) for k in KEYS])
+
+
+def _rel(a: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    return np.abs(a - ref) / np.abs(ref)
+
+
+def _richardson(coarse: np.ndarray, fine: np.ndarray, order: np.ndarray | float
+                ) -> np.ndarray:
+    """Richardson estimate |fine - exact| ~ |fine - coarse| / (2^p - 1) for a halving."""
+    return np.abs(fine - coarse) / (2.0 ** np.asarray(order) - 1.0)
+
+
+def _observed_order(q: list[np.ndarray]) -> np.ndarray:
+    """Observed convergence order per quantity from the last three of a halving sequence,
+    log2 |q1 - q0| / |q2 - q1|, clipped to [1, 4] (1 where the changes do not decrease:
+    the conservative choice)."""
+    d0, d1 = np.abs(q[-2] - q[-3]), np.abs(q[-1] - q[-2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        p = np.log2(d0 / d1)
+    return np.clip(np.where(np.isfinite(p), p, 1.0), 1.0, 4.0)
+
+
+def converged(quick: bool = False) -> dict:
+    """The ramped hard-driven arm (:func:`ramped_bang_bang`, ramp RAMP), undamped: a reference
+    converged in mesh and step (Exudyn ANCF cables, trapezoidal rule), the Hencky chain beside
+    it, and flexdyn's segmented links (CONV_CHECK) against it. ``quick``: reuse the runs cached
+    in bench/results/segments.json ``converged`` (same model, elements, step and ramp); the
+    record is written after every run, so an interrupted run resumes."""
+    path = OUT / "segments.json"
+    res = json.loads(path.read_text()) if path.exists() else {}
+    old = res.get("converged", {}) if quick else {}
+    cache = {(r["model"], r["elements_per_link"], r.get("steps_per_s")): r
+             for r in old.get("reference_runs", []) if r.get("ramp_s") == RAMP}
+    out = {"case": "two-link-bang-bang, amplitudes 2.0, 0.667 N m, undamped, the bang-bang "
+                   f"torques ramped linearly over {RAMP * 1e3:g} ms after each switch "
+                   "(ramped_bang_bang), identically in every model",
+           "ramp_s": RAMP, "reading": READING, "reference_runs": []}
+
+    def save() -> None:
+        out["machine"] = _machine()
+        res["converged"] = out
+        path.write_text(json.dumps(res, indent=1))
+
+    def run(model: str, N: int, S: int | None) -> dict:
+        if (model, N, S) in cache:
+            r = cache[(model, N, S)]
+        else:
+            if model == "ancf":
+                o, c = _ancf(N, S, ramp=RAMP, scheme="alpha", rho_inf=CONV_RHO,
+                             adaptive=False, newton_rtol=1e-6)
+            else:
+                oh, c = _hencky(N, HARD, ramp=RAMP)
+                o = {k: oh[k].tolist() for k in (0.5, 1.0)}
+            r = {"model": model, "elements_per_link": N, "steps_per_s": S, "ramp_s": RAMP,
+                 "cpu_s": c, "q_0.5s": list(o[0.5]), "q_1s": list(o[1.0])}
+        out["reference_runs"].append(r)
+        print(r, flush=True)
+        save()
+        return r
+
+    # ANCF: step halving per mesh, then the mesh sequence at each mesh's finest step
+    table, mesh_q = [], []
+    for N, steps in CONV_ANCF.items():
+        seq = [run("ancf", N, S) for S in steps]
+        qs = [_qvec(r) for r in seq]
+        for a, b in zip(seq[:-1], seq[1:], strict=True):
+            b["max_rel_change_vs_twice_the_step"] = float(np.max(_rel(_qvec(b), _qvec(a))))
+        p = _observed_order(qs) if len(qs) >= 3 else np.full(4, 2.0)
+        est = _richardson(qs[-2], qs[-1], p) / np.abs(qs[-1])
+        table.append({"elements_per_link": N, "steps_per_s": steps[-1],
+                      "q": qs[-1].tolist(),
+                      "max_rel_change_last_halving": seq[-1]["max_rel_change_vs_twice_the_step"],
+                      "step_converged": bool(seq[-1]["max_rel_change_vs_twice_the_step"]
+                                             < CONV_STEP_TOL),
+                      "step_order_observed": p.tolist(), "step_error_est_rel": est.tolist()})
+        mesh_q.append(qs[-1])
+    out["ancf_convergence"] = table
+    pm = _observed_order(mesh_q)
+    ref = mesh_q[-1]
+    mesh_est = _richardson(mesh_q[-2], mesh_q[-1], pm) / np.abs(ref)
+    step_est = np.array(table[-1]["step_error_est_rel"])
+    ref_err = mesh_est + step_est
+    out["reference"] = {"model": "Exudyn ANCFCable2D, generalized-alpha (spectral radius "
+                                 f"{CONV_RHO}), fixed steps",
+                        "elements_per_link": list(CONV_ANCF)[-1],
+                        "steps_per_s": table[-1]["steps_per_s"],
+                        "q_0.5s": ref[:2].tolist(), "q_1s": ref[2:].tolist(),
+                        "mesh_order_observed": pm.tolist(),
+                        "mesh_error_est_rel": mesh_est.tolist(),
+                        "step_error_est_rel": step_est.tolist(),
+                        "error_est_rel": ref_err.tolist(),
+                        "max_error_est_rel": float(np.max(ref_err))}
+    save()
+
+    # Hencky chain: h^2 convergence, Richardson from the two finest
+    hq = [_qvec(run("hencky", N, None)) for N in CONV_HENCKY]
+    h_rich = hq[-1] + (hq[-1] - hq[-2]) / 3.0
+    h_est = np.abs(hq[-1] - hq[-2]) / 3.0 / np.abs(h_rich)
+    out["hencky"] = {"elements_per_link": list(CONV_HENCKY),
+                     "q": [q.tolist() for q in hq],
+                     "richardson_q": h_rich.tolist(), "richardson_error_est_rel": h_est.tolist(),
+                     "rel_diff_vs_reference": _rel(h_rich, ref).tolist(),
+                     "finest_rel_diff_vs_reference": _rel(hq[-1], ref).tolist(),
+                     "agrees_within_bands": bool(np.all(_rel(h_rich, ref)
+                                                        <= ref_err + h_est + 1e-12))}
+    save()
+
+    # flexdyn segmented links against the reference
+    rows = []
+    prev = {(r["segments"], r["modes_per_segment"], r["dt_s"]): r
+            for r in old.get("check", [])}
+    for k, n in CONV_CHECK:
+        hit = [r for key, r in prev.items() if key[:2] == (k, n)]
+        if hit:
+            r = hit[0]
+        else:
+            m, t, th, cpu, dt = _bang_bang(k, n, HARD, None, 1.0, zeta=0.0, ramp=RAMP)
+            i05, i1 = int(np.argmin(abs(t - 0.5))), int(np.argmin(abs(t - 1.0)))
+            r = {"segments": k, "modes_per_segment": n, "modal_coordinates_per_link": k * n,
+                 "dt_s": dt, "cpu_s": cpu, "steps": int(round(1.0 / dt)),
+                 "q_0.5s": th[i05].tolist(), "q_1s": th[i1].tolist(),
+                 "link1_max_deflection_ratio": m.get("link1_max_deflection_ratio")}
+        err = _rel(_qvec(r), ref)
+        r["rel_err"] = err.tolist()
+        r["max_rel_err"] = float(np.max(err))
+        r["within_2pct"] = bool(np.max(err) <= 0.02)
+        r["within_2pct_with_reference_error"] = bool(np.max(err + ref_err) <= 0.02)
+        r["admissible"] = bool(k <= 8 and n <= 4)
+        rows.append(r)
+        print(r, flush=True)
+        out["check"] = rows
+        save()
+    return out
+
+
 def speed(repeats: int = 3, duration: float = 2.0) -> dict:
     rows = []
     for k, n in ((4, 1), (4, 2)):
@@ -438,14 +642,30 @@ def speed(repeats: int = 3, duration: float = 2.0) -> dict:
 
 
 if __name__ == "__main__":
-    what = sys.argv[1] if len(sys.argv) > 1 else "all"
+    quick = "--quick" in sys.argv
+    args = [a for a in sys.argv[1:] if a != "--quick"]
+    what = args[0] if args else "all"
     OUT.mkdir(parents=True, exist_ok=True)
     path = OUT / "segments.json"
-    res = json.loads(path.read_text()) if path.exists() else {}
     for name, fn in (("static", static), ("dynamic", dynamic), ("speed", speed),
-                     ("exact", exact), ("ancf", ancf), ("bases", bases)):
+                     ("exact", exact), ("ancf", ancf), ("bases", bases),
+                     ("converged", converged)):
         if what in (name, "all"):
-            res[name] = fn()
+            if name == "converged":
+                try:
+                    import exudyn  # noqa: F401
+                except ImportError:
+                    res = json.loads(path.read_text()) if path.exists() else {}
+                    res.setdefault("converged", {})["skipped"] = \
+                        "exudyn not installed (pip install '.[peers]')"
+                    path.write_text(json.dumps(res, indent=1))
+                    continue
+                out = converged(quick)
+            else:
+                out = fn()
+            res = json.loads(path.read_text()) if path.exists() else {}
+            res[name] = out
             res[name]["machine"] = _machine()
             path.write_text(json.dumps(res, indent=1))
+    res = json.loads(path.read_text())
     print(json.dumps({k: v.get("rows", v) for k, v in res.items()}, indent=1)[:4000])
