@@ -57,6 +57,7 @@ import scipy.integrate
 import scipy.optimize
 from bench_flexarm import kernel_cpu
 
+from flexdyn.errors import StepSizeError
 from flexdyn.flexarm import FlexArm, read_skeleton
 from flexdyn.flexarm.closed_form import ClosedFormArm
 from flexdyn.flexarm.skeleton import RigidPart, Skeleton
@@ -130,11 +131,14 @@ def _bang_bang(segments: int, modes: int, amplitude: tuple[float, float], dt: fl
     fa["torques"] = [dict(t, amplitude=a) for t, a in zip(fa["torques"], amplitude, strict=True)]
     sim = dict(sc.data["simulation"], duration=duration, allow_unstable_step=True)
     if dt is None:  # the largest round step within 0.8 x the RK4 stability limit
-        probe = dataclasses.replace(sc, data=dict(sc.data, flexarm=fa,
-                                                  simulation=dict(sim, duration=1e-3)))
+        probe = dataclasses.replace(sc, data=dict(sc.data, flexarm=fa, simulation=dict(
+            sim, duration=1e-3, allow_unstable_step=False)))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            lim = run_scenario(probe)["main"].metrics["max_stable_dt_s"]
+            try:
+                lim = run_scenario(probe)["main"].metrics["max_stable_dt_s"]
+            except StepSizeError as exc:  # the file's step is beyond the limit: its value
+                lim = exc.expected
         dt = min(5e-4, 0.8 * lim)
         dt = 1e-3 / np.ceil(1e-3 / dt)  # a whole number of steps per output sample
     sim["dt"] = dt
@@ -282,7 +286,7 @@ def exact() -> dict:
 
 def _ancf(N: int, steps_per_s: int, amps: tuple[float, float] = HARD, T: float = 1.0,
           rho_inf: float = 0.8, ramp: float | None = None, scheme: str = "alpha",
-          adaptive: bool = True, newton_rtol: float = 1e-8
+          adaptive: bool = True, newton_rtol: float = 1e-8, newton_atol: float = 1e-10
           ) -> tuple[dict[float, list[float]], float]:
     """Joint angles (q1, q2) [rad] at 0.5 s and 1 s, and CPU [s], of the two-link arm with
     Exudyn's ANCF cable elements (ObjectANCFCable2D: Gerstmayr & Irschik 2008, cubic Hermite
@@ -364,7 +368,7 @@ def _ancf(N: int, steps_per_s: int, amps: tuple[float, float] = HARD, T: float =
     ss.timeIntegration.newton.useModifiedNewton = False
     ss.timeIntegration.adaptiveStep = adaptive  # False: every step on the fixed grid
     ss.timeIntegration.newton.relativeTolerance = newton_rtol
-    ss.timeIntegration.newton.absoluteTolerance = 1e-10
+    ss.timeIntegration.newton.absoluteTolerance = newton_atol
     ss.timeIntegration.verboseMode = int(os.environ.get("SEG_VERBOSE", "0"))
     ss.solutionSettings.writeSolutionToFile = False
     ss.solutionSettings.sensorsWritePeriod = 0.05
@@ -529,7 +533,7 @@ def converged(quick: bool = False) -> dict:
         else:
             if model == "ancf":
                 o, c = _ancf(N, S, ramp=RAMP, scheme="alpha", rho_inf=CONV_RHO,
-                             adaptive=False, newton_rtol=1e-6)
+                             adaptive=False, newton_rtol=1e-6, newton_atol=1e-7)
             else:
                 oh, c = _hencky(N, HARD, ramp=RAMP)
                 o = {k: oh[k].tolist() for k in (0.5, 1.0)}
