@@ -520,7 +520,14 @@ def converged(quick: bool = False) -> dict:
     out = {"case": "two-link-bang-bang, amplitudes 2.0, 0.667 N m, undamped, the bang-bang "
                    f"torques ramped linearly over {RAMP * 1e3:g} ms after each switch "
                    "(ramped_bang_bang), identically in every model",
-           "ramp_s": RAMP, "reading": READING, "reference_runs": []}
+           "ramp_s": RAMP, "reading": READING,
+           "newton": "full Newton, relative tolerance 1e-4, absolute 1e-7 (the residual's "
+                     "round-off floor is above 1e-5 relative on the first steps of the "
+                     "32-element mesh); 8 elements x 4000 steps/s at 1e-6 / 1e-10 gives the "
+                     "same q to 1e-6 relative (newton_tolerance_check)",
+           "reference_runs": []}
+    if "newton_tolerance_check" in old:
+        out["newton_tolerance_check"] = old["newton_tolerance_check"]
 
     def save() -> None:
         out["machine"] = _machine()
@@ -533,7 +540,7 @@ def converged(quick: bool = False) -> dict:
         else:
             if model == "ancf":
                 o, c = _ancf(N, S, ramp=RAMP, scheme="alpha", rho_inf=CONV_RHO,
-                             adaptive=False, newton_rtol=1e-6, newton_atol=1e-7)
+                             adaptive=False, newton_rtol=1e-4, newton_atol=1e-7)
             else:
                 oh, c = _hencky(N, HARD, ramp=RAMP)
                 o = {k: oh[k].tolist() for k in (0.5, 1.0)}
@@ -578,17 +585,23 @@ def converged(quick: bool = False) -> dict:
                         "max_error_est_rel": float(np.max(ref_err))}
     save()
 
-    # Hencky chain: h^2 convergence, Richardson from the two finest
+    # Hencky chain: q1 converges as h^2; q2 is measured against link 1's last (half) rigid
+    # element while that tip carries the joint-2 torque's reaction (curvature M / EI there), so
+    # its angle differs from the tip slope by O(h): Richardson with p = 1 and p = 2 bracket the
+    # limit. The certifying reference is ANCF.
     hq = [_qvec(run("hencky", N, None)) for N in CONV_HENCKY]
-    h_rich = hq[-1] + (hq[-1] - hq[-2]) / 3.0
-    h_est = np.abs(hq[-1] - hq[-2]) / 3.0 / np.abs(h_rich)
+    h1 = hq[-1] + (hq[-1] - hq[-2])
+    h2 = hq[-1] + (hq[-1] - hq[-2]) / 3.0
+    lo, hi = np.minimum(h1, h2), np.maximum(h1, h2)
+    gap = np.maximum(np.maximum(lo - ref, ref - hi), 0.0) / np.abs(ref)
     out["hencky"] = {"elements_per_link": list(CONV_HENCKY),
                      "q": [q.tolist() for q in hq],
-                     "richardson_q": h_rich.tolist(), "richardson_error_est_rel": h_est.tolist(),
-                     "rel_diff_vs_reference": _rel(h_rich, ref).tolist(),
+                     "richardson_p1_q": h1.tolist(), "richardson_p2_q": h2.tolist(),
                      "finest_rel_diff_vs_reference": _rel(hq[-1], ref).tolist(),
-                     "agrees_within_bands": bool(np.all(_rel(h_rich, ref)
-                                                        <= ref_err + h_est + 1e-12))}
+                     "richardson_p1_rel_diff_vs_reference": _rel(h1, ref).tolist(),
+                     "richardson_p2_rel_diff_vs_reference": _rel(h2, ref).tolist(),
+                     "reference_outside_bracket_rel": gap.tolist(),
+                     "agrees_within_bands": bool(np.all(gap <= ref_err + 1e-12))}
     save()
 
     # flexdyn segmented links against the reference
