@@ -475,6 +475,8 @@ CONV_STEP_TOL = 1e-3
 CONV_HENCKY = (8, 16)
 #: flexdyn configurations checked (segments per link, modes per segment)
 CONV_CHECK = ((8, 2), (8, 4), (8, 1), (4, 4), (4, 2), (2, 2), (1, 4))
+#: configurations also run at half their step (flexdyn's step convergence)
+CONV_STEP_CHECK = ((4, 2), (2, 2))
 KEYS = ("q_0.5s", "q_1s")
 READING = ("'at most 8 segments and 4 modes per link' read as at most 8 segments per link, "
            "each segment with at most 4 modes (8 segments of 4 modes each could not be 4 "
@@ -628,6 +630,23 @@ def converged(quick: bool = False) -> dict:
         rows.append(r)
         print(r, flush=True)
         out["check"] = rows
+        save()
+    # flexdyn's own step convergence: the checked rows rerun at half their RK4 step
+    halves = {(r["segments"], r["modes_per_segment"]): r for r in old.get("step_check", [])}
+    out["step_check"] = []
+    for r in rows:
+        k, n = r["segments"], r["modes_per_segment"]
+        if (k, n) not in CONV_STEP_CHECK:
+            continue
+        h = halves.get((k, n))
+        if h is None:
+            _, t, th, cpu, dt = _bang_bang(k, n, HARD, r["dt_s"] / 2, 1.0, zeta=0.0, ramp=RAMP)
+            i05, i1 = int(np.argmin(abs(t - 0.5))), int(np.argmin(abs(t - 1.0)))
+            h = {"segments": k, "modes_per_segment": n, "dt_s": dt, "cpu_s": cpu,
+                 "q_0.5s": th[i05].tolist(), "q_1s": th[i1].tolist()}
+        h["max_rel_change_vs_twice_the_step"] = float(np.max(_rel(_qvec(h), _qvec(r))))
+        out["step_check"].append(h)
+        print(h, flush=True)
         save()
     return out
 
