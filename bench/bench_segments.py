@@ -553,33 +553,45 @@ def converged(quick: bool = False) -> dict:
         save()
         return r
 
-    # ANCF: step halving per mesh, then the mesh sequence at each mesh's finest step
-    table, mesh_q = [], []
-    for N, steps in CONV_ANCF.items():
-        seq = [run("ancf", N, S) for S in steps]
+    # ANCF: step halving per mesh; the step's order observed on the finest mesh with three
+    # steps; the mesh sequence at the finest step all meshes share; the reference is the
+    # finest mesh at its finest step, its error the step estimate plus the mesh estimate
+    seqs = {N: [run("ancf", N, S) for S in steps] for N, steps in CONV_ANCF.items()}
+    table = []
+    p_step = np.full(4, 2.0)
+    for N, seq in seqs.items():
         qs = [_qvec(r) for r in seq]
         for a, b in zip(seq[:-1], seq[1:], strict=True):
             b["max_rel_change_vs_twice_the_step"] = float(np.max(_rel(_qvec(b), _qvec(a))))
-        p = _observed_order(qs) if len(qs) >= 3 else np.full(4, 2.0)
-        est = _richardson(qs[-2], qs[-1], p) / np.abs(qs[-1])
-        table.append({"elements_per_link": N, "steps_per_s": steps[-1],
-                      "q": qs[-1].tolist(),
-                      "max_rel_change_last_halving": seq[-1]["max_rel_change_vs_twice_the_step"],
-                      "step_converged": bool(seq[-1]["max_rel_change_vs_twice_the_step"]
-                                             < CONV_STEP_TOL),
-                      "step_order_observed": p.tolist(), "step_error_est_rel": est.tolist()})
-        mesh_q.append(qs[-1])
+        if len(qs) >= 3:
+            p_step = _observed_order(qs)
+        row = {"elements_per_link": N, "steps_per_s": seq[-1]["steps_per_s"],
+               "q": qs[-1].tolist(), "step_order_observed": p_step.tolist()}
+        if len(qs) >= 2:
+            est = _richardson(qs[-2], qs[-1], p_step) / np.abs(qs[-1])
+            row.update(max_rel_change_last_halving=seq[-1]["max_rel_change_vs_twice_the_step"],
+                       step_converged=bool(seq[-1]["max_rel_change_vs_twice_the_step"]
+                                           < CONV_STEP_TOL),
+                       step_error_est_rel=est.tolist())
+        table.append(row)
     out["ancf_convergence"] = table
-    pm = _observed_order(mesh_q)
-    ref = mesh_q[-1]
-    mesh_est = _richardson(mesh_q[-2], mesh_q[-1], pm) / np.abs(ref)
-    step_est = np.array(table[-1]["step_error_est_rel"])
+    common = max(set.intersection(*(set(v) for v in CONV_ANCF.values())))
+    mesh_q = [_qvec(next(r for r in seq if r["steps_per_s"] == common))
+              for seq in seqs.values()]
+    pm = _observed_order(mesh_q) if len(mesh_q) >= 3 else np.full(4, 4.0)
+    s_max = max(max(v) for v in CONV_ANCF.values())
+    n_ref = max(N for N, v in CONV_ANCF.items() if s_max in v)
+    ref = _qvec(seqs[n_ref][-1])
+    mesh_est = _richardson(mesh_q[-2], mesh_q[-1], pm) / np.abs(mesh_q[-1])
+    step_est = np.array(next(r for r in table if r["elements_per_link"] == n_ref)
+                        ["step_error_est_rel"])
     ref_err = mesh_est + step_est
     out["reference"] = {"model": "Exudyn ANCFCable2D, generalized-alpha (spectral radius "
                                  f"{CONV_RHO}), fixed steps",
-                        "elements_per_link": list(CONV_ANCF)[-1],
-                        "steps_per_s": table[-1]["steps_per_s"],
+                        "elements_per_link": n_ref, "steps_per_s": s_max,
                         "q_0.5s": ref[:2].tolist(), "q_1s": ref[2:].tolist(),
+                        "mesh_sequence_steps_per_s": common,
+                        "mesh_sequence_q": [q.tolist() for q in mesh_q],
                         "mesh_order_observed": pm.tolist(),
                         "mesh_error_est_rel": mesh_est.tolist(),
                         "step_error_est_rel": step_est.tolist(),
@@ -603,7 +615,7 @@ def converged(quick: bool = False) -> dict:
                      "richardson_p1_rel_diff_vs_reference": _rel(h1, ref).tolist(),
                      "richardson_p2_rel_diff_vs_reference": _rel(h2, ref).tolist(),
                      "reference_outside_bracket_rel": gap.tolist(),
-                     "agrees_within_bands": bool(np.all(gap <= ref_err + 1e-12))}
+                     "agrees_within_0.1pct": bool(np.all(gap <= 1e-3))}
     save()
 
     # flexdyn segmented links against the reference
