@@ -36,7 +36,18 @@ stability check allows, and the CPU per RK4 step of the fused compiled step agai
 reference step (bench_flexarm.kernel_cpu: ``integration_cpu_realtime_factor``,
 ``kernel_speedup_cpu``); the unsegmented 4-mode figure is bench_flexarm.py's ``speed``.
 
-Run: .venv/bin/python bench/bench_segments.py [static|dynamic|speed|exact|ancf|bases|all] ->
+``converged``: the 2 % check of the large-deflection acceptance against a reference
+converged in mesh and step: the same undamped hard-driven arm under the ramped bang-bang
+torques (:func:`ramped_bang_bang`, identical in every model, every ramp corner on every step
+grid), Exudyn ANCF cables on fixed generalized-alpha steps for the meshes and steps of
+``CONV_ANCF`` (Richardson estimates of the remaining step and mesh errors at the observed
+orders), the Hencky chain for ``CONV_HENCKY`` beside it, and flexdyn's segmented links
+``CONV_CHECK`` against the reference: ``converged.check[*].within_2pct`` per configuration,
+``converged.reference.error_est_rel``, the CPU of every run. Skipped without exudyn. About
+8 CPU minutes; ``--quick`` reuses the runs cached in the JSON (about a minute).
+
+Run: .venv/bin/python bench/bench_segments.py
+[static|dynamic|speed|exact|ancf|bases|converged|all] [--quick] ->
 bench/results/segments.json (each part updates its own entry).
 """
 
