@@ -654,6 +654,10 @@ def converged(quick: bool = False) -> dict:
         print(r, flush=True)
         out["check"] = rows
         save()
+    ok = [f"{r['segments']}x{r['modes_per_segment']}" for r in rows
+          if r["admissible"] and r["within_2pct_with_reference_error"]]
+    out["acceptance"] = {"holds": bool(ok), "configurations_within_2pct": ok,
+                         "reading": READING}
     # flexdyn's own step convergence: the checked rows rerun at half their RK4 step
     halves = {(r["segments"], r["modes_per_segment"]): r for r in old.get("step_check", [])}
     out["step_check"] = []
