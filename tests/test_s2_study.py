@@ -8,13 +8,16 @@ their own in tests/test_moving_base.py and tests/test_flexarm_inversion.py."""
 from __future__ import annotations
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
+import tomli_w
 from scipy.special import ellipk
 
+from flexdyn.cli.view import write_run_html
 from flexdyn.control.feedback_linearisation import FeedbackLinearisingLaw, error_response
-from flexdyn.errors import DeflectionRangeError
+from flexdyn.errors import DeflectionRangeError, ScenarioError
 from flexdyn.flexarm import FlexArmSystem
 from flexdyn.flexarm.inversion import actuated_coordinates
 from flexdyn.scenario.loader import load_scenario
@@ -52,6 +55,22 @@ def test_every_case_is_selectable(scenario):
     assert set(CASES) >= {f"{s}/{c}" for s in SCENES for c in PD_CASES}
     sel = select_cases(scenario, ["near_target/flt_4hz"], [])
     assert sel.data["s2"]["cases"] == ["near_target/flt_4hz"]
+
+
+def test_missing_scene_is_a_named_error(scenario, tmp_path):
+    """Every scenario carries the [s2] table (empty outside the study); an s2-study scenario
+    with some but not all three scenes is refused, naming the key."""
+    assert load_scenario("s0-passive").data["s2"]["scenes"] == []
+    data = tomllib.loads(scenario.path.read_text(encoding="utf-8"))
+    data["s2"]["scenes"] = [s for s in data["s2"]["scenes"] if s["name"] != "near_target"]
+    data["s2"]["cases"] = ["libration"]
+    path = tmp_path / "s2_two_scenes.toml"
+    path.write_text(tomli_w.dumps(data), encoding="utf-8")
+    with pytest.raises(ScenarioError) as err:
+        run_scenario(load_scenario(path), progress=False)
+    assert err.value.key == "s2.scenes"
+    got = [g["name"] if isinstance(g, dict) else g for g in err.value.got]
+    assert sorted(got) == ["three_obstacles", "two_obstacles"]
 
 
 def test_stiffness_reading_from_the_clamped_mass_frequency(scenario):
@@ -164,8 +183,10 @@ def test_plots_are_written(results, scenario, tmp_path):
     for name in [f"s2_paths_{s}.png" for s in SCENES] + ["s2_joint_errors.png", "s2_modes.png",
                                                            "s2_pitch.png"]:
         assert (tmp_path / name).stat().st_size > 1000, name
-    html = (tmp_path / "s2_scene.html").read_text()  # the meshcat scene of s2.html_case
-    assert "<html>" in html and "MeshCat" in html and len(html) > 100_000
+    case = scenario.data["s2"]["html_case"]  # the meshcat scene (flexdyn run s2 --html FILE)
+    write_run_html(scenario, results, tmp_path / "s2_scene.html")
+    html = (tmp_path / "s2_scene.html").read_text()
+    assert case in results and "<html>" in html and "MeshCat" in html and len(html) > 100_000
 
 
 def test_piezo_lqg_design_on_the_study_arm(scenario):

@@ -49,11 +49,12 @@ def _check_html(scenario, path: Path) -> None:  # noqa: ANN001 - Scenario
     """``--html`` needs a kind that has a scene; refused before the run otherwise."""
     from flexdyn.viz.scene import SCENE_KINDS
 
+    kinds = (*SCENE_KINDS, "s2-study")
     kind = scenario.data["scenario"]["kind"]
-    if kind not in SCENE_KINDS:
+    if kind not in kinds:
         raise UsageError(f"--html {path}: expected a scenario of a kind with a scene "
-                         f"({', '.join(SCENE_KINDS)}), got {scenario.name!r} of kind {kind!r}",
-                         name="--html", expected=SCENE_KINDS, got=kind)
+                         f"({', '.join(kinds)}), got {scenario.name!r} of kind {kind!r}",
+                         name="--html", expected=kinds, got=kind)
 
 
 def _partial_results(exc: SimulationDivergedError) -> dict:

@@ -107,13 +107,25 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def write_run_html(scenario, results: dict, path: Path, case: str | None = None,  # noqa: ANN001
-                   fps: float = 30.0) -> ExportInfo:
+                   fps: float = 30.0) -> ExportInfo | None:
     """``flexdyn run ... --html PATH``: the animation of ``results[case]`` as standalone HTML;
     prints one line saying where it went. ``case`` None: the main case
     (:func:`flexdyn.viz.export.main_case`: ``main``, else the study's coupled case
-    ``coupled_composite``, then ``coupled_ctc``)."""
+    ``coupled_composite``, then ``coupled_ctc``). An S2 study writes the meshcat scene of
+    ``s2.html_case`` (:func:`flexdyn.viz.space_arm.export_scene`) and returns None."""
     from flexdyn.viz.export import export_html, main_case
 
+    if scenario.data["scenario"]["kind"] == "s2-study":
+        from flexdyn.viz.space_arm import export_scene
+
+        case = scenario.data["s2"]["html_case"] if case is None else case
+        if case not in results or results[case].status != "ok":
+            raise UnknownFrameError(f"--html {path}: s2.html_case: expected a case that ran "
+                                    f"(one of {', '.join(sorted(results))}), got {case!r}",
+                                    frame=case, valid=sorted(results))
+        export_scene(path, scenario, case, results[case])
+        print(f"meshcat scene of {case} written to {path}")
+        return None
     if case is None:
         case = main_case(results)
     if case not in results:

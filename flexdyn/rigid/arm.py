@@ -287,7 +287,9 @@ class ArmModel:
             if model.nqs[j] != 1 or model.nvs[j] != 1:
                 planar = False
                 continue
-            col = pin.getJointJacobian(model, data, j, _LWA)[:, model.idx_vs[j]]
+            # a one-dof model comes back as a (6,) vector
+            col = np.asarray(pin.getJointJacobian(model, data, j, _LWA)).reshape(6, -1)[
+                :, model.idx_vs[j]]
             lin, ang = col[:3], col[3:]
             if (np.abs(lin).max() < _PLANAR_TOL and abs(ang[0]) < _PLANAR_TOL
                     and abs(ang[1]) < _PLANAR_TOL and abs(abs(ang[2]) - 1.0) < _PLANAR_TOL):
@@ -836,7 +838,8 @@ def planar_chain_spec(arm: ArmModel, frames: Sequence[int]) -> tuple | None:
         i = model.idx_vs[j]
         p = model.parents[j]
         par[i] = model.idx_vs[p] if p > 0 else -1
-        sgn[i] = math.copysign(1.0, pin.getJointJacobian(model, d, j, _LWA)[5, i])
+        Jj = np.asarray(pin.getJointJacobian(model, d, j, _LWA)).reshape(6, -1)
+        sgn[i] = math.copysign(1.0, Jj[5, i])
         X = d.oMi[j]
         Y = model.inertias[j]
         o0[i] = X.translation[:2]

@@ -9,7 +9,7 @@ import numpy as np
 from flexdyn.scenario.loader import Scenario
 from flexdyn.sim.result import SimulationResult
 
-__all__ = ["plot_all", "export_scene"]
+__all__ = ["plot_all"]
 
 
 def plot_all(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResult]) -> None:
@@ -92,60 +92,3 @@ def plot_all(out_dir: Path, scenario: Scenario, results: dict[str, SimulationRes
         fig.tight_layout()
         fig.savefig(out_dir / fname, dpi=100)
         plt.close(fig)
-    case = cfg["html_case"]
-    if case and case in results and results[case].status == "ok":
-        export_scene(out_dir, scenario, case, results[case])
-
-
-def export_scene(out_dir: Path, scenario: Scenario, case: str, result: SimulationResult
-                 ) -> Path:
-    """The meshcat scene of one arm case as a standalone HTML animation (``s2_scene.html``):
-    the platform (a box of its length), the arm's links, the obstacles and the target (spheres
-    fixed on the platform, placed at the start) and the spheres of influence (translucent).
-
-    Parameters
-    ----------
-    out_dir : Path
-        Output folder.
-    scenario : Scenario
-        The S2 scenario.
-    case : str
-        The case (``SCENE/CASE``, an arm case).
-    result : SimulationResult
-        Its result.
-    """
-    from flexdyn.studies.s2 import model
-    from flexdyn.studies.s2.runner import scene_obstacles
-    from flexdyn.viz.export import export_html
-    from flexdyn.viz.scene import AssemblyScene
-    from flexdyn.viz.scene import Obstacle as Primitive
-
-    cfg = scenario.data["s2"]
-    scene_name, name = case.split("/")
-    arm = model.build_arm(cfg, flexible=name != "rigid_pd")
-    q0 = result.channels["q"][0]
-    scene = AssemblyScene.from_assembly(arm.asm, q0)
-    pl = arm.platform
-    qb = q0[arm.base_idx]
-    c = pl.point_pose(qb, (0.0, 0.0))
-    T = np.eye(4)
-    T[:2, 3] = c[:2]
-    ang = c[2]
-    T[:2, :2] = [[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]]
-    scene.add_obstacle(Primitive("platform", "box", (cfg["platform_length"], 1.0, 1.0), T,
-                                 (0.7, 0.7, 0.75, 1.0)))
-    obs, target = scene_obstacles(cfg, scene_name)
-    base = cfg["base_offset"]
-    for k, ob in enumerate(obs + [target]):
-        p = pl.point_pose(qb, (base + ob.centre[0], ob.centre[1]))
-        P = np.eye(4)
-        P[:2, 3] = p[:2]
-        col = (0.2, 0.7, 0.2, 0.9) if ob is target else (0.5, 0.5, 0.5, 0.9)
-        scene.add_obstacle(Primitive(ob.name, "sphere", (ob.radius,), P, col))
-        d = result.metrics.get(f"influence_o{k + 1}_m") if ob is not target else None
-        if d:
-            scene.add_obstacle(Primitive(f"{ob.name}_influence", "sphere", (ob.radius + d,), P,
-                                         (1.0, 0.6, 0.1, 0.25)))
-    out = out_dir / "s2_scene.html"
-    export_html((scene, result), out)
-    return out

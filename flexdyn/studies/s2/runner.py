@@ -135,8 +135,11 @@ def _profile(v: Any) -> str | None:
 
 
 def _scenes(v: Any) -> str | None:
+    # [s2] is registered for every scenario: an absent table (no scenes) is valid there, and
+    # run_s2 requires the three scenes of an s2-study scenario
     names = [s.get("name") for s in v]
-    return None if sorted(names) == sorted(SCENES) else f"the scenes {', '.join(SCENES)}"
+    return None if not v or sorted(names) == sorted(SCENES) else \
+        f"the scenes {', '.join(SCENES)}"
 
 
 def _nonneg(v: Any) -> str | None:
@@ -197,7 +200,7 @@ S2 = {
     "sweep_zetas": Field("vector", default=[0.02, 0.05, 0.1, 0.2, 0.5, 1.0], check=positive,
                          doc="active damping ratios of flt_piezo_sweep"),
     "html_case": Field("str", default="two_obstacles/flex_pd",
-                       doc="case drawn as the meshcat scene s2_scene.html ('' none)"),
+                       doc="case drawn as the meshcat scene by flexdyn run s2 --html FILE"),
     "libration_pitch_deg": Field("float", default=5.0, doc="deg"),
     "libration_orbits": Field("float", default=2.0, check=positive, doc="orbits"),
     "libration_dt": Field("float", default=10.0, check=positive, doc="s"),
@@ -574,6 +577,11 @@ def _sweep_case(cfg: dict[str, Any], runs: dict, scene: str) -> SimulationResult
 def run_s2(scenario: Scenario, progress: bool | None = None) -> dict[str, SimulationResult]:
     """Run the selected cases of a ``kind = "s2-study"`` scenario (module docstring)."""
     cfg = scenario.data["s2"]
+    if sorted(s["name"] for s in cfg["scenes"]) != sorted(SCENES):
+        raise ScenarioError(f"{scenario.path}: s2.scenes: expected the scenes "
+                            f"{', '.join(SCENES)}, got {[s['name'] for s in cfg['scenes']]}",
+                            file=str(scenario.path), key="s2.scenes", expected=list(SCENES),
+                            got=[s["name"] for s in cfg["scenes"]])
     runs: dict[str, tuple[FlexArm, SimulationResult]] = {}
 
     def one(case: str) -> SimulationResult:
@@ -630,7 +638,9 @@ def plot_s2(out_dir: Path, scenario: Scenario, results: dict[str, SimulationResu
     """Plots mirroring the source's figures: per scene the paths among the obstacles with the
     deformed arm at t = 0, 2/3, 4/3, 2 s (``s2_paths_SCENE.png``); joint errors, modal
     coordinates and platform pitch of the cases (``s2_joint_errors.png``, ``s2_modes.png``,
-    ``s2_pitch.png``); the meshcat scene of ``s2.html_case`` as ``s2_scene.html``."""
+    ``s2_pitch.png``). The meshcat scene of ``s2.html_case`` is written by ``flexdyn run s2
+    --html FILE`` (:mod:`flexdyn.viz.space_arm`: the visualisation layer sits above the
+    studies)."""
     from flexdyn.studies.s2.plots import plot_all
 
     plot_all(out_dir, scenario, results)
