@@ -103,7 +103,7 @@ from flexdyn.flexarm.minimal_form import velocity_map
 from flexdyn.flexarm.moving_base import momentum
 from flexdyn.scenario.loader import Scenario
 from flexdyn.scenario.runner import register_runner, run_cases
-from flexdyn.scenario.schema import Field, positive, register_table
+from flexdyn.scenario.schema import Field, nonnegative, positive, register_table
 from flexdyn.sim.integrators import IntegratorSettings
 from flexdyn.sim.result import SimulationResult
 from flexdyn.sim.run import simulate_system
@@ -142,10 +142,6 @@ def _scenes(v: Any) -> str | None:
         f"the scenes {', '.join(SCENES)}"
 
 
-def _nonneg(v: Any) -> str | None:
-    return None if v >= 0 else "a value >= 0"
-
-
 _POINT = Field("vector", length=2, required=True, doc="m, platform axes from joint 1")
 _CIRCLE = {"centre": _POINT, "radius": Field("float", required=True, check=positive, doc="m")}
 
@@ -158,7 +154,7 @@ S2 = {
                       doc="EI factor of the reading the study runs"),
     "n_modes": Field("int", default=2, check=positive, doc="assumed modes per link"),
     "joint_stiffness": Field("float", default=1e7, check=positive, doc="N m/rad"),
-    "joint_damping": Field("float", default=1e5, check=_nonneg, doc="N m s/rad"),
+    "joint_damping": Field("float", default=1e5, check=nonnegative, doc="N m s/rad"),
     "platform_mass": Field("float", default=240120.0, check=positive, doc="kg"),
     "platform_inertia": Field("float", default=2.67e8, check=positive,
                               doc="I_p = I_t, kg m^2"),
@@ -177,14 +173,14 @@ S2 = {
     "pd_kp": Field("vector", length=2, default=[8.0e6, 2.0e6], check=positive, doc="N m/rad"),
     "pd_kd": Field("vector", length=2, default=[2.5e6, 6.3e5], check=positive,
                    doc="N m s/rad"),
-    "passive_damping": Field("float", default=0.01, check=_nonneg, doc="modal damping ratio"),
-    "link_radius": Field("float", default=0.25, check=_nonneg, doc="m"),
+    "passive_damping": Field("float", default=0.01, check=nonnegative, doc="modal damping ratio"),
+    "link_radius": Field("float", default=0.25, check=nonnegative, doc="m"),
     "max_deflection_ratio": Field("float", default=0.05, check=positive,
                                   doc="validity bound on |w|/L"),
-    "d0": Field("float", default=0.5, check=_nonneg,
+    "d0": Field("float", default=0.5, check=nonnegative,
                 doc="influence distance of a rigid arm, m"),
     "piezo_pairs": Field("int", default=5, check=positive, doc="collocated pairs per link"),
-    "piezo_start": Field("float", default=0.2, check=_nonneg, doc="first pair's start, m"),
+    "piezo_start": Field("float", default=0.2, check=nonnegative, doc="first pair's start, m"),
     "piezo_pitch": Field("float", default=0.6, check=positive, doc="pair spacing, m"),
     "piezo_length": Field("float", default=0.5, check=positive, doc="m"),
     "piezo_thickness": Field("float", default=1e-3, check=positive, doc="m"),
@@ -193,7 +189,7 @@ S2 = {
                          doc="patch face from the neutral axis, m"),
     "piezo_voltage_limit": Field("float", default=500.0, check=positive,
                                  doc="actuator limit of piezo_physical, V"),
-    "piezo_on_s": Field("float", default=1.5, check=_nonneg,
+    "piezo_on_s": Field("float", default=1.5, check=nonnegative,
                         doc="switch-on of the active damping near the move's end, s"),
     "lqg_period": Field("float", default=1e-2, check=positive, doc="s"),
     "lqg_modes": Field("int", default=4, check=positive, doc="design modes"),
